@@ -1,0 +1,171 @@
+//! The `taut` command line (clap derive). Each subcommand parses its
+//! arguments, calls the library and prints; errors go up as `anyhow` and
+//! become exit code 2 with one message.
+
+use crate::model::file::resolve_network;
+use crate::model::Network;
+use crate::saturation::{self, Infeasible};
+use anyhow::{bail, Context, Result};
+use clap::{Parser, Subcommand};
+use std::process::ExitCode;
+
+#[derive(Parser, Debug)]
+#[command(name = "taut", version, about = "Percent saturation of tendon-driven robots and tensegrity structures over design grids")]
+pub struct Cli {
+    #[command(subcommand)]
+    pub command: Command,
+}
+
+#[derive(Subcommand, Debug)]
+pub enum Command {
+    /// List the built-in plants (or print one as a network TOML file).
+    Plants {
+        /// Print this plant as TOML, a starting point for your own network.
+        #[arg(long)]
+        toml: Option<String>,
+    },
+    /// Evaluate one configuration and torque: S∞, S₂, both tension vectors, μ.
+    Eval(EvalArgs),
+}
+
+#[derive(clap::Args, Debug)]
+pub struct EvalArgs {
+    /// A built-in plant name or a network TOML file.
+    pub network: String,
+    /// Bar angles, comma-separated (absolute angles; `60deg`, `1.05rad`, bare = rad).
+    #[arg(long, allow_hyphen_values = true)]
+    pub q: String,
+    /// Generalized forces τ, comma-separated (N·m).
+    #[arg(long, allow_hyphen_values = true)]
+    pub tau: String,
+    /// Yield force of every tendon (N); default: the network's own.
+    #[arg(long)]
+    pub fy: Option<f64>,
+    /// Print one JSON object instead of text.
+    #[arg(long)]
+    pub json: bool,
+}
+
+pub fn main() -> ExitCode {
+    let cli = Cli::parse();
+    match run(cli) {
+        Ok(code) => code,
+        Err(e) => {
+            eprintln!("error: {e:#}");
+            ExitCode::from(2)
+        }
+    }
+}
+
+pub fn run(cli: Cli) -> Result<ExitCode> {
+    match cli.command {
+        Command::Plants { toml } => {
+            if let Some(name) = toml {
+                let net = crate::model::builtin::by_name(&name)
+                    .with_context(|| format!("no built-in plant `{name}`"))?;
+                print!("{}", crate::model::file::to_toml(&net));
+            } else {
+                for (name, about) in crate::model::builtin::PLANTS {
+                    let net = crate::model::builtin::by_name(name).expect("listed");
+                    println!("{name:24} n={} m={}  {about}", net.n(), net.m());
+                }
+            }
+            Ok(ExitCode::SUCCESS)
+        }
+        Command::Eval(args) => eval(args),
+    }
+}
+
+/// Parses `--q` for a network with `n` coordinates.
+pub fn parse_q(s: &str, net: &Network) -> Result<Vec<f64>> {
+    let q = crate::util::parse_list(s, crate::util::parse_angle).map_err(anyhow::Error::msg)?;
+    if q.len() != net.n() {
+        bail!("--q has {} angles, network `{}` has {} bar angles", q.len(), net.name, net.n());
+    }
+    Ok(q)
+}
+
+pub fn parse_tau(s: &str, net: &Network) -> Result<Vec<f64>> {
+    let tau = crate::util::parse_list(s, |p| {
+        let p = p.trim().trim_end_matches("Nm");
+        p.parse::<f64>()
+            .ok()
+            .filter(|v| v.is_finite())
+            .ok_or_else(|| format!("`{p}` is not a number"))
+    })
+    .map_err(anyhow::Error::msg)?;
+    if tau.len() != net.n() {
+        bail!("--tau has {} entries, network `{}` has {} generalized forces", tau.len(), net.name, net.n());
+    }
+    Ok(tau)
+}
+
+fn eval(args: EvalArgs) -> Result<ExitCode> {
+    let mut net = resolve_network(&args.network, None)?;
+    if let Some(fy) = args.fy {
+        if !(fy.is_finite() && fy > 0.0) {
+            bail!("--fy must be > 0, got {fy}");
+        }
+        net.set_uniform_yield(fy);
+    }
+    let q = parse_q(&args.q, &net)?;
+    let tau = parse_tau(&args.tau, &net)?;
+    let fy = net.yields();
+    let g = net.coupling(&q).map_err(Infeasible::from);
+    let outcome = g.clone().and_then(|g| saturation::evaluate(&g, &fy, &tau));
+    let rows: Option<Vec<Vec<f64>>> = g
+        .as_ref()
+        .ok()
+        .map(|g| (0..g.nrows()).map(|i| g.row(i).iter().copied().collect()).collect());
+    if args.json {
+        let v = match &outcome {
+            Ok(e) => serde_json::json!({
+                "network": net.name, "q": q, "tau": tau, "fy": fy,
+                "G": rows, "rank": e.rank,
+                "s_inf": e.s_inf, "s_ls": e.s_ls, "t_inf": e.t_inf, "t_ls": e.t_ls,
+                "margin": e.margin, "feasible": e.feasible, "infeasible": null,
+            }),
+            Err(why) => serde_json::json!({
+                "network": net.name, "q": q, "tau": tau, "fy": fy,
+                "G": rows, "s_inf": null, "s_ls": null, "t_inf": null, "t_ls": null,
+                "margin": null, "feasible": false, "infeasible": why.to_string(),
+            }),
+        };
+        println!("{}", serde_json::to_string_pretty(&v)?);
+        return Ok(ExitCode::SUCCESS);
+    }
+    println!("network {}  (n={}, m={})", net.name, net.n(), net.m());
+    if let Some(rows) = &rows {
+        println!("G =");
+        for r in rows {
+            let cells: Vec<String> = r.iter().map(|v| format!("{v:>10.6}")).collect();
+            println!("  [{}]", cells.join(" "));
+        }
+    }
+    match outcome {
+        Ok(e) => {
+            let fmt = |t: &[f64]| t.iter().map(|v| format!("{v:.4}")).collect::<Vec<_>>().join(", ");
+            println!("rank G      {}", e.rank);
+            println!("S∞          {:.6}  ({:.2} %)", e.s_inf, 100.0 * e.s_inf);
+            println!("S₂          {:.6}  ({:.2} %)", e.s_ls, 100.0 * e.s_ls);
+            println!("t∞ (N)      [{}]", fmt(&e.t_inf));
+            println!("t₂ (N)      [{}]", fmt(&e.t_ls));
+            println!("margin μ    {:.4} N", e.margin);
+            println!(
+                "feasible    {}",
+                if e.feasible { "yes (S∞ < 1: every tendon can stay taut and below yield)" } else { "no (S∞ ≥ 1: some tendon slackens or yields)" }
+            );
+        }
+        Err(why) => println!("infeasible  {why}"),
+    }
+    Ok(ExitCode::SUCCESS)
+}
+
+#[cfg(test)]
+mod tests {
+    #[test]
+    fn clap_definition_is_consistent() {
+        use clap::CommandFactory;
+        super::Cli::command().debug_assert();
+    }
+}

@@ -1,0 +1,14 @@
+//! taut: percent saturation of tendon-driven robots and tensegrity
+//! structures over dense design grids (see README.md and MATH.md).
+//!
+//! Where things live:
+//! - [`model`]: networks (bars, nodes, tendons), `G(q)` by virtual work, built-in plants;
+//! - [`saturation`]: the f64 reference maths (rank, `G⁺`, `G⊥`, `S∞` by facets, `S₂`, metrics);
+//! - [`lp`]: the Clarabel LP that verifies `S∞`;
+//! - [`cli`]: the `taut` command line.
+
+pub mod cli;
+pub mod lp;
+pub mod model;
+pub mod saturation;
+pub mod util;

@@ -1,0 +1,164 @@
+//! Named model parameters a study axis can drive.
+//!
+//! Paths (names are the network's own):
+//! - `bar.NAME.length`, `bar.NAME.com`, `bar.NAME.mass`
+//! - `node.NAME.x`, `node.NAME.y`: world coordinates of a base node; for a
+//!   node on a bar, `x` is its `along` value (metres, or a fraction of the
+//!   length when the node was given by `along_fraction`) and `y` its `across`.
+//! - `chain.NAME.x`, `chain.NAME.y`: the chain's base pivot (an anchor).
+//! - `tendon.NAME.yield`, and `yield` for every tendon at once.
+//! - `tendon.NAME.radius`: magnitude of every non-zero pulley radius of a
+//!   pulley tendon (signs kept); `tendon.NAME.radius.J`: the signed radius at joint `J`.
+
+use super::{Along, Network, NodeAt, TendonKind};
+
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Param {
+    BarLength(usize, usize),
+    BarCom(usize, usize),
+    BarMass(usize, usize),
+    NodeX(usize),
+    NodeY(usize),
+    ChainX(usize),
+    ChainY(usize),
+    TendonYield(usize),
+    AllYields,
+    TendonRadius(usize),
+    TendonRadiusAt(usize, usize),
+}
+
+impl Param {
+    /// Every parameter path of `net`, in a stable order.
+    pub fn all_names(net: &Network) -> Vec<String> {
+        let mut v = vec!["yield".to_string()];
+        for c in &net.chains {
+            v.push(format!("chain.{}.x", c.name));
+            v.push(format!("chain.{}.y", c.name));
+            for b in &c.bars {
+                for f in ["length", "com", "mass"] {
+                    v.push(format!("bar.{}.{f}", b.name));
+                }
+            }
+        }
+        for nd in &net.nodes {
+            v.push(format!("node.{}.x", nd.name));
+            v.push(format!("node.{}.y", nd.name));
+        }
+        for t in &net.tendons {
+            v.push(format!("tendon.{}.yield", t.name));
+            if let TendonKind::Pulley { radii, .. } = &t.kind {
+                v.push(format!("tendon.{}.radius", t.name));
+                for j in 0..radii.len() {
+                    v.push(format!("tendon.{}.radius.{j}", t.name));
+                }
+            }
+        }
+        v
+    }
+
+    /// Resolves a path against `net`; the error lists the nearest valid name.
+    pub fn resolve(net: &Network, path: &str) -> Result<Param, String> {
+        Self::try_resolve(net, path).ok_or_else(|| {
+            let names = Self::all_names(net);
+            match crate::util::nearest(path, names.iter().map(String::as_str)) {
+                Some(s) => format!(
+                    "unknown parameter `{path}` for network `{}`; did you mean `{s}`?",
+                    net.name
+                ),
+                None => format!("unknown parameter `{path}` for network `{}`", net.name),
+            }
+        })
+    }
+
+    fn try_resolve(net: &Network, path: &str) -> Option<Param> {
+        if path == "yield" {
+            return Some(Param::AllYields);
+        }
+        let (kind, rest) = path.split_once('.')?;
+        // Names may contain dots; the field is the last component (or the
+        // last two for `radius.J`).
+        let (name, field) = rest.rsplit_once('.')?;
+        match kind {
+            "bar" => {
+                let (c, b) = net.find_bar(name)?;
+                match field {
+                    "length" => Some(Param::BarLength(c, b)),
+                    "com" => Some(Param::BarCom(c, b)),
+                    "mass" => Some(Param::BarMass(c, b)),
+                    _ => None,
+                }
+            }
+            "node" => {
+                let i = net.find_node(name)?;
+                match field {
+                    "x" => Some(Param::NodeX(i)),
+                    "y" => Some(Param::NodeY(i)),
+                    _ => None,
+                }
+            }
+            "chain" => {
+                let c = net.find_chain(name)?;
+                match field {
+                    "x" => Some(Param::ChainX(c)),
+                    "y" => Some(Param::ChainY(c)),
+                    _ => None,
+                }
+            }
+            "tendon" => {
+                if let Some(j) = net.find_tendon(name) {
+                    return match (field, &net.tendons[j].kind) {
+                        ("yield", _) => Some(Param::TendonYield(j)),
+                        ("radius", TendonKind::Pulley { .. }) => Some(Param::TendonRadius(j)),
+                        _ => None,
+                    };
+                }
+                // tendon.NAME.radius.J
+                let (name, radius) = name.rsplit_once('.')?;
+                let j = net.find_tendon(name)?;
+                let k: usize = field.parse().ok()?;
+                match (&net.tendons[j].kind, radius) {
+                    (TendonKind::Pulley { radii, .. }, "radius") if k < radii.len() => {
+                        Some(Param::TendonRadiusAt(j, k))
+                    }
+                    _ => None,
+                }
+            }
+            _ => None,
+        }
+    }
+
+    /// Sets the parameter to `v` in `net`.
+    pub fn apply(self, net: &mut Network, v: f64) {
+        match self {
+            Param::BarLength(c, b) => net.chains[c].bars[b].length = v,
+            Param::BarCom(c, b) => net.chains[c].bars[b].com = v,
+            Param::BarMass(c, b) => net.chains[c].bars[b].mass = v,
+            Param::NodeX(i) => match &mut net.nodes[i].at {
+                NodeAt::Base { x, .. } => *x = v,
+                NodeAt::Bar { along, .. } => match along {
+                    Along::Metres(a) | Along::Fraction(a) => *a = v,
+                },
+            },
+            Param::NodeY(i) => match &mut net.nodes[i].at {
+                NodeAt::Base { y, .. } => *y = v,
+                NodeAt::Bar { across, .. } => *across = v,
+            },
+            Param::ChainX(c) => net.chains[c].base[0] = v,
+            Param::ChainY(c) => net.chains[c].base[1] = v,
+            Param::TendonYield(j) => net.tendons[j].yield_force = v,
+            Param::AllYields => net.set_uniform_yield(v),
+            Param::TendonRadius(j) => {
+                if let TendonKind::Pulley { radii, .. } = &mut net.tendons[j].kind {
+                    for r in radii.iter_mut().filter(|r| **r != 0.0) {
+                        *r = v.abs() * r.signum();
+                    }
+                }
+            }
+            Param::TendonRadiusAt(j, k) => {
+                if let TendonKind::Pulley { radii, .. } = &mut net.tendons[j].kind {
+                    radii[k] = v;
+                }
+            }
+        }
+    }
+}

@@ -1,0 +1,202 @@
+//! Rank, pseudo-inverse `G⁺`, orthonormal nullspace `G⊥` and the range test
+//! (MATH.md §2), all from one SVD.
+//!
+//! **Tolerances** (stated once, used everywhere):
+//! - rank: singular values `σᵢ > RANK_RTOL · σ_max` count; `σ_max = 0` is rank 0;
+//! - range: `τ ∈ range(G)` when `‖τ − U_r U_rᵀ τ‖₂ ≤ RANGE_RTOL · (‖τ‖₂ + σ_max · f̄_y)`,
+//!   with `f̄_y` the mean yield, so the test is relative to the torques the
+//!   network can produce and to `τ` itself.
+
+use nalgebra::{DMatrix, DVector};
+
+/// Relative rank tolerance on singular values.
+pub const RANK_RTOL: f64 = 1e-9;
+/// Relative tolerance of the range test.
+pub const RANGE_RTOL: f64 = 1e-9;
+
+/// The SVD-derived pieces of `G` (n × m) the maths needs.
+#[derive(Clone, Debug)]
+pub struct Decomposition {
+    pub n: usize,
+    pub m: usize,
+    pub rank: usize,
+    /// Largest singular value of `G`.
+    pub sigma_max: f64,
+    /// Singular values, descending.
+    pub sigma: Vec<f64>,
+    /// Orthonormal basis of `range(G)` (n × rank).
+    pub range: DMatrix<f64>,
+    /// `G⁺` (m × n).
+    pub pinv: DMatrix<f64>,
+    /// Orthonormal basis of `null(G)` (m × (m − rank)), the paper's `G⊥`.
+    pub null: DMatrix<f64>,
+}
+
+impl Decomposition {
+    pub fn new(g: &DMatrix<f64>) -> Self {
+        let (n, m) = g.shape();
+        let (w, v) = jacobi_svd(g);
+        // w = G V has orthogonal columns w_j = σ_j u_j.
+        let norms: Vec<f64> = (0..m).map(|j| w.column(j).norm()).collect();
+        let mut order: Vec<usize> = (0..m).collect();
+        order.sort_by(|&a, &b| norms[b].total_cmp(&norms[a]));
+        let sigma: Vec<f64> = order.iter().map(|&i| norms[i]).collect();
+        let sigma_max = sigma.first().copied().unwrap_or(0.0);
+        let rank = if sigma_max > 0.0 {
+            sigma.iter().filter(|&&s| s > RANK_RTOL * sigma_max).count()
+        } else {
+            0
+        };
+        let mut range = DMatrix::zeros(n, rank);
+        let mut pinv = DMatrix::zeros(m, n);
+        for (c, &i) in order.iter().take(rank).enumerate() {
+            let s = norms[i];
+            for r in 0..n {
+                range[(r, c)] = w[(r, i)] / s;
+            }
+            // pinv += v_i u_iᵀ / σ_i
+            for a in 0..m {
+                let va = v[(a, i)] / s;
+                for b in 0..n {
+                    pinv[(a, b)] += va * range[(b, c)];
+                }
+            }
+        }
+        let mut null = DMatrix::zeros(m, m - rank);
+        for (c, &i) in order.iter().skip(rank).enumerate() {
+            null.set_column(c, &v.column(i));
+        }
+        Decomposition {
+            n,
+            m,
+            rank,
+            sigma_max,
+            sigma,
+            range,
+            pinv,
+            null,
+        }
+    }
+
+    /// `‖τ − U_r U_rᵀ τ‖₂`, the distance of `τ` from `range(G)`.
+    pub fn range_residual(&self, tau: &DVector<f64>) -> f64 {
+        let proj = &self.range * (self.range.transpose() * tau);
+        (tau - proj).norm()
+    }
+
+    /// The range test with the tolerance of the module docs.
+    pub fn in_range(&self, tau: &DVector<f64>, mean_yield: f64) -> bool {
+        self.range_residual(tau) <= self.range_tolerance(tau.norm(), mean_yield)
+    }
+
+    /// The absolute residual allowed for a torque of norm `tau_norm`.
+    pub fn range_tolerance(&self, tau_norm: f64, mean_yield: f64) -> f64 {
+        RANGE_RTOL * (tau_norm + self.sigma_max * mean_yield)
+    }
+}
+
+/// One-sided (Hestenes) Jacobi SVD: rotates the columns of `a` (n × m) until
+/// they are mutually orthogonal, returning `(A V, V)` with `V` (m × m)
+/// orthogonal. Columns of `A V` are `σ_j u_j`; those of `V` with `σ_j = 0`
+/// span `null(A)`. Chosen over a bidiagonal SVD because it is accurate for
+/// the rank-deficient matrices networks produce (and it returns the full `V`).
+pub fn jacobi_svd(a: &DMatrix<f64>) -> (DMatrix<f64>, DMatrix<f64>) {
+    let (n, m) = a.shape();
+    let mut w = a.clone();
+    let mut v = DMatrix::identity(m, m);
+    // Columns below this squared norm are rounding noise (the nullspace of a
+    // rank-deficient matrix); rotating them against each other never converges.
+    let noise = (f64::EPSILON * a.norm()).powi(2);
+    for _sweep in 0..80 {
+        let mut rotated = false;
+        for p in 0..m {
+            for q in p + 1..m {
+                let (mut alpha, mut beta, mut gamma) = (0.0, 0.0, 0.0);
+                for i in 0..n {
+                    let (x, y) = (w[(i, p)], w[(i, q)]);
+                    alpha += x * x;
+                    beta += y * y;
+                    gamma += x * y;
+                }
+                if gamma == 0.0
+                    || gamma.abs() <= f64::EPSILON * (alpha * beta).sqrt()
+                    || alpha.min(beta) <= noise
+                {
+                    continue;
+                }
+                rotated = true;
+                let zeta = (beta - alpha) / (2.0 * gamma);
+                let t = zeta.signum() / (zeta.abs() + (1.0 + zeta * zeta).sqrt());
+                let c = 1.0 / (1.0 + t * t).sqrt();
+                let s = c * t;
+                for i in 0..n {
+                    let (x, y) = (w[(i, p)], w[(i, q)]);
+                    w[(i, p)] = c * x - s * y;
+                    w[(i, q)] = s * x + c * y;
+                }
+                for i in 0..m {
+                    let (x, y) = (v[(i, p)], v[(i, q)]);
+                    v[(i, p)] = c * x - s * y;
+                    v[(i, q)] = s * x + c * y;
+                }
+            }
+        }
+        if !rotated {
+            break;
+        }
+    }
+    (w, v)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn pinv_and_null_of_a_rank_deficient_matrix() {
+        // rank 1, n = 2, m = 3
+        let g = DMatrix::from_row_slice(2, 3, &[1.0, 2.0, 3.0, 2.0, 4.0, 6.0]);
+        let d = Decomposition::new(&g);
+        assert_eq!(d.rank, 1);
+        assert_eq!(d.null.shape(), (3, 2));
+        assert!((&g * &d.null).norm() < 1e-12);
+        assert!((d.null.transpose() * &d.null - DMatrix::identity(2, 2)).norm() < 1e-12);
+        // Moore–Penrose conditions
+        assert!((&g * &d.pinv * &g - &g).norm() < 1e-12);
+        assert!((&d.pinv * &g * &d.pinv - &d.pinv).norm() < 1e-12);
+        assert!(d.in_range(&DVector::from_vec(vec![1.0, 2.0]), 1.0));
+        assert!(!d.in_range(&DVector::from_vec(vec![1.0, 0.0]), 1.0));
+    }
+
+    #[test]
+    fn jacobi_reconstructs_rank_deficient_products() {
+        // nalgebra 0.33's bidiagonal SVD fails this (errors of order 1).
+        let mut seed = 7u64;
+        let mut rnd = || {
+            seed = seed.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+            (seed >> 11) as f64 / (1u64 << 53) as f64 * 2.0 - 1.0
+        };
+        for trial in 0..300 {
+            let (n, m, k) = (1 + trial % 5, 2 + trial % 9, 1 + trial % 3);
+            let a = DMatrix::from_fn(n, k, |_, _| rnd());
+            let b = DMatrix::from_fn(k, m, |_, _| rnd());
+            let g = a * b;
+            let d = Decomposition::new(&g);
+            assert_eq!(d.rank, k.min(n).min(m));
+            assert!((&g * &d.pinv * &g - &g).amax() < 1e-12);
+            assert!((&g * &d.null).amax() < 1e-12);
+            let r = &d.range;
+            assert!((r.transpose() * r - DMatrix::identity(d.rank, d.rank)).amax() < 1e-12);
+            assert!((r * (r.transpose() * &g) - &g).amax() < 1e-12);
+        }
+    }
+
+    #[test]
+    fn tall_matrix() {
+        let g = DMatrix::from_row_slice(3, 2, &[1.0, 0.0, 0.0, 1.0, 1.0, 1.0]);
+        let d = Decomposition::new(&g);
+        assert_eq!(d.rank, 2);
+        assert_eq!(d.null.shape(), (2, 0));
+        assert!((&d.pinv * &g - DMatrix::identity(2, 2)).norm() < 1e-12);
+    }
+}

@@ -1,0 +1,288 @@
+//! `S∞` without an LP: the gauge of the torque zonotope (MATH.md §4).
+//!
+//! With `Ĝ = G D⁻¹` and `b = τ − G t_d`,
+//! `S∞ = min { ‖x‖∞ : Ĝ x = b } = max_F |c_Fᵀ b| / h_F`, `h_F = Σ_j |c_Fᵀ ĝ_j|`,
+//! over the normals `c_F` orthogonal to `r − 1` linearly independent columns
+//! of `Ĝ`, `r = rank Ĝ`. The enumeration runs in the `r`-dimensional range of
+//! `Ĝ` (coordinates `U_rᵀ`), so rank-deficient networks need no special case;
+//! the normals are mapped back to torque space as `U_r y`, which gives the same
+//! value on every `b ∈ range(G)`.
+//!
+//! A normal is the generalized cross product of the `r − 1` columns
+//! (`y_i = (−1)^i det` of the columns with row `i` removed); it is skipped when
+//! `‖y‖ ≤ FACET_RTOL · Π‖a_j‖` (the columns are dependent).
+
+use nalgebra::{DMatrix, DVector};
+
+/// Relative size below which a cofactor normal counts as zero.
+pub const FACET_RTOL: f64 = 1e-10;
+/// Relative size below which `yᵀa_j` counts as zero in the primal recovery
+/// (column `j` lies in the facet's hyperplane).
+pub const ONFACET_RTOL: f64 = 1e-9;
+
+/// Determinant of a small dense matrix (row-major `k × k`), by Gaussian
+/// elimination with partial pivoting. Destroys `a`.
+pub fn det(a: &mut [f64], k: usize) -> f64 {
+    let mut d = 1.0;
+    for col in 0..k {
+        let mut piv = col;
+        for r in col + 1..k {
+            if a[r * k + col].abs() > a[piv * k + col].abs() {
+                piv = r;
+            }
+        }
+        let p = a[piv * k + col];
+        if p == 0.0 {
+            return 0.0;
+        }
+        if piv != col {
+            for c in 0..k {
+                a.swap(col * k + c, piv * k + c);
+            }
+            d = -d;
+        }
+        d *= p;
+        for r in col + 1..k {
+            let f = a[r * k + col] / p;
+            if f != 0.0 {
+                for c in col..k {
+                    a[r * k + c] -= f * a[col * k + c];
+                }
+            }
+        }
+    }
+    d
+}
+
+/// Advances `idx` (a strictly increasing `k`-subset of `0..m`) to the next
+/// subset in lexicographic order; false after the last one.
+pub fn next_subset(idx: &mut [usize], m: usize) -> bool {
+    let k = idx.len();
+    for i in (0..k).rev() {
+        if idx[i] < m - k + i {
+            idx[i] += 1;
+            for j in i + 1..k {
+                idx[j] = idx[j - 1] + 1;
+            }
+            return true;
+        }
+    }
+    false
+}
+
+/// Calls `f(subset, y, h)` for every `(r−1)`-subset of the columns of `a`
+/// (r × m, full row rank) with a non-vanishing normal: `y` is the unit normal
+/// and `h = Σ_j |yᵀa_j|`.
+pub fn for_each_normal(a: &DMatrix<f64>, mut f: impl FnMut(&[usize], &DVector<f64>, f64)) {
+    let (r, m) = a.shape();
+    if r == 0 {
+        return;
+    }
+    let k = r - 1;
+    let mut idx: Vec<usize> = (0..k).collect();
+    let col_norms: Vec<f64> = (0..m).map(|j| a.column(j).norm()).collect();
+    let mut minor = vec![0.0; k * k];
+    let mut y = DVector::zeros(r);
+    loop {
+        let scale: f64 = idx.iter().map(|&j| col_norms[j]).product();
+        for i in 0..r {
+            // minor: rows of `a` except i, columns idx
+            let mut rr = 0;
+            for row in 0..r {
+                if row == i {
+                    continue;
+                }
+                for (c, &j) in idx.iter().enumerate() {
+                    minor[rr * k + c] = a[(row, j)];
+                }
+                rr += 1;
+            }
+            let sign = if i % 2 == 0 { 1.0 } else { -1.0 };
+            y[i] = sign * det(&mut minor, k);
+        }
+        let norm = y.norm();
+        if norm > FACET_RTOL * scale && scale > 0.0 {
+            y /= norm;
+            let h: f64 = (0..m).map(|j| y.dot(&a.column(j)).abs()).sum();
+            if h > 0.0 {
+                f(&idx, &y, h);
+            }
+        }
+        if !next_subset(&mut idx, m) {
+            break;
+        }
+    }
+}
+
+/// The facet normals of a network at one geometry, in torque space and scaled
+/// by `1/h`, with their offsets: `S∞(τ) = max_F |c̃_Fᵀ τ − o_F|`, `o_F = c̃_Fᵀ G t_d`.
+#[derive(Clone, Debug, Default)]
+pub struct Facets {
+    pub n: usize,
+    /// `count × n`, row-major.
+    pub normals: Vec<f64>,
+    pub offsets: Vec<f64>,
+}
+
+impl Facets {
+    pub fn count(&self) -> usize {
+        self.offsets.len()
+    }
+
+    pub fn normal(&self, f: usize) -> &[f64] {
+        &self.normals[f * self.n..(f + 1) * self.n]
+    }
+
+    /// `S∞` at torque `tau` (assumed in `range(G)`; 0 when there are no facets,
+    /// i.e. rank 0, where `t = t_d` is optimal).
+    pub fn s_inf(&self, tau: &[f64]) -> f64 {
+        let tau = &tau[..self.n];
+        let mut s = 0.0f64;
+        for (c, o) in self.normals.chunks_exact(self.n.max(1)).zip(&self.offsets) {
+            let mut v = -o;
+            for (a, b) in c.iter().zip(tau) {
+                v += a * b;
+            }
+            // `max` without NaN handling: the values are finite here.
+            if v.abs() > s {
+                s = v.abs();
+            }
+        }
+        s
+    }
+}
+
+/// Enumerates the facets of the zonotope `Ĝ·[−1,1]ᵐ` of `ghat = G D⁻¹` whose
+/// range has orthonormal basis `range` (n × r); `gtd = G t_d`.
+pub fn enumerate_facets(ghat: &DMatrix<f64>, range: &DMatrix<f64>, gtd: &DVector<f64>) -> Facets {
+    let n = ghat.nrows();
+    let a = range.transpose() * ghat;
+    let mut out = Facets {
+        n,
+        ..Default::default()
+    };
+    for_each_normal(&a, |_, y, h| {
+        let c = range * y / h;
+        out.offsets.push(c.dot(gtd));
+        out.normals.extend(c.iter());
+    });
+    out
+}
+
+/// Solves `min ‖x‖∞ s.t. ghat x = b` exactly by the facet enumeration and
+/// recovers a minimizer (complementary slackness at the best facet, then the
+/// same problem on the facet's columns, one dimension lower).
+///
+/// Returns `None` when `b ∉ range(ghat)` (tolerance of [`super::decomp`]).
+pub fn gauge_solve(ghat: &DMatrix<f64>, b: &DVector<f64>) -> Option<(f64, DVector<f64>)> {
+    let dec = super::decomp::Decomposition::new(ghat);
+    if dec.range_residual(b) > super::decomp::RANGE_RTOL * (b.norm() + dec.sigma_max) {
+        return None;
+    }
+    let a = dec.range.transpose() * ghat;
+    let c = dec.range.transpose() * b;
+    Some(solve_reduced(&a, &c))
+}
+
+/// `min ‖x‖∞ s.t. a x = c` for `a` (r × m) of full row rank `r`, `c ∈ Rʳ`.
+fn solve_reduced(a: &DMatrix<f64>, c: &DVector<f64>) -> (f64, DVector<f64>) {
+    let (r, m) = a.shape();
+    let mut x = DVector::zeros(m);
+    if r == 0 || c.norm() == 0.0 {
+        return (0.0, x);
+    }
+    let mut best: Option<(f64, DVector<f64>)> = None;
+    for_each_normal(a, |_, y, h| {
+        let v = y.dot(c).abs() / h;
+        if best.as_ref().is_none_or(|(bv, _)| v > *bv) {
+            best = Some((v, y.clone()));
+        }
+    });
+    let Some((s, y)) = best else {
+        return (0.0, x);
+    };
+    if s == 0.0 {
+        return (0.0, x);
+    }
+    let sign_b = y.dot(c).signum();
+    // Forced coordinates: x_j = S·sign(yᵀa_j)·sign(yᵀc) off the facet.
+    let mut on_facet = Vec::new();
+    let mut rest = c.clone();
+    for j in 0..m {
+        let col = a.column(j);
+        let w = y.dot(&col);
+        if w.abs() <= ONFACET_RTOL * col.norm() {
+            on_facet.push(j);
+        } else {
+            x[j] = s * w.signum() * sign_b;
+            rest -= col * x[j];
+        }
+    }
+    if !on_facet.is_empty() {
+        // The facet's columns span the hyperplane yᵀz = 0 (rank r − 1); solve
+        // the same problem there, in its own orthonormal coordinates.
+        let sub = a.select_columns(&on_facet);
+        let dec = super::decomp::Decomposition::new(&sub);
+        if dec.rank < r {
+            let a2 = dec.range.transpose() * &sub;
+            let c2 = dec.range.transpose() * &rest;
+            let (_, x2) = solve_reduced(&a2, &c2);
+            for (k, &j) in on_facet.iter().enumerate() {
+                x[j] = x2[k];
+            }
+        } else {
+            // Numerically ambiguous facet (a column just above the on-facet
+            // tolerance): least-squares on the facet columns keeps a x = c.
+            let x2 = dec.pinv * &rest;
+            for (k, &j) in on_facet.iter().enumerate() {
+                x[j] = x2[k];
+            }
+        }
+    }
+    (s, x)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn det_small() {
+        let mut a = vec![2.0, 1.0, 1.0, 3.0];
+        assert!((det(&mut a, 2) - 5.0).abs() < 1e-15);
+        let mut e: Vec<f64> = vec![];
+        assert_eq!(det(&mut e, 0), 1.0);
+    }
+
+    #[test]
+    fn subsets_count() {
+        let mut idx = vec![0, 1, 2];
+        let mut n = 1;
+        while next_subset(&mut idx, 6) {
+            n += 1;
+        }
+        assert_eq!(n, 20);
+    }
+
+    #[test]
+    fn one_dof_gauge() {
+        // n = 1: S = |b| / Σ|ĝ_j|
+        let g = DMatrix::from_row_slice(1, 3, &[1.0, -2.0, 0.5]);
+        let b = DVector::from_vec(vec![1.75]);
+        let (s, x) = gauge_solve(&g, &b).unwrap();
+        assert!((s - 0.5).abs() < 1e-14);
+        assert!(((&g * &x) - &b).norm() < 1e-14);
+        assert!((x.amax() - s).abs() < 1e-14);
+    }
+
+    #[test]
+    fn duplicate_columns_recover_bounded_x() {
+        // Two antagonistic pairs along each axis (the two-link pulley shape).
+        let g = DMatrix::from_row_slice(2, 4, &[1.0, -1.0, 0.0, 0.0, 0.0, 0.0, 1.0, -1.0]);
+        let b = DVector::from_vec(vec![0.6, -0.2]);
+        let (s, x) = gauge_solve(&g, &b).unwrap();
+        assert!((s - 0.3).abs() < 1e-14, "{s}");
+        assert!(((&g * &x) - &b).norm() < 1e-14);
+        assert!(x.amax() <= s + 1e-14);
+    }
+}

@@ -1,0 +1,335 @@
+//! The f64 reference maths of MATH.md §2–§6: the truth every other path
+//! (sweeps, GPU kernels, LP checks) is compared with.
+//!
+//! Notation: `D = diag(2/f_y,i)`, `t_d = D⁻¹e`, `S(t) = ‖D t − e‖∞`.
+//! - [`evaluate`]: one configuration and torque, with both tension vectors;
+//! - [`Prepared`]: one configuration, precomputed (facets, least-squares affine
+//!   map, range projector) so that each torque costs a few multiply-adds;
+//!   the study engine calls it per grid point.
+//!
+//! An infeasible point (`τ ∉ range G`, a zero-length tendon) is an outcome,
+//! [`Infeasible`], never a number.
+
+pub mod decomp;
+pub mod gauge;
+
+use crate::model::Degenerate;
+pub use decomp::Decomposition;
+pub use gauge::Facets;
+use nalgebra::{DMatrix, DVector};
+
+/// Why a point has no saturation value.
+#[derive(Clone, Debug, PartialEq, thiserror::Error)]
+pub enum Infeasible {
+    /// `τ` is not in `range(G)`: no tension vector produces it.
+    #[error("torque is outside range(G) (residual {residual:.3e}): no tension produces it")]
+    OutOfRange { residual: f64 },
+    #[error(transparent)]
+    Degenerate(#[from] Degenerate),
+}
+
+/// Everything `taut eval` reports for one configuration and torque.
+#[derive(Clone, Debug)]
+pub struct Evaluation {
+    pub g: DMatrix<f64>,
+    pub rank: usize,
+    /// Minimal saturation `S∞` and the tensions that reach it.
+    pub s_inf: f64,
+    pub t_inf: Vec<f64>,
+    /// Least-squares saturation `S₂ = S(t₂)`, `t₂ = t_d + G⁺(τ − G t_d)`.
+    pub s_ls: f64,
+    pub t_ls: Vec<f64>,
+    /// Saturation margin `μ = (1 − S∞)·min_i f_y,i / 2` (Theorem 1 (iii);
+    /// Corollary 1 for uniform yields). Negative when saturated.
+    pub margin: f64,
+    /// `S∞ < 1`: an admissible tension vector exists.
+    pub feasible: bool,
+}
+
+/// `S(t) = ‖D t − e‖∞`.
+pub fn saturation_of(t: &[f64], fy: &[f64]) -> f64 {
+    t.iter()
+        .zip(fy)
+        .map(|(t, f)| (2.0 * t / f - 1.0).abs())
+        .fold(0.0, f64::max)
+}
+
+/// `Ĝ = G D⁻¹` (column `j` scaled by `f_y,j / 2`).
+pub fn scaled(g: &DMatrix<f64>, fy: &[f64]) -> DMatrix<f64> {
+    let mut gh = g.clone();
+    for (j, f) in fy.iter().enumerate() {
+        gh.column_mut(j).scale_mut(f / 2.0);
+    }
+    gh
+}
+
+fn mean(v: &[f64]) -> f64 {
+    v.iter().sum::<f64>() / v.len().max(1) as f64
+}
+
+fn min_of(v: &[f64]) -> f64 {
+    v.iter().copied().fold(f64::INFINITY, f64::min)
+}
+
+/// Evaluates one torque at one configuration exactly (facets, with the
+/// minimizing tensions recovered), and the least-squares solution.
+pub fn evaluate(g: &DMatrix<f64>, fy: &[f64], tau: &[f64]) -> Result<Evaluation, Infeasible> {
+    let (n, m) = g.shape();
+    assert_eq!(fy.len(), m);
+    assert_eq!(tau.len(), n);
+    let dec = Decomposition::new(g);
+    let tau_v = DVector::from_column_slice(tau);
+    if !dec.in_range(&tau_v, mean(fy)) {
+        return Err(Infeasible::OutOfRange {
+            residual: dec.range_residual(&tau_v),
+        });
+    }
+    let td = DVector::from_iterator(m, fy.iter().map(|f| f / 2.0));
+    let gtd = g * &td;
+    let b = &tau_v - &gtd;
+    let ghat = scaled(g, fy);
+    // The range test above already passed; gauge_solve repeats it on Ĝ with
+    // its own scale, which agrees since range(Ĝ) = range(G).
+    let (s_inf, x) = gauge::gauge_solve(&ghat, &b).ok_or(Infeasible::OutOfRange {
+        residual: dec.range_residual(&tau_v),
+    })?;
+    let t_inf: Vec<f64> = (0..m).map(|j| fy[j] / 2.0 * (1.0 + x[j])).collect();
+    let t_ls_v = &td + &dec.pinv * &b;
+    let t_ls: Vec<f64> = t_ls_v.iter().copied().collect();
+    let s_ls = saturation_of(&t_ls, fy);
+    Ok(Evaluation {
+        g: g.clone(),
+        rank: dec.rank,
+        s_inf,
+        t_inf,
+        s_ls,
+        t_ls,
+        margin: (1.0 - s_inf) * min_of(fy) / 2.0,
+        feasible: s_inf < 1.0,
+    })
+}
+
+/// One configuration, ready for many torques (MATH.md §4: the facet list
+/// depends on geometry only).
+#[derive(Clone, Debug)]
+pub struct Prepared {
+    pub n: usize,
+    pub m: usize,
+    pub rank: usize,
+    pub facets: Facets,
+    /// `D t₂ − e = ls_offset + ls_matrix · τ` (m, and m × n row-major).
+    pub ls_offset: Vec<f64>,
+    pub ls_matrix: Vec<f64>,
+    /// `I − U_r U_rᵀ` (n × n row-major) when `rank < n`, else empty.
+    pub perp: Vec<f64>,
+    /// Absolute part of the range tolerance, `RANGE_RTOL · σ_max · f̄_y`.
+    pub range_abs_tol: f64,
+    pub min_yield: f64,
+}
+
+impl Prepared {
+    pub fn new(g: &DMatrix<f64>, fy: &[f64]) -> Self {
+        let (n, m) = g.shape();
+        let dec = Decomposition::new(g);
+        let td = DVector::from_iterator(m, fy.iter().map(|f| f / 2.0));
+        let gtd = g * &td;
+        let ghat = scaled(g, fy);
+        let facets = gauge::enumerate_facets(&ghat, &dec.range, &gtd);
+        // D t₂ − e = D G⁺ τ − D G⁺ G t_d   (D t_d = e)
+        let dpinv = DMatrix::from_fn(m, n, |i, k| 2.0 / fy[i] * dec.pinv[(i, k)]);
+        let ls_offset: Vec<f64> = (-(&dpinv * &gtd)).iter().copied().collect();
+        let ls_matrix: Vec<f64> = dpinv.transpose().iter().copied().collect(); // row-major m × n
+        let perp = if dec.rank < n {
+            let p = DMatrix::identity(n, n) - &dec.range * dec.range.transpose();
+            p.transpose().iter().copied().collect()
+        } else {
+            Vec::new()
+        };
+        Prepared {
+            n,
+            m,
+            rank: dec.rank,
+            facets,
+            ls_offset,
+            ls_matrix,
+            perp,
+            range_abs_tol: decomp::RANGE_RTOL * dec.sigma_max * mean(fy),
+            min_yield: min_of(fy),
+        }
+    }
+
+    /// Distance of `tau` from `range(G)` (0 when `G` has full row rank).
+    pub fn range_residual(&self, tau: &[f64]) -> f64 {
+        if self.perp.is_empty() {
+            return 0.0;
+        }
+        let n = self.n;
+        (0..n)
+            .map(|i| {
+                let r: f64 = (0..n).map(|k| self.perp[i * n + k] * tau[k]).sum();
+                r * r
+            })
+            .sum::<f64>()
+            .sqrt()
+    }
+
+    pub fn check_range(&self, tau: &[f64]) -> Result<(), Infeasible> {
+        if self.perp.is_empty() {
+            return Ok(());
+        }
+        let residual = self.range_residual(tau);
+        let norm = tau.iter().map(|v| v * v).sum::<f64>().sqrt();
+        if residual <= self.range_abs_tol + decomp::RANGE_RTOL * norm {
+            Ok(())
+        } else {
+            Err(Infeasible::OutOfRange { residual })
+        }
+    }
+
+    /// `S∞(τ)`.
+    pub fn s_inf(&self, tau: &[f64]) -> Result<f64, Infeasible> {
+        self.check_range(tau)?;
+        Ok(self.facets.s_inf(tau))
+    }
+
+    /// `S₂(τ)`, the saturation of the least-squares tensions.
+    pub fn s_ls(&self, tau: &[f64]) -> Result<f64, Infeasible> {
+        self.check_range(tau)?;
+        Ok(self.ls_unchecked(tau))
+    }
+
+    fn ls_unchecked(&self, tau: &[f64]) -> f64 {
+        let n = self.n;
+        (0..self.m)
+            .map(|i| {
+                let row = &self.ls_matrix[i * n..(i + 1) * n];
+                (self.ls_offset[i] + row.iter().zip(tau).map(|(a, b)| a * b).sum::<f64>()).abs()
+            })
+            .fold(0.0, f64::max)
+    }
+
+    /// The margin `μ = (1 − S∞)·min f_y / 2` from a computed `S∞`.
+    pub fn margin(&self, s_inf: f64) -> f64 {
+        (1.0 - s_inf) * self.min_yield / 2.0
+    }
+
+    /// The paper's §4 upper bound on `S₂`: `k₁ + k₂‖τ‖∞`, here
+    /// `‖D G⁺ G t_d‖∞ + ‖D G⁺‖∞ ‖τ‖∞` (for pulley networks `G t_d = 0` and it is
+    /// the bound `(2/f_y)‖G⁺‖∞‖τ‖∞` on `S₁`).
+    pub fn ls_bound(&self, tau: &[f64]) -> f64 {
+        let n = self.n;
+        let k1 = self.ls_offset.iter().fold(0.0f64, |a, v| a.max(v.abs()));
+        let k2 = (0..self.m)
+            .map(|i| self.ls_matrix[i * n..(i + 1) * n].iter().map(|v| v.abs()).sum::<f64>())
+            .fold(0.0, f64::max);
+        let tinf = tau.iter().fold(0.0f64, |a, v| a.max(v.abs()));
+        k1 + k2 * tinf
+    }
+
+    /// A box `center ± half` lies in `range(G)` iff its center and every
+    /// edge direction do.
+    fn check_box(&self, center: &[f64], half: &[f64]) -> Result<(), Infeasible> {
+        self.check_range(center)?;
+        let mut e = vec![0.0; self.n];
+        for (i, &h) in half.iter().enumerate() {
+            if h != 0.0 {
+                e.iter_mut().for_each(|v| *v = 0.0);
+                e[i] = h;
+                self.check_range(&e)?;
+            }
+        }
+        Ok(())
+    }
+
+    /// Worst case `max_{τ ∈ box} S∞(τ)` over the box `center ± half`
+    /// (MATH.md §6: the maximum of the convex gauge is at a vertex; per facet
+    /// it is `|c̃ᵀcenter − o| + |c̃|ᵀhalf`, the same value without listing the
+    /// `2ⁿ` vertices).
+    pub fn worst_case(&self, center: &[f64], half: &[f64]) -> Result<f64, Infeasible> {
+        self.check_box(center, half)?;
+        let f = &self.facets;
+        Ok((0..f.count())
+            .map(|k| {
+                let c = f.normal(k);
+                let mid: f64 = c.iter().zip(center).map(|(a, b)| a * b).sum::<f64>() - f.offsets[k];
+                let spread: f64 = c.iter().zip(half).map(|(a, b)| a.abs() * b).sum();
+                mid.abs() + spread
+            })
+            .fold(0.0, f64::max))
+    }
+
+    /// Sustainable torque scale `α* = sup{α ≥ 0 : S∞(ατ) ≤ 1 ∀τ ∈ box}` (MATH.md §6),
+    /// exact: per facet, with `w± = max/min_{τ∈box} c̃ᵀτ`, `α ≤ (1 + o)/w⁺` when
+    /// `w⁺ > 0` and `α ≤ (1 − o)/(−w⁻)` when `w⁻ < 0`. It is 0 when even zero torque
+    /// saturates (`S∞(0) ≥ 1`) or the box leaves `range(G)`, and `+∞` when no
+    /// facet limits it.
+    pub fn alpha(&self, center: &[f64], half: &[f64]) -> f64 {
+        if self.check_box(center, half).is_err() {
+            return 0.0;
+        }
+        let f = &self.facets;
+        let mut a = f64::INFINITY;
+        for k in 0..f.count() {
+            let c = f.normal(k);
+            let o = f.offsets[k];
+            if o.abs() >= 1.0 {
+                return 0.0;
+            }
+            let mid: f64 = c.iter().zip(center).map(|(a, b)| a * b).sum();
+            let spread: f64 = c.iter().zip(half).map(|(a, b)| a.abs() * b).sum();
+            let (wp, wm) = (mid + spread, mid - spread);
+            if wp > 0.0 {
+                a = a.min((1.0 + o) / wp);
+            }
+            if wm < 0.0 {
+                a = a.min((1.0 - o) / -wm);
+            }
+        }
+        a
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn prepared_matches_evaluate() {
+        let g = DMatrix::from_row_slice(2, 3, &[1.0, -0.5, 0.2, 0.3, 1.0, -1.0]);
+        let fy = [100.0, 80.0, 120.0];
+        let p = Prepared::new(&g, &fy);
+        for tau in [[0.0, 0.0], [10.0, -5.0], [-30.0, 20.0]] {
+            let e = evaluate(&g, &fy, &tau).unwrap();
+            assert!((p.s_inf(&tau).unwrap() - e.s_inf).abs() < 1e-12);
+            assert!((p.s_ls(&tau).unwrap() - e.s_ls).abs() < 1e-12);
+            assert!(e.s_ls >= e.s_inf - 1e-12);
+            assert!((saturation_of(&e.t_inf, &fy) - e.s_inf).abs() < 1e-9);
+        }
+    }
+
+    #[test]
+    fn worst_case_and_alpha_match_vertices() {
+        let g = DMatrix::from_row_slice(2, 4, &[1.0, -0.5, 0.2, -0.7, 0.3, 1.0, -1.0, 0.1]);
+        let fy = [100.0; 4];
+        let p = Prepared::new(&g, &fy);
+        let (c, h) = ([5.0, -3.0], [10.0, 4.0]);
+        let verts: Vec<[f64; 2]> = (0..4)
+            .map(|v| {
+                [
+                    c[0] + if v & 1 == 0 { -h[0] } else { h[0] },
+                    c[1] + if v & 2 == 0 { -h[1] } else { h[1] },
+                ]
+            })
+            .collect();
+        let wc = verts.iter().map(|t| p.s_inf(t).unwrap()).fold(0.0, f64::max);
+        assert!((p.worst_case(&c, &h).unwrap() - wc).abs() < 1e-12);
+        let a = p.alpha(&c, &h);
+        let s_at = |s: f64| {
+            verts
+                .iter()
+                .map(|t| p.s_inf(&[s * t[0], s * t[1]]).unwrap())
+                .fold(0.0, f64::max)
+        };
+        assert!((s_at(a) - 1.0).abs() < 1e-9, "{}", s_at(a));
+    }
+}

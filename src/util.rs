@@ -1,0 +1,92 @@
+//! Small helpers shared by the input parsers.
+
+use std::io::Write;
+use std::path::Path;
+
+/// Levenshtein distance between two strings (by chars).
+pub fn edit_distance(a: &str, b: &str) -> usize {
+    let b: Vec<char> = b.chars().collect();
+    let mut prev: Vec<usize> = (0..=b.len()).collect();
+    for (i, ca) in a.chars().enumerate() {
+        let mut cur = vec![i + 1; b.len() + 1];
+        for (j, cb) in b.iter().enumerate() {
+            let sub = prev[j] + usize::from(ca != *cb);
+            cur[j + 1] = sub.min(prev[j + 1] + 1).min(cur[j] + 1);
+        }
+        prev = cur;
+    }
+    prev[b.len()]
+}
+
+/// The candidate closest to `word` by edit distance, if any is reasonably close
+/// (at most half the word's length, and at least 1 edit apart is allowed).
+pub fn nearest<'a>(word: &str, candidates: impl IntoIterator<Item = &'a str>) -> Option<&'a str> {
+    let limit = (word.chars().count() / 2).max(2);
+    candidates
+        .into_iter()
+        .map(|c| (edit_distance(word, c), c))
+        .filter(|(d, _)| *d <= limit)
+        .min_by_key(|(d, _)| *d)
+        .map(|(_, c)| c)
+}
+
+/// Parses an angle: `60deg`, `1.2rad`, or a bare number in radians.
+pub fn parse_angle(s: &str) -> Result<f64, String> {
+    let s = s.trim();
+    let (num, scale) = if let Some(v) = s.strip_suffix("deg") {
+        (v, std::f64::consts::PI / 180.0)
+    } else if let Some(v) = s.strip_suffix("rad") {
+        (v, 1.0)
+    } else {
+        (s, 1.0)
+    };
+    let v: f64 = num
+        .trim()
+        .parse()
+        .map_err(|_| format!("`{s}` is not an angle (examples: 60deg, 1.05rad, 1.05)"))?;
+    if !v.is_finite() {
+        return Err(format!("angle `{s}` is not finite"));
+    }
+    Ok(v * scale)
+}
+
+/// Parses a comma-separated list with `item`.
+pub fn parse_list<T>(s: &str, item: impl Fn(&str) -> Result<T, String>) -> Result<Vec<T>, String> {
+    s.split(',').filter(|p| !p.trim().is_empty()).map(item).collect()
+}
+
+/// Writes `bytes` to `path` atomically: a temporary file in the same
+/// directory, flushed and synced, then renamed over the target.
+pub fn write_atomic(path: &Path, bytes: &[u8]) -> std::io::Result<()> {
+    let dir = path.parent().filter(|p| !p.as_os_str().is_empty()).unwrap_or(Path::new("."));
+    let name = path.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_default();
+    let tmp = dir.join(format!(".{name}.tmp{}", std::process::id()));
+    {
+        let mut f = std::fs::File::create(&tmp)?;
+        f.write_all(bytes)?;
+        f.sync_all()?;
+    }
+    std::fs::rename(&tmp, path).inspect_err(|_| {
+        let _ = std::fs::remove_file(&tmp);
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn angles_parse_with_units() {
+        assert!((parse_angle("60deg").unwrap() - std::f64::consts::FRAC_PI_3).abs() < 1e-15);
+        assert_eq!(parse_angle("1.5rad").unwrap(), 1.5);
+        assert_eq!(parse_angle("-0.5").unwrap(), -0.5);
+        assert!(parse_angle("sixty").is_err());
+    }
+
+    #[test]
+    fn nearest_finds_typos() {
+        assert_eq!(nearest("q.O", ["q.0", "tau.0"]), Some("q.0"));
+        assert_eq!(nearest("node.lft.x", ["node.left.x", "node.right.x"]), Some("node.left.x"));
+        assert_eq!(nearest("zzzzzzzzzz", ["q.0"]), None);
+    }
+}

@@ -1,0 +1,4 @@
+//! taut's integration tests, one binary: `cargo test --test it`.
+
+mod cli_eval;
+mod foundation;
