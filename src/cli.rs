@@ -26,6 +26,8 @@ pub enum Command {
     },
     /// Evaluate one configuration and torque: S∞, S₂, both tension vectors, μ.
     Eval(EvalArgs),
+    #[command(flatten)]
+    Study(crate::study::cli::StudyCommand),
 }
 
 #[derive(clap::Args, Debug)]
@@ -73,6 +75,7 @@ pub fn run(cli: Cli) -> Result<ExitCode> {
             Ok(ExitCode::SUCCESS)
         }
         Command::Eval(args) => eval(args),
+        Command::Study(cmd) => cmd.run(),
     }
 }
 

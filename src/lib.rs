@@ -5,10 +5,16 @@
 //! - [`model`]: networks (bars, nodes, tendons), `G(q)` by virtual work, built-in plants;
 //! - [`saturation`]: the f64 reference maths (rank, `G⁺`, `G⊥`, `S∞` by facets, `S₂`, metrics);
 //! - [`lp`]: the Clarabel LP that verifies `S∞`;
+//! - [`study`]: study files → validated [`study::Study`];
+//! - [`engine`]: chunks, the CPU backend, runs, shards, resume, merge;
+//! - [`output`]: `.npy`, chunk files, plan and manifest;
 //! - [`cli`]: the `taut` command line.
 
 pub mod cli;
+pub mod engine;
 pub mod lp;
 pub mod model;
+pub mod output;
 pub mod saturation;
+pub mod study;
 pub mod util;

@@ -70,7 +70,8 @@ impl Param {
         })
     }
 
-    fn try_resolve(net: &Network, path: &str) -> Option<Param> {
+    /// Resolves a path, `None` when it names nothing in `net`.
+    pub fn try_resolve(net: &Network, path: &str) -> Option<Param> {
         if path == "yield" {
             return Some(Param::AllYields);
         }

@@ -26,6 +26,9 @@ pub enum Infeasible {
     OutOfRange { residual: f64 },
     #[error(transparent)]
     Degenerate(#[from] Degenerate),
+    /// A study set a model parameter to a value the model cannot take.
+    #[error("model parameters out of range: {0}")]
+    InvalidModel(String),
 }
 
 /// Everything `taut eval` reports for one configuration and torque.
@@ -208,6 +211,61 @@ impl Prepared {
             .fold(0.0, f64::max)
     }
 
+    /// `max_k |a_k + v·b_k|` for each `v` of `values` into `out`: the shape of
+    /// both `S∞` (k = facets) and `S₂` (k = tendons) along a torque line.
+    fn max_abs_affine_line(a: impl Iterator<Item = (f64, f64)>, values: &[f64], out: &mut [f64]) {
+        out.iter_mut().for_each(|o| *o = 0.0);
+        for (a, b) in a {
+            for (o, v) in out.iter_mut().zip(values) {
+                let x = (a + v * b).abs();
+                if x > *o {
+                    *o = x;
+                }
+            }
+        }
+    }
+
+    /// `S∞` along the torque line `τ = base + v·dir`, one value per `v`
+    /// (range not checked: see [`Prepared::range_mask_line`]).
+    pub fn s_inf_line(&self, base: &[f64], dir: &[f64], values: &[f64], out: &mut [f64]) {
+        let f = &self.facets;
+        let dot = |c: &[f64], x: &[f64]| c.iter().zip(x).map(|(a, b)| a * b).sum::<f64>();
+        Self::max_abs_affine_line(
+            (0..f.count()).map(|k| (dot(f.normal(k), base) - f.offsets[k], dot(f.normal(k), dir))),
+            values,
+            out,
+        );
+    }
+
+    /// `S₂` along the torque line `τ = base + v·dir`.
+    pub fn s_ls_line(&self, base: &[f64], dir: &[f64], values: &[f64], out: &mut [f64]) {
+        let n = self.n;
+        let dot = |c: &[f64], x: &[f64]| c.iter().zip(x).map(|(a, b)| a * b).sum::<f64>();
+        Self::max_abs_affine_line(
+            (0..self.m).map(|i| {
+                let row = &self.ls_matrix[i * n..(i + 1) * n];
+                (self.ls_offset[i] + dot(row, base), dot(row, dir))
+            }),
+            values,
+            out,
+        );
+    }
+
+    /// Whether each point of the torque line lies in `range(G)`.
+    pub fn range_mask_line(&self, base: &[f64], dir: &[f64], values: &[f64], ok: &mut [bool]) {
+        if self.perp.is_empty() {
+            ok.iter_mut().for_each(|o| *o = true);
+            return;
+        }
+        let mut tau = vec![0.0; self.n];
+        for (o, v) in ok.iter_mut().zip(values) {
+            for k in 0..self.n {
+                tau[k] = base[k] + v * dir[k];
+            }
+            *o = self.check_range(&tau).is_ok();
+        }
+    }
+
     /// The margin `μ = (1 − S∞)·min f_y / 2` from a computed `S∞`.
     pub fn margin(&self, s_inf: f64) -> f64 {
         (1.0 - s_inf) * self.min_yield / 2.0
@@ -304,6 +362,23 @@ mod tests {
             assert!((p.s_ls(&tau).unwrap() - e.s_ls).abs() < 1e-12);
             assert!(e.s_ls >= e.s_inf - 1e-12);
             assert!((saturation_of(&e.t_inf, &fy) - e.s_inf).abs() < 1e-9);
+        }
+    }
+
+    #[test]
+    fn line_kernels_match_pointwise() {
+        let g = DMatrix::from_row_slice(2, 4, &[1.0, -0.5, 0.2, -0.7, 0.3, 1.0, -1.0, 0.1]);
+        let fy = [100.0, 50.0, 70.0, 90.0];
+        let p = Prepared::new(&g, &fy);
+        let (base, dir) = ([3.0, -2.0], [0.5, 1.5]);
+        let vals: Vec<f64> = (0..17).map(|i| i as f64 * 3.0 - 20.0).collect();
+        let (mut a, mut b) = (vec![0.0; 17], vec![0.0; 17]);
+        p.s_inf_line(&base, &dir, &vals, &mut a);
+        p.s_ls_line(&base, &dir, &vals, &mut b);
+        for (j, v) in vals.iter().enumerate() {
+            let tau = [base[0] + v * dir[0], base[1] + v * dir[1]];
+            assert!((a[j] - p.s_inf(&tau).unwrap()).abs() < 1e-12);
+            assert!((b[j] - p.s_ls(&tau).unwrap()).abs() < 1e-12);
         }
     }
 

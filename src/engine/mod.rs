@@ -1,0 +1,177 @@
+//! The sweep engine: the grid is cut into numbered chunks, a [`Backend`]
+//! evaluates each into field slices and per-chunk reduction partials, and
+//! [`run`] stores, resumes, shards and assembles them.
+//!
+//! A chunk is a contiguous range of the *internal* flat index, whose axis order
+//! is [`Study::internal_order`] (geometry first, torque last), so consecutive
+//! points share their geometry and its facets (MATH.md §4).
+
+pub mod cpu;
+pub mod run;
+
+use crate::study::{Axis, Metric, Study};
+use serde::{Deserialize, Serialize};
+
+/// One chunk: internal flat indices `start..end`.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct Chunk {
+    pub index: u64,
+    pub start: u64,
+    pub end: u64,
+}
+
+/// The chunks of a study, in order.
+pub fn chunks(study: &Study) -> Vec<Chunk> {
+    let total = study.points();
+    let size = study.chunk_points;
+    (0..total.div_ceil(size))
+        .map(|i| Chunk {
+            index: i,
+            start: i * size,
+            end: ((i + 1) * size).min(total),
+        })
+        .collect()
+}
+
+/// Partial aggregate of one reduction cell.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Agg {
+    pub cell: u64,
+    pub points: u64,
+    /// Points with a value (not infeasible).
+    pub numeric: u64,
+    /// Points counted as unsaturated by the metric's rule.
+    pub feasible: u64,
+    pub sum: f64,
+    pub min: f64,
+    pub max: f64,
+}
+
+impl Agg {
+    pub fn new(cell: u64) -> Agg {
+        Agg {
+            cell,
+            points: 0,
+            numeric: 0,
+            feasible: 0,
+            sum: 0.0,
+            min: f64::INFINITY,
+            max: f64::NEG_INFINITY,
+        }
+    }
+
+    pub fn push(&mut self, metric: Metric, v: f64) {
+        self.points += 1;
+        if !v.is_nan() {
+            self.numeric += 1;
+            self.sum += v;
+            self.min = self.min.min(v);
+            self.max = self.max.max(v);
+            self.feasible += u64::from(metric.is_feasible(v));
+        }
+    }
+
+    pub fn merge(&mut self, o: &Agg) {
+        self.points += o.points;
+        self.numeric += o.numeric;
+        self.feasible += o.feasible;
+        self.sum += o.sum;
+        self.min = self.min.min(o.min);
+        self.max = self.max.max(o.max);
+    }
+}
+
+/// What a backend returns for one chunk.
+#[derive(Clone, Debug, PartialEq)]
+pub struct ChunkResult {
+    pub index: u64,
+    /// One slice per `study.fields`, internal order, `NaN` = infeasible.
+    pub fields: Vec<Vec<f64>>,
+    /// One list per `study.reductions`, in visit order (a cell may recur;
+    /// partials are merged in order, so results do not depend on sharding).
+    pub reductions: Vec<Vec<Agg>>,
+}
+
+/// A backend failure; the run finishes the remaining chunks on the CPU.
+#[derive(Debug, thiserror::Error)]
+pub enum BackendError {
+    #[error("{0}")]
+    Device(String),
+}
+
+/// Evaluates chunks of a study. CPU (f64, rayon) is the reference.
+pub trait Backend: Sync {
+    /// A line for the user and the manifest (e.g. `cpu (rayon, 2 threads, f64)`).
+    fn describe(&self) -> String;
+    /// The short name written in the manifest (`cpu`, `gpu`).
+    fn name(&self) -> &'static str;
+    fn eval_chunk(&self, study: &Study, chunk: Chunk) -> Result<ChunkResult, BackendError>;
+}
+
+/// Walks the internal grid: per-axis indices in internal order and the
+/// matching user flat index and reduction cells, advanced point by point.
+#[derive(Clone, Debug)]
+pub struct Odometer {
+    /// Axis index (user order) for each internal position.
+    pub order: Vec<usize>,
+    pub dims: Vec<u64>,
+    /// Current index per internal position.
+    pub idx: Vec<u64>,
+}
+
+impl Odometer {
+    pub fn new(axes: &[Axis], order: &[usize], start: u64) -> Odometer {
+        let order = order.to_vec();
+        let dims: Vec<u64> = order.iter().map(|&a| axes[a].len() as u64).collect();
+        let mut idx = vec![0; dims.len()];
+        let mut r = start;
+        for k in (0..dims.len()).rev() {
+            idx[k] = r % dims[k];
+            r /= dims[k];
+        }
+        Odometer { order, dims, idx }
+    }
+
+    /// Index along user axis `a`.
+    pub fn axis_index(&self, a: usize) -> u64 {
+        let k = self.order.iter().position(|&o| o == a).expect("axis in order");
+        self.idx[k]
+    }
+
+    /// Advances by `steps` along the last internal axis (carrying).
+    pub fn advance(&mut self, steps: u64) {
+        let Some(last) = self.dims.len().checked_sub(1) else {
+            return;
+        };
+        let mut carry = steps;
+        let mut k = last;
+        loop {
+            let v = self.idx[k] + carry;
+            self.idx[k] = v % self.dims[k];
+            carry = v / self.dims[k];
+            if carry == 0 || k == 0 {
+                break;
+            }
+            k -= 1;
+        }
+    }
+
+    /// Flat index in the C order of the axes listed in `axes` (user order),
+    /// e.g. all axes for the field position, or the kept axes of a reduction.
+    pub fn flat_in(&self, all: &[Axis], axes: &[usize]) -> u64 {
+        let mut f = 0;
+        for &a in axes {
+            f = f * all[a].len() as u64 + self.axis_index(a);
+        }
+        f
+    }
+}
+
+/// Axes kept by a reduction (user order).
+pub fn kept_axes(study: &Study, over: &[usize]) -> Vec<usize> {
+    kept_of(study.axes.len(), over)
+}
+
+pub fn kept_of(naxes: usize, over: &[usize]) -> Vec<usize> {
+    (0..naxes).filter(|a| !over.contains(a)).collect()
+}

@@ -1,0 +1,130 @@
+//! Result files: NumPy `.npy` fields, chunk files (the unit of resume and
+//! sharding), the plan and the manifest. Every file is written atomically
+//! ([`crate::util::write_atomic`]: temporary name, then rename).
+
+pub mod chunkfile;
+pub mod npy;
+
+use crate::study::{Axis, Dtype, Metric, Reduction, Study};
+use serde::{Deserialize, Serialize};
+
+/// What finalising a result needs, written at the start of a run as
+/// `plan.json`: shards and resumed runs check it against their own study.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Plan {
+    pub taut_version: String,
+    pub title: String,
+    pub study_path: Option<String>,
+    pub study_hash: String,
+    pub networks: Vec<String>,
+    pub axes: Vec<Axis>,
+    /// Axis indices in evaluation (chunk) order.
+    pub internal_order: Vec<usize>,
+    pub fields: Vec<Metric>,
+    pub reductions: Vec<Reduction>,
+    pub dtype: Dtype,
+    pub points: u64,
+    pub chunk_points: u64,
+    pub chunks: u64,
+}
+
+impl Plan {
+    pub fn of(study: &Study) -> Plan {
+        Plan {
+            taut_version: env!("CARGO_PKG_VERSION").to_string(),
+            title: study.title.clone(),
+            study_path: study.source.as_ref().map(|p| p.display().to_string()),
+            study_hash: study.hash.clone(),
+            networks: study.networks.iter().map(|n| n.name.clone()).collect(),
+            axes: study.axes.clone(),
+            internal_order: study.internal_order(),
+            fields: study.fields.clone(),
+            reductions: study.reductions.clone(),
+            dtype: study.dtype,
+            points: study.points(),
+            chunk_points: study.chunk_points,
+            chunks: study.points().div_ceil(study.chunk_points),
+        }
+    }
+
+    /// Whether two plans describe the same chunks (shards and resume).
+    pub fn same_work(&self, o: &Plan) -> bool {
+        self.study_hash == o.study_hash
+            && self.points == o.points
+            && self.chunk_points == o.chunk_points
+            && self.fields == o.fields
+            && self.dtype == o.dtype
+    }
+
+    pub fn shape(&self) -> Vec<usize> {
+        self.axes.iter().map(|a| a.len()).collect()
+    }
+
+    /// File name of a dense field.
+    pub fn field_file(m: Metric) -> String {
+        format!("{}.npy", m.name())
+    }
+
+    /// File name of a reduction's CSV.
+    pub fn reduction_file(&self, r: &Reduction) -> String {
+        let over: Vec<&str> = r.over.iter().map(|&a| self.axes[a].name.as_str()).collect();
+        format!("{}_over_{}.csv", r.metric.name(), over.join("_"))
+    }
+}
+
+/// One dense field in the manifest.
+#[derive(Clone, Debug, Serialize, Deserialize)]
+pub struct FieldEntry {
+    pub name: String,
+    pub file: String,
+    pub dtype: String,
+    pub shape: Vec<usize>,
+    pub axes: Vec<String>,
+    /// Points without a value (`NaN` in the file): τ outside range(G),
+    /// a zero-length tendon, an impossible parameter.
+    pub infeasible: u64,
+}
+
+#[derive(Clone, Debug, Serialize, Deserialize)]
+pub struct ReductionEntry {
+    pub metric: String,
+    pub over: Vec<String>,
+    pub ops: Vec<String>,
+    pub file: String,
+    pub infeasible: u64,
+}
+
+#[derive(Clone, Debug, Serialize, Deserialize)]
+pub struct AxisEntry {
+    pub name: String,
+    pub unit: String,
+    pub bind: String,
+    pub values: Vec<f64>,
+    /// For the `network` axis: the network names its values index.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub labels: Option<Vec<String>>,
+}
+
+/// `manifest.json`: what a result holds and how it was made.
+#[derive(Clone, Debug, Serialize, Deserialize)]
+pub struct Manifest {
+    pub taut_version: String,
+    pub title: String,
+    pub study_path: Option<String>,
+    pub study_hash: String,
+    pub backend: String,
+    pub backend_detail: String,
+    pub networks: Vec<String>,
+    pub axes: Vec<AxisEntry>,
+    pub fields: Vec<FieldEntry>,
+    pub reductions: Vec<ReductionEntry>,
+    pub points: u64,
+    pub chunks: u64,
+    pub chunk_points: u64,
+    pub chunks_computed: u64,
+    pub chunks_reused: u64,
+    pub eval_seconds: f64,
+    pub write_seconds: f64,
+    pub wall_seconds: f64,
+    pub points_per_second: f64,
+}

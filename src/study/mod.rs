@@ -1,0 +1,622 @@
+//! Studies: a validated grid over networks, configurations, torques and
+//! model parameters, with the metrics and reductions to compute.
+//!
+//! Two steps, as in ripgrep's LowArgs/HiArgs: [`file::StudyFile`] is the TOML
+//! shape (`deny_unknown_fields`), [`Study`] the checked value the engine
+//! trusts. Every error names the field and says how to fix it.
+
+pub mod cli;
+pub mod file;
+
+use crate::model::params::Param;
+use crate::model::Network;
+use file::{AngleOrNumber, BindFile, StudyFile};
+use serde::{Deserialize, Serialize};
+use std::path::{Path, PathBuf};
+
+/// What a study can compute at each grid point.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Metric {
+    /// `S∞`, minimal saturation (facets).
+    SInf,
+    /// `S₂`, saturation of the least-squares tensions.
+    SLs,
+    /// `S₂ / S∞ ≥ 1` (1 where both are 0).
+    Ratio,
+    /// `μ = (1 − S∞)·min f_y / 2` (N).
+    Margin,
+    /// `max S∞` over the torque box around the point's torque.
+    WorstCase,
+    /// Sustainable torque scale `α*` of the torque box around the point's torque.
+    Alpha,
+    /// The paper's §4 upper bound `k₁ + k₂‖τ‖∞` on `S₂`.
+    BoundLs,
+}
+
+impl Metric {
+    pub const ALL: [Metric; 7] = [
+        Metric::SInf,
+        Metric::SLs,
+        Metric::Ratio,
+        Metric::Margin,
+        Metric::WorstCase,
+        Metric::Alpha,
+        Metric::BoundLs,
+    ];
+
+    pub fn name(self) -> &'static str {
+        match self {
+            Metric::SInf => "s_inf",
+            Metric::SLs => "s_ls",
+            Metric::Ratio => "ratio",
+            Metric::Margin => "margin",
+            Metric::WorstCase => "worst_case",
+            Metric::Alpha => "alpha",
+            Metric::BoundLs => "bound_ls",
+        }
+    }
+
+    pub fn parse(s: &str) -> Result<Metric, String> {
+        Metric::ALL.into_iter().find(|m| m.name() == s).ok_or_else(|| {
+            let names: Vec<&str> = Metric::ALL.iter().map(|m| m.name()).collect();
+            let hint = crate::util::nearest(s, names.iter().copied())
+                .map(|n| format!("; did you mean `{n}`?"))
+                .unwrap_or_default();
+            format!("unknown metric `{s}` (metrics: {}){hint}", names.join(", "))
+        })
+    }
+
+    /// Whether a value counts as "unsaturated" for `feasible_fraction`:
+    /// `S < 1` for the saturations, `μ > 0`, `α* ≥ 1` (sustains the whole box).
+    pub fn is_feasible(self, v: f64) -> bool {
+        match self {
+            Metric::SInf | Metric::SLs | Metric::WorstCase | Metric::BoundLs => v < 1.0,
+            Metric::Margin => v > 0.0,
+            Metric::Alpha => v >= 1.0,
+            Metric::Ratio => false,
+        }
+    }
+}
+
+/// A reduction operation over some axes.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Op {
+    Max,
+    Min,
+    Mean,
+    FeasibleFraction,
+}
+
+impl Op {
+    pub fn parse(s: &str) -> Result<Op, String> {
+        match s {
+            "max" => Ok(Op::Max),
+            "min" => Ok(Op::Min),
+            "mean" => Ok(Op::Mean),
+            "feasible_fraction" => Ok(Op::FeasibleFraction),
+            _ => Err(format!("unknown reduction `{s}` (max, min, mean, feasible_fraction)")),
+        }
+    }
+
+    pub fn name(self) -> &'static str {
+        match self {
+            Op::Max => "max",
+            Op::Min => "min",
+            Op::Mean => "mean",
+            Op::FeasibleFraction => "feasible_fraction",
+        }
+    }
+}
+
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Dtype {
+    F32,
+    F64,
+}
+
+impl Dtype {
+    pub fn size(self) -> usize {
+        match self {
+            Dtype::F32 => 4,
+            Dtype::F64 => 8,
+        }
+    }
+}
+
+/// What an axis value drives.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Target {
+    Q(usize),
+    Tau(usize),
+    Param(Param),
+}
+
+/// One term of an axis binding: `target += factor · value` (value in internal units).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Term {
+    pub target: Target,
+    pub factor: f64,
+}
+
+/// How the engine treats an axis.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum AxisClass {
+    /// Selects the network (the implicit axis of `networks = [...]`).
+    Network,
+    /// Changes the configuration or a model parameter: new facets per value.
+    Geometry,
+    /// Changes the torque only: facets are reused along it (MATH.md §4).
+    Torque,
+}
+
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Axis {
+    pub name: String,
+    pub unit: String,
+    /// Values in the axis unit, as the user wrote them (for output and plots).
+    pub values: Vec<f64>,
+    /// Values in internal units (deg → rad).
+    pub internal: Vec<f64>,
+    pub class: AxisClass,
+    /// The binding as written, for the manifest.
+    pub bind: String,
+}
+
+impl Axis {
+    pub fn len(&self) -> usize {
+        self.values.len()
+    }
+
+    pub fn is_empty(&self) -> bool {
+        self.values.is_empty()
+    }
+}
+
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Reduction {
+    pub metric: Metric,
+    /// Indices of the reduced axes (user order).
+    pub over: Vec<usize>,
+    pub ops: Vec<Op>,
+}
+
+/// The torque box of `worst_case`/`alpha`: `τ_point + center ± half`.
+#[derive(Clone, Debug, PartialEq)]
+pub struct TorqueBox {
+    pub center: Vec<f64>,
+    pub half: Vec<f64>,
+}
+
+/// A validated study.
+#[derive(Clone, Debug)]
+pub struct Study {
+    pub title: String,
+    pub source: Option<PathBuf>,
+    /// SHA-256 of the study text (hex).
+    pub hash: String,
+    pub networks: Vec<Network>,
+    /// Number of generalized coordinates, shared by every network.
+    pub n: usize,
+    pub axes: Vec<Axis>,
+    /// `terms[network][axis]`: the binding resolved against each network.
+    pub terms: Vec<Vec<Vec<Term>>>,
+    pub metrics: Vec<Metric>,
+    pub fields: Vec<Metric>,
+    pub reductions: Vec<Reduction>,
+    pub dtype: Dtype,
+    pub chunk_points: u64,
+    pub q0: Vec<f64>,
+    pub tau0: Vec<f64>,
+    pub torque_box: Option<TorqueBox>,
+}
+
+/// A study file that cannot be used, with a message saying why.
+#[derive(Debug, thiserror::Error)]
+pub enum StudyError {
+    #[error("cannot read study {path}: {source}")]
+    Io {
+        path: String,
+        source: std::io::Error,
+    },
+    #[error("study {path}: {message}")]
+    Invalid { path: String, message: String },
+    #[error("study {path}: {source}")]
+    Network {
+        path: String,
+        source: crate::model::file::NetworkError,
+    },
+}
+
+/// Default limit on grid points (`--max-points`).
+pub const DEFAULT_MAX_POINTS: u64 = 10_000_000_000;
+
+fn sha256_hex(bytes: &[u8]) -> String {
+    use sha2::Digest;
+    sha2::Sha256::digest(bytes).iter().map(|b| format!("{b:02x}")).collect()
+}
+
+/// The default chunk size: about 64 chunks, between 2¹² and 2²⁰ points,
+/// a function of the grid size only so chunk numbers never depend on the machine.
+pub fn default_chunk_points(total: u64) -> u64 {
+    (total / 64).next_power_of_two().clamp(1 << 12, 1 << 20)
+}
+
+impl Study {
+    /// Reads and validates a study file.
+    pub fn load(path: &Path) -> Result<Study, StudyError> {
+        let src = std::fs::read_to_string(path).map_err(|source| StudyError::Io {
+            path: path.display().to_string(),
+            source,
+        })?;
+        Study::parse(&src, Some(path))
+    }
+
+    /// Parses and validates study text; `path` locates relative network files.
+    pub fn parse(src: &str, path: Option<&Path>) -> Result<Study, StudyError> {
+        let shown = path.map(|p| p.display().to_string()).unwrap_or_else(|| "<inline>".into());
+        let file: StudyFile = toml::from_str(src).map_err(|e| StudyError::Invalid {
+            path: shown.clone(),
+            message: e.to_string(),
+        })?;
+        let mut study = Study::from_file(file, path).map_err(|e| match e {
+            StudyError::Invalid { message, .. } => StudyError::Invalid {
+                path: shown.clone(),
+                message,
+            },
+            StudyError::Network { source, .. } => StudyError::Network {
+                path: shown.clone(),
+                source,
+            },
+            other => other,
+        })?;
+        study.hash = sha256_hex(src.as_bytes());
+        Ok(study)
+    }
+
+    /// Validates a parsed file.
+    pub fn from_file(file: StudyFile, path: Option<&Path>) -> Result<Study, StudyError> {
+        let shown = path.map(|p| p.display().to_string()).unwrap_or_default();
+        let bad = |message: String| StudyError::Invalid {
+            path: shown.clone(),
+            message,
+        };
+        let base_dir = path.and_then(|p| p.parent());
+
+        let specs: Vec<String> = match (&file.network, &file.networks) {
+            (Some(n), None) => vec![n.clone()],
+            (None, Some(ns)) if !ns.is_empty() => ns.clone(),
+            (None, Some(_)) => return Err(bad("`networks` is empty".into())),
+            (Some(_), Some(_)) => return Err(bad("give `network` or `networks`, not both".into())),
+            (None, None) => {
+                return Err(bad("missing `network = \"NAME\"` (a built-in, see `taut plants`, or a network TOML file)".into()))
+            }
+        };
+        let mut networks = Vec::new();
+        for s in &specs {
+            let mut net = crate::model::file::resolve_network(s, base_dir).map_err(|source| {
+                StudyError::Network {
+                    path: shown.clone(),
+                    source,
+                }
+            })?;
+            if let Some(fy) = file.yield_force {
+                if !(fy.is_finite() && fy > 0.0) {
+                    return Err(bad(format!("`yield` must be > 0, got {fy}")));
+                }
+                net.set_uniform_yield(fy);
+            }
+            networks.push(net);
+        }
+        let n = networks[0].n();
+        if let Some(other) = networks.iter().find(|net| net.n() != n) {
+            return Err(bad(format!(
+                "networks must share the number of coordinates: `{}` has {n}, `{}` has {}",
+                networks[0].name,
+                other.name,
+                other.n()
+            )));
+        }
+
+        let parse_list = |what: &str, v: &[String]| -> Result<Vec<Metric>, StudyError> {
+            let mut out = Vec::new();
+            for s in v {
+                let m = Metric::parse(s).map_err(|e| bad(format!("`{what}`: {e}")))?;
+                if out.contains(&m) {
+                    return Err(bad(format!("`{what}`: `{s}` is listed twice")));
+                }
+                out.push(m);
+            }
+            Ok(out)
+        };
+        let metrics = parse_list("metrics", &file.metrics)?;
+        if metrics.is_empty() {
+            return Err(bad("`metrics` is empty (e.g. metrics = [\"s_inf\", \"s_ls\"])".into()));
+        }
+        let fields = match &file.fields {
+            Some(f) => parse_list("fields", f)?,
+            None => metrics.clone(),
+        };
+        if let Some(m) = fields.iter().find(|m| !metrics.contains(m)) {
+            return Err(bad(format!("`fields`: `{}` is not in `metrics`", m.name())));
+        }
+
+        let dtype = match file.dtype.as_deref() {
+            None | Some("f32") => Dtype::F32,
+            Some("f64") => Dtype::F64,
+            Some(other) => return Err(bad(format!("`dtype` must be \"f32\" or \"f64\", got \"{other}\""))),
+        };
+
+        let q0 = match &file.q {
+            None => vec![0.0; n],
+            Some(v) if v.len() == n => v
+                .iter()
+                .enumerate()
+                .map(|(i, a)| match a {
+                    AngleOrNumber::Number(x) => Ok(*x),
+                    AngleOrNumber::Text(s) => crate::util::parse_angle(s).map_err(|e| bad(format!("q[{i}]: {e}"))),
+                })
+                .collect::<Result<_, _>>()?,
+            Some(v) => return Err(bad(format!("`q` has {} entries, the network has {n} coordinates", v.len()))),
+        };
+        let tau0 = match &file.tau {
+            None => vec![0.0; n],
+            Some(v) if v.len() == n => v.clone(),
+            Some(v) => return Err(bad(format!("`tau` has {} entries, the network has {n} coordinates", v.len()))),
+        };
+        let torque_box = match &file.torque_box {
+            None => None,
+            Some(b) => {
+                if b.lo.len() != n || b.hi.len() != n {
+                    return Err(bad(format!("`torque_box`: `lo` and `hi` need {n} entries each")));
+                }
+                if let Some(i) = (0..n).find(|&i| !(b.lo[i] <= b.hi[i]) || !b.lo[i].is_finite() || !b.hi[i].is_finite()) {
+                    return Err(bad(format!("`torque_box`: lo[{i}] = {} must be ≤ hi[{i}] = {}", b.lo[i], b.hi[i])));
+                }
+                if n > 24 {
+                    return Err(bad("`torque_box` supports at most 24 coordinates".into()));
+                }
+                Some(TorqueBox {
+                    center: (0..n).map(|i| (b.lo[i] + b.hi[i]) / 2.0).collect(),
+                    half: (0..n).map(|i| (b.hi[i] - b.lo[i]) / 2.0).collect(),
+                })
+            }
+        };
+        if torque_box.is_none() {
+            if let Some(m) = metrics.iter().find(|m| matches!(m, Metric::WorstCase | Metric::Alpha)) {
+                return Err(bad(format!(
+                    "metric `{}` needs a `[torque_box]` with `lo` and `hi` ({n} entries each)",
+                    m.name()
+                )));
+            }
+        }
+
+        // Axes.
+        let mut axes = Vec::new();
+        let mut terms: Vec<Vec<Vec<Term>>> = vec![Vec::new(); networks.len()];
+        if networks.len() > 1 {
+            axes.push(Axis {
+                name: "network".into(),
+                unit: String::new(),
+                values: (0..networks.len()).map(|i| i as f64).collect(),
+                internal: (0..networks.len()).map(|i| i as f64).collect(),
+                class: AxisClass::Network,
+                bind: specs.join(", "),
+            });
+            for t in &mut terms {
+                t.push(Vec::new());
+            }
+        }
+        for (ai, a) in file.axes.iter().enumerate() {
+            let at = format!("axes[{ai}] (`{}`)", a.name);
+            if a.name.is_empty() || a.name.contains(['/', '\\', ',']) {
+                return Err(bad(format!("{at}: a name needs at least one character and no / \\ ,")));
+            }
+            if axes.iter().any(|x: &Axis| x.name == a.name) {
+                return Err(bad(format!("{at}: duplicate axis name")));
+            }
+            let unit = a.unit.clone().unwrap_or_default();
+            let scale = match unit.as_str() {
+                "deg" => std::f64::consts::PI / 180.0,
+                "" | "rad" | "N" | "Nm" | "m" => 1.0,
+                other => return Err(bad(format!("{at}: unknown unit `{other}` (deg, rad, N, Nm, m, or none)"))),
+            };
+            let values: Vec<f64> = match (&a.range, a.steps, &a.values) {
+                (Some(r), Some(steps), None) => {
+                    if r.len() != 2 {
+                        return Err(bad(format!("{at}: `range` needs two numbers [lo, hi]")));
+                    }
+                    let (lo, hi) = (r[0], r[1]);
+                    if !(lo.is_finite() && hi.is_finite()) {
+                        return Err(bad(format!("{at}: `range` must be finite")));
+                    }
+                    if steps < 1 {
+                        return Err(bad(format!("{at}: `steps` must be ≥ 1, got {steps}")));
+                    }
+                    if steps == 1 {
+                        vec![lo]
+                    } else {
+                        if !(lo < hi) {
+                            return Err(bad(format!(
+                                "{at}: `range` = [{lo}, {hi}] is empty or reversed; write [low, high] with low < high"
+                            )));
+                        }
+                        let k = (steps - 1) as f64;
+                        (0..steps).map(|i| lo + (hi - lo) * (i as f64 / k)).collect()
+                    }
+                }
+                (None, None, Some(v)) => {
+                    if v.is_empty() {
+                        return Err(bad(format!("{at}: `values` is empty")));
+                    }
+                    if v.iter().any(|x| !x.is_finite()) {
+                        return Err(bad(format!("{at}: `values` must be finite")));
+                    }
+                    v.clone()
+                }
+                (Some(_), None, None) => return Err(bad(format!("{at}: `range` needs `steps`"))),
+                _ => {
+                    return Err(bad(format!(
+                        "{at}: give either `range = [lo, hi]` with `steps = N`, or `values = [...]`"
+                    )))
+                }
+            };
+            let raw_terms: Vec<(String, f64)> = match &a.bind {
+                BindFile::One(s) => vec![(s.clone(), 1.0)],
+                BindFile::Many(v) if !v.is_empty() => v.iter().map(|t| (t.param.clone(), t.factor)).collect(),
+                BindFile::Many(_) => return Err(bad(format!("{at}: `bind` is empty"))),
+            };
+            let mut all_tau = true;
+            for (ni, net) in networks.iter().enumerate() {
+                let mut ts = Vec::new();
+                for (p, factor) in &raw_terms {
+                    if !factor.is_finite() {
+                        return Err(bad(format!("{at}: factor of `{p}` must be finite")));
+                    }
+                    let target = resolve_target(net, p).map_err(|e| bad(format!("{at}.bind: {e}")))?;
+                    if (unit == "deg" || unit == "rad") && !matches!(target, Target::Q(_)) {
+                        return Err(bad(format!("{at}: unit `{unit}` only suits `q.K` bindings, not `{p}`")));
+                    }
+                    all_tau &= matches!(target, Target::Tau(_));
+                    ts.push(Term { target, factor: *factor });
+                }
+                terms[ni].push(ts);
+            }
+            let bind = raw_terms
+                .iter()
+                .map(|(p, f)| if *f == 1.0 { p.clone() } else { format!("{f}*{p}") })
+                .collect::<Vec<_>>()
+                .join(" + ");
+            axes.push(Axis {
+                name: a.name.clone(),
+                unit,
+                internal: values.iter().map(|v| v * scale).collect(),
+                values,
+                class: if all_tau { AxisClass::Torque } else { AxisClass::Geometry },
+                bind,
+            });
+        }
+
+        let mut reductions = Vec::new();
+        for (ri, r) in file.reduce.iter().enumerate() {
+            let at = format!("reduce[{ri}]");
+            let metric = Metric::parse(&r.metric).map_err(|e| bad(format!("{at}.metric: {e}")))?;
+            if !metrics.contains(&metric) {
+                return Err(bad(format!("{at}.metric: `{}` is not in `metrics`", r.metric)));
+            }
+            let mut over = Vec::new();
+            for o in &r.over {
+                let i = axes.iter().position(|a| a.name == *o).ok_or_else(|| {
+                    let names: Vec<&str> = axes.iter().map(|a| a.name.as_str()).collect();
+                    bad(format!("{at}.over: no axis `{o}` (axes: {})", names.join(", ")))
+                })?;
+                if over.contains(&i) {
+                    return Err(bad(format!("{at}.over: `{o}` listed twice")));
+                }
+                over.push(i);
+            }
+            over.sort_unstable();
+            if over.is_empty() {
+                return Err(bad(format!("{at}.over is empty: name the axes to reduce")));
+            }
+            let ops = r.ops.iter().map(|o| Op::parse(o).map_err(|e| bad(format!("{at}.ops: {e}")))).collect::<Result<Vec<_>, _>>()?;
+            if ops.is_empty() {
+                return Err(bad(format!("{at}.ops is empty (max, min, mean, feasible_fraction)")));
+            }
+            if metric == Metric::Ratio && ops.contains(&Op::FeasibleFraction) {
+                return Err(bad(format!("{at}: feasible_fraction has no meaning for `ratio`")));
+            }
+            reductions.push(Reduction { metric, over, ops });
+        }
+        if fields.is_empty() && reductions.is_empty() {
+            return Err(bad("nothing to output: `fields = []` and no `[[reduce]]`".into()));
+        }
+
+        let total: u64 = axes.iter().map(|a| a.len() as u64).product();
+        let chunk_points = match file.chunk_points {
+            Some(0) => return Err(bad("`chunk_points` must be ≥ 1".into())),
+            Some(c) => c,
+            None => default_chunk_points(total),
+        };
+        Ok(Study {
+            title: file.title.unwrap_or_else(|| specs.join(" vs ")),
+            source: path.map(Path::to_path_buf),
+            hash: String::new(),
+            networks,
+            n,
+            axes,
+            terms,
+            metrics,
+            fields,
+            reductions,
+            dtype,
+            chunk_points,
+            q0,
+            tau0,
+            torque_box,
+        })
+    }
+
+    /// Total number of grid points.
+    pub fn points(&self) -> u64 {
+        self.axes.iter().map(|a| a.len() as u64).product()
+    }
+
+    /// Shape of a dense field (axis lengths in user order).
+    pub fn shape(&self) -> Vec<usize> {
+        self.axes.iter().map(|a| a.len()).collect()
+    }
+
+    /// The metrics the engine must evaluate: the fields and the reduced ones.
+    pub fn evaluated(&self) -> Vec<Metric> {
+        self.metrics
+            .iter()
+            .copied()
+            .filter(|m| self.fields.contains(m) || self.reductions.iter().any(|r| r.metric == *m))
+            .collect()
+    }
+
+    /// Axis indices in evaluation order: network and geometry axes first,
+    /// torque axes last, each group in user order, so consecutive points
+    /// share their geometry (and its facets).
+    pub fn internal_order(&self) -> Vec<usize> {
+        let mut o: Vec<usize> = (0..self.axes.len()).filter(|&i| self.axes[i].class != AxisClass::Torque).collect();
+        o.extend((0..self.axes.len()).filter(|&i| self.axes[i].class == AxisClass::Torque));
+        o
+    }
+}
+
+/// Resolves a binding name: `q.K`, `tau.K` or a model parameter path.
+pub fn resolve_target(net: &Network, p: &str) -> Result<Target, String> {
+    let n = net.n();
+    let index = |rest: &str, what: &str| -> Result<usize, String> {
+        let k: usize = rest.parse().map_err(|_| format!("`{what}.{rest}`: index must be a number"))?;
+        if k >= n {
+            return Err(format!("`{what}.{k}`: network `{}` has coordinates 0..{}", net.name, n - 1));
+        }
+        Ok(k)
+    };
+    if let Some(rest) = p.strip_prefix("q.") {
+        return index(rest, "q").map(Target::Q);
+    }
+    if let Some(rest) = p.strip_prefix("tau.") {
+        return index(rest, "tau").map(Target::Tau);
+    }
+    Param::try_resolve(net, p).map(Target::Param).ok_or_else(|| {
+        let mut names: Vec<String> = (0..n).map(|k| format!("q.{k}")).collect();
+        names.extend((0..n).map(|k| format!("tau.{k}")));
+        names.extend(Param::all_names(net));
+        match crate::util::nearest(p, names.iter().map(String::as_str)) {
+            Some(s) => format!("unknown binding `{p}` for network `{}`; did you mean `{s}`?", net.name),
+            None => format!(
+                "unknown binding `{p}` for network `{}` (q.K, tau.K, or a parameter such as {})",
+                net.name,
+                names.iter().skip(2 * n).take(4).cloned().collect::<Vec<_>>().join(", ")
+            ),
+        }
+    })
+}
+
