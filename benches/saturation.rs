@@ -28,17 +28,36 @@ fn time_per_call(iters: usize, mut f: impl FnMut(usize)) -> f64 {
 
 fn main() {
     let cases: Vec<(&str, taut::model::Network, Vec<f64>)> = vec![
-        ("n=1 single-link-tensegrity", builtin::by_name("single-link-tensegrity").unwrap(), vec![1.0]),
-        ("n=2 two-link-pulley", builtin::by_name("two-link-pulley").unwrap(), vec![0.3, 1.2]),
-        ("n=4 plant1", builtin::by_name("plant1").unwrap(), vec![0.357, 4.196, 3.493, 2.433]),
+        (
+            "n=1 single-link-tensegrity",
+            builtin::by_name("single-link-tensegrity").unwrap(),
+            vec![1.0],
+        ),
+        (
+            "n=2 two-link-pulley",
+            builtin::by_name("two-link-pulley").unwrap(),
+            vec![0.3, 1.2],
+        ),
+        (
+            "n=4 plant1",
+            builtin::by_name("plant1").unwrap(),
+            vec![0.357, 4.196, 3.493, 2.433],
+        ),
     ];
-    println!("{:28} {:>14} {:>14} {:>14} {:>10} {:>10}", "case", "facets+prep/s", "facets/s", "LP/s", "prep÷LP", "facets÷LP");
+    println!(
+        "{:28} {:>14} {:>14} {:>14} {:>10} {:>10}",
+        "case", "facets+prep/s", "facets/s", "LP/s", "prep÷LP", "facets÷LP"
+    );
     for (name, net, q) in cases {
         let g: DMatrix<f64> = net.coupling(&q).unwrap();
         let fy = net.yields();
         let n = net.n();
         let taus: Vec<Vec<f64>> = (0..256)
-            .map(|i| (0..n).map(|k| ((i * 7 + k * 13) % 41) as f64 / 41.0 * 8.0 - 4.0).collect())
+            .map(|i| {
+                (0..n)
+                    .map(|k| ((i * 7 + k * 13) % 41) as f64 / 41.0 * 8.0 - 4.0)
+                    .collect()
+            })
             .collect();
         let p = Prepared::new(&g, &fy);
         let t_facets = time_per_call(200_000, |i| {

@@ -10,7 +10,11 @@ use clap::{Parser, Subcommand};
 use std::process::ExitCode;
 
 #[derive(Parser, Debug)]
-#[command(name = "taut", version, about = "Percent saturation of tendon-driven robots and tensegrity structures over design grids")]
+#[command(
+    name = "taut",
+    version,
+    about = "Percent saturation of tendon-driven robots and tensegrity structures over design grids"
+)]
 pub struct Cli {
     #[command(subcommand)]
     pub command: Command,
@@ -83,7 +87,12 @@ pub fn run(cli: Cli) -> Result<ExitCode> {
 pub fn parse_q(s: &str, net: &Network) -> Result<Vec<f64>> {
     let q = crate::util::parse_list(s, crate::util::parse_angle).map_err(anyhow::Error::msg)?;
     if q.len() != net.n() {
-        bail!("--q has {} angles, network `{}` has {} bar angles", q.len(), net.name, net.n());
+        bail!(
+            "--q has {} angles, network `{}` has {} bar angles",
+            q.len(),
+            net.name,
+            net.n()
+        );
     }
     Ok(q)
 }
@@ -98,7 +107,12 @@ pub fn parse_tau(s: &str, net: &Network) -> Result<Vec<f64>> {
     })
     .map_err(anyhow::Error::msg)?;
     if tau.len() != net.n() {
-        bail!("--tau has {} entries, network `{}` has {} generalized forces", tau.len(), net.name, net.n());
+        bail!(
+            "--tau has {} entries, network `{}` has {} generalized forces",
+            tau.len(),
+            net.name,
+            net.n()
+        );
     }
     Ok(tau)
 }
@@ -116,10 +130,11 @@ fn eval(args: EvalArgs) -> Result<ExitCode> {
     let fy = net.yields();
     let g = net.coupling(&q).map_err(Infeasible::from);
     let outcome = g.clone().and_then(|g| saturation::evaluate(&g, &fy, &tau));
-    let rows: Option<Vec<Vec<f64>>> = g
-        .as_ref()
-        .ok()
-        .map(|g| (0..g.nrows()).map(|i| g.row(i).iter().copied().collect()).collect());
+    let rows: Option<Vec<Vec<f64>>> = g.as_ref().ok().map(|g| {
+        (0..g.nrows())
+            .map(|i| g.row(i).iter().copied().collect())
+            .collect()
+    });
     if args.json {
         let v = match &outcome {
             Ok(e) => serde_json::json!({
@@ -147,7 +162,12 @@ fn eval(args: EvalArgs) -> Result<ExitCode> {
     }
     match outcome {
         Ok(e) => {
-            let fmt = |t: &[f64]| t.iter().map(|v| format!("{v:.4}")).collect::<Vec<_>>().join(", ");
+            let fmt = |t: &[f64]| {
+                t.iter()
+                    .map(|v| format!("{v:.4}"))
+                    .collect::<Vec<_>>()
+                    .join(", ")
+            };
             println!("rank G      {}", e.rank);
             println!("S∞          {:.6}  ({:.2} %)", e.s_inf, 100.0 * e.s_inf);
             println!("S₂          {:.6}  ({:.2} %)", e.s_ls, 100.0 * e.s_ls);
@@ -156,7 +176,11 @@ fn eval(args: EvalArgs) -> Result<ExitCode> {
             println!("margin μ    {:.4} N", e.margin);
             println!(
                 "feasible    {}",
-                if e.feasible { "yes (S∞ < 1: every tendon can stay taut and below yield)" } else { "no (S∞ ≥ 1: some tendon slackens or yields)" }
+                if e.feasible {
+                    "yes (S∞ < 1: every tendon can stay taut and below yield)"
+                } else {
+                    "no (S∞ ≥ 1: some tendon slackens or yields)"
+                }
             );
         }
         Err(why) => println!("infeasible  {why}"),

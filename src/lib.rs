@@ -10,6 +10,9 @@
 //! - [`output`]: `.npy`, chunk files, plan and manifest;
 //! - [`cli`]: the `taut` command line.
 
+// `!(a < b)` is how the input checks reject NaN along with out-of-order values.
+#![allow(clippy::neg_cmp_op_on_partial_ord)]
+
 pub mod cli;
 pub mod engine;
 pub mod lp;

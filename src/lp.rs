@@ -8,7 +8,9 @@
 
 use crate::saturation::{Decomposition, Infeasible};
 use clarabel::algebra::CscMatrix;
-use clarabel::solver::{DefaultSettingsBuilder, DefaultSolver, IPSolver, NonnegativeConeT, SolverStatus};
+use clarabel::solver::{
+    DefaultSettingsBuilder, DefaultSolver, IPSolver, NonnegativeConeT, SolverStatus,
+};
 use nalgebra::{DMatrix, DVector};
 
 /// The outcome of one LP solve.

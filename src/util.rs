@@ -52,14 +52,23 @@ pub fn parse_angle(s: &str) -> Result<f64, String> {
 
 /// Parses a comma-separated list with `item`.
 pub fn parse_list<T>(s: &str, item: impl Fn(&str) -> Result<T, String>) -> Result<Vec<T>, String> {
-    s.split(',').filter(|p| !p.trim().is_empty()).map(item).collect()
+    s.split(',')
+        .filter(|p| !p.trim().is_empty())
+        .map(item)
+        .collect()
 }
 
 /// Writes `bytes` to `path` atomically: a temporary file in the same
 /// directory, flushed and synced, then renamed over the target.
 pub fn write_atomic(path: &Path, bytes: &[u8]) -> std::io::Result<()> {
-    let dir = path.parent().filter(|p| !p.as_os_str().is_empty()).unwrap_or(Path::new("."));
-    let name = path.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_default();
+    let dir = path
+        .parent()
+        .filter(|p| !p.as_os_str().is_empty())
+        .unwrap_or(Path::new("."));
+    let name = path
+        .file_name()
+        .map(|n| n.to_string_lossy().into_owned())
+        .unwrap_or_default();
     let tmp = dir.join(format!(".{name}.tmp{}", std::process::id()));
     {
         let mut f = std::fs::File::create(&tmp)?;
@@ -86,7 +95,10 @@ mod tests {
     #[test]
     fn nearest_finds_typos() {
         assert_eq!(nearest("q.O", ["q.0", "tau.0"]), Some("q.0"));
-        assert_eq!(nearest("node.lft.x", ["node.left.x", "node.right.x"]), Some("node.left.x"));
+        assert_eq!(
+            nearest("node.lft.x", ["node.left.x", "node.right.x"]),
+            Some("node.left.x")
+        );
         assert_eq!(nearest("zzzzzzzzzz", ["q.0"]), None);
     }
 }

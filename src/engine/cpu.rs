@@ -32,7 +32,10 @@ impl Backend for CpuBackend {
 
 /// The geometry of one grid point: the network index, `G` prepared or why not.
 pub fn prepare_point(study: &Study, od: &Odometer) -> (usize, Result<Prepared, Infeasible>) {
-    let net_axis = study.axes.iter().position(|a| a.class == AxisClass::Network);
+    let net_axis = study
+        .axes
+        .iter()
+        .position(|a| a.class == AxisClass::Network);
     let ni = net_axis.map(|a| od.axis_index(a) as usize).unwrap_or(0);
     let base = &study.networks[ni];
     let mut q = study.q0.clone();
@@ -85,7 +88,12 @@ pub fn prepare_point(study: &Study, od: &Odometer) -> (usize, Result<Prepared, I
 
 /// The torque at the odometer's point without the contribution of axis
 /// `skip` (the line axis), and the direction that axis moves it in.
-pub fn torque_parts(study: &Study, ni: usize, od: &Odometer, skip: Option<usize>) -> (Vec<f64>, Vec<f64>) {
+pub fn torque_parts(
+    study: &Study,
+    ni: usize,
+    od: &Odometer,
+    skip: Option<usize>,
+) -> (Vec<f64>, Vec<f64>) {
     let n = study.n;
     let mut tau = study.tau0.clone();
     let mut dir = vec![0.0; n];
@@ -114,6 +122,17 @@ pub fn torque_parts(study: &Study, ni: usize, od: &Odometer, skip: Option<usize>
     (tau, dir)
 }
 
+/// A point whose own torque leaves range(G) has no value for any metric.
+fn mask_infeasible(out: &mut [f64], ok: &[bool], all_ok: bool) {
+    if !all_ok {
+        for (o, k) in out.iter_mut().zip(ok) {
+            if !k {
+                *o = f64::NAN;
+            }
+        }
+    }
+}
+
 struct ReduceState {
     kept: Vec<usize>,
     /// Stride of the line axis in the kept-cell index (0 when it is reduced).
@@ -126,14 +145,21 @@ struct ReduceState {
 pub fn eval_chunk(study: &Study, chunk: Chunk) -> ChunkResult {
     let evaluated = study.evaluated();
     let order = study.internal_order();
-    let line_axis = order.last().copied().filter(|&a| study.axes[a].class == AxisClass::Torque);
+    let line_axis = order
+        .last()
+        .copied()
+        .filter(|&a| study.axes[a].class == AxisClass::Torque);
     let t_count: u64 = order
         .iter()
         .filter(|&&a| study.axes[a].class == AxisClass::Torque)
         .map(|&a| study.axes[a].len() as u64)
         .product();
     let len = (chunk.end - chunk.start) as usize;
-    let mut fields: Vec<Vec<f64>> = study.fields.iter().map(|_| Vec::with_capacity(len)).collect();
+    let mut fields: Vec<Vec<f64>> = study
+        .fields
+        .iter()
+        .map(|_| Vec::with_capacity(len))
+        .collect();
     let mut reds: Vec<ReduceState> = study
         .reductions
         .iter()
@@ -162,7 +188,8 @@ pub fn eval_chunk(study: &Study, chunk: Chunk) -> ChunkResult {
 
     let mut od = Odometer::new(&study.axes, &order, chunk.start);
     let mut geo_key = u64::MAX;
-    let mut geo: (usize, Result<Prepared, Infeasible>) = (0, Err(Infeasible::OutOfRange { residual: 0.0 }));
+    let mut geo: (usize, Result<Prepared, Infeasible>) =
+        (0, Err(Infeasible::OutOfRange { residual: 0.0 }));
     let (mut s_inf, mut s_ls, mut ok, mut vals) = (Vec::new(), Vec::new(), Vec::new(), Vec::new());
     let mut per_metric: Vec<Vec<f64>> = vec![Vec::new(); evaluated.len()];
     let mut tau = vec![0.0; study.n];
@@ -206,57 +233,85 @@ pub fn eval_chunk(study: &Study, chunk: Chunk) -> ChunkResult {
                 s_ls.resize(line_len, 0.0);
                 p.s_ls_line(&base, &dir, &vals, &mut s_ls);
             }
+            let all_ok = ok.iter().all(|&o| o);
             for (mi, m) in evaluated.iter().enumerate() {
                 let out = &mut per_metric[mi];
-                for j in 0..line_len {
-                    if !ok[j] {
-                        continue;
-                    }
-                    out[j] = match m {
-                        Metric::SInf => s_inf[j],
-                        Metric::SLs => s_ls[j],
-                        Metric::Ratio => {
-                            if s_inf[j] == 0.0 {
-                                if s_ls[j] == 0.0 {
+                match m {
+                    Metric::SInf => out.copy_from_slice(&s_inf),
+                    Metric::SLs => out.copy_from_slice(&s_ls),
+                    Metric::Ratio => {
+                        for (o, (a, b)) in out.iter_mut().zip(s_inf.iter().zip(&s_ls)) {
+                            *o = if *a == 0.0 {
+                                if *b == 0.0 {
                                     1.0
                                 } else {
                                     f64::INFINITY
                                 }
                             } else {
-                                s_ls[j] / s_inf[j]
-                            }
+                                b / a
+                            };
                         }
-                        Metric::Margin => p.margin(s_inf[j]),
-                        Metric::WorstCase | Metric::Alpha | Metric::BoundLs => {
+                    }
+                    Metric::Margin => {
+                        for (o, a) in out.iter_mut().zip(&s_inf) {
+                            *o = p.margin(*a);
+                        }
+                    }
+                    Metric::WorstCase | Metric::Alpha | Metric::BoundLs => {
+                        for j in 0..line_len {
                             for k in 0..study.n {
                                 tau[k] = base[k] + vals[j] * dir[k];
                             }
-                            match m {
+                            out[j] = match m {
                                 Metric::BoundLs => p.ls_bound(&tau),
                                 _ => {
                                     let b = study.torque_box.as_ref().expect("validated");
-                                    let center: Vec<f64> = tau.iter().zip(&b.center).map(|(t, c)| t + c).collect();
+                                    let center: Vec<f64> =
+                                        tau.iter().zip(&b.center).map(|(t, c)| t + c).collect();
                                     if *m == Metric::WorstCase {
                                         p.worst_case(&center, &b.half).unwrap_or(f64::NAN)
                                     } else {
                                         p.alpha(&center, &b.half)
                                     }
                                 }
-                            }
+                            };
                         }
-                    };
+                    }
                 }
+                mask_infeasible(out, &ok, all_ok);
             }
         }
         for (fi, f) in study.fields.iter().enumerate() {
-            let mi = evaluated.iter().position(|m| m == f).expect("field is evaluated");
+            let mi = evaluated
+                .iter()
+                .position(|m| m == f)
+                .expect("field is evaluated");
             fields[fi].extend_from_slice(&per_metric[mi]);
         }
         for (ri, r) in study.reductions.iter().enumerate() {
             let st = &mut reds[ri];
-            let mi = evaluated.iter().position(|m| *m == r.metric).expect("reduced metric is evaluated");
+            let mi = evaluated
+                .iter()
+                .position(|m| *m == r.metric)
+                .expect("reduced metric is evaluated");
             let cell0 = od.flat_in(&study.axes, &st.kept);
-            for (j, &v) in per_metric[mi].iter().enumerate() {
+            let vs = &per_metric[mi];
+            if st.line_stride == 0 {
+                // The whole line falls in one cell.
+                match &mut st.cur {
+                    Some(c) if c.cell == cell0 => c.push_slice(r.metric, vs),
+                    cur => {
+                        if let Some(done) = cur.take() {
+                            st.out.push(done);
+                        }
+                        let mut a = Agg::new(cell0);
+                        a.push_slice(r.metric, vs);
+                        *cur = Some(a);
+                    }
+                }
+                continue;
+            }
+            for (j, &v) in vs.iter().enumerate() {
                 let cell = cell0 + j as u64 * st.line_stride;
                 match &mut st.cur {
                     Some(c) if c.cell == cell => c.push(r.metric, v),

@@ -71,6 +71,40 @@ impl Agg {
         }
     }
 
+    /// Pushes every value of `vs`: the same counts, min and max as pushing
+    /// them one by one; the sum is accumulated over the slice first, then
+    /// added (deterministic for a given chunk, which is all resume and shards
+    /// need). Branch-free, so it vectorises.
+    pub fn push_slice(&mut self, metric: Metric, vs: &[f64]) {
+        fn go(a: &mut Agg, vs: &[f64], feasible_if: impl Fn(f64) -> bool) {
+            let (mut numeric, mut feasible, mut sum) = (0u64, 0u64, 0.0f64);
+            let (mut lo, mut hi) = (a.min, a.max);
+            for &v in vs {
+                let num = !v.is_nan();
+                numeric += u64::from(num);
+                feasible += u64::from(feasible_if(v));
+                sum += if num { v } else { 0.0 };
+                // f64::min/max ignore a NaN operand.
+                lo = lo.min(v);
+                hi = hi.max(v);
+            }
+            a.points += vs.len() as u64;
+            a.numeric += numeric;
+            a.feasible += feasible;
+            a.sum += sum;
+            a.min = lo;
+            a.max = hi;
+        }
+        // One instance per rule, so the test is a constant inside the loop.
+        use crate::study::FeasibleRule as R;
+        match metric.feasible_rule() {
+            R::BelowOne => go(self, vs, |v| R::BelowOne.test(v)),
+            R::Positive => go(self, vs, |v| R::Positive.test(v)),
+            R::AtLeastOne => go(self, vs, |v| R::AtLeastOne.test(v)),
+            R::Never => go(self, vs, |v| R::Never.test(v)),
+        }
+    }
+
     pub fn merge(&mut self, o: &Agg) {
         self.points += o.points;
         self.numeric += o.numeric;
@@ -134,7 +168,11 @@ impl Odometer {
 
     /// Index along user axis `a`.
     pub fn axis_index(&self, a: usize) -> u64 {
-        let k = self.order.iter().position(|&o| o == a).expect("axis in order");
+        let k = self
+            .order
+            .iter()
+            .position(|&o| o == a)
+            .expect("axis in order");
         self.idx[k]
     }
 

@@ -68,7 +68,10 @@ pub fn check_limits(study: &Study, max_points: u64) -> Result<()> {
         );
     }
     for r in &study.reductions {
-        let cells: u64 = kept_of(study.axes.len(), &r.over).iter().map(|&a| study.axes[a].len() as u64).product();
+        let cells: u64 = kept_of(study.axes.len(), &r.over)
+            .iter()
+            .map(|&a| study.axes[a].len() as u64)
+            .product();
         if cells > MAX_REDUCTION_CELLS {
             bail!(
                 "reduction of `{}` keeps {cells} cells (more than {MAX_REDUCTION_CELLS}); reduce over more axes",
@@ -85,9 +88,9 @@ fn read_plan(dir: &Path) -> Result<Option<Plan>> {
         return Ok(None);
     }
     let text = std::fs::read_to_string(&p).with_context(|| format!("reading {}", p.display()))?;
-    Ok(Some(
-        serde_json::from_str(&text).with_context(|| format!("{} is not a taut plan", p.display()))?,
-    ))
+    Ok(Some(serde_json::from_str(&text).with_context(|| {
+        format!("{} is not a taut plan", p.display())
+    })?))
 }
 
 /// Prepares `dir`: creates it, checks it is writable and holds no other result.
@@ -95,7 +98,8 @@ fn prepare_dir(dir: &Path, plan: &Plan, resume: bool) -> Result<()> {
     std::fs::create_dir_all(dir.join("chunks"))
         .with_context(|| format!("cannot create output directory {}", dir.display()))?;
     let probe = dir.join(".taut-write-test");
-    std::fs::write(&probe, b"").with_context(|| format!("output directory {} is not writable", dir.display()))?;
+    std::fs::write(&probe, b"")
+        .with_context(|| format!("output directory {} is not writable", dir.display()))?;
     let _ = std::fs::remove_file(&probe);
     match read_plan(dir)? {
         Some(old) if !old.same_work(plan) => bail!(
@@ -114,7 +118,10 @@ fn prepare_dir(dir: &Path, plan: &Plan, resume: bool) -> Result<()> {
             let _ = std::fs::remove_file(e.path());
         }
     }
-    write_atomic(&dir.join("plan.json"), serde_json::to_string_pretty(plan)?.as_bytes())?;
+    write_atomic(
+        &dir.join("plan.json"),
+        serde_json::to_string_pretty(plan)?.as_bytes(),
+    )?;
     Ok(())
 }
 
@@ -219,7 +226,13 @@ pub fn run_study(study: &Study, backend: &dyn Backend, opts: &RunOptions) -> Res
         .filter(|c| opts.shard.is_none_or(|(k, n)| c.index % n == k - 1))
         .collect();
     let (todo, reused): (Vec<Chunk>, Vec<Chunk>) = mine.into_iter().partition(|c| {
-        !(opts.resume && chunkfile::load(&chunkfile::path(&opts.out, c.index), &study.hash, study.dtype).is_ok())
+        !(opts.resume
+            && chunkfile::load(
+                &chunkfile::path(&opts.out, c.index),
+                &study.hash,
+                study.dtype,
+            )
+            .is_ok())
     });
     let todo_points: u64 = todo.iter().map(|c| c.end - c.start).sum();
     let progress = Progress::new(todo_points, opts.quiet);
@@ -237,7 +250,10 @@ pub fn run_study(study: &Study, backend: &dyn Backend, opts: &RunOptions) -> Res
                 Ok(r) => r,
                 Err(e) => {
                     fallback_notice.call_once(|| {
-                        eprintln!("notice: {} failed ({e}); finishing the study on the CPU", backend.name())
+                        eprintln!(
+                            "notice: {} failed ({e}); finishing the study on the CPU",
+                            backend.name()
+                        )
                     });
                     cpu.eval_chunk(study, *c).map_err(|e| anyhow!("{e}"))?
                 }
@@ -259,7 +275,10 @@ pub fn run_study(study: &Study, backend: &dyn Backend, opts: &RunOptions) -> Res
         eval_seconds,
         manifest: None,
     };
-    let sources: Vec<PathBuf> = all.iter().map(|c| chunkfile::path(&opts.out, c.index)).collect();
+    let sources: Vec<PathBuf> = all
+        .iter()
+        .map(|c| chunkfile::path(&opts.out, c.index))
+        .collect();
     let missing = sources.iter().filter(|p| !p.exists()).count();
     let info = RunInfo {
         backend: backend.name().to_string(),
@@ -275,7 +294,10 @@ pub fn run_study(study: &Study, backend: &dyn Backend, opts: &RunOptions) -> Res
             "chunks_computed": info.chunks_computed, "chunks_reused": info.chunks_reused,
             "eval_seconds": eval_seconds, "points": todo_points,
         });
-        write_atomic(&opts.out.join(format!("shard-{k}-of-{n}.json")), serde_json::to_string_pretty(&v)?.as_bytes())?;
+        write_atomic(
+            &opts.out.join(format!("shard-{k}-of-{n}.json")),
+            serde_json::to_string_pretty(&v)?.as_bytes(),
+        )?;
     }
     if missing == 0 {
         let m = finalize(&plan, &opts.out, &sources, &info, wall)?;
@@ -301,12 +323,26 @@ pub struct RunInfo {
 
 /// Assembles fields and reductions from the chunk files `sources` (one per
 /// chunk, in order) into `dir`, and writes the manifest.
-pub fn finalize(plan: &Plan, dir: &Path, sources: &[PathBuf], info: &RunInfo, wall: Instant) -> Result<Manifest> {
+pub fn finalize(
+    plan: &Plan,
+    dir: &Path,
+    sources: &[PathBuf],
+    info: &RunInfo,
+    wall: Instant,
+) -> Result<Manifest> {
     let t_write = Instant::now();
     let dsize = plan.dtype.size();
     let points = plan.points as usize;
-    let mut fields: Vec<Vec<u8>> = plan.fields.iter().map(|_| vec![0u8; points * dsize]).collect();
-    let kept: Vec<Vec<usize>> = plan.reductions.iter().map(|r| kept_of(plan.axes.len(), &r.over)).collect();
+    let mut fields: Vec<Vec<u8>> = plan
+        .fields
+        .iter()
+        .map(|_| vec![0u8; points * dsize])
+        .collect();
+    let kept: Vec<Vec<usize>> = plan
+        .reductions
+        .iter()
+        .map(|r| kept_of(plan.axes.len(), &r.over))
+        .collect();
     let mut cells: Vec<Vec<Agg>> = kept
         .iter()
         .map(|k| {
@@ -318,8 +354,14 @@ pub fn finalize(plan: &Plan, dir: &Path, sources: &[PathBuf], info: &RunInfo, wa
     let identity_order = plan.internal_order == all_axes;
     for (ci, src) in sources.iter().enumerate() {
         let chunk = chunkfile::load(src, &plan.study_hash, plan.dtype).map_err(|e| anyhow!(e))?;
-        if chunk.index != ci as u64 || chunk.fields.len() != fields.len() || chunk.reductions.len() != cells.len() {
-            bail!("{}: does not match the plan (index or contents)", src.display());
+        if chunk.index != ci as u64
+            || chunk.fields.len() != fields.len()
+            || chunk.reductions.len() != cells.len()
+        {
+            bail!(
+                "{}: does not match the plan (index or contents)",
+                src.display()
+            );
         }
         let start = ci as u64 * plan.chunk_points;
         for (fi, data) in chunk.fields.iter().enumerate() {
@@ -349,7 +391,10 @@ pub fn finalize(plan: &Plan, dir: &Path, sources: &[PathBuf], info: &RunInfo, wa
     for (fi, m) in plan.fields.iter().enumerate() {
         let file = Plan::field_file(*m);
         let infeasible = count_nan(&fields[fi], plan.dtype);
-        write_atomic(&dir.join(&file), &npy::file_bytes(plan.dtype, &plan.shape(), &fields[fi]))?;
+        write_atomic(
+            &dir.join(&file),
+            &npy::file_bytes(plan.dtype, &plan.shape(), &fields[fi]),
+        )?;
         field_entries.push(FieldEntry {
             name: m.name().to_string(),
             file,
@@ -407,7 +452,10 @@ pub fn finalize(plan: &Plan, dir: &Path, sources: &[PathBuf], info: &RunInfo, wa
         wall_seconds: wall.elapsed().as_secs_f64(),
         points_per_second: info.evaluated_points as f64 / info.eval_seconds.max(1e-12),
     };
-    write_atomic(&dir.join("manifest.json"), serde_json::to_string_pretty(&manifest)?.as_bytes())?;
+    write_atomic(
+        &dir.join("manifest.json"),
+        serde_json::to_string_pretty(&manifest)?.as_bytes(),
+    )?;
     Ok(manifest)
 }
 
@@ -473,20 +521,29 @@ fn reduction_csv(plan: &Plan, kept: &[usize], ops: &[Op], cells: &[Agg]) -> Stri
 /// Joins shard directories into `out`: every chunk must be present in one of them.
 pub fn merge(dirs: &[PathBuf], out: &Path, keep_chunks: bool) -> Result<Manifest> {
     let wall = Instant::now();
-    let first = dirs.first().ok_or_else(|| anyhow!("taut merge needs at least one directory"))?;
-    let plan = read_plan(first)?.ok_or_else(|| anyhow!("{} is not a taut result (no plan.json)", first.display()))?;
+    let first = dirs
+        .first()
+        .ok_or_else(|| anyhow!("taut merge needs at least one directory"))?;
+    let plan = read_plan(first)?
+        .ok_or_else(|| anyhow!("{} is not a taut result (no plan.json)", first.display()))?;
     let mut eval_seconds = 0.0;
     let mut computed = 0;
     let mut backends = Vec::new();
     for d in dirs {
-        let p = read_plan(d)?.ok_or_else(|| anyhow!("{} is not a taut result (no plan.json)", d.display()))?;
+        let p = read_plan(d)?
+            .ok_or_else(|| anyhow!("{} is not a taut result (no plan.json)", d.display()))?;
         if !p.same_work(&plan) {
-            bail!("{} holds another study than {}", d.display(), first.display());
+            bail!(
+                "{} holds another study than {}",
+                d.display(),
+                first.display()
+            );
         }
         for e in std::fs::read_dir(d)?.flatten() {
             let name = e.file_name().to_string_lossy().into_owned();
             if name.starts_with("shard-") && name.ends_with(".json") {
-                let v: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(e.path())?)?;
+                let v: serde_json::Value =
+                    serde_json::from_str(&std::fs::read_to_string(e.path())?)?;
                 eval_seconds += v["eval_seconds"].as_f64().unwrap_or(0.0);
                 computed += v["chunks_computed"].as_u64().unwrap_or(0);
                 if let Some(b) = v["backend"].as_str() {
@@ -500,7 +557,11 @@ pub fn merge(dirs: &[PathBuf], out: &Path, keep_chunks: bool) -> Result<Manifest
     let mut sources = Vec::new();
     let mut missing = Vec::new();
     for c in 0..plan.chunks {
-        match dirs.iter().map(|d| chunkfile::path(d, c)).find(|p| p.exists()) {
+        match dirs
+            .iter()
+            .map(|d| chunkfile::path(d, c))
+            .find(|p| p.exists())
+        {
             Some(p) => sources.push(p),
             None => missing.push(c),
         }
@@ -515,12 +576,19 @@ pub fn merge(dirs: &[PathBuf], out: &Path, keep_chunks: bool) -> Result<Manifest
         );
     }
     std::fs::create_dir_all(out).with_context(|| format!("cannot create {}", out.display()))?;
-    write_atomic(&out.join("plan.json"), serde_json::to_string_pretty(&plan)?.as_bytes())?;
+    write_atomic(
+        &out.join("plan.json"),
+        serde_json::to_string_pretty(&plan)?.as_bytes(),
+    )?;
     if let Ok(text) = std::fs::read(first.join("study.toml")) {
         write_atomic(&out.join("study.toml"), &text)?;
     }
     let info = RunInfo {
-        backend: if backends.is_empty() { "unknown".into() } else { backends.join("+") },
+        backend: if backends.is_empty() {
+            "unknown".into()
+        } else {
+            backends.join("+")
+        },
         backend_detail: format!("merged from {} directories", dirs.len()),
         chunks_computed: computed,
         chunks_reused: 0,

@@ -118,7 +118,11 @@ pub fn single_link_tensegrity(a: f64, b: f64, fy: f64) -> Network {
             base: [0.0, 0.0],
             bars: vec![bar("link", a)],
         }],
-        nodes: vec![anchor("left", -b, 0.0), anchor("right", b, 0.0), tip("tip", 0, 0)],
+        nodes: vec![
+            anchor("left", -b, 0.0),
+            anchor("right", b, 0.0),
+            tip("tip", 0, 0),
+        ],
         tendons: vec![straight("t1", 0, 2, fy), straight("t2", 1, 2, fy)],
     }
 }

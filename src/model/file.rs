@@ -105,7 +105,11 @@ pub enum NetworkError {
 }
 
 fn line_of(src: &str, offset: usize) -> usize {
-    src[..offset.min(src.len())].bytes().filter(|b| *b == b'\n').count() + 1
+    src[..offset.min(src.len())]
+        .bytes()
+        .filter(|b| *b == b'\n')
+        .count()
+        + 1
 }
 
 /// Reads and validates a network TOML file.
@@ -134,7 +138,10 @@ pub fn parse_network(src: &str, origin: &str, default_name: &str) -> Result<Netw
     };
     let default_yield = file.yield_force.unwrap_or(DEFAULT_YIELD);
     if !(default_yield.is_finite() && default_yield > 0.0) {
-        return Err(invalid(None, format!("`yield` must be > 0, got {default_yield}")));
+        return Err(invalid(
+            None,
+            format!("`yield` must be > 0, got {default_yield}"),
+        ));
     }
 
     let mut seen = std::collections::HashSet::new();
@@ -154,7 +161,10 @@ pub fn parse_network(src: &str, origin: &str, default_name: &str) -> Result<Netw
             if !(b.length.is_finite() && b.length > 0.0) {
                 return Err(invalid(
                     None,
-                    format!("chains[{ci}].bars[{bi}].length: must be > 0, got {}", b.length),
+                    format!(
+                        "chains[{ci}].bars[{bi}].length: must be > 0, got {}",
+                        b.length
+                    ),
                 ));
             }
             let mass = b.mass.unwrap_or(1.0);
@@ -174,7 +184,10 @@ pub fn parse_network(src: &str, origin: &str, default_name: &str) -> Result<Netw
     }
     let find_bar = |name: &str| {
         chains.iter().enumerate().find_map(|(ci, c)| {
-            c.bars.iter().position(|b| b.name == name).map(|bi| (ci, bi))
+            c.bars
+                .iter()
+                .position(|b| b.name == name)
+                .map(|bi| (ci, bi))
         })
     };
 
@@ -193,8 +206,10 @@ pub fn parse_network(src: &str, origin: &str, default_name: &str) -> Result<Netw
             }
             (None, Some(bar)) => {
                 let (chain, bi) = find_bar(bar.get_ref()).ok_or_else(|| {
-                    let names: Vec<&str> =
-                        chains.iter().flat_map(|c| c.bars.iter().map(|b| b.name.as_str())).collect();
+                    let names: Vec<&str> = chains
+                        .iter()
+                        .flat_map(|c| c.bars.iter().map(|b| b.name.as_str()))
+                        .collect();
                     invalid(
                         Some(line_of(src, bar.span().start)),
                         format!(
@@ -230,7 +245,10 @@ pub fn parse_network(src: &str, origin: &str, default_name: &str) -> Result<Netw
             _ => {
                 return Err(invalid(
                     None,
-                    format!("nodes[{i}] (`{}`): give exactly one of `base = [x, y]` or `bar = \"NAME\"`", nd.name),
+                    format!(
+                    "nodes[{i}] (`{}`): give exactly one of `base = [x, y]` or `bar = \"NAME\"`",
+                    nd.name
+                ),
                 ))
             }
         };
@@ -241,20 +259,23 @@ pub fn parse_network(src: &str, origin: &str, default_name: &str) -> Result<Netw
     }
 
     let node_index = |field: &str, i: usize, s: &Spanned<String>| {
-        nodes.iter().position(|n| n.name == *s.get_ref()).ok_or_else(|| {
-            let names: Vec<&str> = nodes.iter().map(|n| n.name.as_str()).collect();
-            let hint = crate::util::nearest(s.get_ref(), names.iter().copied())
-                .map(|n| format!("; did you mean `{n}`?"))
-                .unwrap_or_default();
-            invalid(
-                Some(line_of(src, s.span().start)),
-                format!(
-                    "tendons[{i}].{field}: no node named `{}` (nodes: {}){hint}",
-                    s.get_ref(),
-                    names.join(", ")
-                ),
-            )
-        })
+        nodes
+            .iter()
+            .position(|n| n.name == *s.get_ref())
+            .ok_or_else(|| {
+                let names: Vec<&str> = nodes.iter().map(|n| n.name.as_str()).collect();
+                let hint = crate::util::nearest(s.get_ref(), names.iter().copied())
+                    .map(|n| format!("; did you mean `{n}`?"))
+                    .unwrap_or_default();
+                invalid(
+                    Some(line_of(src, s.span().start)),
+                    format!(
+                        "tendons[{i}].{field}: no node named `{}` (nodes: {}){hint}",
+                        s.get_ref(),
+                        names.join(", ")
+                    ),
+                )
+            })
     };
 
     let mut tendons = Vec::new();
@@ -339,10 +360,18 @@ pub fn parse_network(src: &str, origin: &str, default_name: &str) -> Result<Netw
 pub fn to_toml(net: &Network) -> String {
     use std::fmt::Write;
     let mut s = String::new();
-    let fy = net.tendons.first().map(|t| t.yield_force).unwrap_or(DEFAULT_YIELD);
+    let fy = net
+        .tendons
+        .first()
+        .map(|t| t.yield_force)
+        .unwrap_or(DEFAULT_YIELD);
     let _ = writeln!(s, "name = {:?}\nyield = {fy:?}\n", net.name);
     for c in &net.chains {
-        let _ = writeln!(s, "[[chains]]\nname = {:?}\nbase = [{:?}, {:?}]", c.name, c.base[0], c.base[1]);
+        let _ = writeln!(
+            s,
+            "[[chains]]\nname = {:?}\nbase = [{:?}, {:?}]",
+            c.name, c.base[0], c.base[1]
+        );
         for b in &c.bars {
             let _ = writeln!(
                 s,
@@ -358,7 +387,12 @@ pub fn to_toml(net: &Network) -> String {
             NodeAt::Base { x, y } => {
                 let _ = writeln!(s, "base = [{x:?}, {y:?}]");
             }
-            NodeAt::Bar { chain, bar, along, across } => {
+            NodeAt::Bar {
+                chain,
+                bar,
+                along,
+                across,
+            } => {
                 let _ = writeln!(s, "bar = {:?}", net.chains[*chain].bars[*bar].name);
                 let _ = match along {
                     Along::Metres(v) => writeln!(s, "along = {v:?}"),
@@ -373,11 +407,20 @@ pub fn to_toml(net: &Network) -> String {
         let _ = writeln!(s, "[[tendons]]\nname = {:?}", t.name);
         match &t.kind {
             TendonKind::Straight { from, to } => {
-                let _ = writeln!(s, "from = {:?}\nto = {:?}", net.nodes[*from].name, net.nodes[*to].name);
+                let _ = writeln!(
+                    s,
+                    "from = {:?}\nto = {:?}",
+                    net.nodes[*from].name, net.nodes[*to].name
+                );
             }
             TendonKind::Pulley { chain, radii } => {
                 let r: Vec<String> = radii.iter().map(|r| format!("{r:?}")).collect();
-                let _ = writeln!(s, "chain = {:?}\nradii = [{}]", net.chains[*chain].name, r.join(", "));
+                let _ = writeln!(
+                    s,
+                    "chain = {:?}\nradii = [{}]",
+                    net.chains[*chain].name,
+                    r.join(", ")
+                );
             }
         }
         let _ = writeln!(s, "yield = {:?}\n", t.yield_force);
@@ -386,7 +429,10 @@ pub fn to_toml(net: &Network) -> String {
 }
 
 /// Resolves a network argument: a built-in name or a path to a TOML file.
-pub fn resolve_network(spec: &str, base_dir: Option<&std::path::Path>) -> Result<Network, NetworkError> {
+pub fn resolve_network(
+    spec: &str,
+    base_dir: Option<&std::path::Path>,
+) -> Result<Network, NetworkError> {
     if let Some(net) = super::builtin::by_name(spec) {
         return Ok(net);
     }

@@ -159,7 +159,9 @@ impl Network {
     pub fn validate(&self) -> Result<(), String> {
         let finite_pos = |v: f64| v.is_finite() && v > 0.0;
         if self.chains.iter().all(|c| c.bars.is_empty()) {
-            return Err("the network has no bars (at least one chain with one bar is needed)".into());
+            return Err(
+                "the network has no bars (at least one chain with one bar is needed)".into(),
+            );
         }
         if self.tendons.is_empty() {
             return Err("the network has no tendons".into());
@@ -170,7 +172,10 @@ impl Network {
             }
             for b in &c.bars {
                 if !finite_pos(b.length) {
-                    return Err(format!("bar `{}`: length must be > 0, got {}", b.name, b.length));
+                    return Err(format!(
+                        "bar `{}`: length must be > 0, got {}",
+                        b.name, b.length
+                    ));
                 }
                 for (what, v) in [("com", b.com), ("mass", b.mass), ("inertia", b.inertia)] {
                     if !(v.is_finite() && v >= 0.0) {
@@ -327,7 +332,12 @@ impl Network {
     /// Fails with [`Degenerate`] when a straight tendon has zero length.
     pub fn coupling(&self, q: &[f64]) -> Result<DMatrix<f64>, Degenerate> {
         let n = self.n();
-        assert_eq!(q.len(), n, "configuration has {} entries, network has {n} coordinates", q.len());
+        assert_eq!(
+            q.len(),
+            n,
+            "configuration has {} entries, network has {n} coordinates",
+            q.len()
+        );
         let m = self.m();
         let mut g = DMatrix::zeros(n, m);
         let mut ja = vec![[0.0; 2]; n];
@@ -366,7 +376,10 @@ impl Network {
     /// Index of the bar called `name` as `(chain, bar)`.
     pub fn find_bar(&self, name: &str) -> Option<(usize, usize)> {
         self.chains.iter().enumerate().find_map(|(ci, c)| {
-            c.bars.iter().position(|b| b.name == name).map(|bi| (ci, bi))
+            c.bars
+                .iter()
+                .position(|b| b.name == name)
+                .map(|bi| (ci, bi))
         })
     }
 

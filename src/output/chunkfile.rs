@@ -38,8 +38,12 @@ pub fn encode(hash: &str, dtype: Dtype, r: &ChunkResult) -> Vec<u8> {
     for f in &r.fields {
         out.extend_from_slice(&(f.len() as u64).to_le_bytes());
         match dtype {
-            Dtype::F32 => f.iter().for_each(|v| out.extend_from_slice(&(*v as f32).to_le_bytes())),
-            Dtype::F64 => f.iter().for_each(|v| out.extend_from_slice(&v.to_le_bytes())),
+            Dtype::F32 => f
+                .iter()
+                .for_each(|v| out.extend_from_slice(&(*v as f32).to_le_bytes())),
+            Dtype::F64 => f
+                .iter()
+                .for_each(|v| out.extend_from_slice(&v.to_le_bytes())),
         }
     }
     out.extend_from_slice(&(r.reductions.len() as u64).to_le_bytes());
@@ -65,7 +69,10 @@ struct Reader<'a> {
 
 impl Reader<'_> {
     fn take(&mut self, n: usize) -> Result<&[u8], String> {
-        let s = self.b.get(self.at..self.at + n).ok_or("truncated chunk file")?;
+        let s = self
+            .b
+            .get(self.at..self.at + n)
+            .ok_or("truncated chunk file")?;
         self.at += n;
         Ok(s)
     }

@@ -11,7 +11,14 @@ pub fn header(dtype: Dtype, shape: &[usize]) -> Vec<u8> {
     let shape_s = match shape.len() {
         0 => "()".to_string(),
         1 => format!("({},)", shape[0]),
-        _ => format!("({})", shape.iter().map(|d| d.to_string()).collect::<Vec<_>>().join(", ")),
+        _ => format!(
+            "({})",
+            shape
+                .iter()
+                .map(|d| d.to_string())
+                .collect::<Vec<_>>()
+                .join(", ")
+        ),
     };
     let mut dict = format!("{{'descr': '{descr}', 'fortran_order': False, 'shape': {shape_s}, }}");
     // magic (6) + version (2) + header length (2) + dict + '\n', padded to 64 bytes.
@@ -38,7 +45,7 @@ pub fn read(bytes: &[u8]) -> Result<(Vec<usize>, Vec<f64>), String> {
         return Err("not a .npy file".into());
     }
     let hlen = u16::from_le_bytes([bytes[8], bytes[9]]) as usize;
-    let head = std::str::from_utf8(&bytes.get(10..10 + hlen).ok_or("truncated header")?)
+    let head = std::str::from_utf8(bytes.get(10..10 + hlen).ok_or("truncated header")?)
         .map_err(|_| "header is not text")?;
     let size = if head.contains("'<f4'") {
         4
@@ -61,12 +68,20 @@ pub fn read(bytes: &[u8]) -> Result<(Vec<usize>, Vec<f64>), String> {
     let data = &bytes[10 + hlen..];
     let count: usize = shape.iter().product();
     if data.len() != count * size {
-        return Err(format!("data has {} bytes, shape {shape:?} needs {}", data.len(), count * size));
+        return Err(format!(
+            "data has {} bytes, shape {shape:?} needs {}",
+            data.len(),
+            count * size
+        ));
     }
     let values = if size == 4 {
-        data.chunks_exact(4).map(|c| f32::from_le_bytes(c.try_into().unwrap()) as f64).collect()
+        data.chunks_exact(4)
+            .map(|c| f32::from_le_bytes(c.try_into().unwrap()) as f64)
+            .collect()
     } else {
-        data.chunks_exact(8).map(|c| f64::from_le_bytes(c.try_into().unwrap())).collect()
+        data.chunks_exact(8)
+            .map(|c| f64::from_le_bytes(c.try_into().unwrap()))
+            .collect()
     };
     Ok((shape, values))
 }
@@ -79,7 +94,9 @@ mod tests {
     fn header_is_aligned_and_round_trips() {
         let h = header(Dtype::F32, &[481, 321]);
         assert_eq!(h.len() % 64, 0);
-        let data: Vec<u8> = (0..481 * 321).flat_map(|i| (i as f32).to_le_bytes()).collect();
+        let data: Vec<u8> = (0..481 * 321)
+            .flat_map(|i| (i as f32).to_le_bytes())
+            .collect();
         let (shape, v) = read(&file_bytes(Dtype::F32, &[481, 321], &data)).unwrap();
         assert_eq!(shape, vec![481, 321]);
         assert_eq!(v[1000], 1000.0);

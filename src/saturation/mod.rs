@@ -278,7 +278,12 @@ impl Prepared {
         let n = self.n;
         let k1 = self.ls_offset.iter().fold(0.0f64, |a, v| a.max(v.abs()));
         let k2 = (0..self.m)
-            .map(|i| self.ls_matrix[i * n..(i + 1) * n].iter().map(|v| v.abs()).sum::<f64>())
+            .map(|i| {
+                self.ls_matrix[i * n..(i + 1) * n]
+                    .iter()
+                    .map(|v| v.abs())
+                    .sum::<f64>()
+            })
             .fold(0.0, f64::max);
         let tinf = tau.iter().fold(0.0f64, |a, v| a.max(v.abs()));
         k1 + k2 * tinf
@@ -396,7 +401,10 @@ mod tests {
                 ]
             })
             .collect();
-        let wc = verts.iter().map(|t| p.s_inf(t).unwrap()).fold(0.0, f64::max);
+        let wc = verts
+            .iter()
+            .map(|t| p.s_inf(t).unwrap())
+            .fold(0.0, f64::max);
         assert!((p.worst_case(&c, &h).unwrap() - wc).abs() < 1e-12);
         let a = p.alpha(&c, &h);
         let s_at = |s: f64| {

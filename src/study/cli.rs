@@ -63,9 +63,17 @@ pub struct MergeArgs {
 }
 
 fn parse_shard(s: &str) -> Result<(u64, u64), String> {
-    let (k, n) = s.split_once('/').ok_or_else(|| format!("`{s}`: write K/N, e.g. 2/8"))?;
-    let k: u64 = k.trim().parse().map_err(|_| format!("`{s}`: K is not a number"))?;
-    let n: u64 = n.trim().parse().map_err(|_| format!("`{s}`: N is not a number"))?;
+    let (k, n) = s
+        .split_once('/')
+        .ok_or_else(|| format!("`{s}`: write K/N, e.g. 2/8"))?;
+    let k: u64 = k
+        .trim()
+        .parse()
+        .map_err(|_| format!("`{s}`: K is not a number"))?;
+    let n: u64 = n
+        .trim()
+        .parse()
+        .map_err(|_| format!("`{s}`: N is not a number"))?;
     if n == 0 || k == 0 || k > n {
         return Err(format!("`{s}`: need 1 ≤ K ≤ N"));
     }
@@ -107,7 +115,13 @@ impl StudyCommand {
                             m.points, m.eval_seconds, m.points_per_second, m.write_seconds, m.chunks_computed, m.chunks_reused
                         );
                         for f in &m.fields {
-                            eprintln!("  {}  {:?} {}  ({} infeasible)", a.out.join(&f.file).display(), f.shape, f.dtype, f.infeasible);
+                            eprintln!(
+                                "  {}  {:?} {}  ({} infeasible)",
+                                a.out.join(&f.file).display(),
+                                f.shape,
+                                f.dtype,
+                                f.infeasible
+                            );
                         }
                         for r in &m.reductions {
                             eprintln!("  {}", a.out.join(&r.file).display());

@@ -58,23 +58,53 @@ impl Metric {
     }
 
     pub fn parse(s: &str) -> Result<Metric, String> {
-        Metric::ALL.into_iter().find(|m| m.name() == s).ok_or_else(|| {
-            let names: Vec<&str> = Metric::ALL.iter().map(|m| m.name()).collect();
-            let hint = crate::util::nearest(s, names.iter().copied())
-                .map(|n| format!("; did you mean `{n}`?"))
-                .unwrap_or_default();
-            format!("unknown metric `{s}` (metrics: {}){hint}", names.join(", "))
-        })
+        Metric::ALL
+            .into_iter()
+            .find(|m| m.name() == s)
+            .ok_or_else(|| {
+                let names: Vec<&str> = Metric::ALL.iter().map(|m| m.name()).collect();
+                let hint = crate::util::nearest(s, names.iter().copied())
+                    .map(|n| format!("; did you mean `{n}`?"))
+                    .unwrap_or_default();
+                format!("unknown metric `{s}` (metrics: {}){hint}", names.join(", "))
+            })
     }
 
-    /// Whether a value counts as "unsaturated" for `feasible_fraction`:
-    /// `S < 1` for the saturations, `μ > 0`, `α* ≥ 1` (sustains the whole box).
+    /// Whether a value counts as "unsaturated" for `feasible_fraction`.
     pub fn is_feasible(self, v: f64) -> bool {
+        self.feasible_rule().test(v)
+    }
+
+    pub fn feasible_rule(self) -> FeasibleRule {
         match self {
-            Metric::SInf | Metric::SLs | Metric::WorstCase | Metric::BoundLs => v < 1.0,
-            Metric::Margin => v > 0.0,
-            Metric::Alpha => v >= 1.0,
-            Metric::Ratio => false,
+            Metric::SInf | Metric::SLs | Metric::WorstCase | Metric::BoundLs => {
+                FeasibleRule::BelowOne
+            }
+            Metric::Margin => FeasibleRule::Positive,
+            Metric::Alpha => FeasibleRule::AtLeastOne,
+            Metric::Ratio => FeasibleRule::Never,
+        }
+    }
+}
+
+/// When a metric's value counts as unsaturated: `S < 1` for the saturations,
+/// `μ > 0`, `α* ≥ 1` (sustains the whole box). NaN (infeasible) never does.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum FeasibleRule {
+    BelowOne,
+    Positive,
+    AtLeastOne,
+    Never,
+}
+
+impl FeasibleRule {
+    #[inline(always)]
+    pub fn test(self, v: f64) -> bool {
+        match self {
+            FeasibleRule::BelowOne => v < 1.0,
+            FeasibleRule::Positive => v > 0.0,
+            FeasibleRule::AtLeastOne => v >= 1.0,
+            FeasibleRule::Never => false,
         }
     }
 }
@@ -96,7 +126,9 @@ impl Op {
             "min" => Ok(Op::Min),
             "mean" => Ok(Op::Mean),
             "feasible_fraction" => Ok(Op::FeasibleFraction),
-            _ => Err(format!("unknown reduction `{s}` (max, min, mean, feasible_fraction)")),
+            _ => Err(format!(
+                "unknown reduction `{s}` (max, min, mean, feasible_fraction)"
+            )),
         }
     }
 
@@ -236,7 +268,10 @@ pub const DEFAULT_MAX_POINTS: u64 = 10_000_000_000;
 
 fn sha256_hex(bytes: &[u8]) -> String {
     use sha2::Digest;
-    sha2::Sha256::digest(bytes).iter().map(|b| format!("{b:02x}")).collect()
+    sha2::Sha256::digest(bytes)
+        .iter()
+        .map(|b| format!("{b:02x}"))
+        .collect()
 }
 
 /// The default chunk size: about 64 chunks, between 2¹² and 2²⁰ points,
@@ -257,7 +292,9 @@ impl Study {
 
     /// Parses and validates study text; `path` locates relative network files.
     pub fn parse(src: &str, path: Option<&Path>) -> Result<Study, StudyError> {
-        let shown = path.map(|p| p.display().to_string()).unwrap_or_else(|| "<inline>".into());
+        let shown = path
+            .map(|p| p.display().to_string())
+            .unwrap_or_else(|| "<inline>".into());
         let file: StudyFile = toml::from_str(src).map_err(|e| StudyError::Invalid {
             path: shown.clone(),
             message: e.to_string(),
@@ -334,7 +371,9 @@ impl Study {
         };
         let metrics = parse_list("metrics", &file.metrics)?;
         if metrics.is_empty() {
-            return Err(bad("`metrics` is empty (e.g. metrics = [\"s_inf\", \"s_ls\"])".into()));
+            return Err(bad(
+                "`metrics` is empty (e.g. metrics = [\"s_inf\", \"s_ls\"])".into(),
+            ));
         }
         let fields = match &file.fields {
             Some(f) => parse_list("fields", f)?,
@@ -347,7 +386,11 @@ impl Study {
         let dtype = match file.dtype.as_deref() {
             None | Some("f32") => Dtype::F32,
             Some("f64") => Dtype::F64,
-            Some(other) => return Err(bad(format!("`dtype` must be \"f32\" or \"f64\", got \"{other}\""))),
+            Some(other) => {
+                return Err(bad(format!(
+                    "`dtype` must be \"f32\" or \"f64\", got \"{other}\""
+                )))
+            }
         };
 
         let q0 = match &file.q {
@@ -357,24 +400,43 @@ impl Study {
                 .enumerate()
                 .map(|(i, a)| match a {
                     AngleOrNumber::Number(x) => Ok(*x),
-                    AngleOrNumber::Text(s) => crate::util::parse_angle(s).map_err(|e| bad(format!("q[{i}]: {e}"))),
+                    AngleOrNumber::Text(s) => {
+                        crate::util::parse_angle(s).map_err(|e| bad(format!("q[{i}]: {e}")))
+                    }
                 })
                 .collect::<Result<_, _>>()?,
-            Some(v) => return Err(bad(format!("`q` has {} entries, the network has {n} coordinates", v.len()))),
+            Some(v) => {
+                return Err(bad(format!(
+                    "`q` has {} entries, the network has {n} coordinates",
+                    v.len()
+                )))
+            }
         };
         let tau0 = match &file.tau {
             None => vec![0.0; n],
             Some(v) if v.len() == n => v.clone(),
-            Some(v) => return Err(bad(format!("`tau` has {} entries, the network has {n} coordinates", v.len()))),
+            Some(v) => {
+                return Err(bad(format!(
+                    "`tau` has {} entries, the network has {n} coordinates",
+                    v.len()
+                )))
+            }
         };
         let torque_box = match &file.torque_box {
             None => None,
             Some(b) => {
                 if b.lo.len() != n || b.hi.len() != n {
-                    return Err(bad(format!("`torque_box`: `lo` and `hi` need {n} entries each")));
+                    return Err(bad(format!(
+                        "`torque_box`: `lo` and `hi` need {n} entries each"
+                    )));
                 }
-                if let Some(i) = (0..n).find(|&i| !(b.lo[i] <= b.hi[i]) || !b.lo[i].is_finite() || !b.hi[i].is_finite()) {
-                    return Err(bad(format!("`torque_box`: lo[{i}] = {} must be ≤ hi[{i}] = {}", b.lo[i], b.hi[i])));
+                if let Some(i) = (0..n).find(|&i| {
+                    !(b.lo[i] <= b.hi[i]) || !b.lo[i].is_finite() || !b.hi[i].is_finite()
+                }) {
+                    return Err(bad(format!(
+                        "`torque_box`: lo[{i}] = {} must be ≤ hi[{i}] = {}",
+                        b.lo[i], b.hi[i]
+                    )));
                 }
                 if n > 24 {
                     return Err(bad("`torque_box` supports at most 24 coordinates".into()));
@@ -386,7 +448,10 @@ impl Study {
             }
         };
         if torque_box.is_none() {
-            if let Some(m) = metrics.iter().find(|m| matches!(m, Metric::WorstCase | Metric::Alpha)) {
+            if let Some(m) = metrics
+                .iter()
+                .find(|m| matches!(m, Metric::WorstCase | Metric::Alpha))
+            {
                 return Err(bad(format!(
                     "metric `{}` needs a `[torque_box]` with `lo` and `hi` ({n} entries each)",
                     m.name()
@@ -413,7 +478,9 @@ impl Study {
         for (ai, a) in file.axes.iter().enumerate() {
             let at = format!("axes[{ai}] (`{}`)", a.name);
             if a.name.is_empty() || a.name.contains(['/', '\\', ',']) {
-                return Err(bad(format!("{at}: a name needs at least one character and no / \\ ,")));
+                return Err(bad(format!(
+                    "{at}: a name needs at least one character and no / \\ ,"
+                )));
             }
             if axes.iter().any(|x: &Axis| x.name == a.name) {
                 return Err(bad(format!("{at}: duplicate axis name")));
@@ -422,7 +489,11 @@ impl Study {
             let scale = match unit.as_str() {
                 "deg" => std::f64::consts::PI / 180.0,
                 "" | "rad" | "N" | "Nm" | "m" => 1.0,
-                other => return Err(bad(format!("{at}: unknown unit `{other}` (deg, rad, N, Nm, m, or none)"))),
+                other => {
+                    return Err(bad(format!(
+                        "{at}: unknown unit `{other}` (deg, rad, N, Nm, m, or none)"
+                    )))
+                }
             };
             let values: Vec<f64> = match (&a.range, a.steps, &a.values) {
                 (Some(r), Some(steps), None) => {
@@ -445,7 +516,9 @@ impl Study {
                             )));
                         }
                         let k = (steps - 1) as f64;
-                        (0..steps).map(|i| lo + (hi - lo) * (i as f64 / k)).collect()
+                        (0..steps)
+                            .map(|i| lo + (hi - lo) * (i as f64 / k))
+                            .collect()
                     }
                 }
                 (None, None, Some(v)) => {
@@ -466,7 +539,9 @@ impl Study {
             };
             let raw_terms: Vec<(String, f64)> = match &a.bind {
                 BindFile::One(s) => vec![(s.clone(), 1.0)],
-                BindFile::Many(v) if !v.is_empty() => v.iter().map(|t| (t.param.clone(), t.factor)).collect(),
+                BindFile::Many(v) if !v.is_empty() => {
+                    v.iter().map(|t| (t.param.clone(), t.factor)).collect()
+                }
                 BindFile::Many(_) => return Err(bad(format!("{at}: `bind` is empty"))),
             };
             let mut all_tau = true;
@@ -476,18 +551,30 @@ impl Study {
                     if !factor.is_finite() {
                         return Err(bad(format!("{at}: factor of `{p}` must be finite")));
                     }
-                    let target = resolve_target(net, p).map_err(|e| bad(format!("{at}.bind: {e}")))?;
+                    let target =
+                        resolve_target(net, p).map_err(|e| bad(format!("{at}.bind: {e}")))?;
                     if (unit == "deg" || unit == "rad") && !matches!(target, Target::Q(_)) {
-                        return Err(bad(format!("{at}: unit `{unit}` only suits `q.K` bindings, not `{p}`")));
+                        return Err(bad(format!(
+                            "{at}: unit `{unit}` only suits `q.K` bindings, not `{p}`"
+                        )));
                     }
                     all_tau &= matches!(target, Target::Tau(_));
-                    ts.push(Term { target, factor: *factor });
+                    ts.push(Term {
+                        target,
+                        factor: *factor,
+                    });
                 }
                 terms[ni].push(ts);
             }
             let bind = raw_terms
                 .iter()
-                .map(|(p, f)| if *f == 1.0 { p.clone() } else { format!("{f}*{p}") })
+                .map(|(p, f)| {
+                    if *f == 1.0 {
+                        p.clone()
+                    } else {
+                        format!("{f}*{p}")
+                    }
+                })
                 .collect::<Vec<_>>()
                 .join(" + ");
             axes.push(Axis {
@@ -495,7 +582,11 @@ impl Study {
                 unit,
                 internal: values.iter().map(|v| v * scale).collect(),
                 values,
-                class: if all_tau { AxisClass::Torque } else { AxisClass::Geometry },
+                class: if all_tau {
+                    AxisClass::Torque
+                } else {
+                    AxisClass::Geometry
+                },
                 bind,
             });
         }
@@ -505,13 +596,19 @@ impl Study {
             let at = format!("reduce[{ri}]");
             let metric = Metric::parse(&r.metric).map_err(|e| bad(format!("{at}.metric: {e}")))?;
             if !metrics.contains(&metric) {
-                return Err(bad(format!("{at}.metric: `{}` is not in `metrics`", r.metric)));
+                return Err(bad(format!(
+                    "{at}.metric: `{}` is not in `metrics`",
+                    r.metric
+                )));
             }
             let mut over = Vec::new();
             for o in &r.over {
                 let i = axes.iter().position(|a| a.name == *o).ok_or_else(|| {
                     let names: Vec<&str> = axes.iter().map(|a| a.name.as_str()).collect();
-                    bad(format!("{at}.over: no axis `{o}` (axes: {})", names.join(", ")))
+                    bad(format!(
+                        "{at}.over: no axis `{o}` (axes: {})",
+                        names.join(", ")
+                    ))
                 })?;
                 if over.contains(&i) {
                     return Err(bad(format!("{at}.over: `{o}` listed twice")));
@@ -522,17 +619,27 @@ impl Study {
             if over.is_empty() {
                 return Err(bad(format!("{at}.over is empty: name the axes to reduce")));
             }
-            let ops = r.ops.iter().map(|o| Op::parse(o).map_err(|e| bad(format!("{at}.ops: {e}")))).collect::<Result<Vec<_>, _>>()?;
+            let ops = r
+                .ops
+                .iter()
+                .map(|o| Op::parse(o).map_err(|e| bad(format!("{at}.ops: {e}"))))
+                .collect::<Result<Vec<_>, _>>()?;
             if ops.is_empty() {
-                return Err(bad(format!("{at}.ops is empty (max, min, mean, feasible_fraction)")));
+                return Err(bad(format!(
+                    "{at}.ops is empty (max, min, mean, feasible_fraction)"
+                )));
             }
             if metric == Metric::Ratio && ops.contains(&Op::FeasibleFraction) {
-                return Err(bad(format!("{at}: feasible_fraction has no meaning for `ratio`")));
+                return Err(bad(format!(
+                    "{at}: feasible_fraction has no meaning for `ratio`"
+                )));
             }
             reductions.push(Reduction { metric, over, ops });
         }
         if fields.is_empty() && reductions.is_empty() {
-            return Err(bad("nothing to output: `fields = []` and no `[[reduce]]`".into()));
+            return Err(bad(
+                "nothing to output: `fields = []` and no `[[reduce]]`".into()
+            ));
         }
 
         let total: u64 = axes.iter().map(|a| a.len() as u64).product();
@@ -583,7 +690,9 @@ impl Study {
     /// torque axes last, each group in user order, so consecutive points
     /// share their geometry (and its facets).
     pub fn internal_order(&self) -> Vec<usize> {
-        let mut o: Vec<usize> = (0..self.axes.len()).filter(|&i| self.axes[i].class != AxisClass::Torque).collect();
+        let mut o: Vec<usize> = (0..self.axes.len())
+            .filter(|&i| self.axes[i].class != AxisClass::Torque)
+            .collect();
         o.extend((0..self.axes.len()).filter(|&i| self.axes[i].class == AxisClass::Torque));
         o
     }
@@ -592,31 +701,38 @@ impl Study {
 /// Resolves a binding name: `q.K`, `tau.K` or a model parameter path.
 pub fn resolve_target(net: &Network, p: &str) -> Result<Target, String> {
     let n = net.n();
-    let index = |rest: &str, what: &str| -> Result<usize, String> {
-        let k: usize = rest.parse().map_err(|_| format!("`{what}.{rest}`: index must be a number"))?;
+    let index = |k: usize, what: &str| -> Result<usize, String> {
         if k >= n {
-            return Err(format!("`{what}.{k}`: network `{}` has coordinates 0..{}", net.name, n - 1));
+            return Err(format!(
+                "`{what}.{k}`: network `{}` has coordinates 0..{}",
+                net.name,
+                n - 1
+            ));
         }
         Ok(k)
     };
-    if let Some(rest) = p.strip_prefix("q.") {
-        return index(rest, "q").map(Target::Q);
+    if let Some(k) = p.strip_prefix("q.").and_then(|r| r.parse::<usize>().ok()) {
+        return index(k, "q").map(Target::Q);
     }
-    if let Some(rest) = p.strip_prefix("tau.") {
-        return index(rest, "tau").map(Target::Tau);
+    if let Some(k) = p.strip_prefix("tau.").and_then(|r| r.parse::<usize>().ok()) {
+        return index(k, "tau").map(Target::Tau);
     }
-    Param::try_resolve(net, p).map(Target::Param).ok_or_else(|| {
-        let mut names: Vec<String> = (0..n).map(|k| format!("q.{k}")).collect();
-        names.extend((0..n).map(|k| format!("tau.{k}")));
-        names.extend(Param::all_names(net));
-        match crate::util::nearest(p, names.iter().map(String::as_str)) {
-            Some(s) => format!("unknown binding `{p}` for network `{}`; did you mean `{s}`?", net.name),
-            None => format!(
+    Param::try_resolve(net, p)
+        .map(Target::Param)
+        .ok_or_else(|| {
+            let mut names: Vec<String> = (0..n).map(|k| format!("q.{k}")).collect();
+            names.extend((0..n).map(|k| format!("tau.{k}")));
+            names.extend(Param::all_names(net));
+            match crate::util::nearest(p, names.iter().map(String::as_str)) {
+                Some(s) => format!(
+                    "unknown binding `{p}` for network `{}`; did you mean `{s}`?",
+                    net.name
+                ),
+                None => format!(
                 "unknown binding `{p}` for network `{}` (q.K, tau.K, or a parameter such as {})",
                 net.name,
                 names.iter().skip(2 * n).take(4).cloned().collect::<Vec<_>>().join(", ")
             ),
-        }
-    })
+            }
+        })
 }
-

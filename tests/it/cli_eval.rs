@@ -9,7 +9,17 @@ fn taut() -> Command {
 #[test]
 fn eval_json_has_the_documented_keys() {
     let out = taut()
-        .args(["eval", "single-link-tensegrity", "--q", "60deg", "--tau", "10", "--fy", "100", "--json"])
+        .args([
+            "eval",
+            "single-link-tensegrity",
+            "--q",
+            "60deg",
+            "--tau",
+            "10",
+            "--fy",
+            "100",
+            "--json",
+        ])
         .output()
         .unwrap();
     assert!(out.status.success());
@@ -61,7 +71,18 @@ radii = [-0.1, 0.0]
 "#,
     )
     .unwrap();
-    let out = taut().args(["eval", p.to_str().unwrap(), "--q", "0,0", "--tau", "1,1", "--json"]).output().unwrap();
+    let out = taut()
+        .args([
+            "eval",
+            p.to_str().unwrap(),
+            "--q",
+            "0,0",
+            "--tau",
+            "1,1",
+            "--json",
+        ])
+        .output()
+        .unwrap();
     assert!(out.status.success());
     let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
     assert_eq!(v["feasible"], false);
@@ -73,7 +94,10 @@ fn bad_network(body: &str, expect: &[&str]) {
     let dir = tempfile::tempdir().unwrap();
     let p = dir.path().join("bad.toml");
     std::fs::write(&p, body).unwrap();
-    let out = taut().args(["eval", p.to_str().unwrap(), "--q", "0", "--tau", "0"]).output().unwrap();
+    let out = taut()
+        .args(["eval", p.to_str().unwrap(), "--q", "0", "--tau", "0"])
+        .output()
+        .unwrap();
     assert!(!out.status.success(), "accepted:\n{body}");
     let err = String::from_utf8_lossy(&out.stderr);
     assert!(!err.contains("panicked"), "{err}");
@@ -100,24 +124,36 @@ along_fraction = 1.0
 #[test]
 fn bad_networks_name_the_field() {
     // missing field
-    bad_network("[[chains]]\nname = \"arm\"\n[[chains.bars]]\nname = \"l\"\n[[tendons]]\nname = \"t\"\nchain = \"arm\"\nradii = [0.1]\n"
-        .replace("[[chains.bars]]\nname = \"l\"\n", "[[chains.bars]]\nname = \"l\"\n").as_str()
-        , &["length"]);
+    bad_network("[[chains]]\nname = \"arm\"\n[[chains.bars]]\nname = \"l\"\n[[tendons]]\nname = \"t\"\nchain = \"arm\"\nradii = [0.1]\n", &["length"]);
     // unknown field
     bad_network(&format!("{GOOD_HEAD}[[tendons]]\nname = \"t\"\nfrom = \"left\"\nto = \"tip\"\ncolour = \"red\"\n"), &["colour", "line"]);
     // a tendon to a node that does not exist
-    bad_network(&format!("{GOOD_HEAD}[[tendons]]\nname = \"t\"\nfrom = \"left\"\nto = \"tipp\"\n"), &["tendons[0].to", "tipp", "line 17", "did you mean `tip`"]);
+    bad_network(
+        &format!("{GOOD_HEAD}[[tendons]]\nname = \"t\"\nfrom = \"left\"\nto = \"tipp\"\n"),
+        &["tendons[0].to", "tipp", "line 17", "did you mean `tip`"],
+    );
     // a zero-length tendon
-    bad_network(&format!("{GOOD_HEAD}[[tendons]]\nname = \"t\"\nfrom = \"tip\"\nto = \"tip\"\n"), &["tendons[0].to", "zero-length"]);
+    bad_network(
+        &format!("{GOOD_HEAD}[[tendons]]\nname = \"t\"\nfrom = \"tip\"\nto = \"tip\"\n"),
+        &["tendons[0].to", "zero-length"],
+    );
     // a negative yield
-    bad_network(&format!("{GOOD_HEAD}[[tendons]]\nname = \"t\"\nfrom = \"left\"\nto = \"tip\"\nyield = -5.0\n"), &["tendons[0].yield", "> 0", "line"]);
+    bad_network(
+        &format!(
+            "{GOOD_HEAD}[[tendons]]\nname = \"t\"\nfrom = \"left\"\nto = \"tip\"\nyield = -5.0\n"
+        ),
+        &["tendons[0].yield", "> 0", "line"],
+    );
     // not a network at all
     bad_network("this is not toml = = =", &["network file"]);
 }
 
 #[test]
 fn unknown_network_suggests_a_builtin() {
-    let out = taut().args(["eval", "plant2x", "--q", "0", "--tau", "0"]).output().unwrap();
+    let out = taut()
+        .args(["eval", "plant2x", "--q", "0", "--tau", "0"])
+        .output()
+        .unwrap();
     assert_eq!(out.status.code(), Some(2));
     assert!(String::from_utf8_lossy(&out.stderr).contains("plant1"));
 }
@@ -126,10 +162,16 @@ fn unknown_network_suggests_a_builtin() {
 fn plants_lists_the_builtins_and_round_trips_as_toml() {
     let out = taut().arg("plants").output().unwrap();
     let s = String::from_utf8_lossy(&out.stdout);
-    for p in ["single-link-pulley", "single-link-tensegrity", "two-link-pulley", "plant1"] {
+    for p in [
+        "single-link-pulley",
+        "single-link-tensegrity",
+        "two-link-pulley",
+        "plant1",
+    ] {
         assert!(s.contains(p));
         let t = taut().args(["plants", "--toml", p]).output().unwrap();
-        let net = taut::model::file::parse_network(&String::from_utf8_lossy(&t.stdout), "x", "x").unwrap();
+        let net = taut::model::file::parse_network(&String::from_utf8_lossy(&t.stdout), "x", "x")
+            .unwrap();
         assert_eq!(net, taut::model::builtin::by_name(p).unwrap());
     }
 }

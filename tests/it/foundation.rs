@@ -27,7 +27,12 @@ fn builder_reproduces_g1_and_g2_closed_forms() {
         let g2 = sys2.coupling(&[th]).unwrap();
         let want = [a * e * th.sin() / c1.sqrt(), -a * e * th.sin() / c2.sqrt()];
         for j in 0..2 {
-            assert!((g2[(0, j)] - want[j]).abs() < 1e-12, "θ={th}: {} vs {}", g2[(0, j)], want[j]);
+            assert!(
+                (g2[(0, j)] - want[j]).abs() < 1e-12,
+                "θ={th}: {} vs {}",
+                g2[(0, j)],
+                want[j]
+            );
         }
     }
 }
@@ -40,7 +45,9 @@ fn plant1_has_the_papers_zero_pattern_and_rank_4() {
     let mut rg = rng(2);
     let mut checked = 0;
     while checked < 200 {
-        let q: Vec<f64> = (0..4).map(|_| rg.gen_range(0.0..std::f64::consts::TAU)).collect();
+        let q: Vec<f64> = (0..4)
+            .map(|_| rg.gen_range(0.0..std::f64::consts::TAU))
+            .collect();
         let Ok(g) = net.coupling(&q) else { continue };
         for (i, row) in pattern.iter().enumerate() {
             for (j, c) in row.chars().enumerate() {
@@ -68,7 +75,11 @@ fn single_link_pulley_s_inf_is_tau_over_r_fy() {
         let g = net.coupling(&[th]).unwrap();
         let e = saturation::evaluate(&g, &net.yields(), &[tau]).unwrap();
         let exact = tau.abs() / (r * fy);
-        assert!((e.s_inf - exact).abs() <= 4.0 * f64::EPSILON * exact.max(1e-300), "{} vs {exact}", e.s_inf);
+        assert!(
+            (e.s_inf - exact).abs() <= 4.0 * f64::EPSILON * exact.max(1e-300),
+            "{} vs {exact}",
+            e.s_inf
+        );
         let p = Prepared::new(&g, &net.yields());
         let s = p.s_inf(&[tau]).unwrap();
         assert!((s - exact).abs() <= 4.0 * f64::EPSILON * exact.max(1e-300));
@@ -112,7 +123,8 @@ fn facets_equal_the_clarabel_lp_on_random_networks() {
                 // τ = G t for a random t (in range), scaled to land on both sides of S = 1.
                 let t = DVector::from_fn(m, |j, _| rg.gen_range(-0.5..1.5) * fy[j]);
                 let tau: Vec<f64> = (&g * t).iter().copied().collect();
-                let e = saturation::evaluate(&g, &fy, &tau).unwrap_or_else(|w| panic!("{w:?} n={n} m={m} sigma={:?}", dec.sigma));
+                let e = saturation::evaluate(&g, &fy, &tau)
+                    .unwrap_or_else(|w| panic!("{w:?} n={n} m={m} sigma={:?}", dec.sigma));
                 let lp = lp::s_inf(&g, &fy, &tau);
                 let LpOutcome::Solved { s_inf: s_lp, .. } = lp else {
                     panic!("LP failed: {lp:?}")
@@ -127,7 +139,10 @@ fn facets_equal_the_clarabel_lp_on_random_networks() {
                 // the recovered tensions
                 let gt = &g * DVector::from_column_slice(&e.t_inf);
                 let res = (gt - DVector::from_column_slice(&tau)).amax();
-                assert!(res < 1e-9 * (1.0 + DVector::from_column_slice(&tau).amax()), "G t − τ = {res}");
+                assert!(
+                    res < 1e-9 * (1.0 + DVector::from_column_slice(&tau).amax()),
+                    "G t − τ = {res}"
+                );
                 let s_t = saturation::saturation_of(&e.t_inf, &fy);
                 assert!((s_t - e.s_inf).abs() < 1e-9, "S(t∞) = {s_t} vs {}", e.s_inf);
                 assert!(e.s_ls >= e.s_inf - 1e-12);
@@ -145,7 +160,10 @@ fn facets_equal_the_clarabel_lp_on_random_networks() {
                     let dir = &perp * DVector::from_fn(n, |_, _| rg.gen_range(-1.0..1.0));
                     off += dir * 10.0;
                     let off: Vec<f64> = off.iter().copied().collect();
-                    assert!(matches!(saturation::evaluate(&g, &fy, &off), Err(Infeasible::OutOfRange { .. })));
+                    assert!(matches!(
+                        saturation::evaluate(&g, &fy, &off),
+                        Err(Infeasible::OutOfRange { .. })
+                    ));
                     assert!(matches!(p.s_inf(&off), Err(Infeasible::OutOfRange { .. })));
                     assert!(matches!(lp::s_inf(&g, &fy, &off), LpOutcome::Infeasible(_)));
                     out_of_range += 1;
@@ -172,18 +190,39 @@ fn random_planar_networks_match_the_lp() {
         for c in 0..nchains {
             let nb = rg.gen_range(1..=2);
             let bars: Vec<Bar> = (0..nb)
-                .map(|i| Bar { name: format!("b{c}{i}"), length: rg.gen_range(0.3..1.0), com: 0.2, mass: 1.0, inertia: 0.1 })
+                .map(|i| Bar {
+                    name: format!("b{c}{i}"),
+                    length: rg.gen_range(0.3..1.0),
+                    com: 0.2,
+                    mass: 1.0,
+                    inertia: 0.1,
+                })
                 .collect();
             for i in 0..nb {
                 nodes.push(Node {
                     name: format!("n{c}{i}"),
-                    at: NodeAt::Bar { chain: c, bar: i, along: Along::Fraction(rg.gen_range(0.3..1.0)), across: rg.gen_range(-0.1..0.1) },
+                    at: NodeAt::Bar {
+                        chain: c,
+                        bar: i,
+                        along: Along::Fraction(rg.gen_range(0.3..1.0)),
+                        across: rg.gen_range(-0.1..0.1),
+                    },
                 });
             }
-            chains.push(Chain { name: format!("c{c}"), base: [c as f64, 0.0], bars });
+            chains.push(Chain {
+                name: format!("c{c}"),
+                base: [c as f64, 0.0],
+                bars,
+            });
         }
         for k in 0..3 {
-            nodes.push(Node { name: format!("a{k}"), at: NodeAt::Base { x: rg.gen_range(-1.0..2.0), y: rg.gen_range(-1.0..1.0) } });
+            nodes.push(Node {
+                name: format!("a{k}"),
+                at: NodeAt::Base {
+                    x: rg.gen_range(-1.0..2.0),
+                    y: rg.gen_range(-1.0..1.0),
+                },
+            });
         }
         let n: usize = chains.iter().map(|c| c.bars.len()).sum();
         let m = rg.gen_range(n + 1..=n + 4);
@@ -194,25 +233,40 @@ fn random_planar_networks_match_the_lp() {
                 while to == from {
                     to = rg.gen_range(0..nodes.len());
                 }
-                Tendon { name: format!("t{j}"), kind: TendonKind::Straight { from, to }, yield_force: rg.gen_range(50.0..150.0) }
+                Tendon {
+                    name: format!("t{j}"),
+                    kind: TendonKind::Straight { from, to },
+                    yield_force: rg.gen_range(50.0..150.0),
+                }
             })
             .collect();
-        let net = Network { name: "random".into(), chains, nodes, tendons };
+        let net = Network {
+            name: "random".into(),
+            chains,
+            nodes,
+            tendons,
+        };
         if net.validate().is_err() {
             continue;
         }
-        let q: Vec<f64> = (0..n).map(|_| rg.gen_range(0.0..6.28)).collect();
+        let q: Vec<f64> = (0..n)
+            .map(|_| rg.gen_range(0.0..std::f64::consts::TAU))
+            .collect();
         let Ok(g) = net.coupling(&q) else { continue };
         let fy = net.yields();
         let t = DVector::from_fn(m, |j, _| rg.gen_range(0.0..1.0) * fy[j]);
         let tau: Vec<f64> = (&g * t).iter().copied().collect();
         let e = saturation::evaluate(&g, &fy, &tau).unwrap();
-        let LpOutcome::Solved { s_inf, .. } = lp::s_inf(&g, &fy, &tau) else { panic!() };
+        let LpOutcome::Solved { s_inf, .. } = lp::s_inf(&g, &fy, &tau) else {
+            panic!()
+        };
         assert!(close(e.s_inf, s_inf, 1e-7, 1e-6), "{} vs {s_inf}", e.s_inf);
         // virtual work: G t equals Σ J_Bᵀ(t u) − J_Aᵀ(t u) by finite differences of tendon lengths:
         // the column of tendon j is −∂L_j/∂q.
         for (j, tnd) in net.tendons.iter().enumerate() {
-            let TendonKind::Straight { from, to } = tnd.kind else { unreachable!() };
+            let TendonKind::Straight { from, to } = tnd.kind else {
+                unreachable!()
+            };
             let len = |q: &[f64]| {
                 let p = net.node_positions(q);
                 (p[from][0] - p[to][0]).hypot(p[from][1] - p[to][1])
@@ -224,7 +278,11 @@ fn random_planar_networks_match_the_lp() {
                 let mut qm = q.clone();
                 qm[k] -= h;
                 let d = -(len(&qp) - len(&qm)) / (2.0 * h);
-                assert!((g[(k, j)] - d).abs() < 1e-7, "G[{k},{j}] = {} vs −∂L/∂q = {d}", g[(k, j)]);
+                assert!(
+                    (g[(k, j)] - d).abs() < 1e-7,
+                    "G[{k},{j}] = {} vs −∂L/∂q = {d}",
+                    g[(k, j)]
+                );
             }
         }
         done += 1;
