@@ -30,14 +30,11 @@ impl Backend for CpuBackend {
     }
 }
 
-/// The geometry of one grid point: the network index, `G` prepared or why not.
-pub fn prepare_point(study: &Study, od: &Odometer) -> (usize, Result<Prepared, Infeasible>) {
-    let net_axis = study
-        .axes
-        .iter()
-        .position(|a| a.class == AxisClass::Network);
+/// The network index and the model of one grid point: its network with
+/// the axis parameters applied, and its configuration `q`.
+pub fn point_model(study: &Study, od: &Odometer) -> (usize, Result<(crate::model::Network, Vec<f64>), Infeasible>) {
+    let net_axis = study.axes.iter().position(|a| a.class == AxisClass::Network);
     let ni = net_axis.map(|a| od.axis_index(a) as usize).unwrap_or(0);
-    let base = &study.networks[ni];
     let mut q = study.q0.clone();
     let mut q_bound = vec![false; study.n];
     let mut params: Vec<(Param, f64)> = Vec::new();
@@ -63,27 +60,40 @@ pub fn prepare_point(study: &Study, od: &Odometer) -> (usize, Result<Prepared, I
             }
         }
     }
-    let owned;
-    let net = if params.is_empty() {
-        base
-    } else {
-        let mut n = base.clone();
-        for (p, v) in &params {
-            p.apply(&mut n, *v);
-        }
-        owned = n;
-        &owned
-    };
-    if let Err(e) = net.validate() {
-        // A parameter value the model cannot take (e.g. a negative length) is
-        // a point without a value, like a degenerate tendon.
-        return (ni, Err(Infeasible::InvalidModel(e)));
+    let mut net = study.networks[ni].clone();
+    for (p, v) in &params {
+        p.apply(&mut net, *v);
     }
-    let prepared = net
-        .coupling(&q)
-        .map(|g| Prepared::new(&g, &net.yields()))
-        .map_err(Infeasible::from);
+    // A parameter value the model cannot take (e.g. a negative length) is a
+    // point without a value, like a degenerate tendon.
+    match net.validate() {
+        Ok(()) => (ni, Ok((net, q))),
+        Err(e) => (ni, Err(Infeasible::InvalidModel(e))),
+    }
+}
+
+/// The geometry of one grid point: the network index, `G` prepared or why not.
+pub fn prepare_point(study: &Study, od: &Odometer) -> (usize, Result<Prepared, Infeasible>) {
+    let (ni, model) = point_model(study, od);
+    let prepared = model.and_then(|(net, q)| {
+        net.coupling(&q)
+            .map(|g| Prepared::new(&g, &net.yields()))
+            .map_err(Infeasible::from)
+    });
     (ni, prepared)
+}
+
+/// The inputs of the saturation maths at grid point `flat` (C order over the
+/// study's axes): `G`, the yields and `τ`; for checks that re-evaluate a
+/// point independently (`taut verify`, tests).
+pub fn point_inputs(study: &Study, flat: u64) -> Result<(nalgebra::DMatrix<f64>, Vec<f64>, Vec<f64>), Infeasible> {
+    let user: Vec<usize> = (0..study.axes.len()).collect();
+    let od = Odometer::new(&study.axes, &user, flat);
+    let (ni, model) = point_model(study, &od);
+    let (net, q) = model?;
+    let g = net.coupling(&q)?;
+    let (tau, _) = torque_parts(study, ni, &od, None);
+    Ok((g, net.yields(), tau))
 }
 
 /// The torque at the odometer's point without the contribution of axis
