@@ -143,85 +143,63 @@ fn mask_infeasible(out: &mut [f64], ok: &[bool], all_ok: bool) {
     }
 }
 
-struct ReduceState {
-    kept: Vec<usize>,
-    /// Stride of the line axis in the kept-cell index (0 when it is reduced).
-    line_stride: u64,
-    out: Vec<Agg>,
-    cur: Option<Agg>,
-}
-
-/// Evaluates one chunk in f64.
-pub fn eval_chunk(study: &Study, chunk: Chunk) -> ChunkResult {
-    let evaluated = study.evaluated();
-    let order = study.internal_order();
-    let line_axis = order
+/// The innermost internal axis when it is a torque axis: points along it
+/// share their geometry and are evaluated as one torque line.
+pub fn line_axis(study: &Study) -> Option<usize> {
+    study
+        .internal_order()
         .last()
         .copied()
-        .filter(|&a| study.axes[a].class == AxisClass::Torque);
+        .filter(|&a| study.axes[a].class == AxisClass::Torque)
+}
+
+/// Number of points in the line starting at the odometer position, clipped to `end − idx`.
+fn line_len(od: &Odometer, line: Option<usize>, idx: u64, end: u64) -> usize {
+    match line {
+        Some(_) => {
+            let k = od.dims.len() - 1;
+            (od.dims[k] - od.idx[k]).min(end - idx) as usize
+        }
+        None => 1,
+    }
+}
+
+/// Evaluates internal points `start..end`: one vector per metric of
+/// `study.evaluated()`, NaN where infeasible.
+pub fn eval_values(study: &Study, start: u64, end: u64) -> Vec<Vec<f64>> {
+    let evaluated = study.evaluated();
+    let order = study.internal_order();
+    let line = line_axis(study);
     let t_count: u64 = order
         .iter()
         .filter(|&&a| study.axes[a].class == AxisClass::Torque)
         .map(|&a| study.axes[a].len() as u64)
         .product();
-    let len = (chunk.end - chunk.start) as usize;
-    let mut fields: Vec<Vec<f64>> = study
-        .fields
-        .iter()
-        .map(|_| Vec::with_capacity(len))
-        .collect();
-    let mut reds: Vec<ReduceState> = study
-        .reductions
-        .iter()
-        .map(|r| {
-            let kept = kept_axes(study, &r.over);
-            let line_stride = match line_axis {
-                Some(la) if kept.contains(&la) => kept
-                    .iter()
-                    .filter(|&&a| a > la)
-                    .map(|&a| study.axes[a].len() as u64)
-                    .product(),
-                _ => 0,
-            };
-            ReduceState {
-                kept,
-                line_stride,
-                out: Vec::new(),
-                cur: None,
-            }
-        })
-        .collect();
-
+    let len = (end - start) as usize;
+    let mut values: Vec<Vec<f64>> = evaluated.iter().map(|_| Vec::with_capacity(len)).collect();
     let needs = |m: Metric| evaluated.contains(&m);
     let need_s_inf = needs(Metric::SInf) || needs(Metric::Ratio) || needs(Metric::Margin);
     let need_s_ls = needs(Metric::SLs) || needs(Metric::Ratio);
 
-    let mut od = Odometer::new(&study.axes, &order, chunk.start);
+    let mut od = Odometer::new(&study.axes, &order, start);
     let mut geo_key = u64::MAX;
-    let mut geo: (usize, Result<Prepared, Infeasible>) =
-        (0, Err(Infeasible::OutOfRange { residual: 0.0 }));
+    let mut geo: (usize, Result<Prepared, Infeasible>) = (0, Err(Infeasible::OutOfRange { residual: 0.0 }));
     let (mut s_inf, mut s_ls, mut ok, mut vals) = (Vec::new(), Vec::new(), Vec::new(), Vec::new());
     let mut per_metric: Vec<Vec<f64>> = vec![Vec::new(); evaluated.len()];
     let mut tau = vec![0.0; study.n];
 
-    let mut idx = chunk.start;
-    while idx < chunk.end {
-        let line_len = match line_axis {
-            Some(_) => {
-                let k = od.dims.len() - 1;
-                (od.dims[k] - od.idx[k]).min(chunk.end - idx)
-            }
-            None => 1,
-        } as usize;
+    let mut idx = start;
+    while idx < end {
+        let line_len = line_len(&od, line, idx, end);
         let gk = idx / t_count;
         if gk != geo_key {
             geo = prepare_point(study, &od);
             geo_key = gk;
         }
         let (ni, prepared) = (&geo.0, &geo.1);
-        let (base, dir) = torque_parts(study, *ni, &od, line_axis);
+        let (base, dir) = torque_parts(study, *ni, &od, line);
         vals.clear();
-        match line_axis {
+        match line {
             Some(la) => {
                 let i0 = od.idx[od.dims.len() - 1] as usize;
                 vals.extend_from_slice(&study.axes[la].internal[i0..i0 + line_len]);
@@ -276,8 +254,7 @@ pub fn eval_chunk(study: &Study, chunk: Chunk) -> ChunkResult {
                                 Metric::BoundLs => p.ls_bound(&tau),
                                 _ => {
                                     let b = study.torque_box.as_ref().expect("validated");
-                                    let center: Vec<f64> =
-                                        tau.iter().zip(&b.center).map(|(t, c)| t + c).collect();
+                                    let center: Vec<f64> = tau.iter().zip(&b.center).map(|(t, c)| t + c).collect();
                                     if *m == Metric::WorstCase {
                                         p.worst_case(&center, &b.half).unwrap_or(f64::NAN)
                                     } else {
@@ -291,66 +268,76 @@ pub fn eval_chunk(study: &Study, chunk: Chunk) -> ChunkResult {
                 mask_infeasible(out, &ok, all_ok);
             }
         }
-        for (fi, f) in study.fields.iter().enumerate() {
-            let mi = evaluated
-                .iter()
-                .position(|m| m == f)
-                .expect("field is evaluated");
-            fields[fi].extend_from_slice(&per_metric[mi]);
-        }
-        for (ri, r) in study.reductions.iter().enumerate() {
-            let st = &mut reds[ri];
-            let mi = evaluated
-                .iter()
-                .position(|m| *m == r.metric)
-                .expect("reduced metric is evaluated");
-            let cell0 = od.flat_in(&study.axes, &st.kept);
-            let vs = &per_metric[mi];
-            if st.line_stride == 0 {
-                // The whole line falls in one cell.
-                match &mut st.cur {
-                    Some(c) if c.cell == cell0 => c.push_slice(r.metric, vs),
-                    cur => {
-                        if let Some(done) = cur.take() {
-                            st.out.push(done);
-                        }
-                        let mut a = Agg::new(cell0);
-                        a.push_slice(r.metric, vs);
-                        *cur = Some(a);
-                    }
-                }
-                continue;
-            }
-            for (j, &v) in vs.iter().enumerate() {
-                let cell = cell0 + j as u64 * st.line_stride;
-                match &mut st.cur {
-                    Some(c) if c.cell == cell => c.push(r.metric, v),
-                    cur => {
-                        if let Some(done) = cur.take() {
-                            st.out.push(done);
-                        }
-                        let mut a = Agg::new(cell);
-                        a.push(r.metric, v);
-                        *cur = Some(a);
-                    }
-                }
-            }
+        for (v, pm) in values.iter_mut().zip(&per_metric) {
+            v.extend_from_slice(pm);
         }
         od.advance(line_len as u64);
         idx += line_len as u64;
     }
-    let reductions = reds
-        .into_iter()
-        .map(|mut st| {
-            if let Some(c) = st.cur.take() {
-                st.out.push(c);
+    values
+}
+
+/// Partial aggregates of `metric` over internal points `start..start+values.len()`,
+/// in visit order, walking the same torque lines as [`eval_values`] so a
+/// line that falls in one cell is pushed as one slice.
+pub fn reduce_values(study: &Study, r: &crate::study::Reduction, start: u64, values: &[f64]) -> Vec<Agg> {
+    let order = study.internal_order();
+    let line = line_axis(study);
+    let kept = kept_axes(study, &r.over);
+    // Stride of the line axis in the kept-cell index (0 when it is reduced).
+    let line_stride: u64 = match line {
+        Some(la) if kept.contains(&la) => kept.iter().filter(|&&a| a > la).map(|&a| study.axes[a].len() as u64).product(),
+        _ => 0,
+    };
+    let end = start + values.len() as u64;
+    let mut od = Odometer::new(&study.axes, &order, start);
+    let mut out: Vec<Agg> = Vec::new();
+    let mut cur: Option<Agg> = None;
+    let mut push = |cur: &mut Option<Agg>, cell: u64, vs: &[f64]| match cur {
+        Some(c) if c.cell == cell => c.push_slice(r.metric, vs),
+        _ => {
+            if let Some(done) = cur.take() {
+                out.push(done);
             }
-            st.out
-        })
-        .collect();
+            let mut a = Agg::new(cell);
+            a.push_slice(r.metric, vs);
+            *cur = Some(a);
+        }
+    };
+    let mut idx = start;
+    while idx < end {
+        let n = line_len(&od, line, idx, end);
+        let at = (idx - start) as usize;
+        let vs = &values[at..at + n];
+        let cell0 = od.flat_in(&study.axes, &kept);
+        if line_stride == 0 {
+            push(&mut cur, cell0, vs);
+        } else {
+            for (j, v) in vs.iter().enumerate() {
+                push(&mut cur, cell0 + j as u64 * line_stride, std::slice::from_ref(v));
+            }
+        }
+        od.advance(n as u64);
+        idx += n as u64;
+    }
+    if let Some(c) = cur.take() {
+        out.push(c);
+    }
+    out
+}
+
+/// Evaluates one chunk in f64.
+pub fn eval_chunk(study: &Study, chunk: Chunk) -> ChunkResult {
+    let evaluated = study.evaluated();
+    let values = eval_values(study, chunk.start, chunk.end);
+    let slot = |m: &Metric| evaluated.iter().position(|e| e == m).expect("evaluated");
     ChunkResult {
         index: chunk.index,
-        fields,
-        reductions,
+        fields: study.fields.iter().map(|f| values[slot(f)].clone()).collect(),
+        reductions: study
+            .reductions
+            .iter()
+            .map(|r| reduce_values(study, r, chunk.start, &values[slot(&r.metric)]))
+            .collect(),
     }
 }
