@@ -18,6 +18,7 @@
 //! (virtual work, `G = H Cᵀ D` of the paper), with `J_X = ∂p_X/∂q`.
 
 pub mod builtin;
+pub mod dynamics;
 pub mod file;
 
 use nalgebra::DMatrix;

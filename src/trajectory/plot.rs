@@ -1,0 +1,213 @@
+//! The two plots of the paper's Fig. 7, as PNG and SVG (plotters):
+//! (a) tensions against time, (b) `ṡ` against `s` with the MVC and the
+//! switching points.
+//!
+//! Text needs a TrueType font, read at run time (plotters' `ab_glyph`
+//! backend, no system library): `$TAUT_FONT`, else the first of
+//! [`FONT_CANDIDATES`] that exists.
+
+use super::Solution;
+use plotters::coord::Shift;
+use plotters::prelude::*;
+use std::path::Path;
+use std::sync::OnceLock;
+
+/// Where a sans-serif TTF usually lives (Debian/Ubuntu `fonts-dejavu-core`,
+/// Fedora, Arch, Liberation, macOS).
+pub const FONT_CANDIDATES: &[&str] = &[
+    "/usr/share/fonts/truetype/dejavu/DejaVuSans.ttf",
+    "/usr/share/fonts/dejavu/DejaVuSans.ttf",
+    "/usr/share/fonts/TTF/DejaVuSans.ttf",
+    "/usr/share/fonts/dejavu-sans-fonts/DejaVuSans.ttf",
+    "/usr/share/fonts/truetype/liberation/LiberationSans-Regular.ttf",
+    "/Library/Fonts/Arial.ttf",
+    "/System/Library/Fonts/Supplemental/Arial.ttf",
+];
+
+#[derive(Debug, thiserror::Error)]
+pub enum PlotError {
+    #[error("no TrueType font for the plot text: install one (Debian: `apt-get install fonts-dejavu-core`) or set TAUT_FONT=/path/to/font.ttf")]
+    NoFont,
+    #[error("TAUT_FONT=`{0}` is not a readable TrueType font")]
+    BadFont(String),
+    #[error("cannot draw `{file}`: {message}")]
+    Draw { file: String, message: String },
+}
+
+static FONT: OnceLock<Result<(), String>> = OnceLock::new();
+
+/// Registers the font once per process.
+pub fn ensure_font() -> Result<(), PlotError> {
+    let r = FONT.get_or_init(|| {
+        let (path, from_env) = match std::env::var("TAUT_FONT") {
+            Ok(p) if !p.is_empty() => (p, true),
+            _ => match FONT_CANDIDATES.iter().find(|p| Path::new(p).exists()) {
+                Some(p) => (p.to_string(), false),
+                None => return Err(String::new()),
+            },
+        };
+        let bytes = std::fs::read(&path).map_err(|_| if from_env { path.clone() } else { String::new() })?;
+        let bytes: &'static [u8] = Box::leak(bytes.into_boxed_slice());
+        plotters::style::register_font("sans-serif", FontStyle::Normal, bytes).map_err(|_| path.clone())
+    });
+    match r {
+        Ok(()) => Ok(()),
+        Err(p) if p.is_empty() => Err(PlotError::NoFont),
+        Err(p) => Err(PlotError::BadFont(p.clone())),
+    }
+}
+
+fn err(file: &Path) -> impl Fn(String) -> PlotError + '_ {
+    move |message| PlotError::Draw {
+        file: file.display().to_string(),
+        message,
+    }
+}
+
+const COLORS: [RGBColor; 6] = [
+    RGBColor(0x1f, 0x77, 0xb4),
+    RGBColor(0xd6, 0x27, 0x28),
+    RGBColor(0x2c, 0xa0, 0x2c),
+    RGBColor(0xff, 0x7f, 0x0e),
+    RGBColor(0x94, 0x67, 0xbd),
+    RGBColor(0x8c, 0x56, 0x4b),
+];
+
+/// What the tension plot shows.
+pub struct TensionPlot<'a> {
+    pub title: &'a str,
+    pub names: &'a [String],
+    /// Tendon indices to draw.
+    pub which: &'a [usize],
+    pub min: &'a [f64],
+    pub max: &'a [f64],
+}
+
+fn tension_chart<DB: DrawingBackend>(root: DrawingArea<DB, Shift>, sol: &Solution, p: &TensionPlot) -> Result<(), String> {
+    let e = |x: DrawingAreaErrorKind<DB::ErrorType>| x.to_string();
+    root.fill(&WHITE).map_err(e)?;
+    let lo = p.which.iter().map(|&j| p.min[j]).fold(f64::INFINITY, f64::min).min(0.0);
+    let hi = p.which.iter().map(|&j| p.max[j]).fold(0.0, f64::max);
+    let pad = 0.05 * (hi - lo);
+    let mut chart = ChartBuilder::on(&root)
+        .caption(p.title, ("sans-serif", 22))
+        .margin(15)
+        .x_label_area_size(45)
+        .y_label_area_size(60)
+        .build_cartesian_2d(0.0..sol.total_time.max(1e-12), (lo - pad)..(hi + pad))
+        .map_err(e)?;
+    chart
+        .configure_mesh()
+        .x_desc("time (s)")
+        .y_desc("tension (N)")
+        .label_style(("sans-serif", 15))
+        .draw()
+        .map_err(e)?;
+    for (c, &j) in p.which.iter().enumerate() {
+        let color = COLORS[c % COLORS.len()];
+        // Exact per step: linear from (t_i, T_i) to (t_{i+1}, T_end_i), so the
+        // jump at a switching point shows.
+        let pts: Vec<(f64, f64)> = (0..sol.tensions_end.len())
+            .flat_map(|i| [(sol.time[i], sol.tensions[i][j]), (sol.time[i + 1], sol.tensions_end[i][j])])
+            .collect();
+        chart
+            .draw_series(LineSeries::new(pts, color.stroke_width(2)))
+            .map_err(e)?
+            .label(p.names[j].clone())
+            .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], color.stroke_width(2)));
+        for bound in [p.min[j], p.max[j]] {
+            chart
+                .draw_series(DashedLineSeries::new(
+                    vec![(0.0, bound), (sol.total_time, bound)],
+                    6,
+                    4,
+                    BLACK.mix(0.5).stroke_width(1),
+                ))
+                .map_err(e)?;
+        }
+    }
+    for sw in &sol.switches {
+        chart
+            .draw_series(DashedLineSeries::new(vec![(sw.time, lo), (sw.time, hi)], 3, 3, BLACK.mix(0.3).stroke_width(1)))
+            .map_err(e)?;
+    }
+    chart
+        .configure_series_labels()
+        .position(SeriesLabelPosition::UpperRight)
+        .background_style(WHITE.mix(0.85))
+        .border_style(BLACK)
+        .label_font(("sans-serif", 15))
+        .draw()
+        .map_err(e)?;
+    root.present().map_err(e)
+}
+
+fn phase_chart<DB: DrawingBackend>(root: DrawingArea<DB, Shift>, sol: &Solution, title: &str) -> Result<(), String> {
+    let e = |x: DrawingAreaErrorKind<DB::ErrorType>| x.to_string();
+    root.fill(&WHITE).map_err(e)?;
+    let vmax = sol.sdot.iter().copied().fold(0.0, f64::max);
+    // The MVC can be far above the trajectory (or capped at √X_CAP): show 2.5× ṡ_max.
+    let mvc_top = sol.mvc.iter().copied().filter(|v| v.is_finite()).fold(0.0, f64::max);
+    let top = (2.5 * vmax).min(1.05 * mvc_top).max(1.05 * vmax).max(1e-9);
+    let (s0, s1) = (sol.s[0], *sol.s.last().unwrap());
+    let mut chart = ChartBuilder::on(&root)
+        .caption(title, ("sans-serif", 22))
+        .margin(15)
+        .x_label_area_size(45)
+        .y_label_area_size(60)
+        .build_cartesian_2d(s0..s1, 0.0..top)
+        .map_err(e)?;
+    chart
+        .configure_mesh()
+        .x_desc("s")
+        .y_desc("ds/dt (1/s)")
+        .label_style(("sans-serif", 15))
+        .draw()
+        .map_err(e)?;
+    let mvc: Vec<(f64, f64)> = sol.s.iter().zip(&sol.mvc).map(|(&s, &v)| (s, v.min(top))).collect();
+    chart
+        .draw_series(LineSeries::new(mvc, COLORS[1].stroke_width(2)))
+        .map_err(e)?
+        .label("MVC")
+        .legend(|(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], COLORS[1].stroke_width(2)));
+    let traj: Vec<(f64, f64)> = sol.s.iter().copied().zip(sol.sdot.iter().copied()).collect();
+    chart
+        .draw_series(LineSeries::new(traj, COLORS[0].stroke_width(2)))
+        .map_err(e)?
+        .label("ds/dt (time-optimal)")
+        .legend(|(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], COLORS[0].stroke_width(2)));
+    chart
+        .draw_series(sol.switches.iter().map(|sw| Circle::new((sw.s, sw.sdot), 6, BLACK.stroke_width(2))))
+        .map_err(e)?
+        .label("switching point")
+        .legend(|(x, y)| Circle::new((x + 10, y), 5, BLACK.stroke_width(2)));
+    chart
+        .configure_series_labels()
+        .position(SeriesLabelPosition::UpperRight)
+        .background_style(WHITE.mix(0.85))
+        .border_style(BLACK)
+        .label_font(("sans-serif", 15))
+        .draw()
+        .map_err(e)?;
+    root.present().map_err(e)
+}
+
+const SIZE: (u32, u32) = (900, 600);
+
+/// Fig. 7a to `stem.png` and `stem.svg`.
+pub fn tensions(stem: &Path, sol: &Solution, p: &TensionPlot) -> Result<(), PlotError> {
+    ensure_font()?;
+    let png = stem.with_extension("png");
+    tension_chart(BitMapBackend::new(&png, SIZE).into_drawing_area(), sol, p).map_err(err(&png))?;
+    let svg = stem.with_extension("svg");
+    tension_chart(SVGBackend::new(&svg, SIZE).into_drawing_area(), sol, p).map_err(err(&svg))
+}
+
+/// Fig. 7b to `stem.png` and `stem.svg`.
+pub fn phase_plane(stem: &Path, sol: &Solution, title: &str) -> Result<(), PlotError> {
+    ensure_font()?;
+    let png = stem.with_extension("png");
+    phase_chart(BitMapBackend::new(&png, SIZE).into_drawing_area(), sol, title).map_err(err(&png))?;
+    let svg = stem.with_extension("svg");
+    phase_chart(SVGBackend::new(&svg, SIZE).into_drawing_area(), sol, title).map_err(err(&svg))
+}

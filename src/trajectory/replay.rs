@@ -1,0 +1,92 @@
+//! Verification by simulation (MATH.md §8): integrate the forward dynamics
+//! `M q̈ + V q̇ + g = G(q) t(t)` with RK4 under the computed tensions, open
+//! loop, and compare with the planned motion.
+//!
+//! The tension signal on step `i` is linear in time between the step's
+//! tensions at `s_i` and at `s_{i+1}` (both under the step's `u_i`), so it is
+//! what the plan asks for at the grid points and an `O(Δ²)` interpolation in
+//! between; the integration restarts at each step so its discontinuities
+//! (switching points) fall on step boundaries.
+
+use super::{MinTimeError, Problem, Solution};
+use crate::model::dynamics::rk4_step;
+use nalgebra::DVector;
+
+/// The outcome of a replay.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Replay {
+    /// Largest distance between the simulated and the planned chain tips at
+    /// the grid points (m).
+    pub tip_error_max: f64,
+    /// Tip distance at the end of the path (m).
+    pub tip_error_end: f64,
+    /// Largest `|q − q_plan|` at the grid points (rad).
+    pub q_error_max: f64,
+    /// Length of the planned tip trace (m).
+    pub path_length: f64,
+    /// Largest violation of the tension bounds by the replayed signal (N).
+    pub tension_excess: f64,
+}
+
+fn tips(problem: &Problem, q: &[f64]) -> Vec<[f64; 2]> {
+    problem
+        .net
+        .bar_endpoints(q)
+        .iter()
+        .filter_map(|c| c.last().copied())
+        .collect()
+}
+
+/// Replays `sol` with `substeps` RK4 steps per grid step.
+pub fn replay(problem: &Problem, sol: &Solution, substeps: usize) -> Result<Replay, MinTimeError> {
+    let n = sol.s.len() - 1;
+    let mut q = sol.q[0].clone();
+    let mut qd = sol.qdot[0].clone();
+    let (mut tip_err, mut q_err, mut excess) = (0.0f64, 0.0f64, 0.0f64);
+    let b = &problem.bounds;
+    for t in sol.tensions.iter().chain(&sol.tensions_end) {
+        for (j, v) in t.iter().enumerate() {
+            excess = excess.max(b.min[j] - v).max(v - b.max[j]);
+        }
+    }
+    let mut tip_end = 0.0;
+    for i in 0..n {
+        let (t0, dt) = (sol.time[i], sol.time[i + 1] - sol.time[i]);
+        let (ta, tb) = (&sol.tensions[i], &sol.tensions_end[i]);
+        let net = &problem.net;
+        let signal = |t: f64, q: &[f64], _qd: &[f64]| -> Vec<f64> {
+            let w = ((t - t0) / dt).clamp(0.0, 1.0);
+            let ten = DVector::from_iterator(ta.len(), ta.iter().zip(tb).map(|(a, b)| a + w * (b - a)));
+            match net.coupling(q) {
+                Ok(g) => (g * ten).iter().copied().collect(),
+                Err(_) => vec![f64::NAN; q.len()],
+            }
+        };
+        let h = dt / substeps as f64;
+        for k in 0..substeps {
+            let (qn, vn) = rk4_step(&problem.dynamics, t0 + k as f64 * h, &q, &qd, h, &signal)
+                .ok_or_else(|| MinTimeError::Invalid("the mass matrix is singular (a bar with no mass and no inertia)".into()))?;
+            q = qn;
+            qd = vn;
+        }
+        let plan = &sol.q[i + 1];
+        q_err = q_err.max(q.iter().zip(plan).map(|(a, b)| (a - b).abs()).fold(0.0, f64::max));
+        let d = tips(problem, &q)
+            .iter()
+            .zip(tips(problem, plan))
+            .map(|(a, b)| (a[0] - b[0]).hypot(a[1] - b[1]))
+            .fold(0.0, f64::max);
+        if !d.is_finite() {
+            return Err(MinTimeError::Invalid(format!("the replay diverged at s = {:.6}", sol.s[i + 1])));
+        }
+        tip_err = tip_err.max(d);
+        tip_end = d;
+    }
+    Ok(Replay {
+        tip_error_max: tip_err,
+        tip_error_end: tip_end,
+        q_error_max: q_err,
+        path_length: problem.path.tip_length(&problem.net)?,
+        tension_excess: excess,
+    })
+}

@@ -1,0 +1,326 @@
+//! The `taut mintime` study file: its serde shape ([`StudyFile`], unknown
+//! fields rejected) and the validated [`MinTimeStudy`].
+//!
+//! ```toml
+//! title = "Fig. 7"
+//! network = "two-link-pulley"     # a built-in or a network TOML path (relative to the study)
+//! method = "lambda2"              # "lambda2" (Corollary 2), "lambda-free" (Theorem 2) or "both"
+//! gravity = [0.0, -9.81]          # m/s² in the plane; default [0, 0]
+//! intervals = 1000                # grid intervals N
+//! start_speed = 0.0               # path speed ṡ at the ends; default 0
+//! end_speed = 0.0
+//! plot_tendons = ["t1", "t3"]     # tendons drawn in the tension plot; default all
+//!
+//! [tension]                       # default: 0 ≤ t ≤ the network's yields
+//! min = 5.0                       # N; one number for every tendon, or a list
+//! max = 95.0
+//!
+//! [path]
+//! kind = "paper-cubic"            # x = k (s − s0)³ + x0, y = s + c, s ∈ s_range
+//! c = 0.25                        # k = 4, s0 = 0.5, x0 = 0, s_range = [0, 1] by default
+//! elbow = "ccw"                   # two bars: sign of θ₂ − θ₁ ("ccw" > 0, "cw" < 0)
+//! # kind = "polyline" | "spline", points = [[x, y], ...]    (tip, m)
+//! # kind = "joint-spline", waypoints = [[q1, q2], ...], unit = "deg" | "rad"
+//! # q0 = [...] (rad): start guess of the numeric IK for chains of three or more bars
+//!
+//! [[sweep]]                       # optional co-design sweep: every combination is a design
+//! param = "tendon.t1.radius"      # a model parameter (see `model::params`)
+//! values = [0.08, 0.1, 0.12]
+//! ```
+
+use super::path::TipCurve;
+use super::{Config, Method, MinTimeError, Path, Problem, TensionBounds};
+use crate::model::file::resolve_network;
+use crate::model::params::Param;
+use crate::model::Network;
+use serde::Deserialize;
+use std::path::{Path as FsPath, PathBuf};
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct StudyFile {
+    pub title: Option<String>,
+    pub network: String,
+    #[serde(default)]
+    pub method: MethodChoice,
+    pub gravity: Option<[f64; 2]>,
+    pub intervals: Option<usize>,
+    pub start_speed: Option<f64>,
+    pub end_speed: Option<f64>,
+    pub plot_tendons: Option<Vec<String>>,
+    pub tension: Option<TensionFile>,
+    pub path: PathFile,
+    #[serde(default)]
+    pub sweep: Vec<SweepFile>,
+}
+
+#[derive(Debug, Default, Deserialize, Clone, Copy, PartialEq)]
+#[serde(rename_all = "kebab-case")]
+pub enum MethodChoice {
+    #[default]
+    Lambda2,
+    LambdaFree,
+    Both,
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(untagged)]
+pub enum PerTendon {
+    One(f64),
+    Each(Vec<f64>),
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct TensionFile {
+    pub min: Option<PerTendon>,
+    pub max: Option<PerTendon>,
+}
+
+#[derive(Debug, Deserialize, Clone, Copy, PartialEq)]
+#[serde(rename_all = "kebab-case")]
+pub enum Elbow {
+    Ccw,
+    Cw,
+}
+
+#[derive(Debug, Deserialize, Clone, Copy, PartialEq, Default)]
+#[serde(rename_all = "kebab-case")]
+pub enum AngleUnit {
+    #[default]
+    Rad,
+    Deg,
+}
+
+#[derive(Debug, Deserialize, Clone)]
+#[serde(tag = "kind", rename_all = "kebab-case", deny_unknown_fields)]
+pub enum PathFile {
+    PaperCubic {
+        c: f64,
+        k: Option<f64>,
+        s0: Option<f64>,
+        x0: Option<f64>,
+        s_range: Option<[f64; 2]>,
+        elbow: Option<Elbow>,
+        q0: Option<Vec<f64>>,
+    },
+    Polyline {
+        points: Vec<[f64; 2]>,
+        elbow: Option<Elbow>,
+        q0: Option<Vec<f64>>,
+    },
+    Spline {
+        points: Vec<[f64; 2]>,
+        elbow: Option<Elbow>,
+        q0: Option<Vec<f64>>,
+    },
+    JointSpline {
+        waypoints: Vec<Vec<f64>>,
+        #[serde(default)]
+        unit: AngleUnit,
+    },
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SweepFile {
+    pub param: String,
+    pub values: Vec<f64>,
+}
+
+/// A study file that failed to load.
+#[derive(Debug, thiserror::Error)]
+pub enum StudyError {
+    #[error("cannot read study `{path}`: {source}")]
+    Read { path: String, source: std::io::Error },
+    #[error("study `{path}`: {message}")]
+    Parse { path: String, message: String },
+    #[error("study `{path}`: {message}")]
+    Invalid { path: String, message: String },
+}
+
+/// A validated study.
+#[derive(Clone, Debug)]
+pub struct MinTimeStudy {
+    pub title: String,
+    pub net: Network,
+    pub gravity: [f64; 2],
+    pub methods: Vec<Method>,
+    pub config: Config,
+    pub bounds: TensionBounds,
+    pub path: PathFile,
+    /// Tendon indices drawn in the tension plot.
+    pub plot_tendons: Vec<usize>,
+    /// `(name, parameter, values)` of each sweep axis.
+    pub sweep: Vec<(String, Param, Vec<f64>)>,
+    pub origin: PathBuf,
+}
+
+pub fn load(path: &FsPath) -> Result<MinTimeStudy, StudyError> {
+    let p = path.display().to_string();
+    let src = std::fs::read_to_string(path).map_err(|source| StudyError::Read { path: p.clone(), source })?;
+    parse(&src, path)
+}
+
+pub fn parse(src: &str, origin: &FsPath) -> Result<MinTimeStudy, StudyError> {
+    let p = origin.display().to_string();
+    let file: StudyFile = toml::from_str(src).map_err(|e| StudyError::Parse {
+        path: p.clone(),
+        message: e.to_string(),
+    })?;
+    let invalid = |message: String| StudyError::Invalid { path: p.clone(), message };
+    let base_dir = origin.parent().filter(|d| !d.as_os_str().is_empty());
+    let net = resolve_network(&file.network, base_dir).map_err(|e| invalid(e.to_string()))?;
+    let m = net.m();
+    let per = |v: &PerTendon, what: &str| -> Result<Vec<f64>, StudyError> {
+        match v {
+            PerTendon::One(x) => Ok(vec![*x; m]),
+            PerTendon::Each(xs) if xs.len() == m => Ok(xs.clone()),
+            PerTendon::Each(xs) => Err(invalid(format!("tension.{what} lists {} values, network `{}` has {m} tendons", xs.len(), net.name))),
+        }
+    };
+    let mut bounds = TensionBounds::from_yields(&net);
+    if let Some(t) = &file.tension {
+        if let Some(v) = &t.min {
+            bounds.min = per(v, "min")?;
+        }
+        if let Some(v) = &t.max {
+            bounds.max = per(v, "max")?;
+        }
+    }
+    bounds.validate(m).map_err(|e| invalid(format!("[tension]: {e}")))?;
+    let gravity = file.gravity.unwrap_or([0.0, 0.0]);
+    if !gravity.iter().all(|g| g.is_finite()) {
+        return Err(invalid("gravity must be finite".into()));
+    }
+    let intervals = file.intervals.unwrap_or(1000);
+    if !(2..=10_000_000).contains(&intervals) {
+        return Err(invalid(format!("intervals must be in 2..=10000000, got {intervals}")));
+    }
+    let methods = match file.method {
+        MethodChoice::Lambda2 => vec![Method::Lambda2],
+        MethodChoice::LambdaFree => vec![Method::LambdaFree],
+        MethodChoice::Both => vec![Method::Lambda2, Method::LambdaFree],
+    };
+    let config = Config {
+        method: methods[0],
+        intervals,
+        start_speed: file.start_speed.unwrap_or(0.0),
+        end_speed: file.end_speed.unwrap_or(0.0),
+    };
+    for (what, v) in [("start_speed", config.start_speed), ("end_speed", config.end_speed)] {
+        if !(v.is_finite() && v >= 0.0) {
+            return Err(invalid(format!("{what} must be ≥ 0, got {v}")));
+        }
+    }
+    let plot_tendons = match &file.plot_tendons {
+        None => (0..m).collect(),
+        Some(names) => names
+            .iter()
+            .map(|n| {
+                net.find_tendon(n).ok_or_else(|| {
+                    let all: Vec<&str> = net.tendons.iter().map(|t| t.name.as_str()).collect();
+                    invalid(format!("plot_tendons: no tendon `{n}` (the network has {})", all.join(", ")))
+                })
+            })
+            .collect::<Result<_, _>>()?,
+    };
+    let mut sweep = Vec::new();
+    for ax in &file.sweep {
+        let prm = Param::resolve(&net, &ax.param).map_err(|e| invalid(format!("[[sweep]]: {e}")))?;
+        if ax.values.is_empty() || !ax.values.iter().all(|v| v.is_finite()) {
+            return Err(invalid(format!("[[sweep]] `{}`: values must be a non-empty list of numbers", ax.param)));
+        }
+        sweep.push((ax.param.clone(), prm, ax.values.clone()));
+    }
+    let study = MinTimeStudy {
+        title: file.title.unwrap_or_else(|| format!("minimum time of {}", net.name)),
+        net,
+        gravity,
+        methods,
+        config,
+        bounds,
+        path: file.path,
+        plot_tendons,
+        sweep,
+        origin: origin.to_path_buf(),
+    };
+    // Build the base problem now so path errors name the study.
+    study.problem(&study.net).map_err(|e| invalid(format!("[path]: {e}")))?;
+    Ok(study)
+}
+
+impl MinTimeStudy {
+    /// The path of the study for `net` (a design of the sweep, or the base network).
+    pub fn build_path(&self, net: &Network) -> Result<Path, MinTimeError> {
+        let elbow_sign = |e: &Option<Elbow>| match e {
+            Some(Elbow::Cw) => -1.0,
+            _ => 1.0,
+        };
+        let path = match &self.path {
+            PathFile::PaperCubic {
+                c,
+                k,
+                s0,
+                x0,
+                s_range,
+                elbow,
+                q0,
+            } => {
+                let [a, b] = s_range.unwrap_or([0.0, 1.0]);
+                let curve = TipCurve::Cubic {
+                    k: k.unwrap_or(4.0),
+                    s0: s0.unwrap_or(0.5),
+                    x0: x0.unwrap_or(0.0),
+                    c: *c,
+                    s_start: a,
+                    s_end: b,
+                };
+                Path::tip(net, curve, elbow_sign(elbow), q0.clone())?
+            }
+            PathFile::Polyline { points, elbow, q0 } => {
+                let curve = TipCurve::polyline(points.clone()).map_err(PathError::Invalid)?;
+                Path::tip(net, curve, elbow_sign(elbow), q0.clone())?
+            }
+            PathFile::Spline { points, elbow, q0 } => {
+                let curve = TipCurve::spline(points.clone()).map_err(PathError::Invalid)?;
+                Path::tip(net, curve, elbow_sign(elbow), q0.clone())?
+            }
+            PathFile::JointSpline { waypoints, unit } => {
+                let f = match unit {
+                    AngleUnit::Rad => 1.0,
+                    AngleUnit::Deg => std::f64::consts::PI / 180.0,
+                };
+                let w: Vec<Vec<f64>> = waypoints.iter().map(|q| q.iter().map(|v| v * f).collect()).collect();
+                Path::joint(net, &w)?
+            }
+        };
+        Ok(path)
+    }
+
+    pub fn problem(&self, net: &Network) -> Result<Problem, MinTimeError> {
+        let path = self.build_path(net)?;
+        Problem::new(net.clone(), self.gravity, path, self.bounds.clone())
+    }
+
+    /// Every design of the sweep: the parameter values and the network.
+    pub fn designs(&self) -> Vec<(Vec<f64>, Network)> {
+        let mut out = vec![(Vec::new(), self.net.clone())];
+        for (_, prm, values) in &self.sweep {
+            let mut next = Vec::with_capacity(out.len() * values.len());
+            for (vals, net) in &out {
+                for &v in values {
+                    let mut n2 = net.clone();
+                    prm.apply(&mut n2, v);
+                    let mut vv = vals.clone();
+                    vv.push(v);
+                    next.push((vv, n2));
+                }
+            }
+            out = next;
+        }
+        out
+    }
+}
+
+use super::PathError;
