@@ -31,6 +31,7 @@
 
 pub mod constraints;
 pub mod metric;
+pub mod output;
 pub mod path;
 pub mod plot;
 pub mod replay;
@@ -166,11 +167,9 @@ pub struct Solution {
     /// `q(s_i)` and `q̇ = q' ṡ`.
     pub q: Vec<Vec<f64>>,
     pub qdot: Vec<Vec<f64>>,
-    /// Tensions (N) at each grid point, applied with `u_i`.
+    /// Tensions (N) at each grid point, under `(u_i, x_i)`: admissible by
+    /// construction, since the constraint holds at every grid point.
     pub tensions: Vec<Vec<f64>>,
-    /// Tensions at the end of step `i` (at `s_{i+1}`, `x_{i+1}`, still `u_i`),
-    /// so a replay can interpolate within the step.
-    pub tensions_end: Vec<Vec<f64>>,
 }
 
 impl Solution {
@@ -303,29 +302,12 @@ pub fn solve(problem: &Problem, cfg: &Config) -> Result<Solution, MinTimeError> 
         }
         time[i + 1] = time[i] + 2.0 * (s[i + 1] - s[i]) / v;
     }
-    let switches = (1..n)
-        .filter(|&i| phase[i] != phase[i - 1])
-        .map(|i| Switch {
-            index: i,
-            s: s[i],
-            sdot: sdot[i],
-            time: time[i],
-            from: phase[i - 1],
-            to: phase[i],
-        })
-        .collect();
+    let switches = switching_points(&phase, &s, &sdot, &time);
     let tension = |st: &Station, uu: f64, xx: f64| -> Result<Vec<f64>, MinTimeError> {
         st.tensions(cfg.method, &problem.bounds, uu, xx)
             .ok_or(MinTimeError::Infeasible { s: st.s, index: 0 })
     };
-    let mut tensions = Vec::with_capacity(n + 1);
-    let mut tensions_end = Vec::with_capacity(n);
-    for i in 0..=n {
-        tensions.push(tension(&stations[i], u[i], x[i])?);
-        if i < n {
-            tensions_end.push(tension(&stations[i + 1], u[i], x[i + 1])?);
-        }
-    }
+    let tensions = (0..=n).map(|i| tension(&stations[i], u[i], x[i])).collect::<Result<Vec<_>, _>>()?;
     Ok(Solution {
         method: cfg.method,
         q: stations.iter().map(|st| st.point.q.clone()).collect(),
@@ -345,6 +327,37 @@ pub fn solve(problem: &Problem, cfg: &Config) -> Result<Solution, MinTimeError> 
         phase,
         switches,
         tensions,
-        tensions_end,
     })
+}
+
+/// Grid points where the phase changes. A single on-limit step between two
+/// other phases is the grid's version of a jump in `u` (the step that
+/// crosses the switching point), so it is reported as one switch there.
+fn switching_points(phase: &[Phase], s: &[f64], sdot: &[f64], time: &[f64]) -> Vec<Switch> {
+    let n = phase.len();
+    let mut out = Vec::new();
+    let mut i = 1;
+    while i < n {
+        if phase[i] != phase[i - 1] {
+            let mut to = phase[i];
+            if to == Phase::OnLimit && i + 1 < n && phase[i + 1] != Phase::OnLimit {
+                to = phase[i + 1];
+            }
+            if to != phase[i - 1] {
+                out.push(Switch {
+                    index: i,
+                    s: s[i],
+                    sdot: sdot[i],
+                    time: time[i],
+                    from: phase[i - 1],
+                    to,
+                });
+            }
+            if to != phase[i] {
+                i += 1; // the on-limit step was absorbed
+            }
+        }
+        i += 1;
+    }
+    out
 }

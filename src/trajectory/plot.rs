@@ -105,13 +105,9 @@ fn tension_chart<DB: DrawingBackend>(root: DrawingArea<DB, Shift>, sol: &Solutio
         .map_err(e)?;
     for (c, &j) in p.which.iter().enumerate() {
         let color = COLORS[c % COLORS.len()];
-        // Exact per step: linear from (t_i, T_i) to (t_{i+1}, T_end_i), so the
-        // jump at a switching point shows.
-        let pts: Vec<(f64, f64)> = (0..sol.tensions_end.len())
-            .flat_map(|i| [(sol.time[i], sol.tensions[i][j]), (sol.time[i + 1], sol.tensions_end[i][j])])
-            .collect();
+        let pts: Vec<(f64, f64)> = sol.time.iter().zip(&sol.tensions).map(|(&t, ten)| (t, ten[j])).collect();
         chart
-            .draw_series(LineSeries::new(pts, color.stroke_width(2)))
+            .draw_series(LineSeries::new(pts, color.stroke_width(1)))
             .map_err(e)?
             .label(p.names[j].clone())
             .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], color.stroke_width(2)));

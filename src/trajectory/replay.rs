@@ -2,11 +2,12 @@
 //! `M q̈ + V q̇ + g = G(q) t(t)` with RK4 under the computed tensions, open
 //! loop, and compare with the planned motion.
 //!
-//! The tension signal on step `i` is linear in time between the step's
-//! tensions at `s_i` and at `s_{i+1}` (both under the step's `u_i`), so it is
-//! what the plan asks for at the grid points and an `O(Δ²)` interpolation in
-//! between; the integration restarts at each step so its discontinuities
-//! (switching points) fall on step boundaries.
+//! The tension signal on step `i` is linear in time between the planned
+//! tensions at `s_i` and `s_{i+1}`: a convex combination of admissible
+//! tensions, so it stays inside the bounds (a box) at every instant. Away from
+//! switching points it is an `O(Δ²)` interpolation of what the plan asks for;
+//! at a switching point (where `u` jumps) the step that crosses it blends the
+//! two phases, an `O(Δ)` error on one step.
 
 use super::{MinTimeError, Problem, Solution};
 use crate::model::dynamics::rk4_step;
@@ -24,7 +25,8 @@ pub struct Replay {
     pub q_error_max: f64,
     /// Length of the planned tip trace (m).
     pub path_length: f64,
-    /// Largest violation of the tension bounds by the replayed signal (N).
+    /// Largest violation of the tension bounds by the replayed signal (N):
+    /// rounding only, since the signal interpolates admissible grid tensions.
     pub tension_excess: f64,
 }
 
@@ -44,7 +46,7 @@ pub fn replay(problem: &Problem, sol: &Solution, substeps: usize) -> Result<Repl
     let mut qd = sol.qdot[0].clone();
     let (mut tip_err, mut q_err, mut excess) = (0.0f64, 0.0f64, 0.0f64);
     let b = &problem.bounds;
-    for t in sol.tensions.iter().chain(&sol.tensions_end) {
+    for t in &sol.tensions {
         for (j, v) in t.iter().enumerate() {
             excess = excess.max(b.min[j] - v).max(v - b.max[j]);
         }
@@ -52,7 +54,7 @@ pub fn replay(problem: &Problem, sol: &Solution, substeps: usize) -> Result<Repl
     let mut tip_end = 0.0;
     for i in 0..n {
         let (t0, dt) = (sol.time[i], sol.time[i + 1] - sol.time[i]);
-        let (ta, tb) = (&sol.tensions[i], &sol.tensions_end[i]);
+        let (ta, tb) = (&sol.tensions[i], &sol.tensions[i + 1]);
         let net = &problem.net;
         let signal = |t: f64, q: &[f64], _qd: &[f64]| -> Vec<f64> {
             let w = ((t - t0) / dt).clamp(0.0, 1.0);

@@ -2,3 +2,4 @@
 
 mod cli_eval;
 mod foundation;
+mod mintime;

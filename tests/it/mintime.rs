@@ -1,0 +1,455 @@
+//! Dynamics, minimum-time solver and `taut mintime` (issue 7), each checked
+//! against an independent computation: energy and finite differences for the
+//! dynamics, an open-loop RK4 replay for the trajectories, a convex search
+//! for infeasibility, an exact scaling law for the co-design metric.
+
+use assert_cmd::Command;
+use nalgebra::DVector;
+use rand::{Rng, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+use taut::model::dynamics::{rk4_step, Dynamics};
+use taut::model::{builtin, Bar, Chain, Network, Tendon, TendonKind};
+use taut::saturation::Prepared;
+use taut::trajectory::path::TipCurve;
+use taut::trajectory::replay::replay;
+use taut::trajectory::{metric, solve, Config, Method, MinTimeError, Path, Problem, TensionBounds};
+
+fn bar(name: &str, length: f64, mass: f64) -> Bar {
+    Bar {
+        name: name.into(),
+        length,
+        com: 0.4 * length,
+        mass,
+        inertia: mass * length * length / 10.0,
+    }
+}
+
+/// A three-bar chain with a pair of pulley tendons per bar (`G = r·[I, −I]`
+/// interleaved, in absolute angles).
+fn three_bar(r: f64, fy: f64) -> Network {
+    let tendons = (0..3)
+        .flat_map(|j| {
+            [1.0, -1.0].map(|sign| Tendon {
+                name: format!("t{}{}", j + 1, if sign > 0.0 { "+" } else { "-" }),
+                kind: TendonKind::Pulley {
+                    chain: 0,
+                    radii: (0..3).map(|k| if k <= j { sign * r } else { 0.0 }).collect(),
+                },
+                yield_force: fy,
+            })
+        })
+        .collect();
+    Network {
+        name: "three-bar".into(),
+        chains: vec![Chain {
+            name: "arm".into(),
+            base: [0.0, 0.0],
+            bars: vec![bar("b1", 0.5, 1.0), bar("b2", 0.4, 0.8), bar("b3", 0.3, 0.5)],
+        }],
+        nodes: vec![],
+        tendons,
+    }
+}
+
+/// Centres of mass computed from the geometry, independently of `Dynamics`.
+fn coms(net: &Network, q: &[f64]) -> Vec<([f64; 2], f64, f64)> {
+    let mut out = Vec::new();
+    let mut k = 0;
+    for ch in &net.chains {
+        let mut p = ch.base;
+        for b in &ch.bars {
+            let e = [q[k].cos(), q[k].sin()];
+            out.push(([p[0] + b.com * e[0], p[1] + b.com * e[1]], b.mass, b.inertia));
+            p = [p[0] + b.length * e[0], p[1] + b.length * e[1]];
+            k += 1;
+        }
+    }
+    out
+}
+
+#[test]
+fn kinetic_energy_and_gravity_match_the_geometry() {
+    let mut rng = ChaCha8Rng::seed_from_u64(1);
+    for net in [builtin::plant1(0.5, 1.0, 100.0), three_bar(0.1, 100.0)] {
+        let gvec = [0.7, -9.81];
+        let d = Dynamics::new(&net, gvec);
+        let n = net.n();
+        for _ in 0..20 {
+            let q: Vec<f64> = (0..n).map(|_| rng.gen_range(-3.0..3.0)).collect();
+            let qd: Vec<f64> = (0..n).map(|_| rng.gen_range(-2.0..2.0)).collect();
+            let h = 1e-6;
+            let qp: Vec<f64> = q.iter().zip(&qd).map(|(a, b)| a + h * b).collect();
+            let qm: Vec<f64> = q.iter().zip(&qd).map(|(a, b)| a - h * b).collect();
+            let (cp, cm) = (coms(&net, &qp), coms(&net, &qm));
+            let mut t_direct = 0.0;
+            for (i, ((pp, m, inertia), (pm, _, _))) in cp.iter().zip(&cm).enumerate() {
+                let v = [(pp[0] - pm[0]) / (2.0 * h), (pp[1] - pm[1]) / (2.0 * h)];
+                t_direct += 0.5 * m * (v[0] * v[0] + v[1] * v[1]) + 0.5 * inertia * qd[i] * qd[i];
+            }
+            let t = d.kinetic_energy(&q, &qd);
+            assert!((t - t_direct).abs() < 1e-7 * (1.0 + t), "{t} vs {t_direct}");
+            // g = ∂U/∂q with U = −Σ m γ·p_c
+            let u = |q: &[f64]| -> f64 { coms(&net, q).iter().map(|(p, m, _)| -m * (gvec[0] * p[0] + gvec[1] * p[1])).sum() };
+            let g = d.gravity_torque(&q);
+            for k in 0..n {
+                let mut a = q.clone();
+                let mut b = q.clone();
+                a[k] += 1e-6;
+                b[k] -= 1e-6;
+                let fd = (u(&a) - u(&b)) / 2e-6;
+                assert!((fd - g[k]).abs() < 1e-6, "g[{k}] {} vs {fd}", g[k]);
+            }
+        }
+    }
+}
+
+#[test]
+fn mdot_minus_2v_is_skew_symmetric() {
+    let mut rng = ChaCha8Rng::seed_from_u64(2);
+    for net in [builtin::plant1(0.5, 1.0, 100.0), three_bar(0.1, 100.0), builtin::two_link_pulley(0.8, 0.6, 0.1, 100.0)] {
+        let d = Dynamics::new(&net, [0.0, 0.0]);
+        let n = net.n();
+        for _ in 0..50 {
+            let q: Vec<f64> = (0..n).map(|_| rng.gen_range(-3.0..3.0)).collect();
+            let qd: Vec<f64> = (0..n).map(|_| rng.gen_range(-3.0..3.0)).collect();
+            // Ṁ by a central difference along q̇, independent of the analytic partials.
+            let h = 1e-6;
+            let qp: Vec<f64> = q.iter().zip(&qd).map(|(a, b)| a + h * b).collect();
+            let qm: Vec<f64> = q.iter().zip(&qd).map(|(a, b)| a - h * b).collect();
+            let mdot = (d.mass_matrix(&qp) - d.mass_matrix(&qm)) / (2.0 * h);
+            let nmat = mdot - 2.0 * d.coriolis(&q, &qd);
+            let skew_err = (&nmat + nmat.transpose()).amax();
+            assert!(skew_err < 1e-7, "Ṁ − 2V not skew: {skew_err}");
+            // and V q̇ from the Christoffel matrix equals the simplified product
+            let v = d.coriolis(&q, &qd) * DVector::from_column_slice(&qd);
+            assert!((v - d.coriolis_times(&q, &qd)).amax() < 1e-12);
+        }
+    }
+}
+
+#[test]
+fn energy_is_conserved_without_tendons_or_gravity() {
+    for net in [builtin::plant1(0.5, 1.0, 100.0), three_bar(0.1, 100.0)] {
+        let d = Dynamics::new(&net, [0.0, 0.0]);
+        let n = net.n();
+        let mut q: Vec<f64> = (0..n).map(|k| 0.3 + 0.7 * k as f64).collect();
+        let mut qd: Vec<f64> = (0..n).map(|k| if k % 2 == 0 { 2.0 } else { -1.5 }).collect();
+        let e0 = d.kinetic_energy(&q, &qd);
+        let zero = |_t: f64, q: &[f64], _qd: &[f64]| vec![0.0; q.len()];
+        let h = 1e-4;
+        let mut worst = 0.0f64;
+        for step in 0..20_000 {
+            let (a, b) = rk4_step(&d, step as f64 * h, &q, &qd, h, &zero).unwrap();
+            q = a;
+            qd = b;
+            worst = worst.max((d.kinetic_energy(&q, &qd) - e0).abs() / e0);
+        }
+        assert!(worst < 1e-8, "relative energy drift {worst:e} over 2 s");
+    }
+}
+
+/// The paper's Fig. 7 problem: two-link pulley arm, 5 ≤ t ≤ 95 N, c = 0.25.
+fn fig7() -> Problem {
+    let net = builtin::by_name("two-link-pulley").unwrap();
+    let curve = TipCurve::Cubic {
+        k: 4.0,
+        s0: 0.5,
+        x0: 0.0,
+        c: 0.25,
+        s_start: 0.0,
+        s_end: 1.0,
+    };
+    let path = Path::tip(&net, curve, 1.0, None).unwrap();
+    let m = net.m();
+    Problem::new(net, [0.0, 0.0], path, TensionBounds::uniform(m, 5.0, 95.0)).unwrap()
+}
+
+/// The single-link tensegrity (straight tendons, λ₂ ≠ λ∞) lifted against gravity.
+fn tensegrity_swing() -> Problem {
+    let net = builtin::by_name("single-link-tensegrity").unwrap();
+    let path = Path::joint(&net, &[vec![50f64.to_radians()], vec![100f64.to_radians()], vec![130f64.to_radians()]]).unwrap();
+    Problem::new(net, [0.0, -9.81], path, TensionBounds::uniform(2, 2.0, 100.0)).unwrap()
+}
+
+/// Plant 1 (two arms, six straight tendons, n = 4) along a joint spline.
+fn plant1_path() -> Problem {
+    let net = builtin::plant1(0.5, 1.0, 100.0);
+    let wp = [[0.357, 4.196, 3.493, 2.433], [0.45, 4.1, 3.4, 2.5]];
+    let path = Path::joint(&net, &wp.map(|w| w.to_vec())).unwrap();
+    let m = net.m();
+    Problem::new(net, [0.0, 0.0], path, TensionBounds::uniform(m, 0.0, 100.0)).unwrap()
+}
+
+/// A three-bar spline tip path (numeric inverse kinematics).
+fn three_bar_tip() -> Problem {
+    let net = three_bar(0.1, 100.0);
+    let curve = TipCurve::spline(vec![[0.9, 0.3], [0.6, 0.7], [0.1, 0.9], [-0.4, 0.7]]).unwrap();
+    let path = Path::tip(&net, curve, 1.0, None).unwrap();
+    Problem::new(net, [0.0, -2.0], path, TensionBounds::uniform(6, 0.0, 100.0)).unwrap()
+}
+
+fn cfg(method: Method, intervals: usize) -> Config {
+    Config {
+        method,
+        intervals,
+        ..Config::default()
+    }
+}
+
+#[test]
+fn replay_tracks_the_path_within_bounds_and_below_the_mvc() {
+    for (name, p) in [("fig7", fig7()), ("tensegrity", tensegrity_swing()), ("three-bar", three_bar_tip()), ("plant1", plant1_path())] {
+        for method in [Method::Lambda2, Method::LambdaFree] {
+            let sol = match solve(&p, &cfg(method, 1000)) {
+                Ok(s) => s,
+                Err(e) => panic!("{name} {method:?}: {e}"),
+            };
+            assert!(sol.total_time.is_finite() && sol.total_time > 0.0);
+            for (v, mvc) in sol.sdot.iter().zip(&sol.mvc) {
+                assert!(*v <= mvc * (1.0 + 1e-9) + 1e-12, "{name}: ṡ {v} above the MVC {mvc}");
+            }
+            // Tensions within bounds at every grid point, to 1e-9 of the range.
+            for t in &sol.tensions {
+                for (j, v) in t.iter().enumerate() {
+                    let (lo, hi) = (p.bounds.min[j], p.bounds.max[j]);
+                    let tol = 1e-9 * (hi - lo);
+                    assert!(*v >= lo - tol && *v <= hi + tol, "{name}: tension {v} outside [{lo}, {hi}]");
+                }
+            }
+            let r = replay(&p, &sol, 8).unwrap();
+            assert!(r.tension_excess <= 1e-9 * 100.0, "{name}: {r:?}");
+            // Open loop over the whole motion: the tip stays within 1 % of the path length.
+            assert!(r.tip_error_max < 1e-2 * r.path_length, "{name} {method:?}: {r:?}");
+            // and the error shrinks with the grid (it is discretisation, not a model mismatch)
+            let coarse = replay(&p, &solve(&p, &cfg(method, 250)).unwrap(), 8).unwrap();
+            assert!(r.tip_error_max < coarse.tip_error_max, "{name}: {} vs coarse {}", r.tip_error_max, coarse.tip_error_max);
+        }
+    }
+}
+
+#[test]
+fn lambda_free_is_never_slower_than_lambda2() {
+    for (name, p) in [("fig7", fig7()), ("tensegrity", tensegrity_swing()), ("three-bar", three_bar_tip()), ("plant1", plant1_path())] {
+        for n in [200, 1000] {
+            let t2 = solve(&p, &cfg(Method::Lambda2, n)).unwrap().total_time;
+            let tf = solve(&p, &cfg(Method::LambdaFree, n)).unwrap().total_time;
+            assert!(tf <= t2 * (1.0 + 1e-9), "{name} N={n}: λ-free {tf} > λ₂ {t2}");
+        }
+    }
+}
+
+#[test]
+fn grid_refinement_converges() {
+    for (name, p) in [("fig7", fig7()), ("tensegrity", tensegrity_swing()), ("three-bar", three_bar_tip()), ("plant1", plant1_path())] {
+        for method in [Method::Lambda2, Method::LambdaFree] {
+            let t: Vec<f64> = [200, 400, 800].iter().map(|&n| solve(&p, &cfg(method, n)).unwrap().total_time).collect();
+            for w in t.windows(2) {
+                let change = (w[1] - w[0]).abs() / w[1];
+                assert!(change < 0.01, "{name} {method:?}: {t:?}");
+            }
+            // and the changes shrink
+            assert!((t[2] - t[1]).abs() <= (t[1] - t[0]).abs() + 1e-12, "{name} {method:?}: {t:?}");
+        }
+    }
+}
+
+/// `min over (u, x ≥ 0)` of `S∞(m u + c x + g)` at one station, by nested
+/// ternary search (the function is convex), independent of the solver's
+/// Fourier–Motzkin projection.
+fn min_saturation(p: &Problem, s: f64) -> f64 {
+    let st = p.station(s).unwrap();
+    let prep = Prepared::new(&st.coupling, &p.bounds.shifted_yields());
+    let f = |u: f64, x: f64| prep.s_inf(&st.torque(u, x)).unwrap_or(f64::INFINITY);
+    let inner = |x: f64| {
+        let (mut a, mut b) = (-1e4, 1e4);
+        for _ in 0..200 {
+            let (m1, m2) = (a + (b - a) / 3.0, b - (b - a) / 3.0);
+            if f(m1, x) < f(m2, x) {
+                b = m2;
+            } else {
+                a = m1;
+            }
+        }
+        f(0.5 * (a + b), x)
+    };
+    let (mut a, mut b) = (0.0, 1e4);
+    for _ in 0..200 {
+        let (m1, m2) = (a + (b - a) / 3.0, b - (b - a) / 3.0);
+        if inner(m1) < inner(m2) {
+            b = m2;
+        } else {
+            a = m1;
+        }
+    }
+    inner(0.5 * (a + b)).min(inner(0.0))
+}
+
+#[test]
+fn infeasible_path_is_reported_at_the_first_failing_s() {
+    // The two-link arm with pulleys of 1 cm (at most 0.9 N·m per bar) lowered
+    // straight from upright to horizontal under gravity: along q = (θ, θ) the
+    // speed terms vanish (c(s) = 0), so the reachable torques form the line
+    // g + m u, which passes through τ = 0 at θ = 90° (feasible start) and
+    // leaves the torque box once cos θ is large enough.
+    let net = builtin::two_link_pulley(builtin::A, builtin::A, 0.01, 100.0);
+    let up = std::f64::consts::FRAC_PI_2;
+    let path = Path::joint(&net, &[vec![up, up], vec![0.0, 0.0]]).unwrap();
+    let p = Problem::new(net, [0.0, -9.81], path, TensionBounds::uniform(4, 0.0, 100.0)).unwrap();
+    let n = 100;
+    for method in [Method::Lambda2, Method::LambdaFree] {
+        match solve(&p, &cfg(method, n)) {
+            Err(MinTimeError::Infeasible { s, index }) => {
+                assert!(s.is_finite() && s > 0.0 && s < 1.0, "{s}");
+                assert_eq!(s, index as f64 / n as f64);
+                if method == Method::LambdaFree {
+                    // exact: feasible at every grid point before, infeasible at s
+                    for i in 0..index {
+                        let v = min_saturation(&p, i as f64 / n as f64);
+                        assert!(v <= 1.0 + 1e-6, "grid point {i} has min S∞ = {v} but was accepted");
+                    }
+                    let v = min_saturation(&p, s);
+                    assert!(v > 1.0 - 1e-6, "s = {s} has min S∞ = {v} but was rejected");
+                }
+                let msg = MinTimeError::Infeasible { s, index }.to_string();
+                assert!(msg.contains(&format!("{s:.6}")));
+            }
+            other => panic!("{method:?}: expected an infeasible path, got {:?}", other.map(|s| s.total_time)),
+        }
+    }
+}
+
+#[test]
+fn codesign_time_follows_the_torque_scaling_law() {
+    // No gravity and G t_min = 0: scaling every pulley radius by k scales the
+    // torque set by k, so (u, x) scale by k and the time by 1/√k, exactly.
+    let radii = [0.05, 0.08, 0.1, 0.2, 0.3];
+    let problems: Vec<Problem> = radii
+        .iter()
+        .map(|&r| {
+            let net = builtin::two_link_pulley(builtin::A, builtin::A, r, 100.0);
+            let base = fig7();
+            Problem::new(net, [0.0, 0.0], base.path.clone(), base.bounds.clone()).unwrap()
+        })
+        .collect();
+    let c = cfg(Method::Lambda2, 300);
+    let times: Vec<f64> = metric::min_times(&problems, &c).into_iter().map(|t| t.unwrap()).collect();
+    for (p, t) in problems.iter().zip(&times) {
+        assert_eq!(*t, solve(p, &c).unwrap().total_time, "parallel ≠ serial");
+    }
+    let k0 = times[0] * radii[0].sqrt();
+    for (r, t) in radii.iter().zip(&times) {
+        assert!((t * r.sqrt() - k0).abs() < 1e-9 * k0, "T√r {} vs {k0}", t * r.sqrt());
+    }
+    let ranked = metric::rank(&metric::min_times(&problems, &c));
+    assert_eq!(ranked, vec![4, 3, 2, 1, 0]);
+}
+
+fn taut() -> Command {
+    Command::cargo_bin("taut").unwrap()
+}
+
+fn read_csv(path: &std::path::Path) -> (Vec<String>, Vec<Vec<String>>) {
+    let text = std::fs::read_to_string(path).unwrap();
+    let mut lines = text.lines();
+    let head = lines.next().unwrap().split(',').map(String::from).collect();
+    (head, lines.map(|l| l.split(',').map(String::from).collect()).collect())
+}
+
+#[test]
+fn cli_mintime_writes_the_fig7_files() {
+    let dir = tempfile::tempdir().unwrap();
+    let study = concat!(env!("CARGO_MANIFEST_DIR"), "/studies/paper-fig7.toml");
+    let out = taut()
+        .args(["mintime", study, "--out"])
+        .arg(dir.path())
+        .args(["--intervals", "300"])
+        .output()
+        .unwrap();
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    assert!(out.status.success(), "{stdout}\n{}", String::from_utf8_lossy(&out.stderr));
+    assert!(stdout.contains("lambda2") && stdout.contains("lambda-free"), "{stdout}");
+    for method in ["lambda2", "lambda-free"] {
+        let (head, rows) = read_csv(&dir.path().join(format!("{method}-trajectory.csv")));
+        assert_eq!(rows.len(), 301);
+        let col = |name: &str| head.iter().position(|h| h == name).unwrap_or_else(|| panic!("no column {name}"));
+        let (ti, si) = (col("time"), col("s"));
+        let num = |r: &Vec<String>, c: usize| r[c].parse::<f64>().unwrap();
+        for w in rows.windows(2) {
+            assert!(num(&w[1], ti) > num(&w[0], ti) && num(&w[1], si) > num(&w[0], si));
+        }
+        for t in ["t1", "t2", "t3", "t4"] {
+            let c = col(&format!("tension_{t}"));
+            for r in &rows {
+                let v = num(r, c);
+                assert!((5.0 - 1e-6..=95.0 + 1e-6).contains(&v), "{t} = {v}");
+            }
+        }
+        let (mh, mrows) = read_csv(&dir.path().join(format!("{method}-mvc.csv")));
+        assert_eq!(mh, ["s", "mvc", "sdot", "k_lo", "k_hi"]);
+        for r in &mrows {
+            let (mvc, sdot): (f64, f64) = (r[1].parse().unwrap(), r[2].parse().unwrap());
+            assert!(sdot <= mvc * (1.0 + 1e-9) + 1e-12);
+        }
+        if taut::trajectory::plot::ensure_font().is_ok() {
+            for f in ["tensions.png", "tensions.svg", "phase.png", "phase.svg"] {
+                let p = dir.path().join(format!("{method}-{f}"));
+                assert!(std::fs::metadata(&p).map(|m| m.len() > 1000).unwrap_or(false), "{} missing", p.display());
+            }
+        }
+    }
+    let summary: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(dir.path().join("summary.json")).unwrap()).unwrap();
+    let (t2, tf) = (summary["lambda2"]["total_time"].as_f64().unwrap(), summary["lambda-free"]["total_time"].as_f64().unwrap());
+    assert!(tf <= t2 * (1.0 + 1e-9));
+}
+
+#[test]
+fn cli_mintime_sweep_ranks_designs_and_reports_infeasible_ones() {
+    let dir = tempfile::tempdir().unwrap();
+    let study = dir.path().join("s.toml");
+    std::fs::write(
+        &study,
+        r#"
+network = "two-link-pulley"
+intervals = 200
+[tension]
+min = 5.0
+max = 95.0
+[path]
+kind = "paper-cubic"
+c = 0.25
+[[sweep]]
+param = "bar.link2.length"
+values = [0.4, 0.866, 1.0]
+[[sweep]]
+param = "tendon.t3.radius"
+values = [0.1, 0.2]
+"#,
+    )
+    .unwrap();
+    let out = taut().args(["mintime"]).arg(&study).arg("--out").arg(dir.path().join("o")).arg("--no-plots").output().unwrap();
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let (head, rows) = read_csv(&dir.path().join("o/ranking.csv"));
+    assert_eq!(head[..3], ["rank", "bar.link2.length", "tendon.t3.radius"]);
+    assert_eq!(rows.len(), 6);
+    // link2 = 0.4 cannot reach (0.5, 1.25): reported, not ranked
+    let bad: Vec<_> = rows.iter().filter(|r| r[0].is_empty()).collect();
+    assert_eq!(bad.len(), 2);
+    assert!(bad.iter().all(|r| r[1] == "0.4" && r[4].contains("cannot reach")));
+    let times: Vec<f64> = rows.iter().filter(|r| !r[0].is_empty()).map(|r| r[3].parse().unwrap()).collect();
+    assert!(times.windows(2).all(|w| w[0] <= w[1]));
+}
+
+#[test]
+fn cli_mintime_rejects_unknown_fields_and_unreachable_paths() {
+    let dir = tempfile::tempdir().unwrap();
+    let study = dir.path().join("s.toml");
+    std::fs::write(&study, "network = \"two-link-pulley\"\n[path]\nkind = \"paper-cubic\"\nc = 0.25\nsmoothness = 2\n").unwrap();
+    let out = taut().args(["mintime"]).arg(&study).output().unwrap();
+    assert_eq!(out.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&out.stderr).contains("smoothness"));
+    std::fs::write(&study, "network = \"two-link-pulley\"\n[path]\nkind = \"paper-cubic\"\nc = 5.0\n").unwrap();
+    let out = taut().args(["mintime"]).arg(&study).output().unwrap();
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(2));
+    assert!(err.contains("cannot reach") && err.contains("s = 0.000000"), "{err}");
+}
