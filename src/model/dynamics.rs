@@ -75,7 +75,11 @@ impl Dynamics {
         let n = self.n;
         DMatrix::from_fn(n, n, |j, k| {
             let a = self.alpha[(j, k)];
-            let v = if a == 0.0 { 0.0 } else { a * (q[j] - q[k]).cos() };
+            let v = if a == 0.0 {
+                0.0
+            } else {
+                a * (q[j] - q[k]).cos()
+            };
             if j == k {
                 v + self.inertia[j]
             } else {
@@ -164,10 +168,14 @@ impl Dynamics {
     /// Forward dynamics `q̈ = M⁻¹(τ − V q̇ − g)`; `None` when `M` is singular
     /// (a massless, inertia-free bar).
     pub fn acceleration(&self, q: &[f64], qd: &[f64], tau: &[f64]) -> Option<DVector<f64>> {
-        let rhs = DVector::from_column_slice(tau) - self.coriolis_times(q, qd) - self.gravity_torque(q);
+        let rhs =
+            DVector::from_column_slice(tau) - self.coriolis_times(q, qd) - self.gravity_torque(q);
         self.mass_matrix(q).cholesky().map(|c| c.solve(&rhs))
     }
 }
+
+/// Generalized forces as a function of `(t, q, q̇)`.
+pub type ForceLaw<'a> = dyn Fn(f64, &[f64], &[f64]) -> Vec<f64> + 'a;
 
 /// One classical RK4 step of `M q̈ + V q̇ + g = τ(t, q, q̇)` from time `t` over `h`.
 /// Returns `None` when `M` is singular along the step.
@@ -177,14 +185,16 @@ pub fn rk4_step(
     q: &[f64],
     qd: &[f64],
     h: f64,
-    tau: &dyn Fn(f64, &[f64], &[f64]) -> Vec<f64>,
+    tau: &ForceLaw,
 ) -> Option<(Vec<f64>, Vec<f64>)> {
     let n = q.len();
     let f = |t: f64, q: &[f64], qd: &[f64]| -> Option<Vec<f64>> {
         let tau = tau(t, q, qd);
-        dyn_.acceleration(q, qd, &tau).map(|a| a.iter().copied().collect())
+        dyn_.acceleration(q, qd, &tau)
+            .map(|a| a.iter().copied().collect())
     };
-    let add = |x: &[f64], k: &[f64], s: f64| -> Vec<f64> { (0..n).map(|i| x[i] + s * k[i]).collect() };
+    let add =
+        |x: &[f64], k: &[f64], s: f64| -> Vec<f64> { (0..n).map(|i| x[i] + s * k[i]).collect() };
     let k1v = qd.to_vec();
     let k1a = f(t, q, qd)?;
     let q2 = add(q, &k1v, h / 2.0);

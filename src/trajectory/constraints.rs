@@ -72,11 +72,18 @@ impl TensionBounds {
 
     pub fn validate(&self, m: usize) -> Result<(), String> {
         if self.min.len() != m || self.max.len() != m {
-            return Err(format!("tension bounds list {} / {} values, the network has {m} tendons", self.min.len(), self.max.len()));
+            return Err(format!(
+                "tension bounds list {} / {} values, the network has {m} tendons",
+                self.min.len(),
+                self.max.len()
+            ));
         }
         for (j, (lo, hi)) in self.min.iter().zip(&self.max).enumerate() {
             if !(lo.is_finite() && hi.is_finite() && *lo >= 0.0 && hi > lo) {
-                return Err(format!("tendon {}: tension bounds need 0 ≤ min < max, got [{lo}, {hi}]", j + 1));
+                return Err(format!(
+                    "tendon {}: tension bounds need 0 ≤ min < max, got [{lo}, {hi}]",
+                    j + 1
+                ));
             }
         }
         Ok(())
@@ -94,7 +101,11 @@ impl TensionBounds {
 
     /// `t = t_min + t'`.
     pub fn unshift(&self, t_shifted: &[f64]) -> Vec<f64> {
-        t_shifted.iter().zip(&self.min).map(|(t, lo)| t + lo).collect()
+        t_shifted
+            .iter()
+            .zip(&self.min)
+            .map(|(t, lo)| t + lo)
+            .collect()
     }
 }
 
@@ -115,9 +126,17 @@ pub struct Station {
 }
 
 impl Station {
-    pub fn new(net: &Network, dynamics: &Dynamics, path: &Path, bounds: &TensionBounds, s: f64) -> Result<Station, MinTimeError> {
+    pub fn new(
+        net: &Network,
+        dynamics: &Dynamics,
+        path: &Path,
+        bounds: &TensionBounds,
+        s: f64,
+    ) -> Result<Station, MinTimeError> {
         let point = path.eval(s)?;
-        let coupling = net.coupling(&point.q).map_err(|e| MinTimeError::Degenerate { s, why: e })?;
+        let coupling = net
+            .coupling(&point.q)
+            .map_err(|e| MinTimeError::Degenerate { s, why: e })?;
         let mass = dynamics.mass_matrix(&point.q);
         let dq = DVector::from_column_slice(&point.dq);
         let ddq = DVector::from_column_slice(&point.ddq);
@@ -138,7 +157,9 @@ impl Station {
 
     /// `τ'(u, x) = m u + c x + g`.
     pub fn torque(&self, u: f64, x: f64) -> Vec<f64> {
-        (0..self.m.len()).map(|k| self.m[k] * u + self.c[k] * x + self.g[k]).collect()
+        (0..self.m.len())
+            .map(|k| self.m[k] * u + self.c[k] * x + self.g[k])
+            .collect()
     }
 
     /// The rows `a u + b x ≤ c` of the method's constraint (module docs).
@@ -179,7 +200,13 @@ impl Station {
     /// The tensions (unshifted, N) the method applies for `(u, x)`: `t₂` for
     /// Corollary 2, the min-max tensions `t∞` (MATH.md §4 primal recovery)
     /// for Theorem 2. `None` when `τ ∉ range(G)`.
-    pub fn tensions(&self, method: Method, bounds: &TensionBounds, u: f64, x: f64) -> Option<Vec<f64>> {
+    pub fn tensions(
+        &self,
+        method: Method,
+        bounds: &TensionBounds,
+        u: f64,
+        x: f64,
+    ) -> Option<Vec<f64>> {
         let tau = self.torque(u, x);
         let fy = bounds.shifted_yields();
         let p = &self.prepared;

@@ -9,7 +9,10 @@ use rayon::prelude::*;
 /// Minimum traversal time (s) of every problem, in order; an infeasible
 /// design is an `Err` naming why, never a number.
 pub fn min_times(problems: &[Problem], cfg: &Config) -> Vec<Result<f64, MinTimeError>> {
-    problems.par_iter().map(|p| solve(p, cfg).map(|s| s.total_time)).collect()
+    problems
+        .par_iter()
+        .map(|p| solve(p, cfg).map(|s| s.total_time))
+        .collect()
 }
 
 /// Builds each problem with `build` and returns its minimum time: for sweeps

@@ -57,7 +57,11 @@ pub enum MinTimeError {
     #[error("infeasible path: at s = {s:.6} (grid point {index}) no admissible tension holds the robot at any speed; lower the load (gravity, masses), widen the tension bounds or change the path")]
     Infeasible { s: f64, index: usize },
     #[error("infeasible path: from s = {s:.6} (grid point {index}) the robot cannot reach the end of the path at end speed {end_speed}; lower the end speed or widen the tension bounds")]
-    Uncontrollable { s: f64, index: usize, end_speed: f64 },
+    Uncontrollable {
+        s: f64,
+        index: usize,
+        end_speed: f64,
+    },
     #[error("the start speed {start_speed} is too high: at most {max:.6} can still be followed from s = {s:.6}")]
     StartTooFast { s: f64, start_speed: f64, max: f64 },
     #[error("the robot cannot start moving at s = {s:.6} (grid point {index}): no admissible tension accelerates it from rest; widen the tension bounds or start with a speed")]
@@ -76,7 +80,12 @@ pub struct Problem {
 }
 
 impl Problem {
-    pub fn new(net: Network, gravity: [f64; 2], path: Path, bounds: TensionBounds) -> Result<Self, MinTimeError> {
+    pub fn new(
+        net: Network,
+        gravity: [f64; 2],
+        path: Path,
+        bounds: TensionBounds,
+    ) -> Result<Self, MinTimeError> {
         bounds.validate(net.m()).map_err(MinTimeError::Invalid)?;
         let dynamics = Dynamics::new(&net, gravity);
         Ok(Problem {
@@ -181,14 +190,20 @@ impl Solution {
         let i = self.time.partition_point(|&v| v <= t).clamp(1, n) - 1;
         let tau = t - self.time[i];
         let u = self.u[i];
-        (self.s[i] + self.sdot[i] * tau + 0.5 * u * tau * tau, self.sdot[i] + u * tau, u)
+        (
+            self.s[i] + self.sdot[i] * tau + 0.5 * u * tau * tau,
+            self.sdot[i] + u * tau,
+            u,
+        )
     }
 }
 
 /// The grid: `N` uniform intervals with every stop inserted.
 pub fn grid(path: &Path, intervals: usize) -> Vec<f64> {
     let (s0, s1) = path.domain();
-    let mut s: Vec<f64> = (0..=intervals).map(|i| s0 + (s1 - s0) * i as f64 / intervals as f64).collect();
+    let mut s: Vec<f64> = (0..=intervals)
+        .map(|i| s0 + (s1 - s0) * i as f64 / intervals as f64)
+        .collect();
     let h = (s1 - s0) / intervals as f64;
     for stop in path.stops() {
         let j = s.partition_point(|&v| v < stop);
@@ -206,22 +221,33 @@ pub fn grid(path: &Path, intervals: usize) -> Vec<f64> {
 /// Solves the minimum-time problem on a grid (module docs).
 pub fn solve(problem: &Problem, cfg: &Config) -> Result<Solution, MinTimeError> {
     if cfg.intervals < 2 {
-        return Err(MinTimeError::Invalid(format!("the grid needs at least 2 intervals, got {}", cfg.intervals)));
+        return Err(MinTimeError::Invalid(format!(
+            "the grid needs at least 2 intervals, got {}",
+            cfg.intervals
+        )));
     }
-    for (what, v) in [("start speed", cfg.start_speed), ("end speed", cfg.end_speed)] {
+    for (what, v) in [
+        ("start speed", cfg.start_speed),
+        ("end speed", cfg.end_speed),
+    ] {
         if !(v.is_finite() && v >= 0.0) {
-            return Err(MinTimeError::Invalid(format!("the {what} must be ≥ 0, got {v}")));
+            return Err(MinTimeError::Invalid(format!(
+                "the {what} must be ≥ 0, got {v}"
+            )));
         }
     }
     let s = grid(&problem.path, cfg.intervals);
     let stops = problem.path.stops();
     let n = s.len() - 1;
-    let stations: Vec<Station> = s.iter().map(|&si| problem.station(si)).collect::<Result<_, _>>()?;
+    let stations: Vec<Station> = s
+        .iter()
+        .map(|&si| problem.station(si))
+        .collect::<Result<_, _>>()?;
     let omega: Vec<Vec<[f64; 3]>> = stations
         .iter()
         .map(|st| {
             let mut rows = st.rows(cfg.method);
-            if stops.iter().any(|&v| v == st.s) {
+            if stops.contains(&st.s) {
                 rows.push([0.0, 1.0, 0.0]); // at rest at a stop
             }
             rows
@@ -297,7 +323,7 @@ pub fn solve(problem: &Problem, cfg: &Config) -> Result<Solution, MinTimeError> 
     let mut time = vec![0.0; n + 1];
     for i in 0..n {
         let v = sdot[i] + sdot[i + 1];
-        if !(v > 0.0) {
+        if v.is_nan() || v <= 0.0 {
             return Err(MinTimeError::Stall { s: s[i], index: i });
         }
         time[i + 1] = time[i] + 2.0 * (s[i + 1] - s[i]) / v;
@@ -307,7 +333,9 @@ pub fn solve(problem: &Problem, cfg: &Config) -> Result<Solution, MinTimeError> 
         st.tensions(cfg.method, &problem.bounds, uu, xx)
             .ok_or(MinTimeError::Infeasible { s: st.s, index: 0 })
     };
-    let tensions = (0..=n).map(|i| tension(&stations[i], u[i], x[i])).collect::<Result<Vec<_>, _>>()?;
+    let tensions = (0..=n)
+        .map(|i| tension(&stations[i], u[i], x[i]))
+        .collect::<Result<Vec<_>, _>>()?;
     Ok(Solution {
         method: cfg.method,
         q: stations.iter().map(|st| st.point.q.clone()).collect(),

@@ -111,14 +111,28 @@ fn mvc_csv(sol: &Solution) -> String {
 fn switches_csv(sol: &Solution) -> String {
     let mut s = String::from("index,s,sdot,time,from,to\n");
     for w in &sol.switches {
-        let _ = writeln!(s, "{},{},{},{},{},{}", w.index, csv_float(w.s), csv_float(w.sdot), csv_float(w.time), w.from.name(), w.to.name());
+        let _ = writeln!(
+            s,
+            "{},{},{},{},{},{}",
+            w.index,
+            csv_float(w.s),
+            csv_float(w.sdot),
+            csv_float(w.time),
+            w.from.name(),
+            w.to.name()
+        );
     }
     s
 }
 
 /// Solves every method of `study` (with `intervals` overriding the file's),
 /// replays each solution, writes the files into `out` and ranks the sweep.
-pub fn run(study: &MinTimeStudy, out: &Path, intervals: Option<usize>, plots: bool) -> Result<Report, RunError> {
+pub fn run(
+    study: &MinTimeStudy,
+    out: &Path,
+    intervals: Option<usize>,
+    plots: bool,
+) -> Result<Report, RunError> {
     std::fs::create_dir_all(out)?;
     let problem = study.problem(&study.net)?;
     let mut files = Vec::new();
@@ -143,9 +157,17 @@ pub fn run(study: &MinTimeStudy, out: &Path, intervals: Option<usize>, plots: bo
         let key = method.name();
         match &outcome {
             Ok((sol, rep)) => {
-                write(out.join(format!("{key}-trajectory.csv")), trajectory_csv(study, sol), &mut files)?;
+                write(
+                    out.join(format!("{key}-trajectory.csv")),
+                    trajectory_csv(study, sol),
+                    &mut files,
+                )?;
                 write(out.join(format!("{key}-mvc.csv")), mvc_csv(sol), &mut files)?;
-                write(out.join(format!("{key}-switches.csv")), switches_csv(sol), &mut files)?;
+                write(
+                    out.join(format!("{key}-switches.csv")),
+                    switches_csv(sol),
+                    &mut files,
+                )?;
                 summary.insert(
                     key.into(),
                     serde_json::json!({
@@ -163,12 +185,16 @@ pub fn run(study: &MinTimeStudy, out: &Path, intervals: Option<usize>, plots: bo
                     }),
                 );
                 if plots {
-                    let names: Vec<String> = study.net.tendons.iter().map(|t| t.name.clone()).collect();
+                    let names: Vec<String> =
+                        study.net.tendons.iter().map(|t| t.name.clone()).collect();
                     let label = match method {
                         Method::Lambda2 => "Corollary 2 (λ₂)",
                         Method::LambdaFree => "Theorem 2 (λ free)",
                     };
-                    let ta = format!("{}: tensions, {label}, T = {:.4} s", study.title, sol.total_time);
+                    let ta = format!(
+                        "{}: tensions, {label}, T = {:.4} s",
+                        study.title, sol.total_time
+                    );
                     let tp = TensionPlot {
                         title: &ta,
                         names: &names,
@@ -179,7 +205,9 @@ pub fn run(study: &MinTimeStudy, out: &Path, intervals: Option<usize>, plots: bo
                     let tb = format!("{}: phase plane, {label}", study.title);
                     let stem_a = out.join(format!("{key}-tensions"));
                     let stem_b = out.join(format!("{key}-phase"));
-                    match plot::tensions(&stem_a, sol, &tp).and_then(|_| plot::phase_plane(&stem_b, sol, &tb)) {
+                    match plot::tensions(&stem_a, sol, &tp)
+                        .and_then(|_| plot::phase_plane(&stem_b, sol, &tb))
+                    {
                         Ok(()) => {
                             for st in [stem_a, stem_b] {
                                 files.push(st.with_extension("png"));
@@ -191,7 +219,10 @@ pub fn run(study: &MinTimeStudy, out: &Path, intervals: Option<usize>, plots: bo
                 }
             }
             Err(e) => {
-                summary.insert(key.into(), serde_json::json!({ "infeasible": e.to_string() }));
+                summary.insert(
+                    key.into(),
+                    serde_json::json!({ "infeasible": e.to_string() }),
+                );
             }
         }
         methods.push(MethodReport { method, outcome });
@@ -217,9 +248,16 @@ pub fn run(study: &MinTimeStudy, out: &Path, intervals: Option<usize>, plots: bo
             let vals: Vec<String> = designs[i].0.iter().map(|v| format!("{v}")).collect();
             let (t, why) = match &times[i] {
                 Ok(t) => (csv_float(*t), String::new()),
-                Err(e) => (String::new(), format!("\"{}\"", e.to_string().replace('"', "'"))),
+                Err(e) => (
+                    String::new(),
+                    format!("\"{}\"", e.to_string().replace('"', "'")),
+                ),
             };
-            let rank = if times[i].is_ok() { (r + 1).to_string() } else { String::new() };
+            let rank = if times[i].is_ok() {
+                (r + 1).to_string()
+            } else {
+                String::new()
+            };
             let _ = writeln!(csv, "{rank},{},{t},{why}", vals.join(","));
             ranking.push((designs[i].0.clone(), times[i].clone()));
         }
@@ -229,7 +267,9 @@ pub fn run(study: &MinTimeStudy, out: &Path, intervals: Option<usize>, plots: bo
     }
     write(
         out.join("summary.json"),
-        serde_json::to_string_pretty(&serde_json::Value::Object(summary)).map_err(std::io::Error::other)? + "\n",
+        serde_json::to_string_pretty(&serde_json::Value::Object(summary))
+            .map_err(std::io::Error::other)?
+            + "\n",
         &mut files,
     )?;
     Ok(Report {

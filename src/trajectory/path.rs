@@ -70,7 +70,9 @@ impl Spline {
         if k < 2 || y.len() != k {
             return Err("a spline needs at least two points".into());
         }
-        if s.windows(2).any(|w| !(w[1] > w[0])) {
+        if s.windows(2)
+            .any(|w| w[1].partial_cmp(&w[0]) != Some(std::cmp::Ordering::Greater))
+        {
             return Err("spline parameters must be strictly increasing (repeated points?)".into());
         }
         let mut m = vec![0.0; k];
@@ -92,7 +94,11 @@ impl Spline {
                 rhs[i] -= w * rhs[i - 1];
             }
             for i in (0..nint).rev() {
-                let upper = if i + 1 < nint { h[i + 1] * m[i + 2] } else { 0.0 };
+                let upper = if i + 1 < nint {
+                    h[i + 1] * m[i + 2]
+                } else {
+                    0.0
+                };
                 m[i + 1] = (rhs[i] - upper) / diag[i];
             }
         }
@@ -132,7 +138,10 @@ pub enum TipCurve {
         s_end: f64,
     },
     /// Straight segments; `s` is arc length from the first point.
-    Polyline { points: Vec<[f64; 2]>, cum: Vec<f64> },
+    Polyline {
+        points: Vec<[f64; 2]>,
+        cum: Vec<f64>,
+    },
     /// Natural cubic splines `x(s)`, `y(s)`, `s` cumulative chord length.
     Spline { x: Spline, y: Spline, end: f64 },
 }
@@ -145,7 +154,7 @@ impl TipCurve {
         let mut cum = vec![0.0];
         for w in points.windows(2) {
             let l = (w[1][0] - w[0][0]).hypot(w[1][1] - w[0][1]);
-            if !(l > 0.0) {
+            if l.is_nan() || l <= 0.0 {
                 return Err("polyline points must be distinct consecutive points".into());
             }
             cum.push(cum.last().unwrap() + l);
@@ -196,7 +205,11 @@ impl TipCurve {
         match self {
             TipCurve::Cubic { k, s0, x0, c, .. } => {
                 let d = s - s0;
-                [[k * d * d * d + x0, s + c], [3.0 * k * d * d, 1.0], [6.0 * k * d, 0.0]]
+                [
+                    [k * d * d * d + x0, s + c],
+                    [3.0 * k * d * d, 1.0],
+                    [6.0 * k * d, 0.0],
+                ]
             }
             TipCurve::Polyline { points, cum } => {
                 let nseg = points.len() - 1;
@@ -227,7 +240,7 @@ enum Ik {
 /// A path of the whole network's configuration.
 #[derive(Clone, Debug)]
 pub enum Path {
-    Tip(TipPath),
+    Tip(Box<TipPath>),
     Joint(JointPath),
 }
 
@@ -278,7 +291,7 @@ impl TipPath {
         let (x, y) = (r[0] - self.base[0], r[1] - self.base[1]);
         let d2 = x * x + y * y;
         let cphi = (d2 - a1 * a1 - a2 * a2) / (2.0 * a1 * a2);
-        if !(cphi.abs() <= 1.0) {
+        if cphi.is_nan() || cphi.abs() > 1.0 {
             return Err(PathError::Unreachable {
                 s,
                 x: r[0],
@@ -293,20 +306,28 @@ impl TipPath {
         Ok([t1, t1 + phi])
     }
 
-    fn jacobian_solve(&self, s: f64, q: &[f64], r1: [f64; 2], r2: [f64; 2]) -> Result<PathPoint, PathError> {
+    fn jacobian_solve(
+        &self,
+        s: f64,
+        q: &[f64],
+        r1: [f64; 2],
+        r2: [f64; 2],
+    ) -> Result<PathPoint, PathError> {
         let (_, j) = tip_kinematics(self.base, &self.lengths, q);
         let b = self.lengths.len();
         let jjt = &j * j.transpose();
         let scale: f64 = self.lengths.iter().map(|a| a * a).sum();
         let det = jjt.determinant();
-        if !(det.abs() > 1e-9 * scale * scale) {
+        if det.is_nan() || det.abs() <= 1e-9 * scale * scale {
             return Err(PathError::Singular { s });
         }
         let w = Matrix2::new(jjt[(0, 0)], jjt[(0, 1)], jjt[(1, 0)], jjt[(1, 1)])
             .try_inverse()
             .ok_or(PathError::Singular { s })?;
         let y = w * Vector2::new(r1[0], r1[1]);
-        let dq: Vec<f64> = (0..b).map(|k| j[(0, k)] * y[0] + j[(1, k)] * y[1]).collect();
+        let dq: Vec<f64> = (0..b)
+            .map(|k| j[(0, k)] * y[0] + j[(1, k)] * y[1])
+            .collect();
         // J̇ q' = −Σ a_k e(θ_k) θ_k'²
         let mut jdqd = [0.0, 0.0];
         for k in 0..b {
@@ -315,7 +336,9 @@ impl TipPath {
             jdqd[1] -= self.lengths[k] * sn * dq[k] * dq[k];
         }
         let z = w * Vector2::new(r2[0] - jdqd[0], r2[1] - jdqd[1]);
-        let mut ddq: Vec<f64> = (0..b).map(|k| j[(0, k)] * z[0] + j[(1, k)] * z[1]).collect();
+        let mut ddq: Vec<f64> = (0..b)
+            .map(|k| j[(0, k)] * z[0] + j[(1, k)] * z[1])
+            .collect();
         if b > 2 {
             // (I − J⁺J) J̇ᵀ y, with J̇ column k = −a_k e(θ_k) θ_k'.
             let jd_t_y: DVector<f64> = DVector::from_fn(b, |k, _| {
@@ -363,7 +386,9 @@ impl TipPath {
     }
 
     fn rk4(&self, s: f64, q: &[f64], h: f64) -> Result<Vec<f64>, PathError> {
-        let add = |x: &[f64], k: &[f64], f: f64| -> Vec<f64> { x.iter().zip(k).map(|(a, b)| a + f * b).collect() };
+        let add = |x: &[f64], k: &[f64], f: f64| -> Vec<f64> {
+            x.iter().zip(k).map(|(a, b)| a + f * b).collect()
+        };
         let k1 = self.rate(s, q)?;
         let k2 = self.rate(s + h / 2.0, &add(q, &k1, h / 2.0))?;
         let k3 = self.rate(s + h / 2.0, &add(q, &k2, h / 2.0))?;
@@ -378,13 +403,20 @@ impl TipPath {
         let q = match &self.ik {
             Ik::TwoBar { elbow } => {
                 let q = self.two_bar_q(s, r, *elbow)?;
-                vec![wrap_near(q[0], self.q_ref[0]), wrap_near(q[1], self.q_ref[1])]
+                vec![
+                    wrap_near(q[0], self.q_ref[0]),
+                    wrap_near(q[1], self.q_ref[1]),
+                ]
             }
             Ik::Numeric { table, h } => {
                 let (s0, _) = self.curve.domain();
                 let j = (((s - s0) / h).floor().max(0.0) as usize).min(table.len() - 1);
                 let sj = s0 + j as f64 * h;
-                let mut q = if s - sj > 0.0 { self.rk4(sj, &table[j], s - sj)? } else { table[j].clone() };
+                let mut q = if s - sj > 0.0 {
+                    self.rk4(sj, &table[j], s - sj)?
+                } else {
+                    table[j].clone()
+                };
                 let res = self.correct(s, &mut q, 3)?;
                 if res > 1e-6 * self.reach() {
                     return Err(PathError::NoConvergence { s, residual: res });
@@ -400,7 +432,12 @@ impl Path {
     /// A tip path for `net`, whose bars must form one chain of ≥ 2 bars.
     /// `elbow` (two bars) is `+1` or `−1`; `q0` (more bars) a configuration
     /// near the start, else a bent guess pointing at the start.
-    pub fn tip(net: &Network, curve: TipCurve, elbow: f64, q0: Option<Vec<f64>>) -> Result<Path, PathError> {
+    pub fn tip(
+        net: &Network,
+        curve: TipCurve,
+        elbow: f64,
+        q0: Option<Vec<f64>>,
+    ) -> Result<Path, PathError> {
         let chains: Vec<_> = net.chains.iter().filter(|c| !c.bars.is_empty()).collect();
         if chains.len() != 1 || chains[0].bars.len() < 2 {
             return Err(PathError::Invalid(format!(
@@ -412,8 +449,10 @@ impl Path {
         let ch = chains[0];
         let lengths: Vec<f64> = ch.bars.iter().map(|b| b.length).collect();
         let (s0, s1) = curve.domain();
-        if !(s1 > s0) {
-            return Err(PathError::Invalid("the path's parameter range is empty".into()));
+        if s0.is_nan() || s1.is_nan() || s1 <= s0 {
+            return Err(PathError::Invalid(
+                "the path's parameter range is empty".into(),
+            ));
         }
         let mut tp = TipPath {
             curve,
@@ -426,19 +465,27 @@ impl Path {
         if ch.bars.len() == 2 {
             let q = tp.two_bar_q(s0, r, elbow)?;
             tp.q_ref = q.to_vec();
-            return Ok(Path::Tip(tp));
+            return Ok(Path::Tip(Box::new(tp)));
         }
         let b = ch.bars.len();
         let mut q = q0.unwrap_or_else(|| {
             let dir = (r[1] - ch.base[1]).atan2(r[0] - ch.base[0]);
-            (0..b).map(|k| dir + if k % 2 == 0 { 0.4 } else { -0.4 }).collect()
+            (0..b)
+                .map(|k| dir + if k % 2 == 0 { 0.4 } else { -0.4 })
+                .collect()
         });
         if q.len() != b {
-            return Err(PathError::Invalid(format!("q0 has {} angles, the chain has {b} bars", q.len())));
+            return Err(PathError::Invalid(format!(
+                "q0 has {} angles, the chain has {b} bars",
+                q.len()
+            )));
         }
         let res = tp.correct(s0, &mut q, 50)?;
         if res > 1e-6 * tp.reach() {
-            return Err(PathError::NoConvergence { s: s0, residual: res });
+            return Err(PathError::NoConvergence {
+                s: s0,
+                residual: res,
+            });
         }
         let h = (s1 - s0) / IK_TABLE as f64;
         let mut table = vec![q.clone()];
@@ -450,14 +497,16 @@ impl Path {
         }
         tp.q_ref = q;
         tp.ik = Ik::Numeric { table, h };
-        Ok(Path::Tip(tp))
+        Ok(Path::Tip(Box::new(tp)))
     }
 
     /// A joint path through `waypoints` (each `n` angles, rad).
     pub fn joint(net: &Network, waypoints: &[Vec<f64>]) -> Result<Path, PathError> {
         let n = net.n();
         if waypoints.len() < 2 {
-            return Err(PathError::Invalid("a joint path needs at least two waypoints".into()));
+            return Err(PathError::Invalid(
+                "a joint path needs at least two waypoints".into(),
+            ));
         }
         if let Some(w) = waypoints.iter().find(|w| w.len() != n) {
             return Err(PathError::Invalid(format!(
@@ -518,7 +567,11 @@ impl Path {
                 .filter_map(|c| c.last().copied())
                 .collect();
             if let Some(p) = &prev {
-                len += p.iter().zip(&tips).map(|(a, b)| (a[0] - b[0]).hypot(a[1] - b[1])).sum::<f64>();
+                len += p
+                    .iter()
+                    .zip(&tips)
+                    .map(|(a, b)| (a[0] - b[0]).hypot(a[1] - b[1]))
+                    .sum::<f64>();
             }
             prev = Some(tips);
         }
@@ -537,12 +590,24 @@ mod tests {
         for j in 1..10 {
             let s = s0 + (s1 - s0) * j as f64 / 10.0 + 1e-3;
             let h = 1e-4;
-            let (p, a, b) = (path.eval(s).unwrap(), path.eval(s - h).unwrap(), path.eval(s + h).unwrap());
+            let (p, a, b) = (
+                path.eval(s).unwrap(),
+                path.eval(s - h).unwrap(),
+                path.eval(s + h).unwrap(),
+            );
             for i in 0..p.q.len() {
                 let d1 = (b.q[i] - a.q[i]) / (2.0 * h);
                 let d2 = (b.q[i] - 2.0 * p.q[i] + a.q[i]) / (h * h);
-                assert!((d1 - p.dq[i]).abs() < 1e-6 * (1.0 + d1.abs()), "q' {d1} vs {}", p.dq[i]);
-                assert!((d2 - p.ddq[i]).abs() < 1e-3 * (1.0 + d2.abs()), "q'' {d2} vs {}", p.ddq[i]);
+                assert!(
+                    (d1 - p.dq[i]).abs() < 1e-6 * (1.0 + d1.abs()),
+                    "q' {d1} vs {}",
+                    p.dq[i]
+                );
+                assert!(
+                    (d2 - p.ddq[i]).abs() < 1e-3 * (1.0 + d2.abs()),
+                    "q'' {d2} vs {}",
+                    p.ddq[i]
+                );
             }
             if let Some(c) = tip_curve {
                 let tip = *net.bar_endpoints(&p.q)[0].last().unwrap();
@@ -576,7 +641,8 @@ mod tests {
         b.name = "link3".into();
         b.length = 0.5;
         net.chains[0].bars.push(b);
-        let curve = TipCurve::spline(vec![[0.9, 0.4], [0.6, 1.0], [-0.2, 1.3], [-0.6, 0.9]]).unwrap();
+        let curve =
+            TipCurve::spline(vec![[0.9, 0.4], [0.6, 1.0], [-0.2, 1.3], [-0.6, 0.9]]).unwrap();
         let p = Path::tip(&net, curve.clone(), 1.0, None).unwrap();
         check_derivatives(&net, &p, Some(&curve));
     }

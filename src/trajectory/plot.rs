@@ -46,9 +46,16 @@ pub fn ensure_font() -> Result<(), PlotError> {
                 None => return Err(String::new()),
             },
         };
-        let bytes = std::fs::read(&path).map_err(|_| if from_env { path.clone() } else { String::new() })?;
+        let bytes = std::fs::read(&path).map_err(|_| {
+            if from_env {
+                path.clone()
+            } else {
+                String::new()
+            }
+        })?;
         let bytes: &'static [u8] = Box::leak(bytes.into_boxed_slice());
-        plotters::style::register_font("sans-serif", FontStyle::Normal, bytes).map_err(|_| path.clone())
+        plotters::style::register_font("sans-serif", FontStyle::Normal, bytes)
+            .map_err(|_| path.clone())
     });
     match r {
         Ok(()) => Ok(()),
@@ -83,10 +90,19 @@ pub struct TensionPlot<'a> {
     pub max: &'a [f64],
 }
 
-fn tension_chart<DB: DrawingBackend>(root: DrawingArea<DB, Shift>, sol: &Solution, p: &TensionPlot) -> Result<(), String> {
+fn tension_chart<DB: DrawingBackend>(
+    root: DrawingArea<DB, Shift>,
+    sol: &Solution,
+    p: &TensionPlot,
+) -> Result<(), String> {
     let e = |x: DrawingAreaErrorKind<DB::ErrorType>| x.to_string();
     root.fill(&WHITE).map_err(e)?;
-    let lo = p.which.iter().map(|&j| p.min[j]).fold(f64::INFINITY, f64::min).min(0.0);
+    let lo = p
+        .which
+        .iter()
+        .map(|&j| p.min[j])
+        .fold(f64::INFINITY, f64::min)
+        .min(0.0);
     let hi = p.which.iter().map(|&j| p.max[j]).fold(0.0, f64::max);
     let pad = 0.05 * (hi - lo);
     let mut chart = ChartBuilder::on(&root)
@@ -105,12 +121,19 @@ fn tension_chart<DB: DrawingBackend>(root: DrawingArea<DB, Shift>, sol: &Solutio
         .map_err(e)?;
     for (c, &j) in p.which.iter().enumerate() {
         let color = COLORS[c % COLORS.len()];
-        let pts: Vec<(f64, f64)> = sol.time.iter().zip(&sol.tensions).map(|(&t, ten)| (t, ten[j])).collect();
+        let pts: Vec<(f64, f64)> = sol
+            .time
+            .iter()
+            .zip(&sol.tensions)
+            .map(|(&t, ten)| (t, ten[j]))
+            .collect();
         chart
             .draw_series(LineSeries::new(pts, color.stroke_width(1)))
             .map_err(e)?
             .label(p.names[j].clone())
-            .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], color.stroke_width(2)));
+            .legend(move |(x, y)| {
+                PathElement::new(vec![(x, y), (x + 20, y)], color.stroke_width(2))
+            });
         for bound in [p.min[j], p.max[j]] {
             chart
                 .draw_series(DashedLineSeries::new(
@@ -124,7 +147,12 @@ fn tension_chart<DB: DrawingBackend>(root: DrawingArea<DB, Shift>, sol: &Solutio
     }
     for sw in &sol.switches {
         chart
-            .draw_series(DashedLineSeries::new(vec![(sw.time, lo), (sw.time, hi)], 3, 3, BLACK.mix(0.3).stroke_width(1)))
+            .draw_series(DashedLineSeries::new(
+                vec![(sw.time, lo), (sw.time, hi)],
+                3,
+                3,
+                BLACK.mix(0.3).stroke_width(1),
+            ))
             .map_err(e)?;
     }
     chart
@@ -138,12 +166,21 @@ fn tension_chart<DB: DrawingBackend>(root: DrawingArea<DB, Shift>, sol: &Solutio
     root.present().map_err(e)
 }
 
-fn phase_chart<DB: DrawingBackend>(root: DrawingArea<DB, Shift>, sol: &Solution, title: &str) -> Result<(), String> {
+fn phase_chart<DB: DrawingBackend>(
+    root: DrawingArea<DB, Shift>,
+    sol: &Solution,
+    title: &str,
+) -> Result<(), String> {
     let e = |x: DrawingAreaErrorKind<DB::ErrorType>| x.to_string();
     root.fill(&WHITE).map_err(e)?;
     let vmax = sol.sdot.iter().copied().fold(0.0, f64::max);
     // The MVC can be far above the trajectory (or capped at √X_CAP): show 2.5× ṡ_max.
-    let mvc_top = sol.mvc.iter().copied().filter(|v| v.is_finite()).fold(0.0, f64::max);
+    let mvc_top = sol
+        .mvc
+        .iter()
+        .copied()
+        .filter(|v| v.is_finite())
+        .fold(0.0, f64::max);
     let top = (2.5 * vmax).min(1.05 * mvc_top).max(1.05 * vmax).max(1e-9);
     let (s0, s1) = (sol.s[0], *sol.s.last().unwrap());
     let mut chart = ChartBuilder::on(&root)
@@ -160,20 +197,34 @@ fn phase_chart<DB: DrawingBackend>(root: DrawingArea<DB, Shift>, sol: &Solution,
         .label_style(("sans-serif", 15))
         .draw()
         .map_err(e)?;
-    let mvc: Vec<(f64, f64)> = sol.s.iter().zip(&sol.mvc).map(|(&s, &v)| (s, v.min(top))).collect();
+    let mvc: Vec<(f64, f64)> = sol
+        .s
+        .iter()
+        .zip(&sol.mvc)
+        .map(|(&s, &v)| (s, v.min(top)))
+        .collect();
     chart
         .draw_series(LineSeries::new(mvc, COLORS[1].stroke_width(2)))
         .map_err(e)?
         .label("MVC")
         .legend(|(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], COLORS[1].stroke_width(2)));
-    let traj: Vec<(f64, f64)> = sol.s.iter().copied().zip(sol.sdot.iter().copied()).collect();
+    let traj: Vec<(f64, f64)> = sol
+        .s
+        .iter()
+        .copied()
+        .zip(sol.sdot.iter().copied())
+        .collect();
     chart
         .draw_series(LineSeries::new(traj, COLORS[0].stroke_width(2)))
         .map_err(e)?
         .label("ds/dt (time-optimal)")
         .legend(|(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], COLORS[0].stroke_width(2)));
     chart
-        .draw_series(sol.switches.iter().map(|sw| Circle::new((sw.s, sw.sdot), 6, BLACK.stroke_width(2))))
+        .draw_series(
+            sol.switches
+                .iter()
+                .map(|sw| Circle::new((sw.s, sw.sdot), 6, BLACK.stroke_width(2))),
+        )
         .map_err(e)?
         .label("switching point")
         .legend(|(x, y)| Circle::new((x + 10, y), 5, BLACK.stroke_width(2)));
@@ -203,7 +254,12 @@ pub fn tensions(stem: &Path, sol: &Solution, p: &TensionPlot) -> Result<(), Plot
 pub fn phase_plane(stem: &Path, sol: &Solution, title: &str) -> Result<(), PlotError> {
     ensure_font()?;
     let png = stem.with_extension("png");
-    phase_chart(BitMapBackend::new(&png, SIZE).into_drawing_area(), sol, title).map_err(err(&png))?;
+    phase_chart(
+        BitMapBackend::new(&png, SIZE).into_drawing_area(),
+        sol,
+        title,
+    )
+    .map_err(err(&png))?;
     let svg = stem.with_extension("svg");
     phase_chart(SVGBackend::new(&svg, SIZE).into_drawing_area(), sol, title).map_err(err(&svg))
 }

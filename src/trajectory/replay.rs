@@ -58,7 +58,8 @@ pub fn replay(problem: &Problem, sol: &Solution, substeps: usize) -> Result<Repl
         let net = &problem.net;
         let signal = |t: f64, q: &[f64], _qd: &[f64]| -> Vec<f64> {
             let w = ((t - t0) / dt).clamp(0.0, 1.0);
-            let ten = DVector::from_iterator(ta.len(), ta.iter().zip(tb).map(|(a, b)| a + w * (b - a)));
+            let ten =
+                DVector::from_iterator(ta.len(), ta.iter().zip(tb).map(|(a, b)| a + w * (b - a)));
             match net.coupling(q) {
                 Ok(g) => (g * ten).iter().copied().collect(),
                 Err(_) => vec![f64::NAN; q.len()],
@@ -67,19 +68,31 @@ pub fn replay(problem: &Problem, sol: &Solution, substeps: usize) -> Result<Repl
         let h = dt / substeps as f64;
         for k in 0..substeps {
             let (qn, vn) = rk4_step(&problem.dynamics, t0 + k as f64 * h, &q, &qd, h, &signal)
-                .ok_or_else(|| MinTimeError::Invalid("the mass matrix is singular (a bar with no mass and no inertia)".into()))?;
+                .ok_or_else(|| {
+                    MinTimeError::Invalid(
+                        "the mass matrix is singular (a bar with no mass and no inertia)".into(),
+                    )
+                })?;
             q = qn;
             qd = vn;
         }
         let plan = &sol.q[i + 1];
-        q_err = q_err.max(q.iter().zip(plan).map(|(a, b)| (a - b).abs()).fold(0.0, f64::max));
+        q_err = q_err.max(
+            q.iter()
+                .zip(plan)
+                .map(|(a, b)| (a - b).abs())
+                .fold(0.0, f64::max),
+        );
         let d = tips(problem, &q)
             .iter()
             .zip(tips(problem, plan))
             .map(|(a, b)| (a[0] - b[0]).hypot(a[1] - b[1]))
             .fold(0.0, f64::max);
         if !d.is_finite() {
-            return Err(MinTimeError::Invalid(format!("the replay diverged at s = {:.6}", sol.s[i + 1])));
+            return Err(MinTimeError::Invalid(format!(
+                "the replay diverged at s = {:.6}",
+                sol.s[i + 1]
+            )));
         }
         tip_err = tip_err.max(d);
         tip_end = d;

@@ -132,7 +132,10 @@ pub struct SweepFile {
 #[derive(Debug, thiserror::Error)]
 pub enum StudyError {
     #[error("cannot read study `{path}`: {source}")]
-    Read { path: String, source: std::io::Error },
+    Read {
+        path: String,
+        source: std::io::Error,
+    },
     #[error("study `{path}`: {message}")]
     Parse { path: String, message: String },
     #[error("study `{path}`: {message}")]
@@ -158,7 +161,10 @@ pub struct MinTimeStudy {
 
 pub fn load(path: &FsPath) -> Result<MinTimeStudy, StudyError> {
     let p = path.display().to_string();
-    let src = std::fs::read_to_string(path).map_err(|source| StudyError::Read { path: p.clone(), source })?;
+    let src = std::fs::read_to_string(path).map_err(|source| StudyError::Read {
+        path: p.clone(),
+        source,
+    })?;
     parse(&src, path)
 }
 
@@ -168,7 +174,10 @@ pub fn parse(src: &str, origin: &FsPath) -> Result<MinTimeStudy, StudyError> {
         path: p.clone(),
         message: e.to_string(),
     })?;
-    let invalid = |message: String| StudyError::Invalid { path: p.clone(), message };
+    let invalid = |message: String| StudyError::Invalid {
+        path: p.clone(),
+        message,
+    };
     let base_dir = origin.parent().filter(|d| !d.as_os_str().is_empty());
     let net = resolve_network(&file.network, base_dir).map_err(|e| invalid(e.to_string()))?;
     let m = net.m();
@@ -176,7 +185,11 @@ pub fn parse(src: &str, origin: &FsPath) -> Result<MinTimeStudy, StudyError> {
         match v {
             PerTendon::One(x) => Ok(vec![*x; m]),
             PerTendon::Each(xs) if xs.len() == m => Ok(xs.clone()),
-            PerTendon::Each(xs) => Err(invalid(format!("tension.{what} lists {} values, network `{}` has {m} tendons", xs.len(), net.name))),
+            PerTendon::Each(xs) => Err(invalid(format!(
+                "tension.{what} lists {} values, network `{}` has {m} tendons",
+                xs.len(),
+                net.name
+            ))),
         }
     };
     let mut bounds = TensionBounds::from_yields(&net);
@@ -188,14 +201,18 @@ pub fn parse(src: &str, origin: &FsPath) -> Result<MinTimeStudy, StudyError> {
             bounds.max = per(v, "max")?;
         }
     }
-    bounds.validate(m).map_err(|e| invalid(format!("[tension]: {e}")))?;
+    bounds
+        .validate(m)
+        .map_err(|e| invalid(format!("[tension]: {e}")))?;
     let gravity = file.gravity.unwrap_or([0.0, 0.0]);
     if !gravity.iter().all(|g| g.is_finite()) {
         return Err(invalid("gravity must be finite".into()));
     }
     let intervals = file.intervals.unwrap_or(1000);
     if !(2..=10_000_000).contains(&intervals) {
-        return Err(invalid(format!("intervals must be in 2..=10000000, got {intervals}")));
+        return Err(invalid(format!(
+            "intervals must be in 2..=10000000, got {intervals}"
+        )));
     }
     let methods = match file.method {
         MethodChoice::Lambda2 => vec![Method::Lambda2],
@@ -208,7 +225,10 @@ pub fn parse(src: &str, origin: &FsPath) -> Result<MinTimeStudy, StudyError> {
         start_speed: file.start_speed.unwrap_or(0.0),
         end_speed: file.end_speed.unwrap_or(0.0),
     };
-    for (what, v) in [("start_speed", config.start_speed), ("end_speed", config.end_speed)] {
+    for (what, v) in [
+        ("start_speed", config.start_speed),
+        ("end_speed", config.end_speed),
+    ] {
         if !(v.is_finite() && v >= 0.0) {
             return Err(invalid(format!("{what} must be ≥ 0, got {v}")));
         }
@@ -220,21 +240,30 @@ pub fn parse(src: &str, origin: &FsPath) -> Result<MinTimeStudy, StudyError> {
             .map(|n| {
                 net.find_tendon(n).ok_or_else(|| {
                     let all: Vec<&str> = net.tendons.iter().map(|t| t.name.as_str()).collect();
-                    invalid(format!("plot_tendons: no tendon `{n}` (the network has {})", all.join(", ")))
+                    invalid(format!(
+                        "plot_tendons: no tendon `{n}` (the network has {})",
+                        all.join(", ")
+                    ))
                 })
             })
             .collect::<Result<_, _>>()?,
     };
     let mut sweep = Vec::new();
     for ax in &file.sweep {
-        let prm = Param::resolve(&net, &ax.param).map_err(|e| invalid(format!("[[sweep]]: {e}")))?;
+        let prm =
+            Param::resolve(&net, &ax.param).map_err(|e| invalid(format!("[[sweep]]: {e}")))?;
         if ax.values.is_empty() || !ax.values.iter().all(|v| v.is_finite()) {
-            return Err(invalid(format!("[[sweep]] `{}`: values must be a non-empty list of numbers", ax.param)));
+            return Err(invalid(format!(
+                "[[sweep]] `{}`: values must be a non-empty list of numbers",
+                ax.param
+            )));
         }
         sweep.push((ax.param.clone(), prm, ax.values.clone()));
     }
     let study = MinTimeStudy {
-        title: file.title.unwrap_or_else(|| format!("minimum time of {}", net.name)),
+        title: file
+            .title
+            .unwrap_or_else(|| format!("minimum time of {}", net.name)),
         net,
         gravity,
         methods,
@@ -246,7 +275,9 @@ pub fn parse(src: &str, origin: &FsPath) -> Result<MinTimeStudy, StudyError> {
         origin: origin.to_path_buf(),
     };
     // Build the base problem now so path errors name the study.
-    study.problem(&study.net).map_err(|e| invalid(format!("[path]: {e}")))?;
+    study
+        .problem(&study.net)
+        .map_err(|e| invalid(format!("[path]: {e}")))?;
     Ok(study)
 }
 
@@ -291,7 +322,10 @@ impl MinTimeStudy {
                     AngleUnit::Rad => 1.0,
                     AngleUnit::Deg => std::f64::consts::PI / 180.0,
                 };
-                let w: Vec<Vec<f64>> = waypoints.iter().map(|q| q.iter().map(|v| v * f).collect()).collect();
+                let w: Vec<Vec<f64>> = waypoints
+                    .iter()
+                    .map(|q| q.iter().map(|v| v * f).collect())
+                    .collect();
                 Path::joint(net, &w)?
             }
         };

@@ -87,7 +87,9 @@ mod tests {
     fn projection_matches_a_scan() {
         let mut seed = 11u64;
         let mut rnd = || {
-            seed = seed.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+            seed = seed
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
             (seed >> 11) as f64 / (1u64 << 53) as f64 * 2.0 - 1.0
         };
         for _ in 0..200 {
@@ -100,10 +102,15 @@ mod tests {
                 .collect();
             match exact {
                 None => assert!(feasible.is_empty()),
-                Some(iv) if feasible.is_empty() => assert!(iv.hi - iv.lo < 2e-3, "{iv:?} missed by the scan"),
+                Some(iv) if feasible.is_empty() => {
+                    assert!(iv.hi - iv.lo < 2e-3, "{iv:?} missed by the scan")
+                }
                 Some(iv) => {
                     let (lo, hi) = (feasible[0], *feasible.last().unwrap());
-                    assert!((lo - iv.lo).abs() < 2e-3 && (hi - iv.hi).abs() < 2e-3, "{iv:?} vs [{lo}, {hi}]");
+                    assert!(
+                        (lo - iv.lo).abs() < 2e-3 && (hi - iv.hi).abs() < 2e-3,
+                        "{iv:?} vs [{lo}, {hi}]"
+                    );
                 }
             }
         }

@@ -33,7 +33,9 @@ fn three_bar(r: f64, fy: f64) -> Network {
                 name: format!("t{}{}", j + 1, if sign > 0.0 { "+" } else { "-" }),
                 kind: TendonKind::Pulley {
                     chain: 0,
-                    radii: (0..3).map(|k| if k <= j { sign * r } else { 0.0 }).collect(),
+                    radii: (0..3)
+                        .map(|k| if k <= j { sign * r } else { 0.0 })
+                        .collect(),
                 },
                 yield_force: fy,
             })
@@ -44,7 +46,11 @@ fn three_bar(r: f64, fy: f64) -> Network {
         chains: vec![Chain {
             name: "arm".into(),
             base: [0.0, 0.0],
-            bars: vec![bar("b1", 0.5, 1.0), bar("b2", 0.4, 0.8), bar("b3", 0.3, 0.5)],
+            bars: vec![
+                bar("b1", 0.5, 1.0),
+                bar("b2", 0.4, 0.8),
+                bar("b3", 0.3, 0.5),
+            ],
         }],
         nodes: vec![],
         tendons,
@@ -59,7 +65,11 @@ fn coms(net: &Network, q: &[f64]) -> Vec<([f64; 2], f64, f64)> {
         let mut p = ch.base;
         for b in &ch.bars {
             let e = [q[k].cos(), q[k].sin()];
-            out.push(([p[0] + b.com * e[0], p[1] + b.com * e[1]], b.mass, b.inertia));
+            out.push((
+                [p[0] + b.com * e[0], p[1] + b.com * e[1]],
+                b.mass,
+                b.inertia,
+            ));
             p = [p[0] + b.length * e[0], p[1] + b.length * e[1]];
             k += 1;
         }
@@ -89,7 +99,12 @@ fn kinetic_energy_and_gravity_match_the_geometry() {
             let t = d.kinetic_energy(&q, &qd);
             assert!((t - t_direct).abs() < 1e-7 * (1.0 + t), "{t} vs {t_direct}");
             // g = ∂U/∂q with U = −Σ m γ·p_c
-            let u = |q: &[f64]| -> f64 { coms(&net, q).iter().map(|(p, m, _)| -m * (gvec[0] * p[0] + gvec[1] * p[1])).sum() };
+            let u = |q: &[f64]| -> f64 {
+                coms(&net, q)
+                    .iter()
+                    .map(|(p, m, _)| -m * (gvec[0] * p[0] + gvec[1] * p[1]))
+                    .sum()
+            };
             let g = d.gravity_torque(&q);
             for k in 0..n {
                 let mut a = q.clone();
@@ -106,7 +121,11 @@ fn kinetic_energy_and_gravity_match_the_geometry() {
 #[test]
 fn mdot_minus_2v_is_skew_symmetric() {
     let mut rng = ChaCha8Rng::seed_from_u64(2);
-    for net in [builtin::plant1(0.5, 1.0, 100.0), three_bar(0.1, 100.0), builtin::two_link_pulley(0.8, 0.6, 0.1, 100.0)] {
+    for net in [
+        builtin::plant1(0.5, 1.0, 100.0),
+        three_bar(0.1, 100.0),
+        builtin::two_link_pulley(0.8, 0.6, 0.1, 100.0),
+    ] {
         let d = Dynamics::new(&net, [0.0, 0.0]);
         let n = net.n();
         for _ in 0..50 {
@@ -133,7 +152,9 @@ fn energy_is_conserved_without_tendons_or_gravity() {
         let d = Dynamics::new(&net, [0.0, 0.0]);
         let n = net.n();
         let mut q: Vec<f64> = (0..n).map(|k| 0.3 + 0.7 * k as f64).collect();
-        let mut qd: Vec<f64> = (0..n).map(|k| if k % 2 == 0 { 2.0 } else { -1.5 }).collect();
+        let mut qd: Vec<f64> = (0..n)
+            .map(|k| if k % 2 == 0 { 2.0 } else { -1.5 })
+            .collect();
         let e0 = d.kinetic_energy(&q, &qd);
         let zero = |_t: f64, q: &[f64], _qd: &[f64]| vec![0.0; q.len()];
         let h = 1e-4;
@@ -167,8 +188,22 @@ fn fig7() -> Problem {
 /// The single-link tensegrity (straight tendons, λ₂ ≠ λ∞) lifted against gravity.
 fn tensegrity_swing() -> Problem {
     let net = builtin::by_name("single-link-tensegrity").unwrap();
-    let path = Path::joint(&net, &[vec![50f64.to_radians()], vec![100f64.to_radians()], vec![130f64.to_radians()]]).unwrap();
-    Problem::new(net, [0.0, -9.81], path, TensionBounds::uniform(2, 2.0, 100.0)).unwrap()
+    let path = Path::joint(
+        &net,
+        &[
+            vec![50f64.to_radians()],
+            vec![100f64.to_radians()],
+            vec![130f64.to_radians()],
+        ],
+    )
+    .unwrap();
+    Problem::new(
+        net,
+        [0.0, -9.81],
+        path,
+        TensionBounds::uniform(2, 2.0, 100.0),
+    )
+    .unwrap()
 }
 
 /// Plant 1 (two arms, six straight tendons, n = 4) along a joint spline.
@@ -185,7 +220,13 @@ fn three_bar_tip() -> Problem {
     let net = three_bar(0.1, 100.0);
     let curve = TipCurve::spline(vec![[0.9, 0.3], [0.6, 0.7], [0.1, 0.9], [-0.4, 0.7]]).unwrap();
     let path = Path::tip(&net, curve, 1.0, None).unwrap();
-    Problem::new(net, [0.0, -2.0], path, TensionBounds::uniform(6, 0.0, 100.0)).unwrap()
+    Problem::new(
+        net,
+        [0.0, -2.0],
+        path,
+        TensionBounds::uniform(6, 0.0, 100.0),
+    )
+    .unwrap()
 }
 
 fn cfg(method: Method, intervals: usize) -> Config {
@@ -198,7 +239,12 @@ fn cfg(method: Method, intervals: usize) -> Config {
 
 #[test]
 fn replay_tracks_the_path_within_bounds_and_below_the_mvc() {
-    for (name, p) in [("fig7", fig7()), ("tensegrity", tensegrity_swing()), ("three-bar", three_bar_tip()), ("plant1", plant1_path())] {
+    for (name, p) in [
+        ("fig7", fig7()),
+        ("tensegrity", tensegrity_swing()),
+        ("three-bar", three_bar_tip()),
+        ("plant1", plant1_path()),
+    ] {
         for method in [Method::Lambda2, Method::LambdaFree] {
             let sol = match solve(&p, &cfg(method, 1000)) {
                 Ok(s) => s,
@@ -206,49 +252,82 @@ fn replay_tracks_the_path_within_bounds_and_below_the_mvc() {
             };
             assert!(sol.total_time.is_finite() && sol.total_time > 0.0);
             for (v, mvc) in sol.sdot.iter().zip(&sol.mvc) {
-                assert!(*v <= mvc * (1.0 + 1e-9) + 1e-12, "{name}: ṡ {v} above the MVC {mvc}");
+                assert!(
+                    *v <= mvc * (1.0 + 1e-9) + 1e-12,
+                    "{name}: ṡ {v} above the MVC {mvc}"
+                );
             }
             // Tensions within bounds at every grid point, to 1e-9 of the range.
             for t in &sol.tensions {
                 for (j, v) in t.iter().enumerate() {
                     let (lo, hi) = (p.bounds.min[j], p.bounds.max[j]);
                     let tol = 1e-9 * (hi - lo);
-                    assert!(*v >= lo - tol && *v <= hi + tol, "{name}: tension {v} outside [{lo}, {hi}]");
+                    assert!(
+                        *v >= lo - tol && *v <= hi + tol,
+                        "{name}: tension {v} outside [{lo}, {hi}]"
+                    );
                 }
             }
             let r = replay(&p, &sol, 8).unwrap();
             assert!(r.tension_excess <= 1e-9 * 100.0, "{name}: {r:?}");
             // Open loop over the whole motion: the tip stays within 1 % of the path length.
-            assert!(r.tip_error_max < 1e-2 * r.path_length, "{name} {method:?}: {r:?}");
+            assert!(
+                r.tip_error_max < 1e-2 * r.path_length,
+                "{name} {method:?}: {r:?}"
+            );
             // and the error shrinks with the grid (it is discretisation, not a model mismatch)
             let coarse = replay(&p, &solve(&p, &cfg(method, 250)).unwrap(), 8).unwrap();
-            assert!(r.tip_error_max < coarse.tip_error_max, "{name}: {} vs coarse {}", r.tip_error_max, coarse.tip_error_max);
+            assert!(
+                r.tip_error_max < coarse.tip_error_max,
+                "{name}: {} vs coarse {}",
+                r.tip_error_max,
+                coarse.tip_error_max
+            );
         }
     }
 }
 
 #[test]
 fn lambda_free_is_never_slower_than_lambda2() {
-    for (name, p) in [("fig7", fig7()), ("tensegrity", tensegrity_swing()), ("three-bar", three_bar_tip()), ("plant1", plant1_path())] {
+    for (name, p) in [
+        ("fig7", fig7()),
+        ("tensegrity", tensegrity_swing()),
+        ("three-bar", three_bar_tip()),
+        ("plant1", plant1_path()),
+    ] {
         for n in [200, 1000] {
             let t2 = solve(&p, &cfg(Method::Lambda2, n)).unwrap().total_time;
             let tf = solve(&p, &cfg(Method::LambdaFree, n)).unwrap().total_time;
-            assert!(tf <= t2 * (1.0 + 1e-9), "{name} N={n}: λ-free {tf} > λ₂ {t2}");
+            assert!(
+                tf <= t2 * (1.0 + 1e-9),
+                "{name} N={n}: λ-free {tf} > λ₂ {t2}"
+            );
         }
     }
 }
 
 #[test]
 fn grid_refinement_converges() {
-    for (name, p) in [("fig7", fig7()), ("tensegrity", tensegrity_swing()), ("three-bar", three_bar_tip()), ("plant1", plant1_path())] {
+    for (name, p) in [
+        ("fig7", fig7()),
+        ("tensegrity", tensegrity_swing()),
+        ("three-bar", three_bar_tip()),
+        ("plant1", plant1_path()),
+    ] {
         for method in [Method::Lambda2, Method::LambdaFree] {
-            let t: Vec<f64> = [200, 400, 800].iter().map(|&n| solve(&p, &cfg(method, n)).unwrap().total_time).collect();
+            let t: Vec<f64> = [200, 400, 800]
+                .iter()
+                .map(|&n| solve(&p, &cfg(method, n)).unwrap().total_time)
+                .collect();
             for w in t.windows(2) {
                 let change = (w[1] - w[0]).abs() / w[1];
                 assert!(change < 0.01, "{name} {method:?}: {t:?}");
             }
             // and the changes shrink
-            assert!((t[2] - t[1]).abs() <= (t[1] - t[0]).abs() + 1e-12, "{name} {method:?}: {t:?}");
+            assert!(
+                (t[2] - t[1]).abs() <= (t[1] - t[0]).abs() + 1e-12,
+                "{name} {method:?}: {t:?}"
+            );
         }
     }
 }
@@ -294,7 +373,13 @@ fn infeasible_path_is_reported_at_the_first_failing_s() {
     let net = builtin::two_link_pulley(builtin::A, builtin::A, 0.01, 100.0);
     let up = std::f64::consts::FRAC_PI_2;
     let path = Path::joint(&net, &[vec![up, up], vec![0.0, 0.0]]).unwrap();
-    let p = Problem::new(net, [0.0, -9.81], path, TensionBounds::uniform(4, 0.0, 100.0)).unwrap();
+    let p = Problem::new(
+        net,
+        [0.0, -9.81],
+        path,
+        TensionBounds::uniform(4, 0.0, 100.0),
+    )
+    .unwrap();
     let n = 100;
     for method in [Method::Lambda2, Method::LambdaFree] {
         match solve(&p, &cfg(method, n)) {
@@ -305,7 +390,10 @@ fn infeasible_path_is_reported_at_the_first_failing_s() {
                     // exact: feasible at every grid point before, infeasible at s
                     for i in 0..index {
                         let v = min_saturation(&p, i as f64 / n as f64);
-                        assert!(v <= 1.0 + 1e-6, "grid point {i} has min S∞ = {v} but was accepted");
+                        assert!(
+                            v <= 1.0 + 1e-6,
+                            "grid point {i} has min S∞ = {v} but was accepted"
+                        );
                     }
                     let v = min_saturation(&p, s);
                     assert!(v > 1.0 - 1e-6, "s = {s} has min S∞ = {v} but was rejected");
@@ -313,7 +401,10 @@ fn infeasible_path_is_reported_at_the_first_failing_s() {
                 let msg = MinTimeError::Infeasible { s, index }.to_string();
                 assert!(msg.contains(&format!("{s:.6}")));
             }
-            other => panic!("{method:?}: expected an infeasible path, got {:?}", other.map(|s| s.total_time)),
+            other => panic!(
+                "{method:?}: expected an infeasible path, got {:?}",
+                other.map(|s| s.total_time)
+            ),
         }
     }
 }
@@ -332,13 +423,20 @@ fn codesign_time_follows_the_torque_scaling_law() {
         })
         .collect();
     let c = cfg(Method::Lambda2, 300);
-    let times: Vec<f64> = metric::min_times(&problems, &c).into_iter().map(|t| t.unwrap()).collect();
+    let times: Vec<f64> = metric::min_times(&problems, &c)
+        .into_iter()
+        .map(|t| t.unwrap())
+        .collect();
     for (p, t) in problems.iter().zip(&times) {
         assert_eq!(*t, solve(p, &c).unwrap().total_time, "parallel ≠ serial");
     }
     let k0 = times[0] * radii[0].sqrt();
     for (r, t) in radii.iter().zip(&times) {
-        assert!((t * r.sqrt() - k0).abs() < 1e-9 * k0, "T√r {} vs {k0}", t * r.sqrt());
+        assert!(
+            (t * r.sqrt() - k0).abs() < 1e-9 * k0,
+            "T√r {} vs {k0}",
+            t * r.sqrt()
+        );
     }
     let ranked = metric::rank(&metric::min_times(&problems, &c));
     assert_eq!(ranked, vec![4, 3, 2, 1, 0]);
@@ -352,7 +450,12 @@ fn read_csv(path: &std::path::Path) -> (Vec<String>, Vec<Vec<String>>) {
     let text = std::fs::read_to_string(path).unwrap();
     let mut lines = text.lines();
     let head = lines.next().unwrap().split(',').map(String::from).collect();
-    (head, lines.map(|l| l.split(',').map(String::from).collect()).collect())
+    (
+        head,
+        lines
+            .map(|l| l.split(',').map(String::from).collect())
+            .collect(),
+    )
 }
 
 #[test]
@@ -366,12 +469,23 @@ fn cli_mintime_writes_the_fig7_files() {
         .output()
         .unwrap();
     let stdout = String::from_utf8_lossy(&out.stdout);
-    assert!(out.status.success(), "{stdout}\n{}", String::from_utf8_lossy(&out.stderr));
-    assert!(stdout.contains("lambda2") && stdout.contains("lambda-free"), "{stdout}");
+    assert!(
+        out.status.success(),
+        "{stdout}\n{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    assert!(
+        stdout.contains("lambda2") && stdout.contains("lambda-free"),
+        "{stdout}"
+    );
     for method in ["lambda2", "lambda-free"] {
         let (head, rows) = read_csv(&dir.path().join(format!("{method}-trajectory.csv")));
         assert_eq!(rows.len(), 301);
-        let col = |name: &str| head.iter().position(|h| h == name).unwrap_or_else(|| panic!("no column {name}"));
+        let col = |name: &str| {
+            head.iter()
+                .position(|h| h == name)
+                .unwrap_or_else(|| panic!("no column {name}"))
+        };
         let (ti, si) = (col("time"), col("s"));
         let num = |r: &Vec<String>, c: usize| r[c].parse::<f64>().unwrap();
         for w in rows.windows(2) {
@@ -393,12 +507,23 @@ fn cli_mintime_writes_the_fig7_files() {
         if taut::trajectory::plot::ensure_font().is_ok() {
             for f in ["tensions.png", "tensions.svg", "phase.png", "phase.svg"] {
                 let p = dir.path().join(format!("{method}-{f}"));
-                assert!(std::fs::metadata(&p).map(|m| m.len() > 1000).unwrap_or(false), "{} missing", p.display());
+                assert!(
+                    std::fs::metadata(&p)
+                        .map(|m| m.len() > 1000)
+                        .unwrap_or(false),
+                    "{} missing",
+                    p.display()
+                );
             }
         }
     }
-    let summary: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(dir.path().join("summary.json")).unwrap()).unwrap();
-    let (t2, tf) = (summary["lambda2"]["total_time"].as_f64().unwrap(), summary["lambda-free"]["total_time"].as_f64().unwrap());
+    let summary: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(dir.path().join("summary.json")).unwrap())
+            .unwrap();
+    let (t2, tf) = (
+        summary["lambda2"]["total_time"].as_f64().unwrap(),
+        summary["lambda-free"]["total_time"].as_f64().unwrap(),
+    );
     assert!(tf <= t2 * (1.0 + 1e-9));
 }
 
@@ -426,16 +551,33 @@ values = [0.1, 0.2]
 "#,
     )
     .unwrap();
-    let out = taut().args(["mintime"]).arg(&study).arg("--out").arg(dir.path().join("o")).arg("--no-plots").output().unwrap();
-    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let out = taut()
+        .args(["mintime"])
+        .arg(&study)
+        .arg("--out")
+        .arg(dir.path().join("o"))
+        .arg("--no-plots")
+        .output()
+        .unwrap();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
     let (head, rows) = read_csv(&dir.path().join("o/ranking.csv"));
     assert_eq!(head[..3], ["rank", "bar.link2.length", "tendon.t3.radius"]);
     assert_eq!(rows.len(), 6);
     // link2 = 0.4 cannot reach (0.5, 1.25): reported, not ranked
     let bad: Vec<_> = rows.iter().filter(|r| r[0].is_empty()).collect();
     assert_eq!(bad.len(), 2);
-    assert!(bad.iter().all(|r| r[1] == "0.4" && r[4].contains("cannot reach")));
-    let times: Vec<f64> = rows.iter().filter(|r| !r[0].is_empty()).map(|r| r[3].parse().unwrap()).collect();
+    assert!(bad
+        .iter()
+        .all(|r| r[1] == "0.4" && r[4].contains("cannot reach")));
+    let times: Vec<f64> = rows
+        .iter()
+        .filter(|r| !r[0].is_empty())
+        .map(|r| r[3].parse().unwrap())
+        .collect();
     assert!(times.windows(2).all(|w| w[0] <= w[1]));
 }
 
@@ -443,13 +585,24 @@ values = [0.1, 0.2]
 fn cli_mintime_rejects_unknown_fields_and_unreachable_paths() {
     let dir = tempfile::tempdir().unwrap();
     let study = dir.path().join("s.toml");
-    std::fs::write(&study, "network = \"two-link-pulley\"\n[path]\nkind = \"paper-cubic\"\nc = 0.25\nsmoothness = 2\n").unwrap();
+    std::fs::write(
+        &study,
+        "network = \"two-link-pulley\"\n[path]\nkind = \"paper-cubic\"\nc = 0.25\nsmoothness = 2\n",
+    )
+    .unwrap();
     let out = taut().args(["mintime"]).arg(&study).output().unwrap();
     assert_eq!(out.status.code(), Some(2));
     assert!(String::from_utf8_lossy(&out.stderr).contains("smoothness"));
-    std::fs::write(&study, "network = \"two-link-pulley\"\n[path]\nkind = \"paper-cubic\"\nc = 5.0\n").unwrap();
+    std::fs::write(
+        &study,
+        "network = \"two-link-pulley\"\n[path]\nkind = \"paper-cubic\"\nc = 5.0\n",
+    )
+    .unwrap();
     let out = taut().args(["mintime"]).arg(&study).output().unwrap();
     let err = String::from_utf8_lossy(&out.stderr);
     assert_eq!(out.status.code(), Some(2));
-    assert!(err.contains("cannot reach") && err.contains("s = 0.000000"), "{err}");
+    assert!(
+        err.contains("cannot reach") && err.contains("s = 0.000000"),
+        "{err}"
+    );
 }
