@@ -8,6 +8,7 @@
 //! - [`study`]: study files → validated [`study::Study`];
 //! - [`engine`]: chunks, the CPU backend, runs, shards, resume, merge;
 //! - [`output`]: `.npy`, chunk files, plan and manifest;
+//! - [`trajectory`]: minimum time along a path (TOPP-RA on Theorem 2 / Corollary 2);
 //! - [`cli`]: the `taut` command line.
 
 // `!(a < b)` is how the input checks reject NaN along with out-of-order values.
@@ -20,4 +21,5 @@ pub mod model;
 pub mod output;
 pub mod saturation;
 pub mod study;
+pub mod trajectory;
 pub mod util;

@@ -1,0 +1,505 @@
+// Saturation of planar tendon networks at every grid point of a chunk, in f32.
+//
+// Mirrors, step for step, the f64 reference in Rust:
+//   decode_point      ↔ engine::Odometer (chunk start digits + local offset)
+//   apply bindings    ↔ engine::cpu::point_model / torque_parts (bound slots start from 0)
+//   node_kinematics   ↔ model::Network::node_kinematics
+//   coupling          ↔ model::Network::coupling (virtual work, pulley columns r_k − r_{k+1})
+//   s_inf_facets      ↔ saturation::gauge::for_each_normal + Facets::s_inf (MATH.md §4)
+//   least_squares     ↔ saturation::Prepared::s_ls (t₂ = t_d + G⁺(τ − G t_d))
+//   worst_case/alpha  ↔ saturation::Prepared::worst_case / alpha (MATH.md §6)
+//
+// The network is data: `cfg` (u32) holds its structure, `data` (f32) its
+// numbers ("slots") and the axis values; see src/engine/gpu/encode.rs for the
+// layout. Points whose G is rank deficient (or numerically close to it) are not
+// evaluated here: they get STATUS_CPU and the host evaluates them in f64.
+
+const MAX_N: u32 = 4u;
+const MAX_M: u32 = 16u;
+const MAX_SLOTS: u32 = 128u;
+const MAX_AXES: u32 = 8u;
+const WG: u32 = 64u;
+
+const STATUS_OK: u32 = 0u;
+const STATUS_CPU: u32 = 2u;
+
+// metric codes = bit positions of Header.metrics, also the output order
+const M_S_INF: u32 = 0u;
+const M_S_LS: u32 = 1u;
+const M_RATIO: u32 = 2u;
+const M_MARGIN: u32 = 3u;
+const M_WORST: u32 = 4u;
+const M_ALPHA: u32 = 5u;
+const M_BOUND: u32 = 6u;
+
+// f32 has no infinity literal in WGSL; the host maps values ≥ BIG to +∞.
+const BIG: f32 = 3.0e38;
+// Relative tolerances of the f32 rank test (rows of G after Gram–Schmidt) and
+// of a vanishing facet normal; stricter than f32 rounding by ~100×, so a point
+// the GPU keeps is well conditioned.
+const RANK_RTOL: f32 = 1e-4;
+const FACET_RTOL: f32 = 1e-5;
+
+struct Header {
+    chunk_len: u32,
+    naxes: u32,
+    n: u32,
+    net_axis: u32,          // internal position of the network axis, 0xffffffff if none
+    metrics: u32,           // bit mask of metric codes to write
+    nmetrics: u32,
+    groups_x: u32,          // workgroups along x of the 2-D dispatch
+    nnets: u32,
+    start_digits: array<vec4<u32>, 2>,  // chunk start, per internal axis
+    dims: array<vec4<u32>, 2>,          // axis lengths, internal order
+    value_off: array<vec4<u32>, 2>,     // offset of each axis' values in `data`
+    axis_user: array<vec4<u32>, 2>,     // user index of each internal axis
+    box_center: vec4<f32>,
+    box_half: vec4<f32>,
+    q0: vec4<f32>,
+    tau0: vec4<f32>,
+}
+
+@group(0) @binding(0) var<uniform> hdr: Header;
+@group(0) @binding(1) var<storage, read> cfg: array<u32>;
+@group(0) @binding(2) var<storage, read> data: array<f32>;
+@group(0) @binding(3) var<storage, read_write> out: array<f32>;
+@group(0) @binding(4) var<storage, read_write> status: array<u32>;
+@group(0) @binding(5) var<storage, read_write> cpu_list: array<atomic<u32>>;
+
+fn vget(a: array<vec4<u32>, 2>, i: u32) -> u32 {
+    var b = a;
+    return b[i / 4u][i % 4u];
+}
+
+fn v4(a: vec4<f32>, i: u32) -> f32 {
+    var b = a;
+    return b[i];
+}
+
+// Per-invocation state.
+var<private> slots: array<f32, 128>;
+var<private> q: array<f32, 4>;
+var<private> tau: array<f32, 4>;
+var<private> g: array<f32, 64>;     // G, column-major: g[j * 4 + k] = G[k, j]
+var<private> fy: array<f32, 16>;
+var<private> jac_a: array<vec2<f32>, 4>;
+var<private> jac_b: array<vec2<f32>, 4>;
+
+fn slot_at(i: u32) -> f32 {
+    return slots[min(i, MAX_SLOTS - 1u)];
+}
+
+// Position of node `node` of the network whose structure starts at `s`,
+// with its Jacobian in `jac` (one vec2 per coordinate).
+fn node_kinematics(s: u32, node: u32, which: u32) -> vec2<f32> {
+    var jac: array<vec2<f32>, 4>;
+    for (var k = 0u; k < MAX_N; k++) {
+        jac[k] = vec2<f32>(0.0, 0.0);
+    }
+    let nchains = cfg[s];
+    let e = s + 4u + nchains * 4u + node * 6u;
+    let kind = cfg[e];
+    var p: vec2<f32>;
+    if (kind == 0u) {
+        p = vec2<f32>(slot_at(cfg[e + 4u]), slot_at(cfg[e + 5u]));
+    } else {
+        let chain = cfg[e + 1u];
+        let bar = cfg[e + 2u];
+        let frac = cfg[e + 3u];
+        let c = s + 4u + chain * 4u;
+        let off = cfg[c];
+        let base_slot = cfg[c + 2u];
+        p = vec2<f32>(slot_at(base_slot), slot_at(base_slot + 1u));
+        for (var k = 0u; k < bar; k++) {
+            let len = slot_at(base_slot + 2u + k);
+            let th = q[off + k];
+            let sc = vec2<f32>(sin(th), cos(th));
+            p += len * vec2<f32>(sc.y, sc.x);
+            jac[off + k] = len * vec2<f32>(-sc.x, sc.y);
+        }
+        var x = slot_at(cfg[e + 4u]);
+        if (frac == 1u) {
+            x = x * slot_at(base_slot + 2u + bar);
+        }
+        let y = slot_at(cfg[e + 5u]);
+        let th = q[off + bar];
+        let sn = sin(th);
+        let cs = cos(th);
+        p += vec2<f32>(x * cs - y * sn, x * sn + y * cs);
+        jac[off + bar] = vec2<f32>(-x * sn - y * cs, x * cs - y * sn);
+    }
+    for (var k = 0u; k < MAX_N; k++) {
+        if (which == 0u) { jac_a[k] = jac[k]; } else { jac_b[k] = jac[k]; }
+    }
+    return p;
+}
+
+// Builds G and the yields; false when a straight tendon is (close to) zero
+// length: the host then decides in f64 whether it is degenerate.
+fn coupling(s: u32, n: u32, m: u32, size: f32) -> bool {
+    let nchains = cfg[s];
+    let nnodes = cfg[s + 1u];
+    let t0 = s + 4u + nchains * 4u + nnodes * 6u;
+    for (var j = 0u; j < m; j++) {
+        let e = t0 + j * 5u;
+        fy[j] = slot_at(cfg[e + 3u]);
+        for (var k = 0u; k < MAX_N; k++) {
+            g[j * 4u + k] = 0.0;
+        }
+        if (cfg[e] == 0u) {
+            let pa = node_kinematics(s, cfg[e + 1u], 0u);
+            let pb = node_kinematics(s, cfg[e + 2u], 1u);
+            let d = pa - pb;
+            let len = length(d);
+            if (!(len > 1e-4 * size)) {
+                return false;
+            }
+            let u = d / len;
+            for (var k = 0u; k < n; k++) {
+                g[j * 4u + k] = dot(jac_b[k] - jac_a[k], u);
+            }
+        } else {
+            let chain = cfg[e + 1u];
+            let c = s + 4u + chain * 4u;
+            let off = cfg[c];
+            let nb = cfg[c + 1u];
+            let r0 = cfg[e + 4u];
+            for (var k = 0u; k < nb; k++) {
+                var next = 0.0;
+                if (k + 1u < nb) {
+                    next = slot_at(r0 + k + 1u);
+                }
+                g[j * 4u + off + k] = slot_at(r0 + k) - next;
+            }
+        }
+    }
+    return true;
+}
+
+fn det3(a: vec3<f32>, b: vec3<f32>, c: vec3<f32>) -> f32 {
+    return dot(a, cross(b, c));
+}
+
+// Column j of Ĝ = G D⁻¹ as a vec4 (unused rows 0).
+fn ghat(j: u32) -> vec4<f32> {
+    let h = 0.5 * fy[j];
+    return vec4<f32>(g[j * 4u], g[j * 4u + 1u], g[j * 4u + 2u], g[j * 4u + 3u]) * h;
+}
+
+// Unit normal orthogonal to the n−1 columns idx (generalized cross product).
+fn facet_normal(n: u32, i0: u32, i1: u32, i2: u32) -> vec4<f32> {
+    if (n == 1u) {
+        return vec4<f32>(1.0, 0.0, 0.0, 0.0);
+    }
+    if (n == 2u) {
+        let a = ghat(i0);
+        return vec4<f32>(-a.y, a.x, 0.0, 0.0);
+    }
+    if (n == 3u) {
+        return vec4<f32>(cross(ghat(i0).xyz, ghat(i1).xyz), 0.0);
+    }
+    // n = 4: y_i = (−1)^i det(rows ≠ i)
+    let a = ghat(i0);
+    let b = ghat(i1);
+    let c = ghat(i2);
+    return vec4<f32>(
+        det3(a.yzw, b.yzw, c.yzw),
+        -det3(vec3<f32>(a.x, a.z, a.w), vec3<f32>(b.x, b.z, b.w), vec3<f32>(c.x, c.z, c.w)),
+        det3(vec3<f32>(a.x, a.y, a.w), vec3<f32>(b.x, b.y, b.w), vec3<f32>(c.x, c.y, c.w)),
+        -det3(a.xyz, b.xyz, c.xyz),
+    );
+}
+
+struct FacetResult {
+    s_inf: f32,
+    worst: f32,
+    alpha: f32,
+    ok: bool,
+}
+
+// S∞ = max_F |cᵀb| / h_F over the facet normals, with the box metrics from
+// the same normals (MATH.md §4, §6). ok = false when no facet has h > 0
+// (G rank deficient: the host evaluates the point).
+fn s_inf_facets(n: u32, m: u32, b: vec4<f32>, tau_v: vec4<f32>, gtd: vec4<f32>, want_box: bool) -> FacetResult {
+    var r: FacetResult;
+    r.s_inf = 0.0;
+    r.worst = 0.0;
+    r.alpha = BIG;
+    r.ok = false;
+    let k = n - 1u;
+    var idx = vec3<u32>(0u, 1u, 2u);
+    var col_norm: array<f32, 16>;
+    var total = 0.0;
+    for (var j = 0u; j < m; j++) {
+        col_norm[j] = length(ghat(j));
+        total += col_norm[j];
+    }
+    loop {
+        var scale = 1.0;
+        if (k >= 1u) { scale *= col_norm[idx.x]; }
+        if (k >= 2u) { scale *= col_norm[idx.y]; }
+        if (k >= 3u) { scale *= col_norm[idx.z]; }
+        let y = facet_normal(n, idx.x, idx.y, idx.z);
+        let ny = length(y);
+        if (ny > FACET_RTOL * scale && scale > 0.0) {
+            let c = y / ny;
+            var h = 0.0;
+            for (var j = 0u; j < m; j++) {
+                h += abs(dot(c, ghat(j)));
+            }
+            if (h > FACET_RTOL * total) {
+                r.ok = true;
+                let ct = c / h;
+                r.s_inf = max(r.s_inf, abs(dot(ct, b)));
+                if (want_box) {
+                    let o = dot(ct, gtd);
+                    let center = tau_v + hdr.box_center;
+                    let mid = dot(ct, center);
+                    let spread = dot(abs(ct), hdr.box_half);
+                    r.worst = max(r.worst, abs(mid - o) + spread);
+                    if (abs(o) >= 1.0) {
+                        r.alpha = 0.0;
+                    } else {
+                        let wp = mid + spread;
+                        let wm = mid - spread;
+                        if (wp > 0.0) { r.alpha = min(r.alpha, (1.0 + o) / wp); }
+                        if (wm < 0.0) { r.alpha = min(r.alpha, (1.0 - o) / -wm); }
+                    }
+                }
+            }
+        }
+        // next (n−1)-subset of 0..m in lexicographic order (saturation::gauge::next_subset)
+        if (k == 0u) { break; }
+        if (k == 1u) {
+            if (idx.x + 1u < m) { idx.x += 1u; } else { break; }
+        } else if (k == 2u) {
+            if (idx.y + 1u < m) { idx.y += 1u; }
+            else if (idx.x + 2u < m) { idx.x += 1u; idx.y = idx.x + 1u; }
+            else { break; }
+        } else {
+            if (idx.z + 1u < m) { idx.z += 1u; }
+            else if (idx.y + 2u < m) { idx.y += 1u; idx.z = idx.y + 1u; }
+            else if (idx.x + 3u < m) { idx.x += 1u; idx.y = idx.x + 1u; idx.z = idx.x + 2u; }
+            else { break; }
+        }
+    }
+    return r;
+}
+
+// Rows of G orthonormalised by modified Gram–Schmidt, twice (G = L Q):
+// q_rows[i] (length m) and L lower-triangular. False when a row falls below
+// RANK_RTOL of its norm (G not of full row rank).
+var<private> qrow: array<f32, 64>;   // qrow[i * 16 + j]
+var<private> lmat: array<f32, 16>;   // lmat[i * 4 + k]
+
+fn lq(n: u32, m: u32) -> bool {
+    for (var i = 0u; i < n; i++) {
+        var norm0 = 0.0;
+        for (var j = 0u; j < m; j++) {
+            qrow[i * 16u + j] = g[j * 4u + i];
+            norm0 += g[j * 4u + i] * g[j * 4u + i];
+        }
+        norm0 = sqrt(norm0);
+        for (var k = 0u; k < 4u; k++) {
+            lmat[i * 4u + k] = 0.0;
+        }
+        for (var pass = 0u; pass < 2u; pass++) {
+            for (var k = 0u; k < i; k++) {
+                var d = 0.0;
+                for (var j = 0u; j < m; j++) {
+                    d += qrow[i * 16u + j] * qrow[k * 16u + j];
+                }
+                lmat[i * 4u + k] += d;
+                for (var j = 0u; j < m; j++) {
+                    qrow[i * 16u + j] -= d * qrow[k * 16u + j];
+                }
+            }
+        }
+        var nr = 0.0;
+        for (var j = 0u; j < m; j++) {
+            nr += qrow[i * 16u + j] * qrow[i * 16u + j];
+        }
+        nr = sqrt(nr);
+        if (!(nr > RANK_RTOL * norm0) || !(norm0 > 0.0)) {
+            return false;
+        }
+        lmat[i * 4u + i] = nr;
+        for (var j = 0u; j < m; j++) {
+            qrow[i * 16u + j] /= nr;
+        }
+    }
+    return true;
+}
+
+// x = G⁺ v = Qᵀ L⁻¹ v, written into `pinv_out` (length m).
+var<private> pinv_out: array<f32, 16>;
+
+fn pinv_apply(n: u32, m: u32, v: vec4<f32>) {
+    var y: array<f32, 4>;
+    for (var i = 0u; i < n; i++) {
+        var acc = v4(v, i);
+        for (var k = 0u; k < i; k++) {
+            acc -= lmat[i * 4u + k] * y[k];
+        }
+        y[i] = acc / lmat[i * 4u + i];
+    }
+    for (var j = 0u; j < m; j++) {
+        var acc = 0.0;
+        for (var i = 0u; i < n; i++) {
+            acc += qrow[i * 16u + j] * y[i];
+        }
+        pinv_out[j] = acc;
+    }
+}
+
+// Hands the point to the host (f64): listed in cpu_list, values not written.
+fn to_cpu(local: u32) {
+    status[local] = STATUS_CPU;
+    let at = atomicAdd(&cpu_list[0], 1u);
+    atomicStore(&cpu_list[at + 1u], local);
+}
+
+fn write_metric(code: u32, local: u32, v: f32) {
+    if ((hdr.metrics & (1u << code)) == 0u) {
+        return;
+    }
+    // output slot = number of enabled codes below `code`
+    let below = countOneBits(hdr.metrics & ((1u << code) - 1u));
+    out[below * hdr.chunk_len + local] = v;
+}
+
+@compute @workgroup_size(64)
+fn main(@builtin(workgroup_id) wid: vec3<u32>, @builtin(local_invocation_index) lid: u32) {
+    let local = (wid.y * hdr.groups_x + wid.x) * WG + lid;
+    if (local >= hdr.chunk_len) {
+        return;
+    }
+    // decode_point: chunk start digits + local offset, carried from the last axis
+    var digits: array<u32, 8>;
+    var carry = local;
+    for (var kk = 0u; kk < hdr.naxes; kk++) {
+        let k = hdr.naxes - 1u - kk;
+        let v = vget(hdr.start_digits, k) + carry;
+        let d = vget(hdr.dims, k);
+        digits[k] = v % d;
+        carry = v / d;
+    }
+    var net = 0u;
+    if (hdr.net_axis != 0xffffffffu) {
+        net = digits[hdr.net_axis];
+    }
+    let s = cfg[net * 4u];
+    let slot_off = cfg[net * 4u + 1u];
+    let nslots = cfg[net * 4u + 2u];
+    let terms = cfg[net * 4u + 3u];
+    let n = hdr.n;
+    let m = cfg[s + 2u];
+    let size = bitcast<f32>(cfg[s + 3u]);
+    for (var i = 0u; i < nslots; i++) {
+        slots[i] = data[slot_off + i];
+    }
+    for (var k = 0u; k < MAX_N; k++) {
+        q[k] = v4(hdr.q0, k);
+        tau[k] = v4(hdr.tau0, k);
+    }
+    // Bindings: every bound target starts from 0, then each term adds factor·value.
+    // terms layout per user axis: count, then (kind, index, factor bits) triples.
+    for (var pass = 0u; pass < 2u; pass++) {
+        var t = terms;
+        for (var a = 0u; a < hdr.naxes; a++) {
+            let cnt = cfg[t];
+            t += 1u;
+            // this user axis' internal position and value
+            var pos = 0u;
+            for (var k = 0u; k < hdr.naxes; k++) {
+                if (vget(hdr.axis_user, k) == a) { pos = k; }
+            }
+            let val = data[vget(hdr.value_off, pos) + digits[pos]];
+            for (var c = 0u; c < cnt; c++) {
+                let kind = cfg[t];
+                let index = cfg[t + 1u];
+                let f = bitcast<f32>(cfg[t + 2u]);
+                t += 3u;
+                if (pass == 0u) {
+                    if (kind == 0u) { q[index] = 0.0; }
+                    else if (kind == 1u) { tau[index] = 0.0; }
+                    else { slots[min(index, MAX_SLOTS - 1u)] = 0.0; }
+                } else {
+                    if (kind == 0u) { q[index] += f * val; }
+                    else if (kind == 1u) { tau[index] += f * val; }
+                    else { slots[min(index, MAX_SLOTS - 1u)] += f * val; }
+                }
+            }
+        }
+    }
+    var usable = coupling(s, n, m, size);
+    for (var j = 0u; j < m; j++) {
+        usable = usable && fy[j] > 0.0;
+    }
+    // a bar length a study drove to ≤ 0 is an invalid model: the host marks it
+    for (var c = 0u; c < cfg[s]; c++) {
+        let e = s + 4u + c * 4u;
+        for (var k = 0u; k < cfg[e + 1u]; k++) {
+            usable = usable && slot_at(cfg[e + 2u] + 2u + k) > 0.0;
+        }
+    }
+    if (!usable || !lq(n, m)) {
+        to_cpu(local);
+        return;
+    }
+    // b = τ − G t_d
+    var gtd = vec4<f32>(0.0);
+    for (var j = 0u; j < m; j++) {
+        gtd += ghat(j);
+    }
+    let tau_v = vec4<f32>(tau[0], tau[1], tau[2], tau[3]);
+    let b = tau_v - gtd;
+    let want_box = (hdr.metrics & ((1u << M_WORST) | (1u << M_ALPHA))) != 0u;
+    let fr = s_inf_facets(n, m, b, tau_v, gtd, want_box);
+    if (!fr.ok) {
+        to_cpu(local);
+        return;
+    }
+    // least squares: D t₂ − e = D G⁺ b (D t_d = e)
+    pinv_apply(n, m, b);
+    var s_ls = 0.0;
+    var fy_min = BIG;
+    for (var j = 0u; j < m; j++) {
+        s_ls = max(s_ls, abs(2.0 * pinv_out[j] / fy[j]));
+        fy_min = min(fy_min, fy[j]);
+    }
+    status[local] = STATUS_OK;
+    write_metric(M_S_INF, local, fr.s_inf);
+    write_metric(M_S_LS, local, s_ls);
+    if (fr.s_inf == 0.0) {
+        if (s_ls == 0.0) { write_metric(M_RATIO, local, 1.0); } else { write_metric(M_RATIO, local, BIG); }
+    } else {
+        write_metric(M_RATIO, local, s_ls / fr.s_inf);
+    }
+    write_metric(M_MARGIN, local, (1.0 - fr.s_inf) * fy_min * 0.5);
+    write_metric(M_WORST, local, fr.worst);
+    write_metric(M_ALPHA, local, fr.alpha);
+    if ((hdr.metrics & (1u << M_BOUND)) != 0u) {
+        // k₁ = ‖D G⁺ G t_d‖∞, k₂ = ‖D G⁺‖∞ (row sums of |D G⁺|)
+        pinv_apply(n, m, gtd);
+        var k1 = 0.0;
+        for (var j = 0u; j < m; j++) {
+            k1 = max(k1, abs(2.0 * pinv_out[j] / fy[j]));
+        }
+        var rows: array<f32, 16>;
+        for (var j = 0u; j < m; j++) { rows[j] = 0.0; }
+        for (var i = 0u; i < n; i++) {
+            var e = vec4<f32>(0.0);
+            e[i] = 1.0;
+            pinv_apply(n, m, e);
+            for (var j = 0u; j < m; j++) {
+                rows[j] += abs(2.0 * pinv_out[j] / fy[j]);
+            }
+        }
+        var k2 = 0.0;
+        var tinf = 0.0;
+        for (var j = 0u; j < m; j++) { k2 = max(k2, rows[j]); }
+        for (var i = 0u; i < n; i++) { tinf = max(tinf, abs(tau[i])); }
+        write_metric(M_BOUND, local, k1 + k2 * tinf);
+    }
+}
