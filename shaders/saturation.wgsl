@@ -303,7 +303,7 @@ fn lq(n: u32, m: u32) -> bool {
         for (var k = 0u; k < 4u; k++) {
             lmat[i * 4u + k] = 0.0;
         }
-        for (var pass = 0u; pass < 2u; pass++) {
+        for (var sweep = 0u; sweep < 2u; sweep++) {
             for (var k = 0u; k < i; k++) {
                 var d = 0.0;
                 for (var j = 0u; j < m; j++) {
@@ -404,7 +404,7 @@ fn main(@builtin(workgroup_id) wid: vec3<u32>, @builtin(local_invocation_index) 
     }
     // Bindings: every bound target starts from 0, then each term adds factor·value.
     // terms layout per user axis: count, then (kind, index, factor bits) triples.
-    for (var pass = 0u; pass < 2u; pass++) {
+    for (var sweep = 0u; sweep < 2u; sweep++) {
         var t = terms;
         for (var a = 0u; a < hdr.naxes; a++) {
             let cnt = cfg[t];
@@ -420,7 +420,7 @@ fn main(@builtin(workgroup_id) wid: vec3<u32>, @builtin(local_invocation_index) 
                 let index = cfg[t + 1u];
                 let f = bitcast<f32>(cfg[t + 2u]);
                 t += 3u;
-                if (pass == 0u) {
+                if (sweep == 0u) {
                     if (kind == 0u) { q[index] = 0.0; }
                     else if (kind == 1u) { tau[index] = 0.0; }
                     else { slots[min(index, MAX_SLOTS - 1u)] = 0.0; }

@@ -7,6 +7,7 @@
 //! points share their geometry and its facets (MATH.md §4).
 
 pub mod cpu;
+pub mod gpu;
 pub mod run;
 
 use crate::study::{Axis, Metric, Study};

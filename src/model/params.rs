@@ -7,8 +7,8 @@
 //!   length when the node was given by `along_fraction`) and `y` its `across`.
 //! - `chain.NAME.x`, `chain.NAME.y`: the chain's base pivot (an anchor).
 //! - `tendon.NAME.yield`, and `yield` for every tendon at once.
-//! - `tendon.NAME.radius`: magnitude of every non-zero pulley radius of a
-//!   pulley tendon (signs kept); `tendon.NAME.radius.J`: the signed radius at joint `J`.
+//! - `tendon.NAME.radius`: every non-zero pulley radius of a pulley tendon
+//!   becomes the value times its original sign; `tendon.NAME.radius.J`: the signed radius at joint `J`.
 
 use super::{Along, Network, NodeAt, TendonKind};
 
@@ -151,7 +151,7 @@ impl Param {
             Param::TendonRadius(j) => {
                 if let TendonKind::Pulley { radii, .. } = &mut net.tendons[j].kind {
                     for r in radii.iter_mut().filter(|r| **r != 0.0) {
-                        *r = v.abs() * r.signum();
+                        *r = v * r.signum();
                     }
                 }
             }

@@ -1,6 +1,9 @@
 //! `taut run` and `taut merge`.
 
+use crate::engine::cpu::CpuBackend;
+use crate::engine::gpu::GpuBackend;
 use crate::engine::run::{merge, run_study, RunOptions};
+use crate::engine::Backend;
 use crate::study::{Study, DEFAULT_MAX_POINTS};
 use anyhow::{bail, Result};
 use std::path::PathBuf;
@@ -16,8 +19,41 @@ pub enum StudyCommand {
 
 #[derive(clap::ValueEnum, Clone, Copy, Debug, PartialEq, Eq)]
 pub enum BackendChoice {
+    /// The GPU when wgpu finds an adapter (and the study fits the kernel), else the CPU.
+    Auto,
+    /// wgpu compute shaders in f32; an error when no adapter exists.
+    Gpu,
     /// f64 on all cores (rayon): the reference.
     Cpu,
+}
+
+/// Picks the backend for `study`, printing one line about the choice.
+pub fn select_backend(choice: BackendChoice, study: &Study, threads: usize, quiet: bool) -> Result<Box<dyn Backend>> {
+    let cpu = || -> Box<dyn Backend> { Box::new(CpuBackend { threads }) };
+    if choice == BackendChoice::Cpu {
+        return Ok(cpu());
+    }
+    if let Err(why) = GpuBackend::supports(study) {
+        if !quiet {
+            eprintln!("notice: the GPU kernel cannot evaluate this study ({why}); running on the CPU");
+        }
+        return Ok(cpu());
+    }
+    match GpuBackend::open() {
+        Ok(g) => {
+            if !quiet {
+                eprintln!("using GPU adapter {}", g.adapter());
+            }
+            Ok(Box::new(g))
+        }
+        Err(e) if choice == BackendChoice::Auto => {
+            if !quiet {
+                eprintln!("notice: {e}; running on the CPU");
+            }
+            Ok(cpu())
+        }
+        Err(e) => bail!("--backend gpu: {e}"),
+    }
 }
 
 #[derive(clap::Args, Debug)]
@@ -27,7 +63,7 @@ pub struct RunArgs {
     /// Output directory.
     #[arg(long)]
     pub out: PathBuf,
-    #[arg(long, value_enum, default_value = "cpu")]
+    #[arg(long, value_enum, default_value = "auto")]
     pub backend: BackendChoice,
     /// Evaluate only shard K of N (1 ≤ K ≤ N); join shards with `taut merge`.
     #[arg(long, value_parser = parse_shard)]
@@ -86,9 +122,8 @@ impl StudyCommand {
             StudyCommand::Run(a) => {
                 let study = Study::load(&a.study)?;
                 let threads = a.threads.unwrap_or_else(rayon::current_num_threads).max(1);
-                let backend = match a.backend {
-                    BackendChoice::Cpu => crate::engine::cpu::CpuBackend { threads },
-                };
+                crate::engine::run::check_limits(&study, a.max_points)?;
+                let backend = select_backend(a.backend, &study, threads, a.quiet)?;
                 let opts = RunOptions {
                     out: a.out.clone(),
                     shard: a.shard,
@@ -104,10 +139,10 @@ impl StudyCommand {
                         study.title,
                         study.points(),
                         study.points().div_ceil(study.chunk_points),
-                        crate::engine::Backend::describe(&backend)
+                        backend.describe()
                     );
                 }
-                let s = run_study(&study, &backend, &opts)?;
+                let s = run_study(&study, backend.as_ref(), &opts)?;
                 if let Some(m) = &s.manifest {
                     if !a.quiet {
                         eprintln!(

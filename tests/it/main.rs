@@ -2,5 +2,6 @@
 
 mod cli_eval;
 mod foundation;
+mod gpu_layout;
 mod study;
 mod mintime;

@@ -1,0 +1,325 @@
+//! Packs a [`Study`] into the buffers `shaders/saturation.wgsl` reads: the
+//! network as data (`cfg` structure words, `data` numbers), the axis values and
+//! the bindings, and the per-dispatch [`Header`].
+//!
+//! `cfg` layout:
+//! - per network `i`: `[struct_offset, slot_offset_in_data, slot_count, terms_offset]` at `4i`;
+//! - network structure: `[n_chains, n_nodes, m, size (f32 bits)]`, then per chain
+//!   `[first_coordinate, n_bars, base_slot, 0]` (slots: base x, base y, bar lengths),
+//!   per node `[kind (0 base, 1 bar), chain, bar, along_is_fraction, slot_x, slot_y]`,
+//!   per tendon `[kind (0 straight, 1 pulley), from | chain, to, slot_yield, slot_first_radius]`;
+//! - terms: per user axis `count`, then `count × [kind (0 q, 1 τ, 2 slot), index, factor (f32 bits)]`.
+//!
+//! `data`: axis values (internal units) axis after axis in internal order, then
+//! each network's slots.
+
+use crate::model::params::Param;
+use crate::model::{Along, Network, NodeAt, TendonKind};
+use crate::study::{AxisClass, Metric, Study, Target};
+use bytemuck::{Pod, Zeroable};
+
+pub const MAX_N: usize = 4;
+pub const MAX_M: usize = 16;
+pub const MAX_SLOTS: usize = 128;
+pub const MAX_AXES: usize = 8;
+
+/// The uniform of `saturation.wgsl` (`struct Header`), 224 bytes.
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Default, Pod, Zeroable)]
+pub struct Header {
+    pub chunk_len: u32,
+    pub naxes: u32,
+    pub n: u32,
+    pub net_axis: u32,
+    pub metrics: u32,
+    pub nmetrics: u32,
+    pub groups_x: u32,
+    pub nnets: u32,
+    pub start_digits: [[u32; 4]; 2],
+    pub dims: [[u32; 4]; 2],
+    pub value_off: [[u32; 4]; 2],
+    pub axis_user: [[u32; 4]; 2],
+    pub box_center: [f32; 4],
+    pub box_half: [f32; 4],
+    pub q0: [f32; 4],
+    pub tau0: [f32; 4],
+}
+
+/// The uniform of `reduce.wgsl` (`struct RunHeader`), 32 bytes.
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Default, Pod, Zeroable)]
+pub struct RunHeader {
+    pub chunk_len: u32,
+    pub run_len: u32,
+    pub first_len: u32,
+    pub nruns: u32,
+    pub slot: u32,
+    pub rule: u32,
+    pub groups_x: u32,
+    pub _pad: u32,
+}
+
+/// One run aggregate written by `reduce.wgsl` (`struct RunAgg`), 32 bytes.
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Default, Pod, Zeroable)]
+pub struct RunAgg {
+    pub points: u32,
+    pub numeric: u32,
+    pub feasible: u32,
+    pub _pad: u32,
+    pub sum: f32,
+    pub min_v: f32,
+    pub max_v: f32,
+    pub _pad2: f32,
+}
+
+/// The metric code of `saturation.wgsl` (bit position in `Header::metrics`).
+pub fn metric_code(m: Metric) -> u32 {
+    match m {
+        Metric::SInf => 0,
+        Metric::SLs => 1,
+        Metric::Ratio => 2,
+        Metric::Margin => 3,
+        Metric::WorstCase => 4,
+        Metric::Alpha => 5,
+        Metric::BoundLs => 6,
+    }
+}
+
+/// A study packed for the GPU.
+#[derive(Clone, Debug)]
+pub struct Encoded {
+    pub cfg: Vec<u32>,
+    pub data: Vec<f32>,
+    /// Header fields that do not change per dispatch.
+    pub template: Header,
+    /// Output slot of each metric of `study.evaluated()`.
+    pub slot_of: Vec<u32>,
+}
+
+/// Where each slot of one network lives, and the slots each [`Param`] drives.
+struct Slots {
+    values: Vec<f32>,
+    chain_base: Vec<usize>,
+    node: Vec<usize>,
+    tendon_yield: Vec<usize>,
+    tendon_radius: Vec<usize>,
+}
+
+fn slots_of(net: &Network) -> Slots {
+    let mut s = Slots {
+        values: Vec::new(),
+        chain_base: Vec::new(),
+        node: Vec::new(),
+        tendon_yield: Vec::new(),
+        tendon_radius: Vec::new(),
+    };
+    for c in &net.chains {
+        s.chain_base.push(s.values.len());
+        s.values.push(c.base[0] as f32);
+        s.values.push(c.base[1] as f32);
+        s.values.extend(c.bars.iter().map(|b| b.length as f32));
+    }
+    for nd in &net.nodes {
+        s.node.push(s.values.len());
+        match nd.at {
+            NodeAt::Base { x, y } => s.values.extend([x as f32, y as f32]),
+            NodeAt::Bar { along, across, .. } => {
+                let a = match along {
+                    Along::Metres(v) | Along::Fraction(v) => v,
+                };
+                s.values.extend([a as f32, across as f32]);
+            }
+        }
+    }
+    for t in &net.tendons {
+        s.tendon_yield.push(s.values.len());
+        s.values.push(t.yield_force as f32);
+        s.tendon_radius.push(s.values.len());
+        if let TendonKind::Pulley { radii, .. } = &t.kind {
+            s.values.extend(radii.iter().map(|r| *r as f32));
+        }
+    }
+    s
+}
+
+/// The slots a parameter sets, with the sign each receives, mirroring
+/// [`Param::apply`]; `None` for parameters the kernel does not model
+/// (com, mass: they do not change `G`, but validation could reject them).
+fn param_slots(net: &Network, s: &Slots, p: Param) -> Option<Vec<(usize, f32)>> {
+    Some(match p {
+        Param::BarLength(c, b) => vec![(s.chain_base[c] + 2 + b, 1.0)],
+        Param::BarCom(..) | Param::BarMass(..) => return None,
+        Param::NodeX(i) => vec![(s.node[i], 1.0)],
+        Param::NodeY(i) => vec![(s.node[i] + 1, 1.0)],
+        Param::ChainX(c) => vec![(s.chain_base[c], 1.0)],
+        Param::ChainY(c) => vec![(s.chain_base[c] + 1, 1.0)],
+        Param::TendonYield(j) => vec![(s.tendon_yield[j], 1.0)],
+        Param::AllYields => s.tendon_yield.iter().map(|&k| (k, 1.0)).collect(),
+        Param::TendonRadius(j) => match &net.tendons[j].kind {
+            TendonKind::Pulley { radii, .. } => radii
+                .iter()
+                .enumerate()
+                .filter(|(_, r)| **r != 0.0)
+                .map(|(k, r)| (s.tendon_radius[j] + k, r.signum() as f32))
+                .collect(),
+            TendonKind::Straight { .. } => return None,
+        },
+        Param::TendonRadiusAt(j, k) => vec![(s.tendon_radius[j] + k, 1.0)],
+    })
+}
+
+/// Packs `study`, or says why the GPU kernel cannot evaluate it.
+pub fn encode(study: &Study) -> Result<Encoded, String> {
+    let n = study.n;
+    if n > MAX_N {
+        return Err(format!("n = {n} coordinates (the GPU kernel handles n ≤ {MAX_N})"));
+    }
+    if study.axes.len() > MAX_AXES {
+        return Err(format!("{} axes (the GPU kernel handles ≤ {MAX_AXES})", study.axes.len()));
+    }
+    let order = study.internal_order();
+    let mut cfg: Vec<u32> = vec![0; 4 * study.networks.len()];
+    let mut data: Vec<f32> = Vec::new();
+    let mut value_off = [0u32; 8];
+    for (k, &a) in order.iter().enumerate() {
+        value_off[k] = data.len() as u32;
+        data.extend(study.axes[a].internal.iter().map(|v| *v as f32));
+    }
+    for (ni, net) in study.networks.iter().enumerate() {
+        if net.m() > MAX_M {
+            return Err(format!("network `{}` has m = {} tendons (the GPU kernel handles m ≤ {MAX_M})", net.name, net.m()));
+        }
+        let s = slots_of(net);
+        if s.values.len() > MAX_SLOTS {
+            return Err(format!("network `{}` has {} numbers (the GPU kernel holds ≤ {MAX_SLOTS})", net.name, s.values.len()));
+        }
+        let struct_off = cfg.len() as u32;
+        let offs = net.chain_offsets();
+        cfg.extend([net.chains.len() as u32, net.nodes.len() as u32, net.m() as u32, (net.size() as f32).to_bits()]);
+        for (c, ch) in net.chains.iter().enumerate() {
+            cfg.extend([offs[c] as u32, ch.bars.len() as u32, s.chain_base[c] as u32, 0]);
+        }
+        for (i, nd) in net.nodes.iter().enumerate() {
+            let e = match nd.at {
+                NodeAt::Base { .. } => [0, 0, 0, 0],
+                NodeAt::Bar { chain, bar, along, .. } => {
+                    [1, chain as u32, bar as u32, u32::from(matches!(along, Along::Fraction(_)))]
+                }
+            };
+            cfg.extend(e);
+            cfg.extend([s.node[i] as u32, s.node[i] as u32 + 1]);
+        }
+        for (j, t) in net.tendons.iter().enumerate() {
+            match &t.kind {
+                TendonKind::Straight { from, to } => cfg.extend([0, *from as u32, *to as u32]),
+                TendonKind::Pulley { chain, .. } => cfg.extend([1, *chain as u32, 0]),
+            }
+            cfg.extend([s.tendon_yield[j] as u32, s.tendon_radius[j] as u32]);
+        }
+        // terms
+        let terms_off = cfg.len() as u32;
+        let mut set_by: Vec<Option<Param>> = vec![None; s.values.len()];
+        for terms in &study.terms[ni] {
+            cfg.push(0);
+            let count_at = cfg.len() - 1;
+            let mut count = 0;
+            for t in terms {
+                let entries: Vec<(u32, u32, f32)> = match t.target {
+                    Target::Q(k) => vec![(0, k as u32, t.factor as f32)],
+                    Target::Tau(k) => vec![(1, k as u32, t.factor as f32)],
+                    Target::Param(p) => {
+                        let slots = param_slots(net, &s, p).ok_or_else(|| format!("parameter {p:?} is not modelled by the GPU kernel"))?;
+                        for &(k, _) in &slots {
+                            // Two different parameters on one number: the CPU applies
+                            // them in order, the kernel would add them.
+                            if set_by[k].is_some_and(|q| q != p) {
+                                return Err(format!("two parameters drive the same number ({p:?})"));
+                            }
+                            set_by[k] = Some(p);
+                        }
+                        slots.into_iter().map(|(k, sign)| (2, k as u32, sign * t.factor as f32)).collect()
+                    }
+                };
+                for (kind, index, f) in entries {
+                    cfg.extend([kind, index, f.to_bits()]);
+                    count += 1;
+                }
+            }
+            cfg[count_at] = count;
+        }
+        cfg[4 * ni] = struct_off;
+        cfg[4 * ni + 1] = data.len() as u32;
+        cfg[4 * ni + 2] = s.values.len() as u32;
+        cfg[4 * ni + 3] = terms_off;
+        data.extend(s.values);
+    }
+
+    let evaluated = study.evaluated();
+    let mask: u32 = evaluated.iter().map(|m| 1u32 << metric_code(*m)).fold(0, |a, b| a | b);
+    let slot_of = evaluated
+        .iter()
+        .map(|m| (mask & ((1u32 << metric_code(*m)) - 1)).count_ones())
+        .collect();
+    let mut t = Header {
+        naxes: study.axes.len() as u32,
+        n: n as u32,
+        net_axis: order
+            .iter()
+            .position(|&a| study.axes[a].class == AxisClass::Network)
+            .map(|p| p as u32)
+            .unwrap_or(u32::MAX),
+        metrics: mask,
+        nmetrics: evaluated.len() as u32,
+        nnets: study.networks.len() as u32,
+        ..Default::default()
+    };
+    for (k, &a) in order.iter().enumerate() {
+        t.dims[k / 4][k % 4] = study.axes[a].len() as u32;
+        t.value_off[k / 4][k % 4] = value_off[k];
+        t.axis_user[k / 4][k % 4] = a as u32;
+    }
+    for k in 0..n {
+        t.q0[k] = study.q0[k] as f32;
+        t.tau0[k] = study.tau0[k] as f32;
+        if let Some(b) = &study.torque_box {
+            t.box_center[k] = b.center[k] as f32;
+            t.box_half[k] = b.half[k] as f32;
+        }
+    }
+    Ok(Encoded {
+        cfg,
+        data,
+        template: t,
+        slot_of,
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The kernel's slot semantics (bound slots start from 0, then
+    /// `+= sign·factor·value`) give the same network as `Param::apply`.
+    #[test]
+    fn param_slots_mirror_param_apply() {
+        let mut net = crate::model::builtin::by_name("two-link-pulley").unwrap();
+        net.tendons[0].kind = TendonKind::Pulley { chain: 0, radii: vec![0.1, -0.05] };
+        let s = slots_of(&net);
+        for name in Param::all_names(&net) {
+            let p = Param::resolve(&net, &name).unwrap();
+            let Some(slots) = param_slots(&net, &s, p) else { continue };
+            let v = 0.37;
+            let mut expect = net.clone();
+            p.apply(&mut expect, v);
+            let mut vals = s.values.clone();
+            for &(k, _) in &slots {
+                vals[k] = 0.0;
+            }
+            for &(k, sign) in &slots {
+                vals[k] += sign * v as f32;
+            }
+            assert_eq!(vals, slots_of(&expect).values, "{name}");
+        }
+    }
+}

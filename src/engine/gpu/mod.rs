@@ -1,0 +1,535 @@
+//! The GPU backend: `shaders/saturation.wgsl` evaluates every point of a
+//! chunk in f32 through wgpu 30, `shaders/reduce.wgsl` reduces runs of points
+//! that share a reduction cell, so a study with reductions reads back
+//! aggregates, not points.
+//!
+//! Points the kernel does not trust in f32 (G rank deficient or close to it, a
+//! tendon near zero length, a model a parameter made invalid) are listed by
+//! the kernel and evaluated here by the f64 CPU path ([`super::cpu::eval_values`]),
+//! so infeasible points and rank decisions are always the reference's.
+//!
+//! Chunks are split into dispatches that respect the adapter's limits
+//! (storage binding size, workgroups per dimension: 2-D dispatch).
+
+pub mod encode;
+
+use super::cpu::{eval_values, reduce_values};
+use super::{kept_axes, Agg, Backend, BackendError, Chunk, ChunkResult, Odometer};
+use crate::study::{FeasibleRule, Study};
+use encode::{encode, Encoded, Header, RunAgg, RunHeader};
+use std::sync::Mutex;
+use std::time::Instant;
+use wgpu::util::DeviceExt;
+
+pub const SATURATION_WGSL: &str = include_str!("../../../shaders/saturation.wgsl");
+pub const REDUCE_WGSL: &str = include_str!("../../../shaders/reduce.wgsl");
+const WG: u64 = 64;
+/// Runs shorter than this are reduced on the host from read-back values.
+pub const MIN_GPU_RUN: u64 = 64;
+
+/// Values the kernel writes for "+∞" (f32 WGSL has no infinity literal).
+const BIG: f32 = 3.0e38;
+
+struct Pipelines {
+    sat: wgpu::ComputePipeline,
+    sat_layout: wgpu::BindGroupLayout,
+    red: wgpu::ComputePipeline,
+    red_layout: wgpu::BindGroupLayout,
+}
+
+/// Per-study buffers (kept while chunks of the same study come in).
+struct StudyBuffers {
+    hash: String,
+    enc: Encoded,
+    cfg: wgpu::Buffer,
+    data: wgpu::Buffer,
+}
+
+/// Time spent, for the benchmark: kernels vs uploads and readbacks.
+#[derive(Clone, Copy, Debug, Default)]
+pub struct Timings {
+    pub dispatch_seconds: f64,
+    pub transfer_seconds: f64,
+    pub host_seconds: f64,
+    pub points: u64,
+    pub cpu_points: u64,
+}
+
+pub struct GpuBackend {
+    device: wgpu::Device,
+    queue: wgpu::Queue,
+    info: wgpu::AdapterInfo,
+    limits: wgpu::Limits,
+    pipes: Pipelines,
+    state: Mutex<Option<StudyBuffers>>,
+    timings: Mutex<Timings>,
+}
+
+/// Storage/uniform binding-layout entry for binding `i`.
+fn entry(i: u32, ty: wgpu::BufferBindingType) -> wgpu::BindGroupLayoutEntry {
+    wgpu::BindGroupLayoutEntry {
+        binding: i,
+        visibility: wgpu::ShaderStages::COMPUTE,
+        ty: wgpu::BindingType::Buffer {
+            ty,
+            has_dynamic_offset: false,
+            min_binding_size: None,
+        },
+        count: None,
+    }
+}
+
+/// One table per kernel: its source and binding kinds, turned into a pipeline
+/// and layout by one function.
+fn pipeline(device: &wgpu::Device, label: &str, source: &str, kinds: &[wgpu::BufferBindingType]) -> (wgpu::ComputePipeline, wgpu::BindGroupLayout) {
+    let module = device.create_shader_module(wgpu::ShaderModuleDescriptor {
+        label: Some(label),
+        source: wgpu::ShaderSource::Wgsl(source.into()),
+    });
+    let entries: Vec<_> = kinds.iter().enumerate().map(|(i, k)| entry(i as u32, *k)).collect();
+    let bgl = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
+        label: Some(label),
+        entries: &entries,
+    });
+    let layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
+        label: Some(label),
+        bind_group_layouts: &[Some(&bgl)],
+        immediate_size: 0,
+    });
+    let p = device.create_compute_pipeline(&wgpu::ComputePipelineDescriptor {
+        label: Some(label),
+        layout: Some(&layout),
+        module: &module,
+        entry_point: Some("main"),
+        compilation_options: Default::default(),
+        cache: None,
+    });
+    (p, bgl)
+}
+
+/// The binding kinds of `saturation.wgsl` and `reduce.wgsl`, in binding order.
+pub fn saturation_bindings() -> Vec<wgpu::BufferBindingType> {
+    use wgpu::BufferBindingType as B;
+    vec![
+        B::Uniform,
+        B::Storage { read_only: true },
+        B::Storage { read_only: true },
+        B::Storage { read_only: false },
+        B::Storage { read_only: false },
+        B::Storage { read_only: false },
+    ]
+}
+
+pub fn reduce_bindings() -> Vec<wgpu::BufferBindingType> {
+    use wgpu::BufferBindingType as B;
+    vec![
+        B::Uniform,
+        B::Storage { read_only: true },
+        B::Storage { read_only: true },
+        B::Storage { read_only: false },
+    ]
+}
+
+impl GpuBackend {
+    /// Opens the first adapter wgpu finds (any backend, lavapipe included).
+    pub fn open() -> Result<GpuBackend, String> {
+        let instance = wgpu::Instance::new(wgpu::InstanceDescriptor::new_without_display_handle_from_env());
+        let adapter = pollster::block_on(instance.request_adapter(&wgpu::RequestAdapterOptions {
+            power_preference: wgpu::PowerPreference::HighPerformance,
+            ..Default::default()
+        }))
+        .map_err(|e| format!("no GPU adapter: {e}"))?;
+        let info = adapter.get_info();
+        let limits = adapter.limits();
+        let (device, queue) = pollster::block_on(adapter.request_device(&wgpu::DeviceDescriptor {
+            label: Some("taut"),
+            required_limits: limits.clone(),
+            ..Default::default()
+        }))
+        .map_err(|e| format!("cannot open a device on {}: {e}", info.name))?;
+        let scope = device.push_error_scope(wgpu::ErrorFilter::Validation);
+        let (sat, sat_layout) = pipeline(&device, "saturation", SATURATION_WGSL, &saturation_bindings());
+        let (red, red_layout) = pipeline(&device, "reduce", REDUCE_WGSL, &reduce_bindings());
+        if let Some(e) = pollster::block_on(scope.pop()) {
+            return Err(format!("the kernels do not compile on {}: {e}", info.name));
+        }
+        Ok(GpuBackend {
+            device,
+            queue,
+            info,
+            limits,
+            pipes: Pipelines {
+                sat,
+                sat_layout,
+                red,
+                red_layout,
+            },
+            state: Mutex::new(None),
+            timings: Mutex::new(Timings::default()),
+        })
+    }
+
+    /// Name, backend and driver of the adapter, for the user and the manifest.
+    pub fn adapter(&self) -> String {
+        format!(
+            "{} ({:?}, {:?}, driver {} {})",
+            self.info.name, self.info.backend, self.info.device_type, self.info.driver, self.info.driver_info
+        )
+    }
+
+    /// Whether the kernel can evaluate `study` (else: why not).
+    pub fn supports(study: &Study) -> Result<(), String> {
+        encode(study).map(|_| ())
+    }
+
+    pub fn timings(&self) -> Timings {
+        *self.timings.lock().expect("timings")
+    }
+
+    pub fn reset_timings(&self) {
+        *self.timings.lock().expect("timings") = Timings::default();
+    }
+
+    /// Most points one dispatch may cover, from the adapter's limits.
+    fn max_dispatch_points(&self, nmetrics: u64) -> u64 {
+        let binding = self.limits.max_storage_buffer_binding_size.min(self.limits.max_buffer_size);
+        let by_binding = binding / (4 * nmetrics.max(1));
+        let by_groups = self.limits.max_compute_workgroups_per_dimension as u64 * WG * 1024;
+        by_binding.min(by_groups).min(1 << 22).max(WG)
+    }
+
+    fn storage(&self, label: &str, size: u64, usage: wgpu::BufferUsages) -> wgpu::Buffer {
+        self.device.create_buffer(&wgpu::BufferDescriptor {
+            label: Some(label),
+            size: size.max(16),
+            usage,
+            mapped_at_creation: false,
+        })
+    }
+
+    /// Copies `src[..size]` to the host.
+    fn read_back(&self, encoder: &mut wgpu::CommandEncoder, src: &wgpu::Buffer, size: u64) -> wgpu::Buffer {
+        let staging = self.storage("staging", size, wgpu::BufferUsages::MAP_READ | wgpu::BufferUsages::COPY_DST);
+        encoder.copy_buffer_to_buffer(src, 0, &staging, 0, size.div_ceil(4) * 4);
+        staging
+    }
+
+    fn map(&self, b: &wgpu::Buffer, size: u64) -> Result<Vec<u8>, BackendError> {
+        let slice = b.slice(..size.max(16));
+        let (tx, rx) = std::sync::mpsc::channel();
+        slice.map_async(wgpu::MapMode::Read, move |r| {
+            let _ = tx.send(r);
+        });
+        self.device
+            .poll(wgpu::PollType::Wait {
+                submission_index: None,
+                timeout: None,
+            })
+            .map_err(|e| BackendError::Device(format!("device poll failed: {e}")))?;
+        rx.recv()
+            .map_err(|_| BackendError::Device("readback callback lost".into()))?
+            .map_err(|e| BackendError::Device(format!("readback failed: {e}")))?;
+        let v = slice
+            .get_mapped_range()
+            .map_err(|e| BackendError::Device(format!("readback failed: {e:?}")))?[..size as usize]
+            .to_vec();
+        b.unmap();
+        Ok(v)
+    }
+
+    fn eval_range(&self, study: &Study, sb: &StudyBuffers, start: u64, end: u64) -> Result<SubResult, BackendError> {
+        let len = end - start;
+        let enc = &sb.enc;
+        let nmetrics = enc.template.nmetrics as u64;
+        let order = study.internal_order();
+        let od = Odometer::new(&study.axes, &order, start);
+        let groups = len.div_ceil(WG);
+        let gx = groups.min(self.limits.max_compute_workgroups_per_dimension as u64).max(1);
+        let gy = groups.div_ceil(gx);
+        let mut hdr: Header = enc.template;
+        hdr.chunk_len = len as u32;
+        hdr.groups_x = gx as u32;
+        for (k, &d) in od.idx.iter().enumerate() {
+            hdr.start_digits[k / 4][k % 4] = d as u32;
+        }
+        let t_up = Instant::now();
+        let header = self.device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
+            label: Some("header"),
+            contents: bytemuck::bytes_of(&hdr),
+            usage: wgpu::BufferUsages::UNIFORM,
+        });
+        use wgpu::BufferUsages as U;
+        let out = self.storage("values", 4 * nmetrics * len, U::STORAGE | U::COPY_SRC);
+        let status = self.storage("status", 4 * len, U::STORAGE | U::COPY_SRC);
+        let list = self.device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
+            label: Some("cpu list"),
+            contents: bytemuck::cast_slice(&vec![0u32; len as usize + 1]),
+            usage: U::STORAGE | U::COPY_SRC,
+        });
+        let mut upload = t_up.elapsed().as_secs_f64();
+
+        let scope = self.device.push_error_scope(wgpu::ErrorFilter::Validation);
+        let oom = self.device.push_error_scope(wgpu::ErrorFilter::OutOfMemory);
+        let bind = |layout: &wgpu::BindGroupLayout, bufs: &[&wgpu::Buffer]| {
+            let entries: Vec<_> = bufs
+                .iter()
+                .enumerate()
+                .map(|(i, b)| wgpu::BindGroupEntry {
+                    binding: i as u32,
+                    resource: b.as_entire_binding(),
+                })
+                .collect();
+            self.device.create_bind_group(&wgpu::BindGroupDescriptor {
+                label: None,
+                layout,
+                entries: &entries,
+            })
+        };
+        let sat_bg = bind(&self.pipes.sat_layout, &[&header, &sb.cfg, &sb.data, &out, &status, &list]);
+        let evaluated = study.evaluated();
+        // GPU reductions: runs of the trailing internal axes that the reduction covers.
+        let mut gpu_runs: Vec<Option<(u64, u64, u64, wgpu::Buffer, wgpu::BindGroup)>> = Vec::new();
+        for r in &study.reductions {
+            let mut run_len = 1u64;
+            for &a in order.iter().rev() {
+                if r.over.contains(&a) {
+                    run_len *= study.axes[a].len() as u64;
+                } else {
+                    break;
+                }
+            }
+            if run_len < MIN_GPU_RUN {
+                gpu_runs.push(None);
+                continue;
+            }
+            let first_len = run_len - start % run_len;
+            let nruns = if len <= first_len { 1 } else { 1 + (len - first_len).div_ceil(run_len) };
+            let rgx = nruns.min(self.limits.max_compute_workgroups_per_dimension as u64).max(1);
+            let mi = evaluated.iter().position(|m| *m == r.metric).expect("evaluated");
+            let rh = RunHeader {
+                chunk_len: len as u32,
+                run_len: run_len.min(u32::MAX as u64) as u32,
+                first_len: first_len.min(len) as u32,
+                nruns: nruns as u32,
+                slot: enc.slot_of[mi],
+                rule: match r.metric.feasible_rule() {
+                    FeasibleRule::BelowOne => 0,
+                    FeasibleRule::Positive => 1,
+                    FeasibleRule::AtLeastOne => 2,
+                    FeasibleRule::Never => 3,
+                },
+                groups_x: rgx as u32,
+                _pad: 0,
+            };
+            let rhb = self.device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
+                label: Some("run header"),
+                contents: bytemuck::bytes_of(&rh),
+                usage: U::UNIFORM,
+            });
+            let aggs = self.storage("runs", 32 * nruns, U::STORAGE | U::COPY_SRC);
+            let bg = bind(&self.pipes.red_layout, &[&rhb, &out, &status, &aggs]);
+            gpu_runs.push(Some((nruns, rgx, first_len.min(len), aggs, bg)));
+        }
+
+        let t_disp = Instant::now();
+        let mut encoder = self.device.create_command_encoder(&Default::default());
+        {
+            let mut pass = encoder.begin_compute_pass(&Default::default());
+            pass.set_pipeline(&self.pipes.sat);
+            pass.set_bind_group(0, &sat_bg, &[]);
+            pass.dispatch_workgroups(gx as u32, gy as u32, 1);
+            for (nruns, rgx, _, _, bg) in gpu_runs.iter().flatten() {
+                pass.set_pipeline(&self.pipes.red);
+                pass.set_bind_group(0, bg, &[]);
+                pass.dispatch_workgroups(*rgx as u32, nruns.div_ceil(*rgx) as u32, 1);
+            }
+        }
+        self.queue.submit([encoder.finish()]);
+        self.device
+            .poll(wgpu::PollType::Wait {
+                submission_index: None,
+                timeout: None,
+            })
+            .map_err(|e| BackendError::Device(format!("device lost or timed out: {e}")))?;
+        let dispatch = t_disp.elapsed().as_secs_f64();
+        if let Some(e) = pollster::block_on(oom.pop()) {
+            return Err(BackendError::Device(format!("out of GPU memory: {e}")));
+        }
+        if let Some(e) = pollster::block_on(scope.pop()) {
+            return Err(BackendError::Device(format!("GPU validation error: {e}")));
+        }
+
+        // Read back: the list of host points, the values that fields or host
+        // reductions need, and the run aggregates.
+        let t_read = Instant::now();
+        let need_values = !study.fields.is_empty() || gpu_runs.iter().any(Option::is_none);
+        let mut encoder = self.device.create_command_encoder(&Default::default());
+        let list_st = self.read_back(&mut encoder, &list, 4 * (len + 1));
+        let out_st = need_values.then(|| self.read_back(&mut encoder, &out, 4 * nmetrics * len));
+        let run_st: Vec<Option<wgpu::Buffer>> = gpu_runs
+            .iter()
+            .map(|g| g.as_ref().map(|(nruns, _, _, aggs, _)| self.read_back(&mut encoder, aggs, 32 * nruns)))
+            .collect();
+        self.queue.submit([encoder.finish()]);
+        let list_bytes = self.map(&list_st, 4 * (len + 1))?;
+        let list_u: &[u32] = bytemuck::cast_slice(&list_bytes);
+        let count = list_u[0] as usize;
+        let mut cpu_points: Vec<u32> = list_u[1..1 + count].to_vec();
+        cpu_points.sort_unstable();
+        let values_f32: Option<Vec<f32>> = match &out_st {
+            Some(b) => Some(bytemuck::cast_slice(&self.map(b, 4 * nmetrics * len)?).to_vec()),
+            None => None,
+        };
+        let mut runs: Vec<Option<Vec<RunAgg>>> = Vec::new();
+        for (g, st) in gpu_runs.iter().zip(&run_st) {
+            runs.push(match (g, st) {
+                (Some((nruns, ..)), Some(b)) => Some(bytemuck::cast_slice(&self.map(b, 32 * nruns)?).to_vec()),
+                _ => None,
+            });
+        }
+        upload += t_read.elapsed().as_secs_f64();
+        Ok(SubResult {
+            start,
+            len,
+            cpu_points,
+            values_f32,
+            runs,
+            first_lens: gpu_runs.iter().map(|g| g.as_ref().map(|g| g.2)).collect(),
+            dispatch,
+            transfer: upload,
+        })
+    }
+}
+
+struct SubResult {
+    start: u64,
+    len: u64,
+    cpu_points: Vec<u32>,
+    values_f32: Option<Vec<f32>>,
+    runs: Vec<Option<Vec<RunAgg>>>,
+    first_lens: Vec<Option<u64>>,
+    dispatch: f64,
+    transfer: f64,
+}
+
+impl Backend for GpuBackend {
+    fn describe(&self) -> String {
+        format!("gpu: {} (f32)", self.adapter())
+    }
+
+    fn name(&self) -> &'static str {
+        "gpu"
+    }
+
+    fn eval_chunk(&self, study: &Study, chunk: Chunk) -> Result<ChunkResult, BackendError> {
+        let mut state = self.state.lock().map_err(|_| BackendError::Device("GPU state poisoned".into()))?;
+        if state.as_ref().is_none_or(|s| s.hash != study.hash) {
+            let enc = encode(study).map_err(BackendError::Device)?;
+            let mk = |label: &str, bytes: &[u8]| {
+                self.device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
+                    label: Some(label),
+                    contents: if bytes.is_empty() { &[0u8; 16] } else { bytes },
+                    usage: wgpu::BufferUsages::STORAGE,
+                })
+            };
+            let cfg = mk("cfg", bytemuck::cast_slice(&enc.cfg));
+            let data = mk("data", bytemuck::cast_slice(&enc.data));
+            *state = Some(StudyBuffers {
+                hash: study.hash.clone(),
+                enc,
+                cfg,
+                data,
+            });
+        }
+        let sb = state.as_ref().expect("set above");
+        let evaluated = study.evaluated();
+        let nmetrics = evaluated.len() as u64;
+        let step = self.max_dispatch_points(nmetrics);
+        let mut fields: Vec<Vec<f64>> = study.fields.iter().map(|_| Vec::with_capacity((chunk.end - chunk.start) as usize)).collect();
+        let mut reductions: Vec<Vec<Agg>> = vec![Vec::new(); study.reductions.len()];
+        let order = study.internal_order();
+        let mut s = chunk.start;
+        while s < chunk.end {
+            let e = (s + step).min(chunk.end);
+            let sub = self.eval_range(study, sb, s, e)?;
+            let t_host = Instant::now();
+            // f64 values of the points the kernel handed over
+            let cpu_vals: Vec<Vec<Vec<f64>>> = sub
+                .cpu_points
+                .iter()
+                .map(|&l| eval_values(study, sub.start + l as u64, sub.start + l as u64 + 1))
+                .collect();
+            let slot = |m: &crate::study::Metric| evaluated.iter().position(|e| e == m).expect("evaluated");
+            let metric_values = |mi: usize| -> Vec<f64> {
+                let vf = sub.values_f32.as_ref().expect("values read back");
+                let gslot = sb.enc.slot_of[mi] as usize;
+                let mut v: Vec<f64> = vf[gslot * sub.len as usize..(gslot + 1) * sub.len as usize]
+                    .iter()
+                    .map(|&x| if x >= BIG { f64::INFINITY } else { x as f64 })
+                    .collect();
+                for (p, cv) in sub.cpu_points.iter().zip(&cpu_vals) {
+                    v[*p as usize] = cv[mi][0];
+                }
+                v
+            };
+            for (fi, f) in study.fields.iter().enumerate() {
+                fields[fi].extend(metric_values(slot(f)));
+            }
+            for (ri, r) in study.reductions.iter().enumerate() {
+                let kept = kept_axes(study, &r.over);
+                match (&sub.runs[ri], sub.first_lens[ri]) {
+                    (Some(runs), Some(first_len)) => {
+                        let run_len = {
+                            let mut l = 1u64;
+                            for &a in order.iter().rev() {
+                                if r.over.contains(&a) {
+                                    l *= study.axes[a].len() as u64;
+                                } else {
+                                    break;
+                                }
+                            }
+                            l
+                        };
+                        for (k, ra) in runs.iter().enumerate() {
+                            let lo = if k == 0 { 0 } else { first_len + (k as u64 - 1) * run_len };
+                            let od = Odometer::new(&study.axes, &order, sub.start + lo);
+                            let mut a = Agg::new(od.flat_in(&study.axes, &kept));
+                            a.points = ra.points as u64;
+                            a.numeric = ra.numeric as u64;
+                            a.feasible = ra.feasible as u64;
+                            if ra.numeric > 0 {
+                                a.sum = ra.sum as f64;
+                                a.min = ra.min_v as f64;
+                                a.max = if ra.max_v >= BIG { f64::INFINITY } else { ra.max_v as f64 };
+                            }
+                            reductions[ri].push(a);
+                        }
+                        let mi = slot(&r.metric);
+                        for (p, cv) in sub.cpu_points.iter().zip(&cpu_vals) {
+                            let od = Odometer::new(&study.axes, &order, sub.start + *p as u64);
+                            let mut a = Agg::new(od.flat_in(&study.axes, &kept));
+                            a.push(r.metric, cv[mi][0]);
+                            reductions[ri].push(a);
+                        }
+                    }
+                    _ => {
+                        let v = metric_values(slot(&r.metric));
+                        reductions[ri].extend(reduce_values(study, r, sub.start, &v));
+                    }
+                }
+            }
+            let mut t = self.timings.lock().expect("timings");
+            t.dispatch_seconds += sub.dispatch;
+            t.transfer_seconds += sub.transfer;
+            t.host_seconds += t_host.elapsed().as_secs_f64();
+            t.points += sub.len;
+            t.cpu_points += sub.cpu_points.len() as u64;
+            s = e;
+        }
+        Ok(ChunkResult {
+            index: chunk.index,
+            fields,
+            reductions,
+        })
+    }
+}
