@@ -18,7 +18,10 @@ fn load(path: &str, replace: &[(&str, String)]) -> Study {
 }
 
 fn main() {
-    let steps: usize = std::env::args().skip(1).find_map(|a| a.parse().ok()).unwrap_or(1024);
+    let steps: usize = std::env::args()
+        .skip(1)
+        .find_map(|a| a.parse().ok())
+        .unwrap_or(1024);
     let gpu = match GpuBackend::open() {
         Ok(g) => g,
         Err(e) => {
@@ -32,19 +35,31 @@ fn main() {
             "fig3",
             load(
                 "studies/paper-fig3.toml",
-                &[("steps = 481", format!("steps = {steps}")), ("steps = 321", format!("steps = {steps}"))],
+                &[
+                    ("steps = 481", format!("steps = {steps}")),
+                    ("steps = 321", format!("steps = {steps}")),
+                ],
             ),
         ),
         ("fig3 reductions only", {
-            let t = std::fs::read_to_string("studies/paper-fig3.toml").unwrap()
+            let t = std::fs::read_to_string("studies/paper-fig3.toml")
+                .unwrap()
                 .replace("steps = 481", &format!("steps = {steps}"))
                 .replace("steps = 321", &format!("steps = {steps}"))
-                .replace("metrics = [\"s_inf\", \"s_ls\"]", "metrics = [\"s_inf\", \"s_ls\"]\nfields = []");
+                .replace(
+                    "metrics = [\"s_inf\", \"s_ls\"]",
+                    "metrics = [\"s_inf\", \"s_ls\"]\nfields = []",
+                );
             Study::parse(&t, Some(std::path::Path::new("studies/paper-fig3.toml"))).unwrap()
         }),
-        ("plant1 workspace", load("studies/plant1-workspace.toml", &[])),
+        (
+            "plant1 workspace",
+            load("studies/plant1-workspace.toml", &[]),
+        ),
     ];
-    let cpu_backend = cpu::CpuBackend { threads: rayon::current_num_threads() };
+    let cpu_backend = cpu::CpuBackend {
+        threads: rayon::current_num_threads(),
+    };
     for (name, study) in &studies {
         let ch = chunks(study);
         let points = study.points() as f64;

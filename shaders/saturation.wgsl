@@ -52,7 +52,7 @@ struct Header {
     start_digits: array<vec4<u32>, 2>,  // chunk start, per internal axis
     dims: array<vec4<u32>, 2>,          // axis lengths, internal order
     value_off: array<vec4<u32>, 2>,     // offset of each axis' values in `data`
-    axis_user: array<vec4<u32>, 2>,     // user index of each internal axis
+    axis_pos: array<vec4<u32>, 2>,      // internal position of each user axis
     box_center: vec4<f32>,
     box_half: vec4<f32>,
     q0: vec4<f32>,
@@ -65,11 +65,6 @@ struct Header {
 @group(0) @binding(3) var<storage, read_write> out: array<f32>;
 @group(0) @binding(4) var<storage, read_write> status: array<u32>;
 @group(0) @binding(5) var<storage, read_write> cpu_list: array<atomic<u32>>;
-
-fn vget(a: array<vec4<u32>, 2>, i: u32) -> u32 {
-    var b = a;
-    return b[i / 4u][i % 4u];
-}
 
 fn v4(a: vec4<f32>, i: u32) -> f32 {
     var b = a;
@@ -288,11 +283,11 @@ fn s_inf_facets(n: u32, m: u32, b: vec4<f32>, tau_v: vec4<f32>, gtd: vec4<f32>, 
 
 // Rows of G orthonormalised by modified Gram–Schmidt, twice (G = L Q):
 // q_rows[i] (length m) and L lower-triangular. False when a row falls below
-// RANK_RTOL of its norm (G not of full row rank).
+// RANK_RTOL of its norm, or of the network size (G not of full row rank).
 var<private> qrow: array<f32, 64>;   // qrow[i * 16 + j]
 var<private> lmat: array<f32, 16>;   // lmat[i * 4 + k]
 
-fn lq(n: u32, m: u32) -> bool {
+fn lq(n: u32, m: u32, size: f32) -> bool {
     for (var i = 0u; i < n; i++) {
         var norm0 = 0.0;
         for (var j = 0u; j < m; j++) {
@@ -320,7 +315,9 @@ fn lq(n: u32, m: u32) -> bool {
             nr += qrow[i * 16u + j] * qrow[i * 16u + j];
         }
         nr = sqrt(nr);
-        if (!(nr > RANK_RTOL * norm0) || !(norm0 > 0.0)) {
+        // relative to the row and, for rows that are rounding noise (a G that
+        // is 0 in exact arithmetic), to the network's size
+        if (!(nr > RANK_RTOL * norm0) || !(norm0 > RANK_RTOL * size)) {
             return false;
         }
         lmat[i * 4u + i] = nr;
@@ -379,8 +376,8 @@ fn main(@builtin(workgroup_id) wid: vec3<u32>, @builtin(local_invocation_index) 
     var carry = local;
     for (var kk = 0u; kk < hdr.naxes; kk++) {
         let k = hdr.naxes - 1u - kk;
-        let v = vget(hdr.start_digits, k) + carry;
-        let d = vget(hdr.dims, k);
+        let v = hdr.start_digits[k / 4u][k % 4u] + carry;
+        let d = hdr.dims[k / 4u][k % 4u];
         digits[k] = v % d;
         carry = v / d;
     }
@@ -410,11 +407,8 @@ fn main(@builtin(workgroup_id) wid: vec3<u32>, @builtin(local_invocation_index) 
             let cnt = cfg[t];
             t += 1u;
             // this user axis' internal position and value
-            var pos = 0u;
-            for (var k = 0u; k < hdr.naxes; k++) {
-                if (vget(hdr.axis_user, k) == a) { pos = k; }
-            }
-            let val = data[vget(hdr.value_off, pos) + digits[pos]];
+            let pos = hdr.axis_pos[a / 4u][a % 4u];
+            let val = data[hdr.value_off[pos / 4u][pos % 4u] + digits[pos]];
             for (var c = 0u; c < cnt; c++) {
                 let kind = cfg[t];
                 let index = cfg[t + 1u];
@@ -443,7 +437,7 @@ fn main(@builtin(workgroup_id) wid: vec3<u32>, @builtin(local_invocation_index) 
             usable = usable && slot_at(cfg[e + 2u] + 2u + k) > 0.0;
         }
     }
-    if (!usable || !lq(n, m)) {
+    if (!usable || !lq(n, m, size)) {
         to_cpu(local);
         return;
     }

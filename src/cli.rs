@@ -215,11 +215,21 @@ fn mintime(args: MintimeArgs) -> Result<ExitCode> {
         }
     }
     let out = args.out.clone().unwrap_or_else(|| {
-        let stem = args.study.file_stem().map(|s| s.to_string_lossy().into_owned()).unwrap_or_default();
+        let stem = args
+            .study
+            .file_stem()
+            .map(|s| s.to_string_lossy().into_owned())
+            .unwrap_or_default();
         std::path::PathBuf::from(format!("mintime-{stem}"))
     });
     let rep = output::run(&st, &out, args.intervals, !args.no_plots)?;
-    println!("{}  (network {}, n={}, m={})", st.title, st.net.name, st.net.n(), st.net.m());
+    println!(
+        "{}  (network {}, n={}, m={})",
+        st.title,
+        st.net.name,
+        st.net.n(),
+        st.net.m()
+    );
     let mut any_ok = false;
     for m in &rep.methods {
         match &m.outcome {
@@ -253,7 +263,10 @@ fn mintime(args: MintimeArgs) -> Result<ExitCode> {
     }
     if !rep.ranking.is_empty() {
         let ok = rep.ranking.iter().filter(|(_, t)| t.is_ok()).count();
-        println!("sweep: {} designs, {ok} feasible; fastest first in ranking.csv", rep.ranking.len());
+        println!(
+            "sweep: {} designs, {ok} feasible; fastest first in ranking.csv",
+            rep.ranking.len()
+        );
         for (vals, t) in rep.ranking.iter().take(3) {
             if let Ok(t) = t {
                 println!("  {vals:?}  T = {t:.6} s");
@@ -265,7 +278,11 @@ fn mintime(args: MintimeArgs) -> Result<ExitCode> {
     }
     println!("wrote {} files to {}", rep.files.len(), out.display());
     // An infeasible path is an answer, not a failure of the command: exit 1 so scripts can tell.
-    Ok(if any_ok { ExitCode::SUCCESS } else { ExitCode::from(1) })
+    Ok(if any_ok {
+        ExitCode::SUCCESS
+    } else {
+        ExitCode::from(1)
+    })
 }
 
 #[cfg(test)]

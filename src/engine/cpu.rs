@@ -32,8 +32,14 @@ impl Backend for CpuBackend {
 
 /// The network index and the model of one grid point: its network with
 /// the axis parameters applied, and its configuration `q`.
-pub fn point_model(study: &Study, od: &Odometer) -> (usize, Result<(crate::model::Network, Vec<f64>), Infeasible>) {
-    let net_axis = study.axes.iter().position(|a| a.class == AxisClass::Network);
+pub fn point_model(
+    study: &Study,
+    od: &Odometer,
+) -> (usize, Result<(crate::model::Network, Vec<f64>), Infeasible>) {
+    let net_axis = study
+        .axes
+        .iter()
+        .position(|a| a.class == AxisClass::Network);
     let ni = net_axis.map(|a| od.axis_index(a) as usize).unwrap_or(0);
     let mut q = study.q0.clone();
     let mut q_bound = vec![false; study.n];
@@ -83,10 +89,13 @@ pub fn prepare_point(study: &Study, od: &Odometer) -> (usize, Result<Prepared, I
     (ni, prepared)
 }
 
+/// `(G, yields, τ)` of one grid point.
+pub type PointInputs = (nalgebra::DMatrix<f64>, Vec<f64>, Vec<f64>);
+
 /// The inputs of the saturation maths at grid point `flat` (C order over the
 /// study's axes): `G`, the yields and `τ`; for checks that re-evaluate a
 /// point independently (`taut verify`, tests).
-pub fn point_inputs(study: &Study, flat: u64) -> Result<(nalgebra::DMatrix<f64>, Vec<f64>, Vec<f64>), Infeasible> {
+pub fn point_inputs(study: &Study, flat: u64) -> Result<PointInputs, Infeasible> {
     let user: Vec<usize> = (0..study.axes.len()).collect();
     let od = Odometer::new(&study.axes, &user, flat);
     let (ni, model) = point_model(study, &od);
@@ -183,7 +192,8 @@ pub fn eval_values(study: &Study, start: u64, end: u64) -> Vec<Vec<f64>> {
 
     let mut od = Odometer::new(&study.axes, &order, start);
     let mut geo_key = u64::MAX;
-    let mut geo: (usize, Result<Prepared, Infeasible>) = (0, Err(Infeasible::OutOfRange { residual: 0.0 }));
+    let mut geo: (usize, Result<Prepared, Infeasible>) =
+        (0, Err(Infeasible::OutOfRange { residual: 0.0 }));
     let (mut s_inf, mut s_ls, mut ok, mut vals) = (Vec::new(), Vec::new(), Vec::new(), Vec::new());
     let mut per_metric: Vec<Vec<f64>> = vec![Vec::new(); evaluated.len()];
     let mut tau = vec![0.0; study.n];
@@ -254,7 +264,8 @@ pub fn eval_values(study: &Study, start: u64, end: u64) -> Vec<Vec<f64>> {
                                 Metric::BoundLs => p.ls_bound(&tau),
                                 _ => {
                                     let b = study.torque_box.as_ref().expect("validated");
-                                    let center: Vec<f64> = tau.iter().zip(&b.center).map(|(t, c)| t + c).collect();
+                                    let center: Vec<f64> =
+                                        tau.iter().zip(&b.center).map(|(t, c)| t + c).collect();
                                     if *m == Metric::WorstCase {
                                         p.worst_case(&center, &b.half).unwrap_or(f64::NAN)
                                     } else {
@@ -280,13 +291,22 @@ pub fn eval_values(study: &Study, start: u64, end: u64) -> Vec<Vec<f64>> {
 /// Partial aggregates of `metric` over internal points `start..start+values.len()`,
 /// in visit order, walking the same torque lines as [`eval_values`] so a
 /// line that falls in one cell is pushed as one slice.
-pub fn reduce_values(study: &Study, r: &crate::study::Reduction, start: u64, values: &[f64]) -> Vec<Agg> {
+pub fn reduce_values(
+    study: &Study,
+    r: &crate::study::Reduction,
+    start: u64,
+    values: &[f64],
+) -> Vec<Agg> {
     let order = study.internal_order();
     let line = line_axis(study);
     let kept = kept_axes(study, &r.over);
     // Stride of the line axis in the kept-cell index (0 when it is reduced).
     let line_stride: u64 = match line {
-        Some(la) if kept.contains(&la) => kept.iter().filter(|&&a| a > la).map(|&a| study.axes[a].len() as u64).product(),
+        Some(la) if kept.contains(&la) => kept
+            .iter()
+            .filter(|&&a| a > la)
+            .map(|&a| study.axes[a].len() as u64)
+            .product(),
         _ => 0,
     };
     let end = start + values.len() as u64;
@@ -314,7 +334,11 @@ pub fn reduce_values(study: &Study, r: &crate::study::Reduction, start: u64, val
             push(&mut cur, cell0, vs);
         } else {
             for (j, v) in vs.iter().enumerate() {
-                push(&mut cur, cell0 + j as u64 * line_stride, std::slice::from_ref(v));
+                push(
+                    &mut cur,
+                    cell0 + j as u64 * line_stride,
+                    std::slice::from_ref(v),
+                );
             }
         }
         od.advance(n as u64);
@@ -333,7 +357,11 @@ pub fn eval_chunk(study: &Study, chunk: Chunk) -> ChunkResult {
     let slot = |m: &Metric| evaluated.iter().position(|e| e == m).expect("evaluated");
     ChunkResult {
         index: chunk.index,
-        fields: study.fields.iter().map(|f| values[slot(f)].clone()).collect(),
+        fields: study
+            .fields
+            .iter()
+            .map(|f| values[slot(f)].clone())
+            .collect(),
         reductions: study
             .reductions
             .iter()

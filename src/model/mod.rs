@@ -121,6 +121,11 @@ pub struct Degenerate {
 /// (relative to the network's size, the sum of bar lengths and anchor radii).
 pub const ZERO_LENGTH_RTOL: f64 = 1e-12;
 
+/// Entries of `G` (moment arms, m) below this fraction of the network's size
+/// are rounding noise (e.g. `sin π`) and are set to exactly 0, so a `G` that
+/// vanishes in exact arithmetic has rank 0, not a rank decided by noise.
+pub const NOISE_RTOL: f64 = 1e-13;
+
 impl Network {
     /// Number of generalized coordinates `n` (one absolute angle per bar).
     pub fn n(&self) -> usize {
@@ -344,7 +349,9 @@ impl Network {
         let mut ja = vec![[0.0; 2]; n];
         let mut jb = vec![[0.0; 2]; n];
         let offs = self.chain_offsets();
-        let tol = ZERO_LENGTH_RTOL * self.size();
+        let size = self.size();
+        let tol = ZERO_LENGTH_RTOL * size;
+        let noise = NOISE_RTOL * size;
         for (j, t) in self.tendons.iter().enumerate() {
             match &t.kind {
                 TendonKind::Straight { from, to } => {
@@ -359,7 +366,8 @@ impl Network {
                     }
                     let u = [d[0] / len, d[1] / len];
                     for k in 0..n {
-                        g[(k, j)] = (jb[k][0] - ja[k][0]) * u[0] + (jb[k][1] - ja[k][1]) * u[1];
+                        let v = (jb[k][0] - ja[k][0]) * u[0] + (jb[k][1] - ja[k][1]) * u[1];
+                        g[(k, j)] = if v.abs() < noise { 0.0 } else { v };
                     }
                 }
                 TendonKind::Pulley { chain, radii } => {

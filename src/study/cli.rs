@@ -28,14 +28,21 @@ pub enum BackendChoice {
 }
 
 /// Picks the backend for `study`, printing one line about the choice.
-pub fn select_backend(choice: BackendChoice, study: &Study, threads: usize, quiet: bool) -> Result<Box<dyn Backend>> {
+pub fn select_backend(
+    choice: BackendChoice,
+    study: &Study,
+    threads: usize,
+    quiet: bool,
+) -> Result<Box<dyn Backend>> {
     let cpu = || -> Box<dyn Backend> { Box::new(CpuBackend { threads }) };
     if choice == BackendChoice::Cpu {
         return Ok(cpu());
     }
     if let Err(why) = GpuBackend::supports(study) {
         if !quiet {
-            eprintln!("notice: the GPU kernel cannot evaluate this study ({why}); running on the CPU");
+            eprintln!(
+                "notice: the GPU kernel cannot evaluate this study ({why}); running on the CPU"
+            );
         }
         return Ok(cpu());
     }

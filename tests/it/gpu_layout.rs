@@ -6,10 +6,14 @@ use taut::engine::gpu::encode::{Header, RunAgg, RunHeader};
 use taut::engine::gpu::{REDUCE_WGSL, SATURATION_WGSL};
 
 fn module(src: &str) -> naga::Module {
-    let m = naga::front::wgsl::parse_str(src).unwrap_or_else(|e| panic!("{}", e.emit_to_string(src)));
-    naga::valid::Validator::new(naga::valid::ValidationFlags::all(), naga::valid::Capabilities::all())
-        .validate(&m)
-        .unwrap_or_else(|e| panic!("{e:?}"));
+    let m =
+        naga::front::wgsl::parse_str(src).unwrap_or_else(|e| panic!("{}", e.emit_to_string(src)));
+    naga::valid::Validator::new(
+        naga::valid::ValidationFlags::all(),
+        naga::valid::Capabilities::all(),
+    )
+    .validate(&m)
+    .unwrap_or_else(|e| panic!("{e:?}"));
     m
 }
 
@@ -21,7 +25,13 @@ fn layout(m: &naga::Module, name: &str) -> (Vec<(String, u32)>, u32) {
         if ty.name.as_deref() == Some(name) {
             if let naga::TypeInner::Struct { members, span } = &ty.inner {
                 let _ = &lay[h];
-                return (members.iter().map(|mm| (mm.name.clone().unwrap_or_default(), mm.offset)).collect(), *span);
+                return (
+                    members
+                        .iter()
+                        .map(|mm| (mm.name.clone().unwrap_or_default(), mm.offset))
+                        .collect(),
+                    *span,
+                );
             }
         }
     }
@@ -40,8 +50,40 @@ macro_rules! check {
 #[test]
 fn kernels_parse_and_structs_match_the_wgsl_layout() {
     let sat = module(SATURATION_WGSL);
-    check!(&sat, "Header", Header, [chunk_len, naxes, n, net_axis, metrics, nmetrics, groups_x, nnets, start_digits, dims, value_off, axis_user, box_center, box_half, q0, tau0]);
+    check!(
+        &sat,
+        "Header",
+        Header,
+        [
+            chunk_len,
+            naxes,
+            n,
+            net_axis,
+            metrics,
+            nmetrics,
+            groups_x,
+            nnets,
+            start_digits,
+            dims,
+            value_off,
+            axis_pos,
+            box_center,
+            box_half,
+            q0,
+            tau0
+        ]
+    );
     let red = module(REDUCE_WGSL);
-    check!(&red, "RunHeader", RunHeader, [chunk_len, run_len, first_len, nruns, slot, rule, groups_x, _pad]);
-    check!(&red, "RunAgg", RunAgg, [points, numeric, feasible, _pad, sum, min_v, max_v, _pad2]);
+    check!(
+        &red,
+        "RunHeader",
+        RunHeader,
+        [chunk_len, run_len, first_len, nruns, slot, rule, groups_x, _pad]
+    );
+    check!(
+        &red,
+        "RunAgg",
+        RunAgg,
+        [points, numeric, feasible, _pad, sum, min_v, max_v, _pad2]
+    );
 }

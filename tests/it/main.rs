@@ -2,6 +2,7 @@
 
 mod cli_eval;
 mod foundation;
+mod gpu;
 mod gpu_layout;
-mod study;
 mod mintime;
+mod study;

@@ -157,6 +157,8 @@ fn fields_equal_taut_eval_at_random_points() {
             "--out",
             out.to_str().unwrap(),
             "-q",
+            "--backend",
+            "cpu",
         ])
         .assert()
         .success();

@@ -38,7 +38,7 @@ pub struct Header {
     pub start_digits: [[u32; 4]; 2],
     pub dims: [[u32; 4]; 2],
     pub value_off: [[u32; 4]; 2],
-    pub axis_user: [[u32; 4]; 2],
+    pub axis_pos: [[u32; 4]; 2],
     pub box_center: [f32; 4],
     pub box_half: [f32; 4],
     pub q0: [f32; 4],
@@ -173,10 +173,15 @@ fn param_slots(net: &Network, s: &Slots, p: Param) -> Option<Vec<(usize, f32)>> 
 pub fn encode(study: &Study) -> Result<Encoded, String> {
     let n = study.n;
     if n > MAX_N {
-        return Err(format!("n = {n} coordinates (the GPU kernel handles n ≤ {MAX_N})"));
+        return Err(format!(
+            "n = {n} coordinates (the GPU kernel handles n ≤ {MAX_N})"
+        ));
     }
     if study.axes.len() > MAX_AXES {
-        return Err(format!("{} axes (the GPU kernel handles ≤ {MAX_AXES})", study.axes.len()));
+        return Err(format!(
+            "{} axes (the GPU kernel handles ≤ {MAX_AXES})",
+            study.axes.len()
+        ));
     }
     let order = study.internal_order();
     let mut cfg: Vec<u32> = vec![0; 4 * study.networks.len()];
@@ -188,24 +193,47 @@ pub fn encode(study: &Study) -> Result<Encoded, String> {
     }
     for (ni, net) in study.networks.iter().enumerate() {
         if net.m() > MAX_M {
-            return Err(format!("network `{}` has m = {} tendons (the GPU kernel handles m ≤ {MAX_M})", net.name, net.m()));
+            return Err(format!(
+                "network `{}` has m = {} tendons (the GPU kernel handles m ≤ {MAX_M})",
+                net.name,
+                net.m()
+            ));
         }
         let s = slots_of(net);
         if s.values.len() > MAX_SLOTS {
-            return Err(format!("network `{}` has {} numbers (the GPU kernel holds ≤ {MAX_SLOTS})", net.name, s.values.len()));
+            return Err(format!(
+                "network `{}` has {} numbers (the GPU kernel holds ≤ {MAX_SLOTS})",
+                net.name,
+                s.values.len()
+            ));
         }
         let struct_off = cfg.len() as u32;
         let offs = net.chain_offsets();
-        cfg.extend([net.chains.len() as u32, net.nodes.len() as u32, net.m() as u32, (net.size() as f32).to_bits()]);
+        cfg.extend([
+            net.chains.len() as u32,
+            net.nodes.len() as u32,
+            net.m() as u32,
+            (net.size() as f32).to_bits(),
+        ]);
         for (c, ch) in net.chains.iter().enumerate() {
-            cfg.extend([offs[c] as u32, ch.bars.len() as u32, s.chain_base[c] as u32, 0]);
+            cfg.extend([
+                offs[c] as u32,
+                ch.bars.len() as u32,
+                s.chain_base[c] as u32,
+                0,
+            ]);
         }
         for (i, nd) in net.nodes.iter().enumerate() {
             let e = match nd.at {
                 NodeAt::Base { .. } => [0, 0, 0, 0],
-                NodeAt::Bar { chain, bar, along, .. } => {
-                    [1, chain as u32, bar as u32, u32::from(matches!(along, Along::Fraction(_)))]
-                }
+                NodeAt::Bar {
+                    chain, bar, along, ..
+                } => [
+                    1,
+                    chain as u32,
+                    bar as u32,
+                    u32::from(matches!(along, Along::Fraction(_))),
+                ],
             };
             cfg.extend(e);
             cfg.extend([s.node[i] as u32, s.node[i] as u32 + 1]);
@@ -229,16 +257,23 @@ pub fn encode(study: &Study) -> Result<Encoded, String> {
                     Target::Q(k) => vec![(0, k as u32, t.factor as f32)],
                     Target::Tau(k) => vec![(1, k as u32, t.factor as f32)],
                     Target::Param(p) => {
-                        let slots = param_slots(net, &s, p).ok_or_else(|| format!("parameter {p:?} is not modelled by the GPU kernel"))?;
+                        let slots = param_slots(net, &s, p).ok_or_else(|| {
+                            format!("parameter {p:?} is not modelled by the GPU kernel")
+                        })?;
                         for &(k, _) in &slots {
                             // Two different parameters on one number: the CPU applies
                             // them in order, the kernel would add them.
                             if set_by[k].is_some_and(|q| q != p) {
-                                return Err(format!("two parameters drive the same number ({p:?})"));
+                                return Err(format!(
+                                    "two parameters drive the same number ({p:?})"
+                                ));
                             }
                             set_by[k] = Some(p);
                         }
-                        slots.into_iter().map(|(k, sign)| (2, k as u32, sign * t.factor as f32)).collect()
+                        slots
+                            .into_iter()
+                            .map(|(k, sign)| (2, k as u32, sign * t.factor as f32))
+                            .collect()
                     }
                 };
                 for (kind, index, f) in entries {
@@ -256,7 +291,10 @@ pub fn encode(study: &Study) -> Result<Encoded, String> {
     }
 
     let evaluated = study.evaluated();
-    let mask: u32 = evaluated.iter().map(|m| 1u32 << metric_code(*m)).fold(0, |a, b| a | b);
+    let mask: u32 = evaluated
+        .iter()
+        .map(|m| 1u32 << metric_code(*m))
+        .fold(0, |a, b| a | b);
     let slot_of = evaluated
         .iter()
         .map(|m| (mask & ((1u32 << metric_code(*m)) - 1)).count_ones())
@@ -277,7 +315,7 @@ pub fn encode(study: &Study) -> Result<Encoded, String> {
     for (k, &a) in order.iter().enumerate() {
         t.dims[k / 4][k % 4] = study.axes[a].len() as u32;
         t.value_off[k / 4][k % 4] = value_off[k];
-        t.axis_user[k / 4][k % 4] = a as u32;
+        t.axis_pos[a / 4][a % 4] = k as u32;
     }
     for k in 0..n {
         t.q0[k] = study.q0[k] as f32;
@@ -304,11 +342,16 @@ mod tests {
     #[test]
     fn param_slots_mirror_param_apply() {
         let mut net = crate::model::builtin::by_name("two-link-pulley").unwrap();
-        net.tendons[0].kind = TendonKind::Pulley { chain: 0, radii: vec![0.1, -0.05] };
+        net.tendons[0].kind = TendonKind::Pulley {
+            chain: 0,
+            radii: vec![0.1, -0.05],
+        };
         let s = slots_of(&net);
         for name in Param::all_names(&net) {
             let p = Param::resolve(&net, &name).unwrap();
-            let Some(slots) = param_slots(&net, &s, p) else { continue };
+            let Some(slots) = param_slots(&net, &s, p) else {
+                continue;
+            };
             let v = 0.37;
             let mut expect = net.clone();
             p.apply(&mut expect, v);

@@ -81,12 +81,21 @@ fn entry(i: u32, ty: wgpu::BufferBindingType) -> wgpu::BindGroupLayoutEntry {
 
 /// One table per kernel: its source and binding kinds, turned into a pipeline
 /// and layout by one function.
-fn pipeline(device: &wgpu::Device, label: &str, source: &str, kinds: &[wgpu::BufferBindingType]) -> (wgpu::ComputePipeline, wgpu::BindGroupLayout) {
+fn pipeline(
+    device: &wgpu::Device,
+    label: &str,
+    source: &str,
+    kinds: &[wgpu::BufferBindingType],
+) -> (wgpu::ComputePipeline, wgpu::BindGroupLayout) {
     let module = device.create_shader_module(wgpu::ShaderModuleDescriptor {
         label: Some(label),
         source: wgpu::ShaderSource::Wgsl(source.into()),
     });
-    let entries: Vec<_> = kinds.iter().enumerate().map(|(i, k)| entry(i as u32, *k)).collect();
+    let entries: Vec<_> = kinds
+        .iter()
+        .enumerate()
+        .map(|(i, k)| entry(i as u32, *k))
+        .collect();
     let bgl = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
         label: Some(label),
         entries: &entries,
@@ -133,7 +142,8 @@ pub fn reduce_bindings() -> Vec<wgpu::BufferBindingType> {
 impl GpuBackend {
     /// Opens the first adapter wgpu finds (any backend, lavapipe included).
     pub fn open() -> Result<GpuBackend, String> {
-        let instance = wgpu::Instance::new(wgpu::InstanceDescriptor::new_without_display_handle_from_env());
+        let instance =
+            wgpu::Instance::new(wgpu::InstanceDescriptor::new_without_display_handle_from_env());
         let adapter = pollster::block_on(instance.request_adapter(&wgpu::RequestAdapterOptions {
             power_preference: wgpu::PowerPreference::HighPerformance,
             ..Default::default()
@@ -148,7 +158,12 @@ impl GpuBackend {
         }))
         .map_err(|e| format!("cannot open a device on {}: {e}", info.name))?;
         let scope = device.push_error_scope(wgpu::ErrorFilter::Validation);
-        let (sat, sat_layout) = pipeline(&device, "saturation", SATURATION_WGSL, &saturation_bindings());
+        let (sat, sat_layout) = pipeline(
+            &device,
+            "saturation",
+            SATURATION_WGSL,
+            &saturation_bindings(),
+        );
         let (red, red_layout) = pipeline(&device, "reduce", REDUCE_WGSL, &reduce_bindings());
         if let Some(e) = pollster::block_on(scope.pop()) {
             return Err(format!("the kernels do not compile on {}: {e}", info.name));
@@ -173,7 +188,11 @@ impl GpuBackend {
     pub fn adapter(&self) -> String {
         format!(
             "{} ({:?}, {:?}, driver {} {})",
-            self.info.name, self.info.backend, self.info.device_type, self.info.driver, self.info.driver_info
+            self.info.name,
+            self.info.backend,
+            self.info.device_type,
+            self.info.driver,
+            self.info.driver_info
         )
     }
 
@@ -192,10 +211,13 @@ impl GpuBackend {
 
     /// Most points one dispatch may cover, from the adapter's limits.
     fn max_dispatch_points(&self, nmetrics: u64) -> u64 {
-        let binding = self.limits.max_storage_buffer_binding_size.min(self.limits.max_buffer_size);
+        let binding = self
+            .limits
+            .max_storage_buffer_binding_size
+            .min(self.limits.max_buffer_size);
         let by_binding = binding / (4 * nmetrics.max(1));
         let by_groups = self.limits.max_compute_workgroups_per_dimension as u64 * WG * 1024;
-        by_binding.min(by_groups).min(1 << 22).max(WG)
+        by_binding.min(by_groups).clamp(WG, 1 << 22)
     }
 
     fn storage(&self, label: &str, size: u64, usage: wgpu::BufferUsages) -> wgpu::Buffer {
@@ -208,8 +230,17 @@ impl GpuBackend {
     }
 
     /// Copies `src[..size]` to the host.
-    fn read_back(&self, encoder: &mut wgpu::CommandEncoder, src: &wgpu::Buffer, size: u64) -> wgpu::Buffer {
-        let staging = self.storage("staging", size, wgpu::BufferUsages::MAP_READ | wgpu::BufferUsages::COPY_DST);
+    fn read_back(
+        &self,
+        encoder: &mut wgpu::CommandEncoder,
+        src: &wgpu::Buffer,
+        size: u64,
+    ) -> wgpu::Buffer {
+        let staging = self.storage(
+            "staging",
+            size,
+            wgpu::BufferUsages::MAP_READ | wgpu::BufferUsages::COPY_DST,
+        );
         encoder.copy_buffer_to_buffer(src, 0, &staging, 0, size.div_ceil(4) * 4);
         staging
     }
@@ -237,14 +268,22 @@ impl GpuBackend {
         Ok(v)
     }
 
-    fn eval_range(&self, study: &Study, sb: &StudyBuffers, start: u64, end: u64) -> Result<SubResult, BackendError> {
+    fn eval_range(
+        &self,
+        study: &Study,
+        sb: &StudyBuffers,
+        start: u64,
+        end: u64,
+    ) -> Result<SubResult, BackendError> {
         let len = end - start;
         let enc = &sb.enc;
         let nmetrics = enc.template.nmetrics as u64;
         let order = study.internal_order();
         let od = Odometer::new(&study.axes, &order, start);
         let groups = len.div_ceil(WG);
-        let gx = groups.min(self.limits.max_compute_workgroups_per_dimension as u64).max(1);
+        let gx = groups
+            .min(self.limits.max_compute_workgroups_per_dimension as u64)
+            .max(1);
         let gy = groups.div_ceil(gx);
         let mut hdr: Header = enc.template;
         hdr.chunk_len = len as u32;
@@ -253,19 +292,23 @@ impl GpuBackend {
             hdr.start_digits[k / 4][k % 4] = d as u32;
         }
         let t_up = Instant::now();
-        let header = self.device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
-            label: Some("header"),
-            contents: bytemuck::bytes_of(&hdr),
-            usage: wgpu::BufferUsages::UNIFORM,
-        });
+        let header = self
+            .device
+            .create_buffer_init(&wgpu::util::BufferInitDescriptor {
+                label: Some("header"),
+                contents: bytemuck::bytes_of(&hdr),
+                usage: wgpu::BufferUsages::UNIFORM,
+            });
         use wgpu::BufferUsages as U;
         let out = self.storage("values", 4 * nmetrics * len, U::STORAGE | U::COPY_SRC);
         let status = self.storage("status", 4 * len, U::STORAGE | U::COPY_SRC);
-        let list = self.device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
-            label: Some("cpu list"),
-            contents: bytemuck::cast_slice(&vec![0u32; len as usize + 1]),
-            usage: U::STORAGE | U::COPY_SRC,
-        });
+        let list = self
+            .device
+            .create_buffer_init(&wgpu::util::BufferInitDescriptor {
+                label: Some("cpu list"),
+                contents: bytemuck::cast_slice(&vec![0u32; len as usize + 1]),
+                usage: U::STORAGE | U::COPY_SRC,
+            });
         let mut upload = t_up.elapsed().as_secs_f64();
 
         let scope = self.device.push_error_scope(wgpu::ErrorFilter::Validation);
@@ -285,10 +328,13 @@ impl GpuBackend {
                 entries: &entries,
             })
         };
-        let sat_bg = bind(&self.pipes.sat_layout, &[&header, &sb.cfg, &sb.data, &out, &status, &list]);
+        let sat_bg = bind(
+            &self.pipes.sat_layout,
+            &[&header, &sb.cfg, &sb.data, &out, &status, &list],
+        );
         let evaluated = study.evaluated();
         // GPU reductions: runs of the trailing internal axes that the reduction covers.
-        let mut gpu_runs: Vec<Option<(u64, u64, u64, wgpu::Buffer, wgpu::BindGroup)>> = Vec::new();
+        let mut gpu_runs: Vec<Option<GpuRun>> = Vec::new();
         for r in &study.reductions {
             let mut run_len = 1u64;
             for &a in order.iter().rev() {
@@ -303,9 +349,18 @@ impl GpuBackend {
                 continue;
             }
             let first_len = run_len - start % run_len;
-            let nruns = if len <= first_len { 1 } else { 1 + (len - first_len).div_ceil(run_len) };
-            let rgx = nruns.min(self.limits.max_compute_workgroups_per_dimension as u64).max(1);
-            let mi = evaluated.iter().position(|m| *m == r.metric).expect("evaluated");
+            let nruns = if len <= first_len {
+                1
+            } else {
+                1 + (len - first_len).div_ceil(run_len)
+            };
+            let rgx = nruns
+                .min(self.limits.max_compute_workgroups_per_dimension as u64)
+                .max(1);
+            let mi = evaluated
+                .iter()
+                .position(|m| *m == r.metric)
+                .expect("evaluated");
             let rh = RunHeader {
                 chunk_len: len as u32,
                 run_len: run_len.min(u32::MAX as u64) as u32,
@@ -321,11 +376,13 @@ impl GpuBackend {
                 groups_x: rgx as u32,
                 _pad: 0,
             };
-            let rhb = self.device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
-                label: Some("run header"),
-                contents: bytemuck::bytes_of(&rh),
-                usage: U::UNIFORM,
-            });
+            let rhb = self
+                .device
+                .create_buffer_init(&wgpu::util::BufferInitDescriptor {
+                    label: Some("run header"),
+                    contents: bytemuck::bytes_of(&rh),
+                    usage: U::UNIFORM,
+                });
             let aggs = self.storage("runs", 32 * nruns, U::STORAGE | U::COPY_SRC);
             let bg = bind(&self.pipes.red_layout, &[&rhb, &out, &status, &aggs]);
             gpu_runs.push(Some((nruns, rgx, first_len.min(len), aggs, bg)));
@@ -368,7 +425,10 @@ impl GpuBackend {
         let out_st = need_values.then(|| self.read_back(&mut encoder, &out, 4 * nmetrics * len));
         let run_st: Vec<Option<wgpu::Buffer>> = gpu_runs
             .iter()
-            .map(|g| g.as_ref().map(|(nruns, _, _, aggs, _)| self.read_back(&mut encoder, aggs, 32 * nruns)))
+            .map(|g| {
+                g.as_ref()
+                    .map(|(nruns, _, _, aggs, _)| self.read_back(&mut encoder, aggs, 32 * nruns))
+            })
             .collect();
         self.queue.submit([encoder.finish()]);
         let list_bytes = self.map(&list_st, 4 * (len + 1))?;
@@ -383,7 +443,9 @@ impl GpuBackend {
         let mut runs: Vec<Option<Vec<RunAgg>>> = Vec::new();
         for (g, st) in gpu_runs.iter().zip(&run_st) {
             runs.push(match (g, st) {
-                (Some((nruns, ..)), Some(b)) => Some(bytemuck::cast_slice(&self.map(b, 32 * nruns)?).to_vec()),
+                (Some((nruns, ..)), Some(b)) => {
+                    Some(bytemuck::cast_slice(&self.map(b, 32 * nruns)?).to_vec())
+                }
                 _ => None,
             });
         }
@@ -400,6 +462,9 @@ impl GpuBackend {
         })
     }
 }
+
+/// One reduction's run dispatch: runs, workgroups along x, length of run 0, aggregate buffer, bindings.
+type GpuRun = (u64, u64, u64, wgpu::Buffer, wgpu::BindGroup);
 
 struct SubResult {
     start: u64,
@@ -422,15 +487,19 @@ impl Backend for GpuBackend {
     }
 
     fn eval_chunk(&self, study: &Study, chunk: Chunk) -> Result<ChunkResult, BackendError> {
-        let mut state = self.state.lock().map_err(|_| BackendError::Device("GPU state poisoned".into()))?;
+        let mut state = self
+            .state
+            .lock()
+            .map_err(|_| BackendError::Device("GPU state poisoned".into()))?;
         if state.as_ref().is_none_or(|s| s.hash != study.hash) {
             let enc = encode(study).map_err(BackendError::Device)?;
             let mk = |label: &str, bytes: &[u8]| {
-                self.device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
-                    label: Some(label),
-                    contents: if bytes.is_empty() { &[0u8; 16] } else { bytes },
-                    usage: wgpu::BufferUsages::STORAGE,
-                })
+                self.device
+                    .create_buffer_init(&wgpu::util::BufferInitDescriptor {
+                        label: Some(label),
+                        contents: if bytes.is_empty() { &[0u8; 16] } else { bytes },
+                        usage: wgpu::BufferUsages::STORAGE,
+                    })
             };
             let cfg = mk("cfg", bytemuck::cast_slice(&enc.cfg));
             let data = mk("data", bytemuck::cast_slice(&enc.data));
@@ -445,7 +514,11 @@ impl Backend for GpuBackend {
         let evaluated = study.evaluated();
         let nmetrics = evaluated.len() as u64;
         let step = self.max_dispatch_points(nmetrics);
-        let mut fields: Vec<Vec<f64>> = study.fields.iter().map(|_| Vec::with_capacity((chunk.end - chunk.start) as usize)).collect();
+        let mut fields: Vec<Vec<f64>> = study
+            .fields
+            .iter()
+            .map(|_| Vec::with_capacity((chunk.end - chunk.start) as usize))
+            .collect();
         let mut reductions: Vec<Vec<Agg>> = vec![Vec::new(); study.reductions.len()];
         let order = study.internal_order();
         let mut s = chunk.start;
@@ -459,7 +532,9 @@ impl Backend for GpuBackend {
                 .iter()
                 .map(|&l| eval_values(study, sub.start + l as u64, sub.start + l as u64 + 1))
                 .collect();
-            let slot = |m: &crate::study::Metric| evaluated.iter().position(|e| e == m).expect("evaluated");
+            let slot = |m: &crate::study::Metric| {
+                evaluated.iter().position(|e| e == m).expect("evaluated")
+            };
             let metric_values = |mi: usize| -> Vec<f64> {
                 let vf = sub.values_f32.as_ref().expect("values read back");
                 let gslot = sb.enc.slot_of[mi] as usize;
@@ -491,7 +566,11 @@ impl Backend for GpuBackend {
                             l
                         };
                         for (k, ra) in runs.iter().enumerate() {
-                            let lo = if k == 0 { 0 } else { first_len + (k as u64 - 1) * run_len };
+                            let lo = if k == 0 {
+                                0
+                            } else {
+                                first_len + (k as u64 - 1) * run_len
+                            };
                             let od = Odometer::new(&study.axes, &order, sub.start + lo);
                             let mut a = Agg::new(od.flat_in(&study.axes, &kept));
                             a.points = ra.points as u64;
@@ -500,7 +579,11 @@ impl Backend for GpuBackend {
                             if ra.numeric > 0 {
                                 a.sum = ra.sum as f64;
                                 a.min = ra.min_v as f64;
-                                a.max = if ra.max_v >= BIG { f64::INFINITY } else { ra.max_v as f64 };
+                                a.max = if ra.max_v >= BIG {
+                                    f64::INFINITY
+                                } else {
+                                    ra.max_v as f64
+                                };
                             }
                             reductions[ri].push(a);
                         }

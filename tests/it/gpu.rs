@@ -1,0 +1,303 @@
+//! The GPU backend (f32 WGSL) against the CPU f64 reference. Runs on any
+//! wgpu adapter, lavapipe included; without one the tests skip with a notice,
+//! unless `TAUT_REQUIRE_GPU=1` (set by `.ci/run`) makes that a failure.
+
+use rand::{Rng, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+use taut::engine::gpu::GpuBackend;
+use taut::engine::{chunks, cpu, Backend};
+use taut::model::*;
+use taut::study::Study;
+
+fn gpu() -> Option<GpuBackend> {
+    match GpuBackend::open() {
+        Ok(g) => Some(g),
+        Err(e) if std::env::var("TAUT_REQUIRE_GPU").as_deref() == Ok("1") => {
+            panic!("TAUT_REQUIRE_GPU=1 but {e} (install mesa-vulkan-drivers for lavapipe)")
+        }
+        Err(e) => {
+            eprintln!("notice: skipping GPU test: {e}");
+            None
+        }
+    }
+}
+
+/// A random planar network with `n` bars (1 or 2 chains) and `m` tendons,
+/// straight and pulley-routed, random geometry and yields.
+fn random_network(rg: &mut ChaCha8Rng, n: usize, m: usize) -> Network {
+    loop {
+        let nchains = if n >= 2 && rg.gen_bool(0.5) { 2 } else { 1 };
+        let per = [n - (nchains - 1) * (n / 2), n / 2];
+        let mut chains = vec![];
+        let mut nodes = vec![];
+        for (c, &nb) in per.iter().enumerate().take(nchains) {
+            let bars: Vec<Bar> = (0..nb)
+                .map(|i| Bar {
+                    name: format!("b{c}{i}"),
+                    length: rg.gen_range(0.3..1.0),
+                    com: 0.2,
+                    mass: 1.0,
+                    inertia: 0.1,
+                })
+                .collect();
+            for i in 0..nb {
+                nodes.push(Node {
+                    name: format!("n{c}{i}"),
+                    at: NodeAt::Bar {
+                        chain: c,
+                        bar: i,
+                        along: Along::Fraction(rg.gen_range(0.3..1.0)),
+                        across: rg.gen_range(-0.1..0.1),
+                    },
+                });
+            }
+            chains.push(Chain {
+                name: format!("c{c}"),
+                base: [c as f64 * 0.8, 0.0],
+                bars,
+            });
+        }
+        for k in 0..3 {
+            nodes.push(Node {
+                name: format!("a{k}"),
+                at: NodeAt::Base {
+                    x: rg.gen_range(-1.0..2.0),
+                    y: rg.gen_range(-1.0..1.0),
+                },
+            });
+        }
+        let tendons: Vec<Tendon> = (0..m)
+            .map(|j| {
+                let kind = if rg.gen_bool(0.25) {
+                    let c = rg.gen_range(0..nchains);
+                    TendonKind::Pulley {
+                        chain: c,
+                        radii: (0..chains[c].bars.len())
+                            .map(|_| rg.gen_range(-0.2..0.2))
+                            .collect(),
+                    }
+                } else {
+                    let from = rg.gen_range(0..nodes.len());
+                    let mut to = rg.gen_range(0..nodes.len());
+                    while to == from {
+                        to = rg.gen_range(0..nodes.len());
+                    }
+                    TendonKind::Straight { from, to }
+                };
+                Tendon {
+                    name: format!("t{j}"),
+                    kind,
+                    yield_force: rg.gen_range(50.0..150.0),
+                }
+            })
+            .collect();
+        let net = Network {
+            name: format!("random-n{n}-m{m}"),
+            chains,
+            nodes,
+            tendons,
+        };
+        if net.validate().is_ok() {
+            return net;
+        }
+    }
+}
+
+/// Fields of `study` on a backend, chunk by chunk, in internal order.
+fn fields(study: &Study, b: &dyn Backend) -> Vec<Vec<f64>> {
+    let mut out = vec![Vec::new(); study.fields.len()];
+    for c in chunks(study) {
+        let r = b.eval_chunk(study, c).unwrap();
+        for (o, f) in out.iter_mut().zip(r.fields) {
+            o.extend(f);
+        }
+    }
+    out
+}
+
+#[test]
+fn gpu_equals_cpu_on_random_planar_networks() {
+    let Some(g) = gpu() else { return };
+    let cpu_b = cpu::CpuBackend { threads: 1 };
+    let tmp = tempfile::tempdir().unwrap();
+    let mut rg = ChaCha8Rng::seed_from_u64(44);
+    let (mut worst, mut compared, mut masked, mut host) = (0.0f64, 0u64, 0u64, 0u64);
+    let mut cases = 0;
+    for n in 1..=4usize {
+        for m in n + 1..=12 {
+            let net = random_network(&mut rg, n, m);
+            let path = tmp.path().join(format!("{}.toml", net.name));
+            std::fs::write(&path, taut::model::file::to_toml(&net)).unwrap();
+            let lo: f64 = rg.gen_range(-180.0..150.0);
+            let mut text = format!(
+                "network = {:?}\nmetrics = [\"s_inf\", \"s_ls\", \"ratio\", \"margin\", \"bound_ls\"]\nchunk_points = 61\nq = [{}]\n",
+                path.display().to_string(),
+                (0..n).map(|_| format!("{}", rg.gen_range(-3.0..3.0))).collect::<Vec<_>>().join(", ")
+            );
+            text += &format!("[[axes]]\nname = \"a\"\nbind = \"q.0\"\nrange = [{lo}, {}]\nsteps = 7\nunit = \"deg\"\n", lo + 30.0);
+            if n > 1 {
+                text += "[[axes]]\nname = \"b\"\nbind = \"q.1\"\nvalues = [0.3, 1.7, 2.9]\n";
+            }
+            let k = rg.gen_range(0..n);
+            let scale = rg.gen_range(1.0..40.0);
+            text += &format!("[[axes]]\nname = \"t\"\nbind = \"tau.{k}\"\nrange = [{}, {scale}]\nsteps = 9\nunit = \"Nm\"\n", -scale);
+            let study = Study::parse(&text, None).unwrap();
+            let a = fields(&study, &cpu_b);
+            g.reset_timings();
+            let b = fields(&study, &g);
+            host += g.timings().cpu_points;
+            for (fa, fb) in a.iter().zip(&b) {
+                for (x, y) in fa.iter().zip(fb) {
+                    if x.is_nan() || y.is_nan() {
+                        assert!(
+                            x.is_nan() && y.is_nan(),
+                            "{}: infeasible masks differ: cpu {x} gpu {y}",
+                            net.name
+                        );
+                        masked += 1;
+                        continue;
+                    }
+                    if x.is_infinite() || y.is_infinite() {
+                        assert_eq!(x, y);
+                        continue;
+                    }
+                    let err = (x - y).abs() / x.abs().max(1.0);
+                    worst = worst.max(err);
+                    assert!(err <= 1e-4, "{} n={n} m={m}: cpu {x} gpu {y}", net.name);
+                    compared += 1;
+                }
+            }
+            cases += 1;
+        }
+    }
+    eprintln!(
+        "{cases} random networks: {compared} values compared, {masked} infeasible on both, {host} points handed to the f64 host; largest error {worst:.2e} of max(1, S)"
+    );
+    assert!(compared > 10_000);
+}
+
+#[test]
+fn gpu_worst_case_and_alpha_match_on_plant1() {
+    let Some(g) = gpu() else { return };
+    let text = std::fs::read_to_string("studies/plant1-workspace.toml")
+        .unwrap()
+        .replace("steps = 21", "steps = 5");
+    let study = Study::parse(&text, None).unwrap();
+    let a = fields(&study, &cpu::CpuBackend { threads: 1 });
+    let b = fields(&study, &g);
+    let mut worst = 0.0f64;
+    for (fa, fb) in a.iter().zip(&b) {
+        for (x, y) in fa.iter().zip(fb) {
+            let err = (x - y).abs() / x.abs().max(1.0);
+            worst = worst.max(err);
+            assert!(
+                err <= 1e-4 || (x.is_infinite() && x == y),
+                "cpu {x} gpu {y}"
+            );
+        }
+    }
+    eprintln!("plant1 worst_case/alpha: largest error {worst:.2e}");
+}
+
+/// CSV rows as (label columns, numbers).
+fn csv_rows(path: &std::path::Path) -> Vec<Vec<String>> {
+    std::fs::read_to_string(path)
+        .unwrap()
+        .lines()
+        .map(|l| l.split(',').map(String::from).collect())
+        .collect()
+}
+
+#[test]
+fn fig3_reductions_agree_on_both_backends() {
+    let Some(g) = gpu() else { return };
+    let study = Study::load(std::path::Path::new("studies/paper-fig3.toml")).unwrap();
+    let tmp = tempfile::tempdir().unwrap();
+    let run = |b: &dyn Backend, dir: &str| {
+        let opts = taut::engine::run::RunOptions {
+            out: tmp.path().join(dir),
+            shard: None,
+            resume: false,
+            quiet: true,
+            max_points: u64::MAX,
+            threads: Some(2),
+            keep_chunks: false,
+        };
+        taut::engine::run::run_study(&study, b, &opts)
+            .unwrap()
+            .manifest
+            .unwrap()
+    };
+    let mc = run(&cpu::CpuBackend { threads: 2 }, "cpu");
+    let mg = run(&g, "gpu");
+    assert_eq!(mg.backend, "gpu");
+    assert!(mg.backend_detail.contains("gpu: "), "{}", mg.backend_detail);
+    for (rc, rg) in mc.reductions.iter().zip(&mg.reductions) {
+        let a = csv_rows(&tmp.path().join("cpu").join(&rc.file));
+        let b = csv_rows(&tmp.path().join("gpu").join(&rg.file));
+        assert_eq!(a.len(), b.len());
+        assert_eq!(a[0], b[0]);
+        let ncols = a[0].len();
+        for (ra, rb) in a.iter().zip(&b).skip(1) {
+            for c in 0..ncols {
+                let head = &a[0][c];
+                match (ra[c].parse::<f64>(), rb[c].parse::<f64>()) {
+                    (Ok(x), Ok(y)) if head == "feasible_fraction" => {
+                        assert!((x - y).abs() <= 1e-3, "{head}: {x} vs {y}")
+                    }
+                    (Ok(x), Ok(y)) => assert!(
+                        (x - y).abs() <= 1e-4 * x.abs().max(1.0),
+                        "{}: {head}: {x} vs {y}",
+                        rc.file
+                    ),
+                    _ => assert_eq!(ra[c], rb[c]),
+                }
+            }
+        }
+    }
+}
+
+#[test]
+fn rank_deficient_points_take_the_reference_path() {
+    let Some(g) = gpu() else { return };
+    let tmp = tempfile::tempdir().unwrap();
+    // rank 1 for n = 2: both tendons act on bar 0 only
+    let net = tmp.path().join("rank1.toml");
+    std::fs::write(
+        &net,
+        "[[chains]]\nname = \"arm\"\n[[chains.bars]]\nname = \"l1\"\nlength = 1.0\n[[chains.bars]]\nname = \"l2\"\nlength = 1.0\n\
+         [[tendons]]\nname = \"a\"\nchain = \"arm\"\nradii = [0.1, 0.0]\n[[tendons]]\nname = \"b\"\nchain = \"arm\"\nradii = [-0.1, 0.0]\n",
+    )
+    .unwrap();
+    let studies = [
+        // θ = 0 and 180°: the tensegrity's tendons lie along the bar, G = 0
+        "network = \"single-link-tensegrity\"\nmetrics = [\"s_inf\", \"s_ls\"]\n\
+         [[axes]]\nname = \"theta\"\nbind = \"q.0\"\nvalues = [0.0, 45.0, 180.0]\nunit = \"deg\"\n\
+         [[axes]]\nname = \"tau\"\nbind = \"tau.0\"\nvalues = [-1.0, 0.0, 1.0]\n"
+            .to_string(),
+        format!(
+            "network = {:?}\nmetrics = [\"s_inf\", \"s_ls\"]\n\
+             [[axes]]\nname = \"t1\"\nbind = \"tau.1\"\nvalues = [-1.0, 0.0, 2.0]\n\
+             [[axes]]\nname = \"t0\"\nbind = \"tau.0\"\nrange = [-5.0, 5.0]\nsteps = 11\n",
+            net.display().to_string()
+        ),
+    ];
+    for text in &studies {
+        let study = Study::parse(text, None).unwrap();
+        let a = fields(&study, &cpu::CpuBackend { threads: 1 });
+        g.reset_timings();
+        let b = fields(&study, &g);
+        assert!(g.timings().cpu_points > 0, "no point reached the host path");
+        let mut nan = 0;
+        for (fa, fb) in a.iter().zip(&b) {
+            for (x, y) in fa.iter().zip(fb) {
+                assert_eq!(x.is_nan(), y.is_nan(), "masks differ: {x} vs {y}");
+                nan += usize::from(x.is_nan());
+                if !x.is_nan() {
+                    assert!((x - y).abs() <= 1e-4 * x.abs().max(1.0), "{x} vs {y}");
+                }
+            }
+        }
+        assert!(nan > 0, "the study has no infeasible point");
+    }
+}
