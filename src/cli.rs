@@ -32,6 +32,30 @@ pub enum Command {
     Eval(EvalArgs),
     #[command(flatten)]
     Study(crate::study::cli::StudyCommand),
+    /// Re-check a finished result against the Clarabel LP (f64), point by point.
+    ///
+    /// Exit status: 0 every checked value within tolerance, 1 a value out of
+    /// tolerance or an infeasible-mask disagreement, 2 an error, 3 no
+    /// disagreement but some points the LP could not solve.
+    Verify(VerifyArgs),
+}
+
+#[derive(clap::Args, Debug)]
+pub struct VerifyArgs {
+    /// A result directory written by `taut run` or `taut merge`.
+    pub dir: std::path::PathBuf,
+    /// Number of random grid points to check.
+    #[arg(long, default_value_t = crate::verify::DEFAULT_SAMPLES, conflicts_with = "all")]
+    pub samples: u64,
+    /// Seed of the random points (the same points on every machine).
+    #[arg(long, default_value_t = 1)]
+    pub seed: u64,
+    /// Check every grid point.
+    #[arg(long)]
+    pub all: bool,
+    /// Print the report as JSON instead of text.
+    #[arg(long)]
+    pub json: bool,
 }
 
 #[derive(clap::Args, Debug)]
@@ -80,6 +104,19 @@ pub fn run(cli: Cli) -> Result<ExitCode> {
         }
         Command::Eval(args) => eval(args),
         Command::Study(cmd) => cmd.run(),
+        Command::Verify(a) => {
+            let opts = crate::verify::VerifyOptions {
+                samples: (!a.all).then_some(a.samples),
+                seed: a.seed,
+            };
+            let report = crate::verify::verify_dir(&a.dir, &opts)?;
+            if a.json {
+                println!("{}", serde_json::to_string_pretty(&report)?);
+            } else {
+                print!("{}", report.render());
+            }
+            Ok(ExitCode::from(report.exit_code()))
+        }
     }
 }
 

@@ -8,6 +8,7 @@
 //! - [`study`]: study files → validated [`study::Study`];
 //! - [`engine`]: chunks, the CPU backend, runs, shards, resume, merge;
 //! - [`output`]: `.npy`, chunk files, plan and manifest;
+//! - [`verify`]: `taut verify`, results re-checked point by point against the LP;
 //! - [`cli`]: the `taut` command line.
 
 // `!(a < b)` is how the input checks reject NaN along with out-of-order values.
@@ -21,3 +22,4 @@ pub mod output;
 pub mod saturation;
 pub mod study;
 pub mod util;
+pub mod verify;

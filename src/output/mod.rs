@@ -127,4 +127,7 @@ pub struct Manifest {
     pub write_seconds: f64,
     pub wall_seconds: f64,
     pub points_per_second: f64,
+    /// The LP check of `taut run --verify N` (see [`crate::verify`]).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub verify: Option<crate::verify::VerifyReport>,
 }

@@ -2,7 +2,7 @@
 
 use crate::engine::run::{merge, run_study, RunOptions};
 use crate::study::{Study, DEFAULT_MAX_POINTS};
-use anyhow::{bail, Result};
+use anyhow::{bail, Context, Result};
 use std::path::PathBuf;
 use std::process::ExitCode;
 
@@ -47,6 +47,11 @@ pub struct RunArgs {
     /// Keep the chunk files after assembling the result.
     #[arg(long)]
     pub keep_chunks: bool,
+    /// After a complete run, re-check N random points against the Clarabel LP
+    /// (as `taut verify --samples N`) and record the result in the manifest's
+    /// `verify` section; exit 1 on a disagreement, 3 when points are unverified.
+    #[arg(long, value_name = "N", value_parser = clap::value_parser!(u64).range(1..))]
+    pub verify: Option<u64>,
 }
 
 #[derive(clap::Args, Debug)]
@@ -60,6 +65,29 @@ pub struct MergeArgs {
     /// Copy the chunk files into --out as well.
     #[arg(long)]
     pub keep_chunks: bool,
+}
+
+/// `taut run --verify N`: checks `N` random points of the finished result in
+/// `out` and writes the report into its manifest.
+fn verify_into_manifest(out: &std::path::Path, n: u64, quiet: bool) -> Result<ExitCode> {
+    let opts = crate::verify::VerifyOptions {
+        samples: Some(n),
+        seed: 1,
+    };
+    let report = crate::verify::verify_dir(out, &opts)?;
+    if !quiet || !report.passed {
+        eprint!("{}", report.render());
+    }
+    let path = out.join("manifest.json");
+    let text = std::fs::read_to_string(&path)
+        .with_context(|| format!("reading {}", path.display()))?;
+    let mut m: crate::output::Manifest = serde_json::from_str(&text)
+        .with_context(|| format!("{} is not a taut manifest", path.display()))?;
+    let code = report.exit_code();
+    m.verify = Some(report);
+    crate::util::write_atomic(&path, serde_json::to_string_pretty(&m)?.as_bytes())
+        .with_context(|| format!("writing {}", path.display()))?;
+    Ok(ExitCode::from(code))
 }
 
 fn parse_shard(s: &str) -> Result<(u64, u64), String> {
@@ -127,7 +155,13 @@ impl StudyCommand {
                             eprintln!("  {}", a.out.join(&r.file).display());
                         }
                     }
-                } else if !a.quiet {
+                } else if a.verify.is_some() {
+                    eprintln!("note: --verify skipped: the result is not complete yet (a shard run; verify after `taut merge`)");
+                }
+                if let (Some(n), Some(_)) = (a.verify, &s.manifest) {
+                    return verify_into_manifest(&a.out, n, a.quiet);
+                }
+                if s.manifest.is_none() && !a.quiet {
                     let (k, n) = a.shard.unwrap_or((1, 1));
                     eprintln!(
                         "shard {k}/{n}: {} chunks computed, {} reused in {:.3} s; join the shards with `taut merge DIR... --out OUT`",
