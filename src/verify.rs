@@ -87,7 +87,10 @@ impl Tolerance {
             }
         } else {
             // gpu (f32 arithmetic), merged `cpu+gpu`, or unknown: the loosest.
-            Tolerance { rel: 1e-4, rounding }
+            Tolerance {
+                rel: 1e-4,
+                rounding,
+            }
         }
     }
 
@@ -240,7 +243,7 @@ impl VerifyReport {
                 f.points, f.compared, f.both_infeasible, f.unverified, f.skipped
             ));
             s.push_str(&format!(
-                "  errors     largest abs {:.3e}, largest rel {:.3e}, largest error/tolerance {:.3}; {} over tolerance, {} infeasible-mask disagreements\n",
+                "  errors     largest abs {:.3e}, largest rel {:.3e}, largest error/tolerance {:.2e}; {} over tolerance, {} infeasible-mask disagreements\n",
                 f.max_abs_error, f.max_rel_error, f.max_error_over_tolerance, f.over_tolerance, f.mask_disagreements
             ));
             if let Some(w) = &f.worst {
@@ -327,8 +330,8 @@ pub fn load_result(dir: &Path) -> Result<LoadedResult> {
             dir.display()
         );
     }
-    let text = std::fs::read_to_string(&mpath)
-        .with_context(|| format!("reading {}", mpath.display()))?;
+    let text =
+        std::fs::read_to_string(&mpath).with_context(|| format!("reading {}", mpath.display()))?;
     let manifest: Manifest = serde_json::from_str(&text).with_context(|| {
         format!(
             "{} is not a taut manifest (made by another program or version?)",
@@ -535,14 +538,21 @@ fn alpha_lp(p: &DVector<f64>, null: &DMatrix<f64>, fy: &[f64]) -> Result<f64, St
 /// The torque-box vertices around `tau` (only the components whose half-width
 /// is not 0 vary).
 fn box_vertices(study: &Study, tau: &[f64]) -> Vec<Vec<f64>> {
-    let b = study.torque_box.as_ref().expect("validated: metric needs a box");
+    let b = study
+        .torque_box
+        .as_ref()
+        .expect("validated: metric needs a box");
     let center: Vec<f64> = tau.iter().zip(&b.center).map(|(t, c)| t + c).collect();
     let free: Vec<usize> = (0..study.n).filter(|&i| b.half[i] != 0.0).collect();
     (0..1usize << free.len())
         .map(|mask| {
             let mut v = center.clone();
             for (bit, &i) in free.iter().enumerate() {
-                v[i] += if mask >> bit & 1 == 1 { b.half[i] } else { -b.half[i] };
+                v[i] += if mask >> bit & 1 == 1 {
+                    b.half[i]
+                } else {
+                    -b.half[i]
+                };
             }
             v
         })
@@ -720,8 +730,7 @@ pub fn verify_dir(dir: &Path, opts: &VerifyOptions) -> Result<VerifyReport> {
                 path.display()
             )
         })?;
-        let (shape, values) =
-            npy::read(&bytes).map_err(|e| anyhow!("{}: {e}", path.display()))?;
+        let (shape, values) = npy::read(&bytes).map_err(|e| anyhow!("{}: {e}", path.display()))?;
         if shape != study.shape() {
             bail!(
                 "{}: shape {shape:?}, the study's grid is {:?}",
@@ -844,8 +853,10 @@ pub fn verify_dir(dir: &Path, opts: &VerifyOptions) -> Result<VerifyReport> {
                 Ref::Failed(why) => {
                     rep.unverified += 1;
                     if rep.unverified_points.len() < 5 {
-                        rep.unverified_points
-                            .push(format!("{}: {why}", point(None, None, String::new()).place()));
+                        rep.unverified_points.push(format!(
+                            "{}: {why}",
+                            point(None, None, String::new()).place()
+                        ));
                     }
                 }
                 Ref::Skipped => rep.skipped += 1,
@@ -899,7 +910,9 @@ pub fn verify_dir(dir: &Path, opts: &VerifyOptions) -> Result<VerifyReport> {
                     };
                     let rel = err / scale.max(v.abs());
                     rep.max_abs_error = rep.max_abs_error.max(err);
-                    rep.max_rel_error = rep.max_rel_error.max(if rel.is_nan() { f64::INFINITY } else { rel });
+                    rep.max_rel_error =
+                        rep.max_rel_error
+                            .max(if rel.is_nan() { f64::INFINITY } else { rel });
                     let key = if err == 0.0 { 0.0 } else { err / tol };
                     let key = if key.is_nan() { f64::INFINITY } else { key };
                     rep.max_error_over_tolerance = rep.max_error_over_tolerance.max(key);

@@ -79,8 +79,8 @@ fn verify_into_manifest(out: &std::path::Path, n: u64, quiet: bool) -> Result<Ex
         eprint!("{}", report.render());
     }
     let path = out.join("manifest.json");
-    let text = std::fs::read_to_string(&path)
-        .with_context(|| format!("reading {}", path.display()))?;
+    let text =
+        std::fs::read_to_string(&path).with_context(|| format!("reading {}", path.display()))?;
     let mut m: crate::output::Manifest = serde_json::from_str(&text)
         .with_context(|| format!("{} is not a taut manifest", path.display()))?;
     let code = report.exit_code();

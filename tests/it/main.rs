@@ -3,3 +3,4 @@
 mod cli_eval;
 mod foundation;
 mod study;
+mod verify;
