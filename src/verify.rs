@@ -110,6 +110,58 @@ impl Tolerance {
     }
 }
 
+/// JSON has no infinities: a non-finite error (e.g. a stored `inf` against a
+/// finite reference) is written as the string `"inf"` (or `"-inf"`, `"nan"`),
+/// so a manifest with a `verify` section always reads back.
+mod lenient_f64 {
+    use serde::{Deserialize, Deserializer, Serializer};
+
+    #[derive(Deserialize)]
+    #[serde(untagged)]
+    pub(super) enum Num {
+        Num(f64),
+        Text(String),
+    }
+
+    impl Num {
+        pub(super) fn value<E: serde::de::Error>(self) -> Result<f64, E> {
+            match self {
+                Num::Num(v) => Ok(v),
+                Num::Text(t) => t.parse().map_err(E::custom),
+            }
+        }
+    }
+
+    pub fn serialize<S: Serializer>(v: &f64, s: S) -> Result<S::Ok, S::Error> {
+        if v.is_finite() {
+            s.serialize_f64(*v)
+        } else {
+            s.serialize_str(&v.to_string())
+        }
+    }
+
+    pub fn deserialize<'de, D: Deserializer<'de>>(d: D) -> Result<f64, D::Error> {
+        Num::deserialize(d)?.value()
+    }
+}
+
+mod lenient_opt_f64 {
+    use serde::{Deserialize, Deserializer, Serializer};
+
+    pub fn serialize<S: Serializer>(v: &Option<f64>, s: S) -> Result<S::Ok, S::Error> {
+        match v {
+            Some(v) => super::lenient_f64::serialize(v, s),
+            None => s.serialize_none(),
+        }
+    }
+
+    pub fn deserialize<'de, D: Deserializer<'de>>(d: D) -> Result<Option<f64>, D::Error> {
+        Option::<super::lenient_f64::Num>::deserialize(d)?
+            .map(|n| n.value())
+            .transpose()
+    }
+}
+
 /// One axis coordinate of a point.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct Coord {
@@ -130,7 +182,9 @@ pub struct PointReport {
     pub stored: String,
     pub reference: String,
     /// `|stored − reference|`; `None` for a mask disagreement.
+    #[serde(with = "lenient_opt_f64")]
     pub error: Option<f64>,
+    #[serde(with = "lenient_opt_f64")]
     pub tolerance: Option<f64>,
 }
 
@@ -173,10 +227,13 @@ pub struct FieldReport {
     pub mask_disagreements: u64,
     /// Points whose error exceeds the tolerance.
     pub over_tolerance: u64,
+    #[serde(with = "lenient_f64")]
     pub max_abs_error: f64,
     /// Largest `|stored − ref| / max(scale, |ref|)`.
+    #[serde(with = "lenient_f64")]
     pub max_rel_error: f64,
     /// Largest `error / tolerance` (≤ 1 passes).
+    #[serde(with = "lenient_f64")]
     pub max_error_over_tolerance: f64,
     /// The point with the largest error relative to its tolerance (a mask
     /// disagreement first).
@@ -380,8 +437,16 @@ pub fn load_result(dir: &Path) -> Result<LoadedResult> {
     // Relative network paths resolve against the original study's directory.
     let base = original.unwrap_or_else(|| copy.clone());
     let study = Study::parse(&src, Some(&base)).with_context(|| {
+        let hint = if base.is_relative() && base != copy {
+            format!(
+                "; the manifest's study_path `{}` is relative to the directory `taut run` ran in: run verify from there",
+                base.display()
+            )
+        } else {
+            String::new()
+        };
         format!(
-            "loading the study of {} (network paths relative to {})",
+            "loading the study of {} (network paths relative to {}{hint})",
             dir.display(),
             base.parent()
                 .map(|p| p.display().to_string())
@@ -836,101 +901,25 @@ pub fn verify_dir(dir: &Path, opts: &VerifyOptions) -> Result<VerifyReport> {
         }
         let wi = wanted.iter().position(|m| *m == f.metric).expect("wanted");
         let s_inf_i = wanted.iter().position(|m| *m == Metric::SInf);
-        let mut worst_key = -1.0f64;
-        for (pi, &flat) in points.iter().enumerate() {
-            rep.points += 1;
-            let stored = f.values[flat as usize];
-            let reference = &refs[pi][wi];
-            let point = |err: Option<f64>, tol: Option<f64>, reference: String| PointReport {
-                flat,
-                coords: coords(study, manifest, flat),
-                stored: fmt_value(stored),
-                reference,
-                error: err,
-                tolerance: tol,
-            };
-            match reference {
-                Ref::Failed(why) => {
-                    rep.unverified += 1;
-                    if rep.unverified_points.len() < 5 {
-                        rep.unverified_points.push(format!(
-                            "{}: {why}",
-                            point(None, None, String::new()).place()
-                        ));
-                    }
-                }
-                Ref::Skipped => rep.skipped += 1,
-                Ref::Infeasible if stored.is_nan() => rep.both_infeasible += 1,
-                Ref::Infeasible => {
-                    rep.mask_disagreements += 1;
-                    let p = point(None, None, "infeasible".into());
-                    if worst_key < f64::INFINITY {
-                        worst_key = f64::INFINITY;
-                        rep.worst = Some(p.clone());
-                    }
-                    if rep.failures.len() < 10 {
-                        rep.failures.push(p);
-                    }
-                }
-                Ref::Value(v) if stored.is_nan() => {
-                    rep.mask_disagreements += 1;
-                    let p = point(None, None, fmt_value(*v));
-                    if worst_key < f64::INFINITY {
-                        worst_key = f64::INFINITY;
-                        rep.worst = Some(p.clone());
-                    }
-                    if rep.failures.len() < 10 {
-                        rep.failures.push(p);
-                    }
-                }
-                Ref::Value(v) => {
-                    rep.compared += 1;
-                    let v = *v;
-                    let scale = if f.metric == Metric::Margin {
+        compare_field(
+            &mut rep,
+            f.metric,
+            f.tol,
+            &Inputs {
+                points: &points,
+                stored: &f.values,
+                reference: &|pi| &refs[pi][wi],
+                s_inf: &|pi| s_inf_i.map(|i| &refs[pi][i]),
+                scale: &|flat| {
+                    if f.metric == Metric::Margin {
                         min_fy_of(flat) / 2.0
                     } else {
                         1.0
-                    };
-                    let err = if stored == v {
-                        0.0 // equal infinities included
-                    } else {
-                        (stored - v).abs()
-                    };
-                    let tol = if f.metric == Metric::Ratio {
-                        // The ratio's references always include the LP S∞.
-                        let sref = match s_inf_i.map(|i| &refs[pi][i]) {
-                            Some(Ref::Value(s)) => *s,
-                            _ => f64::NAN,
-                        };
-                        let s2 = v * sref;
-                        (f.tol.at(s2, 1.0) + v * f.tol.at(sref, 1.0)) / sref
-                            + f.tol.rounding * v.abs()
-                    } else {
-                        f.tol.at(v, scale)
-                    };
-                    let rel = err / scale.max(v.abs());
-                    rep.max_abs_error = rep.max_abs_error.max(err);
-                    rep.max_rel_error =
-                        rep.max_rel_error
-                            .max(if rel.is_nan() { f64::INFINITY } else { rel });
-                    let key = if err == 0.0 { 0.0 } else { err / tol };
-                    let key = if key.is_nan() { f64::INFINITY } else { key };
-                    rep.max_error_over_tolerance = rep.max_error_over_tolerance.max(key);
-                    let over = key > 1.0;
-                    if key > worst_key || rep.worst.is_none() {
-                        worst_key = key;
-                        rep.worst = Some(point(Some(err), Some(tol), fmt_value(v)));
                     }
-                    if over {
-                        rep.over_tolerance += 1;
-                        if rep.failures.len() < 10 {
-                            rep.failures.push(point(Some(err), Some(tol), fmt_value(v)));
-                        }
-                    }
-                }
-            }
-        }
-        rep.passed = rep.mask_disagreements == 0 && rep.over_tolerance == 0;
+                },
+                coords: &|flat| coords(study, manifest, flat),
+            },
+        );
         reports.push(rep);
     }
     let passed = reports.iter().all(|f| f.passed);
@@ -947,6 +936,113 @@ pub fn verify_dir(dir: &Path, opts: &VerifyOptions) -> Result<VerifyReport> {
         passed,
         complete,
     })
+}
+
+/// What [`compare_field`] compares: the sampled points (flat indices), the
+/// stored field, and per sample index the reference (and the LP `S∞`, for the
+/// ratio's tolerance); per flat index the tolerance scale and the coordinates.
+struct Inputs<'a> {
+    points: &'a [u64],
+    stored: &'a [f64],
+    reference: &'a (dyn Fn(usize) -> &'a Ref + Sync),
+    s_inf: &'a (dyn Fn(usize) -> Option<&'a Ref> + Sync),
+    scale: &'a (dyn Fn(u64) -> f64 + Sync),
+    coords: &'a (dyn Fn(u64) -> Vec<Coord> + Sync),
+}
+
+/// Compares one field with its references into `rep`.
+fn compare_field(rep: &mut FieldReport, metric: Metric, tolerance: Tolerance, inp: &Inputs) {
+    let mut worst_key = -1.0f64;
+    for (pi, &flat) in inp.points.iter().enumerate() {
+        rep.points += 1;
+        let stored = inp.stored[flat as usize];
+        let reference = (inp.reference)(pi);
+        let point = |err: Option<f64>, tol: Option<f64>, reference: String| PointReport {
+            flat,
+            coords: (inp.coords)(flat),
+            stored: fmt_value(stored),
+            reference,
+            error: err,
+            tolerance: tol,
+        };
+        match reference {
+            Ref::Failed(why) => {
+                rep.unverified += 1;
+                if rep.unverified_points.len() < 5 {
+                    rep.unverified_points.push(format!(
+                        "{}: {why}",
+                        point(None, None, String::new()).place()
+                    ));
+                }
+            }
+            Ref::Skipped => rep.skipped += 1,
+            Ref::Infeasible if stored.is_nan() => rep.both_infeasible += 1,
+            Ref::Infeasible => {
+                rep.mask_disagreements += 1;
+                let p = point(None, None, "infeasible".into());
+                if worst_key < f64::INFINITY {
+                    worst_key = f64::INFINITY;
+                    rep.worst = Some(p.clone());
+                }
+                if rep.failures.len() < 10 {
+                    rep.failures.push(p);
+                }
+            }
+            Ref::Value(v) if stored.is_nan() => {
+                rep.mask_disagreements += 1;
+                let p = point(None, None, fmt_value(*v));
+                if worst_key < f64::INFINITY {
+                    worst_key = f64::INFINITY;
+                    rep.worst = Some(p.clone());
+                }
+                if rep.failures.len() < 10 {
+                    rep.failures.push(p);
+                }
+            }
+            Ref::Value(v) => {
+                rep.compared += 1;
+                let v = *v;
+                let scale = (inp.scale)(flat);
+                let err = if stored == v {
+                    0.0 // equal infinities included
+                } else {
+                    (stored - v).abs()
+                };
+                let tol = if metric == Metric::Ratio {
+                    // The ratio's references always include the LP S∞.
+                    let sref = match (inp.s_inf)(pi) {
+                        Some(Ref::Value(s)) => *s,
+                        _ => f64::NAN,
+                    };
+                    let s2 = v * sref;
+                    (tolerance.at(s2, 1.0) + v * tolerance.at(sref, 1.0)) / sref
+                        + tolerance.rounding * v.abs()
+                } else {
+                    tolerance.at(v, scale)
+                };
+                let rel = err / scale.max(v.abs());
+                rep.max_abs_error = rep.max_abs_error.max(err);
+                rep.max_rel_error =
+                    rep.max_rel_error
+                        .max(if rel.is_nan() { f64::INFINITY } else { rel });
+                let key = if err == 0.0 { 0.0 } else { err / tol };
+                let key = if key.is_nan() { f64::INFINITY } else { key };
+                rep.max_error_over_tolerance = rep.max_error_over_tolerance.max(key);
+                let over = key > 1.0;
+                if key > worst_key || rep.worst.is_none() {
+                    worst_key = key;
+                    rep.worst = Some(point(Some(err), Some(tol), fmt_value(v)));
+                }
+                if over {
+                    rep.over_tolerance += 1;
+                    if rep.failures.len() < 10 {
+                        rep.failures.push(point(Some(err), Some(tol), fmt_value(v)));
+                    }
+                }
+            }
+        }
+    }
+    rep.passed = rep.mask_disagreements == 0 && rep.over_tolerance == 0;
 }
 
 #[cfg(test)]
@@ -969,9 +1065,112 @@ mod tests {
         let c32 = Tolerance::for_field("cpu", "float32");
         assert_eq!(c32.rel, 1e-6);
         assert!((c32.at(2.0, 1.0) - (2e-6 + 2.0 * f32::EPSILON as f64)).abs() < 1e-18);
-        assert_eq!(Tolerance::for_field("cpu", "float64").at(0.5, 1.0), 1e-7);
-        assert_eq!(Tolerance::for_field("gpu", "float64").at(3.0, 1.0), 3e-4);
+        assert!((Tolerance::for_field("cpu", "float64").at(0.5, 1.0) - 1e-7).abs() < 1e-20);
+        assert!((Tolerance::for_field("gpu", "float64").at(3.0, 1.0) - 3e-4).abs() < 1e-18);
         assert_eq!(Tolerance::for_field("cpu+gpu", "float64").rel, 1e-4);
+    }
+
+    fn blank(metric: Metric) -> FieldReport {
+        FieldReport {
+            field: metric.name().into(),
+            file: String::new(),
+            method: String::new(),
+            checkable: true,
+            tolerance: String::new(),
+            points: 0,
+            compared: 0,
+            both_infeasible: 0,
+            unverified: 0,
+            skipped: 0,
+            mask_disagreements: 0,
+            over_tolerance: 0,
+            max_abs_error: 0.0,
+            max_rel_error: 0.0,
+            max_error_over_tolerance: 0.0,
+            worst: None,
+            failures: Vec::new(),
+            unverified_points: Vec::new(),
+            passed: true,
+        }
+    }
+
+    #[test]
+    fn lp_failures_are_unverified_never_agreement() {
+        let refs = [
+            Ref::Value(0.5),
+            Ref::Failed("MaxIterations".into()),
+            Ref::Infeasible,
+            Ref::Skipped,
+        ];
+        let stored = [0.5, 0.25, f64::NAN, 7.0];
+        let points = [0u64, 1, 2, 3];
+        let mut rep = blank(Metric::SInf);
+        compare_field(
+            &mut rep,
+            Metric::SInf,
+            Tolerance::for_field("cpu", "float64"),
+            &Inputs {
+                points: &points,
+                stored: &stored,
+                reference: &|i| &refs[i],
+                s_inf: &|i| Some(&refs[i]),
+                scale: &|_| 1.0,
+                coords: &|_| Vec::new(),
+            },
+        );
+        assert_eq!(
+            (
+                rep.points,
+                rep.compared,
+                rep.unverified,
+                rep.both_infeasible,
+                rep.skipped
+            ),
+            (4, 1, 1, 1, 1)
+        );
+        assert!(rep.passed, "no disagreement among the verified points");
+        assert_eq!(rep.unverified_points.len(), 1);
+        assert!(rep.unverified_points[0].contains("MaxIterations"));
+        let report = VerifyReport {
+            dir: "d".into(),
+            backend: "cpu".into(),
+            samples: Some(4),
+            seed: 1,
+            points_total: 4,
+            points_checked: 4,
+            seconds: 0.0,
+            passed: true,
+            complete: rep.unverified == 0,
+            fields: vec![rep],
+        };
+        assert_eq!(report.exit_code(), 3, "unverified points do not pass");
+        assert!(report.render().contains("INCOMPLETE"));
+    }
+
+    #[test]
+    fn infinite_errors_survive_a_json_round_trip() {
+        let refs = [Ref::Value(0.5)];
+        let stored = [f64::INFINITY];
+        let mut rep = blank(Metric::Alpha);
+        compare_field(
+            &mut rep,
+            Metric::Alpha,
+            Tolerance::for_field("gpu", "float32"),
+            &Inputs {
+                points: &[0],
+                stored: &stored,
+                reference: &|i| &refs[i],
+                s_inf: &|_| None,
+                scale: &|_| 1.0,
+                coords: &|_| Vec::new(),
+            },
+        );
+        assert!(!rep.passed);
+        assert_eq!(rep.max_abs_error, f64::INFINITY);
+        let text = serde_json::to_string(&rep).unwrap();
+        let back: FieldReport = serde_json::from_str(&text).unwrap();
+        assert_eq!(back.max_abs_error, f64::INFINITY);
+        assert_eq!(back.worst.unwrap().error, Some(f64::INFINITY));
     }
 
     #[test]
