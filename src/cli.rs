@@ -32,6 +32,12 @@ pub enum Command {
     Eval(EvalArgs),
     #[command(flatten)]
     Study(crate::study::cli::StudyCommand),
+    /// Re-check a finished result against the Clarabel LP (f64), point by point.
+    ///
+    /// Exit status: 0 every checked value within tolerance, 1 a value out of
+    /// tolerance or an infeasible-mask disagreement, 2 an error, 3 no
+    /// disagreement but some points the LP could not solve.
+    Verify(VerifyArgs),
     /// Minimum time along a path under tendon saturation (paper §5, Fig. 7).
     Mintime(MintimeArgs),
 }
@@ -49,6 +55,24 @@ pub struct MintimeArgs {
     /// Write the CSV and JSON files only.
     #[arg(long)]
     pub no_plots: bool,
+}
+
+#[derive(clap::Args, Debug)]
+pub struct VerifyArgs {
+    /// A result directory written by `taut run` or `taut merge`.
+    pub dir: std::path::PathBuf,
+    /// Number of random grid points to check.
+    #[arg(long, default_value_t = crate::verify::DEFAULT_SAMPLES, conflicts_with = "all")]
+    pub samples: u64,
+    /// Seed of the random points (the same points on every machine).
+    #[arg(long, default_value_t = 1)]
+    pub seed: u64,
+    /// Check every grid point.
+    #[arg(long)]
+    pub all: bool,
+    /// Print the report as JSON instead of text.
+    #[arg(long)]
+    pub json: bool,
 }
 
 #[derive(clap::Args, Debug)]
@@ -98,6 +122,19 @@ pub fn run(cli: Cli) -> Result<ExitCode> {
         Command::Eval(args) => eval(args),
         Command::Study(cmd) => cmd.run(),
         Command::Mintime(args) => mintime(args),
+        Command::Verify(a) => {
+            let opts = crate::verify::VerifyOptions {
+                samples: (!a.all).then_some(a.samples),
+                seed: a.seed,
+            };
+            let report = crate::verify::verify_dir(&a.dir, &opts)?;
+            if a.json {
+                println!("{}", serde_json::to_string_pretty(&report)?);
+            } else {
+                print!("{}", report.render());
+            }
+            Ok(ExitCode::from(report.exit_code()))
+        }
     }
 }
 

@@ -9,6 +9,7 @@
 //! - [`engine`]: chunks, the CPU backend, runs, shards, resume, merge;
 //! - [`output`]: `.npy`, chunk files, plan and manifest;
 //! - [`trajectory`]: minimum time along a path (TOPP-RA on Theorem 2 / Corollary 2);
+//! - [`verify`]: `taut verify`, results re-checked point by point against the LP;
 //! - [`cli`]: the `taut` command line.
 
 // `!(a < b)` is how the input checks reject NaN along with out-of-order values.
@@ -23,3 +24,4 @@ pub mod saturation;
 pub mod study;
 pub mod trajectory;
 pub mod util;
+pub mod verify;

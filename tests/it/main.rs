@@ -6,3 +6,4 @@ mod gpu;
 mod gpu_layout;
 mod mintime;
 mod study;
+mod verify;
