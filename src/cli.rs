@@ -32,6 +32,11 @@ pub enum Command {
     Eval(EvalArgs),
     #[command(flatten)]
     Study(crate::study::cli::StudyCommand),
+    /// Draw a figure from a result directory: heatmaps with level curves,
+    /// difference/ratio maps, the §4 bounds along a line.
+    Plot(crate::plot::cli::PlotArgs),
+    /// Draw a network at a configuration; with --tau, tendons coloured by tension.
+    Draw(crate::plot::cli::DrawArgs),
 }
 
 #[derive(clap::Args, Debug)]
@@ -80,6 +85,8 @@ pub fn run(cli: Cli) -> Result<ExitCode> {
         }
         Command::Eval(args) => eval(args),
         Command::Study(cmd) => cmd.run(),
+        Command::Plot(args) => args.run(),
+        Command::Draw(args) => args.run(),
     }
 }
 

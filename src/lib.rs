@@ -8,6 +8,7 @@
 //! - [`study`]: study files → validated [`study::Study`];
 //! - [`engine`]: chunks, the CPU backend, runs, shards, resume, merge;
 //! - [`output`]: `.npy`, chunk files, plan and manifest;
+//! - [`plot`]: heatmaps with level curves, comparisons, bounds, network drawings;
 //! - [`cli`]: the `taut` command line.
 
 // `!(a < b)` is how the input checks reject NaN along with out-of-order values.
@@ -18,6 +19,7 @@ pub mod engine;
 pub mod lp;
 pub mod model;
 pub mod output;
+pub mod plot;
 pub mod saturation;
 pub mod study;
 pub mod util;

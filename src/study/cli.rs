@@ -2,7 +2,7 @@
 
 use crate::engine::run::{merge, run_study, RunOptions};
 use crate::study::{Study, DEFAULT_MAX_POINTS};
-use anyhow::{bail, Result};
+use anyhow::{bail, Context, Result};
 use std::path::PathBuf;
 use std::process::ExitCode;
 
@@ -125,6 +125,18 @@ impl StudyCommand {
                         }
                         for r in &m.reductions {
                             eprintln!("  {}", a.out.join(&r.file).display());
+                        }
+                    }
+                    if !study.plots.is_empty() {
+                        let rs = crate::plot::ResultSet::with_manifest(&a.out, m.clone());
+                        for p in &study.plots {
+                            let mut req = p.clone();
+                            req.file = a.out.join(&p.file);
+                            let r = crate::plot::render(&rs, &req)
+                                .with_context(|| format!("drawing [[plot]] `{}`", p.file.display()))?;
+                            if !a.quiet {
+                                eprintln!("  {}", crate::plot::cli::describe(&r));
+                            }
                         }
                     }
                 } else if !a.quiet {

@@ -33,6 +33,9 @@ pub struct StudyFile {
     pub axes: Vec<AxisFile>,
     #[serde(default)]
     pub reduce: Vec<ReduceFile>,
+    /// Figures drawn once the result is assembled (see README.md, "Plots").
+    #[serde(default)]
+    pub plot: Vec<PlotFile>,
 }
 
 #[derive(Debug, Deserialize, Serialize, Clone)]
@@ -85,4 +88,45 @@ pub struct ReduceFile {
     pub metric: String,
     pub over: Vec<String>,
     pub ops: Vec<String>,
+}
+
+/// A `[[plot]]` table: one figure, drawn after `taut run` assembles the result.
+#[derive(Debug, Deserialize, Serialize, Clone)]
+#[serde(deny_unknown_fields)]
+pub struct PlotFile {
+    /// Output file relative to the result directory (`.png` or `.svg`).
+    pub file: Option<String>,
+    /// `heatmap` (default), `difference`, `ratio`, `line` or `bounds`.
+    pub kind: Option<String>,
+    pub title: Option<String>,
+    /// One field, or several with `metrics`; `METRIC@AXIS=VALUE` selects too.
+    pub metric: Option<String>,
+    pub metrics: Option<Vec<String>>,
+    /// Second operand of `difference` / `ratio`.
+    pub vs: Option<String>,
+    pub x: Option<String>,
+    pub y: Option<String>,
+    /// Axes held fixed: `{ network = "NAME", b = 0.5, theta = "#3" }`.
+    #[serde(default)]
+    pub fix: std::collections::BTreeMap<String, AngleOrNumber>,
+    /// Level curves in display units (percent for saturations).
+    pub levels: Option<Vec<f64>>,
+    pub range: Option<Vec<f64>>,
+    pub width: Option<u32>,
+    pub height: Option<u32>,
+    /// Explicit panels, in order; without them `metrics` × networks.
+    #[serde(default)]
+    pub panels: Vec<PanelFile>,
+}
+
+/// One panel of a `[[plot]]`.
+#[derive(Debug, Deserialize, Serialize, Clone)]
+#[serde(deny_unknown_fields)]
+pub struct PanelFile {
+    pub metric: String,
+    pub vs: Option<String>,
+    #[serde(default)]
+    pub fix: std::collections::BTreeMap<String, AngleOrNumber>,
+    /// Panel title, e.g. "(a) system 1, S∞".
+    pub label: Option<String>,
 }

@@ -244,6 +244,9 @@ pub struct Study {
     pub q0: Vec<f64>,
     pub tau0: Vec<f64>,
     pub torque_box: Option<TorqueBox>,
+    /// Figures to draw into the result directory (`[[plot]]`), checked
+    /// against the result's axes and fields; `file` is relative to `--out`.
+    pub plots: Vec<crate::plot::PlotRequest>,
 }
 
 /// A study file that cannot be used, with a message saying why.
@@ -643,12 +646,13 @@ impl Study {
         }
 
         let total: u64 = axes.iter().map(|a| a.len() as u64).product();
+        let plot_files = file.plot.clone();
         let chunk_points = match file.chunk_points {
             Some(0) => return Err(bad("`chunk_points` must be ≥ 1".into())),
             Some(c) => c,
             None => default_chunk_points(total),
         };
-        Ok(Study {
+        let mut study = Study {
             title: file.title.unwrap_or_else(|| specs.join(" vs ")),
             source: path.map(Path::to_path_buf),
             hash: String::new(),
@@ -664,7 +668,26 @@ impl Study {
             q0,
             tau0,
             torque_box,
-        })
+            plots: Vec::new(),
+        };
+        let schema = crate::plot::Schema::of_study(&study);
+        for (i, p) in plot_files.iter().enumerate() {
+            let req = plot_request(p, i).map_err(|e| bad(format!("plot[{i}]: {e}")))?;
+            crate::plot::plan(&schema, &req).map_err(|e| bad(format!("plot[{i}]: {e}")))?;
+            study.plots.push(req);
+        }
+        if let Some(f) = study.plots.iter().enumerate().find_map(|(i, p)| {
+            study.plots[..i]
+                .iter()
+                .any(|q| q.file == p.file)
+                .then_some(&p.file)
+        }) {
+            return Err(bad(format!(
+                "two [[plot]]s write `{}`; give each its own `file`",
+                f.display()
+            )));
+        }
+        Ok(study)
     }
 
     /// Total number of grid points.
@@ -735,4 +758,84 @@ pub fn resolve_target(net: &Network, p: &str) -> Result<Target, String> {
             ),
             }
         })
+}
+
+fn fixes(t: &std::collections::BTreeMap<String, AngleOrNumber>) -> Result<Vec<crate::plot::Fix>, String> {
+    t.iter()
+        .map(|(axis, v)| {
+            let value = match v {
+                AngleOrNumber::Number(x) => crate::plot::FixValue::Value(*x),
+                AngleOrNumber::Text(s) => crate::plot::FixValue::parse(s)?,
+            };
+            Ok(crate::plot::Fix {
+                axis: axis.clone(),
+                value,
+            })
+        })
+        .collect()
+}
+
+/// A `[[plot]]` table as a request (checked against the study by the caller).
+fn plot_request(p: &file::PlotFile, i: usize) -> Result<crate::plot::PlotRequest, String> {
+    use crate::plot::{Operand, PanelSpec, PlotKind};
+    let kind = match &p.kind {
+        Some(k) => PlotKind::parse(k)?,
+        None => PlotKind::Heatmap,
+    };
+    let mut metrics: Vec<Operand> = Vec::new();
+    match (&p.metric, &p.metrics) {
+        (Some(_), Some(_)) => return Err("give `metric` or `metrics`, not both".into()),
+        (Some(m), None) => metrics.push(Operand::parse(m)?),
+        (None, Some(ms)) => {
+            for m in ms {
+                metrics.push(Operand::parse(m)?);
+            }
+        }
+        (None, None) => {}
+    }
+    let panels = p
+        .panels
+        .iter()
+        .map(|q| {
+            let mut a = Operand::parse(&q.metric)?;
+            a.fix.extend(fixes(&q.fix)?);
+            Ok(PanelSpec {
+                a,
+                b: q.vs.as_deref().map(Operand::parse).transpose()?,
+                label: q.label.clone(),
+            })
+        })
+        .collect::<Result<Vec<_>, String>>()?;
+    if !panels.is_empty() && !metrics.is_empty() {
+        return Err("give `metric(s)` or `[[plot.panels]]`, not both".into());
+    }
+    let range = match &p.range {
+        None => None,
+        Some(r) if r.len() == 2 => Some([r[0], r[1]]),
+        Some(_) => return Err("`range` needs two numbers [low, high]".into()),
+    };
+    let file = p
+        .file
+        .clone()
+        .unwrap_or_else(|| format!("plot{}-{}.png", i + 1, kind.name()));
+    if std::path::Path::new(&file).is_absolute() || file.contains("..") {
+        return Err(format!(
+            "`file = \"{file}\"` must be a relative path inside the result directory"
+        ));
+    }
+    Ok(crate::plot::PlotRequest {
+        kind,
+        metrics,
+        vs: p.vs.as_deref().map(Operand::parse).transpose()?,
+        panels,
+        x: p.x.clone(),
+        y: p.y.clone(),
+        fix: fixes(&p.fix)?,
+        levels: p.levels.clone(),
+        range,
+        title: p.title.clone(),
+        width: p.width,
+        height: p.height,
+        file: file.into(),
+    })
 }

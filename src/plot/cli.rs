@@ -1,0 +1,215 @@
+//! `taut plot` (figures from a result directory) and `taut draw` (a network
+//! at a configuration).
+
+use super::request::{Fix, Operand, PlotKind, PlotRequest};
+use super::ResultSet;
+use anyhow::{bail, Result};
+use std::path::PathBuf;
+use std::process::ExitCode;
+
+#[derive(clap::Args, Debug)]
+pub struct PlotArgs {
+    /// A result directory written by `taut run` (or `taut merge`).
+    pub dir: PathBuf,
+    /// heatmap, difference (A − B), ratio (A / B), line, or bounds (S∞, S₂ and the §4 bound along --x).
+    #[arg(long, default_value = "heatmap", value_parser = PlotKind::parse)]
+    pub kind: PlotKind,
+    /// Field(s) to plot, comma-separated; each may carry its own selections:
+    /// `s_inf@network=single-link-pulley`. Default: the first field.
+    #[arg(long, value_delimiter = ',')]
+    pub metric: Vec<String>,
+    /// The second operand of difference/ratio, e.g. `s_inf` or `s_inf@network=NAME`.
+    #[arg(long)]
+    pub vs: Option<String>,
+    /// Axis along x (default: the first axis with several values).
+    #[arg(long)]
+    pub x: Option<String>,
+    /// Axis along y (maps only; default: the next such axis).
+    #[arg(long)]
+    pub y: Option<String>,
+    /// Hold an axis: AXIS=VALUE (nearest grid value, axis unit), AXIS=#INDEX,
+    /// or network=NAME. Repeat for several axes. Unfixed axes sit at their middle index.
+    #[arg(long)]
+    pub fix: Vec<String>,
+    /// Level curves, comma-separated, in display units (percent for saturations;
+    /// default 20,60,100 for them). `--levels ''` draws none.
+    #[arg(long, value_delimiter = ',', allow_hyphen_values = true)]
+    pub levels: Option<Vec<String>>,
+    /// Colour (or value) range LO,HI in display units.
+    #[arg(long, allow_hyphen_values = true)]
+    pub range: Option<String>,
+    /// Figure title (default: the study's).
+    #[arg(long)]
+    pub title: Option<String>,
+    /// Output .png or .svg (default DIR/plot-KIND.png).
+    #[arg(long)]
+    pub out: Option<PathBuf>,
+    /// Width in pixels (default 600 per panel column).
+    #[arg(long)]
+    pub width: Option<u32>,
+    /// Height in pixels.
+    #[arg(long)]
+    pub height: Option<u32>,
+}
+
+fn numbers(what: &str, v: &[String]) -> Result<Vec<f64>> {
+    v.iter()
+        .map(|s| s.trim())
+        .filter(|s| !s.is_empty())
+        .map(|s| {
+            s.trim_end_matches('%')
+                .trim()
+                .parse::<f64>()
+                .ok()
+                .filter(|x| x.is_finite())
+                .ok_or_else(|| anyhow::anyhow!("{what}: `{s}` is not a number"))
+        })
+        .collect()
+}
+
+impl PlotArgs {
+    pub fn request(&self) -> Result<PlotRequest> {
+        let metrics = self
+            .metric
+            .iter()
+            .map(|m| Operand::parse(m).map_err(anyhow::Error::msg))
+            .collect::<Result<Vec<_>>>()?;
+        let vs = self
+            .vs
+            .as_deref()
+            .map(Operand::parse)
+            .transpose()
+            .map_err(anyhow::Error::msg)?;
+        let fix = self
+            .fix
+            .iter()
+            .map(|f| Fix::parse(f).map_err(|e| anyhow::anyhow!("--fix {e}")))
+            .collect::<Result<Vec<_>>>()?;
+        let levels = self
+            .levels
+            .as_ref()
+            .map(|l| numbers("--levels", l))
+            .transpose()?;
+        let range = match &self.range {
+            None => None,
+            Some(r) => {
+                let v = numbers("--range", &r.split(',').map(String::from).collect::<Vec<_>>())?;
+                if v.len() != 2 {
+                    bail!("--range takes LO,HI, got `{r}`");
+                }
+                Some([v[0], v[1]])
+            }
+        };
+        let file = self
+            .out
+            .clone()
+            .unwrap_or_else(|| self.dir.join(format!("plot-{}.png", self.kind.name())));
+        Ok(PlotRequest {
+            kind: self.kind,
+            metrics,
+            vs,
+            panels: Vec::new(),
+            x: self.x.clone(),
+            y: self.y.clone(),
+            fix,
+            levels,
+            range,
+            title: self.title.clone(),
+            width: self.width,
+            height: self.height,
+            file,
+        })
+    }
+
+    pub fn run(self) -> Result<ExitCode> {
+        let req = self.request()?;
+        let rs = ResultSet::open(&self.dir)?;
+        let r = super::render(&rs, &req)?;
+        println!("{}", describe(&r));
+        Ok(ExitCode::SUCCESS)
+    }
+}
+
+/// One line saying what a render wrote.
+pub fn describe(r: &super::Rendered) -> String {
+    format!(
+        "wrote {} ({}×{} px, {} panel{}{})",
+        r.file.display(),
+        r.width,
+        r.height,
+        r.panels,
+        if r.panels == 1 { "" } else { "s" },
+        if r.infeasible > 0 {
+            format!(", {} infeasible points hatched", r.infeasible)
+        } else {
+            String::new()
+        }
+    )
+}
+
+#[derive(clap::Args, Debug)]
+pub struct DrawArgs {
+    /// A built-in plant name or a network TOML file.
+    pub network: String,
+    /// Bar angles, comma-separated (absolute angles; `60deg`, `1.05rad`, bare = rad).
+    #[arg(long, allow_hyphen_values = true)]
+    pub q: String,
+    /// Generalized forces τ (N·m): colour the tendons by their S∞-optimal tensions.
+    #[arg(long, allow_hyphen_values = true)]
+    pub tau: Option<String>,
+    /// Yield force of every tendon (N); default: the network's own.
+    #[arg(long)]
+    pub fy: Option<f64>,
+    /// Output .svg or .png.
+    #[arg(long)]
+    pub out: PathBuf,
+    #[arg(long, default_value_t = 900)]
+    pub width: u32,
+    #[arg(long, default_value_t = 720)]
+    pub height: u32,
+}
+
+impl DrawArgs {
+    pub fn run(self) -> Result<ExitCode> {
+        let mut net = crate::model::file::resolve_network(&self.network, None)?;
+        if let Some(fy) = self.fy {
+            if !(fy.is_finite() && fy > 0.0) {
+                bail!("--fy must be > 0, got {fy}");
+            }
+            net.set_uniform_yield(fy);
+        }
+        let q = crate::cli::parse_q(&self.q, &net)?;
+        let tau = self
+            .tau
+            .as_deref()
+            .map(|t| crate::cli::parse_tau(t, &net))
+            .transpose()?;
+        let d = super::draw::draw_network(
+            &net,
+            &q,
+            tau.as_deref(),
+            &self.out,
+            (self.width, self.height),
+        )?;
+        let what = match &d.evaluation {
+            None => String::new(),
+            Some(Ok(e)) => format!(
+                "; S∞ = {:.2} %, t∞ = [{}] N",
+                100.0 * e.s_inf,
+                e.t_inf
+                    .iter()
+                    .map(|t| format!("{t:.3}"))
+                    .collect::<Vec<_>>()
+                    .join(", ")
+            ),
+            Some(Err(why)) => format!("; infeasible: {why}"),
+        };
+        println!(
+            "wrote {} ({}×{} px){what}",
+            d.file.display(),
+            self.width,
+            self.height
+        );
+        Ok(ExitCode::SUCCESS)
+    }
+}

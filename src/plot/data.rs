@@ -1,0 +1,917 @@
+//! Reading a result for figures: which axes and fields exist ([`Schema`],
+//! from a manifest or from a study before it runs), resolving a request into
+//! panels of index selections ([`plan`]), and slicing `.npy` fields into
+//! 2-D grids and 1-D lines in axis units.
+//!
+//! Fields are C-ordered in the manifest's axis order (last axis fastest), NaN
+//! where a point is infeasible.
+
+use super::request::{Fix, FixValue, Operand, PlotKind, PlotRequest};
+use super::PlotError;
+use crate::output::Manifest;
+use crate::study::{Metric, Study};
+use std::collections::HashMap;
+use std::path::{Path, PathBuf};
+use std::rc::Rc;
+
+/// One axis of a result, in the unit the study wrote it.
+#[derive(Clone, Debug, PartialEq)]
+pub struct AxisView {
+    pub name: String,
+    pub unit: String,
+    pub values: Vec<f64>,
+    /// Names of the `network` axis values.
+    pub labels: Option<Vec<String>>,
+}
+
+impl AxisView {
+    pub fn len(&self) -> usize {
+        self.values.len()
+    }
+
+    pub fn is_empty(&self) -> bool {
+        self.values.is_empty()
+    }
+
+    /// `θ (deg)`-style label for a figure axis.
+    pub fn label(&self) -> String {
+        let name = pretty_name(&self.name);
+        match pretty_unit(&self.unit) {
+            "" => name,
+            u => format!("{name} ({u})"),
+        }
+    }
+
+    /// The text for value `i` (a label for the network axis).
+    pub fn value_text(&self, i: usize) -> String {
+        if let Some(l) = &self.labels {
+            return l[i].clone();
+        }
+        let u = pretty_unit(&self.unit);
+        let v = self.values[i];
+        let s = if v == v.round() && v.abs() < 1e6 {
+            format!("{v:.0}")
+        } else {
+            format!("{v:.4}")
+                .trim_end_matches('0')
+                .trim_end_matches('.')
+                .to_string()
+        };
+        match u {
+            "" => format!("{} = {s}", pretty_name(&self.name)),
+            "°" => format!("{} = {s}°", pretty_name(&self.name)),
+            u => format!("{} = {s} {u}", pretty_name(&self.name)),
+        }
+    }
+
+    /// Strictly increasing values (needed for a figure axis).
+    pub fn is_increasing(&self) -> bool {
+        self.values.windows(2).all(|w| w[0] < w[1])
+    }
+
+    /// Fractional index of `v` (piecewise linear in the values, which must increase).
+    pub fn frac_index(&self, v: f64) -> f64 {
+        let xs = &self.values;
+        if xs.len() < 2 {
+            return 0.0;
+        }
+        let k = xs.partition_point(|&x| x <= v).clamp(1, xs.len() - 1);
+        let (a, b) = (xs[k - 1], xs[k]);
+        (k - 1) as f64 + (v - a) / (b - a)
+    }
+
+    /// The value at fractional index `u` (inverse of [`Self::frac_index`]).
+    pub fn at_frac(&self, u: f64) -> f64 {
+        let xs = &self.values;
+        if xs.len() < 2 {
+            return xs[0];
+        }
+        let i = (u.floor().max(0.0) as usize).min(xs.len() - 2);
+        xs[i] + (u - i as f64) * (xs[i + 1] - xs[i])
+    }
+}
+
+/// Greek letters for the usual axis names.
+pub fn pretty_name(name: &str) -> String {
+    let greek = [
+        ("theta", "θ"),
+        ("tau", "τ"),
+        ("phi", "φ"),
+        ("alpha", "α"),
+        ("beta", "β"),
+        ("gamma", "γ"),
+        ("psi", "ψ"),
+        ("mu", "μ"),
+    ];
+    for (w, g) in greek {
+        if name == w {
+            return g.to_string();
+        }
+        if let Some(rest) = name.strip_prefix(w) {
+            if rest.chars().all(|c| c.is_ascii_digit() || c == '_') {
+                return format!("{g}{}", rest.trim_start_matches('_'));
+            }
+        }
+    }
+    name.to_string()
+}
+
+pub fn pretty_unit(unit: &str) -> &str {
+    match unit {
+        "deg" => "°",
+        "Nm" => "N·m",
+        u => u,
+    }
+}
+
+/// How a metric is shown: symbol, display unit and the factor from the stored value.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Quantity {
+    pub symbol: String,
+    pub unit: String,
+    pub scale: f64,
+}
+
+impl Quantity {
+    pub fn of(field: &str) -> Quantity {
+        let pct = |s: &str| Quantity {
+            symbol: s.into(),
+            unit: "%".into(),
+            scale: 100.0,
+        };
+        match Metric::parse(field) {
+            Ok(Metric::SInf) => pct("S∞"),
+            Ok(Metric::SLs) => pct("S₂"),
+            Ok(Metric::WorstCase) => pct("max S∞ over T"),
+            Ok(Metric::BoundLs) => pct("§4 bound on S₂"),
+            Ok(Metric::Ratio) => Quantity {
+                symbol: "S₂/S∞".into(),
+                unit: String::new(),
+                scale: 1.0,
+            },
+            Ok(Metric::Margin) => Quantity {
+                symbol: "μ".into(),
+                unit: "N".into(),
+                scale: 1.0,
+            },
+            Ok(Metric::Alpha) => Quantity {
+                symbol: "α*".into(),
+                unit: String::new(),
+                scale: 1.0,
+            },
+            Err(_) => Quantity {
+                symbol: field.into(),
+                unit: String::new(),
+                scale: 1.0,
+            },
+        }
+    }
+
+    /// `S∞ (%)`.
+    pub fn label(&self) -> String {
+        if self.unit.is_empty() {
+            self.symbol.clone()
+        } else {
+            format!("{} ({})", self.symbol, self.unit)
+        }
+    }
+
+    /// Whether levels default to 20, 60, 100 %.
+    pub fn is_saturation(&self) -> bool {
+        self.unit == "%"
+    }
+}
+
+/// What a result holds: its axes and dense fields.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Schema {
+    pub title: String,
+    pub axes: Vec<AxisView>,
+    pub fields: Vec<String>,
+}
+
+impl Schema {
+    pub fn of_manifest(m: &Manifest) -> Schema {
+        Schema {
+            title: m.title.clone(),
+            axes: m
+                .axes
+                .iter()
+                .map(|a| AxisView {
+                    name: a.name.clone(),
+                    unit: a.unit.clone(),
+                    values: a.values.clone(),
+                    labels: a.labels.clone(),
+                })
+                .collect(),
+            fields: m.fields.iter().map(|f| f.name.clone()).collect(),
+        }
+    }
+
+    /// The schema a study's result will have (to check `[[plot]]` before running).
+    pub fn of_study(s: &Study) -> Schema {
+        Schema {
+            title: s.title.clone(),
+            axes: s
+                .axes
+                .iter()
+                .map(|a| AxisView {
+                    name: a.name.clone(),
+                    unit: a.unit.clone(),
+                    values: a.values.clone(),
+                    labels: (a.class == crate::study::AxisClass::Network)
+                        .then(|| s.networks.iter().map(|n| n.name.clone()).collect()),
+                })
+                .collect(),
+            fields: s.fields.iter().map(|m| m.name().to_string()).collect(),
+        }
+    }
+
+    fn axis_names(&self) -> String {
+        self.axes
+            .iter()
+            .map(|a| format!("{} ({} values)", a.name, a.len()))
+            .collect::<Vec<_>>()
+            .join(", ")
+    }
+
+    pub fn axis(&self, name: &str) -> Result<usize, PlotError> {
+        self.axes.iter().position(|a| a.name == name).ok_or_else(|| {
+            let hint = crate::util::nearest(name, self.axes.iter().map(|a| a.name.as_str()))
+                .map(|n| format!("; did you mean `{n}`?"))
+                .unwrap_or_default();
+            PlotError::Request(format!(
+                "no axis `{name}` in the result (axes: {}){hint}",
+                self.axis_names()
+            ))
+        })
+    }
+
+    pub fn field(&self, name: &str) -> Result<(), PlotError> {
+        if self.fields.iter().any(|f| f == name) {
+            return Ok(());
+        }
+        let hint = crate::util::nearest(name, self.fields.iter().map(String::as_str))
+            .map(|n| format!("; did you mean `{n}`?"))
+            .unwrap_or_default();
+        let add = if Metric::parse(name).is_ok() {
+            format!("; add \"{name}\" to the study's `metrics` (and `fields`) and run it again")
+        } else {
+            String::new()
+        };
+        Err(PlotError::Request(format!(
+            "no field `{name}` in the result (fields: {}){hint}{add}",
+            if self.fields.is_empty() {
+                "none; the study wrote reductions only".to_string()
+            } else {
+                self.fields.join(", ")
+            }
+        )))
+    }
+
+    /// The index an axis is held at.
+    fn fix_index(&self, axis: usize, v: &FixValue) -> Result<usize, PlotError> {
+        let a = &self.axes[axis];
+        match v {
+            FixValue::Index(k) if *k < a.len() => Ok(*k),
+            FixValue::Index(k) => Err(PlotError::Request(format!(
+                "axis `{}` has indices #0..#{}, not #{k}",
+                a.name,
+                a.len() - 1
+            ))),
+            FixValue::Label(s) => match &a.labels {
+                Some(l) => l.iter().position(|x| x == s).ok_or_else(|| {
+                    PlotError::Request(format!(
+                        "axis `{}` has no value `{s}` (values: {})",
+                        a.name,
+                        l.join(", ")
+                    ))
+                }),
+                None => Err(PlotError::Request(format!(
+                    "axis `{}` takes a number in {} or #INDEX, not `{s}` (values {} … {})",
+                    a.name,
+                    if a.unit.is_empty() { "its unit" } else { &a.unit },
+                    a.values[0],
+                    a.values[a.len() - 1]
+                ))),
+            },
+            FixValue::Value(x) => {
+                let (lo, hi) = a
+                    .values
+                    .iter()
+                    .fold((f64::INFINITY, f64::NEG_INFINITY), |(l, h), &v| {
+                        (l.min(v), h.max(v))
+                    });
+                let step = if a.len() > 1 {
+                    (hi - lo) / (a.len() - 1) as f64
+                } else {
+                    0.0
+                };
+                if *x < lo - step / 2.0 - 1e-9 || *x > hi + step / 2.0 + 1e-9 {
+                    return Err(PlotError::Request(format!(
+                        "axis `{}` = {x} is outside its values [{lo}, {hi}] {}",
+                        a.name, a.unit
+                    )));
+                }
+                Ok((0..a.len())
+                    .min_by(|&i, &j| {
+                        (a.values[i] - x)
+                            .abs()
+                            .total_cmp(&(a.values[j] - x).abs())
+                    })
+                    .expect("axes are not empty"))
+            }
+        }
+    }
+}
+
+/// One field at fixed indices of every axis but the plotted ones.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Slice {
+    pub field: String,
+    /// One index per axis; the entries of plotted axes are unused.
+    pub at: Vec<usize>,
+}
+
+/// A resolved panel: its title and the slices it combines (one for a heatmap,
+/// two for a comparison, one or more curves for a line plot).
+#[derive(Clone, Debug, PartialEq)]
+pub struct PanelPlan {
+    pub title: String,
+    pub series: Vec<Slice>,
+}
+
+/// A request checked against a schema: nothing left to fail but I/O.
+#[derive(Clone, Debug, PartialEq)]
+pub struct FigurePlan {
+    pub kind: PlotKind,
+    pub title: String,
+    pub x: usize,
+    pub y: Option<usize>,
+    /// Values and label of the x axis (for line plots).
+    pub x_values: Vec<f64>,
+    pub x_label: String,
+    pub panels: Vec<PanelPlan>,
+    pub quantity: Quantity,
+    /// Level curves in stored units.
+    pub levels: Vec<f64>,
+    pub range: Option<[f64; 2]>,
+    pub width: u32,
+    pub height: u32,
+    pub file: PathBuf,
+}
+
+impl FigurePlan {
+    pub fn grid_shape(&self) -> (usize, usize) {
+        let n = self.panels.len().max(1);
+        let cols = n.min(3);
+        (n.div_ceil(cols), cols)
+    }
+}
+
+fn fmt_op(op: &Operand) -> String {
+    let mut s = op.metric.clone();
+    for f in &op.fix {
+        s.push_str(&format!("@{}={}", f.axis, f.value));
+    }
+    s
+}
+
+/// Checks `req` against `schema` and expands it into panels.
+pub fn plan(schema: &Schema, req: &PlotRequest) -> Result<FigurePlan, PlotError> {
+    let bad = |m: String| PlotError::Request(m);
+    let ext = req
+        .file
+        .extension()
+        .and_then(|e| e.to_str())
+        .map(str::to_ascii_lowercase);
+    if !matches!(ext.as_deref(), Some("png") | Some("svg")) {
+        return Err(bad(format!(
+            "output `{}`: name a .png or .svg file",
+            req.file.display()
+        )));
+    }
+    let is_network = |i: usize| schema.axes[i].labels.is_some();
+    // Default axes: the first axes with more than one value, networks last.
+    let mut candidates: Vec<usize> = (0..schema.axes.len())
+        .filter(|&i| schema.axes[i].len() > 1 && !is_network(i))
+        .collect();
+    candidates.extend((0..schema.axes.len()).filter(|&i| schema.axes[i].len() > 1 && is_network(i)));
+    let x = match &req.x {
+        Some(n) => schema.axis(n)?,
+        None => *candidates.first().ok_or_else(|| {
+            bad(format!(
+                "the result has no axis with more than one value to plot (axes: {})",
+                schema.axis_names()
+            ))
+        })?,
+    };
+    let y = if req.kind.is_map() {
+        let y = match &req.y {
+            Some(n) => schema.axis(n)?,
+            None => *candidates.iter().find(|&&i| i != x).ok_or_else(|| {
+                bad(format!(
+                    "a {} needs two axes with several values; the result has {} (use kind = \"line\")",
+                    req.kind.name(),
+                    schema.axis_names()
+                ))
+            })?,
+        };
+        if y == x {
+            return Err(bad(format!(
+                "x and y are both `{}`; pick two different axes ({})",
+                schema.axes[x].name,
+                schema.axis_names()
+            )));
+        }
+        Some(y)
+    } else {
+        None
+    };
+    for &a in std::iter::once(&x).chain(y.iter()) {
+        let ax = &schema.axes[a];
+        if ax.len() < 2 {
+            return Err(bad(format!(
+                "axis `{}` has a single value; plot axes need several ({})",
+                ax.name,
+                schema.axis_names()
+            )));
+        }
+        if !ax.is_increasing() {
+            return Err(bad(format!(
+                "axis `{}`: its values must increase to be plotted",
+                ax.name
+            )));
+        }
+    }
+    let plotted = |a: usize| a == x || Some(a) == y;
+
+    let mut global = vec![None; schema.axes.len()];
+    for f in &req.fix {
+        let a = schema.axis(&f.axis)?;
+        if plotted(a) {
+            return Err(bad(format!(
+                "`--fix {}={}`: axis `{}` is plotted; fix another axis",
+                f.axis, f.value, f.axis
+            )));
+        }
+        global[a] = Some(schema.fix_index(a, &f.value)?);
+    }
+    let select = |op: &Operand, base: &[Option<usize>]| -> Result<Vec<Option<usize>>, PlotError> {
+        schema.field(&op.metric)?;
+        let mut at = base.to_vec();
+        for f in &op.fix {
+            let a = schema.axis(&f.axis)?;
+            if plotted(a) {
+                return Err(bad(format!(
+                    "`{}`: axis `{}` is plotted; fix another axis",
+                    fmt_op(op),
+                    f.axis
+                )));
+            }
+            at[a] = Some(schema.fix_index(a, &f.value)?);
+        }
+        Ok(at)
+    };
+    // Free axes (not plotted, not fixed): the network axis is expanded into
+    // panels, the others are held at their middle index.
+    let finish = |at: &[Option<usize>]| -> Vec<usize> {
+        at.iter()
+            .enumerate()
+            .map(|(i, v)| v.unwrap_or(schema.axes[i].len() / 2))
+            .collect()
+    };
+    let describe = |at: &[usize], skip_network: bool| -> Vec<String> {
+        (0..schema.axes.len())
+            .filter(|&i| !plotted(i) && schema.axes[i].len() > 1)
+            .filter(|&i| !(skip_network && is_network(i)))
+            .map(|i| schema.axes[i].value_text(at[i]))
+            .collect()
+    };
+    let net_axis = (0..schema.axes.len()).find(|&i| is_network(i) && !plotted(i));
+
+    // Explicit panels, or operands × networks.
+    struct Raw {
+        a: Operand,
+        b: Option<Operand>,
+        label: Option<String>,
+    }
+    let raws: Vec<Raw> = if !req.panels.is_empty() {
+        req.panels
+            .iter()
+            .map(|p| Raw {
+                a: p.a.clone(),
+                b: p.b.clone().or_else(|| req.vs.clone()),
+                label: p.label.clone(),
+            })
+            .collect()
+    } else {
+        let mut ms = req.metrics.clone();
+        if ms.is_empty() {
+            ms = match req.kind {
+                PlotKind::Bounds => Vec::new(),
+                PlotKind::Ratio if req.vs.is_none() => vec![Operand::of("s_ls")],
+                _ => schema
+                    .fields
+                    .iter()
+                    .filter(|f| f.as_str() != "bound_ls")
+                    .take(1)
+                    .map(|f| Operand::of(f))
+                    .collect(),
+            };
+        }
+        if req.kind == PlotKind::Bounds {
+            // One panel per network; the curves are chosen below.
+            vec![Raw {
+                a: Operand::of("bound_ls"),
+                b: None,
+                label: None,
+            }]
+        } else if req.kind == PlotKind::Line {
+            // One panel per network holding every metric.
+            vec![Raw {
+                a: ms.first().cloned().ok_or_else(|| bad("name a metric to plot".into()))?,
+                b: None,
+                label: None,
+            }]
+        } else {
+            ms.into_iter()
+                .map(|a| Raw {
+                    a,
+                    b: req.vs.clone(),
+                    label: None,
+                })
+                .collect()
+        }
+    };
+    if req.kind.is_comparison() {
+        if raws.iter().any(|r| r.b.is_none()) {
+            let default_vs = if req.kind == PlotKind::Ratio { "s_inf" } else { "METRIC" };
+            return Err(bad(format!(
+                "a {} needs a second operand: `--vs {default_vs}` (or `vs = \"{default_vs}\"` in [[plot]]); \
+                 for two networks write e.g. `--metric s_inf@network=A --vs s_inf@network=B`",
+                req.kind.name()
+            )));
+        }
+    }
+    let mut panels = Vec::new();
+    let letters = "abcdefghijklmnopqrstuvwxyz";
+    for r in &raws {
+        let a_at = select(&r.a, &global)?;
+        let b_at = r.b.as_ref().map(|b| select(b, &global)).transpose()?;
+        // Expand the network axis when no selection pins it.
+        let nets: Vec<Option<usize>> = match net_axis {
+            Some(na)
+                if a_at[na].is_none() && b_at.as_ref().is_none_or(|b| b[na].is_none()) =>
+            {
+                (0..schema.axes[na].len()).map(Some).collect()
+            }
+            _ => vec![None],
+        };
+        for net in nets {
+            let pin = |at: &[Option<usize>]| {
+                let mut at = at.to_vec();
+                if let (Some(na), Some(k)) = (net_axis, net) {
+                    at[na] = Some(k);
+                }
+                finish(&at)
+            };
+            let a = pin(&a_at);
+            let mut series = vec![Slice {
+                field: r.a.metric.clone(),
+                at: a.clone(),
+            }];
+            let mut what = Quantity::of(&r.a.metric).symbol;
+            if let (Some(bo), Some(b_at)) = (&r.b, &b_at) {
+                let b = pin(b_at);
+                let op = if req.kind == PlotKind::Ratio { "/" } else { "−" };
+                let (da, db) = (describe(&a, false), describe(&b, false));
+                if da == db {
+                    what = format!("{what} {op} {}", Quantity::of(&bo.metric).symbol);
+                } else {
+                    // Different selections: say which side is which.
+                    let side = |q: &str, d: &[String], o: &[String]| {
+                        let own: Vec<&String> = d.iter().filter(|s| !o.contains(s)).collect();
+                        format!(
+                            "{q}[{}]",
+                            own.iter().map(|s| s.as_str()).collect::<Vec<_>>().join(", ")
+                        )
+                    };
+                    what = format!(
+                        "{} {op} {}",
+                        side(&what, &da, &db),
+                        side(&Quantity::of(&bo.metric).symbol, &db, &da)
+                    );
+                }
+                series.push(Slice {
+                    field: bo.metric.clone(),
+                    at: b.clone(),
+                });
+                let mut ctx: Vec<String> = describe(&a, false)
+                    .into_iter()
+                    .filter(|s| describe(&b, false).contains(s))
+                    .collect();
+                ctx.insert(0, what);
+                panels.push((r.label.clone(), ctx.join(" · "), series));
+                continue;
+            }
+            if req.kind == PlotKind::Line || req.kind == PlotKind::Bounds {
+                series.clear();
+                let mut wanted: Vec<String> = if req.kind == PlotKind::Bounds {
+                    schema.field("bound_ls").map_err(|e| {
+                        bad(format!("a bounds plot draws the §4 bound: {e}"))
+                    })?;
+                    let mut w: Vec<String> = if req.metrics.is_empty() {
+                        ["s_inf", "s_ls"]
+                            .iter()
+                            .filter(|m| schema.fields.iter().any(|f| f == *m))
+                            .map(|m| m.to_string())
+                            .collect()
+                    } else {
+                        req.metrics.iter().map(|o| o.metric.clone()).collect()
+                    };
+                    w.push("bound_ls".into());
+                    w
+                } else {
+                    req.metrics.iter().map(|o| o.metric.clone()).collect()
+                };
+                if wanted.is_empty() {
+                    wanted.push(r.a.metric.clone());
+                }
+                for w in &wanted {
+                    schema.field(w)?;
+                    series.push(Slice {
+                        field: w.clone(),
+                        at: a.clone(),
+                    });
+                }
+                what = String::new();
+            }
+            let mut ctx = describe(&a, false);
+            if !what.is_empty() {
+                ctx.insert(0, what);
+            }
+            panels.push((r.label.clone(), ctx.join(" · "), series));
+        }
+    }
+    let many = panels.len() > 1;
+    let panels: Vec<PanelPlan> = panels
+        .into_iter()
+        .enumerate()
+        .map(|(i, (label, auto, series))| PanelPlan {
+            title: match label {
+                Some(l) => l,
+                None if many => format!("({}) {auto}", &letters[i % 26..i % 26 + 1]),
+                None => auto,
+            },
+            series,
+        })
+        .collect();
+
+    let first = &panels[0].series[0].field;
+    let mut quantity = Quantity::of(first);
+    if req.kind == PlotKind::Ratio {
+        quantity = Quantity {
+            symbol: "ratio".into(),
+            unit: String::new(),
+            scale: 1.0,
+        };
+    } else if req.kind == PlotKind::Difference && quantity.unit == "%" {
+        quantity.unit = "% points".into();
+        quantity.symbol = "difference".into();
+    } else if req.kind == PlotKind::Difference {
+        quantity.symbol = "difference".into();
+    } else if matches!(req.kind, PlotKind::Line | PlotKind::Bounds) {
+        let units: Vec<String> = panels[0]
+            .series
+            .iter()
+            .map(|s| Quantity::of(&s.field).unit)
+            .collect();
+        if units.iter().any(|u| *u != units[0]) {
+            return Err(bad(format!(
+                "a line plot shares one value axis; these metrics have different units ({})",
+                panels[0]
+                    .series
+                    .iter()
+                    .map(|s| s.field.as_str())
+                    .collect::<Vec<_>>()
+                    .join(", ")
+            )));
+        }
+        quantity.symbol = if quantity.unit == "%" {
+            "saturation".into()
+        } else {
+            panels[0].series.iter().map(|s| Quantity::of(&s.field).symbol).collect::<Vec<_>>().join(", ")
+        };
+    } else if let Some(p) = panels
+        .iter()
+        .flat_map(|p| &p.series)
+        .find(|s| Quantity::of(&s.field).unit != quantity.unit)
+    {
+        return Err(bad(format!(
+            "panels of one figure share a colour bar; `{}` ({}) and `{}` ({}) differ: make two [[plot]]s",
+            first,
+            quantity.unit,
+            p.field,
+            Quantity::of(&p.field).unit
+        )));
+    }
+    let scale = if req.kind == PlotKind::Ratio { 1.0 } else { quantity.scale };
+    let levels = match &req.levels {
+        Some(l) => {
+            if let Some(v) = l.iter().find(|v| !v.is_finite()) {
+                return Err(bad(format!("level {v} is not a finite number")));
+            }
+            l.iter().map(|v| v / scale).collect()
+        }
+        None if req.kind == PlotKind::Heatmap && quantity.is_saturation() => vec![0.2, 0.6, 1.0],
+        None if req.kind == PlotKind::Difference => vec![0.0],
+        None => Vec::new(),
+    };
+    if let Some([lo, hi]) = req.range {
+        if !(lo < hi) {
+            return Err(bad(format!("range [{lo}, {hi}]: write [low, high] with low < high")));
+        }
+    }
+    let (rows, cols) = {
+        let n = panels.len();
+        let c = n.min(3);
+        (n.div_ceil(c), c)
+    };
+    let (pw, ph) = if req.kind.is_map() { (600, 520) } else { (600, 440) };
+    Ok(FigurePlan {
+        kind: req.kind,
+        title: req.title.clone().unwrap_or_else(|| schema.title.clone()),
+        x,
+        y,
+        x_values: schema.axes[x].values.clone(),
+        x_label: schema.axes[x].label(),
+        panels,
+        quantity,
+        levels,
+        range: req.range.map(|[a, b]| [a / scale, b / scale]),
+        width: req.width.unwrap_or((pw * cols) as u32),
+        height: req.height.unwrap_or((ph * rows + 110) as u32),
+        file: req.file.clone(),
+    })
+}
+
+/// A 2-D slice in axis units: `z[iy · nx + ix]`, NaN where infeasible.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Grid2 {
+    pub x: AxisView,
+    pub y: AxisView,
+    pub z: Vec<f64>,
+}
+
+impl Grid2 {
+    pub fn nx(&self) -> usize {
+        self.x.len()
+    }
+
+    pub fn ny(&self) -> usize {
+        self.y.len()
+    }
+
+    pub fn at(&self, ix: usize, iy: usize) -> f64 {
+        self.z[iy * self.nx() + ix]
+    }
+
+    /// Bilinear interpolation at axis coordinates; NaN if a corner is NaN.
+    pub fn sample(&self, x: f64, y: f64) -> f64 {
+        let (u, v) = (self.x.frac_index(x), self.y.frac_index(y));
+        let i = (u.floor().max(0.0) as usize).min(self.nx().saturating_sub(2));
+        let j = (v.floor().max(0.0) as usize).min(self.ny().saturating_sub(2));
+        let (s, t) = ((u - i as f64).clamp(0.0, 1.0), (v - j as f64).clamp(0.0, 1.0));
+        let i1 = (i + 1).min(self.nx() - 1);
+        let j1 = (j + 1).min(self.ny() - 1);
+        let a = self.at(i, j) * (1.0 - s) + self.at(i1, j) * s;
+        let b = self.at(i, j1) * (1.0 - s) + self.at(i1, j1) * s;
+        a * (1.0 - t) + b * t
+    }
+}
+
+/// A result directory, its manifest and the fields read so far.
+pub struct ResultSet {
+    pub dir: PathBuf,
+    pub manifest: Manifest,
+    pub schema: Schema,
+    cache: std::cell::RefCell<HashMap<String, Rc<Vec<f64>>>>,
+}
+
+impl ResultSet {
+    pub fn open(dir: &Path) -> Result<ResultSet, PlotError> {
+        let path = dir.join("manifest.json");
+        let text = std::fs::read_to_string(&path).map_err(|e| PlotError::Result {
+            path: dir.display().to_string(),
+            message: format!(
+                "{e} reading manifest.json; is this a finished `taut run` directory? (a sharded run needs `taut merge` first)"
+            ),
+        })?;
+        let manifest: Manifest = serde_json::from_str(&text).map_err(|e| PlotError::Result {
+            path: path.display().to_string(),
+            message: e.to_string(),
+        })?;
+        Ok(ResultSet::with_manifest(dir, manifest))
+    }
+
+    pub fn with_manifest(dir: &Path, manifest: Manifest) -> ResultSet {
+        ResultSet {
+            dir: dir.to_path_buf(),
+            schema: Schema::of_manifest(&manifest),
+            manifest,
+            cache: Default::default(),
+        }
+    }
+
+    /// The values of a field (C order over the manifest's axes).
+    pub fn field(&self, name: &str) -> Result<Rc<Vec<f64>>, PlotError> {
+        if let Some(v) = self.cache.borrow().get(name) {
+            return Ok(v.clone());
+        }
+        self.schema.field(name)?;
+        let entry = self
+            .manifest
+            .fields
+            .iter()
+            .find(|f| f.name == name)
+            .expect("checked");
+        let path = self.dir.join(&entry.file);
+        let err = |message: String| PlotError::Result {
+            path: path.display().to_string(),
+            message,
+        };
+        let bytes = std::fs::read(&path).map_err(|e| err(e.to_string()))?;
+        let (shape, values) = crate::output::npy::read(&bytes).map_err(err)?;
+        let want: Vec<usize> = self.schema.axes.iter().map(|a| a.len()).collect();
+        if shape != want {
+            return Err(err(format!(
+                "shape {shape:?} does not match the manifest's axes {want:?}"
+            )));
+        }
+        let v = Rc::new(values);
+        self.cache.borrow_mut().insert(name.to_string(), v.clone());
+        Ok(v)
+    }
+
+    fn strides(&self) -> Vec<usize> {
+        let n = self.schema.axes.len();
+        let mut s = vec![1; n];
+        for k in (0..n.saturating_sub(1)).rev() {
+            s[k] = s[k + 1] * self.schema.axes[k + 1].len();
+        }
+        s
+    }
+
+    /// The slice of `s` over axes `x` (fast) and `y`.
+    pub fn grid(&self, s: &Slice, x: usize, y: usize) -> Result<Grid2, PlotError> {
+        let v = self.field(&s.field)?;
+        let st = self.strides();
+        let base: usize = (0..st.len())
+            .filter(|&k| k != x && k != y)
+            .map(|k| s.at[k] * st[k])
+            .sum();
+        let (nx, ny) = (self.schema.axes[x].len(), self.schema.axes[y].len());
+        let mut z = Vec::with_capacity(nx * ny);
+        for j in 0..ny {
+            for i in 0..nx {
+                z.push(v[base + i * st[x] + j * st[y]]);
+            }
+        }
+        Ok(Grid2 {
+            x: self.schema.axes[x].clone(),
+            y: self.schema.axes[y].clone(),
+            z,
+        })
+    }
+
+    /// The values of `s` along axis `x`.
+    pub fn line(&self, s: &Slice, x: usize) -> Result<Vec<f64>, PlotError> {
+        let v = self.field(&s.field)?;
+        let st = self.strides();
+        let base: usize = (0..st.len())
+            .filter(|&k| k != x)
+            .map(|k| s.at[k] * st[k])
+            .sum();
+        Ok((0..self.schema.axes[x].len())
+            .map(|i| v[base + i * st[x]])
+            .collect())
+    }
+
+    /// `metric` over axes `x`, `y` with the other axes fixed by `fix`
+    /// (middle index when not given): the slice a heatmap panel draws.
+    pub fn grid_of(
+        &self,
+        metric: &str,
+        x: &str,
+        y: &str,
+        fix: &[Fix],
+    ) -> Result<Grid2, PlotError> {
+        let mut req = PlotRequest::heatmap(&[metric], "probe.png");
+        req.x = Some(x.into());
+        req.y = Some(y.into());
+        req.fix = fix.to_vec();
+        let p = plan(&self.schema, &req)?;
+        self.grid(&p.panels[0].series[0], p.x, p.y.expect("a map"))
+    }
+}

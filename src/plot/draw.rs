@@ -1,0 +1,385 @@
+//! `taut draw`: a network at configuration `q`, drawn to scale — bars,
+//! joints, nodes, straight tendons and pulley-routed tendons (a circle of the
+//! pulley radius at each joint it wraps). Given a torque `τ`, each tendon is
+//! coloured by its `S∞`-optimal tension `t∞` ([`crate::saturation::evaluate`],
+//! MATH.md §4), with a colour bar from 0 to the largest yield force.
+
+use super::colors::ColorMap;
+use super::figure::{ensure_fonts, fmt_tick, FONT};
+use super::PlotError;
+use crate::model::{NodeAt, Network, TendonKind};
+use crate::saturation::{self, Evaluation, Infeasible};
+use plotters::coord::Shift;
+use plotters::prelude::*;
+use plotters::style::text_anchor::{HPos, Pos, VPos};
+use std::path::{Path, PathBuf};
+
+/// What `taut draw` drew.
+#[derive(Clone, Debug)]
+pub struct Drawn {
+    pub file: PathBuf,
+    /// The evaluation at `τ`, or why there is none.
+    pub evaluation: Option<Result<Evaluation, Infeasible>>,
+}
+
+fn err(file: &Path) -> impl Fn(String) -> PlotError + '_ {
+    move |message| PlotError::Draw {
+        path: file.display().to_string(),
+        message,
+    }
+}
+
+fn s<E: std::fmt::Display>(e: E) -> String {
+    e.to_string()
+}
+
+/// Draws `net` at `q` (absolute bar angles, rad) into `file` (`.png`/`.svg`);
+/// with `tau`, tendons coloured by their `S∞`-optimal tensions.
+pub fn draw_network(
+    net: &Network,
+    q: &[f64],
+    tau: Option<&[f64]>,
+    file: &Path,
+    size: (u32, u32),
+) -> Result<Drawn, PlotError> {
+    ensure_fonts();
+    if q.len() != net.n() {
+        return Err(PlotError::Request(format!(
+            "q has {} angles, network `{}` has {}",
+            q.len(),
+            net.name,
+            net.n()
+        )));
+    }
+    if size.0 < 200 || size.1 < 150 {
+        return Err(err(file)(format!(
+            "{}×{} px is too small; use at least 200×150",
+            size.0, size.1
+        )));
+    }
+    let svg = match file.extension().and_then(|e| e.to_str()) {
+        Some(e) if e.eq_ignore_ascii_case("svg") => true,
+        Some(e) if e.eq_ignore_ascii_case("png") => false,
+        _ => {
+            return Err(PlotError::Request(format!(
+                "output `{}`: name a .png or .svg file",
+                file.display()
+            )))
+        }
+    };
+    let evaluation = tau.map(|tau| {
+        let g = net.coupling(q).map_err(Infeasible::from)?;
+        saturation::evaluate(&g, &net.yields(), tau)
+    });
+    if let Some(dir) = file.parent().filter(|d| !d.as_os_str().is_empty()) {
+        std::fs::create_dir_all(dir).map_err(|e| err(file)(e.to_string()))?;
+    }
+    let ev = evaluation.as_ref().and_then(|e| e.as_ref().ok());
+    let res = if svg {
+        let root = SVGBackend::new(file, size).into_drawing_area();
+        draw(&root, net, q, tau, evaluation.as_ref(), ev)
+            .and_then(|_| root.present().map_err(s))
+    } else {
+        let root = BitMapBackend::new(file, size).into_drawing_area();
+        draw(&root, net, q, tau, evaluation.as_ref(), ev)
+            .and_then(|_| root.present().map_err(s))
+    };
+    res.map_err(err(file))?;
+    Ok(Drawn {
+        file: file.to_path_buf(),
+        evaluation,
+    })
+}
+
+fn list(v: &[f64], f: impl Fn(f64) -> String) -> String {
+    v.iter().map(|x| f(*x)).collect::<Vec<_>>().join(", ")
+}
+
+fn draw<DB: DrawingBackend>(
+    root: &DrawingArea<DB, Shift>,
+    net: &Network,
+    q: &[f64],
+    tau: Option<&[f64]>,
+    outcome: Option<&Result<Evaluation, Infeasible>>,
+    ev: Option<&Evaluation>,
+) -> Result<(), String> {
+    root.fill(&WHITE).map_err(s)?;
+    let (w, _) = root.dim_in_pixel();
+    let mut title = format!(
+        "{}  at  q = ({})",
+        net.name,
+        list(q, |a| format!("{}°", fmt_tick(a.to_degrees())))
+    );
+    if let Some(t) = tau {
+        title.push_str(&format!("   τ = ({}) N·m", list(t, fmt_tick)));
+    }
+    let subtitle = match outcome {
+        None => "tendons in brown; give --tau to colour them by tension".to_string(),
+        Some(Ok(e)) => format!(
+            "S∞ = {:.1} %  ({}), tensions t∞ minimise the saturation",
+            100.0 * e.s_inf,
+            if e.feasible {
+                "every tendon taut and below yield"
+            } else {
+                "saturated: some tendon slackens or yields"
+            }
+        ),
+        Some(Err(why)) => format!("infeasible: {why}"),
+    };
+    let (top, rest) = root.split_vertically(64);
+    top.draw(&Text::new(
+        title,
+        (w as i32 / 2, 22),
+        (FONT, 19)
+            .into_font()
+            .style(FontStyle::Bold)
+            .color(&BLACK)
+            .pos(Pos::new(HPos::Center, VPos::Center)),
+    ))
+    .map_err(s)?;
+    top.draw(&Text::new(
+        subtitle,
+        (w as i32 / 2, 48),
+        (FONT, 14)
+            .into_font()
+            .color(&RGBColor(0x40, 0x40, 0x40))
+            .pos(Pos::new(HPos::Center, VPos::Center)),
+    ))
+    .map_err(s)?;
+    let cbar_w = if ev.is_some() { 110 } else { 0 };
+    let (scene, cbar) = rest.split_horizontally(w - cbar_w);
+
+    // Geometry.
+    let chains = net.bar_endpoints(q);
+    let nodes = net.node_positions(q);
+    let offs = net.chain_offsets();
+    let mut pts: Vec<[f64; 2]> = chains.iter().flatten().copied().collect();
+    pts.extend(nodes.iter().copied());
+    for t in &net.tendons {
+        if let TendonKind::Pulley { chain, radii } = &t.kind {
+            for (k, r) in radii.iter().enumerate() {
+                let c = chains[*chain][k];
+                pts.push([c[0] - r.abs(), c[1] - r.abs()]);
+                pts.push([c[0] + r.abs(), c[1] + r.abs()]);
+            }
+        }
+    }
+    let (mut x0, mut x1, mut y0, mut y1) = pts.iter().fold(
+        (f64::INFINITY, f64::NEG_INFINITY, f64::INFINITY, f64::NEG_INFINITY),
+        |(a, b, c, d), p| (a.min(p[0]), b.max(p[0]), c.min(p[1]), d.max(p[1])),
+    );
+    let ext = (x1 - x0).max(y1 - y0).max(1e-3);
+    let pad = 0.14 * ext;
+    (x0, x1, y0, y1) = (x0 - pad, x1 + pad, y0 - pad, y1 + pad);
+    // Equal scales on both axes: widen the shorter range to the area's aspect.
+    let (sw, sh) = scene.dim_in_pixel();
+    let (pw, ph) = ((sw as f64 - 80.0).max(50.0), (sh as f64 - 70.0).max(50.0));
+    let per_px = ((x1 - x0) / pw).max((y1 - y0) / ph);
+    let (cx, cy) = ((x0 + x1) / 2.0, (y0 + y1) / 2.0);
+    (x0, x1) = (cx - per_px * pw / 2.0, cx + per_px * pw / 2.0);
+    (y0, y1) = (cy - per_px * ph / 2.0, cy + per_px * ph / 2.0);
+    let mut chart = ChartBuilder::on(&scene)
+        .margin(10)
+        .x_label_area_size(40)
+        .y_label_area_size(50)
+        .build_cartesian_2d(x0..x1, y0..y1)
+        .map_err(s)?;
+    let fmt = |v: &f64| fmt_tick(*v);
+    chart
+        .configure_mesh()
+        .light_line_style(RGBColor(242, 242, 242))
+        .bold_line_style(RGBColor(225, 225, 225))
+        .x_desc("x (m)")
+        .y_desc("y (m)")
+        .axis_desc_style((FONT, 15))
+        .label_style((FONT, 12))
+        .x_label_formatter(&fmt)
+        .y_label_formatter(&fmt)
+        .draw()
+        .map_err(s)?;
+    let px_per_m = 1.0 / per_px;
+
+    let fmax = net.yields().iter().copied().fold(0.0, f64::max);
+    let cmap = ColorMap::Viridis;
+    let tendon_color = |j: usize| -> RGBColor {
+        match ev {
+            Some(e) => cmap.color(e.t_inf[j] / fmax),
+            None => RGBColor(0x9c, 0x5b, 0x2e),
+        }
+    };
+    let label_font = (FONT, 13).into_font().color(&BLACK);
+    let mut labels: Vec<((f64, f64), String)> = Vec::new();
+
+    // Ground: fixed nodes and chain bases.
+    let ground = RGBColor(0x60, 0x60, 0x60);
+    let mut grounds: Vec<[f64; 2]> = net.chains.iter().map(|c| c.base).collect();
+    for (i, nd) in net.nodes.iter().enumerate() {
+        if let NodeAt::Base { .. } = nd.at {
+            grounds.push(nodes[i]);
+        }
+    }
+    for g in &grounds {
+        let c = chart.backend_coord(&(g[0], g[1]));
+        let tri = vec![(c.0, c.1), (c.0 - 11, c.1 + 16), (c.0 + 11, c.1 + 16)];
+        root.draw(&Polygon::new(tri, RGBColor(0xe0, 0xe0, 0xe0).filled()))
+            .map_err(s)?;
+        root.draw(&PathElement::new(
+            vec![(c.0, c.1), (c.0 - 11, c.1 + 16), (c.0 + 11, c.1 + 16), (c.0, c.1)],
+            ground.stroke_width(1),
+        ))
+        .map_err(s)?;
+        for k in 0..5 {
+            let x = c.0 - 14 + 7 * k;
+            root.draw(&PathElement::new(
+                vec![(x, c.1 + 16), (x - 6, c.1 + 23)],
+                ground.stroke_width(1),
+            ))
+            .map_err(s)?;
+        }
+    }
+
+    // Pulley tendons: arcs of their radius around each joint they wrap.
+    for (j, t) in net.tendons.iter().enumerate() {
+        if let TendonKind::Pulley { chain, radii } = &t.kind {
+            for (k, r) in radii.iter().enumerate() {
+                if *r == 0.0 {
+                    continue;
+                }
+                let c = chains[*chain][k];
+                // A positive radius winds on one side of the joint: draw the
+                // half circle on that side of the bar (left of it for r > 0).
+                let th = q[offs[*chain] + k];
+                let start = th + if *r > 0.0 { 0.0 } else { std::f64::consts::PI };
+                let arc: Vec<(f64, f64)> = (0..=48)
+                    .map(|i| {
+                        let a = start + std::f64::consts::PI * i as f64 / 48.0;
+                        (c[0] + r.abs() * a.cos(), c[1] + r.abs() * a.sin())
+                    })
+                    .collect();
+                let mid = arc[24];
+                chart
+                    .draw_series(std::iter::once(PathElement::new(
+                        arc,
+                        tendon_color(j).stroke_width(4),
+                    )))
+                    .map_err(s)?;
+                if k == 0 {
+                    labels.push((mid, tendon_label(&t.name, j, ev)));
+                }
+            }
+        }
+    }
+    // Straight tendons.
+    for (j, t) in net.tendons.iter().enumerate() {
+        if let TendonKind::Straight { from, to } = t.kind {
+            let (a, b) = (nodes[from], nodes[to]);
+            chart
+                .draw_series(std::iter::once(PathElement::new(
+                    vec![(a[0], a[1]), (b[0], b[1])],
+                    tendon_color(j).stroke_width(3),
+                )))
+                .map_err(s)?;
+            labels.push((
+                ((a[0] + b[0]) / 2.0, (a[1] + b[1]) / 2.0),
+                tendon_label(&t.name, j, ev),
+            ));
+        }
+    }
+    // Bars and joints.
+    let bar_w = (0.035 * ext * px_per_m).clamp(4.0, 14.0) as u32;
+    for ch in &chains {
+        let line: Vec<(f64, f64)> = ch.iter().map(|p| (p[0], p[1])).collect();
+        chart
+            .draw_series(std::iter::once(PathElement::new(
+                line,
+                RGBColor(0x3a, 0x3a, 0x3a).stroke_width(bar_w),
+            )))
+            .map_err(s)?;
+        for p in ch {
+            let c = chart.backend_coord(&(p[0], p[1]));
+            root.draw(&Circle::new(c, bar_w as i32 / 2 + 3, WHITE.filled()))
+                .map_err(s)?;
+            root.draw(&Circle::new(c, bar_w as i32 / 2 + 3, BLACK.stroke_width(2)))
+                .map_err(s)?;
+        }
+    }
+    // Nodes.
+    for (i, p) in nodes.iter().enumerate() {
+        let c = chart.backend_coord(&(p[0], p[1]));
+        root.draw(&Circle::new(c, 4, BLACK.filled())).map_err(s)?;
+        root.draw(&Text::new(
+            net.nodes[i].name.clone(),
+            (c.0 + 7, c.1 - 7),
+            (FONT, 12)
+                .into_font()
+                .color(&RGBColor(0x50, 0x50, 0x50))
+                .pos(Pos::new(HPos::Left, VPos::Bottom)),
+        ))
+        .map_err(s)?;
+    }
+    for (at, text) in labels {
+        let c = chart.backend_coord(&at);
+        let (tw, th) = root.estimate_text_size(&text, &label_font).map_err(s)?;
+        let (tw, th) = (tw as i32, th as i32);
+        root.draw(&Rectangle::new(
+            [(c.0 - tw / 2 - 3, c.1 - th / 2 - 2), (c.0 + tw / 2 + 3, c.1 + th / 2 + 2)],
+            WHITE.mix(0.85).filled(),
+        ))
+        .map_err(s)?;
+        root.draw(&Text::new(
+            text,
+            c,
+            label_font.clone().pos(Pos::new(HPos::Center, VPos::Center)),
+        ))
+        .map_err(s)?;
+    }
+
+    if ev.is_some() {
+        let (_, yr) = chart.plotting_area().get_pixel_range();
+        let (_, cy) = cbar.get_pixel_range();
+        let mut bar = ChartBuilder::on(&cbar)
+            .margin_top((yr.start - cy.start).max(0) as u32)
+            .margin_bottom((cy.end - yr.end).max(0) as u32)
+            .margin_left(10)
+            .margin_right(4)
+            .right_y_label_area_size(66)
+            .build_cartesian_2d(0.0..1.0, 0.0..fmax)
+            .map_err(s)?;
+        let (bx, by) = bar.plotting_area().get_pixel_range();
+        let (bw, bh) = ((bx.end - bx.start).max(1), (by.end - by.start).max(1));
+        let mut buf = Vec::with_capacity((bw * bh * 3) as usize);
+        for j in 0..bh {
+            let c = cmap.rgb(1.0 - (j as f64 + 0.5) / bh as f64);
+            for _ in 0..bw {
+                buf.extend_from_slice(&c);
+            }
+        }
+        root.draw(
+            &BitMapElement::with_owned_buffer((bx.start, by.start), (bw as u32, bh as u32), buf)
+                .ok_or("colour bar size")?,
+        )
+        .map_err(s)?;
+        bar.configure_mesh()
+            .disable_mesh()
+            .disable_x_axis()
+            .y_desc("tension t∞ (N)")
+            .axis_desc_style((FONT, 15))
+            .label_style((FONT, 13))
+            .y_label_formatter(&fmt)
+            .draw()
+            .map_err(s)?;
+        root.draw(&Rectangle::new(
+            [(bx.start, by.start), (bx.end, by.end)],
+            BLACK.stroke_width(1),
+        ))
+        .map_err(s)?;
+    }
+    Ok(())
+}
+
+fn tendon_label(name: &str, j: usize, ev: Option<&Evaluation>) -> String {
+    match ev {
+        Some(e) => format!("{name}: {} N", fmt_tick((e.t_inf[j] * 10.0).round() / 10.0)),
+        None => name.to_string(),
+    }
+}

@@ -1,0 +1,828 @@
+//! Drawing a [`FigurePlan`] with plotters onto PNG or SVG.
+//!
+//! A map panel is a raster of the bilinear interpolant of the grid at the
+//! plot area's pixel resolution (embedded as a PNG image in SVG files, so an
+//! SVG stays small), infeasible points hatched grey, level curves as vector
+//! paths with a white halo and inline labels, and a colour bar whose
+//! ticks carry the levels. A line panel draws each metric along one axis,
+//! infeasible stretches shaded.
+
+use super::colors::{infeasible_rgb, ColorMap};
+use super::data::{plan, FigurePlan, Grid2, ResultSet};
+use super::levels::{level_curves, LevelCurve};
+use super::request::{PlotKind, PlotRequest};
+use super::PlotError;
+use plotters::coord::Shift;
+use plotters::element::DashedPathElement;
+use plotters::prelude::*;
+use plotters::style::text_anchor::{HPos, Pos, VPos};
+use std::path::{Path, PathBuf};
+
+/// What a render wrote.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Rendered {
+    pub file: PathBuf,
+    pub width: u32,
+    pub height: u32,
+    pub panels: usize,
+    /// Grid points without a value over all panels.
+    pub infeasible: usize,
+}
+
+/// Registers the shipped DejaVu Sans as plotters' `sans-serif` (once).
+pub fn ensure_fonts() {
+    static ONCE: std::sync::Once = std::sync::Once::new();
+    ONCE.call_once(|| {
+        let _ = plotters::style::register_font(
+            "sans-serif",
+            FontStyle::Normal,
+            include_bytes!("../../assets/fonts/DejaVuSans.ttf"),
+        );
+        let _ = plotters::style::register_font(
+            "sans-serif",
+            FontStyle::Bold,
+            include_bytes!("../../assets/fonts/DejaVuSans-Bold.ttf"),
+        );
+    });
+}
+
+pub(crate) const FONT: &str = "sans-serif";
+
+/// Short tick text: no trailing zeros.
+pub fn fmt_tick(v: f64) -> String {
+    if v == 0.0 {
+        return "0".into();
+    }
+    let a = v.abs();
+    let s = if a >= 1e5 || a < 1e-3 {
+        format!("{v:.1e}")
+    } else if a >= 100.0 {
+        format!("{v:.0}")
+    } else {
+        format!("{v:.3}")
+    };
+    if s.contains('.') && !s.contains('e') {
+        s.trim_end_matches('0').trim_end_matches('.').to_string()
+    } else {
+        s
+    }
+}
+
+/// The data of one panel, in display units.
+enum PanelData {
+    Map { grid: Grid2, curves: Vec<LevelCurve> },
+    Lines { series: Vec<(String, Vec<f64>)> },
+}
+
+/// Plans and draws `req` from the result `rs`.
+pub fn render(rs: &ResultSet, req: &PlotRequest) -> Result<Rendered, PlotError> {
+    let p = plan(&rs.schema, req)?;
+    render_plan(rs, &p)
+}
+
+fn draw_err(file: &Path) -> impl Fn(String) -> PlotError + '_ {
+    move |message| PlotError::Draw {
+        path: file.display().to_string(),
+        message,
+    }
+}
+
+/// Draws an already checked plan.
+pub fn render_plan(rs: &ResultSet, p: &FigurePlan) -> Result<Rendered, PlotError> {
+    ensure_fonts();
+    let scale = if p.kind == PlotKind::Ratio {
+        1.0
+    } else {
+        p.quantity.scale
+    };
+    let levels: Vec<f64> = p.levels.iter().map(|l| l * scale).collect();
+    let mut data = Vec::new();
+    let mut infeasible = 0;
+    for panel in &p.panels {
+        if let Some(y) = p.y {
+            let mut g = rs.grid(&panel.series[0], p.x, y)?;
+            if let Some(b) = panel.series.get(1) {
+                let gb = rs.grid(b, p.x, y)?;
+                for (a, b) in g.z.iter_mut().zip(&gb.z) {
+                    *a = match p.kind {
+                        PlotKind::Ratio if *a == 0.0 && *b == 0.0 => 1.0,
+                        PlotKind::Ratio if *b == 0.0 => f64::NAN,
+                        PlotKind::Ratio => *a / *b,
+                        _ => *a - *b,
+                    };
+                }
+            }
+            g.z.iter_mut().for_each(|v| *v *= scale);
+            infeasible += g.z.iter().filter(|v| !v.is_finite()).count();
+            let curves = level_curves(&g, &levels);
+            data.push(PanelData::Map { grid: g, curves });
+        } else {
+            let mut series = Vec::new();
+            for s in &panel.series {
+                let mut v = rs.line(s, p.x)?;
+                v.iter_mut().for_each(|v| *v *= scale);
+                infeasible += v.iter().filter(|v| !v.is_finite()).count();
+                series.push((s.field.clone(), v));
+            }
+            data.push(PanelData::Lines { series });
+        }
+    }
+    if let Some(dir) = p.file.parent().filter(|d| !d.as_os_str().is_empty()) {
+        std::fs::create_dir_all(dir)
+            .map_err(|e| draw_err(&p.file)(format!("cannot create {}: {e}", dir.display())))?;
+    }
+    let svg = p
+        .file
+        .extension()
+        .is_some_and(|e| e.eq_ignore_ascii_case("svg"));
+    let size = (p.width, p.height);
+    if p.width < 200 || p.height < 150 {
+        return Err(draw_err(&p.file)(format!(
+            "{}×{} px is too small for a figure; use at least 200×150",
+            p.width, p.height
+        )));
+    }
+    let res = if svg {
+        let root = SVGBackend::new(&p.file, size).into_drawing_area();
+        draw_figure(&root, p, &data, &levels).and_then(|_| root.present().map_err(|e| e.to_string()))
+    } else {
+        let root = BitMapBackend::new(&p.file, size).into_drawing_area();
+        draw_figure(&root, p, &data, &levels).and_then(|_| root.present().map_err(|e| e.to_string()))
+    };
+    res.map_err(draw_err(&p.file))?;
+    Ok(Rendered {
+        file: p.file.clone(),
+        width: p.width,
+        height: p.height,
+        panels: p.panels.len(),
+        infeasible,
+    })
+}
+
+fn s<E: std::fmt::Display>(e: E) -> String {
+    e.to_string()
+}
+
+/// Colour range of the maps: shared by every panel of the figure.
+struct Scale {
+    cmap: ColorMap,
+    lo: f64,
+    hi: f64,
+    /// Values beyond the range exist (drawn in the end colours).
+    over: bool,
+    under: bool,
+}
+
+impl Scale {
+    fn of(p: &FigurePlan, data: &[PanelData], levels: &[f64]) -> Scale {
+        let mut lo = f64::INFINITY;
+        let mut hi = f64::NEG_INFINITY;
+        for d in data {
+            if let PanelData::Map { grid, .. } = d {
+                for v in grid.z.iter().filter(|v| v.is_finite()) {
+                    lo = lo.min(*v);
+                    hi = hi.max(*v);
+                }
+            }
+        }
+        if !lo.is_finite() {
+            (lo, hi) = (0.0, 1.0);
+        }
+        let (dlo, dhi) = (lo, hi);
+        let cmap = if p.kind == PlotKind::Difference {
+            let m = lo.abs().max(hi.abs()).max(1e-12);
+            (lo, hi) = (-m, m);
+            ColorMap::Diverging
+        } else {
+            ColorMap::Viridis
+        };
+        let scale = if p.kind == PlotKind::Ratio {
+            1.0
+        } else {
+            p.quantity.scale
+        };
+        if let Some([a, b]) = p.range {
+            (lo, hi) = (a * scale, b * scale);
+        } else if p.kind == PlotKind::Heatmap && p.quantity.is_saturation() {
+            // Saturations start at 0; far above the highest level a point is
+            // just "saturated", so the colours resolve up to twice that level.
+            lo = lo.min(0.0).max(0.0);
+            if let Some(top) = levels.iter().copied().reduce(f64::max) {
+                if top > 0.0 && hi > 2.0 * top {
+                    hi = 2.0 * top;
+                }
+            }
+        }
+        if !(hi > lo) {
+            hi = lo + 1.0;
+        }
+        Scale {
+            cmap,
+            lo,
+            hi,
+            over: dhi > hi + 1e-9 * (hi - lo),
+            under: dlo < lo - 1e-9 * (hi - lo),
+        }
+    }
+
+    fn rgb(&self, v: f64) -> [u8; 3] {
+        self.cmap.rgb((v - self.lo) / (self.hi - self.lo))
+    }
+}
+
+fn draw_figure<DB: DrawingBackend>(
+    root: &DrawingArea<DB, Shift>,
+    p: &FigurePlan,
+    data: &[PanelData],
+    levels: &[f64],
+) -> Result<(), String> {
+    root.fill(&WHITE).map_err(s)?;
+    let (w, h) = root.dim_in_pixel();
+    let title_h = 46.min(h / 6);
+    let legend_h = 44.min(h / 6);
+    let (top, rest) = root.split_vertically(title_h);
+    let (body, legend) = rest.split_vertically(h - title_h - legend_h);
+    top.draw(&Text::new(
+        p.title.clone(),
+        (w as i32 / 2, title_h as i32 / 2 + 4),
+        (FONT, 22)
+            .into_font()
+            .style(FontStyle::Bold)
+            .color(&BLACK)
+            .pos(Pos::new(HPos::Center, VPos::Center)),
+    ))
+    .map_err(s)?;
+    let (rows, cols) = p.grid_shape();
+    let areas = body.split_evenly((rows, cols));
+    let scale = Scale::of(p, data, levels);
+    let mut any_nan = false;
+    for (i, d) in data.iter().enumerate() {
+        let area = &areas[i];
+        match d {
+            PanelData::Map { grid, curves } => {
+                any_nan |= grid.z.iter().any(|v| !v.is_finite());
+                draw_map(
+                    root,
+                    area,
+                    &p.panels[i].title,
+                    &p.panels[i].series[0].field,
+                    grid,
+                    curves,
+                    &scale,
+                    p,
+                    levels,
+                )?;
+            }
+            PanelData::Lines { series } => {
+                any_nan |= series.iter().any(|(_, v)| v.iter().any(|x| !x.is_finite()));
+                draw_lines(area, &p.panels[i].title, series, p)?;
+            }
+        }
+    }
+    draw_legend(root, &legend, p, levels, any_nan)
+}
+
+/// Dash pattern of level `k` of `n` (the highest level solid).
+fn level_dash(k: usize, n: usize) -> Option<(i32, i32)> {
+    match n - 1 - k {
+        0 => None,
+        1 => Some((9, 5)),
+        2 => Some((3, 4)),
+        _ => Some((12, 4)),
+    }
+}
+
+fn level_text(v: f64, p: &FigurePlan) -> String {
+    let u = &p.quantity.unit;
+    if u.is_empty() {
+        fmt_tick(v)
+    } else if u.starts_with('%') {
+        format!("{} %", fmt_tick(v))
+    } else {
+        format!("{} {u}", fmt_tick(v))
+    }
+}
+
+#[allow(clippy::too_many_arguments)]
+fn draw_map<DB: DrawingBackend>(
+    root: &DrawingArea<DB, Shift>,
+    area: &DrawingArea<DB, Shift>,
+    title: &str,
+    grid_field: &str,
+    grid: &Grid2,
+    curves: &[LevelCurve],
+    sc: &Scale,
+    p: &FigurePlan,
+    levels: &[f64],
+) -> Result<(), String> {
+    let (aw, _) = area.dim_in_pixel();
+    let cbar_w = 104.min(aw / 4);
+    let (main, cbar) = area.split_horizontally(aw - cbar_w);
+    let (x0, x1) = (grid.x.values[0], grid.x.values[grid.nx() - 1]);
+    let (y0, y1) = (grid.y.values[0], grid.y.values[grid.ny() - 1]);
+    let mut chart = ChartBuilder::on(&main)
+        .caption(title, (FONT, 17))
+        .margin(10)
+        .margin_right(6)
+        .x_label_area_size(50)
+        .y_label_area_size(64)
+        .build_cartesian_2d(x0..x1, y0..y1)
+        .map_err(s)?;
+    let (xr, yr) = chart.plotting_area().get_pixel_range();
+    let (pw, ph) = ((xr.end - xr.start).max(1), (yr.end - yr.start).max(1));
+    // The raster: pixel centres mapped to axis coordinates.
+    let mut buf = Vec::with_capacity((pw * ph * 3) as usize);
+    for j in 0..ph {
+        let y = y1 - (j as f64 + 0.5) / ph as f64 * (y1 - y0);
+        for i in 0..pw {
+            let x = x0 + (i as f64 + 0.5) / pw as f64 * (x1 - x0);
+            let v = grid.sample(x, y);
+            let c = if v.is_finite() {
+                sc.rgb(v)
+            } else {
+                infeasible_rgb((xr.start + i) as i64, (yr.start + j) as i64)
+            };
+            buf.extend_from_slice(&c);
+        }
+    }
+    let bmp = BitMapElement::with_owned_buffer((xr.start, yr.start), (pw as u32, ph as u32), buf)
+        .ok_or("raster size mismatch")?;
+    root.draw(&bmp).map_err(s)?;
+    let xfmt = |v: &f64| fmt_tick(*v);
+    chart
+        .configure_mesh()
+        .disable_mesh()
+        .x_desc(grid.x.label())
+        .y_desc(grid.y.label())
+        .axis_desc_style((FONT, 16))
+        .label_style((FONT, 13))
+        .x_labels(7)
+        .y_labels(9)
+        .x_label_formatter(&xfmt)
+        .y_label_formatter(&xfmt)
+        .draw()
+        .map_err(s)?;
+    // Level curves: a white halo under a black line, dashed below the top level.
+    let n = levels.len();
+    for (k, c) in curves.iter().enumerate() {
+        for path in &c.paths {
+            let pts: Vec<(f64, f64)> = path.iter().map(|q| (q[0], q[1])).collect();
+            chart
+                .draw_series(std::iter::once(PathElement::new(
+                    pts.clone(),
+                    WHITE.mix(0.75).stroke_width(4),
+                )))
+                .map_err(s)?;
+            let style = BLACK.stroke_width(2);
+            match level_dash(k, n) {
+                None => chart
+                    .draw_series(std::iter::once(PathElement::new(pts, style)))
+                    .map(|_| ())
+                    .map_err(s)?,
+                Some((on, off)) => chart
+                    .draw_series(std::iter::once(DashedPathElement::new(
+                        pts.into_iter(),
+                        on,
+                        off,
+                        style,
+                    )))
+                    .map(|_| ())
+                    .map_err(s)?,
+            }
+        }
+    }
+    // Inline labels, at most two per level, kept apart from each other.
+    let mut placed: Vec<(i32, i32)> = Vec::new();
+    let font = (FONT, 13).into_font().color(&BLACK);
+    for (k, c) in curves.iter().enumerate() {
+        let mut paths: Vec<(f64, Vec<(i32, i32)>)> = c
+            .paths
+            .iter()
+            .map(|path| {
+                let px: Vec<(i32, i32)> = path
+                    .iter()
+                    .map(|q| chart.backend_coord(&(q[0], q[1])))
+                    .collect();
+                let len = px
+                    .windows(2)
+                    .map(|w| {
+                        (((w[1].0 - w[0].0).pow(2) + (w[1].1 - w[0].1).pow(2)) as f64).sqrt()
+                    })
+                    .sum::<f64>();
+                (len, px)
+            })
+            .filter(|(len, _)| *len > 70.0)
+            .collect();
+        paths.sort_by(|a, b| b.0.total_cmp(&a.0));
+        let text = level_text(c.level, p);
+        for (len, px) in paths.iter().take(2) {
+            // Try a few positions along the path; take the first far from others.
+            for frac in [0.5, 0.3, 0.7, 0.15, 0.85] {
+                let target = len * (frac + 0.07 * k as f64).min(0.95);
+                let mut acc = 0.0;
+                let mut at = px[0];
+                for w in px.windows(2) {
+                    let d = (((w[1].0 - w[0].0).pow(2) + (w[1].1 - w[0].1).pow(2)) as f64).sqrt();
+                    if acc + d >= target {
+                        at = w[0];
+                        break;
+                    }
+                    acc += d;
+                }
+                let inside = at.0 > xr.start + 22
+                    && at.0 < xr.end - 22
+                    && at.1 > yr.start + 10
+                    && at.1 < yr.end - 10;
+                if inside
+                    && placed
+                        .iter()
+                        .all(|q| (q.0 - at.0).pow(2) + (q.1 - at.1).pow(2) > 55 * 55)
+                {
+                    let (tw, th) = root.estimate_text_size(&text, &font).map_err(s)?;
+                    let (tw, th) = (tw as i32, th as i32);
+                    root.draw(&Rectangle::new(
+                        [
+                            (at.0 - tw / 2 - 3, at.1 - th / 2 - 2),
+                            (at.0 + tw / 2 + 3, at.1 + th / 2 + 2),
+                        ],
+                        WHITE.mix(0.9).filled(),
+                    ))
+                    .map_err(s)?;
+                    root.draw(&Text::new(
+                        text.clone(),
+                        at,
+                        font.clone().pos(Pos::new(HPos::Center, VPos::Center)),
+                    ))
+                    .map_err(s)?;
+                    placed.push(at);
+                    break;
+                }
+            }
+        }
+    }
+    // Frame.
+    root.draw(&Rectangle::new(
+        [(xr.start, yr.start), (xr.end, yr.end)],
+        BLACK.stroke_width(1),
+    ))
+    .map_err(s)?;
+
+    // Colour bar, aligned with the plot area.
+    let (_, cy) = cbar.get_pixel_range();
+    let mut bar = ChartBuilder::on(&cbar)
+        .margin_top((yr.start - cy.start).max(0) as u32)
+        .margin_bottom((cy.end - yr.end).max(0) as u32)
+        .margin_left(8)
+        .margin_right(2)
+        .right_y_label_area_size(62)
+        .build_cartesian_2d(0.0..1.0, sc.lo..sc.hi)
+        .map_err(s)?;
+    let (bx, by) = bar.plotting_area().get_pixel_range();
+    let (bw, bh) = ((bx.end - bx.start).max(1), (by.end - by.start).max(1));
+    let mut buf = Vec::with_capacity((bw * bh * 3) as usize);
+    for j in 0..bh {
+        let v = sc.hi - (j as f64 + 0.5) / bh as f64 * (sc.hi - sc.lo);
+        let c = sc.rgb(v);
+        for _ in 0..bw {
+            buf.extend_from_slice(&c);
+        }
+    }
+    root.draw(
+        &BitMapElement::with_owned_buffer((bx.start, by.start), (bw as u32, bh as u32), buf)
+            .ok_or("colour bar size mismatch")?,
+    )
+    .map_err(s)?;
+    bar.configure_mesh()
+        .disable_mesh()
+        .disable_x_axis()
+        .label_style((FONT, 13))
+        .y_labels(8)
+        .y_label_formatter(&xfmt)
+        .draw()
+        .map_err(s)?;
+    // The bar's caption, reading upwards beside the tick labels.
+    let (cbx, _) = cbar.get_pixel_range();
+    let caption = match p.kind {
+        PlotKind::Heatmap => super::data::Quantity::of(&grid_field).label(),
+        _ => p.quantity.label(),
+    };
+    root.draw(&Text::new(
+        caption,
+        (cbx.end - 14, (by.start + by.end) / 2),
+        (FONT, 15)
+            .into_font()
+            .transform(FontTransform::Rotate270)
+            .color(&BLACK)
+            .pos(Pos::new(HPos::Center, VPos::Center)),
+    ))
+    .map_err(s)?;
+    for &l in levels {
+        if l >= sc.lo && l <= sc.hi {
+            let y = bar.backend_coord(&(0.0, l)).1;
+            let style = BLACK.stroke_width(2);
+            root.draw(&PathElement::new(vec![(bx.start, y), (bx.end, y)], style))
+                .map_err(s)?;
+        }
+    }
+    root.draw(&Rectangle::new(
+        [(bx.start, by.start), (bx.end, by.end)],
+        BLACK.stroke_width(1),
+    ))
+    .map_err(s)?;
+    // Triangles for values beyond the range ("extend" in matplotlib).
+    let mid = (bx.start + bx.end) / 2;
+    if sc.over {
+        let c = sc.cmap.color(1.0);
+        let tri = vec![(bx.start, by.start - 2), (bx.end, by.start - 2), (mid, by.start - 14)];
+        root.draw(&Polygon::new(tri.clone(), c.filled())).map_err(s)?;
+        let mut t = tri;
+        t.push(t[0]);
+        root.draw(&PathElement::new(t, BLACK.stroke_width(1))).map_err(s)?;
+    }
+    if sc.under {
+        let c = sc.cmap.color(0.0);
+        let tri = vec![(bx.start, by.end + 2), (bx.end, by.end + 2), (mid, by.end + 14)];
+        root.draw(&Polygon::new(tri.clone(), c.filled())).map_err(s)?;
+        let mut t = tri;
+        t.push(t[0]);
+        root.draw(&PathElement::new(t, BLACK.stroke_width(1))).map_err(s)?;
+    }
+    Ok(())
+}
+
+fn series_style(field: &str, k: usize) -> (RGBColor, Option<(i32, i32)>, u32) {
+    match field {
+        "s_inf" => (RGBColor(0, 0, 0), None, 2),
+        "s_ls" => (RGBColor(0x1f, 0x77, 0xb4), Some((10, 5)), 2),
+        "bound_ls" => (RGBColor(0xd6, 0x27, 0x28), Some((4, 4)), 2),
+        _ => {
+            let tab = [
+                RGBColor(0x2c, 0xa0, 0x2c),
+                RGBColor(0x94, 0x67, 0xbd),
+                RGBColor(0xff, 0x7f, 0x0e),
+                RGBColor(0x8c, 0x56, 0x4b),
+            ];
+            (tab[k % tab.len()], None, 2)
+        }
+    }
+}
+
+fn draw_lines<DB: DrawingBackend>(
+    area: &DrawingArea<DB, Shift>,
+    title: &str,
+    series: &[(String, Vec<f64>)],
+    p: &FigurePlan,
+) -> Result<(), String> {
+    let xs = &p.x_values;
+    let (x0, x1) = (xs[0], xs[xs.len() - 1]);
+    let mut lo = f64::INFINITY;
+    let mut hi = f64::NEG_INFINITY;
+    for (_, v) in series {
+        for x in v.iter().filter(|x| x.is_finite()) {
+            lo = lo.min(*x);
+            hi = hi.max(*x);
+        }
+    }
+    if !lo.is_finite() {
+        (lo, hi) = (0.0, 1.0);
+    }
+    let sat = p.quantity.unit == "%";
+    if sat {
+        lo = lo.min(0.0);
+        hi = hi.max(100.0 * 1.05_f64.min(hi / 100.0 + 0.05));
+    }
+    if let Some([a, b]) = p.range {
+        let sc = p.quantity.scale;
+        (lo, hi) = (a * sc, b * sc);
+    } else {
+        let pad = 0.05 * (hi - lo).max(1e-12);
+        hi += pad;
+        if lo != 0.0 {
+            lo -= pad;
+        }
+    }
+    if !(hi > lo) {
+        hi = lo + 1.0;
+    }
+    let mut chart = ChartBuilder::on(area)
+        .caption(title, (FONT, 17))
+        .margin(10)
+        .margin_right(18)
+        .x_label_area_size(50)
+        .y_label_area_size(64)
+        .build_cartesian_2d(x0..x1, lo..hi)
+        .map_err(s)?;
+    let fmt = |v: &f64| fmt_tick(*v);
+    chart
+        .configure_mesh()
+        .max_light_lines(1)
+        .light_line_style(RGBColor(240, 240, 240))
+        .bold_line_style(RGBColor(215, 215, 215))
+        .x_desc(p.x_label.clone())
+        .y_desc(p.quantity.label())
+        .axis_desc_style((FONT, 16))
+        .label_style((FONT, 13))
+        .x_label_formatter(&fmt)
+        .y_label_formatter(&fmt)
+        .draw()
+        .map_err(s)?;
+    // Infeasible stretches: grey bands between the neighbouring midpoints.
+    let nan_at: Vec<bool> = (0..xs.len())
+        .map(|i| series.iter().any(|(_, v)| !v[i].is_finite()))
+        .collect();
+    let mut bands = Vec::new();
+    for i in 0..xs.len() {
+        if nan_at[i] {
+            let a = if i == 0 { xs[0] } else { (xs[i - 1] + xs[i]) / 2.0 };
+            let b = if i + 1 == xs.len() {
+                xs[i]
+            } else {
+                (xs[i] + xs[i + 1]) / 2.0
+            };
+            bands.push(Rectangle::new([(a, lo), (b, hi)], RGBColor(0xd0, 0xd0, 0xd0).filled()));
+        }
+    }
+    let any_nan = !bands.is_empty();
+    chart.draw_series(bands).map_err(s)?;
+    if sat && hi >= 100.0 {
+        let grey = RGBColor(0x80, 0x80, 0x80);
+        chart
+            .draw_series(std::iter::once(DashedPathElement::new(
+                vec![(x0, 100.0), (x1, 100.0)].into_iter(),
+                6,
+                6,
+                grey.stroke_width(1),
+            )))
+            .map_err(s)?
+            .label("100 % (saturated)")
+            .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 24, y)], grey.stroke_width(1)));
+    }
+    for (k, (field, v)) in series.iter().enumerate() {
+        let (color, dash, width) = series_style(field, k);
+        let style = color.stroke_width(width);
+        // Break the curve where a point is infeasible.
+        let mut pieces: Vec<Vec<(f64, f64)>> = vec![Vec::new()];
+        for (x, y) in xs.iter().zip(v) {
+            if y.is_finite() {
+                pieces.last_mut().expect("one").push((*x, *y));
+            } else if !pieces.last().expect("one").is_empty() {
+                pieces.push(Vec::new());
+            }
+        }
+        let name = super::data::Quantity::of(field).symbol;
+        let mut first = true;
+        for piece in pieces.into_iter().filter(|p| p.len() > 1) {
+            let anno = match dash {
+                None => chart
+                    .draw_series(std::iter::once(PathElement::new(piece, style)))
+                    .map_err(s)?,
+                Some((on, off)) => chart
+                    .draw_series(std::iter::once(DashedPathElement::new(
+                        piece.into_iter(),
+                        on,
+                        off,
+                        style,
+                    )))
+                    .map_err(s)?,
+            };
+            if first {
+                anno.label(name.clone()).legend(move |(x, y)| match dash {
+                    None => PathElement::new(vec![(x, y), (x + 24, y)], style).into_dyn(),
+                    Some((on, off)) => DashedPathElement::new(
+                        vec![(x, y), (x + 24, y)].into_iter(),
+                        on,
+                        off,
+                        style,
+                    )
+                    .into_dyn(),
+                });
+                first = false;
+            }
+        }
+    }
+    if any_nan {
+        chart
+            .draw_series(std::iter::empty::<Rectangle<(f64, f64)>>())
+            .map_err(s)?
+            .label("infeasible")
+            .legend(|(x, y)| {
+                Rectangle::new([(x, y - 6), (x + 24, y + 6)], RGBColor(0xd0, 0xd0, 0xd0).filled())
+            });
+    }
+    chart
+        .configure_series_labels()
+        .position(SeriesLabelPosition::UpperMiddle)
+        .background_style(WHITE.mix(0.9))
+        .border_style(RGBColor(0x90, 0x90, 0x90))
+        .label_font((FONT, 14))
+        .draw()
+        .map_err(s)?;
+    Ok(())
+}
+
+fn draw_legend<DB: DrawingBackend>(
+    root: &DrawingArea<DB, Shift>,
+    legend: &DrawingArea<DB, Shift>,
+    p: &FigurePlan,
+    levels: &[f64],
+    any_nan: bool,
+) -> Result<(), String> {
+    if !p.kind.is_map() {
+        return Ok(());
+    }
+    let font = (FONT, 14).into_font().color(&BLACK);
+    let (lx, ly) = legend.get_pixel_range();
+    let cy = (ly.start + ly.end) / 2;
+    // Measure, then centre the entries.
+    let mut entries: Vec<(Option<usize>, String)> = levels
+        .iter()
+        .enumerate()
+        .map(|(k, &l)| {
+            (
+                Some(k),
+                format!("{} = {}", level_symbol(p), level_text(l, p)),
+            )
+        })
+        .collect();
+    if any_nan {
+        entries.push((None, "infeasible: τ ∉ range G(q) or a zero-length tendon".into()));
+    }
+    if entries.is_empty() {
+        return Ok(());
+    }
+    let sample_w = 36;
+    let gap = 28;
+    let widths: Vec<i32> = entries
+        .iter()
+        .map(|(_, t)| {
+            root.estimate_text_size(t, &font)
+                .map(|(w, _)| w as i32)
+                .unwrap_or(100)
+        })
+        .collect();
+    let total: i32 = widths.iter().map(|w| w + sample_w + 8 + gap).sum::<i32>() - gap;
+    let mut x = lx.start + ((lx.end - lx.start) - total).max(0) / 2;
+    for ((k, text), tw) in entries.iter().zip(widths) {
+        match k {
+            Some(k) => {
+                let pts = vec![(x, cy), (x + sample_w, cy)];
+                let style = BLACK.stroke_width(2);
+                match level_dash(*k, levels.len()) {
+                    None => root.draw(&PathElement::new(pts, style)).map_err(s)?,
+                    Some((on, off)) => root
+                        .draw(&DashedPathElement::new(pts.into_iter(), on, off, style))
+                        .map_err(s)?,
+                }
+            }
+            None => {
+                let (w, h) = (sample_w, 16);
+                let mut buf = Vec::with_capacity((w * h * 3) as usize);
+                for j in 0..h {
+                    for i in 0..w {
+                        buf.extend_from_slice(&infeasible_rgb((x + i) as i64, (cy - h / 2 + j) as i64));
+                    }
+                }
+                root.draw(
+                    &BitMapElement::with_owned_buffer((x, cy - h / 2), (w as u32, h as u32), buf)
+                        .ok_or("legend swatch")?,
+                )
+                .map_err(s)?;
+                root.draw(&Rectangle::new(
+                    [(x, cy - h / 2), (x + w, cy + h / 2)],
+                    BLACK.stroke_width(1),
+                ))
+                .map_err(s)?;
+            }
+        }
+        root.draw(&Text::new(
+            text.clone(),
+            (x + sample_w + 8, cy),
+            font.clone().pos(Pos::new(HPos::Left, VPos::Center)),
+        ))
+        .map_err(s)?;
+        x += sample_w + 8 + tw + gap;
+    }
+    Ok(())
+}
+
+fn level_symbol(p: &FigurePlan) -> String {
+    match p.kind {
+        PlotKind::Heatmap => {
+            let syms: Vec<String> = p
+                .panels
+                .iter()
+                .map(|q| super::data::Quantity::of(&q.series[0].field).symbol)
+                .collect();
+            if syms.iter().all(|x| *x == syms[0]) {
+                syms[0].clone()
+            } else if p.quantity.is_saturation() {
+                "S".into()
+            } else {
+                "level".into()
+            }
+        }
+        PlotKind::Difference => "difference".into(),
+        PlotKind::Ratio => "ratio".into(),
+        _ => "level".into(),
+    }
+}

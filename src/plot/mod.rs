@@ -1,0 +1,39 @@
+//! Figures (issue 5): heatmaps of any metric over two axes of a result, with
+//! a colour bar, labelled level curves and infeasible points hatched;
+//! difference and ratio maps; the §4 upper bound (`bound_ls`, MATH.md §6)
+//! beside the exact `S∞`, `S₂` along a line of the grid; drawings of a
+//! network at a configuration with tendons coloured by their `S∞`-optimal
+//! tensions.
+//!
+//! - [`request`]: what a figure shows ([`PlotRequest`]), as typed on the command line or in `[[plot]]`;
+//! - [`data`]: a result's axes and fields, requests resolved into panels, 2-D/1-D slices;
+//! - [`levels`]: level curves in axis units ([`level_curves`]), testable without images;
+//! - [`figure`]: drawing with plotters onto PNG or SVG;
+//! - [`draw`]: the network drawing of `taut draw`;
+//! - [`cli`]: `taut plot` and `taut draw`.
+
+pub mod cli;
+pub mod colors;
+pub mod data;
+pub mod draw;
+pub mod figure;
+pub mod levels;
+pub mod request;
+
+pub use data::{plan, AxisView, FigurePlan, Grid2, Quantity, ResultSet, Schema};
+pub use figure::{render, Rendered};
+pub use levels::{level_curves, LevelCurve};
+pub use request::{Fix, FixValue, Operand, PanelSpec, PlotKind, PlotRequest};
+
+/// Why a figure could not be made.
+#[derive(Debug, thiserror::Error)]
+pub enum PlotError {
+    /// The request does not fit the result (a missing field or axis, a bad
+    /// selection); the message lists what exists.
+    #[error("{0}")]
+    Request(String),
+    #[error("cannot read result {path}: {message}")]
+    Result { path: String, message: String },
+    #[error("cannot draw {path}: {message}")]
+    Draw { path: String, message: String },
+}
