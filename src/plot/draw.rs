@@ -187,6 +187,7 @@ fn draw<DB: DrawingBackend>(
     let fmt = |v: &f64| fmt_tick(*v);
     chart
         .configure_mesh()
+        .max_light_lines(1)
         .light_line_style(RGBColor(242, 242, 242))
         .bold_line_style(RGBColor(225, 225, 225))
         .x_desc("x (m)")
@@ -263,7 +264,7 @@ fn draw<DB: DrawingBackend>(
                         tendon_color(j).stroke_width(4),
                     )))
                     .map_err(s)?;
-                if k == 0 {
+                if radii[..k].iter().all(|r| *r == 0.0) {
                     labels.push((mid, tendon_label(&t.name, j, ev)));
                 }
             }

@@ -50,7 +50,8 @@ pub(crate) const FONT: &str = "sans-serif";
 
 /// Short tick text: no trailing zeros.
 pub fn fmt_tick(v: f64) -> String {
-    if v == 0.0 {
+    // Ticks computed as sums of steps land at 1e-16 instead of 0.
+    if v.abs() < 1e-12 {
         return "0".into();
     }
     let a = v.abs();

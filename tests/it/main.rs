@@ -2,4 +2,5 @@
 
 mod cli_eval;
 mod foundation;
+mod plot;
 mod study;
