@@ -32,8 +32,14 @@ impl Backend for CpuBackend {
 
 /// The network index and the model of one grid point: its network with
 /// the axis parameters applied, and its configuration `q`.
-pub fn point_model(study: &Study, od: &Odometer) -> (usize, Result<(crate::model::Network, Vec<f64>), Infeasible>) {
-    let net_axis = study.axes.iter().position(|a| a.class == AxisClass::Network);
+pub fn point_model(
+    study: &Study,
+    od: &Odometer,
+) -> (usize, Result<(crate::model::Network, Vec<f64>), Infeasible>) {
+    let net_axis = study
+        .axes
+        .iter()
+        .position(|a| a.class == AxisClass::Network);
     let ni = net_axis.map(|a| od.axis_index(a) as usize).unwrap_or(0);
     let mut q = study.q0.clone();
     let mut q_bound = vec![false; study.n];
@@ -86,7 +92,10 @@ pub fn prepare_point(study: &Study, od: &Odometer) -> (usize, Result<Prepared, I
 /// The inputs of the saturation maths at grid point `flat` (C order over the
 /// study's axes): `G`, the yields and `τ`; for checks that re-evaluate a
 /// point independently (`taut verify`, tests).
-pub fn point_inputs(study: &Study, flat: u64) -> Result<(nalgebra::DMatrix<f64>, Vec<f64>, Vec<f64>), Infeasible> {
+pub fn point_inputs(
+    study: &Study,
+    flat: u64,
+) -> Result<(nalgebra::DMatrix<f64>, Vec<f64>, Vec<f64>), Infeasible> {
     let user: Vec<usize> = (0..study.axes.len()).collect();
     let od = Odometer::new(&study.axes, &user, flat);
     let (ni, model) = point_model(study, &od);

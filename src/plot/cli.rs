@@ -93,7 +93,10 @@ impl PlotArgs {
         let range = match &self.range {
             None => None,
             Some(r) => {
-                let v = numbers("--range", &r.split(',').map(String::from).collect::<Vec<_>>())?;
+                let v = numbers(
+                    "--range",
+                    &r.split(',').map(String::from).collect::<Vec<_>>(),
+                )?;
                 if v.len() != 2 {
                     bail!("--range takes LO,HI, got `{r}`");
                 }

@@ -39,7 +39,11 @@ pub enum ColorMap {
 }
 
 fn lerp(table: &[(u8, u8, u8)], t: f64) -> [u8; 3] {
-    let t = if t.is_finite() { t.clamp(0.0, 1.0) } else { 0.0 };
+    let t = if t.is_finite() {
+        t.clamp(0.0, 1.0)
+    } else {
+        0.0
+    };
     let u = t * (table.len() - 1) as f64;
     let i = (u.floor() as usize).min(table.len() - 2);
     let f = u - i as f64;

@@ -236,15 +236,18 @@ impl Schema {
     }
 
     pub fn axis(&self, name: &str) -> Result<usize, PlotError> {
-        self.axes.iter().position(|a| a.name == name).ok_or_else(|| {
-            let hint = crate::util::nearest(name, self.axes.iter().map(|a| a.name.as_str()))
-                .map(|n| format!("; did you mean `{n}`?"))
-                .unwrap_or_default();
-            PlotError::Request(format!(
-                "no axis `{name}` in the result (axes: {}){hint}",
-                self.axis_names()
-            ))
-        })
+        self.axes
+            .iter()
+            .position(|a| a.name == name)
+            .ok_or_else(|| {
+                let hint = crate::util::nearest(name, self.axes.iter().map(|a| a.name.as_str()))
+                    .map(|n| format!("; did you mean `{n}`?"))
+                    .unwrap_or_default();
+                PlotError::Request(format!(
+                    "no axis `{name}` in the result (axes: {}){hint}",
+                    self.axis_names()
+                ))
+            })
     }
 
     pub fn field(&self, name: &str) -> Result<(), PlotError> {
@@ -290,7 +293,11 @@ impl Schema {
                 None => Err(PlotError::Request(format!(
                     "axis `{}` takes a number in {} or #INDEX, not `{s}` (values {} … {})",
                     a.name,
-                    if a.unit.is_empty() { "its unit" } else { &a.unit },
+                    if a.unit.is_empty() {
+                        "its unit"
+                    } else {
+                        &a.unit
+                    },
                     a.values[0],
                     a.values[a.len() - 1]
                 ))),
@@ -314,11 +321,7 @@ impl Schema {
                     )));
                 }
                 Ok((0..a.len())
-                    .min_by(|&i, &j| {
-                        (a.values[i] - x)
-                            .abs()
-                            .total_cmp(&(a.values[j] - x).abs())
-                    })
+                    .min_by(|&i, &j| (a.values[i] - x).abs().total_cmp(&(a.values[j] - x).abs()))
                     .expect("axes are not empty"))
             }
         }
@@ -396,7 +399,8 @@ pub fn plan(schema: &Schema, req: &PlotRequest) -> Result<FigurePlan, PlotError>
     let mut candidates: Vec<usize> = (0..schema.axes.len())
         .filter(|&i| schema.axes[i].len() > 1 && !is_network(i))
         .collect();
-    candidates.extend((0..schema.axes.len()).filter(|&i| schema.axes[i].len() > 1 && is_network(i)));
+    candidates
+        .extend((0..schema.axes.len()).filter(|&i| schema.axes[i].len() > 1 && is_network(i)));
     let x = match &req.x {
         Some(n) => schema.axis(n)?,
         None => *candidates.first().ok_or_else(|| {
@@ -530,7 +534,10 @@ pub fn plan(schema: &Schema, req: &PlotRequest) -> Result<FigurePlan, PlotError>
         } else if req.kind == PlotKind::Line {
             // One panel per network holding every metric.
             vec![Raw {
-                a: ms.first().cloned().ok_or_else(|| bad("name a metric to plot".into()))?,
+                a: ms
+                    .first()
+                    .cloned()
+                    .ok_or_else(|| bad("name a metric to plot".into()))?,
                 b: None,
                 label: None,
             }]
@@ -546,7 +553,11 @@ pub fn plan(schema: &Schema, req: &PlotRequest) -> Result<FigurePlan, PlotError>
     };
     if req.kind.is_comparison() {
         if raws.iter().any(|r| r.b.is_none()) {
-            let default_vs = if req.kind == PlotKind::Ratio { "s_inf" } else { "METRIC" };
+            let default_vs = if req.kind == PlotKind::Ratio {
+                "s_inf"
+            } else {
+                "METRIC"
+            };
             return Err(bad(format!(
                 "a {} needs a second operand: `--vs {default_vs}` (or `vs = \"{default_vs}\"` in [[plot]]); \
                  for two networks write e.g. `--metric s_inf@network=A --vs s_inf@network=B`",
@@ -561,9 +572,7 @@ pub fn plan(schema: &Schema, req: &PlotRequest) -> Result<FigurePlan, PlotError>
         let b_at = r.b.as_ref().map(|b| select(b, &global)).transpose()?;
         // Expand the network axis when no selection pins it.
         let nets: Vec<Option<usize>> = match net_axis {
-            Some(na)
-                if a_at[na].is_none() && b_at.as_ref().is_none_or(|b| b[na].is_none()) =>
-            {
+            Some(na) if a_at[na].is_none() && b_at.as_ref().is_none_or(|b| b[na].is_none()) => {
                 (0..schema.axes[na].len()).map(Some).collect()
             }
             _ => vec![None],
@@ -584,7 +593,11 @@ pub fn plan(schema: &Schema, req: &PlotRequest) -> Result<FigurePlan, PlotError>
             let mut what = Quantity::of(&r.a.metric).symbol;
             if let (Some(bo), Some(b_at)) = (&r.b, &b_at) {
                 let b = pin(b_at);
-                let op = if req.kind == PlotKind::Ratio { "/" } else { "−" };
+                let op = if req.kind == PlotKind::Ratio {
+                    "/"
+                } else {
+                    "−"
+                };
                 let (da, db) = (describe(&a, false), describe(&b, false));
                 if da == db {
                     what = format!("{what} {op} {}", Quantity::of(&bo.metric).symbol);
@@ -594,7 +607,10 @@ pub fn plan(schema: &Schema, req: &PlotRequest) -> Result<FigurePlan, PlotError>
                         let own: Vec<&String> = d.iter().filter(|s| !o.contains(s)).collect();
                         format!(
                             "{q}[{}]",
-                            own.iter().map(|s| s.as_str()).collect::<Vec<_>>().join(", ")
+                            own.iter()
+                                .map(|s| s.as_str())
+                                .collect::<Vec<_>>()
+                                .join(", ")
                         )
                     };
                     what = format!(
@@ -618,9 +634,9 @@ pub fn plan(schema: &Schema, req: &PlotRequest) -> Result<FigurePlan, PlotError>
             if req.kind == PlotKind::Line || req.kind == PlotKind::Bounds {
                 series.clear();
                 let mut wanted: Vec<String> = if req.kind == PlotKind::Bounds {
-                    schema.field("bound_ls").map_err(|e| {
-                        bad(format!("a bounds plot draws the §4 bound: {e}"))
-                    })?;
+                    schema
+                        .field("bound_ls")
+                        .map_err(|e| bad(format!("a bounds plot draws the §4 bound: {e}")))?;
                     let mut w: Vec<String> = if req.metrics.is_empty() {
                         ["s_inf", "s_ls"]
                             .iter()
@@ -701,7 +717,12 @@ pub fn plan(schema: &Schema, req: &PlotRequest) -> Result<FigurePlan, PlotError>
         quantity.symbol = if quantity.unit == "%" {
             "saturation".into()
         } else {
-            panels[0].series.iter().map(|s| Quantity::of(&s.field).symbol).collect::<Vec<_>>().join(", ")
+            panels[0]
+                .series
+                .iter()
+                .map(|s| Quantity::of(&s.field).symbol)
+                .collect::<Vec<_>>()
+                .join(", ")
         };
     } else if let Some(p) = panels
         .iter()
@@ -716,7 +737,11 @@ pub fn plan(schema: &Schema, req: &PlotRequest) -> Result<FigurePlan, PlotError>
             Quantity::of(&p.field).unit
         )));
     }
-    let scale = if req.kind == PlotKind::Ratio { 1.0 } else { quantity.scale };
+    let scale = if req.kind == PlotKind::Ratio {
+        1.0
+    } else {
+        quantity.scale
+    };
     let levels = match &req.levels {
         Some(l) => {
             if let Some(v) = l.iter().find(|v| !v.is_finite()) {
@@ -730,7 +755,9 @@ pub fn plan(schema: &Schema, req: &PlotRequest) -> Result<FigurePlan, PlotError>
     };
     if let Some([lo, hi]) = req.range {
         if !(lo < hi) {
-            return Err(bad(format!("range [{lo}, {hi}]: write [low, high] with low < high")));
+            return Err(bad(format!(
+                "range [{lo}, {hi}]: write [low, high] with low < high"
+            )));
         }
     }
     let (rows, cols) = {
@@ -738,7 +765,11 @@ pub fn plan(schema: &Schema, req: &PlotRequest) -> Result<FigurePlan, PlotError>
         let c = n.min(3);
         (n.div_ceil(c), c)
     };
-    let (pw, ph) = if req.kind.is_map() { (600, 520) } else { (600, 440) };
+    let (pw, ph) = if req.kind.is_map() {
+        (600, 520)
+    } else {
+        (600, 440)
+    };
     Ok(FigurePlan {
         kind: req.kind,
         title: req.title.clone().unwrap_or_else(|| schema.title.clone()),
@@ -782,7 +813,10 @@ impl Grid2 {
         let (u, v) = (self.x.frac_index(x), self.y.frac_index(y));
         let i = (u.floor().max(0.0) as usize).min(self.nx().saturating_sub(2));
         let j = (v.floor().max(0.0) as usize).min(self.ny().saturating_sub(2));
-        let (s, t) = ((u - i as f64).clamp(0.0, 1.0), (v - j as f64).clamp(0.0, 1.0));
+        let (s, t) = (
+            (u - i as f64).clamp(0.0, 1.0),
+            (v - j as f64).clamp(0.0, 1.0),
+        );
         let i1 = (i + 1).min(self.nx() - 1);
         let j1 = (j + 1).min(self.ny() - 1);
         let a = self.at(i, j) * (1.0 - s) + self.at(i1, j) * s;
@@ -900,13 +934,7 @@ impl ResultSet {
 
     /// `metric` over axes `x`, `y` with the other axes fixed by `fix`
     /// (middle index when not given): the slice a heatmap panel draws.
-    pub fn grid_of(
-        &self,
-        metric: &str,
-        x: &str,
-        y: &str,
-        fix: &[Fix],
-    ) -> Result<Grid2, PlotError> {
+    pub fn grid_of(&self, metric: &str, x: &str, y: &str, fix: &[Fix]) -> Result<Grid2, PlotError> {
         let mut req = PlotRequest::heatmap(&[metric], "probe.png");
         req.x = Some(x.into());
         req.y = Some(y.into());

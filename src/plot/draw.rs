@@ -7,7 +7,7 @@
 use super::colors::ColorMap;
 use super::figure::{ensure_fonts, fmt_tick, FONT};
 use super::PlotError;
-use crate::model::{NodeAt, Network, TendonKind};
+use crate::model::{Network, NodeAt, TendonKind};
 use crate::saturation::{self, Evaluation, Infeasible};
 use plotters::coord::Shift;
 use plotters::prelude::*;
@@ -77,12 +77,10 @@ pub fn draw_network(
     let ev = evaluation.as_ref().and_then(|e| e.as_ref().ok());
     let res = if svg {
         let root = SVGBackend::new(file, size).into_drawing_area();
-        draw(&root, net, q, tau, evaluation.as_ref(), ev)
-            .and_then(|_| root.present().map_err(s))
+        draw(&root, net, q, tau, evaluation.as_ref(), ev).and_then(|_| root.present().map_err(s))
     } else {
         let root = BitMapBackend::new(file, size).into_drawing_area();
-        draw(&root, net, q, tau, evaluation.as_ref(), ev)
-            .and_then(|_| root.present().map_err(s))
+        draw(&root, net, q, tau, evaluation.as_ref(), ev).and_then(|_| root.present().map_err(s))
     };
     res.map_err(err(file))?;
     Ok(Drawn {
@@ -165,7 +163,12 @@ fn draw<DB: DrawingBackend>(
         }
     }
     let (mut x0, mut x1, mut y0, mut y1) = pts.iter().fold(
-        (f64::INFINITY, f64::NEG_INFINITY, f64::INFINITY, f64::NEG_INFINITY),
+        (
+            f64::INFINITY,
+            f64::NEG_INFINITY,
+            f64::INFINITY,
+            f64::NEG_INFINITY,
+        ),
         |(a, b, c, d), p| (a.min(p[0]), b.max(p[0]), c.min(p[1]), d.max(p[1])),
     );
     let ext = (x1 - x0).max(y1 - y0).max(1e-3);
@@ -225,7 +228,12 @@ fn draw<DB: DrawingBackend>(
         root.draw(&Polygon::new(tri, RGBColor(0xe0, 0xe0, 0xe0).filled()))
             .map_err(s)?;
         root.draw(&PathElement::new(
-            vec![(c.0, c.1), (c.0 - 11, c.1 + 16), (c.0 + 11, c.1 + 16), (c.0, c.1)],
+            vec![
+                (c.0, c.1),
+                (c.0 - 11, c.1 + 16),
+                (c.0 + 11, c.1 + 16),
+                (c.0, c.1),
+            ],
             ground.stroke_width(1),
         ))
         .map_err(s)?;
@@ -323,7 +331,10 @@ fn draw<DB: DrawingBackend>(
         let (tw, th) = root.estimate_text_size(&text, &label_font).map_err(s)?;
         let (tw, th) = (tw as i32, th as i32);
         root.draw(&Rectangle::new(
-            [(c.0 - tw / 2 - 3, c.1 - th / 2 - 2), (c.0 + tw / 2 + 3, c.1 + th / 2 + 2)],
+            [
+                (c.0 - tw / 2 - 3, c.1 - th / 2 - 2),
+                (c.0 + tw / 2 + 3, c.1 + th / 2 + 2),
+            ],
             WHITE.mix(0.85).filled(),
         ))
         .map_err(s)?;

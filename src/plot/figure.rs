@@ -55,7 +55,7 @@ pub fn fmt_tick(v: f64) -> String {
         return "0".into();
     }
     let a = v.abs();
-    let s = if a >= 1e5 || a < 1e-3 {
+    let s = if !(1e-3..1e5).contains(&a) {
         format!("{v:.1e}")
     } else if a >= 100.0 {
         format!("{v:.0}")
@@ -71,8 +71,13 @@ pub fn fmt_tick(v: f64) -> String {
 
 /// The data of one panel, in display units.
 enum PanelData {
-    Map { grid: Grid2, curves: Vec<LevelCurve> },
-    Lines { series: Vec<(String, Vec<f64>)> },
+    Map {
+        grid: Grid2,
+        curves: Vec<LevelCurve>,
+    },
+    Lines {
+        series: Vec<(String, Vec<f64>)>,
+    },
 }
 
 /// Plans and draws `req` from the result `rs`.
@@ -145,10 +150,12 @@ pub fn render_plan(rs: &ResultSet, p: &FigurePlan) -> Result<Rendered, PlotError
     }
     let res = if svg {
         let root = SVGBackend::new(&p.file, size).into_drawing_area();
-        draw_figure(&root, p, &data, &levels).and_then(|_| root.present().map_err(|e| e.to_string()))
+        draw_figure(&root, p, &data, &levels)
+            .and_then(|_| root.present().map_err(|e| e.to_string()))
     } else {
         let root = BitMapBackend::new(&p.file, size).into_drawing_area();
-        draw_figure(&root, p, &data, &levels).and_then(|_| root.present().map_err(|e| e.to_string()))
+        draw_figure(&root, p, &data, &levels)
+            .and_then(|_| root.present().map_err(|e| e.to_string()))
     };
     res.map_err(draw_err(&p.file))?;
     Ok(Rendered {
@@ -207,7 +214,7 @@ impl Scale {
         } else if p.kind == PlotKind::Heatmap && p.quantity.is_saturation() {
             // Saturations start at 0; far above the highest level a point is
             // just "saturated", so the colours resolve up to twice that level.
-            lo = lo.min(0.0).max(0.0);
+            lo = 0.0;
             if let Some(top) = levels.iter().copied().reduce(f64::max) {
                 if top > 0.0 && hi > 2.0 * top {
                     hi = 2.0 * top;
@@ -406,9 +413,7 @@ fn draw_map<DB: DrawingBackend>(
                     .collect();
                 let len = px
                     .windows(2)
-                    .map(|w| {
-                        (((w[1].0 - w[0].0).pow(2) + (w[1].1 - w[0].1).pow(2)) as f64).sqrt()
-                    })
+                    .map(|w| (((w[1].0 - w[0].0).pow(2) + (w[1].1 - w[0].1).pow(2)) as f64).sqrt())
                     .sum::<f64>();
                 (len, px)
             })
@@ -534,19 +539,31 @@ fn draw_map<DB: DrawingBackend>(
     let mid = (bx.start + bx.end) / 2;
     if sc.over {
         let c = sc.cmap.color(1.0);
-        let tri = vec![(bx.start, by.start - 2), (bx.end, by.start - 2), (mid, by.start - 14)];
-        root.draw(&Polygon::new(tri.clone(), c.filled())).map_err(s)?;
+        let tri = vec![
+            (bx.start, by.start - 2),
+            (bx.end, by.start - 2),
+            (mid, by.start - 14),
+        ];
+        root.draw(&Polygon::new(tri.clone(), c.filled()))
+            .map_err(s)?;
         let mut t = tri;
         t.push(t[0]);
-        root.draw(&PathElement::new(t, BLACK.stroke_width(1))).map_err(s)?;
+        root.draw(&PathElement::new(t, BLACK.stroke_width(1)))
+            .map_err(s)?;
     }
     if sc.under {
         let c = sc.cmap.color(0.0);
-        let tri = vec![(bx.start, by.end + 2), (bx.end, by.end + 2), (mid, by.end + 14)];
-        root.draw(&Polygon::new(tri.clone(), c.filled())).map_err(s)?;
+        let tri = vec![
+            (bx.start, by.end + 2),
+            (bx.end, by.end + 2),
+            (mid, by.end + 14),
+        ];
+        root.draw(&Polygon::new(tri.clone(), c.filled()))
+            .map_err(s)?;
         let mut t = tri;
         t.push(t[0]);
-        root.draw(&PathElement::new(t, BLACK.stroke_width(1))).map_err(s)?;
+        root.draw(&PathElement::new(t, BLACK.stroke_width(1)))
+            .map_err(s)?;
     }
     Ok(())
 }
@@ -634,13 +651,20 @@ fn draw_lines<DB: DrawingBackend>(
     let mut bands = Vec::new();
     for i in 0..xs.len() {
         if nan_at[i] {
-            let a = if i == 0 { xs[0] } else { (xs[i - 1] + xs[i]) / 2.0 };
+            let a = if i == 0 {
+                xs[0]
+            } else {
+                (xs[i - 1] + xs[i]) / 2.0
+            };
             let b = if i + 1 == xs.len() {
                 xs[i]
             } else {
                 (xs[i] + xs[i + 1]) / 2.0
             };
-            bands.push(Rectangle::new([(a, lo), (b, hi)], RGBColor(0xd0, 0xd0, 0xd0).filled()));
+            bands.push(Rectangle::new(
+                [(a, lo), (b, hi)],
+                RGBColor(0xd0, 0xd0, 0xd0).filled(),
+            ));
         }
     }
     let any_nan = !bands.is_empty();
@@ -656,7 +680,9 @@ fn draw_lines<DB: DrawingBackend>(
             )))
             .map_err(s)?
             .label("100 % (saturated)")
-            .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 24, y)], grey.stroke_width(1)));
+            .legend(move |(x, y)| {
+                PathElement::new(vec![(x, y), (x + 24, y)], grey.stroke_width(1))
+            });
     }
     for (k, (field, v)) in series.iter().enumerate() {
         let (color, dash, width) = series_style(field, k);
@@ -707,7 +733,10 @@ fn draw_lines<DB: DrawingBackend>(
             .map_err(s)?
             .label("infeasible")
             .legend(|(x, y)| {
-                Rectangle::new([(x, y - 6), (x + 24, y + 6)], RGBColor(0xd0, 0xd0, 0xd0).filled())
+                Rectangle::new(
+                    [(x, y - 6), (x + 24, y + 6)],
+                    RGBColor(0xd0, 0xd0, 0xd0).filled(),
+                )
             });
     }
     chart
@@ -731,37 +760,62 @@ fn draw_legend<DB: DrawingBackend>(
     if !p.kind.is_map() {
         return Ok(());
     }
-    let font = (FONT, 14).into_font().color(&BLACK);
     let (lx, ly) = legend.get_pixel_range();
     let cy = (ly.start + ly.end) / 2;
-    // Measure, then centre the entries.
-    let mut entries: Vec<(Option<usize>, String)> = levels
-        .iter()
-        .enumerate()
-        .map(|(k, &l)| {
-            (
-                Some(k),
-                format!("{} = {}", level_symbol(p), level_text(l, p)),
-            )
-        })
-        .collect();
-    if any_nan {
-        entries.push((None, "infeasible: τ ∉ range G(q) or a zero-length tendon".into()));
+    let sym = level_symbol(p);
+    let make = |short: bool| -> Vec<(Option<usize>, String)> {
+        let mut e: Vec<(Option<usize>, String)> = levels
+            .iter()
+            .enumerate()
+            .map(|(k, &l)| {
+                let v = level_text(l, p);
+                (Some(k), if short { v } else { format!("{sym} = {v}") })
+            })
+            .collect();
+        if any_nan {
+            e.push((
+                None,
+                if short {
+                    "infeasible".into()
+                } else {
+                    "infeasible: τ ∉ range G(q) or a zero-length tendon".into()
+                },
+            ));
+        }
+        e
+    };
+    // The longest wording that fits the figure's width.
+    let mut chosen = None;
+    for (short, size, gap) in [
+        (false, 14, 28),
+        (false, 12, 16),
+        (true, 12, 14),
+        (true, 11, 8),
+    ] {
+        let entries = make(short);
+        let font = (FONT, size).into_font().color(&BLACK);
+        let widths: Vec<i32> = entries
+            .iter()
+            .map(|(_, t)| {
+                root.estimate_text_size(t, &font)
+                    .map(|(w, _)| w as i32)
+                    .unwrap_or(100)
+            })
+            .collect();
+        let sample_w = if short { 26 } else { 36 };
+        let total: i32 = widths.iter().map(|w| w + sample_w + 8 + gap).sum::<i32>() - gap;
+        let fits = total <= lx.end - lx.start - 10;
+        chosen = Some((entries, font, widths, sample_w, gap, total));
+        if fits {
+            break;
+        }
     }
+    let Some((entries, font, widths, sample_w, gap, total)) = chosen else {
+        return Ok(());
+    };
     if entries.is_empty() {
         return Ok(());
     }
-    let sample_w = 36;
-    let gap = 28;
-    let widths: Vec<i32> = entries
-        .iter()
-        .map(|(_, t)| {
-            root.estimate_text_size(t, &font)
-                .map(|(w, _)| w as i32)
-                .unwrap_or(100)
-        })
-        .collect();
-    let total: i32 = widths.iter().map(|w| w + sample_w + 8 + gap).sum::<i32>() - gap;
     let mut x = lx.start + ((lx.end - lx.start) - total).max(0) / 2;
     for ((k, text), tw) in entries.iter().zip(widths) {
         match k {
@@ -780,7 +834,10 @@ fn draw_legend<DB: DrawingBackend>(
                 let mut buf = Vec::with_capacity((w * h * 3) as usize);
                 for j in 0..h {
                     for i in 0..w {
-                        buf.extend_from_slice(&infeasible_rgb((x + i) as i64, (cy - h / 2 + j) as i64));
+                        buf.extend_from_slice(&infeasible_rgb(
+                            (x + i) as i64,
+                            (cy - h / 2 + j) as i64,
+                        ));
                     }
                 }
                 root.draw(

@@ -28,7 +28,12 @@ impl LevelCurve {
 
 /// Clips the segment `p → q` to `[lo, hi]²` (Liang–Barsky): the kept part
 /// and whether its end is `q` itself; `None` if the segment is outside.
-fn clip(p: [f64; 2], q: [f64; 2], lo: [f64; 2], hi: [f64; 2]) -> Option<([f64; 2], [f64; 2], bool)> {
+fn clip(
+    p: [f64; 2],
+    q: [f64; 2],
+    lo: [f64; 2],
+    hi: [f64; 2],
+) -> Option<([f64; 2], [f64; 2], bool)> {
     let d = [q[0] - p[0], q[1] - p[1]];
     let (mut t0, mut t1) = (0.0f64, 1.0f64);
     for k in 0..2 {
@@ -182,12 +187,19 @@ mod tests {
         assert_eq!(c.paths.len(), 1);
         let xs: Vec<f64> = c.points().map(|p| p[0]).collect();
         assert!(c.points().all(|p| (p[1] - 1.05).abs() < 1e-9));
-        let (lo, hi) = xs.iter().fold((9.0f64, -9.0f64), |(l, h), &v| (l.min(v), h.max(v)));
-        assert!((lo + 2.0).abs() < 1e-9 && (hi - 2.0).abs() < 1e-9, "{lo} {hi}");
+        let (lo, hi) = xs
+            .iter()
+            .fold((9.0f64, -9.0f64), |(l, h), &v| (l.min(v), h.max(v)));
+        assert!(
+            (lo + 2.0).abs() < 1e-9 && (hi - 2.0).abs() < 1e-9,
+            "{lo} {hi}"
+        );
         // A NaN column at x > 1 cuts the line and adds no curve around it.
         let g = grid(|x, y| if x > 1.0 { f64::NAN } else { y });
         let c = &level_curves(&g, &[1.05])[0];
-        assert!(c.points().all(|p| (p[1] - 1.05).abs() < 1e-9 && p[0] <= 1.0 + 1e-9));
+        assert!(c
+            .points()
+            .all(|p| (p[1] - 1.05).abs() < 1e-9 && p[0] <= 1.0 + 1e-9));
         assert!(c.points().any(|p| p[0] > 0.8));
     }
 }

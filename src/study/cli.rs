@@ -132,8 +132,9 @@ impl StudyCommand {
                         for p in &study.plots {
                             let mut req = p.clone();
                             req.file = a.out.join(&p.file);
-                            let r = crate::plot::render(&rs, &req)
-                                .with_context(|| format!("drawing [[plot]] `{}`", p.file.display()))?;
+                            let r = crate::plot::render(&rs, &req).with_context(|| {
+                                format!("drawing [[plot]] `{}`", p.file.display())
+                            })?;
                             if !a.quiet {
                                 eprintln!("  {}", crate::plot::cli::describe(&r));
                             }

@@ -760,7 +760,9 @@ pub fn resolve_target(net: &Network, p: &str) -> Result<Target, String> {
         })
 }
 
-fn fixes(t: &std::collections::BTreeMap<String, AngleOrNumber>) -> Result<Vec<crate::plot::Fix>, String> {
+fn fixes(
+    t: &std::collections::BTreeMap<String, AngleOrNumber>,
+) -> Result<Vec<crate::plot::Fix>, String> {
     t.iter()
         .map(|(axis, v)| {
             let value = match v {
