@@ -551,19 +551,17 @@ pub fn plan(schema: &Schema, req: &PlotRequest) -> Result<FigurePlan, PlotError>
                 .collect()
         }
     };
-    if req.kind.is_comparison() {
-        if raws.iter().any(|r| r.b.is_none()) {
-            let default_vs = if req.kind == PlotKind::Ratio {
-                "s_inf"
-            } else {
-                "METRIC"
-            };
-            return Err(bad(format!(
+    if req.kind.is_comparison() && raws.iter().any(|r| r.b.is_none()) {
+        let default_vs = if req.kind == PlotKind::Ratio {
+            "s_inf"
+        } else {
+            "METRIC"
+        };
+        return Err(bad(format!(
                 "a {} needs a second operand: `--vs {default_vs}` (or `vs = \"{default_vs}\"` in [[plot]]); \
                  for two networks write e.g. `--metric s_inf@network=A --vs s_inf@network=B`",
                 req.kind.name()
             )));
-        }
     }
     let mut panels = Vec::new();
     let letters = "abcdefghijklmnopqrstuvwxyz";

@@ -72,7 +72,7 @@ pub fn fmt_tick(v: f64) -> String {
 /// The data of one panel, in display units.
 enum PanelData {
     Map {
-        grid: Grid2,
+        grid: Box<Grid2>,
         curves: Vec<LevelCurve>,
     },
     Lines {
@@ -121,7 +121,10 @@ pub fn render_plan(rs: &ResultSet, p: &FigurePlan) -> Result<Rendered, PlotError
             g.z.iter_mut().for_each(|v| *v *= scale);
             infeasible += g.z.iter().filter(|v| !v.is_finite()).count();
             let curves = level_curves(&g, &levels);
-            data.push(PanelData::Map { grid: g, curves });
+            data.push(PanelData::Map {
+                grid: Box::new(g),
+                curves,
+            });
         } else {
             let mut series = Vec::new();
             for s in &panel.series {
@@ -388,12 +391,7 @@ fn draw_map<DB: DrawingBackend>(
                     .map(|_| ())
                     .map_err(s)?,
                 Some((on, off)) => chart
-                    .draw_series(std::iter::once(DashedPathElement::new(
-                        pts.into_iter(),
-                        on,
-                        off,
-                        style,
-                    )))
+                    .draw_series(std::iter::once(DashedPathElement::new(pts, on, off, style)))
                     .map(|_| ())
                     .map_err(s)?,
             }
@@ -509,7 +507,7 @@ fn draw_map<DB: DrawingBackend>(
     // The bar's caption, reading upwards beside the tick labels.
     let (cbx, _) = cbar.get_pixel_range();
     let caption = match p.kind {
-        PlotKind::Heatmap => super::data::Quantity::of(&grid_field).label(),
+        PlotKind::Heatmap => super::data::Quantity::of(grid_field).label(),
         _ => p.quantity.label(),
     };
     root.draw(&Text::new(
@@ -673,7 +671,7 @@ fn draw_lines<DB: DrawingBackend>(
         let grey = RGBColor(0x80, 0x80, 0x80);
         chart
             .draw_series(std::iter::once(DashedPathElement::new(
-                vec![(x0, 100.0), (x1, 100.0)].into_iter(),
+                vec![(x0, 100.0), (x1, 100.0)],
                 6,
                 6,
                 grey.stroke_width(1),
@@ -705,23 +703,16 @@ fn draw_lines<DB: DrawingBackend>(
                     .map_err(s)?,
                 Some((on, off)) => chart
                     .draw_series(std::iter::once(DashedPathElement::new(
-                        piece.into_iter(),
-                        on,
-                        off,
-                        style,
+                        piece, on, off, style,
                     )))
                     .map_err(s)?,
             };
             if first {
                 anno.label(name.clone()).legend(move |(x, y)| match dash {
                     None => PathElement::new(vec![(x, y), (x + 24, y)], style).into_dyn(),
-                    Some((on, off)) => DashedPathElement::new(
-                        vec![(x, y), (x + 24, y)].into_iter(),
-                        on,
-                        off,
-                        style,
-                    )
-                    .into_dyn(),
+                    Some((on, off)) => {
+                        DashedPathElement::new(vec![(x, y), (x + 24, y)], on, off, style).into_dyn()
+                    }
                 });
                 first = false;
             }
@@ -825,7 +816,7 @@ fn draw_legend<DB: DrawingBackend>(
                 match level_dash(*k, levels.len()) {
                     None => root.draw(&PathElement::new(pts, style)).map_err(s)?,
                     Some((on, off)) => root
-                        .draw(&DashedPathElement::new(pts.into_iter(), on, off, style))
+                        .draw(&DashedPathElement::new(pts, on, off, style))
                         .map_err(s)?,
                 }
             }

@@ -17,7 +17,13 @@ fn run_study(dir: &Path, name: &str, text: &str) -> PathBuf {
     std::fs::write(&study, text).unwrap();
     let out = dir.join(name.trim_end_matches(".toml"));
     taut()
-        .args(["run", study.to_str().unwrap(), "--out", out.to_str().unwrap(), "-q"])
+        .args([
+            "run",
+            study.to_str().unwrap(),
+            "--out",
+            out.to_str().unwrap(),
+            "-q",
+        ])
         .assert()
         .success();
     out
@@ -60,10 +66,17 @@ fn paper_fig3_study_draws_its_three_panel_figure() {
     let tmp = tempfile::tempdir().unwrap();
     let out = tmp.path().join("fig3");
     taut()
-        .args(["run", "studies/paper-fig3.toml", "--out", out.to_str().unwrap()])
+        .args([
+            "run",
+            "studies/paper-fig3.toml",
+            "--out",
+            out.to_str().unwrap(),
+        ])
         .assert()
         .success()
-        .stderr(predicates::str::contains("fig3.png (1800×640 px, 3 panels)"));
+        .stderr(predicates::str::contains(
+            "fig3.png (1800×640 px, 3 panels)",
+        ));
     let (w, h, colours) = decode(&out.join("fig3.png"));
     assert_eq!((w, h), (1800, 640));
     // A colour map over three panels, not a blank or flat picture.
@@ -78,13 +91,27 @@ fn taut_plot_writes_png_and_svg_of_the_requested_size() {
     let dir = run_study(
         tmp.path(),
         "both.toml",
-        &grid_study("single-link-tensegrity", (30.0, 150.0, 31), (-40.0, 40.0, 41))
-            .replace("network = \"single-link-tensegrity\"", "networks = [\"single-link-pulley\", \"single-link-tensegrity\"]"),
+        &grid_study(
+            "single-link-tensegrity",
+            (30.0, 150.0, 31),
+            (-40.0, 40.0, 41),
+        )
+        .replace(
+            "network = \"single-link-tensegrity\"",
+            "networks = [\"single-link-pulley\", \"single-link-tensegrity\"]",
+        ),
     );
     let png = tmp.path().join("maps.png");
     taut()
         .args(["plot", dir.to_str().unwrap(), "--metric", "s_inf,s_ls"])
-        .args(["--out", png.to_str().unwrap(), "--width", "1000", "--height", "700"])
+        .args([
+            "--out",
+            png.to_str().unwrap(),
+            "--width",
+            "1000",
+            "--height",
+            "700",
+        ])
         .assert()
         .success()
         .stdout(predicates::str::contains("4 panels"));
@@ -94,12 +121,26 @@ fn taut_plot_writes_png_and_svg_of_the_requested_size() {
 
     let svg = tmp.path().join("maps.svg");
     taut()
-        .args(["plot", dir.to_str().unwrap(), "--fix", "network=single-link-tensegrity"])
-        .args(["--out", svg.to_str().unwrap(), "--width", "640", "--height", "480"])
+        .args([
+            "plot",
+            dir.to_str().unwrap(),
+            "--fix",
+            "network=single-link-tensegrity",
+        ])
+        .args([
+            "--out",
+            svg.to_str().unwrap(),
+            "--width",
+            "640",
+            "--height",
+            "480",
+        ])
         .assert()
         .success();
     let text = std::fs::read_to_string(&svg).unwrap();
-    assert!(text.contains("<svg") && text.contains("width=\"640\"") && text.contains("height=\"480\""));
+    assert!(
+        text.contains("<svg") && text.contains("width=\"640\"") && text.contains("height=\"480\"")
+    );
     // The map is an embedded raster, the level curves and labels are vectors.
     assert!(text.contains("<image"), "no raster in the SVG");
     assert!(text.contains("<polyline") || text.contains("<path"));
@@ -116,14 +157,30 @@ fn taut_plot_writes_png_and_svg_of_the_requested_size() {
             "s_inf@network=single-link-pulley",
         ],
         vec!["--kind", "ratio", "--metric", "s_ls", "--vs", "s_inf"],
-        vec!["--kind", "line", "--x", "tau", "--metric", "s_inf,s_ls", "--fix", "theta=90"],
+        vec![
+            "--kind",
+            "line",
+            "--x",
+            "tau",
+            "--metric",
+            "s_inf,s_ls",
+            "--fix",
+            "theta=90",
+        ],
     ] {
         let f = tmp.path().join(format!("{}.png", args[1]));
         taut()
             .arg("plot")
             .arg(&dir)
             .args(&args)
-            .args(["--out", f.to_str().unwrap(), "--width", "800", "--height", "400"])
+            .args([
+                "--out",
+                f.to_str().unwrap(),
+                "--width",
+                "800",
+                "--height",
+                "400",
+            ])
             .assert()
             .success();
         let (w, h, colours) = decode(&f);
@@ -165,7 +222,10 @@ fn pulley_full_saturation_curve_is_at_r_times_fy() {
     let (tmin, tmax) = pts
         .iter()
         .fold((f64::MAX, f64::MIN), |(a, b), p| (a.min(p[0]), b.max(p[0])));
-    assert!(tmin <= 30.0 + 1e-9 && tmax >= 150.0 - 1e-9, "θ ∈ [{tmin}, {tmax}]");
+    assert!(
+        tmin <= 30.0 + 1e-9 && tmax >= 150.0 - 1e-9,
+        "θ ∈ [{tmin}, {tmax}]"
+    );
 }
 
 #[test]
@@ -236,7 +296,9 @@ fn requests_for_missing_fields_and_axes_list_what_exists() {
         .assert()
         .code(2)
         .stderr(predicates::str::contains("no axis `phi`"))
-        .stderr(predicates::str::contains("theta (9 values), tau (9 values)"));
+        .stderr(predicates::str::contains(
+            "theta (9 values), tau (9 values)",
+        ));
     taut()
         .args(["plot", d, "--kind", "bounds", "--x", "tau"])
         .assert()
@@ -244,7 +306,16 @@ fn requests_for_missing_fields_and_axes_list_what_exists() {
         .stderr(predicates::str::contains("bound_ls"))
         .stderr(predicates::str::contains("fields: s_inf, s_ls"));
     taut()
-        .args(["plot", d, "--kind", "line", "--x", "tau", "--fix", "theta=400"])
+        .args([
+            "plot",
+            d,
+            "--kind",
+            "line",
+            "--x",
+            "tau",
+            "--fix",
+            "theta=400",
+        ])
         .assert()
         .code(2)
         .stderr(predicates::str::contains("outside its values [30, 150]"));
@@ -275,14 +346,26 @@ fn infeasible_points_are_hatched_and_named_in_the_legend() {
     );
     let svg = tmp.path().join("z.svg");
     taut()
-        .args(["plot", dir.to_str().unwrap(), "--out", svg.to_str().unwrap()])
+        .args([
+            "plot",
+            dir.to_str().unwrap(),
+            "--out",
+            svg.to_str().unwrap(),
+        ])
         .assert()
         .success()
         .stdout(predicates::str::contains("20 infeasible points hatched"));
-    assert!(std::fs::read_to_string(&svg).unwrap().contains("infeasible"));
+    assert!(std::fs::read_to_string(&svg)
+        .unwrap()
+        .contains("infeasible"));
     let png = tmp.path().join("z.png");
     taut()
-        .args(["plot", dir.to_str().unwrap(), "--out", png.to_str().unwrap()])
+        .args([
+            "plot",
+            dir.to_str().unwrap(),
+            "--out",
+            png.to_str().unwrap(),
+        ])
         .assert()
         .success();
     let (_, _, colours) = decode(&png);
@@ -295,8 +378,24 @@ fn taut_draw_colours_tendons_by_their_optimal_tension() {
     let tmp = tempfile::tempdir().unwrap();
     let png = tmp.path().join("net.png");
     taut()
-        .args(["draw", "single-link-tensegrity", "--q", "60deg", "--tau", "10", "--fy", "100"])
-        .args(["--out", png.to_str().unwrap(), "--width", "640", "--height", "480"])
+        .args([
+            "draw",
+            "single-link-tensegrity",
+            "--q",
+            "60deg",
+            "--tau",
+            "10",
+            "--fy",
+            "100",
+        ])
+        .args([
+            "--out",
+            png.to_str().unwrap(),
+            "--width",
+            "640",
+            "--height",
+            "480",
+        ])
         .assert()
         .success();
     let (w, h, colours) = decode(&png);
