@@ -40,6 +40,11 @@ pub enum Command {
     Verify(VerifyArgs),
     /// Minimum time along a path under tendon saturation (paper §5, Fig. 7).
     Mintime(MintimeArgs),
+    /// Draw a figure from a result directory: heatmaps with level curves,
+    /// difference/ratio maps, the §4 bounds along a line.
+    Plot(crate::plot::cli::PlotArgs),
+    /// Draw a network at a configuration; with --tau, tendons coloured by tension.
+    Draw(crate::plot::cli::DrawArgs),
 }
 
 #[derive(clap::Args, Debug)]
@@ -135,6 +140,8 @@ pub fn run(cli: Cli) -> Result<ExitCode> {
             }
             Ok(ExitCode::from(report.exit_code()))
         }
+        Command::Plot(args) => args.run(),
+        Command::Draw(args) => args.run(),
     }
 }
 

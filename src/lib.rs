@@ -10,6 +10,7 @@
 //! - [`output`]: `.npy`, chunk files, plan and manifest;
 //! - [`trajectory`]: minimum time along a path (TOPP-RA on Theorem 2 / Corollary 2);
 //! - [`verify`]: `taut verify`, results re-checked point by point against the LP;
+//! - [`plot`]: heatmaps with level curves, comparisons, bounds, network drawings;
 //! - [`cli`]: the `taut` command line.
 
 // `!(a < b)` is how the input checks reject NaN along with out-of-order values.
@@ -20,6 +21,7 @@ pub mod engine;
 pub mod lp;
 pub mod model;
 pub mod output;
+pub mod plot;
 pub mod saturation;
 pub mod study;
 pub mod trajectory;

@@ -197,6 +197,19 @@ impl StudyCommand {
                             eprintln!("  {}", a.out.join(&r.file).display());
                         }
                     }
+                    if !study.plots.is_empty() {
+                        let rs = crate::plot::ResultSet::with_manifest(&a.out, m.clone());
+                        for p in &study.plots {
+                            let mut req = p.clone();
+                            req.file = a.out.join(&p.file);
+                            let r = crate::plot::render(&rs, &req).with_context(|| {
+                                format!("drawing [[plot]] `{}`", p.file.display())
+                            })?;
+                            if !a.quiet {
+                                eprintln!("  {}", crate::plot::cli::describe(&r));
+                            }
+                        }
+                    }
                 } else if a.verify.is_some() {
                     eprintln!("note: --verify skipped: the result is not complete yet (a shard run; verify after `taut merge`)");
                 }

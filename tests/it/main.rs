@@ -5,5 +5,6 @@ mod foundation;
 mod gpu;
 mod gpu_layout;
 mod mintime;
+mod plot;
 mod study;
 mod verify;
