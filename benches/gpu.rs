@@ -10,7 +10,13 @@ use taut::engine::{chunks, cpu, Backend};
 use taut::study::Study;
 
 fn load(path: &str, replace: &[(&str, String)]) -> Study {
-    let mut text = std::fs::read_to_string(path).expect("run from the crate root");
+    // plots are not part of the evaluation being timed
+    let mut text = std::fs::read_to_string(path)
+        .expect("run from the crate root")
+        .split("[[plot]]")
+        .next()
+        .unwrap()
+        .to_string();
     for (a, b) in replace {
         text = text.replace(a, b);
     }
@@ -43,6 +49,9 @@ fn main() {
         ),
         ("fig3 reductions only", {
             let t = std::fs::read_to_string("studies/paper-fig3.toml")
+                .unwrap()
+                .split("[[plot]]")
+                .next()
                 .unwrap()
                 .replace("steps = 481", &format!("steps = {steps}"))
                 .replace("steps = 321", &format!("steps = {steps}"))

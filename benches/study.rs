@@ -15,6 +15,9 @@ fn main() {
         .unwrap_or(4096);
     let text = std::fs::read_to_string("studies/paper-fig3.toml")
         .expect("run from the crate root")
+        .split("[[plot]]")
+        .next()
+        .unwrap()
         .replace("steps = 481", &format!("steps = {steps}"))
         .replace("steps = 321", &format!("steps = {steps}"));
     let study = Study::parse(&text, Some(std::path::Path::new("studies/paper-fig3.toml"))).unwrap();

@@ -49,6 +49,10 @@ struct Header {
     nmetrics: u32,
     groups_x: u32,          // workgroups along x of the 2-D dispatch
     nnets: u32,
+    per_inv: u32,           // points per invocation (SEG along a torque line, else 1)
+    line_torque: u32,       // 1 when the last internal axis is a torque axis
+    _pad0: u32,
+    _pad1: u32,
     start_digits: array<vec4<u32>, 2>,  // chunk start, per internal axis
     dims: array<vec4<u32>, 2>,          // axis lengths, internal order
     value_off: array<vec4<u32>, 2>,     // offset of each axis' values in `data`
@@ -205,22 +209,25 @@ fn facet_normal(n: u32, i0: u32, i1: u32, i2: u32) -> vec4<f32> {
     );
 }
 
-struct FacetResult {
-    s_inf: f32,
-    worst: f32,
-    alpha: f32,
-    ok: bool,
-}
+// Per-point results of a segment (points along the torque line share G).
+const SEG: u32 = 16u;
+var<private> seg_tau: array<vec4<f32>, 16>;
+var<private> seg_s: array<f32, 16>;
+var<private> seg_worst: array<f32, 16>;
+var<private> seg_alpha: array<f32, 16>;
 
 // S∞ = max_F |cᵀb| / h_F over the facet normals, with the box metrics from
-// the same normals (MATH.md §4, §6). ok = false when no facet has h > 0
-// (G rank deficient: the host evaluates the point).
-fn s_inf_facets(n: u32, m: u32, b: vec4<f32>, tau_v: vec4<f32>, gtd: vec4<f32>, want_box: bool) -> FacetResult {
-    var r: FacetResult;
-    r.s_inf = 0.0;
-    r.worst = 0.0;
-    r.alpha = BIG;
-    r.ok = false;
+// the same normals (MATH.md §4, §6), for the `cnt` torques of the segment:
+// each normal is computed once and applied to every torque (as the CPU's
+// Prepared::s_inf_line). False when no facet has h > 0 (G rank deficient:
+// the host evaluates the points).
+fn s_inf_facets(n: u32, m: u32, cnt: u32, gtd: vec4<f32>, want_box: bool) -> bool {
+    var ok = false;
+    for (var j = 0u; j < cnt; j++) {
+        seg_s[j] = 0.0;
+        seg_worst[j] = 0.0;
+        seg_alpha[j] = BIG;
+    }
     let k = n - 1u;
     var idx = vec3<u32>(0u, 1u, 2u);
     var col_norm: array<f32, 16>;
@@ -243,22 +250,24 @@ fn s_inf_facets(n: u32, m: u32, b: vec4<f32>, tau_v: vec4<f32>, gtd: vec4<f32>, 
                 h += abs(dot(c, ghat(j)));
             }
             if (h > FACET_RTOL * total) {
-                r.ok = true;
+                ok = true;
                 let ct = c / h;
-                r.s_inf = max(r.s_inf, abs(dot(ct, b)));
-                if (want_box) {
-                    let o = dot(ct, gtd);
-                    let center = tau_v + hdr.box_center;
-                    let mid = dot(ct, center);
-                    let spread = dot(abs(ct), hdr.box_half);
-                    r.worst = max(r.worst, abs(mid - o) + spread);
-                    if (abs(o) >= 1.0) {
-                        r.alpha = 0.0;
-                    } else {
-                        let wp = mid + spread;
-                        let wm = mid - spread;
-                        if (wp > 0.0) { r.alpha = min(r.alpha, (1.0 + o) / wp); }
-                        if (wm < 0.0) { r.alpha = min(r.alpha, (1.0 - o) / -wm); }
+                let o = dot(ct, gtd);
+                let spread = dot(abs(ct), hdr.box_half);
+                for (var j = 0u; j < cnt; j++) {
+                    // b = τ − G t_d
+                    seg_s[j] = max(seg_s[j], abs(dot(ct, seg_tau[j]) - o));
+                    if (want_box) {
+                        let mid = dot(ct, seg_tau[j] + hdr.box_center);
+                        seg_worst[j] = max(seg_worst[j], abs(mid - o) + spread);
+                        if (abs(o) >= 1.0) {
+                            seg_alpha[j] = 0.0;
+                        } else {
+                            let wp = mid + spread;
+                            let wm = mid - spread;
+                            if (wp > 0.0) { seg_alpha[j] = min(seg_alpha[j], (1.0 + o) / wp); }
+                            if (wm < 0.0) { seg_alpha[j] = min(seg_alpha[j], (1.0 - o) / -wm); }
+                        }
                     }
                 }
             }
@@ -278,7 +287,7 @@ fn s_inf_facets(n: u32, m: u32, b: vec4<f32>, tau_v: vec4<f32>, gtd: vec4<f32>, 
             else { break; }
         }
     }
-    return r;
+    return ok;
 }
 
 // Rows of G orthonormalised by modified Gram–Schmidt, twice (G = L Q):
@@ -365,12 +374,9 @@ fn write_metric(code: u32, local: u32, v: f32) {
     out[below * hdr.chunk_len + local] = v;
 }
 
-@compute @workgroup_size(64)
-fn main(@builtin(workgroup_id) wid: vec3<u32>, @builtin(local_invocation_index) lid: u32) {
-    let local = (wid.y * hdr.groups_x + wid.x) * WG + lid;
-    if (local >= hdr.chunk_len) {
-        return;
-    }
+// Evaluates the points local..local+cnt−1 of one torque line (cnt ≤ SEG),
+// which share their geometry; returns cnt.
+fn eval_segment(local: u32, end: u32) -> u32 {
     // decode_point: chunk start digits + local offset, carried from the last axis
     var digits: array<u32, 8>;
     var carry = local;
@@ -380,6 +386,11 @@ fn main(@builtin(workgroup_id) wid: vec3<u32>, @builtin(local_invocation_index) 
         let d = hdr.dims[k / 4u][k % 4u];
         digits[k] = v % d;
         carry = v / d;
+    }
+    let last = hdr.naxes - 1u;
+    var cnt = 1u;
+    if (hdr.line_torque == 1u) {
+        cnt = min(end - local, hdr.dims[last / 4u][last % 4u] - digits[last]);
     }
     var net = 0u;
     if (hdr.net_axis != 0xffffffffu) {
@@ -401,15 +412,17 @@ fn main(@builtin(workgroup_id) wid: vec3<u32>, @builtin(local_invocation_index) 
     }
     // Bindings: every bound target starts from 0, then each term adds factor·value.
     // terms layout per user axis: count, then (kind, index, factor bits) triples.
+    // `dir` collects the torque direction of the line axis (the last internal one).
+    var dir = vec4<f32>(0.0);
     for (var sweep = 0u; sweep < 2u; sweep++) {
         var t = terms;
         for (var a = 0u; a < hdr.naxes; a++) {
-            let cnt = cfg[t];
+            let cnt_a = cfg[t];
             t += 1u;
             // this user axis' internal position and value
             let pos = hdr.axis_pos[a / 4u][a % 4u];
             let val = data[hdr.value_off[pos / 4u][pos % 4u] + digits[pos]];
-            for (var c = 0u; c < cnt; c++) {
+            for (var c = 0u; c < cnt_a; c++) {
                 let kind = cfg[t];
                 let index = cfg[t + 1u];
                 let f = bitcast<f32>(cfg[t + 2u]);
@@ -420,7 +433,10 @@ fn main(@builtin(workgroup_id) wid: vec3<u32>, @builtin(local_invocation_index) 
                     else { slots[min(index, MAX_SLOTS - 1u)] = 0.0; }
                 } else {
                     if (kind == 0u) { q[index] += f * val; }
-                    else if (kind == 1u) { tau[index] += f * val; }
+                    else if (kind == 1u) {
+                        tau[index] += f * val;
+                        if (pos == last) { dir[index] += f; }
+                    }
                     else { slots[min(index, MAX_SLOTS - 1u)] += f * val; }
                 }
             }
@@ -438,45 +454,34 @@ fn main(@builtin(workgroup_id) wid: vec3<u32>, @builtin(local_invocation_index) 
         }
     }
     if (!usable || !lq(n, m, size)) {
-        to_cpu(local);
-        return;
+        for (var j = 0u; j < cnt; j++) { to_cpu(local + j); }
+        return cnt;
     }
-    // b = τ − G t_d
+    // the segment's torques: τ_j = τ + (v_j − v_0)·dir along the line axis
+    let tau0_v = vec4<f32>(tau[0], tau[1], tau[2], tau[3]);
+    let voff = hdr.value_off[last / 4u][last % 4u] + digits[last];
+    let v0 = data[voff];
+    for (var j = 0u; j < cnt; j++) {
+        seg_tau[j] = tau0_v + (data[voff + j] - v0) * dir;
+    }
     var gtd = vec4<f32>(0.0);
     for (var j = 0u; j < m; j++) {
         gtd += ghat(j);
     }
-    let tau_v = vec4<f32>(tau[0], tau[1], tau[2], tau[3]);
-    let b = tau_v - gtd;
     let want_box = (hdr.metrics & ((1u << M_WORST) | (1u << M_ALPHA))) != 0u;
-    let fr = s_inf_facets(n, m, b, tau_v, gtd, want_box);
-    if (!fr.ok) {
-        to_cpu(local);
-        return;
+    if (!s_inf_facets(n, m, cnt, gtd, want_box)) {
+        for (var j = 0u; j < cnt; j++) { to_cpu(local + j); }
+        return cnt;
     }
-    // least squares: D t₂ − e = D G⁺ b (D t_d = e)
-    pinv_apply(n, m, b);
-    var s_ls = 0.0;
     var fy_min = BIG;
     for (var j = 0u; j < m; j++) {
-        s_ls = max(s_ls, abs(2.0 * pinv_out[j] / fy[j]));
         fy_min = min(fy_min, fy[j]);
     }
-    status[local] = STATUS_OK;
-    write_metric(M_S_INF, local, fr.s_inf);
-    write_metric(M_S_LS, local, s_ls);
-    if (fr.s_inf == 0.0) {
-        if (s_ls == 0.0) { write_metric(M_RATIO, local, 1.0); } else { write_metric(M_RATIO, local, BIG); }
-    } else {
-        write_metric(M_RATIO, local, s_ls / fr.s_inf);
-    }
-    write_metric(M_MARGIN, local, (1.0 - fr.s_inf) * fy_min * 0.5);
-    write_metric(M_WORST, local, fr.worst);
-    write_metric(M_ALPHA, local, fr.alpha);
+    // §4 bound constants: k₁ = ‖D G⁺ G t_d‖∞, k₂ = ‖D G⁺‖∞ (row sums of |D G⁺|)
+    var k1 = 0.0;
+    var k2 = 0.0;
     if ((hdr.metrics & (1u << M_BOUND)) != 0u) {
-        // k₁ = ‖D G⁺ G t_d‖∞, k₂ = ‖D G⁺‖∞ (row sums of |D G⁺|)
         pinv_apply(n, m, gtd);
-        var k1 = 0.0;
         for (var j = 0u; j < m; j++) {
             k1 = max(k1, abs(2.0 * pinv_out[j] / fy[j]));
         }
@@ -490,10 +495,48 @@ fn main(@builtin(workgroup_id) wid: vec3<u32>, @builtin(local_invocation_index) 
                 rows[j] += abs(2.0 * pinv_out[j] / fy[j]);
             }
         }
-        var k2 = 0.0;
-        var tinf = 0.0;
         for (var j = 0u; j < m; j++) { k2 = max(k2, rows[j]); }
-        for (var i = 0u; i < n; i++) { tinf = max(tinf, abs(tau[i])); }
-        write_metric(M_BOUND, local, k1 + k2 * tinf);
+    }
+    for (var p = 0u; p < cnt; p++) {
+        let at = local + p;
+        // least squares: D t₂ − e = D G⁺ b (D t_d = e)
+        pinv_apply(n, m, seg_tau[p] - gtd);
+        var s_ls = 0.0;
+        for (var j = 0u; j < m; j++) {
+            s_ls = max(s_ls, abs(2.0 * pinv_out[j] / fy[j]));
+        }
+        let s_inf = seg_s[p];
+        status[at] = STATUS_OK;
+        write_metric(M_S_INF, at, s_inf);
+        write_metric(M_S_LS, at, s_ls);
+        if (s_inf == 0.0) {
+            if (s_ls == 0.0) { write_metric(M_RATIO, at, 1.0); } else { write_metric(M_RATIO, at, BIG); }
+        } else {
+            write_metric(M_RATIO, at, s_ls / s_inf);
+        }
+        write_metric(M_MARGIN, at, (1.0 - s_inf) * fy_min * 0.5);
+        write_metric(M_WORST, at, seg_worst[p]);
+        write_metric(M_ALPHA, at, seg_alpha[p]);
+        let tv = seg_tau[p];
+        let tinf = max(max(abs(tv.x), abs(tv.y)), max(abs(tv.z), abs(tv.w)));
+        write_metric(M_BOUND, at, k1 + k2 * tinf);
+    }
+    return cnt;
+}
+
+// One invocation covers up to `per_inv` consecutive points, in segments that
+// share their geometry.
+@compute @workgroup_size(64)
+fn main(@builtin(workgroup_id) wid: vec3<u32>, @builtin(local_invocation_index) lid: u32) {
+    let inv = (wid.y * hdr.groups_x + wid.x) * WG + lid;
+    let first = inv * hdr.per_inv;
+    if (first >= hdr.chunk_len) {
+        return;
+    }
+    let end = min(first + hdr.per_inv, hdr.chunk_len);
+    var p = first;
+    loop {
+        if (p >= end) { break; }
+        p += eval_segment(p, end);
     }
 }

@@ -22,8 +22,10 @@ pub const MAX_N: usize = 4;
 pub const MAX_M: usize = 16;
 pub const MAX_SLOTS: usize = 128;
 pub const MAX_AXES: usize = 8;
+/// Points one invocation evaluates along a torque line (`SEG` in the shader).
+pub const SEG: u32 = 16;
 
-/// The uniform of `saturation.wgsl` (`struct Header`), 224 bytes.
+/// The uniform of `saturation.wgsl` (`struct Header`), 240 bytes.
 #[repr(C)]
 #[derive(Clone, Copy, Debug, Default, Pod, Zeroable)]
 pub struct Header {
@@ -35,6 +37,10 @@ pub struct Header {
     pub nmetrics: u32,
     pub groups_x: u32,
     pub nnets: u32,
+    pub per_inv: u32,
+    pub line_torque: u32,
+    pub _pad0: u32,
+    pub _pad1: u32,
     pub start_digits: [[u32; 4]; 2],
     pub dims: [[u32; 4]; 2],
     pub value_off: [[u32; 4]; 2],
@@ -310,6 +316,12 @@ pub fn encode(study: &Study) -> Result<Encoded, String> {
         metrics: mask,
         nmetrics: evaluated.len() as u32,
         nnets: study.networks.len() as u32,
+        line_torque: u32::from(crate::engine::cpu::line_axis(study).is_some()),
+        per_inv: if crate::engine::cpu::line_axis(study).is_some() {
+            SEG
+        } else {
+            1
+        },
         ..Default::default()
     };
     for (k, &a) in order.iter().enumerate() {

@@ -280,7 +280,7 @@ impl GpuBackend {
         let nmetrics = enc.template.nmetrics as u64;
         let order = study.internal_order();
         let od = Odometer::new(&study.axes, &order, start);
-        let groups = len.div_ceil(WG);
+        let groups = len.div_ceil(enc.template.per_inv as u64).div_ceil(WG);
         let gx = groups
             .min(self.limits.max_compute_workgroups_per_dimension as u64)
             .max(1);
