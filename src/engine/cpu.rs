@@ -195,7 +195,6 @@ pub fn eval_values(study: &Study, start: u64, end: u64) -> Vec<Vec<f64>> {
     let mut geo: (usize, Result<Prepared, Infeasible>) =
         (0, Err(Infeasible::OutOfRange { residual: 0.0 }));
     let (mut s_inf, mut s_ls, mut ok, mut vals) = (Vec::new(), Vec::new(), Vec::new(), Vec::new());
-    let mut per_metric: Vec<Vec<f64>> = vec![Vec::new(); evaluated.len()];
     let mut tau = vec![0.0; study.n];
 
     let mut idx = start;
@@ -216,9 +215,10 @@ pub fn eval_values(study: &Study, start: u64, end: u64) -> Vec<Vec<f64>> {
             }
             None => vals.push(0.0),
         }
-        for pm in per_metric.iter_mut() {
-            pm.clear();
-            pm.resize(line_len, f64::NAN);
+        // This line's values go straight into the tails of `values`.
+        let at = values.first().map_or(0, Vec::len);
+        for v in values.iter_mut() {
+            v.resize(at + line_len, f64::NAN);
         }
         if let Ok(p) = prepared {
             ok.resize(line_len, true);
@@ -233,7 +233,7 @@ pub fn eval_values(study: &Study, start: u64, end: u64) -> Vec<Vec<f64>> {
             }
             let all_ok = ok.iter().all(|&o| o);
             for (mi, m) in evaluated.iter().enumerate() {
-                let out = &mut per_metric[mi];
+                let out = &mut values[mi][at..];
                 match m {
                     Metric::SInf => out.copy_from_slice(&s_inf),
                     Metric::SLs => out.copy_from_slice(&s_ls),
@@ -278,9 +278,6 @@ pub fn eval_values(study: &Study, start: u64, end: u64) -> Vec<Vec<f64>> {
                 }
                 mask_infeasible(out, &ok, all_ok);
             }
-        }
-        for (v, pm) in values.iter_mut().zip(&per_metric) {
-            v.extend_from_slice(pm);
         }
         od.advance(line_len as u64);
         idx += line_len as u64;
@@ -353,19 +350,22 @@ pub fn reduce_values(
 /// Evaluates one chunk in f64.
 pub fn eval_chunk(study: &Study, chunk: Chunk) -> ChunkResult {
     let evaluated = study.evaluated();
-    let values = eval_values(study, chunk.start, chunk.end);
+    let mut values = eval_values(study, chunk.start, chunk.end);
     let slot = |m: &Metric| evaluated.iter().position(|e| e == m).expect("evaluated");
+    let reductions = study
+        .reductions
+        .iter()
+        .map(|r| reduce_values(study, r, chunk.start, &values[slot(&r.metric)]))
+        .collect();
+    // Every field is a distinct evaluated metric: move the vectors out.
+    let fields = study
+        .fields
+        .iter()
+        .map(|f| std::mem::take(&mut values[slot(f)]))
+        .collect();
     ChunkResult {
         index: chunk.index,
-        fields: study
-            .fields
-            .iter()
-            .map(|f| values[slot(f)].clone())
-            .collect(),
-        reductions: study
-            .reductions
-            .iter()
-            .map(|r| reduce_values(study, r, chunk.start, &values[slot(&r.metric)]))
-            .collect(),
+        fields,
+        reductions,
     }
 }
