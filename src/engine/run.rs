@@ -236,6 +236,9 @@ pub fn run_study(study: &Study, backend: &dyn Backend, opts: &RunOptions) -> Res
     });
     let todo_points: u64 = todo.iter().map(|c| c.end - c.start).sum();
     let progress = Progress::new(todo_points, opts.quiet);
+    // After a backend failure (validation error, device loss, out of memory)
+    // every remaining chunk runs on the CPU; finished chunks stay.
+    let failed = std::sync::atomic::AtomicBool::new(false);
     let fallback_notice = std::sync::Once::new();
     let threads = opts.threads.unwrap_or_else(rayon::current_num_threads);
     let cpu = super::cpu::CpuBackend { threads };
@@ -246,9 +249,16 @@ pub fn run_study(study: &Study, backend: &dyn Backend, opts: &RunOptions) -> Res
     let t_eval = Instant::now();
     pool.install(|| {
         todo.par_iter().try_for_each(|c| -> Result<()> {
-            let result = match backend.eval_chunk(study, *c) {
-                Ok(r) => r,
-                Err(e) => {
+            let attempt = if failed.load(Ordering::Relaxed) {
+                None
+            } else {
+                Some(backend.eval_chunk(study, *c))
+            };
+            let result = match attempt {
+                Some(Ok(r)) => r,
+                None => cpu.eval_chunk(study, *c).map_err(|e| anyhow!("{e}"))?,
+                Some(Err(e)) => {
+                    failed.store(true, Ordering::Relaxed);
                     fallback_notice.call_once(|| {
                         eprintln!(
                             "notice: {} failed ({e}); finishing the study on the CPU",
@@ -282,7 +292,14 @@ pub fn run_study(study: &Study, backend: &dyn Backend, opts: &RunOptions) -> Res
     let missing = sources.iter().filter(|p| !p.exists()).count();
     let info = RunInfo {
         backend: backend.name().to_string(),
-        backend_detail: backend.describe(),
+        backend_detail: if failed.load(Ordering::Relaxed) {
+            format!(
+                "{}; failed, remaining chunks on the CPU",
+                backend.describe()
+            )
+        } else {
+            backend.describe()
+        },
         chunks_computed: summary.chunks_computed,
         chunks_reused: summary.chunks_reused,
         eval_seconds,

@@ -530,3 +530,66 @@ fn an_unwritable_output_directory_is_a_clear_error() {
     let err = String::from_utf8_lossy(&o.stderr);
     assert!(err.contains("cannot create output directory"), "{err}");
 }
+
+/// A backend that fails after its first chunks, as a lost device would.
+struct Failing {
+    ok_chunks: u64,
+}
+
+impl taut::engine::Backend for Failing {
+    fn describe(&self) -> String {
+        "failing test backend".into()
+    }
+    fn name(&self) -> &'static str {
+        "gpu"
+    }
+    fn eval_chunk(
+        &self,
+        study: &taut::study::Study,
+        chunk: taut::engine::Chunk,
+    ) -> Result<taut::engine::ChunkResult, taut::engine::BackendError> {
+        if chunk.index < self.ok_chunks {
+            Ok(taut::engine::cpu::eval_chunk(study, chunk))
+        } else {
+            Err(taut::engine::BackendError::Device(
+                "device lost (simulated)".into(),
+            ))
+        }
+    }
+}
+
+#[test]
+fn a_failing_backend_finishes_on_the_cpu_and_keeps_finished_chunks() {
+    let tmp = tempfile::tempdir().unwrap();
+    let path = write_study(tmp.path(), "mixed.toml", MIXED);
+    let study = taut::study::Study::load(&path).unwrap();
+    let opts = |dir: &str| taut::engine::run::RunOptions {
+        out: tmp.path().join(dir),
+        shard: None,
+        resume: false,
+        quiet: true,
+        max_points: u64::MAX,
+        threads: Some(1),
+        keep_chunks: false,
+    };
+    let s =
+        taut::engine::run::run_study(&study, &Failing { ok_chunks: 3 }, &opts("failing")).unwrap();
+    let m = s.manifest.unwrap();
+    assert!(
+        m.backend_detail.contains("remaining chunks on the CPU"),
+        "{}",
+        m.backend_detail
+    );
+    assert_eq!(m.chunks_computed, m.chunks);
+    let clean = taut::engine::run::run_study(
+        &study,
+        &taut::engine::cpu::CpuBackend { threads: 1 },
+        &opts("cpu"),
+    )
+    .unwrap();
+    assert!(clean.complete);
+    assert_eq!(
+        result_files(&tmp.path().join("failing")),
+        result_files(&tmp.path().join("cpu"))
+    );
+}
