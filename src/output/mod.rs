@@ -33,7 +33,13 @@ impl Plan {
         Plan {
             taut_version: env!("CARGO_PKG_VERSION").to_string(),
             title: study.title.clone(),
-            study_path: study.source.as_ref().map(|p| p.display().to_string()),
+            // absolute, so `taut verify` finds relative network files from anywhere
+            study_path: study.source.as_ref().map(|p| {
+                std::fs::canonicalize(p)
+                    .unwrap_or_else(|_| p.clone())
+                    .display()
+                    .to_string()
+            }),
             study_hash: study.hash.clone(),
             networks: study.networks.iter().map(|n| n.name.clone()).collect(),
             axes: study.axes.clone(),
