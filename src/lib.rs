@@ -22,6 +22,7 @@ pub mod lp;
 pub mod model;
 pub mod output;
 pub mod plot;
+pub mod rank;
 pub mod saturation;
 pub mod study;
 pub mod trajectory;

@@ -89,6 +89,25 @@ pub fn draw_network(
     })
 }
 
+/// Draws `net` at `q` into a part of a larger figure (as [`draw_network`]).
+pub fn draw_network_on<DB: DrawingBackend>(
+    area: &DrawingArea<DB, Shift>,
+    net: &Network,
+    q: &[f64],
+    tau: Option<&[f64]>,
+) -> Result<(), PlotError> {
+    ensure_fonts();
+    let evaluation = tau.map(|tau| {
+        let g = net.coupling(q).map_err(Infeasible::from)?;
+        saturation::evaluate(&g, &net.yields(), tau)
+    });
+    let ev = evaluation.as_ref().and_then(|e| e.as_ref().ok());
+    draw(area, net, q, tau, evaluation.as_ref(), ev).map_err(|message| PlotError::Draw {
+        path: net.name.clone(),
+        message,
+    })
+}
+
 fn list(v: &[f64], f: impl Fn(f64) -> String) -> String {
     v.iter().map(|x| f(*x)).collect::<Vec<_>>().join(", ")
 }

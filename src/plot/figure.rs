@@ -93,9 +93,11 @@ fn draw_err(file: &Path) -> impl Fn(String) -> PlotError + '_ {
     }
 }
 
-/// Draws an already checked plan.
-pub fn render_plan(rs: &ResultSet, p: &FigurePlan) -> Result<Rendered, PlotError> {
-    ensure_fonts();
+/// The panels' data in display units, the levels and the infeasible count.
+fn panel_data(
+    rs: &ResultSet,
+    p: &FigurePlan,
+) -> Result<(Vec<PanelData>, Vec<f64>, usize), PlotError> {
     let scale = if p.kind == PlotKind::Ratio {
         1.0
     } else {
@@ -136,6 +138,25 @@ pub fn render_plan(rs: &ResultSet, p: &FigurePlan) -> Result<Rendered, PlotError
             data.push(PanelData::Lines { series });
         }
     }
+    Ok((data, levels, infeasible))
+}
+
+/// Draws an already checked plan into a part of a larger figure
+/// (e.g. beside a network drawing); `p.file`, `p.width` and `p.height` are unused.
+pub fn render_plan_on<DB: DrawingBackend>(
+    area: &DrawingArea<DB, Shift>,
+    rs: &ResultSet,
+    p: &FigurePlan,
+) -> Result<(), PlotError> {
+    ensure_fonts();
+    let (data, levels, _) = panel_data(rs, p)?;
+    draw_figure(area, p, &data, &levels).map_err(draw_err(&p.file))
+}
+
+/// Draws an already checked plan.
+pub fn render_plan(rs: &ResultSet, p: &FigurePlan) -> Result<Rendered, PlotError> {
+    ensure_fonts();
+    let (data, levels, infeasible) = panel_data(rs, p)?;
     if let Some(dir) = p.file.parent().filter(|d| !d.as_os_str().is_empty()) {
         std::fs::create_dir_all(dir)
             .map_err(|e| draw_err(&p.file)(format!("cannot create {}: {e}", dir.display())))?;

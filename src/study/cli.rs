@@ -210,6 +210,9 @@ impl StudyCommand {
                             }
                         }
                     }
+                    if let Some(spec) = &study.rank {
+                        crate::rank::finish(&study, spec, &a.out, a.quiet)?;
+                    }
                 } else if a.verify.is_some() {
                     eprintln!("note: --verify skipped: the result is not complete yet (a shard run; verify after `taut merge`)");
                 }

@@ -36,6 +36,42 @@ pub struct StudyFile {
     /// Figures drawn once the result is assembled (see README.md, "Plots").
     #[serde(default)]
     pub plot: Vec<PlotFile>,
+    /// Candidate tendon layouts on a base network: the `layout` axis
+    /// (see [`super::layouts`]); replaces `network`/`networks`.
+    pub layouts: Option<super::layouts::LayoutsFile>,
+    /// Rank the layouts/designs by design metrics over the workspace
+    /// (`ranking.csv`, see [`crate::rank`]).
+    pub rank: Option<RankFile>,
+}
+
+/// The `[rank]` table.
+#[derive(Debug, Deserialize, Serialize, Clone)]
+#[serde(deny_unknown_fields)]
+pub struct RankFile {
+    /// `alpha` (default: largest smallest α* first), `worst_case`, `feasible_fraction`,
+    /// `mean_s_inf` or `max_s_inf`.
+    pub objective: Option<String>,
+    /// Layouts in the top-k figure (default 4; 0 = no figure).
+    pub top: Option<usize>,
+    /// The top-k figure, relative to `--out` (default `ranking-top.png`).
+    pub figure: Option<String>,
+    /// The two axes of the saturation maps in the top-k figure.
+    pub map: Option<Vec<String>>,
+    /// The metric of those maps (default `s_inf`).
+    pub map_metric: Option<String>,
+    /// Where layout `a` beats layout `b` over two design axes.
+    pub crossover: Option<CrossoverFile>,
+}
+
+#[derive(Debug, Deserialize, Serialize, Clone)]
+#[serde(deny_unknown_fields)]
+pub struct CrossoverFile {
+    pub x: String,
+    pub y: String,
+    pub a: String,
+    pub b: String,
+    /// Figure file (default `crossover.png`).
+    pub figure: Option<String>,
 }
 
 #[derive(Debug, Deserialize, Serialize, Clone)]
@@ -61,6 +97,9 @@ pub struct AxisFile {
     pub steps: Option<i64>,
     pub values: Option<Vec<f64>>,
     pub unit: Option<String>,
+    /// `"reciprocal"`: the bindings receive `1/value` (in the unit), so an
+    /// axis of ratios `a/r` can drive `r = a·(1/value)` linearly.
+    pub transform: Option<String>,
 }
 
 #[derive(Debug, Deserialize, Serialize, Clone)]
@@ -76,6 +115,10 @@ pub struct BindTermFile {
     pub param: String,
     #[serde(default = "one")]
     pub factor: f64,
+    /// Networks that lack this parameter ignore the term (for axes that
+    /// drive a parameter of some of the `networks` only).
+    #[serde(default)]
+    pub optional: bool,
 }
 
 fn one() -> f64 {

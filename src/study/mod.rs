@@ -7,6 +7,7 @@
 
 pub mod cli;
 pub mod file;
+pub mod layouts;
 
 use crate::model::params::Param;
 use crate::model::Network;
@@ -247,6 +248,8 @@ pub struct Study {
     /// Figures to draw into the result directory (`[[plot]]`), checked
     /// against the result's axes and fields; `file` is relative to `--out`.
     pub plots: Vec<crate::plot::PlotRequest>,
+    /// `[rank]`: design metrics per layout/design and `ranking.csv`.
+    pub rank: Option<crate::rank::RankSpec>,
 }
 
 /// A study file that cannot be used, with a message saying why.
@@ -326,31 +329,77 @@ impl Study {
         };
         let base_dir = path.and_then(|p| p.parent());
 
-        let specs: Vec<String> = match (&file.network, &file.networks) {
-            (Some(n), None) => vec![n.clone()],
-            (None, Some(ns)) if !ns.is_empty() => ns.clone(),
-            (None, Some(_)) => return Err(bad("`networks` is empty".into())),
-            (Some(_), Some(_)) => return Err(bad("give `network` or `networks`, not both".into())),
-            (None, None) => {
-                return Err(bad("missing `network = \"NAME\"` (a built-in, see `taut plants`, or a network TOML file)".into()))
+        let (specs, networks, layout_axis) = if let Some(lay) = &file.layouts {
+            if file.network.is_some() || file.networks.is_some() {
+                return Err(bad(
+                    "give `[layouts]` or `network`/`networks`, not both (the layouts' base network replaces them)".into(),
+                ));
             }
+            let base =
+                crate::model::file::resolve_network(&lay.base, base_dir).map_err(|source| {
+                    StudyError::Network {
+                        path: shown.clone(),
+                        source,
+                    }
+                })?;
+            let default_yield = match file.yield_force {
+                Some(fy) if !(fy.is_finite() && fy > 0.0) => {
+                    return Err(bad(format!("`yield` must be > 0, got {fy}")))
+                }
+                Some(fy) => fy,
+                None => base
+                    .tendons
+                    .first()
+                    .map(|t| t.yield_force)
+                    .unwrap_or(crate::model::file::DEFAULT_YIELD),
+            };
+            let cands = layouts::candidates(&base, lay, default_yield).map_err(&bad)?;
+            let sets = layouts::subsets(lay, &cands).map_err(&bad)?;
+            let nets = layouts::networks(&base, &cands, &sets);
+            for net in &nets {
+                net.validate()
+                    .map_err(|e| bad(format!("layout `{}`: {e}", net.name)))?;
+            }
+            let specs: Vec<String> = nets.iter().map(|n| n.name.clone()).collect();
+            let bind = format!(
+                "{} layouts of {} candidate tendons on `{}`",
+                nets.len(),
+                cands.len(),
+                base.name
+            );
+            (specs, nets, Some(bind))
+        } else {
+            let specs: Vec<String> = match (&file.network, &file.networks) {
+                (Some(n), None) => vec![n.clone()],
+                (None, Some(ns)) if !ns.is_empty() => ns.clone(),
+                (None, Some(_)) => return Err(bad("`networks` is empty".into())),
+                (Some(_), Some(_)) => {
+                    return Err(bad("give `network` or `networks`, not both".into()))
+                }
+                (None, None) => return Err(bad(
+                    "missing `network = \"NAME\"` (a built-in, see `taut plants`, or a network TOML file), or a `[layouts]` table"
+                        .into(),
+                )),
+            };
+            let mut networks = Vec::new();
+            for s in &specs {
+                let mut net =
+                    crate::model::file::resolve_network(s, base_dir).map_err(|source| {
+                        StudyError::Network {
+                            path: shown.clone(),
+                            source,
+                        }
+                    })?;
+                if let Some(fy) = file.yield_force {
+                    if !(fy.is_finite() && fy > 0.0) {
+                        return Err(bad(format!("`yield` must be > 0, got {fy}")));
+                    }
+                    net.set_uniform_yield(fy);
+                }
+                networks.push(net);
+            }
+            (specs, networks, None)
         };
-        let mut networks = Vec::new();
-        for s in &specs {
-            let mut net = crate::model::file::resolve_network(s, base_dir).map_err(|source| {
-                StudyError::Network {
-                    path: shown.clone(),
-                    source,
-                }
-            })?;
-            if let Some(fy) = file.yield_force {
-                if !(fy.is_finite() && fy > 0.0) {
-                    return Err(bad(format!("`yield` must be > 0, got {fy}")));
-                }
-                net.set_uniform_yield(fy);
-            }
-            networks.push(net);
-        }
         let n = networks[0].n();
         if let Some(other) = networks.iter().find(|net| net.n() != n) {
             return Err(bad(format!(
@@ -465,14 +514,18 @@ impl Study {
         // Axes.
         let mut axes = Vec::new();
         let mut terms: Vec<Vec<Vec<Term>>> = vec![Vec::new(); networks.len()];
-        if networks.len() > 1 {
+        if networks.len() > 1 || layout_axis.is_some() {
             axes.push(Axis {
-                name: "network".into(),
+                name: if layout_axis.is_some() {
+                    "layout".into()
+                } else {
+                    "network".into()
+                },
                 unit: String::new(),
                 values: (0..networks.len()).map(|i| i as f64).collect(),
                 internal: (0..networks.len()).map(|i| i as f64).collect(),
                 class: AxisClass::Network,
-                bind: specs.join(", "),
+                bind: layout_axis.clone().unwrap_or_else(|| specs.join(", ")),
             });
             for t in &mut terms {
                 t.push(Vec::new());
@@ -540,22 +593,42 @@ impl Study {
                     )))
                 }
             };
-            let raw_terms: Vec<(String, f64)> = match &a.bind {
-                BindFile::One(s) => vec![(s.clone(), 1.0)],
-                BindFile::Many(v) if !v.is_empty() => {
-                    v.iter().map(|t| (t.param.clone(), t.factor)).collect()
+            let reciprocal = match a.transform.as_deref() {
+                None => false,
+                Some("reciprocal") => true,
+                Some(other) => {
+                    return Err(bad(format!(
+                        "{at}: unknown `transform = \"{other}\"` (only \"reciprocal\")"
+                    )))
                 }
+            };
+            if reciprocal && values.contains(&0.0) {
+                return Err(bad(format!(
+                    "{at}: `transform = \"reciprocal\"` needs non-zero values"
+                )));
+            }
+            let raw_terms: Vec<(String, f64, bool)> = match &a.bind {
+                BindFile::One(s) => vec![(s.clone(), 1.0, false)],
+                BindFile::Many(v) if !v.is_empty() => v
+                    .iter()
+                    .map(|t| (t.param.clone(), t.factor, t.optional))
+                    .collect(),
                 BindFile::Many(_) => return Err(bad(format!("{at}: `bind` is empty"))),
             };
             let mut all_tau = true;
+            let mut resolved_any = false;
             for (ni, net) in networks.iter().enumerate() {
                 let mut ts = Vec::new();
-                for (p, factor) in &raw_terms {
+                for (p, factor, optional) in &raw_terms {
                     if !factor.is_finite() {
                         return Err(bad(format!("{at}: factor of `{p}` must be finite")));
                     }
-                    let target =
-                        resolve_target(net, p).map_err(|e| bad(format!("{at}.bind: {e}")))?;
+                    let target = match resolve_target(net, p) {
+                        Ok(t) => t,
+                        Err(_) if *optional => continue,
+                        Err(e) => return Err(bad(format!("{at}.bind: {e}"))),
+                    };
+                    resolved_any = true;
                     if (unit == "deg" || unit == "rad") && !matches!(target, Target::Q(_)) {
                         return Err(bad(format!(
                             "{at}: unit `{unit}` only suits `q.K` bindings, not `{p}`"
@@ -569,9 +642,14 @@ impl Study {
                 }
                 terms[ni].push(ts);
             }
+            if !resolved_any {
+                return Err(bad(format!(
+                    "{at}: no network has any parameter of `bind` (every term is optional and missing)"
+                )));
+            }
             let bind = raw_terms
                 .iter()
-                .map(|(p, f)| {
+                .map(|(p, f, _)| {
                     if *f == 1.0 {
                         p.clone()
                     } else {
@@ -583,7 +661,10 @@ impl Study {
             axes.push(Axis {
                 name: a.name.clone(),
                 unit,
-                internal: values.iter().map(|v| v * scale).collect(),
+                internal: values
+                    .iter()
+                    .map(|v| if reciprocal { scale / v } else { v * scale })
+                    .collect(),
                 values,
                 class: if all_tau {
                     AxisClass::Torque
@@ -639,6 +720,22 @@ impl Study {
             }
             reductions.push(Reduction { metric, over, ops });
         }
+        let mut metrics = metrics;
+        let rank = match &file.rank {
+            None => None,
+            Some(f) => Some(
+                crate::rank::RankSpec::from_file(
+                    f,
+                    &axes,
+                    &terms,
+                    &networks.iter().map(|n| n.name.clone()).collect::<Vec<_>>(),
+                    torque_box.is_some(),
+                    &mut metrics,
+                    &mut reductions,
+                )
+                .map_err(&bad)?,
+            ),
+        };
         if fields.is_empty() && reductions.is_empty() {
             return Err(bad(
                 "nothing to output: `fields = []` and no `[[reduce]]`".into()
@@ -669,6 +766,7 @@ impl Study {
             tau0,
             torque_box,
             plots: Vec::new(),
+            rank,
         };
         let schema = crate::plot::Schema::of_study(&study);
         for (i, p) in plot_files.iter().enumerate() {

@@ -1,0 +1,375 @@
+//! Figures of a ranking: the top-k layouts (each drawn at the middle of its
+//! workspace beside its saturation map, re-evaluated on the f64 CPU path), and
+//! the crossover map of two layouts over two design axes.
+
+use super::{Objective, RankSpec, Ranking, Row};
+use crate::engine::Odometer;
+use crate::output::{npy, AxisEntry, FieldEntry, Manifest};
+use crate::plot::{FixValue, PlotRequest, ResultSet};
+use crate::study::{Axis, AxisClass, Dtype, Study};
+use anyhow::{Context, Result};
+use plotters::prelude::*;
+use std::path::{Path, PathBuf};
+
+/// A manifest for figure data written by taut itself (not a `taut run`).
+pub fn synthetic_manifest(title: &str, axes: Vec<AxisEntry>, fields: Vec<FieldEntry>) -> Manifest {
+    Manifest {
+        taut_version: env!("CARGO_PKG_VERSION").to_string(),
+        title: title.to_string(),
+        study_path: None,
+        study_hash: String::new(),
+        backend: "cpu".into(),
+        backend_detail: "figure data".into(),
+        networks: Vec::new(),
+        axes,
+        fields,
+        reductions: Vec::new(),
+        points: 0,
+        chunks: 0,
+        chunk_points: 0,
+        chunks_computed: 0,
+        chunks_reused: 0,
+        eval_seconds: 0.0,
+        write_seconds: 0.0,
+        wall_seconds: 0.0,
+        points_per_second: 0.0,
+        verify: None,
+    }
+}
+
+fn entry(a: &Axis) -> AxisEntry {
+    AxisEntry {
+        name: a.name.clone(),
+        unit: a.unit.clone(),
+        bind: a.bind.clone(),
+        values: a.values.clone(),
+        labels: None,
+    }
+}
+
+/// Writes `values` (C order over `shape`) as a float64 `.npy` file.
+pub fn write_npy(path: &Path, shape: &[usize], values: &[f64]) -> Result<()> {
+    let bytes: Vec<u8> = values.iter().flat_map(|v| v.to_le_bytes()).collect();
+    if let Some(d) = path.parent() {
+        std::fs::create_dir_all(d)?;
+    }
+    crate::util::write_atomic(path, &npy::file_bytes(Dtype::F64, shape, &bytes))
+        .with_context(|| format!("writing {}", path.display()))
+}
+
+/// The study restricted to row `r`'s network and design point, the map axes
+/// full and every other axis at its middle value.
+fn row_study(study: &Study, spec: &RankSpec, r: &Row, map: [usize; 2]) -> Study {
+    let mut s = study.clone();
+    s.networks = vec![study.networks[r.network].clone()];
+    s.reductions.clear();
+    s.rank = None;
+    s.plots.clear();
+    s.fields = vec![spec.map_metric];
+    s.metrics = vec![spec.map_metric];
+    let mut axes = Vec::new();
+    let mut terms = Vec::new();
+    let mut di = 0;
+    for (a, ax) in study.axes.iter().enumerate() {
+        if ax.class == AxisClass::Network {
+            continue;
+        }
+        let mut ax = ax.clone();
+        if !map.contains(&a) {
+            let i = if spec.design.contains(&a) {
+                let v = r.design[di];
+                di += 1;
+                ax.values.iter().position(|x| *x == v).unwrap_or(0)
+            } else {
+                ax.len() / 2
+            };
+            ax.values = vec![ax.values[i]];
+            ax.internal = vec![ax.internal[i]];
+        }
+        axes.push(ax);
+        terms.push(study.terms[r.network][a].clone());
+    }
+    s.axes = axes;
+    s.terms = vec![terms];
+    s.chunk_points = s.points().max(1);
+    s
+}
+
+/// The map metric of row `r` over the map axes, in C order over (x, y), and
+/// the row's network and configuration at the middle of the workspace.
+fn row_map(
+    study: &Study,
+    spec: &RankSpec,
+    r: &Row,
+    map: [usize; 2],
+) -> (Vec<f64>, Option<(crate::model::Network, Vec<f64>)>) {
+    let s = row_study(study, spec, r, map);
+    let order = s.internal_order();
+    let vals = crate::engine::cpu::eval_values(&s, 0, s.points());
+    let all: Vec<usize> = (0..s.axes.len()).collect();
+    let mut out = vec![f64::NAN; vals[0].len()];
+    let mut od = Odometer::new(&s.axes, &order, 0);
+    for v in &vals[0] {
+        out[od.flat_in(&s.axes, &all) as usize] = *v;
+        od.advance(1);
+    }
+    // The map axes keep their order among the sub-study's axes.
+    let mut mid = Odometer::new(&s.axes, &all, 0);
+    for (k, ax) in s.axes.iter().enumerate() {
+        mid.idx[k] = (ax.len() / 2) as u64;
+    }
+    let model = crate::engine::cpu::point_model(&s, &mid).1.ok();
+    (out, model)
+}
+
+/// Draws the top-k figure into `dir/spec.figure`; returns its path.
+pub fn top_k(study: &Study, spec: &RankSpec, ranking: &Ranking, dir: &Path) -> Result<PathBuf> {
+    let map = match spec.map {
+        Some(m) => m,
+        None => {
+            let w: Vec<usize> = spec
+                .workspace
+                .iter()
+                .copied()
+                .filter(|&a| study.axes[a].len() > 1)
+                .collect();
+            anyhow::ensure!(
+                w.len() >= 2,
+                "[rank] top-k figure: the workspace needs two axes with several values (or set `top = 0`)"
+            );
+            [w[0], w[1]]
+        }
+    };
+    let k = spec.top.min(ranking.rows.len());
+    let data_dir = dir.join("ranking-top");
+    let (x, y) = (&study.axes[map[0]], &study.axes[map[1]]);
+    let mut all = Vec::with_capacity(k * x.len() * y.len());
+    let mut models = Vec::new();
+    let mut labels = Vec::new();
+    for r in &ranking.rows[..k] {
+        let (v, model) = row_map(study, spec, r, map);
+        all.extend(v);
+        models.push(model);
+        let net = &study.networks[r.network];
+        let mut l = format!("#{} {}", r.rank, net.name);
+        for (d, &a) in spec.design.iter().enumerate() {
+            l.push_str(&format!(" {}={}", study.axes[a].name, r.design[d]));
+        }
+        labels.push(l);
+    }
+    let field = spec.map_metric.name();
+    write_npy(
+        &data_dir.join(format!("{field}.npy")),
+        &[k, x.len(), y.len()],
+        &all,
+    )?;
+    let layout_axis = AxisEntry {
+        name: "layout".into(),
+        unit: String::new(),
+        bind: String::new(),
+        values: (0..k).map(|i| i as f64).collect(),
+        labels: Some(labels.clone()),
+    };
+    let manifest = synthetic_manifest(
+        &study.title,
+        vec![layout_axis, entry(x), entry(y)],
+        vec![FieldEntry {
+            name: field.into(),
+            file: format!("{field}.npy"),
+            dtype: "float64".into(),
+            shape: vec![k, x.len(), y.len()],
+            axes: vec!["layout".into(), x.name.clone(), y.name.clone()],
+            infeasible: all.iter().filter(|v| v.is_nan()).count() as u64,
+        }],
+    );
+    let rs = ResultSet::with_manifest(&data_dir, manifest);
+    let file = dir.join(&spec.figure);
+    let (row_h, w) = (420u32, 1300u32);
+    let size = (w, row_h * k.max(1) as u32);
+    let job = TopK {
+        k,
+        models: &models,
+        labels: &labels,
+        rs: &rs,
+        field,
+        file: &file,
+        x: &x.name,
+        y: &y.name,
+        spec,
+        ranking,
+    };
+    if let Some(d) = file.parent() {
+        std::fs::create_dir_all(d)?;
+    }
+    crate::plot::figure::ensure_fonts();
+    if file
+        .extension()
+        .is_some_and(|e| e.eq_ignore_ascii_case("svg"))
+    {
+        job.draw(SVGBackend::new(&file, size).into_drawing_area())
+    } else {
+        job.draw(BitMapBackend::new(&file, size).into_drawing_area())
+    }
+    .with_context(|| format!("drawing {}", file.display()))?;
+    Ok(file)
+}
+
+struct TopK<'a> {
+    k: usize,
+    models: &'a [Option<(crate::model::Network, Vec<f64>)>],
+    labels: &'a [String],
+    rs: &'a ResultSet,
+    field: &'a str,
+    file: &'a Path,
+    x: &'a str,
+    y: &'a str,
+    spec: &'a RankSpec,
+    ranking: &'a Ranking,
+}
+
+impl TopK<'_> {
+    fn draw<DB: DrawingBackend>(
+        &self,
+        root: DrawingArea<DB, plotters::coord::Shift>,
+    ) -> Result<()> {
+        root.fill(&WHITE).map_err(|e| anyhow::anyhow!("{e}"))?;
+        let rows = root.split_evenly((self.k.max(1), 1));
+        for (i, area) in rows.iter().enumerate().take(self.k) {
+            let (left, right) = area.split_horizontally(480);
+            if let Some((net, q)) = &self.models[i] {
+                crate::plot::draw::draw_network_on(&left, net, q, None)?;
+            }
+            let mut req = PlotRequest::heatmap(&[self.field], self.file);
+            req.x = Some(self.x.into());
+            req.y = Some(self.y.into());
+            req.fix = vec![crate::plot::Fix {
+                axis: "layout".into(),
+                value: FixValue::Index(i),
+            }];
+            req.title = Some(format!(
+                "{}: {} = {}",
+                self.labels[i],
+                self.spec.objective.name(),
+                crate::plot::figure::fmt_tick(self.spec.objective.of(&self.ranking.rows[i]))
+            ));
+            if crate::plot::Quantity::of(self.field).is_saturation() {
+                req.range = Some([0.0, 200.0]);
+            }
+            let p = crate::plot::plan(&self.rs.schema, &req)?;
+            crate::plot::figure::render_plan_on(&right, self.rs, &p)?;
+        }
+        root.present().map_err(|e| anyhow::anyhow!("{e}"))?;
+        Ok(())
+    }
+}
+
+/// The crossover of a ranking over its two design axes.
+#[derive(Clone, Debug)]
+pub struct CrossoverMap {
+    /// `log₂` of how much better `a` is than `b` (objective ratio, oriented so
+    /// that > 0 means `a` wins), C order over (x, y).
+    pub advantage: Vec<f64>,
+    /// Per x value: the first y (increasing index) where `a` wins after a
+    /// y where it does not, with that previous y; NaN when there is none.
+    pub curve: Vec<(f64, f64, f64)>,
+    pub figure: PathBuf,
+    pub csv: PathBuf,
+}
+
+/// Builds, writes and draws the crossover map (`crossover.csv`, the figure).
+pub fn crossover(
+    study: &Study,
+    spec: &RankSpec,
+    ranking: &Ranking,
+    dir: &Path,
+) -> Result<Option<CrossoverMap>> {
+    let Some(c) = &spec.crossover else {
+        return Ok(None);
+    };
+    let (xa, ya) = (&study.axes[c.x], &study.axes[c.y]);
+    let (nx, ny) = (xa.len(), ya.len());
+    // design values are in user order of the design axes.
+    let xi = spec.design.iter().position(|&a| a == c.x).expect("checked");
+    let yi = spec.design.iter().position(|&a| a == c.y).expect("checked");
+    let mut obj_a = vec![f64::NAN; nx * ny];
+    let mut obj_b = vec![f64::NAN; nx * ny];
+    let pos = |v: f64, ax: &Axis| ax.values.iter().position(|x| *x == v).unwrap_or(0);
+    for r in &ranking.rows {
+        let at = pos(r.design[xi], xa) * ny + pos(r.design[yi], ya);
+        let v = spec.objective.of(r);
+        if r.network == c.a {
+            obj_a[at] = v;
+        } else if r.network == c.b {
+            obj_b[at] = v;
+        }
+    }
+    let adv: Vec<f64> = obj_a
+        .iter()
+        .zip(&obj_b)
+        .map(|(a, b)| {
+            let r = if spec.objective.maximise() {
+                a / b
+            } else {
+                b / a
+            };
+            r.log2()
+        })
+        .collect();
+    let mut curve = Vec::new();
+    let mut csv = format!(
+        "{x},{y}_crossover,{y}_before,note\n",
+        x = xa.name,
+        y = ya.name
+    );
+    for ix in 0..nx {
+        let wins = |iy: usize| adv[ix * ny + iy] > 0.0;
+        let first = (1..ny).find(|&iy| wins(iy) && !wins(iy - 1));
+        let (yc, yb, note) = match first {
+            Some(iy) => (ya.values[iy], ya.values[iy - 1], ""),
+            None if wins(0) => (f64::NAN, f64::NAN, "a wins everywhere"),
+            None => (f64::NAN, f64::NAN, "b wins everywhere"),
+        };
+        curve.push((xa.values[ix], yc, yb));
+        csv.push_str(&format!("{},{yc},{yb},{note}\n", xa.values[ix]));
+    }
+    let csv_path = dir.join("crossover.csv");
+    crate::util::write_atomic(&csv_path, csv.as_bytes())?;
+    let data_dir = dir.join("crossover");
+    write_npy(&data_dir.join("advantage.npy"), &[nx, ny], &adv)?;
+    let (na, nb) = (&study.networks[c.a].name, &study.networks[c.b].name);
+    let manifest = synthetic_manifest(
+        &study.title,
+        vec![entry(xa), entry(ya)],
+        vec![FieldEntry {
+            name: "advantage".into(),
+            file: "advantage.npy".into(),
+            dtype: "float64".into(),
+            shape: vec![nx, ny],
+            axes: vec![xa.name.clone(), ya.name.clone()],
+            infeasible: adv.iter().filter(|v| !v.is_finite()).count() as u64,
+        }],
+    );
+    let rs = ResultSet::with_manifest(&data_dir, manifest);
+    let mut req = PlotRequest::heatmap(&["advantage"], dir.join(&c.figure));
+    req.x = Some(xa.name.clone());
+    req.y = Some(ya.name.clone());
+    req.levels = Some(vec![0.0]);
+    req.title = Some(format!(
+        "log₂ advantage of {na} over {nb} ({}{}); crossover curve at 0",
+        spec.objective.name(),
+        if spec.objective == Objective::Alpha {
+            " ratio"
+        } else {
+            ""
+        }
+    ));
+    req.width = Some(900);
+    req.height = Some(700);
+    crate::plot::render(&rs, &req)?;
+    Ok(Some(CrossoverMap {
+        advantage: adv,
+        curve,
+        figure: dir.join(&c.figure),
+        csv: csv_path,
+    }))
+}

@@ -1,0 +1,593 @@
+//! Design metrics and rankings of tendon layouts and designs (issue 6).
+//!
+//! A study with a `[rank]` table reduces, per cell of the network/`layout`
+//! axis × the design axes (axes bound to model parameters), over the
+//! *workspace* axes (those bound to `q.K` or `tau.K` only), with the engine's
+//! own `[[reduce]]` machinery (so both backends compute them):
+//!
+//! | column | reduction | MATH.md |
+//! |---|---|---|
+//! | `alpha_min` | min of `α*` (the torque box scale every point sustains) | §6 |
+//! | `worst_case_max` | max of `max_{τ∈T} S∞` | §6 |
+//! | `feasible_fraction` | share of points with `S∞ < 1` (infeasible = saturated) | §6 |
+//! | `s_inf_mean`, `s_inf_max` | mean and max of `S∞` | §4 |
+//! | `bound_ls_max`, `bound_ratio` | max of the §4 bound `k₁ + k₂‖τ‖∞`, and its ratio to `s_inf_max` (the leverage comparison of §4: how far the paper's bound is from the exact value) | §6 |
+//!
+//! **Status.** `rank_deficient`: at some workspace point the torque box leaves
+//! `range G` (rank lost) or a tendon has zero length (`worst_case` has
+//! infeasible points). `slack`: otherwise, but at some configuration no
+//! strictly positive tension has `G t = 0`, i.e. `S∞(τ = 0) ≥ 1` (then `α* = 0`,
+//! MATH.md §6), so not every tendon can be held taut. `ok`: neither.
+//!
+//! **Order.** `ok` before `slack` before `rank_deficient`; within a status by
+//! the objective (best first, NaN last), then `alpha_min` (larger first),
+//! `worst_case_max`, `s_inf_mean` (smaller first), `feasible_fraction` (larger
+//! first), and finally the cell index (layout order), so ties are broken the
+//! same way on every machine.
+
+pub mod figures;
+
+use crate::study::file::RankFile;
+use crate::study::{Axis, AxisClass, Metric, Op, Reduction, Study, Target, Term};
+use anyhow::{anyhow, bail, Context, Result};
+use std::cmp::Ordering;
+use std::path::{Path, PathBuf};
+
+/// What the ranking sorts by.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Objective {
+    /// Largest smallest sustainable torque scale `α*` first.
+    Alpha,
+    /// Smallest worst-case `S∞` over the torque box first.
+    WorstCase,
+    /// Largest feasible fraction first.
+    FeasibleFraction,
+    /// Smallest mean `S∞` first.
+    MeanSInf,
+    /// Smallest max `S∞` first.
+    MaxSInf,
+}
+
+impl Objective {
+    pub const ALL: [Objective; 5] = [
+        Objective::Alpha,
+        Objective::WorstCase,
+        Objective::FeasibleFraction,
+        Objective::MeanSInf,
+        Objective::MaxSInf,
+    ];
+
+    pub fn name(self) -> &'static str {
+        match self {
+            Objective::Alpha => "alpha",
+            Objective::WorstCase => "worst_case",
+            Objective::FeasibleFraction => "feasible_fraction",
+            Objective::MeanSInf => "mean_s_inf",
+            Objective::MaxSInf => "max_s_inf",
+        }
+    }
+
+    pub fn parse(s: &str) -> Result<Objective, String> {
+        Objective::ALL
+            .into_iter()
+            .find(|o| o.name() == s)
+            .ok_or_else(|| {
+                let names: Vec<&str> = Objective::ALL.iter().map(|o| o.name()).collect();
+                format!(
+                    "[rank] objective: unknown `{s}` (objectives: {})",
+                    names.join(", ")
+                )
+            })
+    }
+
+    /// Larger is better.
+    pub fn maximise(self) -> bool {
+        matches!(self, Objective::Alpha | Objective::FeasibleFraction)
+    }
+
+    pub fn of(self, r: &Row) -> f64 {
+        match self {
+            Objective::Alpha => r.alpha_min,
+            Objective::WorstCase => r.worst_case_max,
+            Objective::FeasibleFraction => r.feasible_fraction,
+            Objective::MeanSInf => r.s_inf_mean,
+            Objective::MaxSInf => r.s_inf_max,
+        }
+    }
+}
+
+/// Where layout `a` beats layout `b` over two design axes.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Crossover {
+    pub x: usize,
+    pub y: usize,
+    pub a: usize,
+    pub b: usize,
+    pub figure: PathBuf,
+}
+
+/// A validated `[rank]` table.
+#[derive(Clone, Debug, PartialEq)]
+pub struct RankSpec {
+    pub objective: Objective,
+    pub top: usize,
+    pub figure: PathBuf,
+    /// The two axes of the top-k maps.
+    pub map: Option<[usize; 2]>,
+    pub map_metric: Metric,
+    pub crossover: Option<Crossover>,
+    /// Reduced axes (q/τ bound), sorted.
+    pub workspace: Vec<usize>,
+    /// Kept parameter axes (user order), beside the network axis.
+    pub design: Vec<usize>,
+}
+
+/// The metrics and ops the ranking reads.
+pub const RANK_REDUCTIONS: [(Metric, &[Op]); 4] = [
+    (Metric::SInf, &[Op::Max, Op::Mean, Op::FeasibleFraction]),
+    (Metric::WorstCase, &[Op::Max]),
+    (Metric::Alpha, &[Op::Min]),
+    (Metric::BoundLs, &[Op::Max]),
+];
+
+fn rel_file(s: &str, what: &str) -> Result<PathBuf, String> {
+    if Path::new(s).is_absolute() || s.contains("..") {
+        return Err(format!(
+            "[rank] {what} = \"{s}\" must be a relative path inside the result directory"
+        ));
+    }
+    let ext = Path::new(s)
+        .extension()
+        .and_then(|e| e.to_str())
+        .map(str::to_ascii_lowercase);
+    if !matches!(ext.as_deref(), Some("png") | Some("svg")) {
+        return Err(format!("[rank] {what} = \"{s}\": name a .png or .svg file"));
+    }
+    Ok(s.into())
+}
+
+/// Whether an axis only moves the configuration or the torque.
+pub fn is_workspace(axis: usize, axes: &[Axis], terms: &[Vec<Vec<Term>>]) -> bool {
+    axes[axis].class != AxisClass::Network
+        && terms.iter().all(|t| {
+            t[axis]
+                .iter()
+                .all(|t| matches!(t.target, Target::Q(_) | Target::Tau(_)))
+        })
+}
+
+impl RankSpec {
+    /// Checks `[rank]` against the study's axes and networks and adds the
+    /// metrics and reductions it needs.
+    #[allow(clippy::too_many_arguments)]
+    pub fn from_file(
+        f: &RankFile,
+        axes: &[Axis],
+        terms: &[Vec<Vec<Term>>],
+        network_names: &[String],
+        has_box: bool,
+        metrics: &mut Vec<Metric>,
+        reductions: &mut Vec<Reduction>,
+    ) -> Result<RankSpec, String> {
+        if !has_box {
+            return Err(
+                "[rank] needs a `[torque_box]` (the required torque set of worst_case and alpha)"
+                    .into(),
+            );
+        }
+        let objective = Objective::parse(f.objective.as_deref().unwrap_or("alpha"))?;
+        let workspace: Vec<usize> = (0..axes.len())
+            .filter(|&a| is_workspace(a, axes, terms))
+            .collect();
+        if workspace.is_empty() {
+            return Err(
+                "[rank] needs workspace axes (bound to q.K or tau.K) to reduce over".into(),
+            );
+        }
+        let design: Vec<usize> = (0..axes.len())
+            .filter(|&a| axes[a].class != AxisClass::Network && !workspace.contains(&a))
+            .collect();
+        let axis = |name: &str, what: &str| -> Result<usize, String> {
+            axes.iter().position(|a| a.name == name).ok_or_else(|| {
+                let names: Vec<&str> = axes.iter().map(|a| a.name.as_str()).collect();
+                format!(
+                    "[rank] {what}: no axis `{name}` (axes: {})",
+                    names.join(", ")
+                )
+            })
+        };
+        let map = match &f.map {
+            None => None,
+            Some(v) if v.len() == 2 => {
+                let (x, y) = (axis(&v[0], "map")?, axis(&v[1], "map")?);
+                if x == y || !workspace.contains(&x) || !workspace.contains(&y) {
+                    return Err(format!(
+                        "[rank] map = [\"{}\", \"{}\"]: name two different workspace axes (q.K or tau.K)",
+                        v[0], v[1]
+                    ));
+                }
+                Some([x, y])
+            }
+            Some(_) => return Err("[rank] map needs two axis names".into()),
+        };
+        let map_metric = Metric::parse(f.map_metric.as_deref().unwrap_or("s_inf"))
+            .map_err(|e| format!("[rank] map_metric: {e}"))?;
+        let crossover = match &f.crossover {
+            None => None,
+            Some(c) => {
+                let (x, y) = (axis(&c.x, "crossover.x")?, axis(&c.y, "crossover.y")?);
+                let mut want = vec![x, y];
+                want.sort_unstable();
+                if x == y || want != design {
+                    let names: Vec<&str> = design.iter().map(|&a| axes[a].name.as_str()).collect();
+                    return Err(format!(
+                        "[rank] crossover: x and y must be the study's two design axes (it has: {})",
+                        if names.is_empty() { "none".into() } else { names.join(", ") }
+                    ));
+                }
+                let net = |n: &str, what: &str| -> Result<usize, String> {
+                    network_names.iter().position(|m| m == n).ok_or_else(|| {
+                        format!(
+                            "[rank] crossover.{what}: no network `{n}` (networks: {})",
+                            network_names.join(", ")
+                        )
+                    })
+                };
+                let (a, b) = (net(&c.a, "a")?, net(&c.b, "b")?);
+                if a == b {
+                    return Err("[rank] crossover: `a` and `b` must differ".into());
+                }
+                let figure = rel_file(
+                    c.figure.as_deref().unwrap_or("crossover.png"),
+                    "crossover.figure",
+                )?;
+                Some(Crossover { x, y, a, b, figure })
+            }
+        };
+        for (m, ops) in RANK_REDUCTIONS.iter().chain([(map_metric, &[][..])].iter()) {
+            if !metrics.contains(m) {
+                metrics.push(*m);
+            }
+            if ops.is_empty() {
+                continue;
+            }
+            match reductions
+                .iter_mut()
+                .find(|r| r.metric == *m && r.over == workspace)
+            {
+                Some(r) => {
+                    for o in ops.iter() {
+                        if !r.ops.contains(o) {
+                            r.ops.push(*o);
+                        }
+                    }
+                }
+                None => reductions.push(Reduction {
+                    metric: *m,
+                    over: workspace.clone(),
+                    ops: ops.to_vec(),
+                }),
+            }
+        }
+        Ok(RankSpec {
+            objective,
+            top: f.top.unwrap_or(4),
+            figure: rel_file(f.figure.as_deref().unwrap_or("ranking-top.png"), "figure")?,
+            map,
+            map_metric,
+            crossover,
+            workspace,
+            design,
+        })
+    }
+}
+
+/// Why a layout cannot serve everywhere in its workspace.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord)]
+pub enum Status {
+    Ok,
+    Slack,
+    RankDeficient,
+}
+
+impl Status {
+    pub fn name(self) -> &'static str {
+        match self {
+            Status::Ok => "ok",
+            Status::Slack => "slack",
+            Status::RankDeficient => "rank_deficient",
+        }
+    }
+}
+
+/// One ranked cell: a layout (network) and a design point.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Row {
+    /// Cell index (network-major over the kept axes, C order).
+    pub cell: usize,
+    pub network: usize,
+    /// Values of the design axes (axis units).
+    pub design: Vec<f64>,
+    pub alpha_min: f64,
+    pub worst_case_max: f64,
+    pub feasible_fraction: f64,
+    pub s_inf_mean: f64,
+    pub s_inf_max: f64,
+    pub bound_ls_max: f64,
+    pub points: u64,
+    /// Workspace points without a `worst_case` value.
+    pub infeasible: u64,
+    pub status: Status,
+    /// 1 = best.
+    pub rank: usize,
+}
+
+impl Row {
+    pub fn bound_ratio(&self) -> f64 {
+        self.bound_ls_max / self.s_inf_max
+    }
+}
+
+/// The status from the aggregates (see the module docs).
+pub fn status_of(infeasible: u64, worst_case_max: f64, alpha_min: f64) -> Status {
+    if infeasible > 0 || worst_case_max.is_nan() {
+        Status::RankDeficient
+    } else if !(alpha_min > 0.0) {
+        Status::Slack
+    } else {
+        Status::Ok
+    }
+}
+
+fn cmp_key(a: f64, b: f64, maximise: bool) -> Ordering {
+    match (a.is_nan(), b.is_nan()) {
+        (true, true) => Ordering::Equal,
+        (true, false) => Ordering::Greater,
+        (false, true) => Ordering::Less,
+        _ if maximise => b.total_cmp(&a),
+        _ => a.total_cmp(&b),
+    }
+}
+
+/// Sorts `rows` (see the module docs) and numbers them from 1.
+pub fn sort_rows(rows: &mut [Row], objective: Objective) {
+    rows.sort_by(|a, b| {
+        a.status
+            .cmp(&b.status)
+            .then(cmp_key(
+                objective.of(a),
+                objective.of(b),
+                objective.maximise(),
+            ))
+            .then(cmp_key(a.alpha_min, b.alpha_min, true))
+            .then(cmp_key(a.worst_case_max, b.worst_case_max, false))
+            .then(cmp_key(a.s_inf_mean, b.s_inf_mean, false))
+            .then(cmp_key(a.feasible_fraction, b.feasible_fraction, true))
+            .then(a.cell.cmp(&b.cell))
+    });
+    for (i, r) in rows.iter_mut().enumerate() {
+        r.rank = i + 1;
+    }
+}
+
+/// A ranking read back from a result directory.
+#[derive(Clone, Debug)]
+pub struct Ranking {
+    pub rows: Vec<Row>,
+    pub file: PathBuf,
+}
+
+impl Ranking {
+    pub fn count(&self, s: Status) -> usize {
+        self.rows.iter().filter(|r| r.status == s).count()
+    }
+
+    /// One line for the user.
+    pub fn summary(&self, what: &str) -> String {
+        format!(
+            "ranking: {} {what}: {} ok, {} slack (cannot hold every tendon taut somewhere), {} rank-deficient",
+            self.rows.len(),
+            self.count(Status::Ok),
+            self.count(Status::Slack),
+            self.count(Status::RankDeficient)
+        )
+    }
+}
+
+/// Reads one reduction CSV: per row, the named op columns and `points`, `infeasible`.
+fn read_reduction(dir: &Path, file: &str, ops: &[&str]) -> Result<Vec<(Vec<f64>, u64, u64)>> {
+    let path = dir.join(file);
+    let text =
+        std::fs::read_to_string(&path).with_context(|| format!("reading {}", path.display()))?;
+    let mut lines = text.lines();
+    let head: Vec<&str> = lines
+        .next()
+        .ok_or_else(|| anyhow!("{} is empty", path.display()))?
+        .split(',')
+        .collect();
+    let col = |name: &str| {
+        head.iter()
+            .position(|h| *h == name)
+            .ok_or_else(|| anyhow!("{} has no column `{name}`", path.display()))
+    };
+    let idx: Vec<usize> = ops.iter().map(|o| col(o)).collect::<Result<_>>()?;
+    let (pc, ic) = (col("points")?, col("infeasible")?);
+    lines
+        .map(|l| {
+            // Network names never contain commas (checked), so splitting is safe.
+            let f: Vec<&str> = l.split(',').collect();
+            let num = |i: usize| -> Result<f64> {
+                f.get(i)
+                    .ok_or_else(|| anyhow!("{}: short row", path.display()))?
+                    .parse::<f64>()
+                    .with_context(|| format!("{}: not a number", path.display()))
+            };
+            Ok((
+                idx.iter().map(|&i| num(i)).collect::<Result<_>>()?,
+                num(pc)? as u64,
+                num(ic)? as u64,
+            ))
+        })
+        .collect()
+}
+
+/// Builds the ranking of a finished result in `dir` from its reduction CSVs
+/// and writes `dir/ranking.csv`.
+pub fn write_ranking(study: &Study, spec: &RankSpec, dir: &Path) -> Result<Ranking> {
+    let plan = crate::output::Plan::of(study);
+    let file_of = |m: Metric| {
+        let r = study
+            .reductions
+            .iter()
+            .find(|r| r.metric == m && r.over == spec.workspace)
+            .expect("added by RankSpec::from_file");
+        plan.reduction_file(r)
+    };
+    let s = read_reduction(
+        dir,
+        &file_of(Metric::SInf),
+        &["max", "mean", "feasible_fraction"],
+    )?;
+    let w = read_reduction(dir, &file_of(Metric::WorstCase), &["max"])?;
+    let a = read_reduction(dir, &file_of(Metric::Alpha), &["min"])?;
+    let b = read_reduction(dir, &file_of(Metric::BoundLs), &["max"])?;
+    let kept: Vec<usize> = (0..study.axes.len())
+        .filter(|x| !spec.workspace.contains(x))
+        .collect();
+    let dims: Vec<usize> = kept.iter().map(|&k| study.axes[k].len()).collect();
+    let cells: usize = dims.iter().product();
+    if [s.len(), w.len(), a.len(), b.len()] != [cells; 4] {
+        bail!(
+            "the reductions in {} do not match the study ({cells} cells expected)",
+            dir.display()
+        );
+    }
+    let mut rows = Vec::with_capacity(cells);
+    for c in 0..cells {
+        let mut idx = vec![0; dims.len()];
+        let mut r = c;
+        for k in (0..dims.len()).rev() {
+            idx[k] = r % dims[k];
+            r /= dims[k];
+        }
+        let mut network = 0;
+        let mut design = Vec::new();
+        for (k, &ax) in kept.iter().enumerate() {
+            if study.axes[ax].class == AxisClass::Network {
+                network = idx[k];
+            } else {
+                design.push(study.axes[ax].values[idx[k]]);
+            }
+        }
+        let (infeasible, wc, am) = (w[c].2, w[c].0[0], a[c].0[0]);
+        rows.push(Row {
+            cell: c,
+            network,
+            design,
+            alpha_min: am,
+            worst_case_max: wc,
+            feasible_fraction: s[c].0[2],
+            s_inf_mean: s[c].0[1],
+            s_inf_max: s[c].0[0],
+            bound_ls_max: b[c].0[0],
+            points: w[c].1,
+            infeasible,
+            status: status_of(infeasible, wc, am),
+            rank: 0,
+        });
+    }
+    sort_rows(&mut rows, spec.objective);
+    let file = dir.join("ranking.csv");
+    crate::util::write_atomic(&file, ranking_csv(study, spec, &rows).as_bytes())
+        .with_context(|| format!("writing {}", file.display()))?;
+    Ok(Ranking { rows, file })
+}
+
+/// The tendon names of a network, `+`-joined.
+pub fn tendon_list(net: &crate::model::Network) -> String {
+    net.tendons
+        .iter()
+        .map(|t| t.name.as_str())
+        .collect::<Vec<_>>()
+        .join("+")
+}
+
+/// `ranking.csv`, one row per layout/design in rank order.
+pub fn ranking_csv(study: &Study, spec: &RankSpec, rows: &[Row]) -> String {
+    let net_axis = study
+        .axes
+        .iter()
+        .find(|a| a.class == AxisClass::Network)
+        .map(|a| a.name.clone())
+        .unwrap_or_else(|| "network".into());
+    let mut head = vec!["rank".to_string(), net_axis, "tendons".into()];
+    head.extend(spec.design.iter().map(|&a| study.axes[a].name.clone()));
+    head.extend(
+        [
+            "status",
+            "objective",
+            "alpha_min",
+            "worst_case_max",
+            "feasible_fraction",
+            "s_inf_mean",
+            "s_inf_max",
+            "bound_ls_max",
+            "bound_ratio",
+            "points",
+            "infeasible",
+        ]
+        .map(String::from),
+    );
+    let mut s = head.join(",");
+    s.push('\n');
+    for r in rows {
+        let net = &study.networks[r.network];
+        let mut f = vec![r.rank.to_string(), net.name.clone(), tendon_list(net)];
+        f.extend(r.design.iter().map(|v| format!("{v}")));
+        f.push(r.status.name().into());
+        f.push(format!("{}", spec.objective.of(r)));
+        for v in [
+            r.alpha_min,
+            r.worst_case_max,
+            r.feasible_fraction,
+            r.s_inf_mean,
+            r.s_inf_max,
+            r.bound_ls_max,
+            r.bound_ratio(),
+        ] {
+            f.push(format!("{v}"));
+        }
+        f.push(r.points.to_string());
+        f.push(r.infeasible.to_string());
+        s.push_str(&f.join(","));
+        s.push('\n');
+    }
+    s
+}
+
+/// Everything a finished run of a `[rank]` study writes: `ranking.csv`, the
+/// top-k figure and the crossover map; prints the status counts.
+pub fn finish(study: &Study, spec: &RankSpec, dir: &Path, quiet: bool) -> Result<Ranking> {
+    let ranking = write_ranking(study, spec, dir)?;
+    let what = if spec.design.is_empty() {
+        "layouts"
+    } else {
+        "layout/design cells"
+    };
+    eprintln!("{}", ranking.summary(what));
+    if !quiet {
+        eprintln!("  {}", ranking.file.display());
+    }
+    if spec.top > 0 {
+        let f = figures::top_k(study, spec, &ranking, dir)?;
+        if !quiet {
+            eprintln!("  {}", f.display());
+        }
+    }
+    if let Some(c) = figures::crossover(study, spec, &ranking, dir)? {
+        if !quiet {
+            eprintln!("  {}\n  {}", c.csv.display(), c.figure.display());
+        }
+    }
+    Ok(ranking)
+}
