@@ -77,10 +77,12 @@ pub fn draw_network(
     let ev = evaluation.as_ref().and_then(|e| e.as_ref().ok());
     let res = if svg {
         let root = SVGBackend::new(file, size).into_drawing_area();
-        draw(&root, net, q, tau, evaluation.as_ref(), ev).and_then(|_| root.present().map_err(s))
+        draw(&root, &root, net, q, tau, evaluation.as_ref(), ev)
+            .and_then(|_| root.present().map_err(s))
     } else {
         let root = BitMapBackend::new(file, size).into_drawing_area();
-        draw(&root, net, q, tau, evaluation.as_ref(), ev).and_then(|_| root.present().map_err(s))
+        draw(&root, &root, net, q, tau, evaluation.as_ref(), ev)
+            .and_then(|_| root.present().map_err(s))
     };
     res.map_err(err(file))?;
     Ok(Drawn {
@@ -89,8 +91,9 @@ pub fn draw_network(
     })
 }
 
-/// Draws `net` at `q` into a part of a larger figure (as [`draw_network`]).
+/// Draws `net` at `q` into `area`, a part of the figure `root` (as [`draw_network`]).
 pub fn draw_network_on<DB: DrawingBackend>(
+    root: &DrawingArea<DB, Shift>,
     area: &DrawingArea<DB, Shift>,
     net: &Network,
     q: &[f64],
@@ -102,7 +105,7 @@ pub fn draw_network_on<DB: DrawingBackend>(
         saturation::evaluate(&g, &net.yields(), tau)
     });
     let ev = evaluation.as_ref().and_then(|e| e.as_ref().ok());
-    draw(area, net, q, tau, evaluation.as_ref(), ev).map_err(|message| PlotError::Draw {
+    draw(root, area, net, q, tau, evaluation.as_ref(), ev).map_err(|message| PlotError::Draw {
         path: net.name.clone(),
         message,
     })
@@ -112,16 +115,20 @@ fn list(v: &[f64], f: impl Fn(f64) -> String) -> String {
     v.iter().map(|x| f(*x)).collect::<Vec<_>>().join(", ")
 }
 
+/// Draws into `area`, a part of `root` (the whole backend: absolute pixel
+/// coordinates from the chart refer to its origin).
+#[allow(clippy::too_many_arguments)]
 fn draw<DB: DrawingBackend>(
     root: &DrawingArea<DB, Shift>,
+    area: &DrawingArea<DB, Shift>,
     net: &Network,
     q: &[f64],
     tau: Option<&[f64]>,
     outcome: Option<&Result<Evaluation, Infeasible>>,
     ev: Option<&Evaluation>,
 ) -> Result<(), String> {
-    root.fill(&WHITE).map_err(s)?;
-    let (w, _) = root.dim_in_pixel();
+    area.fill(&WHITE).map_err(s)?;
+    let (w, _) = area.dim_in_pixel();
     let mut title = format!(
         "{}  at  q = ({})",
         net.name,
@@ -143,7 +150,7 @@ fn draw<DB: DrawingBackend>(
         ),
         Some(Err(why)) => format!("infeasible: {why}"),
     };
-    let (top, rest) = root.split_vertically(64);
+    let (top, rest) = area.split_vertically(64);
     top.draw(&Text::new(
         title,
         (w as i32 / 2, 22),

@@ -141,16 +141,17 @@ fn panel_data(
     Ok((data, levels, infeasible))
 }
 
-/// Draws an already checked plan into a part of a larger figure
-/// (e.g. beside a network drawing); `p.file`, `p.width` and `p.height` are unused.
+/// Draws an already checked plan into `area`, a part of a larger figure
+/// `root` (e.g. beside a network drawing); `p.width` and `p.height` are unused.
 pub fn render_plan_on<DB: DrawingBackend>(
+    root: &DrawingArea<DB, Shift>,
     area: &DrawingArea<DB, Shift>,
     rs: &ResultSet,
     p: &FigurePlan,
 ) -> Result<(), PlotError> {
     ensure_fonts();
     let (data, levels, _) = panel_data(rs, p)?;
-    draw_figure(area, p, &data, &levels).map_err(draw_err(&p.file))
+    draw_figure(root, area, p, &data, &levels).map_err(draw_err(&p.file))
 }
 
 /// Draws an already checked plan.
@@ -174,11 +175,11 @@ pub fn render_plan(rs: &ResultSet, p: &FigurePlan) -> Result<Rendered, PlotError
     }
     let res = if svg {
         let root = SVGBackend::new(&p.file, size).into_drawing_area();
-        draw_figure(&root, p, &data, &levels)
+        draw_figure(&root, &root, p, &data, &levels)
             .and_then(|_| root.present().map_err(|e| e.to_string()))
     } else {
         let root = BitMapBackend::new(&p.file, size).into_drawing_area();
-        draw_figure(&root, p, &data, &levels)
+        draw_figure(&root, &root, p, &data, &levels)
             .and_then(|_| root.present().map_err(|e| e.to_string()))
     };
     res.map_err(draw_err(&p.file))?;
@@ -262,17 +263,20 @@ impl Scale {
     }
 }
 
+/// Draws the figure into `area`, a part of `root` (the whole backend, whose
+/// origin the absolute pixel coordinates of the rasters refer to).
 fn draw_figure<DB: DrawingBackend>(
     root: &DrawingArea<DB, Shift>,
+    area: &DrawingArea<DB, Shift>,
     p: &FigurePlan,
     data: &[PanelData],
     levels: &[f64],
 ) -> Result<(), String> {
-    root.fill(&WHITE).map_err(s)?;
-    let (w, h) = root.dim_in_pixel();
+    area.fill(&WHITE).map_err(s)?;
+    let (w, h) = area.dim_in_pixel();
     let title_h = 46.min(h / 6);
     let legend_h = 44.min(h / 6);
-    let (top, rest) = root.split_vertically(title_h);
+    let (top, rest) = area.split_vertically(title_h);
     let (body, legend) = rest.split_vertically(h - title_h - legend_h);
     top.draw(&Text::new(
         p.title.clone(),

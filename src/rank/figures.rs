@@ -237,7 +237,7 @@ impl TopK<'_> {
         for (i, area) in rows.iter().enumerate().take(self.k) {
             let (left, right) = area.split_horizontally(480);
             if let Some((net, q)) = &self.models[i] {
-                crate::plot::draw::draw_network_on(&left, net, q, None)?;
+                crate::plot::draw::draw_network_on(&root, &left, net, q, None)?;
             }
             let mut req = PlotRequest::heatmap(&[self.field], self.file);
             req.x = Some(self.x.into());
@@ -256,7 +256,7 @@ impl TopK<'_> {
                 req.range = Some([0.0, 200.0]);
             }
             let p = crate::plot::plan(&self.rs.schema, &req)?;
-            crate::plot::figure::render_plan_on(&right, self.rs, &p)?;
+            crate::plot::figure::render_plan_on(&root, &right, self.rs, &p)?;
         }
         root.present().map_err(|e| anyhow::anyhow!("{e}"))?;
         Ok(())
