@@ -45,6 +45,9 @@ pub enum Command {
     Plot(crate::plot::cli::PlotArgs),
     /// Draw a network at a configuration; with --tau, tendons coloured by tension.
     Draw(crate::plot::cli::DrawArgs),
+    /// Compare two networks on the same grid: side-by-side S∞ maps, their
+    /// difference, and a table of which sustains more torque where.
+    Compare(crate::compare::CompareArgs),
 }
 
 #[derive(clap::Args, Debug)]
@@ -142,6 +145,7 @@ pub fn run(cli: Cli) -> Result<ExitCode> {
         }
         Command::Plot(args) => args.run(),
         Command::Draw(args) => args.run(),
+        Command::Compare(args) => args.run(),
     }
 }
 

@@ -17,6 +17,7 @@
 #![allow(clippy::neg_cmp_op_on_partial_ord)]
 
 pub mod cli;
+pub mod compare;
 pub mod engine;
 pub mod lp;
 pub mod model;

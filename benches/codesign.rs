@@ -1,0 +1,77 @@
+//! Co-design sweep (issue 6): every 6-tendon network of 15 candidate tendons
+//! on the two-link arm (C(15, 6) = 5005 layouts) over a 64² configuration grid
+//! with a torque box, ranked by α*; the same study on the CPU (f64) and the
+//! GPU (f32, wgpu) in one run, each end to end (`run_study` + `ranking.csv`).
+//! `cargo bench --bench codesign [-- STEPS]` (STEPS per angle, default 64).
+
+use std::time::Instant;
+use taut::engine::cpu::CpuBackend;
+use taut::engine::gpu::GpuBackend;
+use taut::engine::run::{run_study, RunOptions};
+use taut::engine::Backend;
+use taut::study::Study;
+
+fn main() {
+    let steps: usize = std::env::args()
+        .skip(1)
+        .find_map(|a| a.parse().ok())
+        .unwrap_or(64);
+    let path = "studies/codesign-two-link-layouts.toml";
+    let text = std::fs::read_to_string(path)
+        .expect("run from the crate root")
+        .replace("steps = 16", &format!("steps = {steps}"))
+        .replace("top = 4", "top = 0");
+    let study = Study::parse(&text, Some(std::path::Path::new(path))).unwrap();
+    println!(
+        "{} layouts × {steps}² configurations = {} points, torque box ±2 N·m",
+        study.networks.len(),
+        study.points()
+    );
+    let threads = rayon::current_num_threads();
+    let mut backends: Vec<Box<dyn Backend>> = vec![Box::new(CpuBackend { threads })];
+    match GpuBackend::open() {
+        Ok(g) => {
+            println!("gpu adapter: {}", g.adapter());
+            backends.push(Box::new(g));
+        }
+        Err(e) => println!("no GPU adapter ({e}); CPU only"),
+    }
+    let mut tops = Vec::new();
+    for b in &backends {
+        let dir = tempfile::tempdir().unwrap();
+        let opts = RunOptions {
+            out: dir.path().to_path_buf(),
+            shard: None,
+            resume: false,
+            quiet: true,
+            max_points: u64::MAX,
+            threads: Some(threads),
+            keep_chunks: false,
+        };
+        let t = Instant::now();
+        let s = run_study(&study, b.as_ref(), &opts).unwrap();
+        let spec = study.rank.as_ref().unwrap();
+        let r = taut::rank::write_ranking(&study, spec, dir.path()).unwrap();
+        let wall = t.elapsed().as_secs_f64();
+        println!(
+            "{:40} eval {:8.2} s  total {:8.2} s  {:.3e} points/s  ({} ok, {} slack, {} rank-deficient)",
+            b.describe(),
+            s.eval_seconds,
+            wall,
+            study.points() as f64 / s.eval_seconds,
+            r.count(taut::rank::Status::Ok),
+            r.count(taut::rank::Status::Slack),
+            r.count(taut::rank::Status::RankDeficient)
+        );
+        tops.push(
+            r.rows[..5]
+                .iter()
+                .map(|r| study.networks[r.network].name.clone())
+                .collect::<Vec<_>>(),
+        );
+    }
+    println!("top 5 (cpu): {}", tops[0].join(" | "));
+    if let Some(g) = tops.get(1) {
+        println!("top 5 (gpu): {}", g.join(" | "));
+    }
+}
