@@ -17,11 +17,13 @@
 #![allow(clippy::neg_cmp_op_on_partial_ord)]
 
 pub mod cli;
+pub mod compare;
 pub mod engine;
 pub mod lp;
 pub mod model;
 pub mod output;
 pub mod plot;
+pub mod rank;
 pub mod saturation;
 pub mod study;
 pub mod trajectory;

@@ -93,9 +93,11 @@ fn draw_err(file: &Path) -> impl Fn(String) -> PlotError + '_ {
     }
 }
 
-/// Draws an already checked plan.
-pub fn render_plan(rs: &ResultSet, p: &FigurePlan) -> Result<Rendered, PlotError> {
-    ensure_fonts();
+/// The panels' data in display units, the levels and the infeasible count.
+fn panel_data(
+    rs: &ResultSet,
+    p: &FigurePlan,
+) -> Result<(Vec<PanelData>, Vec<f64>, usize), PlotError> {
     let scale = if p.kind == PlotKind::Ratio {
         1.0
     } else {
@@ -136,6 +138,26 @@ pub fn render_plan(rs: &ResultSet, p: &FigurePlan) -> Result<Rendered, PlotError
             data.push(PanelData::Lines { series });
         }
     }
+    Ok((data, levels, infeasible))
+}
+
+/// Draws an already checked plan into `area`, a part of a larger figure
+/// `root` (e.g. beside a network drawing); `p.width` and `p.height` are unused.
+pub fn render_plan_on<DB: DrawingBackend>(
+    root: &DrawingArea<DB, Shift>,
+    area: &DrawingArea<DB, Shift>,
+    rs: &ResultSet,
+    p: &FigurePlan,
+) -> Result<(), PlotError> {
+    ensure_fonts();
+    let (data, levels, _) = panel_data(rs, p)?;
+    draw_figure(root, area, p, &data, &levels).map_err(draw_err(&p.file))
+}
+
+/// Draws an already checked plan.
+pub fn render_plan(rs: &ResultSet, p: &FigurePlan) -> Result<Rendered, PlotError> {
+    ensure_fonts();
+    let (data, levels, infeasible) = panel_data(rs, p)?;
     if let Some(dir) = p.file.parent().filter(|d| !d.as_os_str().is_empty()) {
         std::fs::create_dir_all(dir)
             .map_err(|e| draw_err(&p.file)(format!("cannot create {}: {e}", dir.display())))?;
@@ -153,11 +175,11 @@ pub fn render_plan(rs: &ResultSet, p: &FigurePlan) -> Result<Rendered, PlotError
     }
     let res = if svg {
         let root = SVGBackend::new(&p.file, size).into_drawing_area();
-        draw_figure(&root, p, &data, &levels)
+        draw_figure(&root, &root, p, &data, &levels)
             .and_then(|_| root.present().map_err(|e| e.to_string()))
     } else {
         let root = BitMapBackend::new(&p.file, size).into_drawing_area();
-        draw_figure(&root, p, &data, &levels)
+        draw_figure(&root, &root, p, &data, &levels)
             .and_then(|_| root.present().map_err(|e| e.to_string()))
     };
     res.map_err(draw_err(&p.file))?;
@@ -241,17 +263,20 @@ impl Scale {
     }
 }
 
+/// Draws the figure into `area`, a part of `root` (the whole backend, whose
+/// origin the absolute pixel coordinates of the rasters refer to).
 fn draw_figure<DB: DrawingBackend>(
     root: &DrawingArea<DB, Shift>,
+    area: &DrawingArea<DB, Shift>,
     p: &FigurePlan,
     data: &[PanelData],
     levels: &[f64],
 ) -> Result<(), String> {
-    root.fill(&WHITE).map_err(s)?;
-    let (w, h) = root.dim_in_pixel();
+    area.fill(&WHITE).map_err(s)?;
+    let (w, h) = area.dim_in_pixel();
     let title_h = 46.min(h / 6);
     let legend_h = 44.min(h / 6);
-    let (top, rest) = root.split_vertically(title_h);
+    let (top, rest) = area.split_vertically(title_h);
     let (body, legend) = rest.split_vertically(h - title_h - legend_h);
     top.draw(&Text::new(
         p.title.clone(),
