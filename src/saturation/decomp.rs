@@ -34,13 +34,48 @@ pub struct Decomposition {
 
 impl Decomposition {
     pub fn new(g: &DMatrix<f64>) -> Self {
+        Self::compute(g, true)
+    }
+
+    /// As [`Decomposition::new`] without the nullspace basis (`null` is left
+    /// m × 0): the sweeps need only the range, `G⁺` and the rank.
+    pub fn without_null(g: &DMatrix<f64>) -> Self {
+        Self::compute(g, false)
+    }
+
+    fn compute(g: &DMatrix<f64>, with_null: bool) -> Self {
         let (n, m) = g.shape();
-        let (w, v) = jacobi_svd(g);
-        // w = G V has orthogonal columns w_j = σ_j u_j.
-        let norms: Vec<f64> = (0..m).map(|j| w.column(j).norm()).collect();
-        let mut order: Vec<usize> = (0..m).collect();
-        order.sort_by(|&a, &b| norms[b].total_cmp(&norms[a]));
-        let sigma: Vec<f64> = order.iter().map(|&i| norms[i]).collect();
+        // Jacobi rotates the columns of its argument pairwise, so it runs on
+        // the side with fewer columns: G (m ≤ n) or Gᵀ (n < m, the usual
+        // redundant network; n(n−1)/2 column pairs instead of m(m−1)/2).
+        // Either way: G = Σ_j σ_j u_j v_jᵀ with u_j ∈ Rⁿ, v_j ∈ Rᵐ.
+        let (sigma_all, u_all, v_all) = if n < m {
+            let (w, vt) = jacobi_svd(&g.transpose()); // Gᵀ V' = W: Gᵀ = W V'ᵀ, G = V' Wᵀ
+            let norms: Vec<f64> = (0..n).map(|j| w.column(j).norm()).collect();
+            let vcols = DMatrix::from_fn(m, n, |a, j| {
+                if norms[j] > 0.0 {
+                    w[(a, j)] / norms[j]
+                } else {
+                    0.0
+                }
+            });
+            (norms, vt, vcols)
+        } else {
+            let (w, v) = jacobi_svd(g); // G V = W: columns σ_j u_j
+            let norms: Vec<f64> = (0..m).map(|j| w.column(j).norm()).collect();
+            let ucols = DMatrix::from_fn(n, m, |a, j| {
+                if norms[j] > 0.0 {
+                    w[(a, j)] / norms[j]
+                } else {
+                    0.0
+                }
+            });
+            (norms, ucols, v)
+        };
+        let count = sigma_all.len();
+        let mut order: Vec<usize> = (0..count).collect();
+        order.sort_by(|&a, &b| sigma_all[b].total_cmp(&sigma_all[a]));
+        let sigma: Vec<f64> = order.iter().map(|&i| sigma_all[i]).collect();
         let sigma_max = sigma.first().copied().unwrap_or(0.0);
         let rank = if sigma_max > 0.0 {
             sigma.iter().filter(|&&s| s > RANK_RTOL * sigma_max).count()
@@ -48,24 +83,31 @@ impl Decomposition {
             0
         };
         let mut range = DMatrix::zeros(n, rank);
+        let mut vr = DMatrix::zeros(m, rank);
         let mut pinv = DMatrix::zeros(m, n);
         for (c, &i) in order.iter().take(rank).enumerate() {
-            let s = norms[i];
-            for r in 0..n {
-                range[(r, c)] = w[(r, i)] / s;
-            }
+            let s = sigma_all[i];
+            range.set_column(c, &u_all.column(i));
+            vr.set_column(c, &v_all.column(i));
             // pinv += v_i u_iᵀ / σ_i
             for a in 0..m {
-                let va = v[(a, i)] / s;
+                let va = v_all[(a, i)] / s;
                 for b in 0..n {
-                    pinv[(a, b)] += va * range[(b, c)];
+                    pinv[(a, b)] += va * u_all[(b, i)];
                 }
             }
         }
-        let mut null = DMatrix::zeros(m, m - rank);
-        for (c, &i) in order.iter().skip(rank).enumerate() {
-            null.set_column(c, &v.column(i));
-        }
+        let null = if !with_null {
+            DMatrix::zeros(m, 0)
+        } else if n < m {
+            complete_basis(&vr)
+        } else {
+            let mut null = DMatrix::zeros(m, m - rank);
+            for (c, &i) in order.iter().skip(rank).enumerate() {
+                null.set_column(c, &v_all.column(i));
+            }
+            null
+        };
         Decomposition {
             n,
             m,
@@ -93,6 +135,36 @@ impl Decomposition {
     pub fn range_tolerance(&self, tau_norm: f64, mean_yield: f64) -> f64 {
         RANGE_RTOL * (tau_norm + self.sigma_max * mean_yield)
     }
+}
+
+/// An orthonormal basis of the complement of the orthonormal columns of `q`
+/// (m × r): Gram–Schmidt, twice, of the unit vectors against `q` and the
+/// vectors already taken, keeping the largest residual each time.
+pub fn complete_basis(q: &DMatrix<f64>) -> DMatrix<f64> {
+    let (m, r) = q.shape();
+    let mut basis: Vec<DVector<f64>> = (0..r).map(|c| q.column(c).into_owned()).collect();
+    let mut out = DMatrix::zeros(m, m - r);
+    for c in 0..m - r {
+        let mut best: Option<DVector<f64>> = None;
+        for i in 0..m {
+            let mut x = DVector::zeros(m);
+            x[i] = 1.0;
+            for _ in 0..2 {
+                for b in &basis {
+                    let d = b.dot(&x);
+                    x.axpy(-d, b, 1.0);
+                }
+            }
+            if best.as_ref().is_none_or(|b| x.norm() > b.norm()) {
+                best = Some(x);
+            }
+        }
+        let x = best.expect("m > r");
+        let x = &x / x.norm();
+        out.set_column(c, &x);
+        basis.push(x);
+    }
+    out
 }
 
 /// One-sided (Hestenes) Jacobi SVD: rotates the columns of `a` (n × m) until

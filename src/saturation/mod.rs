@@ -133,7 +133,7 @@ pub struct Prepared {
 impl Prepared {
     pub fn new(g: &DMatrix<f64>, fy: &[f64]) -> Self {
         let (n, m) = g.shape();
-        let dec = Decomposition::new(g);
+        let dec = Decomposition::without_null(g);
         let td = DVector::from_iterator(m, fy.iter().map(|f| f / 2.0));
         let gtd = g * &td;
         let ghat = scaled(g, fy);
