@@ -9,6 +9,7 @@
 //! - [`engine`]: chunks, the CPU backend, runs, shards, resume, merge;
 //! - [`output`]: `.npy`, chunk files, plan and manifest;
 //! - [`trajectory`]: minimum time along a path (TOPP-RA on Theorem 2 / Corollary 2);
+//! - [`control`]: feedback simulation with an uncertain plant (paper §6, `taut simulate`);
 //! - [`verify`]: `taut verify`, results re-checked point by point against the LP;
 //! - [`plot`]: heatmaps with level curves, comparisons, bounds, network drawings;
 //! - [`cli`]: the `taut` command line.
@@ -17,6 +18,7 @@
 #![allow(clippy::neg_cmp_op_on_partial_ord)]
 
 pub mod cli;
+pub mod control;
 pub mod engine;
 pub mod lp;
 pub mod model;

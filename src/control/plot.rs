@@ -1,0 +1,127 @@
+//! Time plots of a feedback run (plotters, PNG and SVG): tracking error,
+//! tensions with their bounds, `S` over time, and the gain condition (5).
+//! The font is the one [`crate::trajectory::plot::ensure_font`] registers.
+
+use crate::trajectory::plot::{ensure_font, PlotError};
+use plotters::coord::Shift;
+use plotters::prelude::*;
+use std::path::Path;
+
+const COLORS: [RGBColor; 6] = [
+    RGBColor(0x1f, 0x77, 0xb4),
+    RGBColor(0xd6, 0x27, 0x28),
+    RGBColor(0x2c, 0xa0, 0x2c),
+    RGBColor(0xff, 0x7f, 0x0e),
+    RGBColor(0x94, 0x67, 0xbd),
+    RGBColor(0x8c, 0x56, 0x4b),
+];
+
+/// A curve of a time plot.
+pub struct Series {
+    pub label: String,
+    pub points: Vec<(f64, f64)>,
+    /// Drawn dashed (bounds, thresholds).
+    pub dashed: bool,
+    /// Colour index; `None` for grey.
+    pub color: Option<usize>,
+}
+
+/// One time plot.
+pub struct TimePlot<'a> {
+    pub title: &'a str,
+    pub y_label: &'a str,
+    pub series: Vec<Series>,
+    /// Shaded time intervals (saturation events).
+    pub shade: &'a [(f64, f64)],
+}
+
+fn chart<DB: DrawingBackend>(root: DrawingArea<DB, Shift>, p: &TimePlot) -> Result<(), String> {
+    let e = |x: DrawingAreaErrorKind<DB::ErrorType>| x.to_string();
+    root.fill(&WHITE).map_err(e)?;
+    let pts = || p.series.iter().flat_map(|s| s.points.iter());
+    let (mut t0, mut t1) = (f64::INFINITY, f64::NEG_INFINITY);
+    let (mut lo, mut hi) = (f64::INFINITY, f64::NEG_INFINITY);
+    for &(t, y) in pts() {
+        if t.is_finite() && y.is_finite() {
+            t0 = t0.min(t);
+            t1 = t1.max(t);
+            lo = lo.min(y);
+            hi = hi.max(y);
+        }
+    }
+    if !(t0 < t1) {
+        t1 = t0 + 1.0;
+    }
+    if !lo.is_finite() {
+        (lo, hi) = (0.0, 1.0);
+    }
+    if !(lo < hi) {
+        let d = lo.abs().max(1e-12);
+        (lo, hi) = (lo - d, hi + d);
+    }
+    let pad = 0.05 * (hi - lo);
+    let mut c = ChartBuilder::on(&root)
+        .caption(p.title, ("sans-serif", 20))
+        .margin(15)
+        .x_label_area_size(45)
+        .y_label_area_size(70)
+        .build_cartesian_2d(t0..t1, (lo - pad)..(hi + pad))
+        .map_err(e)?;
+    c.configure_mesh()
+        .x_desc("time (s)")
+        .y_desc(p.y_label)
+        .label_style(("sans-serif", 15))
+        .draw()
+        .map_err(e)?;
+    for &(a, b) in p.shade {
+        c.draw_series(std::iter::once(Rectangle::new(
+            [(a, lo - pad), (b.max(a), hi + pad)],
+            RGBColor(0xff, 0xd0, 0xd0).mix(0.6).filled(),
+        )))
+        .map_err(e)?;
+    }
+    for s in &p.series {
+        let color = s
+            .color
+            .map_or(RGBColor(0x70, 0x70, 0x70), |i| COLORS[i % COLORS.len()]);
+        let style = color.stroke_width(if s.dashed { 1 } else { 2 });
+        let anno = if s.dashed {
+            c.draw_series(DashedLineSeries::new(s.points.clone(), 6, 4, style))
+                .map_err(e)?
+        } else {
+            c.draw_series(LineSeries::new(s.points.clone(), style))
+                .map_err(e)?
+        };
+        if !s.label.is_empty() {
+            anno.label(s.label.clone()).legend(move |(x, y)| {
+                PathElement::new(vec![(x, y), (x + 20, y)], color.stroke_width(2))
+            });
+        }
+    }
+    c.configure_series_labels()
+        .position(SeriesLabelPosition::UpperRight)
+        .background_style(WHITE.mix(0.85))
+        .border_style(BLACK)
+        .label_font(("sans-serif", 14))
+        .draw()
+        .map_err(e)?;
+    root.present().map_err(e)
+}
+
+const SIZE: (u32, u32) = (900, 560);
+
+/// Draws `p` to `stem.png` and `stem.svg`.
+pub fn draw(stem: &Path, p: &TimePlot) -> Result<(), PlotError> {
+    ensure_font()?;
+    let err = |file: &Path| {
+        let f = file.display().to_string();
+        move |message| PlotError::Draw {
+            file: f.clone(),
+            message,
+        }
+    };
+    let png = stem.with_extension("png");
+    chart(BitMapBackend::new(&png, SIZE).into_drawing_area(), p).map_err(err(&png))?;
+    let svg = stem.with_extension("svg");
+    chart(SVGBackend::new(&svg, SIZE).into_drawing_area(), p).map_err(err(&svg))
+}

@@ -1,0 +1,616 @@
+//! The `taut simulate` study file: its serde shape ([`StudyFile`], unknown
+//! fields rejected) and the validated [`SimStudy`].
+//!
+//! ```toml
+//! title = "Feedback along Fig. 7"
+//! # network = "two-link-pulley"   # the model; not with a mintime reference (it has its own)
+//! # gravity = [0.0, 0.0]          # m/s²; default: the mintime study's, else 0
+//! plot_tendons = ["t1", "t3"]     # default: all
+//!
+//! [tension]                       # default: the mintime study's bounds, else 0 ≤ t ≤ yield
+//! min = 5.0                       # N; one number or one per tendon
+//! max = 95.0
+//!
+//! [reference]
+//! kind = "mintime"                # a `taut mintime` study (relative to this file)
+//! study = "paper-fig7.toml"
+//! method = "lambda2"              # which of its methods: "lambda2" or "lambda-free"
+//! time_scale = 1.0                # < 1 plays the plan faster than minimum time
+//! # intervals = 1000              # override the mintime study's grid
+//! # kind = "joint-spline", waypoints = [[q1, q2], ...], unit = "deg", duration = 1.5
+//! # kind = "sine", center = [...], amplitude = [...], unit = "deg", frequency = 1.0, duration = 2.0
+//!
+//! [controller]
+//! lambda = 20.0                   # Λ (1/s): one number or one per coordinate
+//! k_r = 2.0                       # K_r (N·m·s)
+//! k_d = 0.5                       # robust gain (N·m)
+//! robust = "saturation"           # "sign" or "saturation" (with boundary_layer, rad/s)
+//! boundary_layer = 0.02
+//! tensions = "min-max"            # λ rule: "min-max" (S∞-optimal) or "least-squares"
+//!
+//! [plant]                         # the true robot; default: the model
+//! mass_scale = 1.1                # every bar, or one per bar (mass and inertia)
+//! length_scale = 1.0              # every bar, or one per bar (length, com; inertia ∝ a²)
+//! tendon_scale = [1.05, 0.95, 1.0, 1.0]  # column j of G times this (tendon gain errors)
+//! params = { "tendon.t1.radius" = 0.105 } # any model parameter, set on the plant
+//! # gravity = [0.0, -9.81]        # default: the model's
+//!
+//! [disturbance]                   # d_w (N·m); default none
+//! kind = "signal"                 # c + a sin(2π f t + phase)
+//! constant = [0.1, -0.05]
+//! amplitude = [0.2, 0.1]
+//! frequency = 2.0                 # Hz
+//! # kind = "opposing", magnitude = [...]   # −δ sgn(r): the worst case for the robust term
+//!
+//! [simulation]
+//! integrator = "rk4"              # or "adaptive" (Dormand–Prince 5(4), rtol, atol, output_step, max_step)
+//! step = 1e-4                     # s
+//! hold = 0.5                      # s simulated after the reference stops
+//! initial_error = [0.0, 0.0]      # q(0) − q_d(0), in `unit`
+//! unit = "rad"
+//! ```
+
+use super::reference::Reference;
+use super::sim::{Integrator, SimConfig};
+use super::{Controller, Disturbance, Gains, Model, Plant, Robust, TensionRule};
+use crate::model::file::resolve_network;
+use crate::model::params::Param;
+use crate::model::Network;
+use crate::trajectory::study::{self as mt, AngleUnit, PerTendon, TensionFile};
+use crate::trajectory::{solve, Config, Method, Path, TensionBounds};
+use serde::Deserialize;
+use std::collections::BTreeMap;
+use std::path::{Path as FsPath, PathBuf};
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct StudyFile {
+    pub title: Option<String>,
+    pub network: Option<String>,
+    pub gravity: Option<[f64; 2]>,
+    pub plot_tendons: Option<Vec<String>>,
+    pub tension: Option<TensionFile>,
+    pub reference: ReferenceFile,
+    pub controller: ControllerFile,
+    #[serde(default)]
+    pub plant: PlantFile,
+    pub disturbance: Option<DisturbanceFile>,
+    #[serde(default)]
+    pub simulation: SimulationFile,
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(untagged)]
+pub enum PerCoord {
+    One(f64),
+    Each(Vec<f64>),
+}
+
+#[derive(Debug, Deserialize, Clone)]
+#[serde(tag = "kind", rename_all = "kebab-case", deny_unknown_fields)]
+pub enum ReferenceFile {
+    Mintime {
+        study: String,
+        method: Option<Method>,
+        time_scale: Option<f64>,
+        intervals: Option<usize>,
+    },
+    JointSpline {
+        waypoints: Vec<Vec<f64>>,
+        #[serde(default)]
+        unit: AngleUnit,
+        duration: f64,
+    },
+    Sine {
+        center: Vec<f64>,
+        amplitude: Vec<f64>,
+        #[serde(default)]
+        unit: AngleUnit,
+        frequency: f64,
+        duration: f64,
+    },
+}
+
+#[derive(Debug, Deserialize, Clone, Copy, PartialEq, Eq)]
+#[serde(rename_all = "kebab-case")]
+pub enum RobustChoice {
+    Sign,
+    Saturation,
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ControllerFile {
+    pub lambda: PerCoord,
+    pub k_r: PerCoord,
+    pub k_d: f64,
+    pub robust: Option<RobustChoice>,
+    pub boundary_layer: Option<f64>,
+    pub tensions: Option<TensionRule>,
+}
+
+#[derive(Debug, Deserialize, Default)]
+#[serde(deny_unknown_fields)]
+pub struct PlantFile {
+    pub mass_scale: Option<PerCoord>,
+    pub length_scale: Option<PerCoord>,
+    pub tendon_scale: Option<PerTendon>,
+    #[serde(default)]
+    pub params: BTreeMap<String, f64>,
+    pub gravity: Option<[f64; 2]>,
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(tag = "kind", rename_all = "kebab-case", deny_unknown_fields)]
+pub enum DisturbanceFile {
+    Signal {
+        constant: Option<Vec<f64>>,
+        amplitude: Option<Vec<f64>>,
+        frequency: Option<f64>,
+        phase: Option<f64>,
+    },
+    Opposing {
+        magnitude: PerCoord,
+    },
+}
+
+#[derive(Debug, Deserialize, Default, Clone, Copy, PartialEq, Eq)]
+#[serde(rename_all = "kebab-case")]
+pub enum IntegratorChoice {
+    #[default]
+    Rk4,
+    Adaptive,
+}
+
+#[derive(Debug, Deserialize, Default)]
+#[serde(deny_unknown_fields)]
+pub struct SimulationFile {
+    #[serde(default)]
+    pub integrator: IntegratorChoice,
+    pub step: Option<f64>,
+    pub rtol: Option<f64>,
+    pub atol: Option<f64>,
+    pub output_step: Option<f64>,
+    pub max_step: Option<f64>,
+    pub hold: Option<f64>,
+    pub initial_error: Option<Vec<f64>>,
+    #[serde(default)]
+    pub unit: AngleUnit,
+}
+
+/// A study file that failed to load.
+#[derive(Debug, thiserror::Error)]
+pub enum StudyError {
+    #[error("cannot read study `{path}`: {source}")]
+    Read {
+        path: String,
+        source: std::io::Error,
+    },
+    #[error("study `{path}`: {message}")]
+    Parse { path: String, message: String },
+    #[error("study `{path}`: {message}")]
+    Invalid { path: String, message: String },
+}
+
+/// A validated simulation study, ready to run.
+#[derive(Clone, Debug)]
+pub struct SimStudy {
+    pub title: String,
+    pub controller: Controller,
+    pub plant: Plant,
+    pub reference: Reference,
+    /// A short description of the reference (for the summary).
+    pub reference_label: String,
+    pub config: SimConfig,
+    pub plot_tendons: Vec<usize>,
+    pub origin: PathBuf,
+}
+
+pub fn load(path: &FsPath) -> Result<SimStudy, StudyError> {
+    let src = std::fs::read_to_string(path).map_err(|source| StudyError::Read {
+        path: path.display().to_string(),
+        source,
+    })?;
+    parse(&src, path)
+}
+
+fn unit_factor(u: AngleUnit) -> f64 {
+    match u {
+        AngleUnit::Rad => 1.0,
+        AngleUnit::Deg => std::f64::consts::PI / 180.0,
+    }
+}
+
+pub fn parse(src: &str, origin: &FsPath) -> Result<SimStudy, StudyError> {
+    let p = origin.display().to_string();
+    let file: StudyFile = toml::from_str(src).map_err(|e| StudyError::Parse {
+        path: p.clone(),
+        message: e.to_string(),
+    })?;
+    let invalid = |message: String| StudyError::Invalid {
+        path: p.clone(),
+        message,
+    };
+    let base_dir = origin.parent().filter(|d| !d.as_os_str().is_empty());
+
+    // The model network, its bounds and gravity; the reference.
+    let (net, mut bounds, mut gravity, reference, label) = match &file.reference {
+        ReferenceFile::Mintime {
+            study,
+            method,
+            time_scale,
+            intervals,
+        } => {
+            if file.network.is_some() {
+                return Err(invalid(
+                    "`network` cannot be set with a mintime reference: the model is the mintime study's network".into(),
+                ));
+            }
+            let sp = match base_dir {
+                Some(d) if FsPath::new(study).is_relative() => d.join(study),
+                _ => PathBuf::from(study),
+            };
+            let ms = mt::load(&sp).map_err(|e| invalid(format!("[reference]: {e}")))?;
+            let method = method.unwrap_or(ms.methods[0]);
+            let scale = time_scale.unwrap_or(1.0);
+            if !(scale.is_finite() && scale > 0.0) {
+                return Err(invalid(format!(
+                    "reference.time_scale must be > 0, got {scale}"
+                )));
+            }
+            let cfg = Config {
+                method,
+                intervals: intervals.unwrap_or(ms.config.intervals),
+                ..ms.config
+            };
+            let problem = ms
+                .problem(&ms.net)
+                .map_err(|e| invalid(format!("[reference]: {e}")))?;
+            let sol = solve(&problem, &cfg).map_err(|e| {
+                invalid(format!(
+                    "[reference]: the mintime study `{}` has no {} trajectory: {e}",
+                    sp.display(),
+                    method.name()
+                ))
+            })?;
+            let label = format!(
+                "minimum time ({}) of `{}`, T = {:.6} s, played at time scale {scale}",
+                method.name(),
+                sp.display(),
+                sol.total_time
+            );
+            let r = Reference::MinTime {
+                path: problem.path,
+                solution: Box::new(sol),
+                time_scale: scale,
+            };
+            (ms.net.clone(), ms.bounds.clone(), ms.gravity, r, label)
+        }
+        other => {
+            let spec = file.network.as_deref().ok_or_else(|| {
+                invalid("`network` is required unless the reference is a mintime study".into())
+            })?;
+            let net = resolve_network(spec, base_dir).map_err(|e| invalid(e.to_string()))?;
+            let n = net.n();
+            let bounds = TensionBounds::from_yields(&net);
+            let (r, label) = match other {
+                ReferenceFile::JointSpline {
+                    waypoints,
+                    unit,
+                    duration,
+                } => {
+                    if !(duration.is_finite() && *duration > 0.0) {
+                        return Err(invalid(format!(
+                            "reference.duration must be > 0, got {duration}"
+                        )));
+                    }
+                    let f = unit_factor(*unit);
+                    let w: Vec<Vec<f64>> = waypoints
+                        .iter()
+                        .map(|q| q.iter().map(|v| v * f).collect())
+                        .collect();
+                    let path =
+                        Path::joint(&net, &w).map_err(|e| invalid(format!("[reference]: {e}")))?;
+                    (
+                        Reference::Timed {
+                            path,
+                            duration: *duration,
+                        },
+                        format!(
+                            "joint spline through {} waypoints, minimum-jerk timing over {duration} s",
+                            waypoints.len()
+                        ),
+                    )
+                }
+                ReferenceFile::Sine {
+                    center,
+                    amplitude,
+                    unit,
+                    frequency,
+                    duration,
+                } => {
+                    if center.len() != n || amplitude.len() != n {
+                        return Err(invalid(format!(
+                            "reference.center and reference.amplitude need {n} values each (network `{}`)",
+                            net.name
+                        )));
+                    }
+                    if !(frequency.is_finite() && *frequency >= 0.0)
+                        || !(duration.is_finite() && *duration > 0.0)
+                        || !center.iter().chain(amplitude).all(|v| v.is_finite())
+                    {
+                        return Err(invalid(
+                            "reference: frequency must be ≥ 0, duration > 0, center and amplitude finite".into(),
+                        ));
+                    }
+                    let f = unit_factor(*unit);
+                    (
+                        Reference::Sine {
+                            center: center.iter().map(|v| v * f).collect(),
+                            amplitude: amplitude.iter().map(|v| v * f).collect(),
+                            frequency: *frequency,
+                            duration: *duration,
+                        },
+                        format!("sine at {frequency} Hz for {duration} s"),
+                    )
+                }
+                ReferenceFile::Mintime { .. } => unreachable!("handled above"),
+            };
+            (net, bounds, [0.0, 0.0], r, label)
+        }
+    };
+    let n = net.n();
+    let m = net.m();
+    if let Some(g) = file.gravity {
+        gravity = g;
+    }
+    if !gravity.iter().all(|g| g.is_finite()) {
+        return Err(invalid("gravity must be finite".into()));
+    }
+    let per_tendon = |v: &PerTendon, what: &str| -> Result<Vec<f64>, StudyError> {
+        match v {
+            PerTendon::One(x) => Ok(vec![*x; m]),
+            PerTendon::Each(xs) if xs.len() == m => Ok(xs.clone()),
+            PerTendon::Each(xs) => Err(invalid(format!(
+                "{what} lists {} values, network `{}` has {m} tendons",
+                xs.len(),
+                net.name
+            ))),
+        }
+    };
+    let per_coord = |v: &PerCoord, what: &str| -> Result<Vec<f64>, StudyError> {
+        match v {
+            PerCoord::One(x) => Ok(vec![*x; n]),
+            PerCoord::Each(xs) if xs.len() == n => Ok(xs.clone()),
+            PerCoord::Each(xs) => Err(invalid(format!(
+                "{what} lists {} values, network `{}` has {n} coordinates (bars)",
+                xs.len(),
+                net.name
+            ))),
+        }
+    };
+    if let Some(t) = &file.tension {
+        if let Some(v) = &t.min {
+            bounds.min = per_tendon(v, "tension.min")?;
+        }
+        if let Some(v) = &t.max {
+            bounds.max = per_tendon(v, "tension.max")?;
+        }
+    }
+    bounds
+        .validate(m)
+        .map_err(|e| invalid(format!("[tension]: {e}")))?;
+
+    // Controller.
+    let c = &file.controller;
+    let robust = match (c.robust.unwrap_or(RobustChoice::Sign), c.boundary_layer) {
+        (RobustChoice::Sign, None) => Robust::Sign,
+        (RobustChoice::Sign, Some(_)) => {
+            return Err(invalid(
+                "controller.boundary_layer needs robust = \"saturation\"".into(),
+            ))
+        }
+        (RobustChoice::Saturation, Some(phi)) => Robust::Saturation {
+            boundary_layer: phi,
+        },
+        (RobustChoice::Saturation, None) => {
+            return Err(invalid(
+                "controller: robust = \"saturation\" needs boundary_layer (rad/s)".into(),
+            ))
+        }
+    };
+    let gains = Gains {
+        lambda: per_coord(&c.lambda, "controller.lambda")?,
+        k_r: per_coord(&c.k_r, "controller.k_r")?,
+        k_d: c.k_d,
+        robust,
+        rule: c.tensions.unwrap_or(TensionRule::MinMax),
+    };
+    gains.validate(n).map_err(invalid)?;
+    let model = Model::new(net.clone(), gravity, bounds);
+
+    // Plant.
+    let pf = &file.plant;
+    let mut true_net = net.clone();
+    let bar_index: Vec<(usize, usize)> = true_net
+        .chains
+        .iter()
+        .enumerate()
+        .flat_map(|(ci, ch)| (0..ch.bars.len()).map(move |bi| (ci, bi)))
+        .collect();
+    let positive = |v: &[f64], what: &str| -> Result<(), StudyError> {
+        match v.iter().find(|x| !(x.is_finite() && **x > 0.0)) {
+            Some(x) => Err(invalid(format!("plant.{what} must be > 0, got {x}"))),
+            None => Ok(()),
+        }
+    };
+    if let Some(v) = &pf.mass_scale {
+        let s = per_coord(v, "plant.mass_scale")?;
+        positive(&s, "mass_scale")?;
+        for (k, &(ci, bi)) in bar_index.iter().enumerate() {
+            let b = &mut true_net.chains[ci].bars[bi];
+            b.mass *= s[k];
+            b.inertia *= s[k];
+        }
+    }
+    if let Some(v) = &pf.length_scale {
+        let s = per_coord(v, "plant.length_scale")?;
+        positive(&s, "length_scale")?;
+        for (k, &(ci, bi)) in bar_index.iter().enumerate() {
+            let b = &mut true_net.chains[ci].bars[bi];
+            b.length *= s[k];
+            b.com *= s[k];
+            b.inertia *= s[k] * s[k];
+        }
+    }
+    for (name, v) in &pf.params {
+        let prm = Param::resolve(&true_net, name).map_err(|e| invalid(format!("[plant]: {e}")))?;
+        if !v.is_finite() {
+            return Err(invalid(format!("plant.params.{name} must be finite")));
+        }
+        prm.apply(&mut true_net, *v);
+    }
+    true_net
+        .validate()
+        .map_err(|e| invalid(format!("[plant]: the perturbed robot is invalid: {e}")))?;
+    let tendon_scale = match &pf.tendon_scale {
+        Some(v) => {
+            let s = per_tendon(v, "plant.tendon_scale")?;
+            positive(&s, "tendon_scale")?;
+            s
+        }
+        None => vec![1.0; m],
+    };
+    let plant_gravity = pf.gravity.unwrap_or(gravity);
+    if !plant_gravity.iter().all(|g| g.is_finite()) {
+        return Err(invalid("plant.gravity must be finite".into()));
+    }
+    let disturbance = match &file.disturbance {
+        None => Disturbance::None,
+        Some(DisturbanceFile::Signal {
+            constant,
+            amplitude,
+            frequency,
+            phase,
+        }) => Disturbance::Signal {
+            constant: constant.clone().unwrap_or_else(|| vec![0.0; n]),
+            amplitude: amplitude.clone().unwrap_or_else(|| vec![0.0; n]),
+            frequency: frequency.unwrap_or(0.0),
+            phase: phase.unwrap_or(0.0),
+        },
+        Some(DisturbanceFile::Opposing { magnitude }) => Disturbance::Opposing {
+            magnitude: per_coord(magnitude, "disturbance.magnitude")?,
+        },
+    };
+    disturbance.validate(n).map_err(invalid)?;
+    let plant = Plant::new(true_net, plant_gravity, tendon_scale, disturbance);
+
+    // Simulation.
+    let sf = &file.simulation;
+    let integrator = match sf.integrator {
+        IntegratorChoice::Rk4 => {
+            if sf.rtol.is_some()
+                || sf.atol.is_some()
+                || sf.output_step.is_some()
+                || sf.max_step.is_some()
+            {
+                return Err(invalid(
+                    "simulation: rtol, atol, output_step and max_step belong to integrator = \"adaptive\"".into(),
+                ));
+            }
+            Integrator::Rk4 {
+                step: sf.step.unwrap_or(1e-4),
+            }
+        }
+        IntegratorChoice::Adaptive => {
+            if sf.step.is_some() {
+                return Err(invalid(
+                    "simulation.step belongs to integrator = \"rk4\"; the adaptive one takes output_step and max_step".into(),
+                ));
+            }
+            let output_step = sf.output_step.unwrap_or(1e-3);
+            Integrator::Adaptive {
+                rtol: sf.rtol.unwrap_or(1e-8),
+                atol: sf.atol.unwrap_or(1e-10),
+                output_step,
+                max_step: sf.max_step.unwrap_or(output_step),
+            }
+        }
+    };
+    let f = unit_factor(sf.unit);
+    let initial_error = match &sf.initial_error {
+        None => vec![0.0; n],
+        Some(v) if v.len() == n => v.iter().map(|x| x * f).collect(),
+        Some(v) => {
+            return Err(invalid(format!(
+                "simulation.initial_error lists {} values, the robot has {n} coordinates",
+                v.len()
+            )))
+        }
+    };
+    let config = SimConfig {
+        integrator,
+        hold: sf.hold.unwrap_or(0.5),
+        initial_error,
+    };
+    if !(config.hold.is_finite() && config.hold >= 0.0) {
+        return Err(invalid(format!(
+            "simulation.hold must be ≥ 0, got {}",
+            config.hold
+        )));
+    }
+    match config.integrator {
+        Integrator::Rk4 { step } if !(step.is_finite() && step > 0.0) => {
+            return Err(invalid(format!("simulation.step must be > 0, got {step}")))
+        }
+        Integrator::Adaptive {
+            rtol,
+            atol,
+            output_step,
+            max_step,
+        } if ![rtol, atol, output_step, max_step]
+            .iter()
+            .all(|v| v.is_finite() && *v > 0.0) =>
+        {
+            return Err(invalid(
+                "simulation: rtol, atol, output_step and max_step must be > 0".into(),
+            ))
+        }
+        _ => {}
+    }
+    let plot_tendons = match &file.plot_tendons {
+        None => (0..m).collect(),
+        Some(names) => names
+            .iter()
+            .map(|nm| {
+                net.find_tendon(nm).ok_or_else(|| {
+                    let all: Vec<&str> = net.tendons.iter().map(|t| t.name.as_str()).collect();
+                    invalid(format!(
+                        "plot_tendons: no tendon `{nm}` (the network has {})",
+                        all.join(", ")
+                    ))
+                })
+            })
+            .collect::<Result<_, _>>()?,
+    };
+    Ok(SimStudy {
+        title: file
+            .title
+            .unwrap_or_else(|| format!("feedback simulation of {}", net.name)),
+        controller: Controller { model, gains },
+        plant,
+        reference,
+        reference_label: label,
+        config,
+        plot_tendons,
+        origin: origin.to_path_buf(),
+    })
+}
+
+/// The bar names of a network in coordinate order.
+pub fn coordinate_names(net: &Network) -> Vec<String> {
+    net.chains
+        .iter()
+        .flat_map(|c| c.bars.iter().map(|b| b.name.clone()))
+        .collect()
+}
