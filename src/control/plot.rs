@@ -20,8 +20,11 @@ const COLORS: [RGBColor; 6] = [
 pub struct Series {
     pub label: String,
     pub points: Vec<(f64, f64)>,
-    /// Drawn dashed (bounds, thresholds).
+    /// Drawn dashed (bounds, thresholds: straight lines only, since plotters'
+    /// dashes overshoot on steep jumps).
     pub dashed: bool,
+    /// Drawn thin and half transparent (commanded beside applied values).
+    pub faint: bool,
     /// Colour index; `None` for grey.
     pub color: Option<usize>,
 }
@@ -84,7 +87,11 @@ fn chart<DB: DrawingBackend>(root: DrawingArea<DB, Shift>, p: &TimePlot) -> Resu
         let color = s
             .color
             .map_or(RGBColor(0x70, 0x70, 0x70), |i| COLORS[i % COLORS.len()]);
-        let style = color.stroke_width(if s.dashed { 1 } else { 2 });
+        let style = if s.faint {
+            color.mix(0.45).stroke_width(1)
+        } else {
+            color.stroke_width(if s.dashed { 1 } else { 2 })
+        };
         let anno = if s.dashed {
             c.draw_series(DashedLineSeries::new(s.points.clone(), 6, 4, style))
                 .map_err(e)?

@@ -9,10 +9,12 @@
 //! - [`Reference::Timed`]: any path `q(s)` traversed in a given duration with
 //!   the minimum-jerk timing `s = s₀ + (s₁ − s₀)(10σ³ − 15σ⁴ + 6σ⁵)`,
 //!   `σ = t/T` (starts and ends at rest, `C²`).
-//! - [`Reference::Sine`]: `q_d = c + a ⊙ sin(2π f t)`, smooth everywhere.
+//! - [`Reference::Sine`]: `q_d = c + a ⊙ sin(2π f t)`, smooth for all `t`
+//!   (it never rests: its duration only sets the simulated time before `hold`).
 //!
-//! After its duration every reference rests at its last point (`q̇_d = q̈_d = 0`;
-//! a minimum-time plan with a non-zero end speed stops abruptly there).
+//! After its duration a minimum-time or timed reference rests at its last
+//! point (`q̇_d = q̈_d = 0`; a minimum-time plan with a non-zero end speed
+//! stops abruptly there).
 
 use crate::trajectory::{Path, PathError, Solution};
 
@@ -110,18 +112,10 @@ impl Reference {
                 center,
                 amplitude,
                 frequency,
-                duration,
+                ..
             } => {
                 let w = 2.0 * std::f64::consts::PI * frequency;
                 let n = center.len();
-                if t >= *duration {
-                    let s = (w * duration).sin();
-                    return Ok(RefPoint {
-                        q: (0..n).map(|i| center[i] + amplitude[i] * s).collect(),
-                        qd: vec![0.0; n],
-                        qdd: vec![0.0; n],
-                    });
-                }
                 let (s, c) = (w * t).sin_cos();
                 Ok(RefPoint {
                     q: (0..n).map(|i| center[i] + amplitude[i] * s).collect(),

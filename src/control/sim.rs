@@ -98,6 +98,9 @@ impl Sample {
     }
 }
 
+/// Rounding allowance of the gain condition, relative to the torque scale.
+pub const CONDITION_ATOL: f64 = 1e-10;
+
 /// A maximal run of clipped samples.
 #[derive(Clone, Debug, PartialEq, serde::Serialize)]
 pub struct Event {
@@ -135,7 +138,9 @@ pub struct Summary {
     /// Samples where `τ_c ∉ range(Ĝ)`.
     pub out_of_range_samples: usize,
     /// Gain condition (5) along the run: `ḡ = max ‖E‖∞`, `max ‖d_t‖∞`,
-    /// `k_required = max‖d_t‖∞ / (1 − ḡ)` (None when `ḡ ≥ 1`: no gain works).
+    /// `k_required = max‖d_t‖∞ / (1 − ḡ)` (None when `ḡ ≥ 1`: no gain works);
+    /// `condition_holds` allows [`CONDITION_ATOL`]` · (1 + max‖τ‖∞)` for the
+    /// rounding of `d_t` (with an exact model `d_t` is rounding noise, not 0).
     pub g_bar: f64,
     pub dt_max: f64,
     pub dw_bound: f64,
@@ -561,6 +566,7 @@ fn summarize(
     let dt_max = max(&|s| s.dt_norm());
     let k_required = (g_bar < 1.0).then(|| dt_max / (1.0 - g_bar));
     let k_d = ctl.gains.k_d;
+    let tau_scale = max(&|s| s.tau.iter().map(|v| v.abs()).fold(0.0, f64::max));
     Summary {
         samples: samples.len(),
         duration: last.time,
@@ -576,7 +582,7 @@ fn summarize(
             .count(),
         clips: clips_per_tendon.iter().sum(),
         clips_per_tendon,
-        saturated_time: events.iter().map(|e| e.duration).sum(),
+        saturated_time: events.iter().fold(0.0, |a, e| a + e.duration),
         events,
         clip_torque_max: max(&|s| s.clip_torque),
         out_of_range_samples: samples.iter().filter(|s| s.out_of_range).count(),
@@ -585,7 +591,7 @@ fn summarize(
         dw_bound: plant.disturbance.bound(),
         k_d,
         k_required,
-        condition_holds: k_required.is_some_and(|k| k_d >= k),
+        condition_holds: k_required.is_some_and(|k| k_d >= k - CONDITION_ATOL * (1.0 + tau_scale)),
         steps,
         rejected_steps,
         rhs_evaluations,

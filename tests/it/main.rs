@@ -1,6 +1,7 @@
 //! taut's integration tests, one binary: `cargo test --test it`.
 
 mod cli_eval;
+mod control;
 mod foundation;
 mod gpu;
 mod gpu_layout;
