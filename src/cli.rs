@@ -345,15 +345,6 @@ fn mintime(args: MintimeArgs) -> Result<ExitCode> {
     })
 }
 
-#[cfg(test)]
-mod tests {
-    #[test]
-    fn clap_definition_is_consistent() {
-        use clap::CommandFactory;
-        super::Cli::command().debug_assert();
-    }
-}
-
 fn simulate(args: SimulateArgs) -> Result<ExitCode> {
     use crate::control::{output, study};
     let st = study::load(&args.study)?;
@@ -423,4 +414,13 @@ fn simulate(args: SimulateArgs) -> Result<ExitCode> {
     }
     println!("wrote {} files to {}", rep.files.len(), out.display());
     Ok(ExitCode::SUCCESS)
+}
+
+#[cfg(test)]
+mod tests {
+    #[test]
+    fn clap_definition_is_consistent() {
+        use clap::CommandFactory;
+        super::Cli::command().debug_assert();
+    }
 }

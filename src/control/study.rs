@@ -335,10 +335,12 @@ pub fn parse(src: &str, origin: &FsPath) -> Result<SimStudy, StudyError> {
                             net.name
                         )));
                     }
-                    if !(frequency.is_finite() && *frequency >= 0.0)
-                        || !(duration.is_finite() && *duration > 0.0)
-                        || !center.iter().chain(amplitude).all(|v| v.is_finite())
-                    {
+                    let ok = frequency.is_finite()
+                        && *frequency >= 0.0
+                        && duration.is_finite()
+                        && *duration > 0.0
+                        && center.iter().chain(amplitude).all(|v| v.is_finite());
+                    if !ok {
                         return Err(invalid(
                             "reference: frequency must be ≥ 0, duration > 0, center and amplitude finite".into(),
                         ));

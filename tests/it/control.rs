@@ -211,7 +211,7 @@ fn gain_condition_met_converges_zero_gain_does_not() {
     let plant = uncertain_plant(eps, dist);
     let reference = timed(2.0);
     let cfg = rk4(1e-4, 1.5, [0.0, 0.0]);
-    let robust = simulate(&plant, &controller(3.0, Robust::Sign), &reference, &cfg).unwrap();
+    let robust = simulate(&plant, &controller(1.0, Robust::Sign), &reference, &cfg).unwrap();
     let none = simulate(&plant, &controller(0.0, Robust::Sign), &reference, &cfg).unwrap();
     let s = &robust.summary;
     // ḡ by hand: Ĝ = r[[1, −1, 0, 0], [0, 0, 1, −1]], G = Ĝ diag(1 + ε), so
@@ -225,14 +225,14 @@ fn gain_condition_met_converges_zero_gain_does_not() {
         s.g_bar
     );
     eprintln!(
-        "k_d = 3: ḡ = {:.4}, max ‖d_t‖ = {:.4}, required {:.4}; z after 3 s: {:.3e} (k_d = 3), {:.3e} (k_d = 0)",
+        "k_d = 1: ḡ = {:.4}, max ‖d_t‖ = {:.4}, required {:.4}; z after 3 s: {:.3e} (k_d = 1), {:.3e} (k_d = 0)",
         s.g_bar,
         s.dt_max,
         s.k_required.unwrap(),
         z_after(&robust, 3.0),
         z_after(&none, 3.0)
     );
-    assert!(s.condition_holds, "k_d = 3 < required {:?}", s.k_required);
+    assert!(s.condition_holds, "k_d = 1 < required {:?}", s.k_required);
     assert!(s.dt_max > plant.disturbance.bound() * 0.5);
     assert_eq!(s.clips, 0, "the Lyapunov argument needs unclipped tensions");
     // Converges: over the last half second the error stays below 1e-4 rad.
@@ -259,12 +259,11 @@ fn zero_gain_steady_error_matches_the_closed_loop_equilibrium() {
     };
     let sim = simulate(&plant, &ctl, &timed(1.0), &rk4(1e-3, 15.0, [0.0, 0.0])).unwrap();
     let last = sim.samples.last().unwrap();
-    for k in 0..2 {
-        let want = -d[k] / (K_R * LAMBDA);
+    for (k, (z, dk)) in last.z.iter().zip(d).enumerate() {
+        let want = -dk / (K_R * LAMBDA);
         assert!(
-            (last.z[k] - want).abs() < 1e-5 * want.abs(),
-            "z[{k}] = {} vs {want}",
-            last.z[k]
+            (z - want).abs() < 1e-5 * want.abs(),
+            "z[{k}] = {z} vs {want}"
         );
     }
 }
@@ -573,4 +572,75 @@ fn simulate_study_errors_are_clear() {
         assert_eq!(o.status.code(), Some(2), "case {i}: {err}");
         assert!(err.contains(want), "case {i}: `{err}` lacks `{want}`");
     }
+}
+
+#[test]
+fn study_file_builds_the_uncertain_plant() {
+    let origin = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("studies/x.toml");
+    let src = r#"
+network = "two-link-pulley"
+[tension]
+min = 2.0
+max = [90.0, 91.0, 92.0, 93.0]
+[reference]
+kind = "joint-spline"
+waypoints = [[20.0, 70.0], [50.0, 110.0]]
+unit = "deg"
+duration = 1.0
+[controller]
+lambda = [10.0, 15.0]
+k_r = 3.0
+k_d = 0.4
+robust = "saturation"
+boundary_layer = 0.05
+tensions = "least-squares"
+[plant]
+mass_scale = 1.2
+length_scale = [1.0, 1.1]
+tendon_scale = 1.05
+params = { "tendon.t1.radius" = 0.12 }
+[disturbance]
+kind = "opposing"
+magnitude = 0.3
+[simulation]
+integrator = "adaptive"
+rtol = 1e-9
+output_step = 0.01
+hold = 0.3
+initial_error = [1.0, -1.0]
+unit = "deg"
+"#;
+    let st = study::parse(src, &origin).unwrap();
+    let (model, plant) = (&st.controller.model, &st.plant);
+    assert_eq!(model.bounds.min, vec![2.0; 4]);
+    assert_eq!(model.bounds.max, vec![90.0, 91.0, 92.0, 93.0]);
+    assert_eq!(st.controller.gains.lambda, vec![10.0, 15.0]);
+    assert_eq!(st.controller.gains.rule, TensionRule::LeastSquares);
+    let (mb, pb) = (&model.net.chains[0].bars, &plant.net.chains[0].bars);
+    assert!((pb[0].mass - 1.2 * mb[0].mass).abs() < 1e-15);
+    assert!((pb[1].length - 1.1 * mb[1].length).abs() < 1e-15);
+    assert!((pb[1].inertia - 1.2 * 1.21 * mb[1].inertia).abs() < 1e-12);
+    assert_eq!(pb[0].length, mb[0].length);
+    assert_eq!(plant.tendon_scale, vec![1.05; 4]);
+    // The true G: t1's radius changed, every column scaled by 1.05.
+    let q = [0.3, 1.2];
+    let (g, gh) = (plant.coupling(&q).unwrap(), model.net.coupling(&q).unwrap());
+    assert!((g[(0, 0)] - 1.05 * 0.12).abs() < 1e-14 && (gh[(0, 0)] - 0.1).abs() < 1e-14);
+    assert!((g[(1, 2)] - 1.05 * gh[(1, 2)]).abs() < 1e-14);
+    assert_eq!(
+        plant.disturbance,
+        Disturbance::Opposing {
+            magnitude: vec![0.3; 2]
+        }
+    );
+    assert!((st.config.initial_error[0] - 1f64.to_radians()).abs() < 1e-15);
+    assert!(matches!(
+        st.config.integrator,
+        Integrator::Adaptive { rtol, output_step, .. } if rtol == 1e-9 && output_step == 0.01
+    ));
+    let sim = simulate(plant, &st.controller, &st.reference, &st.config).unwrap();
+    assert!((sim.summary.duration - 1.3).abs() < 1e-12);
+    // The reference starts at the first waypoint and ends at the last, at rest.
+    let end = st.reference.eval(1.0).unwrap();
+    assert!((end.q[1] - 110f64.to_radians()).abs() < 1e-12 && end.qd[1].abs() < 1e-12);
 }
