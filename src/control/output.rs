@@ -179,7 +179,7 @@ fn plots(study: &SimStudy, sim: &Simulation, out: &Path) -> Result<Vec<PathBuf>,
         });
     }
     let title = format!(
-        "{}: tensions (bounds dashed grey, clipped intervals shaded; {} clips in {} events)",
+        "{}: tensions (bounds dashed, clipping shaded; {} clips, {} events)",
         study.title,
         sum.clips,
         sum.events.len()

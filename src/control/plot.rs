@@ -87,10 +87,12 @@ fn chart<DB: DrawingBackend>(root: DrawingArea<DB, Shift>, p: &TimePlot) -> Resu
         let color = s
             .color
             .map_or(RGBColor(0x70, 0x70, 0x70), |i| COLORS[i % COLORS.len()]);
+        // Width 1 throughout: plotters draws wider lines past the plot area
+        // on near-vertical segments (the one-sample spikes at switching points).
         let style = if s.faint {
             color.mix(0.45).stroke_width(1)
         } else {
-            color.stroke_width(if s.dashed { 1 } else { 2 })
+            color.stroke_width(1)
         };
         let anno = if s.dashed {
             c.draw_series(DashedLineSeries::new(s.points.clone(), 6, 4, style))
