@@ -2,6 +2,7 @@
 
 mod cli_eval;
 mod codesign;
+mod control;
 mod foundation;
 mod gpu;
 mod gpu_layout;
