@@ -7,13 +7,25 @@
 //!   map, range projector) so that each torque costs a few multiply-adds;
 //!   the study engine calls it per grid point.
 //!
+//! **Which `S∞` solver.** Both give the same value (tests hold them to 1e-7
+//! of each other and of Clarabel); they differ in cost. The facet enumeration
+//! (MATH.md §4) visits `C(m, r−1)` column subsets once per geometry, each
+//! costing `r` cofactor determinants of size `r − 1` (≈ `r⁴/3` flops), and
+//! then costs `count · n` per torque. The Chebyshev exchange
+//! ([`chebyshev`], MATH.md §5) costs nothing per geometry beyond the SVD and
+//! a few `(k+1)`-sized solves per torque. [`choose_method`] takes the facets
+//! while `C(m, r−1) · r⁴ / 3 ≤` [`MAX_FACET_WORK`] (every planar plant: ≤ 10³
+//! flops) and the exchange above it (Plant 2: `C(m, 20) · 21⁴/3`, ~10¹⁰).
+//!
 //! An infeasible point (`τ ∉ range G`, a zero-length tendon) is an outcome,
 //! [`Infeasible`], never a number.
 
+pub mod chebyshev;
 pub mod decomp;
 pub mod gauge;
 
 use crate::model::Degenerate;
+pub use chebyshev::NullspaceForm;
 pub use decomp::Decomposition;
 pub use gauge::Facets;
 use nalgebra::{DMatrix, DVector};
@@ -29,6 +41,49 @@ pub enum Infeasible {
     /// A study set a model parameter to a value the model cannot take.
     #[error("model parameters out of range: {0}")]
     InvalidModel(String),
+    /// The Chebyshev exchange stopped without an optimum (numerical trouble).
+    #[error("S∞ solver failed: {0}")]
+    Numerical(String),
+    /// The request has no exact value by this solver at this size (e.g. a
+    /// worst case over a box with too many vertices for the exchange method).
+    #[error("not available: {0}")]
+    Unsupported(String),
+}
+
+/// How `S∞` is computed for one network (module docs).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Method {
+    /// Facet enumeration of the torque zonotope (MATH.md §4).
+    Facets,
+    /// The discrete Chebyshev exchange on the nullspace form (MATH.md §5).
+    Chebyshev,
+}
+
+/// Largest estimated facet-enumeration work (flops) [`choose_method`] accepts.
+pub const MAX_FACET_WORK: f64 = 5.0e7;
+
+/// `C(m, j)` as a float (exact below 2⁵³, saturating to ∞).
+pub fn binomial(m: usize, j: usize) -> f64 {
+    if j > m {
+        return 0.0;
+    }
+    let j = j.min(m - j);
+    (0..j).fold(1.0, |acc, i| acc * (m - i) as f64 / (i + 1) as f64)
+}
+
+/// The facets while `C(m, r−1) · r⁴/3 ≤ MAX_FACET_WORK`, else the exchange
+/// (`r = rank G`; with `r = 0` or `k = m − r = 0` both are trivial and the
+/// facets are kept).
+pub fn choose_method(m: usize, rank: usize) -> Method {
+    if rank == 0 || rank >= m {
+        return Method::Facets;
+    }
+    let r = rank as f64;
+    if binomial(m, rank - 1) * r.powi(4) / 3.0 <= MAX_FACET_WORK {
+        Method::Facets
+    } else {
+        Method::Chebyshev
+    }
 }
 
 /// Everything `taut eval` reports for one configuration and torque.
@@ -74,9 +129,21 @@ fn min_of(v: &[f64]) -> f64 {
     v.iter().copied().fold(f64::INFINITY, f64::min)
 }
 
-/// Evaluates one torque at one configuration exactly (facets, with the
-/// minimizing tensions recovered), and the least-squares solution.
+/// Evaluates one torque at one configuration exactly (facets or the
+/// Chebyshev exchange, per [`choose_method`], with the minimizing tensions
+/// recovered), and the least-squares solution.
 pub fn evaluate(g: &DMatrix<f64>, fy: &[f64], tau: &[f64]) -> Result<Evaluation, Infeasible> {
+    let dec = Decomposition::new(g);
+    evaluate_with(g, fy, tau, choose_method(g.ncols(), dec.rank))
+}
+
+/// [`evaluate`] with the `S∞` solver given.
+pub fn evaluate_with(
+    g: &DMatrix<f64>,
+    fy: &[f64],
+    tau: &[f64],
+    method: Method,
+) -> Result<Evaluation, Infeasible> {
     let (n, m) = g.shape();
     assert_eq!(fy.len(), m);
     assert_eq!(tau.len(), n);
@@ -90,13 +157,25 @@ pub fn evaluate(g: &DMatrix<f64>, fy: &[f64], tau: &[f64]) -> Result<Evaluation,
     let td = DVector::from_iterator(m, fy.iter().map(|f| f / 2.0));
     let gtd = g * &td;
     let b = &tau_v - &gtd;
-    let ghat = scaled(g, fy);
-    // The range test above already passed; gauge_solve repeats it on Ĝ with
-    // its own scale, which agrees since range(Ĝ) = range(G).
-    let (s_inf, x) = gauge::gauge_solve(&ghat, &b).ok_or(Infeasible::OutOfRange {
-        residual: dec.range_residual(&tau_v),
-    })?;
-    let t_inf: Vec<f64> = (0..m).map(|j| fy[j] / 2.0 * (1.0 + x[j])).collect();
+    let (s_inf, t_inf) = match method {
+        Method::Facets => {
+            let ghat = scaled(g, fy);
+            // The range test above already passed; gauge_solve repeats it on Ĝ with
+            // its own scale, which agrees since range(Ĝ) = range(G).
+            let (s_inf, x) = gauge::gauge_solve(&ghat, &b).ok_or(Infeasible::OutOfRange {
+                residual: dec.range_residual(&tau_v),
+            })?;
+            let t: Vec<f64> = (0..m).map(|j| fy[j] / 2.0 * (1.0 + x[j])).collect();
+            (s_inf, t)
+        }
+        Method::Chebyshev => {
+            let nf = NullspaceForm::new(&dec, fy);
+            let r = nf
+                .solve(tau)
+                .map_err(|e| Infeasible::Numerical(e.to_string()))?;
+            (r.value, nf.tensions(tau, &r.lambda))
+        }
+    };
     let t_ls_v = &td + &dec.pinv * &b;
     let t_ls: Vec<f64> = t_ls_v.iter().copied().collect();
     let s_ls = saturation_of(&t_ls, fy);
@@ -119,7 +198,11 @@ pub struct Prepared {
     pub n: usize,
     pub m: usize,
     pub rank: usize,
+    /// The `S∞` solver; [`Method::Chebyshev`] leaves `facets` empty and
+    /// fills `nullspace`.
+    pub method: Method,
     pub facets: Facets,
+    pub nullspace: Option<NullspaceForm>,
     /// `D t₂ − e = ls_offset + ls_matrix · τ` (m, and m × n row-major).
     pub ls_offset: Vec<f64>,
     pub ls_matrix: Vec<f64>,
@@ -131,13 +214,36 @@ pub struct Prepared {
 }
 
 impl Prepared {
+    /// Prepared with the solver [`choose_method`] picks.
     pub fn new(g: &DMatrix<f64>, fy: &[f64]) -> Self {
+        Self::build(g, fy, None)
+    }
+
+    /// Prepared with a given solver (the minimum-time constraints need the
+    /// facets themselves, whatever their number).
+    pub fn with_method(g: &DMatrix<f64>, fy: &[f64], method: Method) -> Self {
+        Self::build(g, fy, Some(method))
+    }
+
+    fn build(g: &DMatrix<f64>, fy: &[f64], method: Option<Method>) -> Self {
         let (n, m) = g.shape();
         let dec = Decomposition::new(g);
+        let method = method.unwrap_or_else(|| choose_method(m, dec.rank));
         let td = DVector::from_iterator(m, fy.iter().map(|f| f / 2.0));
         let gtd = g * &td;
-        let ghat = scaled(g, fy);
-        let facets = gauge::enumerate_facets(&ghat, &dec.range, &gtd);
+        let (facets, nullspace) = match method {
+            Method::Facets => {
+                let ghat = scaled(g, fy);
+                (gauge::enumerate_facets(&ghat, &dec.range, &gtd), None)
+            }
+            Method::Chebyshev => (
+                Facets {
+                    n,
+                    ..Default::default()
+                },
+                Some(NullspaceForm::new(&dec, fy)),
+            ),
+        };
         // D t₂ − e = D G⁺ τ − D G⁺ G t_d   (D t_d = e)
         let dpinv = DMatrix::from_fn(m, n, |i, k| 2.0 / fy[i] * dec.pinv[(i, k)]);
         let ls_offset: Vec<f64> = (-(&dpinv * &gtd)).iter().copied().collect();
@@ -152,7 +258,9 @@ impl Prepared {
             n,
             m,
             rank: dec.rank,
+            method,
             facets,
+            nullspace,
             ls_offset,
             ls_matrix,
             perp,
@@ -192,7 +300,18 @@ impl Prepared {
     /// `S∞(τ)`.
     pub fn s_inf(&self, tau: &[f64]) -> Result<f64, Infeasible> {
         self.check_range(tau)?;
-        Ok(self.facets.s_inf(tau))
+        self.s_inf_unchecked(tau)
+    }
+
+    /// `S∞(τ)` for `τ` assumed in `range(G)`.
+    fn s_inf_unchecked(&self, tau: &[f64]) -> Result<f64, Infeasible> {
+        match &self.nullspace {
+            None => Ok(self.facets.s_inf(tau)),
+            Some(nf) => nf
+                .solve(tau)
+                .map(|r| r.value)
+                .map_err(|e| Infeasible::Numerical(e.to_string())),
+        }
     }
 
     /// `S₂(τ)`, the saturation of the least-squares tensions.
@@ -227,7 +346,20 @@ impl Prepared {
 
     /// `S∞` along the torque line `τ = base + v·dir`, one value per `v`
     /// (range not checked: see [`Prepared::range_mask_line`]).
+    ///
+    /// With [`Method::Chebyshev`] each point is one exchange solve, and a
+    /// solver failure (never seen in the tests) is written as NaN.
     pub fn s_inf_line(&self, base: &[f64], dir: &[f64], values: &[f64], out: &mut [f64]) {
+        if self.nullspace.is_some() {
+            let mut tau = vec![0.0; self.n];
+            for (o, v) in out.iter_mut().zip(values) {
+                for k in 0..self.n {
+                    tau[k] = base[k] + v * dir[k];
+                }
+                *o = self.s_inf_unchecked(&tau).unwrap_or(f64::NAN);
+            }
+            return;
+        }
         let f = &self.facets;
         let dot = |c: &[f64], x: &[f64]| c.iter().zip(x).map(|(a, b)| a * b).sum::<f64>();
         Self::max_abs_affine_line(
@@ -308,8 +440,19 @@ impl Prepared {
     /// (MATH.md §6: the maximum of the convex gauge is at a vertex; per facet
     /// it is `|c̃ᵀcenter − o| + |c̃|ᵀhalf`, the same value without listing the
     /// `2ⁿ` vertices).
+    ///
+    /// With [`Method::Chebyshev`] there are no facets: the maximum is taken
+    /// over the box's vertices (one exchange solve each), up to
+    /// 2^[`MAX_BOX_DIMS`] of them, and [`Infeasible::Unsupported`] beyond.
     pub fn worst_case(&self, center: &[f64], half: &[f64]) -> Result<f64, Infeasible> {
         self.check_box(center, half)?;
+        if self.nullspace.is_some() {
+            let mut worst = 0.0f64;
+            for v in self.box_vertices(center, half)? {
+                worst = worst.max(self.s_inf_unchecked(&v)?);
+            }
+            return Ok(worst);
+        }
         let f = &self.facets;
         Ok((0..f.count())
             .map(|k| {
@@ -326,9 +469,17 @@ impl Prepared {
     /// `w⁺ > 0` and `α ≤ (1 − o)/(−w⁻)` when `w⁻ < 0`. It is 0 when even zero torque
     /// saturates (`S∞(0) ≥ 1`) or the box leaves `range(G)`, and `+∞` when no
     /// facet limits it.
+    ///
+    /// With [`Method::Chebyshev`], per vertex `τ_v` of the box the largest `α`
+    /// with `S∞(α τ_v) ≤ 1` is found by bisection on the convex `α ↦ S∞(ατ_v)`
+    /// to a relative 1e-13; the result is NaN when the box has more than
+    /// 2^[`MAX_BOX_DIMS`] vertices or a solve fails.
     pub fn alpha(&self, center: &[f64], half: &[f64]) -> f64 {
         if self.check_box(center, half).is_err() {
             return 0.0;
+        }
+        if self.nullspace.is_some() {
+            return self.alpha_by_vertices(center, half).unwrap_or(f64::NAN);
         }
         let f = &self.facets;
         let mut a = f64::INFINITY;
@@ -349,6 +500,77 @@ impl Prepared {
             }
         }
         a
+    }
+}
+
+/// Most non-zero half-widths of a torque box whose vertices the Chebyshev
+/// path enumerates (2¹² = 4096 solves).
+pub const MAX_BOX_DIMS: usize = 12;
+
+impl Prepared {
+    fn box_vertices(&self, center: &[f64], half: &[f64]) -> Result<Vec<Vec<f64>>, Infeasible> {
+        let dims: Vec<usize> = (0..self.n).filter(|&i| half[i] != 0.0).collect();
+        if dims.len() > MAX_BOX_DIMS {
+            return Err(Infeasible::Unsupported(format!(
+                "a torque box with {} non-zero half-widths has 2^{} vertices; networks solved by \
+                 the Chebyshev exchange (n = {}, m = {}) allow at most {MAX_BOX_DIMS}",
+                dims.len(),
+                dims.len(),
+                self.n,
+                self.m
+            )));
+        }
+        Ok((0..1usize << dims.len())
+            .map(|bits| {
+                let mut v = center[..self.n].to_vec();
+                for (b, &i) in dims.iter().enumerate() {
+                    v[i] += if bits >> b & 1 == 1 {
+                        half[i]
+                    } else {
+                        -half[i]
+                    };
+                }
+                v
+            })
+            .collect())
+    }
+
+    fn alpha_by_vertices(&self, center: &[f64], half: &[f64]) -> Result<f64, Infeasible> {
+        let mut best = f64::INFINITY;
+        let mut scaled = vec![0.0; self.n];
+        for v in self.box_vertices(center, half)? {
+            let mut s_at = |a: f64| -> Result<f64, Infeasible> {
+                for (o, x) in scaled.iter_mut().zip(&v) {
+                    *o = a * x;
+                }
+                self.s_inf_unchecked(&scaled)
+            };
+            if s_at(0.0)? >= 1.0 {
+                return Ok(0.0);
+            }
+            // S∞(ατ) is convex in α and < 1 at 0: {α : S ≤ 1} is [0, α_v].
+            let mut hi = best.min(1.0);
+            while s_at(hi)? <= 1.0 {
+                if hi >= best || hi > 1e30 {
+                    break;
+                }
+                hi *= 2.0;
+            }
+            if hi >= best || hi > 1e30 {
+                continue;
+            }
+            let mut lo = 0.0;
+            while hi - lo > 1e-13 * hi {
+                let mid = 0.5 * (lo + hi);
+                if s_at(mid)? <= 1.0 {
+                    lo = mid;
+                } else {
+                    hi = mid;
+                }
+            }
+            best = best.min(lo);
+        }
+        Ok(best)
     }
 }
 

@@ -143,7 +143,11 @@ impl Station {
         let m = &mass * &dq;
         let c = &mass * &ddq + dynamics.coriolis_times(&point.q, &point.dq);
         let g = dynamics.gravity_torque(&point.q) - bounds.torque_offset(&coupling);
-        let prepared = Prepared::new(&coupling, &bounds.shifted_yields());
+        let prepared = Prepared::with_method(
+            &coupling,
+            &bounds.shifted_yields(),
+            saturation::Method::Facets,
+        );
         Ok(Station {
             s,
             point,

@@ -1,5 +1,6 @@
 //! taut's integration tests, one binary: `cargo test --test it`.
 
+mod chebyshev;
 mod cli_eval;
 mod foundation;
 mod gpu;

@@ -1,0 +1,433 @@
+//! `S∞` for large `n` and small `k`: the discrete Chebyshev exchange method
+//! on the nullspace form of the LP (MATH.md §5).
+//!
+//! With `A = D G⊥` (m × k, full column rank: `G⊥` is orthonormal and `D` a
+//! positive diagonal) and `w = D G⁺ τ − e`,
+//!
+//! ```text
+//! S∞ = min_λ ‖A λ + w‖∞ = max { wᵀu : Aᵀu = 0, ‖u‖₁ ≤ 1 }.
+//! ```
+//!
+//! The dual on the right, written with `u = u⁺ − u⁻` as a standard-form LP in
+//! `v = (u⁺, u⁻) ≥ 0`, has `k + 1` equality rows (`Aᵀ(u⁺ − u⁻) = 0`,
+//! `eᵀv = 1`) and `2m` columns `(s·a_i, 1)` with costs `s·w_i`, `s = ±1`. A
+//! basis is a **reference**: `k + 1` rows `i` of `A` with signs `s_i`. Its
+//! simplex multipliers `(ℓ, z)` solve the levelled equations
+//! `s_i (w_i − a_iᵀℓ) = z` on the reference, i.e. `λ = −ℓ` makes the residual
+//! `±z` on those rows, and the reduced cost of column `(i, s)` is
+//! `s (w_i − a_iᵀℓ) − z`: a row whose residual exceeds the level `z` enters,
+//! one reference row leaves by the ratio test, and `z` never decreases. This
+//! is Stiefel's exchange method, the primal simplex on the dual (a dual
+//! simplex on the primal `min z`). At the optimum every `|(Aλ + w)_i| ≤ z`.
+//!
+//! The state is fixed-size: the `k + 1` reference indices and signs; each step
+//! refactors the `(k+1) × (k+1)` basis from scratch (partial-pivoting LU), so
+//! rounding does not accumulate. Dantzig's rule picks the entering row; after
+//! [`DEGENERATE_SWITCH`] steps in a row without progress the method switches
+//! to Bland's rule, which cannot cycle. There is no recursion.
+//!
+//! The start is a feasible basis built directly: `k` rows of `A` that are
+//! linearly independent (greedy, by Gram–Schmidt on the rows) plus the row of
+//! largest `|w_i|`; the unique `u` with `A_Rᵀu = 0` on those `k + 1` rows,
+//! scaled to `‖u‖₁ = 1`, gives the signs and a basic feasible `v = |u|`.
+
+use nalgebra::{DMatrix, DVector};
+
+/// Consecutive non-improving steps after which Bland's rule takes over.
+pub const DEGENERATE_SWITCH: usize = 50;
+/// A reduced cost must exceed `OPT_RTOL · (1 + ‖w‖∞)` for its row to enter.
+pub const OPT_RTOL: f64 = 1e-13;
+/// Rows of a Gram–Schmidt residual below `INDEP_RTOL · ‖a_i‖` count as dependent.
+const INDEP_RTOL: f64 = 1e-10;
+
+/// The optimum of `min_λ ‖A λ + w‖∞`.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Minimax {
+    /// `max_i |(A λ + w)_i|` at the returned `λ`.
+    pub value: f64,
+    pub lambda: Vec<f64>,
+    /// Simplex steps taken.
+    pub iterations: usize,
+}
+
+/// Why the exchange stopped without an optimum.
+#[derive(Clone, Debug, PartialEq, thiserror::Error)]
+pub enum ExchangeError {
+    #[error("Chebyshev exchange: A ({m} × {k}) does not have full column rank")]
+    RankDeficient { m: usize, k: usize },
+    #[error("Chebyshev exchange: the reference became singular (step {step})")]
+    SingularBasis { step: usize },
+    #[error("Chebyshev exchange: no optimum after {0} steps")]
+    IterationLimit(usize),
+    #[error("Chebyshev exchange: non-finite input")]
+    NonFinite,
+}
+
+/// Solves `a x = b` in place for a dense row-major `k × k` matrix (partial
+/// pivoting). `transpose` solves `aᵀ x = b`. Returns false when singular
+/// (a pivot below `tiny`).
+fn lu_solve(a: &[f64], k: usize, b: &mut [f64], transpose: bool, tiny: f64) -> bool {
+    let mut m: Vec<f64> = if transpose {
+        (0..k * k).map(|idx| a[(idx % k) * k + idx / k]).collect()
+    } else {
+        a.to_vec()
+    };
+    for col in 0..k {
+        let mut piv = col;
+        for r in col + 1..k {
+            if m[r * k + col].abs() > m[piv * k + col].abs() {
+                piv = r;
+            }
+        }
+        if !(m[piv * k + col].abs() > tiny) {
+            return false;
+        }
+        if piv != col {
+            for c in 0..k {
+                m.swap(col * k + c, piv * k + c);
+            }
+            b.swap(col, piv);
+        }
+        let p = m[col * k + col];
+        for r in col + 1..k {
+            let f = m[r * k + col] / p;
+            if f != 0.0 {
+                for c in col..k {
+                    m[r * k + c] -= f * m[col * k + c];
+                }
+                b[r] -= f * b[col];
+            }
+        }
+    }
+    for col in (0..k).rev() {
+        let mut s = b[col];
+        for c in col + 1..k {
+            s -= m[col * k + c] * b[c];
+        }
+        b[col] = s / m[col * k + col];
+    }
+    true
+}
+
+/// `k` linearly independent rows of `a` (m × k), greedily by largest
+/// Gram–Schmidt residual; `None` when `a` has rank `< k`.
+fn independent_rows(a: &DMatrix<f64>) -> Option<Vec<usize>> {
+    let (m, k) = a.shape();
+    let mut basis: Vec<DVector<f64>> = Vec::with_capacity(k);
+    let mut chosen = Vec::with_capacity(k);
+    let mut resid: Vec<DVector<f64>> = (0..m).map(|i| a.row(i).transpose()).collect();
+    let norms: Vec<f64> = resid.iter().map(|r| r.norm()).collect();
+    for _ in 0..k {
+        let best = (0..m)
+            .filter(|i| !chosen.contains(i))
+            .max_by(|&i, &j| resid[i].norm().total_cmp(&resid[j].norm()))?;
+        let nb = resid[best].norm();
+        if !(nb > INDEP_RTOL * norms[best]) || nb == 0.0 {
+            return None;
+        }
+        let e = &resid[best] / nb;
+        for r in resid.iter_mut() {
+            let d = r.dot(&e);
+            r.axpy(-d, &e, 1.0);
+        }
+        basis.push(e);
+        chosen.push(best);
+    }
+    Some(chosen)
+}
+
+/// `min_λ ‖a λ + w‖∞` for `a` (m × k) of full column rank, by the exchange
+/// method of the module docs.
+pub fn minimax(a: &DMatrix<f64>, w: &DVector<f64>) -> Result<Minimax, ExchangeError> {
+    let (m, k) = a.shape();
+    assert_eq!(w.len(), m, "w has {} entries, A has {m} rows", w.len());
+    if !a.iter().chain(w.iter()).all(|v| v.is_finite()) {
+        return Err(ExchangeError::NonFinite);
+    }
+    let achieved = |lam: &[f64]| -> f64 {
+        (0..m)
+            .map(|i| (w[i] + (0..k).map(|j| a[(i, j)] * lam[j]).sum::<f64>()).abs())
+            .fold(0.0, f64::max)
+    };
+    if k == 0 {
+        return Ok(Minimax {
+            value: w.amax(),
+            lambda: vec![],
+            iterations: 0,
+        });
+    }
+    let rows = independent_rows(a).ok_or(ExchangeError::RankDeficient { m, k })?;
+    if m == k {
+        // A is invertible: the residual can be made zero.
+        let flat: Vec<f64> = (0..k * k).map(|idx| a[(rows[idx / k], idx % k)]).collect();
+        let mut lam: Vec<f64> = rows.iter().map(|&i| -w[i]).collect();
+        if !lu_solve(&flat, k, &mut lam, false, 0.0) {
+            return Err(ExchangeError::SingularBasis { step: 0 });
+        }
+        return Ok(Minimax {
+            value: achieved(&lam),
+            lambda: lam,
+            iterations: 0,
+        });
+    }
+    let kk = k + 1;
+    let wmax = w.amax();
+    let opt_tol = OPT_RTOL * (1.0 + wmax);
+    let amax = a.amax().max(1e-300);
+    let tiny = 1e-14 * amax;
+
+    // Initial reference: the independent rows plus the row of largest |w_i|.
+    let extra = (0..m)
+        .filter(|i| !rows.contains(i))
+        .max_by(|&i, &j| w[i].abs().total_cmp(&w[j].abs()))
+        .expect("m > k");
+    // u on `rows` solves A_Sᵀ u_S = −a_extra, u_extra = 1.
+    let flat: Vec<f64> = (0..k * k).map(|idx| a[(rows[idx / k], idx % k)]).collect();
+    let mut us: Vec<f64> = (0..k).map(|j| -a[(extra, j)]).collect();
+    if !lu_solve(&flat, k, &mut us, true, 0.0) {
+        return Err(ExchangeError::SingularBasis { step: 0 });
+    }
+    // Basis: (row, sign) per reference slot.
+    let mut basis: Vec<(usize, f64)> = rows
+        .iter()
+        .zip(&us)
+        .map(|(&i, &u)| (i, if u < 0.0 { -1.0 } else { 1.0 }))
+        .collect();
+    basis.push((extra, 1.0));
+
+    let mut bmat = vec![0.0; kk * kk];
+    let mut v = vec![0.0; kk];
+    let mut y = vec![0.0; kk];
+    let mut d = vec![0.0; kk];
+    let mut resid = vec![0.0; m];
+    let mut stalled = 0usize;
+    let mut last_z = f64::NEG_INFINITY;
+    let limit = 100 * (m + k) + 1000;
+    for step in 0..limit {
+        // B: column c = (s a_i, 1), row-major.
+        for (c, &(i, s)) in basis.iter().enumerate() {
+            for r in 0..k {
+                bmat[r * kk + c] = s * a[(i, r)];
+            }
+            bmat[k * kk + c] = 1.0;
+        }
+        v.iter_mut().for_each(|x| *x = 0.0);
+        v[k] = 1.0;
+        if !lu_solve(&bmat, kk, &mut v, false, tiny) {
+            return Err(ExchangeError::SingularBasis { step });
+        }
+        for (c, &(i, s)) in basis.iter().enumerate() {
+            y[c] = s * w[i];
+        }
+        if !lu_solve(&bmat, kk, &mut y, true, tiny) {
+            return Err(ExchangeError::SingularBasis { step });
+        }
+        let z = y[k];
+        // Residuals w_i − a_iᵀℓ, with λ = −ℓ.
+        for (i, r) in resid.iter_mut().enumerate() {
+            *r = w[i] - (0..k).map(|j| a[(i, j)] * y[j]).sum::<f64>();
+        }
+        let bland = stalled >= DEGENERATE_SWITCH;
+        // Entering column (i, s): reduced cost s·resid_i − z > tol.
+        let mut enter: Option<(usize, f64, f64)> = None;
+        'scan: for (i, &r) in resid.iter().enumerate() {
+            for s in [1.0, -1.0] {
+                let rc = s * r - z;
+                if rc > opt_tol && !basis.contains(&(i, s)) {
+                    if bland {
+                        enter = Some((i, s, rc));
+                        break 'scan;
+                    }
+                    if enter.is_none_or(|(_, _, best)| rc > best) {
+                        enter = Some((i, s, rc));
+                    }
+                }
+            }
+        }
+        let Some((ei, es, _)) = enter else {
+            let lambda: Vec<f64> = y[..k].iter().map(|v| -v).collect();
+            return Ok(Minimax {
+                value: achieved(&lambda),
+                lambda,
+                iterations: step,
+            });
+        };
+        // Direction d = B⁻¹ (s a_i, 1).
+        for r in 0..k {
+            d[r] = es * a[(ei, r)];
+        }
+        d[k] = 1.0;
+        if !lu_solve(&bmat, kk, &mut d, false, tiny) {
+            return Err(ExchangeError::SingularBasis { step });
+        }
+        let dmax = d.iter().fold(0.0f64, |acc, x| acc.max(x.abs()));
+        let piv_tol = 1e-11 * dmax;
+        // Ratio test: min v_c / d_c over d_c > 0 (some d_c > 0: Σ d_c = 1).
+        let mut leave: Option<(usize, f64)> = None;
+        for c in 0..kk {
+            if d[c] > piv_tol {
+                let ratio = v[c].max(0.0) / d[c];
+                let better = match leave {
+                    None => true,
+                    Some((lc, lr)) => {
+                        let tie = (ratio - lr).abs() <= 1e-12 * (1.0 + lr);
+                        if tie {
+                            if bland {
+                                basis[c] < basis[lc]
+                            } else {
+                                d[c] > d[lc]
+                            }
+                        } else {
+                            ratio < lr
+                        }
+                    }
+                };
+                if better {
+                    leave = Some((c, ratio));
+                }
+            }
+        }
+        let Some((lc, _)) = leave else {
+            return Err(ExchangeError::SingularBasis { step });
+        };
+        basis[lc] = (ei, es);
+        if z > last_z + opt_tol {
+            stalled = 0;
+            last_z = z;
+        } else {
+            stalled += 1;
+        }
+    }
+    Err(ExchangeError::IterationLimit(limit))
+}
+
+/// One configuration's nullspace form, ready for many torques:
+/// `S∞(τ) = min_λ ‖A λ + W τ − e‖∞` with `A = D G⊥`, `W = D G⁺`.
+#[derive(Clone, Debug)]
+pub struct NullspaceForm {
+    pub n: usize,
+    pub m: usize,
+    /// `A = D G⊥` (m × k).
+    pub a: DMatrix<f64>,
+    /// `W = D G⁺` (m × n).
+    pub dpinv: DMatrix<f64>,
+    /// `G⁺` (m × n) and `G⊥` (m × k), to recover the tensions.
+    pub pinv: DMatrix<f64>,
+    pub null: DMatrix<f64>,
+    pub fy: Vec<f64>,
+}
+
+impl NullspaceForm {
+    pub fn new(dec: &super::Decomposition, fy: &[f64]) -> Self {
+        let (m, n) = dec.pinv.shape();
+        let k = dec.null.ncols();
+        NullspaceForm {
+            n,
+            m,
+            a: DMatrix::from_fn(m, k, |i, j| 2.0 / fy[i] * dec.null[(i, j)]),
+            dpinv: DMatrix::from_fn(m, n, |i, j| 2.0 / fy[i] * dec.pinv[(i, j)]),
+            pinv: dec.pinv.clone(),
+            null: dec.null.clone(),
+            fy: fy.to_vec(),
+        }
+    }
+
+    /// `w = D G⁺ τ − e`.
+    pub fn w(&self, tau: &[f64]) -> DVector<f64> {
+        let t = DVector::from_column_slice(tau);
+        (&self.dpinv * t).add_scalar(-1.0)
+    }
+
+    /// `S∞(τ)` and `λ∞*`, for `τ` in `range(G)` (not checked here).
+    pub fn solve(&self, tau: &[f64]) -> Result<Minimax, ExchangeError> {
+        minimax(&self.a, &self.w(tau))
+    }
+
+    /// The tensions `t = G⁺τ + G⊥λ`.
+    pub fn tensions(&self, tau: &[f64], lambda: &[f64]) -> Vec<f64> {
+        let t = &self.pinv * DVector::from_column_slice(tau)
+            + &self.null * DVector::from_column_slice(lambda);
+        t.iter().copied().collect()
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn one_free_parameter_by_hand() {
+        // min_λ max(|λ − 1|, |λ + 3|, |2λ|): the optimum levels rows 0 and 1 → λ = −1, z = 2.
+        let a = DMatrix::from_column_slice(3, 1, &[1.0, 1.0, 2.0]);
+        let w = DVector::from_vec(vec![-1.0, 3.0, 0.0]);
+        let r = minimax(&a, &w).unwrap();
+        assert!((r.value - 2.0).abs() < 1e-14, "{r:?}");
+        assert!((r.lambda[0] + 1.0).abs() < 1e-14);
+    }
+
+    #[test]
+    fn square_and_empty() {
+        let a = DMatrix::from_row_slice(2, 2, &[2.0, 1.0, 0.0, 1.0]);
+        let w = DVector::from_vec(vec![1.0, -2.0]);
+        let r = minimax(&a, &w).unwrap();
+        assert!(r.value < 1e-14);
+        let e = DMatrix::<f64>::zeros(3, 0);
+        let r = minimax(&e, &DVector::from_vec(vec![0.5, -0.7, 0.1])).unwrap();
+        assert_eq!(r.value, 0.7);
+    }
+
+    #[test]
+    fn rejects_rank_deficient_and_non_finite() {
+        let a = DMatrix::from_row_slice(3, 2, &[1.0, 2.0, 2.0, 4.0, -1.0, -2.0]);
+        let w = DVector::from_vec(vec![0.0, 1.0, 2.0]);
+        assert!(matches!(
+            minimax(&a, &w),
+            Err(ExchangeError::RankDeficient { .. })
+        ));
+        let a = DMatrix::from_row_slice(2, 1, &[1.0, f64::NAN]);
+        let w = DVector::from_vec(vec![0.0, 1.0]);
+        assert_eq!(minimax(&a, &w), Err(ExchangeError::NonFinite));
+    }
+
+    #[test]
+    fn matches_brute_force_over_references() {
+        // Independent check: the optimum of a Chebyshev problem in k = 2 is
+        // levelled on some 3 rows; enumerate all 3-subsets and sign patterns.
+        let mut seed = 11u64;
+        let mut rnd = || {
+            seed = seed
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
+            (seed >> 11) as f64 / (1u64 << 53) as f64 * 2.0 - 1.0
+        };
+        for _ in 0..50 {
+            let m = 7;
+            let a = DMatrix::from_fn(m, 2, |_, _| rnd());
+            let w = DVector::from_fn(m, |_, _| rnd());
+            let r = minimax(&a, &w).unwrap();
+            // max over dual vertices: u supported on 3 rows with Aᵀu = 0, ‖u‖₁ = 1.
+            let mut best = 0.0f64;
+            for i in 0..m {
+                for j in i + 1..m {
+                    for l in j + 1..m {
+                        let ai = a.row(i);
+                        let aj = a.row(j);
+                        let al = a.row(l);
+                        // u = cross product of the three rows' columns.
+                        let u = [
+                            aj[0] * al[1] - aj[1] * al[0],
+                            al[0] * ai[1] - al[1] * ai[0],
+                            ai[0] * aj[1] - ai[1] * aj[0],
+                        ];
+                        let norm: f64 = u.iter().map(|x| x.abs()).sum();
+                        if norm > 1e-12 {
+                            let val = (u[0] * w[i] + u[1] * w[j] + u[2] * w[l]).abs() / norm;
+                            best = best.max(val);
+                        }
+                    }
+                }
+            }
+            assert!((r.value - best).abs() < 1e-12, "{} vs {best}", r.value);
+        }
+    }
+}
