@@ -406,3 +406,4 @@ impl Network {
 }
 
 pub mod params;
+pub mod spatial;
