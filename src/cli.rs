@@ -85,9 +85,13 @@ pub struct EvalArgs {
     /// A built-in plant name or a network TOML file.
     pub network: String,
     /// Bar angles, comma-separated (absolute angles; `60deg`, `1.05rad`, bare = rad).
+    /// For a 3-D network: its coordinates (2 angles per pinned bar; x, y, z in
+    /// metres and 2 angles per free bar), or `home`, or for plant2
+    /// `twist:<angle>` (the upper stage turned about the vertical axis).
     #[arg(long, allow_hyphen_values = true)]
     pub q: String,
-    /// Generalized forces τ, comma-separated (N·m).
+    /// Generalized forces τ, comma-separated (N·m; N for a free bar's x, y, z),
+    /// or `zero`.
     #[arg(long, allow_hyphen_values = true)]
     pub tau: String,
     /// Yield force of every tendon (N); default: the network's own.
@@ -113,12 +117,19 @@ pub fn run(cli: Cli) -> Result<ExitCode> {
     match cli.command {
         Command::Plants { toml } => {
             if let Some(name) = toml {
+                if crate::model::spatial::by_name(&name).is_some() {
+                    bail!("`{name}` is a 3-D network; the network TOML format does not describe 3-D bars yet");
+                }
                 let net = crate::model::builtin::by_name(&name)
                     .with_context(|| format!("no built-in plant `{name}`"))?;
                 print!("{}", crate::model::file::to_toml(&net));
             } else {
                 for (name, about) in crate::model::builtin::PLANTS {
                     let net = crate::model::builtin::by_name(name).expect("listed");
+                    println!("{name:24} n={} m={}  {about}", net.n(), net.m());
+                }
+                for (name, about) in crate::model::spatial::SPATIAL_PLANTS {
+                    let net = crate::model::spatial::by_name(name).expect("listed");
                     println!("{name:24} n={} m={}  {about}", net.n(), net.m());
                 }
             }
@@ -180,6 +191,9 @@ pub fn parse_tau(s: &str, net: &Network) -> Result<Vec<f64>> {
 }
 
 fn eval(args: EvalArgs) -> Result<ExitCode> {
+    if let Some(net) = crate::model::spatial::by_name(&args.network) {
+        return eval_spatial(args, net);
+    }
     let mut net = resolve_network(&args.network, None)?;
     if let Some(fy) = args.fy {
         if !(fy.is_finite() && fy > 0.0) {
@@ -231,6 +245,130 @@ fn eval(args: EvalArgs) -> Result<ExitCode> {
                     .join(", ")
             };
             println!("rank G      {}", e.rank);
+            println!("S∞          {:.6}  ({:.2} %)", e.s_inf, 100.0 * e.s_inf);
+            println!("S₂          {:.6}  ({:.2} %)", e.s_ls, 100.0 * e.s_ls);
+            println!("t∞ (N)      [{}]", fmt(&e.t_inf));
+            println!("t₂ (N)      [{}]", fmt(&e.t_ls));
+            println!("margin μ    {:.4} N", e.margin);
+            println!(
+                "feasible    {}",
+                if e.feasible {
+                    "yes (S∞ < 1: every tendon can stay taut and below yield)"
+                } else {
+                    "no (S∞ ≥ 1: some tendon slackens or yields)"
+                }
+            );
+        }
+        Err(why) => println!("infeasible  {why}"),
+    }
+    Ok(ExitCode::SUCCESS)
+}
+
+/// `taut eval` for a 3-D built-in: rank and nullspace of `G`, the solver
+/// used, `S∞`, `S₂` and both tension vectors.
+fn eval_spatial(
+    args: EvalArgs,
+    mut net: crate::model::spatial::SpatialNetwork,
+) -> Result<ExitCode> {
+    use crate::model::spatial;
+    if let Some(fy) = args.fy {
+        if !(fy.is_finite() && fy > 0.0) {
+            bail!("--fy must be > 0, got {fy}");
+        }
+        net.set_uniform_yield(fy);
+    }
+    let n = net.n();
+    let qs = args.q.trim();
+    let q = if qs == "home" {
+        spatial::home(&net.name).context("this network has no home configuration")?
+    } else if let Some(a) = qs.strip_prefix("twist:") {
+        if net.name != "plant2" {
+            bail!("--q twist:<angle> is defined for plant2 only");
+        }
+        spatial::plant2_twisted(crate::util::parse_angle(a).map_err(anyhow::Error::msg)?)
+    } else {
+        crate::util::parse_list(qs, crate::util::parse_angle).map_err(anyhow::Error::msg)?
+    };
+    net.check_q(&q)
+        .map_err(|e| anyhow::anyhow!("--q: {e} (or pass `home`)"))?;
+    let tau: Vec<f64> = if args.tau.trim() == "zero" {
+        vec![0.0; n]
+    } else {
+        let t = crate::util::parse_list(&args.tau, |p| {
+            let p = p.trim().trim_end_matches("Nm");
+            p.parse::<f64>()
+                .ok()
+                .filter(|v| v.is_finite())
+                .ok_or_else(|| format!("`{p}` is not a number"))
+        })
+        .map_err(anyhow::Error::msg)?;
+        if t.len() != n {
+            bail!(
+                "--tau has {} entries, network `{}` has {n} generalized forces (or pass `zero`)",
+                t.len(),
+                net.name
+            );
+        }
+        t
+    };
+    let fy = net.yields();
+    let g = net.coupling(&q).map_err(Infeasible::from);
+    let dec = g.as_ref().ok().map(saturation::Decomposition::new);
+    let method = dec
+        .as_ref()
+        .map(|d| saturation::choose_method(net.m(), d.rank));
+    let outcome = g.clone().and_then(|g| saturation::evaluate(&g, &fy, &tau));
+    let method_name = |m: saturation::Method| match m {
+        saturation::Method::Facets => "facets",
+        saturation::Method::Chebyshev => "chebyshev",
+    };
+    if args.json {
+        let rows: Option<Vec<Vec<f64>>> = g.as_ref().ok().map(|g| {
+            (0..g.nrows())
+                .map(|i| g.row(i).iter().copied().collect())
+                .collect()
+        });
+        let mut v = serde_json::json!({
+            "network": net.name, "q": q, "tau": tau, "fy": fy, "G": rows,
+            "rank": dec.as_ref().map(|d| d.rank),
+            "nullspace_dim": dec.as_ref().map(|d| d.null.ncols()),
+            "solver": method.map(method_name),
+        });
+        let extra = match &outcome {
+            Ok(e) => serde_json::json!({
+                "s_inf": e.s_inf, "s_ls": e.s_ls, "t_inf": e.t_inf, "t_ls": e.t_ls,
+                "margin": e.margin, "feasible": e.feasible, "infeasible": null,
+            }),
+            Err(why) => serde_json::json!({
+                "s_inf": null, "s_ls": null, "t_inf": null, "t_ls": null,
+                "margin": null, "feasible": false, "infeasible": why.to_string(),
+            }),
+        };
+        if let (Some(o), Some(x)) = (v.as_object_mut(), extra.as_object()) {
+            o.extend(x.clone());
+        }
+        println!("{}", serde_json::to_string_pretty(&v)?);
+        return Ok(ExitCode::SUCCESS);
+    }
+    println!(
+        "network {}  (3-D, n={n}, m={}, {} bars)",
+        net.name,
+        net.m(),
+        net.bars.len()
+    );
+    if let (Some(d), Some(m)) = (&dec, method) {
+        println!("rank G      {}", d.rank);
+        println!("null(G)     dimension k = {}", d.null.ncols());
+        println!("S∞ solver   {}", method_name(m));
+    }
+    match outcome {
+        Ok(e) => {
+            let fmt = |t: &[f64]| {
+                t.iter()
+                    .map(|v| format!("{v:.4}"))
+                    .collect::<Vec<_>>()
+                    .join(", ")
+            };
             println!("S∞          {:.6}  ({:.2} %)", e.s_inf, 100.0 * e.s_inf);
             println!("S₂          {:.6}  ({:.2} %)", e.s_ls, 100.0 * e.s_ls);
             println!("t∞ (N)      [{}]", fmt(&e.t_inf));

@@ -436,6 +436,14 @@ pub fn resolve_network(
     if let Some(net) = super::builtin::by_name(spec) {
         return Ok(net);
     }
+    if super::spatial::by_name(spec).is_some() {
+        return Err(NetworkError::Parse {
+            path: spec.to_string(),
+            message: "a 3-D network: only `taut eval` and `taut plants` take 3-D networks so far \
+                      (studies, plots and mintime are planar)"
+                .into(),
+        });
+    }
     let p = std::path::Path::new(spec);
     let p = match base_dir {
         Some(d) if p.is_relative() && !p.exists() => d.join(p),

@@ -562,10 +562,14 @@ impl SpatialDynamics {
 ///   circle of radius `R = 0.3` m at azimuth `120°(i−1)`, upper end `p_i12`;
 ///   stage 2, `bar_i2`, free, from `p_i21` to `p_i22`. Every bar is 1 m long,
 ///   1 kg, centre of mass at mid-length, `I = m a²/12`. `n = 3·2 + 3·5 = 21`.
-/// - **home configuration** ([`plant2_home`]): each stage is a prism of twist
-///   150° (a bar rises from azimuth `ϑ` to `ϑ + 150°` at radius `R`), stage 2
-///   turned 60° from stage 1's upper ends and starting `OVERLAP = 0.25` of a
-///   stage height below them.
+/// - **home configuration** ([`plant2_home`]): each stage is a twisted prism
+///   (a bar rises from azimuth `ϑ` to `ϑ + 160°` at radius `R`), stage 2's
+///   lower ends 55° past stage 1's upper ends in azimuth and 0.2 of a stage
+///   height below them. These proportions were picked by a grid search
+///   (the ignored test `search_prestressable_plant2`) so that the home
+///   configuration is prestressable: `S∞(τ = 0) ≈ 0.67 < 1`, i.e. a self-stress
+///   keeps every tendon taut and below yield (with the first guess, twist 150°
+///   and offset 60°, only the stage-1 tendons could carry prestress: `S∞(0) = 1`).
 /// - **tendons** (m = 24, indices mod 3, `u_i = p_i12`, `l_i = p_i21`, `w_i = p_i22`,
 ///   `g_i` the ground node at the pin `p_i11`):
 ///   `vert1_i`: `g_i – u_{i−1}` (stage-1 verticals, the prism's sides);
@@ -581,7 +585,36 @@ impl SpatialDynamics {
 /// At the home configuration `G` has full rank 21, so `k = m − 21 = 3` free
 /// tension parameters (checked by the tests and printed by `taut eval plant2`).
 pub fn plant2(fy: f64) -> SpatialNetwork {
-    let g = plant2_geometry();
+    plant2_with(&Plant2Shape::default(), fy)
+}
+
+/// The proportions of Plant 2's home configuration ([`plant2`]).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Plant2Shape {
+    /// Radius of the circles the bar ends lie on (m).
+    pub radius: f64,
+    /// Azimuth a bar advances from its lower to its upper end (deg).
+    pub twist_deg: f64,
+    /// Azimuth of stage 2's lower ends past stage 1's upper ends (deg).
+    pub offset_deg: f64,
+    /// How far stage 2 starts below stage 1's top, as a fraction of a stage height.
+    pub overlap: f64,
+}
+
+impl Default for Plant2Shape {
+    fn default() -> Self {
+        Plant2Shape {
+            radius: PLANT2_RADIUS,
+            twist_deg: PLANT2_TWIST_DEG,
+            offset_deg: PLANT2_OFFSET_DEG,
+            overlap: PLANT2_OVERLAP,
+        }
+    }
+}
+
+/// Plant 2's bars, nodes and tendons with the pins placed for `shape`.
+pub fn plant2_with(shape: &Plant2Shape, fy: f64) -> SpatialNetwork {
+    let g = plant2_geometry(shape);
     let bar = |name: String, mount: Mount| SpatialBar {
         name,
         mount,
@@ -671,8 +704,9 @@ pub fn plant2(fy: f64) -> SpatialNetwork {
 /// Plant 2's bar length (m), ground radius (m), prism twist and stage overlap.
 pub const PLANT2_BAR: f64 = 1.0;
 pub const PLANT2_RADIUS: f64 = 0.3;
-pub const PLANT2_TWIST_DEG: f64 = 150.0;
-pub const PLANT2_OVERLAP: f64 = 0.25;
+pub const PLANT2_TWIST_DEG: f64 = 160.0;
+pub const PLANT2_OVERLAP: f64 = 0.2;
+pub const PLANT2_OFFSET_DEG: f64 = 55.0;
 
 struct Plant2Geometry {
     ground: [[f64; 3]; 3],
@@ -681,17 +715,17 @@ struct Plant2Geometry {
     upper2: [[f64; 3]; 3],
 }
 
-fn plant2_geometry() -> Plant2Geometry {
-    let r = PLANT2_RADIUS;
-    let tw = PLANT2_TWIST_DEG.to_radians();
+fn plant2_geometry(shape: &Plant2Shape) -> Plant2Geometry {
+    let r = shape.radius;
+    let tw = shape.twist_deg.to_radians();
     let chord = 2.0 * r * (tw / 2.0).sin();
     let h = (PLANT2_BAR * PLANT2_BAR - chord * chord).sqrt();
     let at = |deg: f64, z: f64| {
         let a = deg.to_radians();
         [r * a.cos(), r * a.sin(), z]
     };
-    let tw_deg = PLANT2_TWIST_DEG;
-    let z2 = h * (1.0 - PLANT2_OVERLAP);
+    let tw_deg = shape.twist_deg;
+    let z2 = h * (1.0 - shape.overlap);
     let mut g = Plant2Geometry {
         ground: [[0.0; 3]; 3],
         upper1: [[0.0; 3]; 3],
@@ -702,8 +736,8 @@ fn plant2_geometry() -> Plant2Geometry {
         let a = 120.0 * i as f64;
         g.ground[i] = at(a, 0.0);
         g.upper1[i] = at(a + tw_deg, h);
-        g.lower2[i] = at(a + tw_deg + 60.0, z2);
-        g.upper2[i] = at(a + 2.0 * tw_deg + 60.0, z2 + h);
+        g.lower2[i] = at(a + tw_deg + shape.offset_deg, z2);
+        g.upper2[i] = at(a + 2.0 * tw_deg + shape.offset_deg, z2 + h);
     }
     g
 }
@@ -718,7 +752,12 @@ fn angles(a: [f64; 3], b: [f64; 3]) -> (f64, f64) {
 /// Plant 2's home configuration (the geometry of [`plant2`]'s docs):
 /// `q = (θ₁₁, φ₁₁, θ₂₁, φ₂₁, θ₃₁, φ₃₁, x, y, z, θ, φ of bar12, … bar32)`.
 pub fn plant2_home() -> Vec<f64> {
-    let g = plant2_geometry();
+    plant2_home_with(&Plant2Shape::default())
+}
+
+/// The home configuration for `shape`.
+pub fn plant2_home_with(shape: &Plant2Shape) -> Vec<f64> {
+    let g = plant2_geometry(shape);
     let mut q = Vec::with_capacity(21);
     for i in 0..3 {
         let (t, p) = angles(g.ground[i], g.upper1[i]);
@@ -990,6 +1029,7 @@ mod tests {
                 (q, qd) = d.rk4_step(s as f64 * h, &q, &qd, h, &zero).unwrap();
             }
             let drift = (energy(&q, &qd) - e0).abs() / e0.abs().max(d.kinetic_energy(&q, &qd));
+            eprintln!("gravity {gravity:?}: relative energy drift {drift:.2e} over 2 s");
             assert!(
                 drift < 1e-8,
                 "gravity {gravity:?}: relative drift {drift:e}"
@@ -1014,6 +1054,38 @@ mod tests {
     }
 
     #[test]
+    #[ignore = "a form-finding search, run by hand"]
+    fn search_prestressable_plant2() {
+        let mut best = (f64::INFINITY, Plant2Shape::default());
+        for tw in (0..=12).map(|i| 120.0 + 5.0 * i as f64) {
+            for off in (0..=12).map(|i| 5.0 * i as f64) {
+                for ov in [0.1, 0.2, 0.3, 0.4, 0.5] {
+                    for r in [0.2, 0.3, 0.4] {
+                        let shape = Plant2Shape {
+                            radius: r,
+                            twist_deg: tw,
+                            offset_deg: off,
+                            overlap: ov,
+                        };
+                        let net = plant2_with(&shape, 100.0);
+                        let Ok(g) = net.coupling(&plant2_home_with(&shape)) else {
+                            continue;
+                        };
+                        let Ok(e) = crate::saturation::evaluate(&g, &net.yields(), &[0.0; 21])
+                        else {
+                            continue;
+                        };
+                        if e.s_inf < best.0 {
+                            best = (e.s_inf, shape);
+                            eprintln!("S∞(0) = {:.6} rank {} at {shape:?}", e.s_inf, e.rank);
+                        }
+                    }
+                }
+            }
+        }
+    }
+
+    #[test]
     fn plant2_shape_zero_pattern_and_rank() {
         let net = plant2(100.0);
         net.validate().unwrap();
@@ -1021,7 +1093,7 @@ mod tests {
         let q = plant2_home();
         // The home configuration puts the nodes where the geometry says.
         let p = net.node_positions(&q);
-        let geo = plant2_geometry();
+        let geo = plant2_geometry(&Plant2Shape::default());
         for i in 0..3 {
             for (node, want) in [
                 (3 + i, geo.upper1[i]),
@@ -1057,5 +1129,16 @@ mod tests {
             assert_eq!(dec.rank, 21, "trial {trial}");
             assert_eq!(dec.null.ncols(), 3);
         }
+        // Prestressable at home: S∞(0) < 1, the exchange agreeing with Clarabel.
+        let g = net.coupling(&plant2_home()).unwrap();
+        let e = crate::saturation::evaluate(&g, &net.yields(), &[0.0; 21]).unwrap();
+        let crate::lp::LpOutcome::Solved { s_inf, .. } =
+            crate::lp::s_inf(&g, &net.yields(), &[0.0; 21])
+        else {
+            panic!("Clarabel failed")
+        };
+        assert!((e.s_inf - s_inf).abs() < 1e-7, "{} vs {s_inf}", e.s_inf);
+        assert!(e.s_inf < 0.7, "S∞(0) = {}", e.s_inf);
+        assert!(e.t_inf.iter().all(|&t| t > 0.0 && t < 100.0));
     }
 }

@@ -175,3 +175,40 @@ fn plants_lists_the_builtins_and_round_trips_as_toml() {
         assert_eq!(net, taut::model::builtin::by_name(p).unwrap());
     }
 }
+
+#[test]
+fn eval_plant2_reports_rank_nullspace_and_solver() {
+    let out = taut()
+        .args(["eval", "plant2", "--q", "home", "--tau", "zero", "--json"])
+        .output()
+        .unwrap();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    assert_eq!(v["rank"], 21);
+    assert_eq!(v["nullspace_dim"], 3);
+    assert_eq!(v["solver"], "chebyshev");
+    assert_eq!(v["G"].as_array().unwrap().len(), 21);
+    let s = v["s_inf"].as_f64().unwrap();
+    // the same value from Clarabel on the same G
+    let rows: Vec<Vec<f64>> = serde_json::from_value(v["G"].clone()).unwrap();
+    let g = nalgebra::DMatrix::from_fn(21, 24, |i, j| rows[i][j]);
+    let taut::lp::LpOutcome::Solved { s_inf, .. } = taut::lp::s_inf(&g, &[100.0; 24], &[0.0; 21])
+    else {
+        panic!("Clarabel failed")
+    };
+    assert!((s - s_inf).abs() < 1e-7, "{s} vs {s_inf}");
+    // bad input: a clear message, exit 2, no panic
+    let out = taut()
+        .args(["eval", "plant2", "--q", "1,2", "--tau", "zero"])
+        .output()
+        .unwrap();
+    assert_eq!(out.status.code(), Some(2));
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(err.contains("21 coordinates"), "{err}");
+    let out = taut().args(["plants"]).output().unwrap();
+    assert!(String::from_utf8_lossy(&out.stdout).contains("plant2"));
+}
