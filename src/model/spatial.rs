@@ -309,9 +309,8 @@ impl SpatialNetwork {
                 let mut local = [[0.0; 3]; 5];
                 let p = self.point_on_bar(q, bar, s, &mut local);
                 let off = self.offsets()[bar];
-                for c in 0..self.bars[bar].dofs() {
-                    jac[off + c] = local[c];
-                }
+                let d = self.bars[bar].dofs();
+                jac[off..off + d].copy_from_slice(&local[..d]);
                 p
             }
         }
