@@ -258,30 +258,35 @@ fn eval(args: EvalArgs) -> Result<ExitCode> {
     }
     match outcome {
         Ok(e) => {
-            let fmt = |t: &[f64]| {
-                t.iter()
-                    .map(|v| format!("{v:.4}"))
-                    .collect::<Vec<_>>()
-                    .join(", ")
-            };
             println!("rank G      {}", e.rank);
-            println!("S∞          {:.6}  ({:.2} %)", e.s_inf, 100.0 * e.s_inf);
-            println!("S₂          {:.6}  ({:.2} %)", e.s_ls, 100.0 * e.s_ls);
-            println!("t∞ (N)      [{}]", fmt(&e.t_inf));
-            println!("t₂ (N)      [{}]", fmt(&e.t_ls));
-            println!("margin μ    {:.4} N", e.margin);
-            println!(
-                "feasible    {}",
-                if e.feasible {
-                    "yes (S∞ < 1: every tendon can stay taut and below yield)"
-                } else {
-                    "no (S∞ ≥ 1: some tendon slackens or yields)"
-                }
-            );
+            print_evaluation(&e);
         }
         Err(why) => println!("infeasible  {why}"),
     }
     Ok(ExitCode::SUCCESS)
+}
+
+/// The saturation lines of `taut eval` (planar and 3-D).
+fn print_evaluation(e: &saturation::Evaluation) {
+    let fmt = |t: &[f64]| {
+        t.iter()
+            .map(|v| format!("{v:.4}"))
+            .collect::<Vec<_>>()
+            .join(", ")
+    };
+    println!("S∞          {:.6}  ({:.2} %)", e.s_inf, 100.0 * e.s_inf);
+    println!("S₂          {:.6}  ({:.2} %)", e.s_ls, 100.0 * e.s_ls);
+    println!("t∞ (N)      [{}]", fmt(&e.t_inf));
+    println!("t₂ (N)      [{}]", fmt(&e.t_ls));
+    println!("margin μ    {:.4} N", e.margin);
+    println!(
+        "feasible    {}",
+        if e.feasible {
+            "yes (S∞ < 1: every tendon can stay taut and below yield)"
+        } else {
+            "no (S∞ ≥ 1: some tendon slackens or yields)"
+        }
+    );
 }
 
 /// `taut eval` for a 3-D built-in: rank and nullspace of `G`, the solver
@@ -383,25 +388,7 @@ fn eval_spatial(
     }
     match outcome {
         Ok(e) => {
-            let fmt = |t: &[f64]| {
-                t.iter()
-                    .map(|v| format!("{v:.4}"))
-                    .collect::<Vec<_>>()
-                    .join(", ")
-            };
-            println!("S∞          {:.6}  ({:.2} %)", e.s_inf, 100.0 * e.s_inf);
-            println!("S₂          {:.6}  ({:.2} %)", e.s_ls, 100.0 * e.s_ls);
-            println!("t∞ (N)      [{}]", fmt(&e.t_inf));
-            println!("t₂ (N)      [{}]", fmt(&e.t_ls));
-            println!("margin μ    {:.4} N", e.margin);
-            println!(
-                "feasible    {}",
-                if e.feasible {
-                    "yes (S∞ < 1: every tendon can stay taut and below yield)"
-                } else {
-                    "no (S∞ ≥ 1: some tendon slackens or yields)"
-                }
-            );
+            print_evaluation(&e);
         }
         Err(why) => println!("infeasible  {why}"),
     }

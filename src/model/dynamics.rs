@@ -187,17 +187,26 @@ pub fn rk4_step(
     h: f64,
     tau: &ForceLaw,
 ) -> Option<(Vec<f64>, Vec<f64>)> {
-    let n = q.len();
-    let f = |t: f64, q: &[f64], qd: &[f64]| -> Option<Vec<f64>> {
-        let tau = tau(t, q, qd);
-        dyn_.acceleration(q, qd, &tau)
+    rk4_second_order(t, q, qd, h, |t, q, qd| {
+        dyn_.acceleration(q, qd, &tau(t, q, qd))
             .map(|a| a.iter().copied().collect())
-    };
+    })
+}
+
+/// One classical RK4 step of the second-order system `q̈ = accel(t, q, q̇)`
+/// (shared by the planar and the 3-D models). `None` when `accel` fails.
+pub fn rk4_second_order(
+    t: f64,
+    q: &[f64],
+    qd: &[f64],
+    h: f64,
+    f: impl Fn(f64, &[f64], &[f64]) -> Option<Vec<f64>>,
+) -> Option<(Vec<f64>, Vec<f64>)> {
+    let n = q.len();
     let add =
         |x: &[f64], k: &[f64], s: f64| -> Vec<f64> { (0..n).map(|i| x[i] + s * k[i]).collect() };
-    let k1v = qd.to_vec();
     let k1a = f(t, q, qd)?;
-    let q2 = add(q, &k1v, h / 2.0);
+    let q2 = add(q, qd, h / 2.0);
     let v2 = add(qd, &k1a, h / 2.0);
     let k2a = f(t + h / 2.0, &q2, &v2)?;
     let q3 = add(q, &v2, h / 2.0);
@@ -207,7 +216,7 @@ pub fn rk4_step(
     let v4 = add(qd, &k3a, h);
     let k4a = f(t + h, &q4, &v4)?;
     let qn = (0..n)
-        .map(|i| q[i] + h / 6.0 * (k1v[i] + 2.0 * v2[i] + 2.0 * v3[i] + v4[i]))
+        .map(|i| q[i] + h / 6.0 * (qd[i] + 2.0 * v2[i] + 2.0 * v3[i] + v4[i]))
         .collect();
     let vn = (0..n)
         .map(|i| qd[i] + h / 6.0 * (k1a[i] + 2.0 * k2a[i] + 2.0 * k3a[i] + k4a[i]))

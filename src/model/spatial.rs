@@ -523,31 +523,10 @@ impl SpatialDynamics {
         h: f64,
         tau: &super::dynamics::ForceLaw,
     ) -> Option<(Vec<f64>, Vec<f64>)> {
-        let n = q.len();
-        let f = |t: f64, q: &[f64], qd: &[f64]| -> Option<Vec<f64>> {
+        super::dynamics::rk4_second_order(t, q, qd, h, |t, q, qd| {
             self.acceleration(q, qd, &tau(t, q, qd))
                 .map(|a| a.iter().copied().collect())
-        };
-        let add = |x: &[f64], k: &[f64], s: f64| -> Vec<f64> {
-            (0..n).map(|i| x[i] + s * k[i]).collect()
-        };
-        let k1a = f(t, q, qd)?;
-        let q2 = add(q, qd, h / 2.0);
-        let v2 = add(qd, &k1a, h / 2.0);
-        let k2a = f(t + h / 2.0, &q2, &v2)?;
-        let q3 = add(q, &v2, h / 2.0);
-        let v3 = add(qd, &k2a, h / 2.0);
-        let k3a = f(t + h / 2.0, &q3, &v3)?;
-        let q4 = add(q, &v3, h);
-        let v4 = add(qd, &k3a, h);
-        let k4a = f(t + h, &q4, &v4)?;
-        let qn = (0..n)
-            .map(|i| q[i] + h / 6.0 * (qd[i] + 2.0 * v2[i] + 2.0 * v3[i] + v4[i]))
-            .collect();
-        let vn = (0..n)
-            .map(|i| qd[i] + h / 6.0 * (k1a[i] + 2.0 * k2a[i] + 2.0 * k3a[i] + k4a[i]))
-            .collect();
-        Some((qn, vn))
+        })
     }
 }
 
