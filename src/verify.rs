@@ -10,7 +10,7 @@
 //! | field        | reference                                                                 |
 //! |--------------|---------------------------------------------------------------------------|
 //! | `s_inf`      | the Clarabel LP of MATH.md §5 ([`crate::lp::s_inf`])                      |
-//! | `s_ls`       | `t₂ = t_d + G⁺(τ − G t_d)` with `G⁺` from nalgebra's bidiagonal SVD (not the engine's Jacobi SVD), then `S(t₂)` |
+//! | `s_ls`       | `t₂ = t_d + G⁺(τ − G t_d)` with `G⁺` from a column-pivoted QR (no SVD, not the engine's Jacobi SVD), then `S(t₂)` |
 //! | `margin`     | `(1 − S∞_LP)·min f_y / 2`                                                  |
 //! | `ratio`      | `S₂_ref / S∞_LP`; skipped where `S∞_LP < 1e-6` (ill-conditioned)          |
 //! | `worst_case` | `max` of the LP `S∞` over the `2ᵏ` vertices of the box `τ + torque_box`   |
@@ -524,12 +524,33 @@ enum Ref {
     Skipped,
 }
 
-/// `G⁺` from nalgebra's (bidiagonal, Golub–Kahan) SVD: independent of the
-/// engine's Jacobi SVD.
+/// `G⁺` without any SVD (independent of the engine's Jacobi SVD; nalgebra's
+/// bidiagonal SVD is not used because it is wrong on rank-deficient matrices):
+/// column-pivoted Householder QR `G P = Q R`, rank `r` from `|R_ii| > tol·|R_00|`,
+/// so `G = Q_r B` with `B = R_r Pᵀ` of full row rank and
+/// `G⁺ = Bᵀ (B Bᵀ)⁻¹ Q_rᵀ` (Cholesky of the r × r matrix `B Bᵀ`).
 fn independent_pinv(g: &DMatrix<f64>) -> Result<DMatrix<f64>, String> {
-    let svd = g.clone().svd(true, true);
-    let smax = svd.singular_values.iter().copied().fold(0.0, f64::max);
-    svd.pseudo_inverse(PINV_RTOL * smax).map_err(str::to_string)
+    let (n, m) = g.shape();
+    let qr = g.clone().col_piv_qr();
+    let q = qr.q();
+    let r = qr.r();
+    let k = n.min(m);
+    let r00 = if k > 0 { r[(0, 0)].abs() } else { 0.0 };
+    let rank = (0..k)
+        .filter(|&i| r00 > 0.0 && r[(i, i)].abs() > PINV_RTOL * r00)
+        .count();
+    if rank == 0 {
+        return Ok(DMatrix::zeros(m, n));
+    }
+    // B = R_r Pᵀ: undo the column permutation on the first r rows of R.
+    let mut b = r.rows(0, rank).into_owned();
+    qr.p().inv_permute_columns(&mut b);
+    let bbt = &b * b.transpose();
+    let chol = bbt
+        .cholesky()
+        .ok_or_else(|| "B Bᵀ is not positive definite (rank decision failed)".to_string())?;
+    let qr_t = q.columns(0, rank).transpose();
+    Ok(b.transpose() * chol.solve(&qr_t))
 }
 
 /// `S₂ = S(t₂)`, `t₂ = t_d + G⁺(τ − G t_d)`, and the §4 bound `k₁ + k₂‖τ‖∞`.
@@ -855,7 +876,7 @@ pub fn verify_dir(dir: &Path, opts: &VerifyOptions) -> Result<VerifyReport> {
         };
         let method = match f.metric {
             Metric::SInf => "Clarabel LP S∞ (MATH.md §5), f64".to_string(),
-            Metric::SLs => "S(t₂), t₂ = t_d + G⁺(τ − G t_d), G⁺ from nalgebra's bidiagonal SVD, f64".into(),
+            Metric::SLs => "S(t₂), t₂ = t_d + G⁺(τ − G t_d), G⁺ from a column-pivoted QR, f64".into(),
             Metric::Margin => "(1 − S∞_LP)·min f_y / 2, f64".into(),
             Metric::Ratio => format!("S₂_ref / S∞_LP (skipped where S∞_LP < {RATIO_MIN_S_INF:e})"),
             Metric::WorstCase => format!("max of the LP S∞ over the {nverts} torque-box vertices"),
@@ -1048,6 +1069,41 @@ fn compare_field(rep: &mut FieldReport, metric: Metric, tolerance: Tolerance, in
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// The QR pseudo-inverse satisfies the four Moore–Penrose conditions on
+    /// rank-deficient products, wide and tall (where nalgebra's SVD fails).
+    #[test]
+    fn independent_pinv_is_the_moore_penrose_inverse() {
+        let mut seed = 11u64;
+        let mut rnd = || {
+            seed = seed
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
+            (seed >> 11) as f64 / (1u64 << 53) as f64 * 2.0 - 1.0
+        };
+        for trial in 0..200 {
+            let (n, m, k) = (1 + trial % 5, 1 + trial % 9, 1 + trial % 4);
+            let a = DMatrix::from_fn(n, k, |_, _| rnd());
+            let b = DMatrix::from_fn(k, m, |_, _| rnd());
+            let g = a * b;
+            let p = independent_pinv(&g).unwrap();
+            assert!((&g * &p * &g - &g).amax() < 1e-10, "GPG = G, trial {trial}");
+            assert!(
+                (&p * &g * &p - &p).amax() < 1e-8 * (1.0 + p.amax()),
+                "PGP = P, trial {trial}"
+            );
+            let gp = &g * &p;
+            let pg = &p * &g;
+            assert!(
+                (&gp - gp.transpose()).amax() < 1e-9,
+                "GP symmetric, trial {trial}"
+            );
+            assert!(
+                (&pg - pg.transpose()).amax() < 1e-9,
+                "PG symmetric, trial {trial}"
+            );
+        }
+    }
 
     #[test]
     fn samples_are_distinct_sorted_and_reproducible() {
