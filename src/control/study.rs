@@ -178,19 +178,8 @@ pub struct SimulationFile {
     pub unit: AngleUnit,
 }
 
-/// A study file that failed to load.
-#[derive(Debug, thiserror::Error)]
-pub enum StudyError {
-    #[error("cannot read study `{path}`: {source}")]
-    Read {
-        path: String,
-        source: std::io::Error,
-    },
-    #[error("study `{path}`: {message}")]
-    Parse { path: String, message: String },
-    #[error("study `{path}`: {message}")]
-    Invalid { path: String, message: String },
-}
+/// A study file that failed to load: the same error as `taut mintime`'s studies.
+pub use crate::trajectory::study::StudyError;
 
 /// A validated simulation study, ready to run.
 #[derive(Clone, Debug)]
