@@ -245,6 +245,39 @@ pub struct FieldReport {
     pub passed: bool,
 }
 
+impl FieldReport {
+    /// A report with its description and no point counted yet.
+    fn new(
+        field: String,
+        file: String,
+        method: String,
+        checkable: bool,
+        tolerance: String,
+    ) -> Self {
+        FieldReport {
+            field,
+            file,
+            method,
+            checkable,
+            tolerance,
+            points: 0,
+            compared: 0,
+            both_infeasible: 0,
+            unverified: 0,
+            skipped: 0,
+            mask_disagreements: 0,
+            over_tolerance: 0,
+            max_abs_error: 0.0,
+            max_rel_error: 0.0,
+            max_error_over_tolerance: 0.0,
+            worst: None,
+            failures: Vec::new(),
+            unverified_points: Vec::new(),
+            passed: true,
+        }
+    }
+}
+
 /// What `taut verify` found; also the manifest's `verify` section.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct VerifyReport {
@@ -883,17 +916,17 @@ pub fn verify_dir(dir: &Path, opts: &VerifyOptions) -> Result<VerifyReport> {
             Metric::Alpha => format!(
                 "min over the {nverts} torque-box vertices of the LP max α (0 ≤ α G⁺τ_v + G⊥λ ≤ f_y); 0 when S∞_LP(0) ≥ 1 or the box leaves range G"
             ),
-            Metric::BoundLs => "k₁ + k₂‖τ‖∞ with nalgebra's G⁺ (closed form; not an LP quantity)".into(),
+            Metric::BoundLs => "k₁ + k₂‖τ‖∞ with the QR G⁺ (closed form; not an LP quantity)".into(),
         };
-        let mut rep = FieldReport {
-            field: entry.name.clone(),
-            file: entry.file.clone(),
-            method: match &f.checkable {
+        let mut rep = FieldReport::new(
+            entry.name.clone(),
+            entry.file.clone(),
+            match &f.checkable {
                 Some(why) => format!("not checkable by LP: {why}"),
                 None => method,
             },
-            checkable: f.checkable.is_none(),
-            tolerance: if f.metric == Metric::Ratio {
+            f.checkable.is_none(),
+            if f.metric == Metric::Ratio {
                 format!(
                     "propagated from S₂ and S∞: (tol(S₂) + r·tol(S∞))/S∞ + rounding·r, tol(S) = {}",
                     f.tol.describe("1")
@@ -901,21 +934,7 @@ pub fn verify_dir(dir: &Path, opts: &VerifyOptions) -> Result<VerifyReport> {
             } else {
                 f.tol.describe(scale_name)
             },
-            points: 0,
-            compared: 0,
-            both_infeasible: 0,
-            unverified: 0,
-            skipped: 0,
-            mask_disagreements: 0,
-            over_tolerance: 0,
-            max_abs_error: 0.0,
-            max_rel_error: 0.0,
-            max_error_over_tolerance: 0.0,
-            worst: None,
-            failures: Vec::new(),
-            unverified_points: Vec::new(),
-            passed: true,
-        };
+        );
         if !rep.checkable {
             reports.push(rep);
             continue;
@@ -1127,27 +1146,13 @@ mod tests {
     }
 
     fn blank(metric: Metric) -> FieldReport {
-        FieldReport {
-            field: metric.name().into(),
-            file: String::new(),
-            method: String::new(),
-            checkable: true,
-            tolerance: String::new(),
-            points: 0,
-            compared: 0,
-            both_infeasible: 0,
-            unverified: 0,
-            skipped: 0,
-            mask_disagreements: 0,
-            over_tolerance: 0,
-            max_abs_error: 0.0,
-            max_rel_error: 0.0,
-            max_error_over_tolerance: 0.0,
-            worst: None,
-            failures: Vec::new(),
-            unverified_points: Vec::new(),
-            passed: true,
-        }
+        FieldReport::new(
+            metric.name().into(),
+            String::new(),
+            String::new(),
+            true,
+            String::new(),
+        )
     }
 
     #[test]

@@ -569,21 +569,9 @@ pub fn parse(src: &str, origin: &FsPath) -> Result<SimStudy, StudyError> {
         }
         _ => {}
     }
-    let plot_tendons = match &file.plot_tendons {
-        None => (0..m).collect(),
-        Some(names) => names
-            .iter()
-            .map(|nm| {
-                net.find_tendon(nm).ok_or_else(|| {
-                    let all: Vec<&str> = net.tendons.iter().map(|t| t.name.as_str()).collect();
-                    invalid(format!(
-                        "plot_tendons: no tendon `{nm}` (the network has {})",
-                        all.join(", ")
-                    ))
-                })
-            })
-            .collect::<Result<_, _>>()?,
-    };
+    let plot_tendons =
+        crate::trajectory::study::resolve_plot_tendons(&net, file.plot_tendons.as_deref())
+            .map_err(invalid)?;
     Ok(SimStudy {
         title: file
             .title

@@ -128,6 +128,26 @@ pub struct SweepFile {
     pub values: Vec<f64>,
 }
 
+/// Indices of the tendons named by `plot_tendons` (all of them by default);
+/// the error names the unknown tendon and lists the network's.
+pub fn resolve_plot_tendons(net: &Network, names: Option<&[String]>) -> Result<Vec<usize>, String> {
+    match names {
+        None => Ok((0..net.m()).collect()),
+        Some(names) => names
+            .iter()
+            .map(|n| {
+                net.find_tendon(n).ok_or_else(|| {
+                    let all: Vec<&str> = net.tendons.iter().map(|t| t.name.as_str()).collect();
+                    format!(
+                        "plot_tendons: no tendon `{n}` (the network has {})",
+                        all.join(", ")
+                    )
+                })
+            })
+            .collect(),
+    }
+}
+
 /// A study file that failed to load.
 #[derive(Debug, thiserror::Error)]
 pub enum StudyError {
@@ -233,21 +253,7 @@ pub fn parse(src: &str, origin: &FsPath) -> Result<MinTimeStudy, StudyError> {
             return Err(invalid(format!("{what} must be ≥ 0, got {v}")));
         }
     }
-    let plot_tendons = match &file.plot_tendons {
-        None => (0..m).collect(),
-        Some(names) => names
-            .iter()
-            .map(|n| {
-                net.find_tendon(n).ok_or_else(|| {
-                    let all: Vec<&str> = net.tendons.iter().map(|t| t.name.as_str()).collect();
-                    invalid(format!(
-                        "plot_tendons: no tendon `{n}` (the network has {})",
-                        all.join(", ")
-                    ))
-                })
-            })
-            .collect::<Result<_, _>>()?,
-    };
+    let plot_tendons = resolve_plot_tendons(&net, file.plot_tendons.as_deref()).map_err(invalid)?;
     let mut sweep = Vec::new();
     for ax in &file.sweep {
         let prm =
