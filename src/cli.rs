@@ -2,7 +2,6 @@
 //! arguments, calls the library and prints; errors go up as `anyhow` and
 //! become exit code 2 with one message.
 
-use crate::model::file::resolve_network;
 use crate::model::Network;
 use crate::saturation::{self, Infeasible};
 use anyhow::{bail, Context, Result};
@@ -104,8 +103,9 @@ pub struct EvalArgs {
     pub network: String,
     /// Bar angles, comma-separated (absolute angles; `60deg`, `1.05rad`, bare = rad).
     /// For a 3-D network: its coordinates (2 angles per pinned bar; x, y, z in
-    /// metres and 2 angles per free bar), or `home`, or for plant2
-    /// `twist:<angle>` (the upper stage turned about the vertical axis).
+    /// metres and 2 angles per free bar), or `home` (its home pose), or
+    /// `twist:<angle>` (the home pose with every free bar turned about the
+    /// world z axis: plant2's upper stage).
     #[arg(long, allow_hyphen_values = true)]
     pub q: String,
     /// Generalized forces τ, comma-separated (N·m; N for a free bar's x, y, z),
@@ -135,12 +135,16 @@ pub fn run(cli: Cli) -> Result<ExitCode> {
     match cli.command {
         Command::Plants { toml } => {
             if let Some(name) = toml {
-                if crate::model::spatial::by_name(&name).is_some() {
-                    bail!("`{name}` is a 3-D network; the network TOML format does not describe 3-D bars yet");
-                }
-                let net = crate::model::builtin::by_name(&name)
-                    .with_context(|| format!("no built-in plant `{name}`"))?;
-                print!("{}", crate::model::file::to_toml(&net));
+                let net: crate::model::AnyNetwork = match crate::model::builtin::by_name(&name) {
+                    Some(n) => n.into(),
+                    None => crate::model::spatial::by_name(&name)
+                        .with_context(|| format!("no built-in plant `{name}`"))?
+                        .into(),
+                };
+                print!(
+                    "{}",
+                    crate::model::file::any_to_toml(&net).map_err(anyhow::Error::msg)?
+                );
             } else {
                 for (name, about) in crate::model::builtin::PLANTS {
                     let net = crate::model::builtin::by_name(name).expect("listed");
@@ -211,10 +215,10 @@ pub fn parse_tau(s: &str, net: &Network) -> Result<Vec<f64>> {
 }
 
 fn eval(args: EvalArgs) -> Result<ExitCode> {
-    if let Some(net) = crate::model::spatial::by_name(&args.network) {
-        return eval_spatial(args, net);
-    }
-    let mut net = resolve_network(&args.network, None)?;
+    let mut net = match crate::model::file::resolve_any(&args.network, None)? {
+        crate::model::AnyNetwork::Planar(n) => n,
+        crate::model::AnyNetwork::Spatial(n) => return eval_spatial(args, n),
+    };
     if let Some(fy) = args.fy {
         if !(fy.is_finite() && fy > 0.0) {
             bail!("--fy must be > 0, got {fy}");
@@ -305,12 +309,23 @@ fn eval_spatial(
     let n = net.n();
     let qs = args.q.trim();
     let q = if qs == "home" {
-        spatial::home(&net.name).context("this network has no home configuration")?
+        net.home
+            .clone()
+            .context("this network has no home configuration")?
     } else if let Some(a) = qs.strip_prefix("twist:") {
-        if net.name != "plant2" {
-            bail!("--q twist:<angle> is defined for plant2 only");
+        // Every free bar turned about the world z axis from the home pose
+        // (for plant2: its upper stage; the study binding `turn_z.BAR`).
+        let angle = crate::util::parse_angle(a).map_err(anyhow::Error::msg)?;
+        let mut q = net
+            .home
+            .clone()
+            .context("--q twist: this network has no home configuration")?;
+        for b in 0..net.bars.len() {
+            if net.bars[b].mount == spatial::Mount::Free {
+                net.turn_z(&mut q, b, angle);
+            }
         }
-        spatial::plant2_twisted(crate::util::parse_angle(a).map_err(anyhow::Error::msg)?)
+        q
     } else {
         crate::util::parse_list(qs, crate::util::parse_angle).map_err(anyhow::Error::msg)?
     };

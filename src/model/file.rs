@@ -25,6 +25,10 @@
 //! to = "tip"                    # straight tendon; or `chain = "arm"` + `radii = [0.1]` for a pulley
 //! ```
 
+use super::any::AnyNetwork;
+use super::spatial::{
+    Mount, SpatialBar, SpatialNetwork, SpatialNode, SpatialNodeAt, SpatialTendon,
+};
 use super::{Along, Bar, Chain, Network, Node, NodeAt, Tendon, TendonKind};
 use serde::Deserialize;
 use toml::Spanned;
@@ -38,7 +42,12 @@ pub struct NetworkFile {
     pub name: Option<String>,
     #[serde(rename = "yield")]
     pub yield_force: Option<f64>,
+    /// Planar serial chains; a network has `chains` or 3-D `bars`, not both.
+    #[serde(default)]
     pub chains: Vec<ChainFile>,
+    /// 3-D bars (pinned or free), see [`Bar3File`].
+    #[serde(default)]
+    pub bars: Vec<Bar3File>,
     #[serde(default)]
     pub nodes: Vec<NodeFile>,
     pub tendons: Vec<TendonFile>,
@@ -63,11 +72,27 @@ pub struct BarFile {
     pub inertia: Option<f64>,
 }
 
+/// A 3-D bar, described by where its two ends are in the network's home
+/// pose: a `pinned` bar turns about a ball joint at `ends[0]`; a `free` bar
+/// floats. Its length is `|ends[1] − ends[0]|` (or `length`, which must agree).
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Bar3File {
+    pub name: String,
+    pub mount: Spanned<String>,
+    pub ends: Spanned<[[f64; 3]; 2]>,
+    pub length: Option<f64>,
+    pub com: Option<f64>,
+    pub mass: Option<f64>,
+    pub inertia: Option<f64>,
+}
+
 #[derive(Debug, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct NodeFile {
     pub name: String,
-    pub base: Option<[f64; 2]>,
+    /// `[x, y]` for a planar network, `[x, y, z]` for a 3-D one (m).
+    pub base: Option<Spanned<Vec<f64>>>,
     pub bar: Option<Spanned<String>>,
     pub along: Option<f64>,
     pub along_fraction: Option<f64>,
@@ -112,8 +137,8 @@ fn line_of(src: &str, offset: usize) -> usize {
         + 1
 }
 
-/// Reads and validates a network TOML file.
-pub fn load_network(path: &std::path::Path) -> Result<Network, NetworkError> {
+/// Reads and validates a network TOML file (planar or 3-D).
+pub fn load_any(path: &std::path::Path) -> Result<AnyNetwork, NetworkError> {
     let src = std::fs::read_to_string(path).map_err(|source| NetworkError::Io {
         path: path.display().to_string(),
         source,
@@ -122,35 +147,135 @@ pub fn load_network(path: &std::path::Path) -> Result<Network, NetworkError> {
         .file_stem()
         .map(|s| s.to_string_lossy().into_owned())
         .unwrap_or_else(|| "network".into());
-    parse_network(&src, &path.display().to_string(), &default_name)
+    parse_any(&src, &path.display().to_string(), &default_name)
 }
 
-/// Parses network TOML text; `origin` names it in messages.
+/// Reads and validates a planar network TOML file.
+pub fn load_network(path: &std::path::Path) -> Result<Network, NetworkError> {
+    planar_only(load_any(path)?, &path.display().to_string())
+}
+
+fn planar_only(net: AnyNetwork, origin: &str) -> Result<Network, NetworkError> {
+    net.into_planar("this command")
+        .map_err(|message| NetworkError::Parse {
+            path: origin.to_string(),
+            message,
+        })
+}
+
+/// Parses planar network TOML text; `origin` names it in messages.
 pub fn parse_network(src: &str, origin: &str, default_name: &str) -> Result<Network, NetworkError> {
+    planar_only(parse_any(src, origin, default_name)?, origin)
+}
+
+/// Parses network TOML text of either kind: `[[chains]]` make a planar
+/// network, `[[bars]]` a 3-D one.
+pub fn parse_any(src: &str, origin: &str, default_name: &str) -> Result<AnyNetwork, NetworkError> {
     let file: NetworkFile = toml::from_str(src).map_err(|e| NetworkError::Parse {
         path: origin.to_string(),
         message: e.to_string(),
     })?;
-    let invalid = |line: Option<usize>, message: String| NetworkError::Invalid {
-        path: origin.to_string(),
-        line,
-        message,
-    };
+    let ctx = Ctx { src, origin };
     let default_yield = file.yield_force.unwrap_or(DEFAULT_YIELD);
     if !(default_yield.is_finite() && default_yield > 0.0) {
-        return Err(invalid(
+        return Err(ctx.invalid(None, format!("`yield` must be > 0, got {default_yield}")));
+    }
+    match (file.chains.is_empty(), file.bars.is_empty()) {
+        (false, true) => planar(file, &ctx, default_name, default_yield).map(AnyNetwork::Planar),
+        (true, false) => spatial(file, &ctx, default_name, default_yield).map(AnyNetwork::Spatial),
+        (false, false) => Err(ctx.invalid(
             None,
-            format!("`yield` must be > 0, got {default_yield}"),
-        ));
+            "give planar `[[chains]]` or 3-D `[[bars]]`, not both".into(),
+        )),
+        (true, true) => Err(ctx.invalid(
+            None,
+            "the network has no bars: give planar `[[chains]]` or 3-D `[[bars]]`".into(),
+        )),
+    }
+}
+
+/// Where a network text came from, for messages with line numbers.
+struct Ctx<'a> {
+    src: &'a str,
+    origin: &'a str,
+}
+
+impl Ctx<'_> {
+    fn invalid(&self, line: Option<usize>, message: String) -> NetworkError {
+        NetworkError::Invalid {
+            path: self.origin.to_string(),
+            line,
+            message,
+        }
     }
 
-    let mut seen = std::collections::HashSet::new();
-    let mut unique = |kind: &str, name: &str| -> Result<(), NetworkError> {
-        if !seen.insert(format!("{kind}:{name}")) {
-            return Err(invalid(None, format!("duplicate {kind} name `{name}`")));
+    fn at<T>(&self, s: &Spanned<T>) -> Option<usize> {
+        Some(line_of(self.src, s.span().start))
+    }
+
+    /// The index of the node `s` names, for `tendons[i].FIELD`.
+    fn node(
+        &self,
+        names: &[&str],
+        field: &str,
+        i: usize,
+        s: &Spanned<String>,
+    ) -> Result<usize, NetworkError> {
+        names.iter().position(|n| *n == s.get_ref()).ok_or_else(|| {
+            let hint = crate::util::nearest(s.get_ref(), names.iter().copied())
+                .map(|n| format!("; did you mean `{n}`?"))
+                .unwrap_or_default();
+            self.invalid(
+                self.at(s),
+                format!(
+                    "tendons[{i}].{field}: no node named `{}` (nodes: {}){hint}",
+                    s.get_ref(),
+                    names.join(", ")
+                ),
+            )
+        })
+    }
+
+    /// Tendon `i`'s yield: its own or the file's default.
+    fn tendon_yield(&self, i: usize, t: &TendonFile, default: f64) -> Result<f64, NetworkError> {
+        match &t.yield_force {
+            Some(y) => {
+                let v = *y.get_ref();
+                if !(v.is_finite() && v > 0.0) {
+                    return Err(self.invalid(
+                        self.at(y),
+                        format!("tendons[{i}].yield: must be > 0, got {v}"),
+                    ));
+                }
+                Ok(v)
+            }
+            None => Ok(default),
+        }
+    }
+}
+
+/// Rejects a second item of the same kind and name.
+#[derive(Default)]
+struct Unique(std::collections::HashSet<String>);
+
+impl Unique {
+    fn check(&mut self, ctx: &Ctx, kind: &str, name: &str) -> Result<(), NetworkError> {
+        if !self.0.insert(format!("{kind}:{name}")) {
+            return Err(ctx.invalid(None, format!("duplicate {kind} name `{name}`")));
         }
         Ok(())
-    };
+    }
+}
+
+fn planar(
+    file: NetworkFile,
+    ctx: &Ctx,
+    default_name: &str,
+    default_yield: f64,
+) -> Result<Network, NetworkError> {
+    let (src, invalid) = (ctx.src, |line, message| ctx.invalid(line, message));
+    let mut seen = Unique::default();
+    let mut unique = |kind: &str, name: &str| seen.check(ctx, kind, name);
 
     let mut chains = Vec::new();
     for (ci, c) in file.chains.iter().enumerate() {
@@ -196,6 +321,16 @@ pub fn parse_network(src: &str, origin: &str, default_name: &str) -> Result<Netw
         unique("node", &nd.name)?;
         let at = match (&nd.base, &nd.bar) {
             (Some(p), None) => {
+                if p.get_ref().len() != 2 {
+                    return Err(invalid(
+                        ctx.at(p),
+                        format!(
+                            "nodes[{i}].base: a planar node has [x, y], got {} numbers",
+                            p.get_ref().len()
+                        ),
+                    ));
+                }
+                let p = p.get_ref();
                 if nd.along.is_some() || nd.along_fraction.is_some() || nd.across.is_some() {
                     return Err(invalid(
                         None,
@@ -219,22 +354,7 @@ pub fn parse_network(src: &str, origin: &str, default_name: &str) -> Result<Netw
                         ),
                     )
                 })?;
-                let along = match (nd.along, nd.along_fraction) {
-                    (Some(v), None) => Along::Metres(v),
-                    (None, Some(f)) => Along::Fraction(f),
-                    (None, None) => {
-                        return Err(invalid(
-                            Some(line_of(src, bar.span().start)),
-                            format!("nodes[{i}] (`{}`): a node on a bar needs `along` (m) or `along_fraction`", nd.name),
-                        ))
-                    }
-                    (Some(_), Some(_)) => {
-                        return Err(invalid(
-                            Some(line_of(src, bar.span().start)),
-                            format!("nodes[{i}] (`{}`): give `along` or `along_fraction`, not both", nd.name),
-                        ))
-                    }
-                };
+                let along = along_of(ctx, i, nd, bar)?;
                 NodeAt::Bar {
                     chain,
                     bar: bi,
@@ -258,25 +378,8 @@ pub fn parse_network(src: &str, origin: &str, default_name: &str) -> Result<Netw
         });
     }
 
-    let node_index = |field: &str, i: usize, s: &Spanned<String>| {
-        nodes
-            .iter()
-            .position(|n| n.name == *s.get_ref())
-            .ok_or_else(|| {
-                let names: Vec<&str> = nodes.iter().map(|n| n.name.as_str()).collect();
-                let hint = crate::util::nearest(s.get_ref(), names.iter().copied())
-                    .map(|n| format!("; did you mean `{n}`?"))
-                    .unwrap_or_default();
-                invalid(
-                    Some(line_of(src, s.span().start)),
-                    format!(
-                        "tendons[{i}].{field}: no node named `{}` (nodes: {}){hint}",
-                        s.get_ref(),
-                        names.join(", ")
-                    ),
-                )
-            })
-    };
+    let names: Vec<&str> = nodes.iter().map(|n: &Node| n.name.as_str()).collect();
+    let node_index = |field: &str, i: usize, s: &Spanned<String>| ctx.node(&names, field, i, s);
 
     let mut tendons = Vec::new();
     for (i, t) in file.tendons.iter().enumerate() {
@@ -326,19 +429,7 @@ pub fn parse_network(src: &str, origin: &str, default_name: &str) -> Result<Netw
                 ))
             }
         };
-        let yield_force = match &t.yield_force {
-            Some(y) => {
-                let v = *y.get_ref();
-                if !(v.is_finite() && v > 0.0) {
-                    return Err(invalid(
-                        Some(line_of(src, y.span().start)),
-                        format!("tendons[{i}].yield: must be > 0, got {v}"),
-                    ));
-                }
-                v
-            }
-            None => default_yield,
-        };
+        let yield_force = ctx.tendon_yield(i, t, default_yield)?;
         tendons.push(Tendon {
             name: t.name.clone(),
             kind,
@@ -354,6 +445,209 @@ pub fn parse_network(src: &str, origin: &str, default_name: &str) -> Result<Netw
     };
     net.validate().map_err(|m| invalid(None, m))?;
     Ok(net)
+}
+
+/// The 3-D side of [`parse_any`]: `[[bars]]` with their home-pose ends,
+/// nodes on the base (`[x, y, z]`) or on a bar's axis, straight tendons.
+fn spatial(
+    file: NetworkFile,
+    ctx: &Ctx,
+    default_name: &str,
+    default_yield: f64,
+) -> Result<SpatialNetwork, NetworkError> {
+    let mut unique = Unique::default();
+    let mut bars = Vec::new();
+    let mut home = Vec::new();
+    for (bi, b) in file.bars.iter().enumerate() {
+        unique.check(ctx, "bar", &b.name)?;
+        let [e0, e1] = *b.ends.get_ref();
+        if !e0.iter().chain(&e1).all(|v| v.is_finite()) {
+            return Err(ctx.invalid(ctx.at(&b.ends), format!("bars[{bi}].ends: must be finite")));
+        }
+        let d = [e1[0] - e0[0], e1[1] - e0[1], e1[2] - e0[2]];
+        let len = (d[0] * d[0] + d[1] * d[1] + d[2] * d[2]).sqrt();
+        if !(len > 0.0) {
+            return Err(ctx.invalid(
+                ctx.at(&b.ends),
+                format!("bars[{bi}].ends: the two ends of `{}` coincide", b.name),
+            ));
+        }
+        let length = match b.length {
+            Some(l) if (l - len).abs() > 1e-6 * len => {
+                return Err(ctx.invalid(
+                    ctx.at(&b.ends),
+                    format!("bars[{bi}].length = {l} but its ends are {len} apart"),
+                ))
+            }
+            Some(l) => l,
+            None => len,
+        };
+        let mass = b.mass.unwrap_or(1.0);
+        let com = b.com.unwrap_or(length / 2.0);
+        let (theta, phi) = super::spatial::angles(e0, e1);
+        let mount = match b.mount.get_ref().as_str() {
+            "pinned" => {
+                home.extend([theta, phi]);
+                Mount::Pinned { pivot: e0 }
+            }
+            "free" => {
+                let c: Vec<f64> = (0..3).map(|k| e0[k] + com * d[k] / len).collect();
+                home.extend([c[0], c[1], c[2], theta, phi]);
+                Mount::Free
+            }
+            other => {
+                return Err(ctx.invalid(
+                    ctx.at(&b.mount),
+                    format!("bars[{bi}].mount: `{other}` is not `pinned` or `free`"),
+                ))
+            }
+        };
+        bars.push(SpatialBar {
+            name: b.name.clone(),
+            mount,
+            length,
+            com,
+            mass,
+            inertia: b.inertia.unwrap_or(mass * length * length / 12.0),
+        });
+    }
+
+    let mut nodes = Vec::new();
+    for (i, nd) in file.nodes.iter().enumerate() {
+        unique.check(ctx, "node", &nd.name)?;
+        if nd.across.is_some() {
+            return Err(ctx.invalid(
+                None,
+                format!(
+                    "nodes[{i}] (`{}`): 3-D nodes sit on a bar's axis; `across` is planar only",
+                    nd.name
+                ),
+            ));
+        }
+        let at = match (&nd.base, &nd.bar) {
+            (Some(p), None) => {
+                let v = p.get_ref();
+                if v.len() != 3 {
+                    return Err(ctx.invalid(
+                        ctx.at(p),
+                        format!(
+                            "nodes[{i}].base: a 3-D node has [x, y, z], got {} numbers",
+                            v.len()
+                        ),
+                    ));
+                }
+                if nd.along.is_some() || nd.along_fraction.is_some() {
+                    return Err(ctx.invalid(
+                        ctx.at(p),
+                        format!(
+                            "nodes[{i}] (`{}`): `along` belongs to nodes on a bar, not base nodes",
+                            nd.name
+                        ),
+                    ));
+                }
+                SpatialNodeAt::Base([v[0], v[1], v[2]])
+            }
+            (None, Some(bar)) => {
+                let b = bars
+                    .iter()
+                    .position(|b| b.name == *bar.get_ref())
+                    .ok_or_else(|| {
+                        let names: Vec<&str> = bars.iter().map(|b| b.name.as_str()).collect();
+                        ctx.invalid(
+                            ctx.at(bar),
+                            format!(
+                                "nodes[{i}].bar: no bar named `{}` (bars: {})",
+                                bar.get_ref(),
+                                names.join(", ")
+                            ),
+                        )
+                    })?;
+                SpatialNodeAt::Bar {
+                    bar: b,
+                    along: along_of(ctx, i, nd, bar)?,
+                }
+            }
+            _ => return Err(ctx.invalid(
+                None,
+                format!(
+                    "nodes[{i}] (`{}`): give exactly one of `base = [x, y, z]` or `bar = \"NAME\"`",
+                    nd.name
+                ),
+            )),
+        };
+        nodes.push(SpatialNode {
+            name: nd.name.clone(),
+            at,
+        });
+    }
+
+    let names: Vec<&str> = nodes
+        .iter()
+        .map(|n: &SpatialNode| n.name.as_str())
+        .collect();
+    let mut tendons = Vec::new();
+    for (i, t) in file.tendons.iter().enumerate() {
+        unique.check(ctx, "tendon", &t.name)?;
+        let (Some(a), Some(b), None, None) = (&t.from, &t.to, &t.chain, &t.radii) else {
+            return Err(ctx.invalid(
+                None,
+                format!("tendons[{i}] (`{}`): a 3-D tendon is straight, `from` and `to` (pulley routings are planar)", t.name),
+            ));
+        };
+        let from = ctx.node(&names, "from", i, a)?;
+        let to = ctx.node(&names, "to", i, b)?;
+        if from == to {
+            return Err(ctx.invalid(
+                ctx.at(b),
+                format!(
+                    "tendons[{i}].to: same node as `from` (`{}`), a zero-length tendon",
+                    b.get_ref()
+                ),
+            ));
+        }
+        tendons.push(SpatialTendon {
+            name: t.name.clone(),
+            from,
+            to,
+            yield_force: ctx.tendon_yield(i, t, default_yield)?,
+        });
+    }
+    let net = SpatialNetwork {
+        name: file.name.unwrap_or_else(|| default_name.to_string()),
+        bars,
+        nodes,
+        tendons,
+        home: Some(home),
+    };
+    net.validate().map_err(|m| ctx.invalid(None, m))?;
+    Ok(net)
+}
+
+/// `along` / `along_fraction` of a node on a bar (exactly one of them).
+fn along_of(
+    ctx: &Ctx,
+    i: usize,
+    nd: &NodeFile,
+    bar: &Spanned<String>,
+) -> Result<Along, NetworkError> {
+    match (nd.along, nd.along_fraction) {
+        (Some(v), None) => Ok(Along::Metres(v)),
+        (None, Some(f)) => Ok(Along::Fraction(f)),
+        (None, None) => Err(ctx.invalid(
+            ctx.at(bar),
+            format!(
+                "nodes[{i}] (`{}`): a node on a bar needs `along` (m) or `along_fraction`",
+                nd.name
+            ),
+        )),
+        (Some(_), Some(_)) => Err(ctx.invalid(
+            ctx.at(bar),
+            format!(
+                "nodes[{i}] (`{}`): give `along` or `along_fraction`, not both",
+                nd.name
+            ),
+        )),
+    }
 }
 
 /// Writes a network back as TOML in the file shape above (for `taut plants --toml`).
@@ -428,21 +722,86 @@ pub fn to_toml(net: &Network) -> String {
     s
 }
 
-/// Resolves a network argument: a built-in name or a path to a TOML file.
-pub fn resolve_network(
+/// Writes a network of either kind as TOML ([`to_toml`], [`spatial_to_toml`]).
+pub fn any_to_toml(net: &AnyNetwork) -> Result<String, String> {
+    match net {
+        AnyNetwork::Planar(n) => Ok(to_toml(n)),
+        AnyNetwork::Spatial(n) => spatial_to_toml(n),
+    }
+}
+
+/// Writes a 3-D network as TOML: bars by their ends in the home pose (an
+/// error when the network has none), base nodes, nodes on bars, tendons.
+pub fn spatial_to_toml(net: &SpatialNetwork) -> Result<String, String> {
+    use std::fmt::Write;
+    let home = net.home.as_ref().ok_or_else(|| {
+        format!(
+            "`{}` has no home pose to write its bars' ends from",
+            net.name
+        )
+    })?;
+    let ends = net.bar_endpoints(home);
+    let fy = net
+        .tendons
+        .first()
+        .map(|t| t.yield_force)
+        .unwrap_or(DEFAULT_YIELD);
+    let mut s = String::new();
+    let _ = writeln!(s, "name = {:?}\nyield = {fy:?}\n", net.name);
+    let p = |v: [f64; 3]| format!("[{:?}, {:?}, {:?}]", v[0], v[1], v[2]);
+    for (b, e) in net.bars.iter().zip(&ends) {
+        let mount = match b.mount {
+            Mount::Pinned { .. } => "pinned",
+            Mount::Free => "free",
+        };
+        let _ = writeln!(
+            s,
+            "[[bars]]\nname = {:?}\nmount = {mount:?}\nends = [{}, {}]\nlength = {:?}\ncom = {:?}\nmass = {:?}\ninertia = {:?}\n",
+            b.name,
+            p(e[0]),
+            p(e[1]),
+            b.length,
+            b.com,
+            b.mass,
+            b.inertia
+        );
+    }
+    for nd in &net.nodes {
+        let _ = writeln!(s, "[[nodes]]\nname = {:?}", nd.name);
+        let _ = match nd.at {
+            SpatialNodeAt::Base(v) => writeln!(s, "base = {}", p(v)),
+            SpatialNodeAt::Bar { bar, along } => {
+                let _ = writeln!(s, "bar = {:?}", net.bars[bar].name);
+                match along {
+                    Along::Metres(v) => writeln!(s, "along = {v:?}"),
+                    Along::Fraction(f) => writeln!(s, "along_fraction = {f:?}"),
+                }
+            }
+        };
+        s.push('\n');
+    }
+    for t in &net.tendons {
+        let _ = writeln!(
+            s,
+            "[[tendons]]\nname = {:?}\nfrom = {:?}\nto = {:?}\nyield = {:?}\n",
+            t.name, net.nodes[t.from].name, net.nodes[t.to].name, t.yield_force
+        );
+    }
+    Ok(s)
+}
+
+/// Resolves a network argument of either kind: a built-in name (planar or
+/// 3-D) or a path to a TOML file (relative to `base_dir` when it is not
+/// found as given).
+pub fn resolve_any(
     spec: &str,
     base_dir: Option<&std::path::Path>,
-) -> Result<Network, NetworkError> {
+) -> Result<AnyNetwork, NetworkError> {
     if let Some(net) = super::builtin::by_name(spec) {
-        return Ok(net);
+        return Ok(net.into());
     }
-    if super::spatial::by_name(spec).is_some() {
-        return Err(NetworkError::Parse {
-            path: spec.to_string(),
-            message: "a 3-D network: only `taut eval` and `taut plants` take 3-D networks so far \
-                      (studies, plots and mintime are planar)"
-                .into(),
-        });
+    if let Some(net) = super::spatial::by_name(spec) {
+        return Ok(net.into());
     }
     let p = std::path::Path::new(spec);
     let p = match base_dir {
@@ -450,7 +809,8 @@ pub fn resolve_network(
         _ => p.to_path_buf(),
     };
     if !p.exists() && !spec.ends_with(".toml") {
-        let names = super::builtin::names();
+        let mut names = super::builtin::names();
+        names.extend(super::spatial::SPATIAL_PLANTS.iter().map(|(n, _)| *n));
         let hint = crate::util::nearest(spec, names.iter().copied())
             .map(|n| format!("; did you mean `{n}`?"))
             .unwrap_or_default();
@@ -462,5 +822,15 @@ pub fn resolve_network(
             ),
         });
     }
-    load_network(&p)
+    load_any(&p)
+}
+
+/// Resolves a network argument of a command whose maths is planar
+/// (`mintime`, `simulate`, `compare`, `heatmap`): as [`resolve_any`], with an
+/// error naming the network when it is 3-D.
+pub fn resolve_network(
+    spec: &str,
+    base_dir: Option<&std::path::Path>,
+) -> Result<Network, NetworkError> {
+    planar_only(resolve_any(spec, base_dir)?, spec)
 }

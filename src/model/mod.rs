@@ -405,5 +405,8 @@ impl Network {
     }
 }
 
+pub mod any;
 pub mod params;
+
+pub use any::AnyNetwork;
 pub mod spatial;

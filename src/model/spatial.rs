@@ -97,6 +97,9 @@ pub struct SpatialNetwork {
     pub bars: Vec<SpatialBar>,
     pub nodes: Vec<SpatialNode>,
     pub tendons: Vec<SpatialTendon>,
+    /// The rest pose the network was described in (`n` coordinates), the
+    /// default configuration of studies and `taut eval --q home`.
+    pub home: Option<Vec<f64>>,
 }
 
 /// `ψ`, `ψ_θ`, `ψ_φ` (module docs).
@@ -216,6 +219,9 @@ impl SpatialNetwork {
                 _ => {}
             }
         }
+        if let Some(h) = &self.home {
+            self.check_q(h).map_err(|e| format!("home pose: {e}"))?;
+        }
         for t in &self.tendons {
             if !(t.yield_force.is_finite() && t.yield_force > 0.0) {
                 return Err(format!(
@@ -334,6 +340,37 @@ impl SpatialNetwork {
                 ]
             })
             .collect()
+    }
+
+    pub fn find_bar(&self, name: &str) -> Option<usize> {
+        self.bars.iter().position(|b| b.name == name)
+    }
+
+    pub fn find_node(&self, name: &str) -> Option<usize> {
+        self.nodes.iter().position(|n| n.name == name)
+    }
+
+    pub fn find_tendon(&self, name: &str) -> Option<usize> {
+        self.tendons.iter().position(|t| t.name == name)
+    }
+
+    /// Turns bar `b` in `q` by `angle` (rad) about a vertical axis: a free
+    /// bar rigidly about the world z axis (its centre of mass `(x, y)`
+    /// rotates, its azimuth `φ` grows by `angle`), a pinned bar about the
+    /// vertical through its pivot (`φ` grows). Elevations do not change.
+    /// Turning a set of bars this way is the study binding `turn_z.BAR`.
+    pub fn turn_z(&self, q: &mut [f64], b: usize, angle: f64) {
+        let o = self.offsets()[b];
+        match self.bars[b].mount {
+            Mount::Pinned { .. } => q[o + 1] += angle,
+            Mount::Free => {
+                let (s, c) = angle.sin_cos();
+                let (x, y) = (q[o], q[o + 1]);
+                q[o] = c * x - s * y;
+                q[o + 1] = s * x + c * y;
+                q[o + 4] += angle;
+            }
+        }
     }
 
     /// The bars tendon `j` acts on (0, 1 or 2 of them).
@@ -676,6 +713,7 @@ pub fn plant2_with(shape: &Plant2Shape, fy: f64) -> SpatialNetwork {
         bars,
         nodes,
         tendons,
+        home: Some(plant2_home_with(shape)),
     }
 }
 
@@ -721,7 +759,7 @@ fn plant2_geometry(shape: &Plant2Shape) -> Plant2Geometry {
 }
 
 /// `(θ, φ)` of the direction from `a` to `b`.
-fn angles(a: [f64; 3], b: [f64; 3]) -> (f64, f64) {
+pub fn angles(a: [f64; 3], b: [f64; 3]) -> (f64, f64) {
     let d = sub(b, a);
     let horiz = d[0].hypot(d[1]);
     (d[2].atan2(horiz), d[1].atan2(d[0]))
@@ -757,16 +795,14 @@ pub fn plant2_home_with(shape: &Plant2Shape) -> Vec<f64> {
 
 /// Plant 2 with the upper stage turned by `twist` (rad) about the tower's
 /// vertical axis, the lower stage held at home: a one-parameter family of
-/// configurations for studies.
+/// configurations for studies ([`SpatialNetwork::turn_z`] of every free bar).
 pub fn plant2_twisted(twist: f64) -> Vec<f64> {
+    let net = plant2(super::builtin::FY);
     let mut q = plant2_home();
-    let (s, c) = twist.sin_cos();
-    for b in 0..3 {
-        let o = 6 + 5 * b;
-        let (x, y) = (q[o], q[o + 1]);
-        q[o] = c * x - s * y;
-        q[o + 1] = s * x + c * y;
-        q[o + 4] += twist;
+    for b in 0..net.bars.len() {
+        if net.bars[b].mount == Mount::Free {
+            net.turn_z(&mut q, b, twist);
+        }
     }
     q
 }
@@ -780,14 +816,6 @@ pub const SPATIAL_PLANTS: &[(&str, &str)] = &[(
 pub fn by_name(name: &str) -> Option<SpatialNetwork> {
     match name {
         "plant2" => Some(plant2(super::builtin::FY)),
-        _ => None,
-    }
-}
-
-/// The home configuration of a 3-D built-in.
-pub fn home(name: &str) -> Option<Vec<f64>> {
-    match name {
-        "plant2" => Some(plant2_home()),
         _ => None,
     }
 }
@@ -865,6 +893,7 @@ mod tests {
                     yield_force: 100.0,
                 },
             ],
+            home: None,
         }
     }
 
