@@ -195,14 +195,7 @@ pub fn parse_q(s: &str, net: &Network) -> Result<Vec<f64>> {
 }
 
 pub fn parse_tau(s: &str, net: &Network) -> Result<Vec<f64>> {
-    let tau = crate::util::parse_list(s, |p| {
-        let p = p.trim().trim_end_matches("Nm");
-        p.parse::<f64>()
-            .ok()
-            .filter(|v| v.is_finite())
-            .ok_or_else(|| format!("`{p}` is not a number"))
-    })
-    .map_err(anyhow::Error::msg)?;
+    let tau = parse_numbers(s)?;
     if tau.len() != net.n() {
         bail!(
             "--tau has {} entries, network `{}` has {} generalized forces",
@@ -293,35 +286,24 @@ fn print_evaluation(e: &saturation::Evaluation) {
     );
 }
 
-/// `taut eval` for a 3-D built-in: rank and nullspace of `G`, the solver
-/// used, `S∞`, `S₂` and both tension vectors.
-fn eval_spatial(
-    args: EvalArgs,
-    mut net: crate::model::spatial::SpatialNetwork,
-) -> Result<ExitCode> {
-    use crate::model::spatial;
-    if let Some(fy) = args.fy {
-        if !(fy.is_finite() && fy > 0.0) {
-            bail!("--fy must be > 0, got {fy}");
-        }
-        net.set_uniform_yield(fy);
-    }
-    let n = net.n();
-    let qs = args.q.trim();
-    let q = if qs == "home" {
+/// Parses `--q` for a 3-D network: `home` (its home pose), `twist:<angle>`
+/// (the home pose with every free bar turned about the world z axis, as
+/// the study binding `turn_z.BAR` does: plant2's upper stage), or its `n`
+/// coordinates.
+pub fn parse_q_spatial(s: &str, net: &crate::model::spatial::SpatialNetwork) -> Result<Vec<f64>> {
+    let qs = s.trim();
+    let home = || {
         net.home
             .clone()
-            .context("this network has no home configuration")?
+            .with_context(|| format!("--q: network `{}` has no home configuration", net.name))
+    };
+    let q = if qs == "home" {
+        home()?
     } else if let Some(a) = qs.strip_prefix("twist:") {
-        // Every free bar turned about the world z axis from the home pose
-        // (for plant2: its upper stage; the study binding `turn_z.BAR`).
         let angle = crate::util::parse_angle(a).map_err(anyhow::Error::msg)?;
-        let mut q = net
-            .home
-            .clone()
-            .context("--q twist: this network has no home configuration")?;
+        let mut q = home()?;
         for b in 0..net.bars.len() {
-            if net.bars[b].mount == spatial::Mount::Free {
+            if net.bars[b].mount == crate::model::spatial::Mount::Free {
                 net.turn_z(&mut q, b, angle);
             }
         }
@@ -331,26 +313,53 @@ fn eval_spatial(
     };
     net.check_q(&q)
         .map_err(|e| anyhow::anyhow!("--q: {e} (or pass `home`)"))?;
-    let tau: Vec<f64> = if args.tau.trim() == "zero" {
-        vec![0.0; n]
-    } else {
-        let t = crate::util::parse_list(&args.tau, |p| {
-            let p = p.trim().trim_end_matches("Nm");
-            p.parse::<f64>()
-                .ok()
-                .filter(|v| v.is_finite())
-                .ok_or_else(|| format!("`{p}` is not a number"))
-        })
-        .map_err(anyhow::Error::msg)?;
-        if t.len() != n {
-            bail!(
-                "--tau has {} entries, network `{}` has {n} generalized forces (or pass `zero`)",
-                t.len(),
-                net.name
-            );
+    Ok(q)
+}
+
+/// Parses `--tau` for a 3-D network: `zero` or its `n` generalized forces.
+pub fn parse_tau_spatial(s: &str, net: &crate::model::spatial::SpatialNetwork) -> Result<Vec<f64>> {
+    let n = net.n();
+    if s.trim() == "zero" {
+        return Ok(vec![0.0; n]);
+    }
+    let t = parse_numbers(s)?;
+    if t.len() != n {
+        bail!(
+            "--tau has {} entries, network `{}` has {n} generalized forces (or pass `zero`)",
+            t.len(),
+            net.name
+        );
+    }
+    Ok(t)
+}
+
+/// A comma-separated list of finite numbers (a trailing `Nm` allowed).
+fn parse_numbers(s: &str) -> Result<Vec<f64>> {
+    crate::util::parse_list(s, |p| {
+        let p = p.trim().trim_end_matches("Nm");
+        p.parse::<f64>()
+            .ok()
+            .filter(|v| v.is_finite())
+            .ok_or_else(|| format!("`{p}` is not a number"))
+    })
+    .map_err(anyhow::Error::msg)
+}
+
+/// `taut eval` for a 3-D network: rank and nullspace of `G`, the solver
+/// used, `S∞`, `S₂` and both tension vectors.
+fn eval_spatial(
+    args: EvalArgs,
+    mut net: crate::model::spatial::SpatialNetwork,
+) -> Result<ExitCode> {
+    if let Some(fy) = args.fy {
+        if !(fy.is_finite() && fy > 0.0) {
+            bail!("--fy must be > 0, got {fy}");
         }
-        t
-    };
+        net.set_uniform_yield(fy);
+    }
+    let n = net.n();
+    let q = parse_q_spatial(&args.q, &net)?;
+    let tau = parse_tau_spatial(&args.tau, &net)?;
     let fy = net.yields();
     let g = net.coupling(&q).map_err(Infeasible::from);
     let dec = g.as_ref().ok().map(saturation::Decomposition::new);

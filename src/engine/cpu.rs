@@ -35,7 +35,7 @@ impl Backend for CpuBackend {
 pub fn point_model(
     study: &Study,
     od: &Odometer,
-) -> (usize, Result<(crate::model::Network, Vec<f64>), Infeasible>) {
+) -> (usize, Result<(crate::model::AnyNetwork, Vec<f64>), Infeasible>) {
     let net_axis = study
         .axes
         .iter()
@@ -44,6 +44,7 @@ pub fn point_model(
     let mut q = study.q0.clone();
     let mut q_bound = vec![false; study.n];
     let mut params: Vec<(Param, f64)> = Vec::new();
+    let mut turns: Vec<(usize, f64)> = Vec::new();
     for (a, terms) in study.terms[ni].iter().enumerate() {
         if study.axes[a].class == AxisClass::Network {
             continue;
@@ -62,13 +63,20 @@ pub fn point_model(
                     Some((_, acc)) => *acc += t.factor * v,
                     None => params.push((p, t.factor * v)),
                 },
+                Target::TurnZ(b) => turns.push((b, t.factor * v)),
                 Target::Tau(_) => {}
             }
         }
     }
     let mut net = study.networks[ni].clone();
     for (p, v) in &params {
-        p.apply(&mut net, *v);
+        p.apply_any(&mut net, *v);
+    }
+    // Turns act on the configuration the `q.K` terms made (Target::TurnZ).
+    if let crate::model::AnyNetwork::Spatial(sn) = &net {
+        for &(b, angle) in &turns {
+            sn.turn_z(&mut q, b, angle);
+        }
     }
     // A parameter value the model cannot take (e.g. a negative length) is a
     // point without a value, like a degenerate tendon.

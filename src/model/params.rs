@@ -9,8 +9,18 @@
 //! - `tendon.NAME.yield`, and `yield` for every tendon at once.
 //! - `tendon.NAME.radius`: every non-zero pulley radius of a pulley tendon
 //!   becomes the value times its original sign; `tendon.NAME.radius.J`: the signed radius at joint `J`.
+//!
+//! 3-D networks ([`SpatialNetwork`]):
+//! - `bar.NAME.length`, `bar.NAME.com`, `bar.NAME.mass`;
+//! - `bar.NAME.x`, `.y`, `.z`: the pivot of a pinned bar;
+//! - `node.NAME.x`, `.y`, `.z`: a base node's coordinates; for a node on a
+//!   bar, `x` is its `along` value (as for planar nodes);
+//! - `tendon.NAME.yield` and `yield`.
+//!
+//! The `_any` functions take either kind of network ([`AnyNetwork`]).
 
-use super::{Along, Network, NodeAt, TendonKind};
+use super::spatial::{Mount, SpatialNetwork, SpatialNodeAt};
+use super::{Along, AnyNetwork, Network, NodeAt, TendonKind};
 
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub enum Param {
@@ -25,7 +35,17 @@ pub enum Param {
     AllYields,
     TendonRadius(usize),
     TendonRadiusAt(usize, usize),
+    /// 3-D bar `b`'s length, centre of mass, mass.
+    Bar3Length(usize),
+    Bar3Com(usize),
+    Bar3Mass(usize),
+    /// Coordinate `c` (0 = x, 1 = y, 2 = z) of pinned 3-D bar `b`'s pivot.
+    Pivot(usize, usize),
+    /// Coordinate `c` of 3-D base node `i` (for a node on a bar: `c = 0`, its `along`).
+    Node3(usize, usize),
 }
+
+const XYZ: [&str; 3] = ["x", "y", "z"];
 
 impl Param {
     /// Every parameter path of `net`, in a stable order.
@@ -160,6 +180,113 @@ impl Param {
                     radii[k] = v;
                 }
             }
+            Param::Bar3Length(_)
+            | Param::Bar3Com(_)
+            | Param::Bar3Mass(_)
+            | Param::Pivot(..)
+            | Param::Node3(..) => unreachable!("{self:?} is a 3-D parameter"),
+        }
+    }
+}
+
+impl Param {
+    /// Every parameter path of a 3-D network, in a stable order.
+    pub fn all_names_spatial(net: &SpatialNetwork) -> Vec<String> {
+        let mut v = vec!["yield".to_string()];
+        for b in &net.bars {
+            for f in ["length", "com", "mass"] {
+                v.push(format!("bar.{}.{f}", b.name));
+            }
+            if matches!(b.mount, Mount::Pinned { .. }) {
+                v.extend(XYZ.iter().map(|c| format!("bar.{}.{c}", b.name)));
+            }
+        }
+        for nd in &net.nodes {
+            match nd.at {
+                SpatialNodeAt::Base(_) => {
+                    v.extend(XYZ.iter().map(|c| format!("node.{}.{c}", nd.name)))
+                }
+                SpatialNodeAt::Bar { .. } => v.push(format!("node.{}.x", nd.name)),
+            }
+        }
+        v.extend(net.tendons.iter().map(|t| format!("tendon.{}.yield", t.name)));
+        v
+    }
+
+    /// Resolves a path against a 3-D network, `None` when it names nothing.
+    pub fn try_resolve_spatial(net: &SpatialNetwork, path: &str) -> Option<Param> {
+        if path == "yield" {
+            return Some(Param::AllYields);
+        }
+        let (kind, rest) = path.split_once('.')?;
+        let (name, field) = rest.rsplit_once('.')?;
+        let axis = XYZ.iter().position(|c| *c == field);
+        match kind {
+            "bar" => {
+                let b = net.find_bar(name)?;
+                match (field, axis, &net.bars[b].mount) {
+                    ("length", ..) => Some(Param::Bar3Length(b)),
+                    ("com", ..) => Some(Param::Bar3Com(b)),
+                    ("mass", ..) => Some(Param::Bar3Mass(b)),
+                    (_, Some(c), Mount::Pinned { .. }) => Some(Param::Pivot(b, c)),
+                    _ => None,
+                }
+            }
+            "node" => {
+                let i = net.find_node(name)?;
+                match (&net.nodes[i].at, axis) {
+                    (SpatialNodeAt::Base(_), Some(c)) | (SpatialNodeAt::Bar { .. }, Some(c @ 0)) => {
+                        Some(Param::Node3(i, c))
+                    }
+                    _ => None,
+                }
+            }
+            "tendon" if field == "yield" => net.find_tendon(name).map(Param::TendonYield),
+            _ => None,
+        }
+    }
+
+    /// Sets the parameter to `v` in a 3-D network (one it was resolved against).
+    pub fn apply_spatial(self, net: &mut SpatialNetwork, v: f64) {
+        match self {
+            Param::Bar3Length(b) => net.bars[b].length = v,
+            Param::Bar3Com(b) => net.bars[b].com = v,
+            Param::Bar3Mass(b) => net.bars[b].mass = v,
+            Param::Pivot(b, c) => {
+                if let Mount::Pinned { pivot } = &mut net.bars[b].mount {
+                    pivot[c] = v;
+                }
+            }
+            Param::Node3(i, c) => match &mut net.nodes[i].at {
+                SpatialNodeAt::Base(p) => p[c] = v,
+                SpatialNodeAt::Bar { along, .. } => match along {
+                    Along::Metres(a) | Along::Fraction(a) => *a = v,
+                },
+            },
+            Param::TendonYield(j) => net.tendons[j].yield_force = v,
+            Param::AllYields => net.set_uniform_yield(v),
+            other => unreachable!("{other:?} is a planar parameter"),
+        }
+    }
+
+    pub fn all_names_any(net: &AnyNetwork) -> Vec<String> {
+        match net {
+            AnyNetwork::Planar(n) => Self::all_names(n),
+            AnyNetwork::Spatial(n) => Self::all_names_spatial(n),
+        }
+    }
+
+    pub fn try_resolve_any(net: &AnyNetwork, path: &str) -> Option<Param> {
+        match net {
+            AnyNetwork::Planar(n) => Self::try_resolve(n, path),
+            AnyNetwork::Spatial(n) => Self::try_resolve_spatial(n, path),
+        }
+    }
+
+    pub fn apply_any(self, net: &mut AnyNetwork, v: f64) {
+        match net {
+            AnyNetwork::Planar(n) => self.apply(n, v),
+            AnyNetwork::Spatial(n) => self.apply_spatial(n, v),
         }
     }
 }

@@ -154,10 +154,11 @@ pub fn describe(r: &super::Rendered) -> String {
 pub struct DrawArgs {
     /// A built-in plant name or a network TOML file.
     pub network: String,
-    /// Bar angles, comma-separated (absolute angles; `60deg`, `1.05rad`, bare = rad).
+    /// Bar angles, comma-separated (absolute angles; `60deg`, `1.05rad`, bare = rad);
+    /// for a 3-D network as `taut eval --q` (`home`, `twist:<angle>` or its coordinates).
     #[arg(long, allow_hyphen_values = true)]
     pub q: String,
-    /// Generalized forces τ (N·m): colour the tendons by their S∞-optimal tensions.
+    /// Generalized forces τ (N·m; `zero` for a 3-D network): colour the tendons by their S∞-optimal tensions.
     #[arg(long, allow_hyphen_values = true)]
     pub tau: Option<String>,
     /// Yield force of every tendon (N); default: the network's own.
@@ -174,26 +175,34 @@ pub struct DrawArgs {
 
 impl DrawArgs {
     pub fn run(self) -> Result<ExitCode> {
-        let mut net = crate::model::file::resolve_network(&self.network, None)?;
+        let mut net = crate::model::file::resolve_any(&self.network, None)?;
         if let Some(fy) = self.fy {
             if !(fy.is_finite() && fy > 0.0) {
                 bail!("--fy must be > 0, got {fy}");
             }
             net.set_uniform_yield(fy);
         }
-        let q = crate::cli::parse_q(&self.q, &net)?;
-        let tau = self
-            .tau
-            .as_deref()
-            .map(|t| crate::cli::parse_tau(t, &net))
-            .transpose()?;
-        let d = super::draw::draw_network(
-            &net,
-            &q,
-            tau.as_deref(),
-            &self.out,
-            (self.width, self.height),
-        )?;
+        let size = (self.width, self.height);
+        let d = match &net {
+            crate::model::AnyNetwork::Planar(net) => {
+                let q = crate::cli::parse_q(&self.q, net)?;
+                let tau = self
+                    .tau
+                    .as_deref()
+                    .map(|t| crate::cli::parse_tau(t, net))
+                    .transpose()?;
+                super::draw::draw_network(net, &q, tau.as_deref(), &self.out, size)?
+            }
+            crate::model::AnyNetwork::Spatial(net) => {
+                let q = crate::cli::parse_q_spatial(&self.q, net)?;
+                let tau = self
+                    .tau
+                    .as_deref()
+                    .map(|t| crate::cli::parse_tau_spatial(t, net))
+                    .transpose()?;
+                super::draw3d::draw_spatial(net, &q, tau.as_deref(), &self.out, size)?
+            }
+        };
         let what = match &d.evaluation {
             None => String::new(),
             Some(Ok(e)) => format!(

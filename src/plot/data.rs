@@ -220,7 +220,7 @@ impl Schema {
                     unit: a.unit.clone(),
                     values: a.values.clone(),
                     labels: (a.class == crate::study::AxisClass::Network)
-                        .then(|| s.networks.iter().map(|n| n.name.clone()).collect()),
+                        .then(|| s.networks.iter().map(|n| n.name().to_string()).collect()),
                 })
                 .collect(),
             fields: s.fields.iter().map(|m| m.name().to_string()).collect(),

@@ -57,16 +57,7 @@ pub fn draw_network(
             size.0, size.1
         )));
     }
-    let svg = match file.extension().and_then(|e| e.to_str()) {
-        Some(e) if e.eq_ignore_ascii_case("svg") => true,
-        Some(e) if e.eq_ignore_ascii_case("png") => false,
-        _ => {
-            return Err(PlotError::Request(format!(
-                "output `{}`: name a .png or .svg file",
-                file.display()
-            )))
-        }
-    };
+    let svg = is_svg(file)?;
     let evaluation = tau.map(|tau| {
         let g = net.coupling(q).map_err(Infeasible::from)?;
         saturation::evaluate(&g, &net.yields(), tau)
@@ -91,6 +82,18 @@ pub fn draw_network(
     })
 }
 
+/// Whether `file` names an SVG (else a PNG; other extensions are refused).
+pub(super) fn is_svg(file: &Path) -> Result<bool, PlotError> {
+    match file.extension().and_then(|e| e.to_str()) {
+        Some(e) if e.eq_ignore_ascii_case("svg") => Ok(true),
+        Some(e) if e.eq_ignore_ascii_case("png") => Ok(false),
+        _ => Err(PlotError::Request(format!(
+            "output `{}`: name a .png or .svg file",
+            file.display()
+        ))),
+    }
+}
+
 /// Draws `net` at `q` into `area`, a part of the figure `root` (as [`draw_network`]).
 pub fn draw_network_on<DB: DrawingBackend>(
     root: &DrawingArea<DB, Shift>,
@@ -109,6 +112,21 @@ pub fn draw_network_on<DB: DrawingBackend>(
         path: net.name.clone(),
         message,
     })
+}
+
+/// Draws a network of either kind into `area`: planar as [`draw_network_on`],
+/// 3-D as [`super::draw3d::draw_spatial_on`].
+pub fn draw_any_on<DB: DrawingBackend>(
+    root: &DrawingArea<DB, Shift>,
+    area: &DrawingArea<DB, Shift>,
+    net: &crate::model::AnyNetwork,
+    q: &[f64],
+    tau: Option<&[f64]>,
+) -> Result<(), PlotError> {
+    match net {
+        crate::model::AnyNetwork::Planar(n) => draw_network_on(root, area, n, q, tau),
+        crate::model::AnyNetwork::Spatial(n) => super::draw3d::draw_spatial_on(root, area, n, q, tau),
+    }
 }
 
 fn list(v: &[f64], f: impl Fn(f64) -> String) -> String {
@@ -374,48 +392,62 @@ fn draw<DB: DrawingBackend>(
 
     if ev.is_some() {
         let (_, yr) = chart.plotting_area().get_pixel_range();
-        let (_, cy) = cbar.get_pixel_range();
-        let mut bar = ChartBuilder::on(&cbar)
-            .margin_top((yr.start - cy.start).max(0) as u32)
-            .margin_bottom((cy.end - yr.end).max(0) as u32)
-            .margin_left(10)
-            .margin_right(4)
-            .right_y_label_area_size(66)
-            .build_cartesian_2d(0.0..1.0, 0.0..fmax)
-            .map_err(s)?;
-        let (bx, by) = bar.plotting_area().get_pixel_range();
-        let (bw, bh) = ((bx.end - bx.start).max(1), (by.end - by.start).max(1));
-        let mut buf = Vec::with_capacity((bw * bh * 3) as usize);
-        for j in 0..bh {
-            let c = cmap.rgb(1.0 - (j as f64 + 0.5) / bh as f64);
-            for _ in 0..bw {
-                buf.extend_from_slice(&c);
-            }
-        }
-        root.draw(
-            &BitMapElement::with_owned_buffer((bx.start, by.start), (bw as u32, bh as u32), buf)
-                .ok_or("colour bar size")?,
-        )
-        .map_err(s)?;
-        bar.configure_mesh()
-            .disable_mesh()
-            .disable_x_axis()
-            .y_desc("tension t∞ (N)")
-            .axis_desc_style((FONT, 15))
-            .label_style((FONT, 13))
-            .y_label_formatter(&fmt)
-            .draw()
-            .map_err(s)?;
-        root.draw(&Rectangle::new(
-            [(bx.start, by.start), (bx.end, by.end)],
-            BLACK.stroke_width(1),
-        ))
-        .map_err(s)?;
+        tension_bar(root, &cbar, yr, fmax, cmap)?;
     }
     Ok(())
 }
 
-fn tendon_label(name: &str, j: usize, ev: Option<&Evaluation>) -> String {
+/// The colour bar of tendon tensions, 0..`fmax` N, in `cbar`, its height
+/// matching the pixel rows `yr` of the scene's plotting area.
+pub(super) fn tension_bar<DB: DrawingBackend>(
+    root: &DrawingArea<DB, Shift>,
+    cbar: &DrawingArea<DB, Shift>,
+    yr: std::ops::Range<i32>,
+    fmax: f64,
+    cmap: ColorMap,
+) -> Result<(), String> {
+    let fmt = |v: &f64| fmt_tick(*v);
+    let (_, cy) = cbar.get_pixel_range();
+    let mut bar = ChartBuilder::on(cbar)
+        .margin_top((yr.start - cy.start).max(0) as u32)
+        .margin_bottom((cy.end - yr.end).max(0) as u32)
+        .margin_left(10)
+        .margin_right(4)
+        .right_y_label_area_size(66)
+        .build_cartesian_2d(0.0..1.0, 0.0..fmax)
+        .map_err(s)?;
+    let (bx, by) = bar.plotting_area().get_pixel_range();
+    let (bw, bh) = ((bx.end - bx.start).max(1), (by.end - by.start).max(1));
+    let mut buf = Vec::with_capacity((bw * bh * 3) as usize);
+    for j in 0..bh {
+        let c = cmap.rgb(1.0 - (j as f64 + 0.5) / bh as f64);
+        for _ in 0..bw {
+            buf.extend_from_slice(&c);
+        }
+    }
+    root.draw(
+        &BitMapElement::with_owned_buffer((bx.start, by.start), (bw as u32, bh as u32), buf)
+            .ok_or("colour bar size")?,
+    )
+    .map_err(s)?;
+    bar.configure_mesh()
+        .disable_mesh()
+        .disable_x_axis()
+        .y_desc("tension t∞ (N)")
+        .axis_desc_style((FONT, 15))
+        .label_style((FONT, 13))
+        .y_label_formatter(&fmt)
+        .draw()
+        .map_err(s)?;
+    root.draw(&Rectangle::new(
+        [(bx.start, by.start), (bx.end, by.end)],
+        BLACK.stroke_width(1),
+    ))
+    .map_err(s)?;
+    Ok(())
+}
+
+pub(super) fn tendon_label(name: &str, j: usize, ev: Option<&Evaluation>) -> String {
     match ev {
         Some(e) => format!("{name}: {} N", fmt_tick((e.t_inf[j] * 10.0).round() / 10.0)),
         None => name.to_string(),

@@ -16,6 +16,7 @@ pub mod cli;
 pub mod colors;
 pub mod data;
 pub mod draw;
+pub mod draw3d;
 pub mod figure;
 pub mod levels;
 pub mod request;

@@ -102,7 +102,7 @@ fn row_map(
     spec: &RankSpec,
     r: &Row,
     map: [usize; 2],
-) -> (Vec<f64>, Option<(crate::model::Network, Vec<f64>)>) {
+) -> (Vec<f64>, Option<(crate::model::AnyNetwork, Vec<f64>)>) {
     let s = row_study(study, spec, r, map);
     let order = s.internal_order();
     let vals = crate::engine::cpu::eval_values(&s, 0, s.points());
@@ -151,7 +151,7 @@ pub fn top_k(study: &Study, spec: &RankSpec, ranking: &Ranking, dir: &Path) -> R
         all.extend(v);
         models.push(model);
         let net = &study.networks[r.network];
-        let mut l = format!("#{} {}", r.rank, net.name);
+        let mut l = format!("#{} {}", r.rank, net.name());
         for (d, &a) in spec.design.iter().enumerate() {
             l.push_str(&format!(" {}={}", study.axes[a].name, r.design[d]));
         }
@@ -216,7 +216,7 @@ pub fn top_k(study: &Study, spec: &RankSpec, ranking: &Ranking, dir: &Path) -> R
 
 struct TopK<'a> {
     k: usize,
-    models: &'a [Option<(crate::model::Network, Vec<f64>)>],
+    models: &'a [Option<(crate::model::AnyNetwork, Vec<f64>)>],
     labels: &'a [String],
     rs: &'a ResultSet,
     field: &'a str,
@@ -237,7 +237,7 @@ impl TopK<'_> {
         for (i, area) in rows.iter().enumerate().take(self.k) {
             let (left, right) = area.split_horizontally(480);
             if let Some((net, q)) = &self.models[i] {
-                crate::plot::draw::draw_network_on(&root, &left, net, q, None)?;
+                crate::plot::draw::draw_any_on(&root, &left, net, q, None)?;
             }
             let mut req = PlotRequest::heatmap(&[self.field], self.file);
             req.x = Some(self.x.into());
@@ -336,7 +336,7 @@ pub fn crossover(
     crate::util::write_atomic(&csv_path, csv.as_bytes())?;
     let data_dir = dir.join("crossover");
     write_npy(&data_dir.join("advantage.npy"), &[nx, ny], &adv)?;
-    let (na, nb) = (&study.networks[c.a].name, &study.networks[c.b].name);
+    let (na, nb) = (study.networks[c.a].name(), study.networks[c.b].name());
     let manifest = synthetic_manifest(
         &study.title,
         vec![entry(xa), entry(ya)],

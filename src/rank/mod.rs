@@ -504,12 +504,8 @@ pub fn write_ranking(study: &Study, spec: &RankSpec, dir: &Path) -> Result<Ranki
 }
 
 /// The tendon names of a network, `+`-joined.
-pub fn tendon_list(net: &crate::model::Network) -> String {
-    net.tendons
-        .iter()
-        .map(|t| t.name.as_str())
-        .collect::<Vec<_>>()
-        .join("+")
+pub fn tendon_list(net: &crate::model::AnyNetwork) -> String {
+    net.tendon_names().join("+")
 }
 
 /// `ranking.csv`, one row per layout/design in rank order.
@@ -542,7 +538,7 @@ pub fn ranking_csv(study: &Study, spec: &RankSpec, rows: &[Row]) -> String {
     s.push('\n');
     for r in rows {
         let net = &study.networks[r.network];
-        let mut f = vec![r.rank.to_string(), net.name.clone(), tendon_list(net)];
+        let mut f = vec![r.rank.to_string(), net.name().to_string(), tendon_list(net)];
         f.extend(r.design.iter().map(|v| format!("{v}")));
         f.push(r.status.name().into());
         f.push(format!("{}", spec.objective.of(r)));

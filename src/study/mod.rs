@@ -10,7 +10,7 @@ pub mod file;
 pub mod layouts;
 
 use crate::model::params::Param;
-use crate::model::Network;
+use crate::model::AnyNetwork;
 use file::{AngleOrNumber, BindFile, StudyFile};
 use serde::{Deserialize, Serialize};
 use std::path::{Path, PathBuf};
@@ -165,6 +165,11 @@ pub enum Target {
     Q(usize),
     Tau(usize),
     Param(Param),
+    /// `turn_z.BAR` of a 3-D network: bar `BAR` turned by the value (rad)
+    /// about a vertical axis ([`crate::model::spatial::SpatialNetwork::turn_z`]),
+    /// applied after every `q.K` term, so a set of such terms moves bars
+    /// rigidly (e.g. twists plant2's upper stage).
+    TurnZ(usize),
 }
 
 /// One term of an axis binding: `target += factor · value` (value in internal units).
@@ -231,7 +236,7 @@ pub struct Study {
     pub source: Option<PathBuf>,
     /// SHA-256 of the study text (hex).
     pub hash: String,
-    pub networks: Vec<Network>,
+    pub networks: Vec<AnyNetwork>,
     /// Number of generalized coordinates, shared by every network.
     pub n: usize,
     pub axes: Vec<Axis>,
@@ -361,6 +366,7 @@ impl Study {
                     .map_err(|e| bad(format!("layout `{}`: {e}", net.name)))?;
             }
             let specs: Vec<String> = nets.iter().map(|n| n.name.clone()).collect();
+            let nets: Vec<AnyNetwork> = nets.into_iter().map(AnyNetwork::from).collect();
             let bind = format!(
                 "{} layouts of {} candidate tendons on `{}`",
                 nets.len(),
@@ -384,7 +390,7 @@ impl Study {
             let mut networks = Vec::new();
             for s in &specs {
                 let mut net =
-                    crate::model::file::resolve_network(s, base_dir).map_err(|source| {
+                    crate::model::file::resolve_any(s, base_dir).map_err(|source| {
                         StudyError::Network {
                             path: shown.clone(),
                             source,
@@ -404,8 +410,8 @@ impl Study {
         if let Some(other) = networks.iter().find(|net| net.n() != n) {
             return Err(bad(format!(
                 "networks must share the number of coordinates: `{}` has {n}, `{}` has {}",
-                networks[0].name,
-                other.name,
+                networks[0].name(),
+                other.name(),
                 other.n()
             )));
         }
@@ -446,7 +452,19 @@ impl Study {
         };
 
         let q0 = match &file.q {
-            None => vec![0.0; n],
+            // Planar: zeros; 3-D: the home pose, which networks sharing
+            // their bars share.
+            None => {
+                let q = networks[0].default_q();
+                if let Some(other) = networks.iter().find(|net| net.default_q() != q) {
+                    return Err(bad(format!(
+                        "networks `{}` and `{}` have different home poses; give `q`",
+                        networks[0].name(),
+                        other.name()
+                    )));
+                }
+                q
+            }
             Some(v) if v.len() == n => v
                 .iter()
                 .enumerate()
@@ -629,9 +647,11 @@ impl Study {
                         Err(e) => return Err(bad(format!("{at}.bind: {e}"))),
                     };
                     resolved_any = true;
-                    if (unit == "deg" || unit == "rad") && !matches!(target, Target::Q(_)) {
+                    if (unit == "deg" || unit == "rad")
+                        && !matches!(target, Target::Q(_) | Target::TurnZ(_))
+                    {
                         return Err(bad(format!(
-                            "{at}: unit `{unit}` only suits `q.K` bindings, not `{p}`"
+                            "{at}: unit `{unit}` only suits `q.K` and `turn_z.BAR` bindings, not `{p}`"
                         )));
                     }
                     all_tau &= matches!(target, Target::Tau(_));
@@ -728,7 +748,7 @@ impl Study {
                     f,
                     &axes,
                     &terms,
-                    &networks.iter().map(|n| n.name.clone()).collect::<Vec<_>>(),
+                    &networks.iter().map(|n| n.name().to_string()).collect::<Vec<_>>(),
                     torque_box.is_some(),
                     &mut metrics,
                     &mut reductions,
@@ -819,14 +839,15 @@ impl Study {
     }
 }
 
-/// Resolves a binding name: `q.K`, `tau.K` or a model parameter path.
-pub fn resolve_target(net: &Network, p: &str) -> Result<Target, String> {
+/// Resolves a binding name: `q.K`, `tau.K`, `turn_z.BAR` (3-D) or a model
+/// parameter path.
+pub fn resolve_target(net: &AnyNetwork, p: &str) -> Result<Target, String> {
     let n = net.n();
+    let name = net.name();
     let index = |k: usize, what: &str| -> Result<usize, String> {
         if k >= n {
             return Err(format!(
-                "`{what}.{k}`: network `{}` has coordinates 0..{}",
-                net.name,
+                "`{what}.{k}`: network `{name}` has coordinates 0..{}",
                 n - 1
             ));
         }
@@ -838,20 +859,35 @@ pub fn resolve_target(net: &Network, p: &str) -> Result<Target, String> {
     if let Some(k) = p.strip_prefix("tau.").and_then(|r| r.parse::<usize>().ok()) {
         return index(k, "tau").map(Target::Tau);
     }
-    Param::try_resolve(net, p)
+    if let Some(bar) = p.strip_prefix("turn_z.") {
+        let Some(sn) = net.spatial() else {
+            return Err(format!(
+                "`{p}`: `turn_z.BAR` turns a 3-D bar; network `{name}` is planar (bind `q.K`)"
+            ));
+        };
+        return sn.find_bar(bar).map(Target::TurnZ).ok_or_else(|| {
+            let bars: Vec<&str> = sn.bars.iter().map(|b| b.name.as_str()).collect();
+            format!(
+                "`{p}`: network `{name}` has no bar `{bar}` (bars: {})",
+                bars.join(", ")
+            )
+        });
+    }
+    Param::try_resolve_any(net, p)
         .map(Target::Param)
         .ok_or_else(|| {
             let mut names: Vec<String> = (0..n).map(|k| format!("q.{k}")).collect();
             names.extend((0..n).map(|k| format!("tau.{k}")));
-            names.extend(Param::all_names(net));
+            if let Some(sn) = net.spatial() {
+                names.extend(sn.bars.iter().map(|b| format!("turn_z.{}", b.name)));
+            }
+            names.extend(Param::all_names_any(net));
             match crate::util::nearest(p, names.iter().map(String::as_str)) {
                 Some(s) => format!(
-                    "unknown binding `{p}` for network `{}`; did you mean `{s}`?",
-                    net.name
+                    "unknown binding `{p}` for network `{name}`; did you mean `{s}`?"
                 ),
                 None => format!(
-                "unknown binding `{p}` for network `{}` (q.K, tau.K, or a parameter such as {})",
-                net.name,
+                "unknown binding `{p}` for network `{name}` (q.K, tau.K, or a parameter such as {})",
                 names.iter().skip(2 * n).take(4).cloned().collect::<Vec<_>>().join(", ")
             ),
             }

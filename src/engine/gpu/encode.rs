@@ -172,6 +172,12 @@ fn param_slots(net: &Network, s: &Slots, p: Param) -> Option<Vec<(usize, f32)>> 
             TendonKind::Straight { .. } => return None,
         },
         Param::TendonRadiusAt(j, k) => vec![(s.tendon_radius[j] + k, 1.0)],
+        // 3-D parameters: `encode` refuses 3-D networks before asking.
+        Param::Bar3Length(_)
+        | Param::Bar3Com(_)
+        | Param::Bar3Mass(_)
+        | Param::Pivot(..)
+        | Param::Node3(..) => return None,
     })
 }
 
@@ -198,6 +204,12 @@ pub fn encode(study: &Study) -> Result<Encoded, String> {
         data.extend(study.axes[a].internal.iter().map(|v| *v as f32));
     }
     for (ni, net) in study.networks.iter().enumerate() {
+        let Some(net) = net.planar() else {
+            return Err(format!(
+                "network `{}` is 3-D; the GPU kernel models planar chains only",
+                net.name()
+            ));
+        };
         if net.m() > MAX_M {
             return Err(format!(
                 "network `{}` has m = {} tendons (the GPU kernel handles m ≤ {MAX_M})",
@@ -262,6 +274,7 @@ pub fn encode(study: &Study) -> Result<Encoded, String> {
                 let entries: Vec<(u32, u32, f32)> = match t.target {
                     Target::Q(k) => vec![(0, k as u32, t.factor as f32)],
                     Target::Tau(k) => vec![(1, k as u32, t.factor as f32)],
+                    Target::TurnZ(_) => unreachable!("3-D networks are refused above"),
                     Target::Param(p) => {
                         let slots = param_slots(net, &s, p).ok_or_else(|| {
                             format!("parameter {p:?} is not modelled by the GPU kernel")

@@ -1,0 +1,266 @@
+//! A 3-D network at configuration `q`, drawn in an axonometric view (the
+//! world z axis up, seen from azimuth −60° and 20° above the x–y plane):
+//! bars, pins, nodes and straight tendons, each tendon coloured by its
+//! `S∞`-optimal tension when a torque is given (as [`super::draw`] does for
+//! planar networks, with the same colour bar).
+
+use super::colors::ColorMap;
+use super::draw::{tension_bar, Drawn};
+use super::figure::{ensure_fonts, fmt_tick, FONT};
+use super::PlotError;
+use crate::model::spatial::{Mount, SpatialNetwork, SpatialNodeAt};
+use crate::saturation::{self, Evaluation, Infeasible};
+use plotters::coord::Shift;
+use plotters::prelude::*;
+use plotters::style::text_anchor::{HPos, Pos, VPos};
+use std::path::Path;
+
+/// The view: azimuth and elevation of the viewer (deg).
+const AZIMUTH_DEG: f64 = -60.0;
+const ELEVATION_DEG: f64 = 20.0;
+
+/// Screen coordinates `(right, up)` of a world point (m).
+pub fn project(p: [f64; 3]) -> (f64, f64) {
+    let (sa, ca) = AZIMUTH_DEG.to_radians().sin_cos();
+    let (se, ce) = ELEVATION_DEG.to_radians().sin_cos();
+    let right = -sa * p[0] + ca * p[1];
+    let up = -se * ca * p[0] - se * sa * p[1] + ce * p[2];
+    (right, up)
+}
+
+fn s<E: std::fmt::Display>(e: E) -> String {
+    e.to_string()
+}
+
+/// Draws `net` at `q` into `file` (`.png`/`.svg`); with `tau`, tendons
+/// coloured by their `S∞`-optimal tensions.
+pub fn draw_spatial(
+    net: &SpatialNetwork,
+    q: &[f64],
+    tau: Option<&[f64]>,
+    file: &Path,
+    size: (u32, u32),
+) -> Result<Drawn, PlotError> {
+    net.check_q(q).map_err(PlotError::Request)?;
+    if let Some(t) = tau {
+        if t.len() != net.n() {
+            return Err(PlotError::Request(format!(
+                "τ has {} entries, network `{}` has {} coordinates",
+                t.len(),
+                net.name,
+                net.n()
+            )));
+        }
+    }
+    let svg = super::draw::is_svg(file)?;
+    if let Some(dir) = file.parent().filter(|d| !d.as_os_str().is_empty()) {
+        std::fs::create_dir_all(dir).map_err(|e| draw_err(file, e.to_string()))?;
+    }
+    let evaluation = evaluate(net, q, tau);
+    let res = if svg {
+        let root = SVGBackend::new(file, size).into_drawing_area();
+        draw(&root, &root, net, q, evaluation.as_ref()).and_then(|_| root.present().map_err(s))
+    } else {
+        let root = BitMapBackend::new(file, size).into_drawing_area();
+        draw(&root, &root, net, q, evaluation.as_ref()).and_then(|_| root.present().map_err(s))
+    };
+    res.map_err(|m| draw_err(file, m))?;
+    Ok(Drawn {
+        file: file.to_path_buf(),
+        evaluation,
+    })
+}
+
+fn draw_err(file: &Path, message: String) -> PlotError {
+    PlotError::Draw {
+        path: file.display().to_string(),
+        message,
+    }
+}
+
+fn evaluate(
+    net: &SpatialNetwork,
+    q: &[f64],
+    tau: Option<&[f64]>,
+) -> Option<Result<Evaluation, Infeasible>> {
+    tau.map(|tau| {
+        let g = net.coupling(q).map_err(Infeasible::from)?;
+        saturation::evaluate(&g, &net.yields(), tau)
+    })
+}
+
+/// Draws `net` at `q` into `area`, a part of the figure `root`.
+pub fn draw_spatial_on<DB: DrawingBackend>(
+    root: &DrawingArea<DB, Shift>,
+    area: &DrawingArea<DB, Shift>,
+    net: &SpatialNetwork,
+    q: &[f64],
+    tau: Option<&[f64]>,
+) -> Result<(), PlotError> {
+    ensure_fonts();
+    net.check_q(q).map_err(PlotError::Request)?;
+    let evaluation = evaluate(net, q, tau);
+    draw(root, area, net, q, evaluation.as_ref()).map_err(|m| draw_err(Path::new(&net.name), m))
+}
+
+fn draw<DB: DrawingBackend>(
+    root: &DrawingArea<DB, Shift>,
+    area: &DrawingArea<DB, Shift>,
+    net: &SpatialNetwork,
+    q: &[f64],
+    outcome: Option<&Result<Evaluation, Infeasible>>,
+) -> Result<(), String> {
+    ensure_fonts();
+    area.fill(&WHITE).map_err(s)?;
+    let ev = outcome.and_then(|o| o.as_ref().ok());
+    let (w, _) = area.dim_in_pixel();
+    let title = format!(
+        "{}  (3-D, n = {}, m = {}; view from azimuth {AZIMUTH_DEG}°, elevation {ELEVATION_DEG}°)",
+        net.name,
+        net.n(),
+        net.m()
+    );
+    let subtitle = match outcome {
+        None => "tendons in brown; give a torque to colour them by tension".to_string(),
+        Some(Ok(e)) => format!(
+            "S∞ = {:.1} %  ({}), tensions t∞ minimise the saturation",
+            100.0 * e.s_inf,
+            if e.feasible {
+                "every tendon taut and below yield"
+            } else {
+                "saturated: some tendon slackens or yields"
+            }
+        ),
+        Some(Err(why)) => format!("infeasible: {why}"),
+    };
+    let (top, rest) = area.split_vertically(64);
+    for (text, y, size, bold) in [(title, 22, 17, true), (subtitle, 48, 14, false)] {
+        let mut font = (FONT, size).into_font();
+        if bold {
+            font = font.style(FontStyle::Bold);
+        }
+        top.draw(&Text::new(
+            text,
+            (w as i32 / 2, y),
+            font.color(&BLACK).pos(Pos::new(HPos::Center, VPos::Center)),
+        ))
+        .map_err(s)?;
+    }
+    let cbar_w = if ev.is_some() { 110 } else { 0 };
+    let (scene, cbar) = rest.split_horizontally(w - cbar_w);
+
+    let ends: Vec<[(f64, f64); 2]> = net
+        .bar_endpoints(q)
+        .iter()
+        .map(|e| [project(e[0]), project(e[1])])
+        .collect();
+    let nodes: Vec<(f64, f64)> = net.node_positions(q).into_iter().map(project).collect();
+    let pts: Vec<(f64, f64)> = ends.iter().flatten().chain(&nodes).copied().collect();
+    let (mut x0, mut x1, mut y0, mut y1) = pts.iter().fold(
+        (
+            f64::INFINITY,
+            f64::NEG_INFINITY,
+            f64::INFINITY,
+            f64::NEG_INFINITY,
+        ),
+        |(a, b, c, d), p| (a.min(p.0), b.max(p.0), c.min(p.1), d.max(p.1)),
+    );
+    let ext = (x1 - x0).max(y1 - y0).max(1e-3);
+    let pad = 0.08 * ext;
+    (x0, x1, y0, y1) = (x0 - pad, x1 + pad, y0 - pad, y1 + pad);
+    // Equal scales: widen the shorter range to the area's aspect.
+    let (sw, sh) = scene.dim_in_pixel();
+    let (pw, ph) = ((sw as f64 - 80.0).max(50.0), (sh as f64 - 70.0).max(50.0));
+    let per_px = ((x1 - x0) / pw).max((y1 - y0) / ph);
+    let (cx, cy) = ((x0 + x1) / 2.0, (y0 + y1) / 2.0);
+    (x0, x1) = (cx - per_px * pw / 2.0, cx + per_px * pw / 2.0);
+    (y0, y1) = (cy - per_px * ph / 2.0, cy + per_px * ph / 2.0);
+    let mut chart = ChartBuilder::on(&scene)
+        .margin(10)
+        .x_label_area_size(40)
+        .y_label_area_size(50)
+        .build_cartesian_2d(x0..x1, y0..y1)
+        .map_err(s)?;
+    let fmt = |v: &f64| fmt_tick(*v);
+    chart
+        .configure_mesh()
+        .max_light_lines(1)
+        .light_line_style(RGBColor(242, 242, 242))
+        .bold_line_style(RGBColor(225, 225, 225))
+        .x_desc("across the view (m)")
+        .y_desc("up the view (m)")
+        .axis_desc_style((FONT, 15))
+        .label_style((FONT, 12))
+        .x_label_formatter(&fmt)
+        .y_label_formatter(&fmt)
+        .draw()
+        .map_err(s)?;
+
+    let fmax = net.yields().iter().copied().fold(0.0, f64::max);
+    let cmap = ColorMap::Viridis;
+    // Tendons first, bars over them.
+    for (j, t) in net.tendons.iter().enumerate() {
+        let color = match ev {
+            Some(e) => cmap.color(e.t_inf[j] / fmax),
+            None => RGBColor(0x9c, 0x5b, 0x2e),
+        };
+        chart
+            .draw_series(std::iter::once(PathElement::new(
+                vec![nodes[t.from], nodes[t.to]],
+                color.stroke_width(3),
+            )))
+            .map_err(s)?;
+    }
+    let bar_w = (0.012 * ext / per_px).clamp(3.0, 7.0) as u32;
+    for (b, e) in ends.iter().enumerate() {
+        chart
+            .draw_series(std::iter::once(PathElement::new(
+                e.to_vec(),
+                RGBColor(0x3a, 0x3a, 0x3a).stroke_width(bar_w),
+            )))
+            .map_err(s)?;
+        // Labels at 70 % along, away from the crossing of a twisted prism's bars.
+        let mid = (
+            0.3 * e[0].0 + 0.7 * e[1].0,
+            0.3 * e[0].1 + 0.7 * e[1].1,
+        );
+        let c = chart.backend_coord(&mid);
+        root.draw(&Text::new(
+            net.bars[b].name.clone(),
+            (c.0 + 8, c.1),
+            (FONT, 13)
+                .into_font()
+                .style(FontStyle::Bold)
+                .color(&RGBColor(0x20, 0x20, 0x20))
+                .pos(Pos::new(HPos::Left, VPos::Center)),
+        ))
+        .map_err(s)?;
+        if let Mount::Pinned { .. } = net.bars[b].mount {
+            // A pin: a grey triangle under the bar's fixed end.
+            let c = chart.backend_coord(&e[0]);
+            let tri = vec![(c.0, c.1), (c.0 - 10, c.1 + 14), (c.0 + 10, c.1 + 14)];
+            root.draw(&Polygon::new(tri, RGBColor(0xc8, 0xc8, 0xc8).filled()))
+                .map_err(s)?;
+        }
+    }
+    for (i, p) in nodes.iter().enumerate() {
+        let c = chart.backend_coord(p);
+        let base = matches!(net.nodes[i].at, SpatialNodeAt::Base(_));
+        let r = if base { 5 } else { 4 };
+        root.draw(&Circle::new(c, r, BLACK.filled())).map_err(s)?;
+        root.draw(&Text::new(
+            net.nodes[i].name.clone(),
+            (c.0 + 7, c.1 - 7),
+            (FONT, 11)
+                .into_font()
+                .color(&RGBColor(0x50, 0x50, 0x50))
+                .pos(Pos::new(HPos::Left, VPos::Bottom)),
+        ))
+        .map_err(s)?;
+    }
+    if ev.is_some() {
+        let (_, yr) = chart.plotting_area().get_pixel_range();
+        tension_bar(root, &cbar, yr, fmax, cmap)?;
+    }
+    Ok(())
+}
