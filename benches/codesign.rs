@@ -66,7 +66,7 @@ fn main() {
         tops.push(
             r.rows[..5]
                 .iter()
-                .map(|r| study.networks[r.network].name.clone())
+                .map(|r| study.networks[r.network].name().to_string())
                 .collect::<Vec<_>>(),
         );
     }

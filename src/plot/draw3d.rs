@@ -114,16 +114,15 @@ fn draw<DB: DrawingBackend>(
     area.fill(&WHITE).map_err(s)?;
     let ev = outcome.and_then(|o| o.as_ref().ok());
     let (w, _) = area.dim_in_pixel();
-    let title = format!(
-        "{}  (3-D, n = {}, m = {}; view from azimuth {AZIMUTH_DEG}°, elevation {ELEVATION_DEG}°)",
-        net.name,
-        net.n(),
-        net.m()
-    );
+    let title = net.name.clone();
     let subtitle = match outcome {
-        None => "tendons in brown; give a torque to colour them by tension".to_string(),
+        None => format!(
+            "3-D, n = {}, m = {}; seen from azimuth {AZIMUTH_DEG}°, elevation {ELEVATION_DEG}°",
+            net.n(),
+            net.m()
+        ),
         Some(Ok(e)) => format!(
-            "S∞ = {:.1} %  ({}), tensions t∞ minimise the saturation",
+            "S∞ = {:.1} %  ({}); colours: tensions t∞",
             100.0 * e.s_inf,
             if e.feasible {
                 "every tendon taut and below yield"

@@ -152,7 +152,7 @@ pub fn is_workspace(axis: usize, axes: &[Axis], terms: &[Vec<Vec<Term>>]) -> boo
         && terms.iter().all(|t| {
             t[axis]
                 .iter()
-                .all(|t| matches!(t.target, Target::Q(_) | Target::Tau(_)))
+                .all(|t| matches!(t.target, Target::Q(_) | Target::Tau(_) | Target::TurnZ(_)))
         })
 }
 
@@ -181,7 +181,7 @@ impl RankSpec {
             .collect();
         if workspace.is_empty() {
             return Err(
-                "[rank] needs workspace axes (bound to q.K or tau.K) to reduce over".into(),
+                "[rank] needs workspace axes (bound to q.K, tau.K or turn_z.BAR) to reduce over".into(),
             );
         }
         let design: Vec<usize> = (0..axes.len())
@@ -202,7 +202,7 @@ impl RankSpec {
                 let (x, y) = (axis(&v[0], "map")?, axis(&v[1], "map")?);
                 if x == y || !workspace.contains(&x) || !workspace.contains(&y) {
                     return Err(format!(
-                        "[rank] map = [\"{}\", \"{}\"]: name two different workspace axes (q.K or tau.K)",
+                        "[rank] map = [\"{}\", \"{}\"]: name two different workspace axes (q.K, tau.K or turn_z.BAR)",
                         v[0], v[1]
                     ));
                 }

@@ -1,7 +1,11 @@
 //! Tendon layouts as a study axis (issue 6): a `[layouts]` table names a base
-//! network (its bars and nodes; its own tendons are not used) and candidate
+//! network (its bars and nodes; its own tendons only with
+//! `with_base_tendons = true`) and candidate
 //! tendons, and asks for every network of `size` of them (`C(K, m)` for `K`
 //! candidates), every size in `sizes = [lo, hi]`, or the hand-picked `sets`.
+//! The base may be planar or 3-D (then candidates are straight tendons);
+//! with `with_base_tendons` every layout is the base's tendons plus the
+//! chosen candidates, named `BASE+c1+c4` (which extra tendons help most).
 //! Each layout becomes one network of [`super::Study::networks`], one index of
 //! the `layout` axis ([`super::AxisClass::Network`]), so every backend
 //! evaluates it unchanged. A layout is named by its tendons, `c1+c4+c7`.
@@ -20,7 +24,8 @@
 //! yield = 80.0                    # optional; else the study's or base's yield
 //! ```
 
-use crate::model::{Network, Tendon, TendonKind};
+use crate::model::spatial::SpatialTendon;
+use crate::model::{AnyNetwork, Network, Tendon, TendonKind};
 use serde::{Deserialize, Serialize};
 
 /// Largest number of layouts one study may generate.
@@ -35,6 +40,9 @@ pub struct LayoutsFile {
     pub size: Option<usize>,
     pub sizes: Option<[usize; 2]>,
     pub sets: Option<Vec<Vec<String>>>,
+    /// Keep the base network's own tendons in every layout (default false).
+    #[serde(default)]
+    pub with_base_tendons: bool,
 }
 
 #[derive(Debug, Deserialize, Serialize, Clone)]
@@ -101,15 +109,19 @@ fn nearest_note(name: &str, options: &[String]) -> String {
 /// exists, no candidate repeats another (same name, same node pair in either
 /// direction, or same pulley routing).
 pub fn candidates(
-    base: &Network,
+    base: &AnyNetwork,
     file: &LayoutsFile,
     default_yield: f64,
 ) -> Result<Vec<Tendon>, String> {
     if file.candidates.is_empty() {
         return Err("[layouts] lists no `[[layouts.candidates]]`".into());
     }
-    let node_names: Vec<String> = base.nodes.iter().map(|n| n.name.clone()).collect();
-    let chain_names: Vec<String> = base.chains.iter().map(|c| c.name.clone()).collect();
+    let node_names: Vec<String> = base.node_names().iter().map(|n| n.to_string()).collect();
+    let kept = if file.with_base_tendons {
+        base_tendons(base)
+    } else {
+        Vec::new()
+    };
     let mut out: Vec<Tendon> = Vec::new();
     for (i, c) in file.candidates.iter().enumerate() {
         let at = format!("layouts.candidates[{i}]");
@@ -117,7 +129,7 @@ pub fn candidates(
             base.find_node(n).ok_or_else(|| {
                 format!(
                     "{at}: unknown node `{n}` in base network `{}` (nodes: {}){}",
-                    base.name,
+                    base.name(),
                     node_names.join(", "),
                     nearest_note(n, &node_names)
                 )
@@ -134,6 +146,14 @@ pub fn candidates(
                 (TendonKind::Straight { from: a, to: b }, format!("{f}-{t}"))
             }
             (None, None, Some(ch), Some(r)) => {
+                let base = base.planar().ok_or_else(|| {
+                    format!(
+                        "{at}: `{}` is 3-D; its candidates are straight tendons (`from`, `to`)",
+                        base.name()
+                    )
+                })?;
+                let chain_names: Vec<String> =
+                    base.chains.iter().map(|c| c.name.clone()).collect();
                 let ci = base.find_chain(ch).ok_or_else(|| {
                     format!(
                         "{at}: unknown chain `{ch}` in base network `{}` (chains: {}){}",
@@ -175,6 +195,15 @@ pub fn candidates(
             kind,
             yield_force: fy,
         };
+        if let Some(k) = kept
+            .iter()
+            .find(|o| same_tendon(o, &t) || o.name == t.name)
+        {
+            return Err(format!(
+                "{at}: candidate `{}` repeats the base's tendon `{}` (kept by `with_base_tendons`)",
+                t.name, k.name
+            ));
+        }
         if let Some(j) = out
             .iter()
             .position(|o| same_tendon(o, &t) || o.name == t.name)
@@ -277,9 +306,12 @@ pub fn subsets(file: &LayoutsFile, cands: &[Tendon]) -> Result<Vec<Vec<usize>>, 
     };
     let mut total = 0u64;
     for &m in &sizes {
-        if m == 0 || m > k {
+        // Size 0 is the base network alone, a layout only when it keeps its tendons.
+        let lo = usize::from(!file.with_base_tendons);
+        if m < lo || m > k {
             return Err(format!(
-                "[layouts]: size {m} needs 1 ≤ size ≤ {k} (the number of candidates)"
+                "[layouts]: size {m} needs {lo} ≤ size ≤ {k} (the number of candidates{})",
+                if lo == 0 { "" } else { "; size 0 with `with_base_tendons = true`" }
             ));
         }
         total = total.saturating_add(binomial(k as u64, m as u64));
@@ -292,21 +324,71 @@ pub fn subsets(file: &LayoutsFile, cands: &[Tendon]) -> Result<Vec<Vec<usize>>, 
     Ok(sizes.iter().flat_map(|&m| combinations(k, m)).collect())
 }
 
+/// The base's own tendons as candidates (3-D ones as straight tendons).
+fn base_tendons(base: &AnyNetwork) -> Vec<Tendon> {
+    match base {
+        AnyNetwork::Planar(n) => n.tendons.clone(),
+        AnyNetwork::Spatial(n) => n
+            .tendons
+            .iter()
+            .map(|t| Tendon {
+                name: t.name.clone(),
+                kind: TendonKind::Straight {
+                    from: t.from,
+                    to: t.to,
+                },
+                yield_force: t.yield_force,
+            })
+            .collect(),
+    }
+}
+
 /// The networks of the layouts: the base's bars and nodes with the chosen
-/// tendons, named `c1+c2+…`.
-pub fn networks(base: &Network, cands: &[Tendon], sets: &[Vec<usize>]) -> Vec<Network> {
+/// tendons (after the base's own with `with_base_tendons`), named
+/// `c1+c2+…` (`BASE+c1+c2+…`).
+pub fn networks(
+    base: &AnyNetwork,
+    file: &LayoutsFile,
+    cands: &[Tendon],
+    sets: &[Vec<usize>],
+) -> Vec<AnyNetwork> {
     sets.iter()
         .map(|s| {
-            let tendons: Vec<Tendon> = s.iter().map(|&i| cands[i].clone()).collect();
-            Network {
-                name: tendons
-                    .iter()
-                    .map(|t| t.name.as_str())
-                    .collect::<Vec<_>>()
-                    .join("+"),
-                chains: base.chains.clone(),
-                nodes: base.nodes.clone(),
-                tendons,
+            let chosen: Vec<Tendon> = s.iter().map(|&i| cands[i].clone()).collect();
+            let mut parts: Vec<&str> = chosen.iter().map(|t| t.name.as_str()).collect();
+            let mut tendons = Vec::new();
+            if file.with_base_tendons {
+                parts.insert(0, base.name());
+                tendons = base_tendons(base);
+            }
+            let name = parts.join("+");
+            tendons.extend(chosen.iter().cloned());
+            match base {
+                AnyNetwork::Planar(b) => AnyNetwork::Planar(Network {
+                    name,
+                    chains: b.chains.clone(),
+                    nodes: b.nodes.clone(),
+                    tendons,
+                }),
+                AnyNetwork::Spatial(b) => {
+                    let mut net = b.clone();
+                    net.name = name;
+                    net.tendons = tendons
+                        .into_iter()
+                        .map(|t| match t.kind {
+                            TendonKind::Straight { from, to } => SpatialTendon {
+                                name: t.name,
+                                from,
+                                to,
+                                yield_force: t.yield_force,
+                            },
+                            TendonKind::Pulley { .. } => {
+                                unreachable!("candidates() refuses pulleys on a 3-D base")
+                            }
+                        })
+                        .collect();
+                    AnyNetwork::Spatial(net)
+                }
             }
         })
         .collect()

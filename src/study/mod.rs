@@ -340,8 +340,8 @@ impl Study {
                     "give `[layouts]` or `network`/`networks`, not both (the layouts' base network replaces them)".into(),
                 ));
             }
-            let base =
-                crate::model::file::resolve_network(&lay.base, base_dir).map_err(|source| {
+            let mut base =
+                crate::model::file::resolve_any(&lay.base, base_dir).map_err(|source| {
                     StudyError::Network {
                         path: shown.clone(),
                         source,
@@ -351,27 +351,34 @@ impl Study {
                 Some(fy) if !(fy.is_finite() && fy > 0.0) => {
                     return Err(bad(format!("`yield` must be > 0, got {fy}")))
                 }
-                Some(fy) => fy,
+                Some(fy) => {
+                    base.set_uniform_yield(fy);
+                    fy
+                }
                 None => base
-                    .tendons
+                    .yields()
                     .first()
-                    .map(|t| t.yield_force)
+                    .copied()
                     .unwrap_or(crate::model::file::DEFAULT_YIELD),
             };
             let cands = layouts::candidates(&base, lay, default_yield).map_err(&bad)?;
             let sets = layouts::subsets(lay, &cands).map_err(&bad)?;
-            let nets = layouts::networks(&base, &cands, &sets);
+            let nets = layouts::networks(&base, lay, &cands, &sets);
             for net in &nets {
                 net.validate()
-                    .map_err(|e| bad(format!("layout `{}`: {e}", net.name)))?;
+                    .map_err(|e| bad(format!("layout `{}`: {e}", net.name())))?;
             }
-            let specs: Vec<String> = nets.iter().map(|n| n.name.clone()).collect();
-            let nets: Vec<AnyNetwork> = nets.into_iter().map(AnyNetwork::from).collect();
+            let specs: Vec<String> = nets.iter().map(|n| n.name().to_string()).collect();
             let bind = format!(
-                "{} layouts of {} candidate tendons on `{}`",
+                "{} layouts of {} candidate tendons on `{}`{}",
                 nets.len(),
                 cands.len(),
-                base.name
+                base.name(),
+                if lay.with_base_tendons {
+                    " (with its own tendons)"
+                } else {
+                    ""
+                }
             );
             (specs, nets, Some(bind))
         } else {

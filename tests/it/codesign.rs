@@ -97,13 +97,13 @@ fn enumeration_counts_binomial() {
         assert_eq!((ax.name.as_str(), ax.class), ("layout", AxisClass::Network));
         assert_eq!(ax.len(), want);
         // Every layout distinct, named by its tendons.
-        let mut names: Vec<&str> = s.networks.iter().map(|n| n.name.as_str()).collect();
+        let mut names: Vec<&str> = s.networks.iter().map(|n| n.name()).collect();
         names.sort_unstable();
         names.dedup();
         assert_eq!(names.len(), want);
         for n in &s.networks {
-            let t: Vec<&str> = n.tendons.iter().map(|t| t.name.as_str()).collect();
-            assert_eq!(n.name, t.join("+"));
+            let t: Vec<&str> = n.tendon_names();
+            assert_eq!(n.name(), t.join("+"));
         }
     }
     assert_eq!(taut::study::layouts::binomial(15, 6), 5005);
@@ -114,7 +114,7 @@ fn enumeration_counts_binomial() {
     )
     .unwrap();
     assert_eq!(s.networks.len(), 2);
-    assert_eq!(s.networks[1].name, "m1l-tip2+m1r-tip2+bl-e+br-e");
+    assert_eq!(s.networks[1].name(), "m1l-tip2+m1r-tip2+bl-e+br-e");
 }
 
 #[test]
@@ -216,7 +216,7 @@ fn ranking_equals_brute_force() {
     for (k, r) in ranking.rows.iter().enumerate() {
         let e = &bf[r.network];
         assert_eq!(r.rank, k + 1);
-        assert_eq!(r.status, e.5, "{}", study.networks[r.network].name);
+        assert_eq!(r.status, e.5, "{}", study.networks[r.network].name());
         if r.status != Status::RankDeficient {
             assert!(close(r.alpha_min, e.0), "{} {}", r.alpha_min, e.0);
             assert!(close(r.worst_case_max, e.1), "{} {}", r.worst_case_max, e.1);
@@ -230,8 +230,8 @@ fn ranking_equals_brute_force() {
             r.network == order[k] || (o.5 == e.5 && close(o.0, e.0) && close(o.1, e.1)),
             "rank {} differs: {} vs {}",
             k + 1,
-            study.networks[r.network].name,
-            study.networks[order[k]].name
+            study.networks[r.network].name(),
+            study.networks[order[k]].name()
         );
     }
     assert!(ranking.count(Status::Ok) > 0 && ranking.count(Status::Slack) > 0);
@@ -256,7 +256,7 @@ fn single_link_tensegrity_ranks_above_pulley() {
     let study = Study::load(&root().join("studies/codesign-single-link.toml")).unwrap();
     let dir = tempfile::tempdir().unwrap();
     let ranking = run(&study, dir.path());
-    let name = |k: usize| study.networks[ranking.rows[k].network].name.as_str();
+    let name = |k: usize| study.networks[ranking.rows[k].network].name();
     assert_eq!(name(0), "single-link-tensegrity");
     assert_eq!(name(1), "single-link-pulley");
     // α* from the closed forms: box τ ± 5 around each grid torque, n = 1:

@@ -183,6 +183,12 @@ fn param_slots(net: &Network, s: &Slots, p: Param) -> Option<Vec<(usize, f32)>> 
 
 /// Packs `study`, or says why the GPU kernel cannot evaluate it.
 pub fn encode(study: &Study) -> Result<Encoded, String> {
+    if let Some(net) = study.networks.iter().find(|n| n.planar().is_none()) {
+        return Err(format!(
+            "network `{}` is 3-D; the GPU kernel models planar chains only",
+            net.name()
+        ));
+    }
     let n = study.n;
     if n > MAX_N {
         return Err(format!(
@@ -204,12 +210,7 @@ pub fn encode(study: &Study) -> Result<Encoded, String> {
         data.extend(study.axes[a].internal.iter().map(|v| *v as f32));
     }
     for (ni, net) in study.networks.iter().enumerate() {
-        let Some(net) = net.planar() else {
-            return Err(format!(
-                "network `{}` is 3-D; the GPU kernel models planar chains only",
-                net.name()
-            ));
-        };
+        let net = net.planar().expect("3-D networks are refused above");
         if net.m() > MAX_M {
             return Err(format!(
                 "network `{}` has m = {} tendons (the GPU kernel handles m ≤ {MAX_M})",
