@@ -35,7 +35,10 @@ impl Backend for CpuBackend {
 pub fn point_model(
     study: &Study,
     od: &Odometer,
-) -> (usize, Result<(crate::model::AnyNetwork, Vec<f64>), Infeasible>) {
+) -> (
+    usize,
+    Result<(crate::model::AnyNetwork, Vec<f64>), Infeasible>,
+) {
     let net_axis = study
         .axes
         .iter()

@@ -567,13 +567,15 @@ fn spatial(
                     along: along_of(ctx, i, nd, bar)?,
                 }
             }
-            _ => return Err(ctx.invalid(
-                None,
-                format!(
+            _ => {
+                return Err(ctx.invalid(
+                    None,
+                    format!(
                     "nodes[{i}] (`{}`): give exactly one of `base = [x, y, z]` or `bar = \"NAME\"`",
                     nd.name
                 ),
-            )),
+                ))
+            }
         };
         nodes.push(SpatialNode {
             name: nd.name.clone(),

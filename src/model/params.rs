@@ -209,7 +209,11 @@ impl Param {
                 SpatialNodeAt::Bar { .. } => v.push(format!("node.{}.x", nd.name)),
             }
         }
-        v.extend(net.tendons.iter().map(|t| format!("tendon.{}.yield", t.name)));
+        v.extend(
+            net.tendons
+                .iter()
+                .map(|t| format!("tendon.{}.yield", t.name)),
+        );
         v
     }
 
@@ -235,9 +239,8 @@ impl Param {
             "node" => {
                 let i = net.find_node(name)?;
                 match (&net.nodes[i].at, axis) {
-                    (SpatialNodeAt::Base(_), Some(c)) | (SpatialNodeAt::Bar { .. }, Some(c @ 0)) => {
-                        Some(Param::Node3(i, c))
-                    }
+                    (SpatialNodeAt::Base(_), Some(c))
+                    | (SpatialNodeAt::Bar { .. }, Some(c @ 0)) => Some(Param::Node3(i, c)),
                     _ => None,
                 }
             }

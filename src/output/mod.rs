@@ -41,7 +41,11 @@ impl Plan {
                     .to_string()
             }),
             study_hash: study.hash.clone(),
-            networks: study.networks.iter().map(|n| n.name().to_string()).collect(),
+            networks: study
+                .networks
+                .iter()
+                .map(|n| n.name().to_string())
+                .collect(),
             axes: study.axes.clone(),
             internal_order: study.internal_order(),
             fields: study.fields.clone(),

@@ -125,7 +125,9 @@ pub fn draw_any_on<DB: DrawingBackend>(
 ) -> Result<(), PlotError> {
     match net {
         crate::model::AnyNetwork::Planar(n) => draw_network_on(root, area, n, q, tau),
-        crate::model::AnyNetwork::Spatial(n) => super::draw3d::draw_spatial_on(root, area, n, q, tau),
+        crate::model::AnyNetwork::Spatial(n) => {
+            super::draw3d::draw_spatial_on(root, area, n, q, tau)
+        }
     }
 }
 

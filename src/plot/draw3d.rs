@@ -219,10 +219,7 @@ fn draw<DB: DrawingBackend>(
             )))
             .map_err(s)?;
         // Labels at 70 % along, away from the crossing of a twisted prism's bars.
-        let mid = (
-            0.3 * e[0].0 + 0.7 * e[1].0,
-            0.3 * e[0].1 + 0.7 * e[1].1,
-        );
+        let mid = (0.3 * e[0].0 + 0.7 * e[1].0, 0.3 * e[0].1 + 0.7 * e[1].1);
         let c = chart.backend_coord(&mid);
         root.draw(&Text::new(
             net.bars[b].name.clone(),

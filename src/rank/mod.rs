@@ -181,7 +181,8 @@ impl RankSpec {
             .collect();
         if workspace.is_empty() {
             return Err(
-                "[rank] needs workspace axes (bound to q.K, tau.K or turn_z.BAR) to reduce over".into(),
+                "[rank] needs workspace axes (bound to q.K, tau.K or turn_z.BAR) to reduce over"
+                    .into(),
             );
         }
         let design: Vec<usize> = (0..axes.len())

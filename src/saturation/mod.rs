@@ -471,7 +471,7 @@ impl Prepared {
     /// Sustainable torque scale `α* = sup{α ≥ 0 : S∞(ατ) ≤ 1 ∀τ ∈ box}` (MATH.md §6),
     /// exact: per facet, with `w± = max/min_{τ∈box} c̃ᵀτ`, `α ≤ (1 + o)/w⁺` when
     /// `w⁺ > 0` and `α ≤ (1 − o)/(−w⁻)` when `w⁻ < 0`. It is 0 when even zero torque
-    /// saturates (`S∞(0) ≥ 1`) or the box leaves `range(G)`, and `+∞` when no
+    /// saturates (`S∞(0) ≥ 1`, to [`ALPHA_ZERO_TOL`]) or the box leaves `range(G)`, and `+∞` when no
     /// facet limits it.
     ///
     /// With [`Method::Chebyshev`], per vertex `τ_v` of the box the largest `α`
@@ -490,7 +490,7 @@ impl Prepared {
         for k in 0..f.count() {
             let c = f.normal(k);
             let o = f.offsets[k];
-            if o.abs() >= 1.0 {
+            if o.abs() >= 1.0 - ALPHA_ZERO_TOL {
                 return 0.0;
             }
             let mid: f64 = c.iter().zip(center).map(|(a, b)| a * b).sum();
@@ -506,6 +506,13 @@ impl Prepared {
         a
     }
 }
+
+/// `α* = 0` when `S∞(0) ≥ 1 − ALPHA_ZERO_TOL`: a network whose zero torque
+/// already needs tendons at 0 or at yield (`S∞(0) = 1` exactly: no strictly
+/// positive self-stress, common for random networks) has no margin, and the
+/// rounding of `S∞(0)` on either side of 1 must not decide between 0 and a
+/// positive `α*`; both methods use the same threshold.
+pub const ALPHA_ZERO_TOL: f64 = 1e-12;
 
 /// Most non-zero half-widths of a torque box whose vertices the Chebyshev
 /// path enumerates (2¹² = 4096 solves).
@@ -549,21 +556,28 @@ impl Prepared {
                 }
                 self.s_inf_unchecked(&scaled)
             };
-            if s_at(0.0)? >= 1.0 {
+            if s_at(0.0)? >= 1.0 - ALPHA_ZERO_TOL {
                 return Ok(0.0);
             }
             // S∞(ατ) is convex in α and < 1 at 0: {α : S ≤ 1} is [0, α_v].
-            let mut hi = best.min(1.0);
-            while s_at(hi)? <= 1.0 {
-                if hi >= best || hi > 1e30 {
-                    break;
+            // A vertex lowers the minimum only when α_v < best, i.e. when
+            // S∞(best·τ_v) > 1; then α_v lies in [0, best].
+            let hi = if best.is_finite() {
+                if s_at(best)? <= 1.0 {
+                    continue;
                 }
-                hi *= 2.0;
-            }
-            if hi >= best || hi > 1e30 {
-                continue;
-            }
-            let mut lo = 0.0;
+                best
+            } else {
+                let mut hi = 1.0;
+                while s_at(hi)? <= 1.0 && hi <= 1e30 {
+                    hi *= 2.0;
+                }
+                if hi > 1e30 {
+                    continue; // no bound along this vertex
+                }
+                hi
+            };
+            let (mut lo, mut hi) = (0.0, hi);
             while hi - lo > 1e-13 * hi {
                 let mid = 0.5 * (lo + hi);
                 if s_at(mid)? <= 1.0 {

@@ -195,10 +195,7 @@ pub fn candidates(
             kind,
             yield_force: fy,
         };
-        if let Some(k) = kept
-            .iter()
-            .find(|o| same_tendon(o, &t) || o.name == t.name)
-        {
+        if let Some(k) = kept.iter().find(|o| same_tendon(o, &t) || o.name == t.name) {
             return Err(format!(
                 "{at}: candidate `{}` repeats the base's tendon `{}` (kept by `with_base_tendons`)",
                 t.name, k.name
@@ -311,7 +308,11 @@ pub fn subsets(file: &LayoutsFile, cands: &[Tendon]) -> Result<Vec<Vec<usize>>, 
         if m < lo || m > k {
             return Err(format!(
                 "[layouts]: size {m} needs {lo} ≤ size ≤ {k} (the number of candidates{})",
-                if lo == 0 { "" } else { "; size 0 with `with_base_tendons = true`" }
+                if lo == 0 {
+                    ""
+                } else {
+                    "; size 0 with `with_base_tendons = true`"
+                }
             ));
         }
         total = total.saturating_add(binomial(k as u64, m as u64));

@@ -396,13 +396,12 @@ impl Study {
             };
             let mut networks = Vec::new();
             for s in &specs {
-                let mut net =
-                    crate::model::file::resolve_any(s, base_dir).map_err(|source| {
-                        StudyError::Network {
-                            path: shown.clone(),
-                            source,
-                        }
-                    })?;
+                let mut net = crate::model::file::resolve_any(s, base_dir).map_err(|source| {
+                    StudyError::Network {
+                        path: shown.clone(),
+                        source,
+                    }
+                })?;
                 if let Some(fy) = file.yield_force {
                     if !(fy.is_finite() && fy > 0.0) {
                         return Err(bad(format!("`yield` must be > 0, got {fy}")));
@@ -755,7 +754,10 @@ impl Study {
                     f,
                     &axes,
                     &terms,
-                    &networks.iter().map(|n| n.name().to_string()).collect::<Vec<_>>(),
+                    &networks
+                        .iter()
+                        .map(|n| n.name().to_string())
+                        .collect::<Vec<_>>(),
                     torque_box.is_some(),
                     &mut metrics,
                     &mut reductions,

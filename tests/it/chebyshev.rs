@@ -189,3 +189,47 @@ fn prepared_picks_the_exchange_for_large_networks_and_agrees_with_evaluate() {
         Err(Infeasible::Unsupported(_))
     ));
 }
+
+#[test]
+fn exchange_worst_case_and_alpha_equal_the_facet_closed_forms() {
+    // The same G through both methods: the facet path has closed forms for
+    // the worst case and α* (MATH.md §6), the exchange path maximises over
+    // vertices and bisects per vertex. Boxes of 1–3 non-zero half-widths.
+    let mut rg = ChaCha8Rng::seed_from_u64(9);
+    let mut compared = 0;
+    for trial in 0..300 {
+        let n = rg.gen_range(2..5);
+        let k = rg.gen_range(1..4);
+        let g = network(&mut rg, Kind::Generic, n, k);
+        let m = g.ncols();
+        let fy: Vec<f64> = (0..m).map(|_| rg.gen_range(50.0..150.0)).collect();
+        let facets = Prepared::with_method(&g, &fy, Method::Facets);
+        let exchange = Prepared::with_method(&g, &fy, Method::Chebyshev);
+        let center: Vec<f64> = (0..n).map(|_| rg.gen_range(-20.0..20.0)).collect();
+        let mut half = vec![0.0; n];
+        for _ in 0..rg.gen_range(1..4) {
+            half[rg.gen_range(0..n)] = rg.gen_range(0.5..15.0);
+        }
+        let (wa, wb) = (
+            facets.worst_case(&center, &half).unwrap(),
+            exchange.worst_case(&center, &half).unwrap(),
+        );
+        assert!(
+            (wa - wb).abs() < 1e-8 * wa.max(1.0),
+            "trial {trial}: worst case {wa} vs {wb}"
+        );
+        let (aa, ab) = (facets.alpha(&center, &half), exchange.alpha(&center, &half));
+        if aa.is_finite() {
+            assert!(
+                (aa - ab).abs() < 1e-8 * aa.max(1.0),
+                "trial {trial} (n {n}, m {m}): α* {aa} (facets) vs {ab} (exchange)"
+            );
+            compared += usize::from(aa > 0.0);
+        } else {
+            assert!(ab.is_infinite(), "trial {trial}: α* ∞ vs {ab}");
+        }
+    }
+    // Random G often has no strictly positive self-stress (S∞(0) = 1, α* = 0
+    // by both methods); 92 of the 300 seeded trials have α* > 0.
+    assert!(compared >= 80, "{compared} positive α* compared");
+}

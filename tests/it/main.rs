@@ -9,5 +9,6 @@ mod gpu;
 mod gpu_layout;
 mod mintime;
 mod plot;
+mod spatial;
 mod study;
 mod verify;
