@@ -208,45 +208,8 @@ fn draw<DB: DrawingBackend>(
             }
         }
     }
-    let (mut x0, mut x1, mut y0, mut y1) = pts.iter().fold(
-        (
-            f64::INFINITY,
-            f64::NEG_INFINITY,
-            f64::INFINITY,
-            f64::NEG_INFINITY,
-        ),
-        |(a, b, c, d), p| (a.min(p[0]), b.max(p[0]), c.min(p[1]), d.max(p[1])),
-    );
-    let ext = (x1 - x0).max(y1 - y0).max(1e-3);
-    let pad = 0.14 * ext;
-    (x0, x1, y0, y1) = (x0 - pad, x1 + pad, y0 - pad, y1 + pad);
-    // Equal scales on both axes: widen the shorter range to the area's aspect.
-    let (sw, sh) = scene.dim_in_pixel();
-    let (pw, ph) = ((sw as f64 - 80.0).max(50.0), (sh as f64 - 70.0).max(50.0));
-    let per_px = ((x1 - x0) / pw).max((y1 - y0) / ph);
-    let (cx, cy) = ((x0 + x1) / 2.0, (y0 + y1) / 2.0);
-    (x0, x1) = (cx - per_px * pw / 2.0, cx + per_px * pw / 2.0);
-    (y0, y1) = (cy - per_px * ph / 2.0, cy + per_px * ph / 2.0);
-    let mut chart = ChartBuilder::on(&scene)
-        .margin(10)
-        .x_label_area_size(40)
-        .y_label_area_size(50)
-        .build_cartesian_2d(x0..x1, y0..y1)
-        .map_err(s)?;
-    let fmt = |v: &f64| fmt_tick(*v);
-    chart
-        .configure_mesh()
-        .max_light_lines(1)
-        .light_line_style(RGBColor(242, 242, 242))
-        .bold_line_style(RGBColor(225, 225, 225))
-        .x_desc("x (m)")
-        .y_desc("y (m)")
-        .axis_desc_style((FONT, 15))
-        .label_style((FONT, 12))
-        .x_label_formatter(&fmt)
-        .y_label_formatter(&fmt)
-        .draw()
-        .map_err(s)?;
+    let pts: Vec<(f64, f64)> = pts.iter().map(|p| (p[0], p[1])).collect();
+    let (mut chart, per_px, ext) = scene_chart(&scene, &pts, 0.14, "x (m)", "y (m)")?;
     let px_per_m = 1.0 / per_px;
 
     let fmax = net.yields().iter().copied().fold(0.0, f64::max);
@@ -397,6 +360,67 @@ fn draw<DB: DrawingBackend>(
         tension_bar(root, &cbar, yr, fmax, cmap)?;
     }
     Ok(())
+}
+
+/// A chart on `scene` holding every point of `pts` (m) with `pad` × their
+/// extent around them, equal scales on both axes (the shorter range widened
+/// to the area's aspect), light grid, axes `x_desc`, `y_desc`; with its
+/// metres per pixel and the points' extent (m).
+pub(super) type SceneChart<'a, DB> = ChartContext<
+    'a,
+    DB,
+    plotters::coord::cartesian::Cartesian2d<
+        plotters::coord::types::RangedCoordf64,
+        plotters::coord::types::RangedCoordf64,
+    >,
+>;
+
+pub(super) fn scene_chart<'a, DB: DrawingBackend>(
+    scene: &'a DrawingArea<DB, Shift>,
+    pts: &[(f64, f64)],
+    pad: f64,
+    x_desc: &str,
+    y_desc: &str,
+) -> Result<(SceneChart<'a, DB>, f64, f64), String> {
+    let (mut x0, mut x1, mut y0, mut y1) = pts.iter().fold(
+        (
+            f64::INFINITY,
+            f64::NEG_INFINITY,
+            f64::INFINITY,
+            f64::NEG_INFINITY,
+        ),
+        |(a, b, c, d), p| (a.min(p.0), b.max(p.0), c.min(p.1), d.max(p.1)),
+    );
+    let ext = (x1 - x0).max(y1 - y0).max(1e-3);
+    let pad = pad * ext;
+    (x0, x1, y0, y1) = (x0 - pad, x1 + pad, y0 - pad, y1 + pad);
+    let (sw, sh) = scene.dim_in_pixel();
+    let (pw, ph) = ((sw as f64 - 80.0).max(50.0), (sh as f64 - 70.0).max(50.0));
+    let per_px = ((x1 - x0) / pw).max((y1 - y0) / ph);
+    let (cx, cy) = ((x0 + x1) / 2.0, (y0 + y1) / 2.0);
+    (x0, x1) = (cx - per_px * pw / 2.0, cx + per_px * pw / 2.0);
+    (y0, y1) = (cy - per_px * ph / 2.0, cy + per_px * ph / 2.0);
+    let mut chart = ChartBuilder::on(scene)
+        .margin(10)
+        .x_label_area_size(40)
+        .y_label_area_size(50)
+        .build_cartesian_2d(x0..x1, y0..y1)
+        .map_err(s)?;
+    let fmt = |v: &f64| fmt_tick(*v);
+    chart
+        .configure_mesh()
+        .max_light_lines(1)
+        .light_line_style(RGBColor(242, 242, 242))
+        .bold_line_style(RGBColor(225, 225, 225))
+        .x_desc(x_desc)
+        .y_desc(y_desc)
+        .axis_desc_style((FONT, 15))
+        .label_style((FONT, 12))
+        .x_label_formatter(&fmt)
+        .y_label_formatter(&fmt)
+        .draw()
+        .map_err(s)?;
+    Ok((chart, per_px, ext))
 }
 
 /// The colour bar of tendon tensions, 0..`fmax` N, in `cbar`, its height

@@ -5,8 +5,8 @@
 //! planar networks, with the same colour bar).
 
 use super::colors::ColorMap;
-use super::draw::{tension_bar, Drawn};
-use super::figure::{ensure_fonts, fmt_tick, FONT};
+use super::draw::{scene_chart, tension_bar, Drawn};
+use super::figure::{ensure_fonts, FONT};
 use super::PlotError;
 use crate::model::spatial::{Mount, SpatialNetwork, SpatialNodeAt};
 use crate::saturation::{self, Evaluation, Infeasible};
@@ -155,45 +155,8 @@ fn draw<DB: DrawingBackend>(
         .collect();
     let nodes: Vec<(f64, f64)> = net.node_positions(q).into_iter().map(project).collect();
     let pts: Vec<(f64, f64)> = ends.iter().flatten().chain(&nodes).copied().collect();
-    let (mut x0, mut x1, mut y0, mut y1) = pts.iter().fold(
-        (
-            f64::INFINITY,
-            f64::NEG_INFINITY,
-            f64::INFINITY,
-            f64::NEG_INFINITY,
-        ),
-        |(a, b, c, d), p| (a.min(p.0), b.max(p.0), c.min(p.1), d.max(p.1)),
-    );
-    let ext = (x1 - x0).max(y1 - y0).max(1e-3);
-    let pad = 0.08 * ext;
-    (x0, x1, y0, y1) = (x0 - pad, x1 + pad, y0 - pad, y1 + pad);
-    // Equal scales: widen the shorter range to the area's aspect.
-    let (sw, sh) = scene.dim_in_pixel();
-    let (pw, ph) = ((sw as f64 - 80.0).max(50.0), (sh as f64 - 70.0).max(50.0));
-    let per_px = ((x1 - x0) / pw).max((y1 - y0) / ph);
-    let (cx, cy) = ((x0 + x1) / 2.0, (y0 + y1) / 2.0);
-    (x0, x1) = (cx - per_px * pw / 2.0, cx + per_px * pw / 2.0);
-    (y0, y1) = (cy - per_px * ph / 2.0, cy + per_px * ph / 2.0);
-    let mut chart = ChartBuilder::on(&scene)
-        .margin(10)
-        .x_label_area_size(40)
-        .y_label_area_size(50)
-        .build_cartesian_2d(x0..x1, y0..y1)
-        .map_err(s)?;
-    let fmt = |v: &f64| fmt_tick(*v);
-    chart
-        .configure_mesh()
-        .max_light_lines(1)
-        .light_line_style(RGBColor(242, 242, 242))
-        .bold_line_style(RGBColor(225, 225, 225))
-        .x_desc("across the view (m)")
-        .y_desc("up the view (m)")
-        .axis_desc_style((FONT, 15))
-        .label_style((FONT, 12))
-        .x_label_formatter(&fmt)
-        .y_label_formatter(&fmt)
-        .draw()
-        .map_err(s)?;
+    let (mut chart, per_px, ext) =
+        scene_chart(&scene, &pts, 0.08, "across the view (m)", "up the view (m)")?;
 
     let fmax = net.yields().iter().copied().fold(0.0, f64::max);
     let cmap = ColorMap::Viridis;

@@ -21,6 +21,19 @@ fn tmp(name: &str) -> PathBuf {
     d
 }
 
+/// `taut run STUDY --out DIR/out --quiet`, which must succeed; the result directory.
+fn run_quiet(study: &Path, dir: &Path) -> PathBuf {
+    let out = dir.join("out");
+    let o = taut()
+        .args(["run", study.to_str().unwrap(), "--out"])
+        .arg(&out)
+        .arg("--quiet")
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    out
+}
+
 fn spatial_of(n: AnyNetwork) -> SpatialNetwork {
     match n {
         AnyNetwork::Spatial(s) => s,
@@ -298,18 +311,7 @@ unit = "N"
 fn plant2_study_equals_direct_evaluation_and_clarabel() {
     let dir = tmp("study");
     let study = plant2_study(&dir);
-    let out = dir.join("out");
-    let o = taut()
-        .args([
-            "run",
-            study.to_str().unwrap(),
-            "--out",
-            out.to_str().unwrap(),
-            "--quiet",
-        ])
-        .output()
-        .unwrap();
-    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let out = run_quiet(&study, &dir);
     let (shape, s_inf) = npy::read(&std::fs::read(out.join("s_inf.npy")).unwrap()).unwrap();
     let (_, s_ls) = npy::read(&std::fs::read(out.join("s_ls.npy")).unwrap()).unwrap();
     assert_eq!(shape, vec![2, 5, 7]);
@@ -502,18 +504,7 @@ map = ["twist", "load"]
         );
     }
 
-    let out = dir.join("out");
-    let o = taut()
-        .args([
-            "run",
-            path.to_str().unwrap(),
-            "--out",
-            out.to_str().unwrap(),
-            "--quiet",
-        ])
-        .output()
-        .unwrap();
-    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let out = run_quiet(&path, &dir);
     assert!(out.join("ranking-top.png").exists());
     let csv = std::fs::read_to_string(out.join("ranking.csv")).unwrap();
     let rows: Vec<Vec<&str>> = csv
