@@ -305,52 +305,104 @@ pub fn reduce_values(
     start: u64,
     values: &[f64],
 ) -> Vec<Agg> {
-    let order = study.internal_order();
-    let line = line_axis(study);
+    reduce_values_with(study, r, start, values, None)
+}
+
+/// Stride of the line axis in the kept-cell index of reduction `r` (0 when
+/// the line axis is reduced, so a whole line segment falls in one cell).
+fn line_stride(study: &Study, r: &crate::study::Reduction) -> u64 {
     let kept = kept_axes(study, &r.over);
-    // Stride of the line axis in the kept-cell index (0 when it is reduced).
-    let line_stride: u64 = match line {
+    match line_axis(study) {
         Some(la) if kept.contains(&la) => kept
             .iter()
             .filter(|&&a| a > la)
             .map(|&a| study.axes[a].len() as u64)
             .product(),
         _ => 0,
-    };
+    }
+}
+
+/// The aggregate of each torque-line segment of `values` (internal points
+/// from `start`), in visit order: what [`reduce_values`] pushes as one slice
+/// when the line axis is reduced, computed once for every reduction of the
+/// same metric. Merging it gives bit for bit the same cell as pushing the
+/// slice ([`Agg::push_slice`] adds the slice's partial sums to the cell's).
+pub fn line_aggs(study: &Study, metric: Metric, start: u64, values: &[f64]) -> Vec<Agg> {
+    let order = study.internal_order();
+    let line = line_axis(study);
+    let end = start + values.len() as u64;
+    let mut od = Odometer::new(&study.axes, &order, start);
+    let mut out = Vec::new();
+    let mut idx = start;
+    while idx < end {
+        let n = line_len(&od, line, idx, end);
+        let at = (idx - start) as usize;
+        let mut a = Agg::new(0);
+        a.push_slice(metric, &values[at..at + n]);
+        out.push(a);
+        od.advance(n as u64);
+        idx += n as u64;
+    }
+    out
+}
+
+/// [`reduce_values`], taking the line segments' aggregates from `lines`
+/// ([`line_aggs`] of the same values) when the line axis is reduced.
+pub fn reduce_values_with(
+    study: &Study,
+    r: &crate::study::Reduction,
+    start: u64,
+    values: &[f64],
+    lines: Option<&[Agg]>,
+) -> Vec<Agg> {
+    let order = study.internal_order();
+    let line = line_axis(study);
+    let kept = kept_axes(study, &r.over);
+    let line_stride = line_stride(study, r);
     let end = start + values.len() as u64;
     let mut od = Odometer::new(&study.axes, &order, start);
     let mut out: Vec<Agg> = Vec::new();
     let mut cur: Option<Agg> = None;
-    let mut push = |cur: &mut Option<Agg>, cell: u64, vs: &[f64]| match cur {
-        Some(c) if c.cell == cell => c.push_slice(r.metric, vs),
-        _ => {
-            if let Some(done) = cur.take() {
-                out.push(done);
+    // Adds a slice of values, or a segment's aggregate, to cell `cell`.
+    let mut push = |cur: &mut Option<Agg>, cell: u64, vs: &[f64], seg: Option<&Agg>| {
+        let add = |a: &mut Agg| match seg {
+            Some(s) => a.merge(s),
+            None => a.push_slice(r.metric, vs),
+        };
+        match cur {
+            Some(c) if c.cell == cell => add(c),
+            _ => {
+                if let Some(done) = cur.take() {
+                    out.push(done);
+                }
+                let mut a = Agg::new(cell);
+                add(&mut a);
+                *cur = Some(a);
             }
-            let mut a = Agg::new(cell);
-            a.push_slice(r.metric, vs);
-            *cur = Some(a);
         }
     };
     let mut idx = start;
+    let mut seg = 0;
     while idx < end {
         let n = line_len(&od, line, idx, end);
         let at = (idx - start) as usize;
         let vs = &values[at..at + n];
         let cell0 = od.flat_in(&study.axes, &kept);
         if line_stride == 0 {
-            push(&mut cur, cell0, vs);
+            push(&mut cur, cell0, vs, lines.map(|l| &l[seg]));
         } else {
             for (j, v) in vs.iter().enumerate() {
                 push(
                     &mut cur,
                     cell0 + j as u64 * line_stride,
                     std::slice::from_ref(v),
+                    None,
                 );
             }
         }
         od.advance(n as u64);
         idx += n as u64;
+        seg += 1;
     }
     if let Some(c) = cur.take() {
         out.push(c);
@@ -363,10 +415,31 @@ pub fn eval_chunk(study: &Study, chunk: Chunk) -> ChunkResult {
     let evaluated = study.evaluated();
     let mut values = eval_values(study, chunk.start, chunk.end);
     let slot = |m: &Metric| evaluated.iter().position(|e| e == m).expect("evaluated");
+    // Line-segment aggregates, once per metric that two or more reductions
+    // reduce along the line axis (e.g. S∞ over τ and over θ × τ).
+    let mut lines: Vec<(Metric, Vec<Agg>)> = Vec::new();
+    for r in &study.reductions {
+        let shared = study
+            .reductions
+            .iter()
+            .filter(|o| o.metric == r.metric && line_stride(study, o) == 0)
+            .count();
+        if shared >= 2 && !lines.iter().any(|(m, _)| *m == r.metric) {
+            let v = &values[slot(&r.metric)];
+            lines.push((r.metric, line_aggs(study, r.metric, chunk.start, v)));
+        }
+    }
     let reductions = study
         .reductions
         .iter()
-        .map(|r| reduce_values(study, r, chunk.start, &values[slot(&r.metric)]))
+        .map(|r| {
+            let l = lines
+                .iter()
+                .find(|(m, _)| *m == r.metric)
+                .filter(|_| line_stride(study, r) == 0)
+                .map(|(_, a)| a.as_slice());
+            reduce_values_with(study, r, chunk.start, &values[slot(&r.metric)], l)
+        })
         .collect();
     // Every field is a distinct evaluated metric: move the vectors out.
     let fields = study
@@ -378,5 +451,74 @@ pub fn eval_chunk(study: &Study, chunk: Chunk) -> ChunkResult {
         index: chunk.index,
         fields,
         reductions,
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn shared_line_aggregates_give_the_same_cells_as_slices() {
+        // Two S∞ reductions along the torque line (over τ, and over θ × τ)
+        // plus one that keeps τ; chunks that start and end inside lines.
+        let text = r#"
+title = "t"
+networks = ["single-link-tensegrity", "single-link-pulley"]
+metrics = ["s_inf"]
+fields = []
+chunk_points = 37
+[[axes]]
+name = "theta"
+bind = "q.0"
+range = [0.0, 180.0]
+steps = 9
+unit = "deg"
+[[axes]]
+name = "tau"
+bind = "tau.0"
+range = [-60.0, 60.0]
+steps = 11
+unit = "Nm"
+[[reduce]]
+metric = "s_inf"
+over = ["tau"]
+ops = ["max", "mean", "feasible_fraction"]
+[[reduce]]
+metric = "s_inf"
+over = ["theta", "tau"]
+ops = ["max", "mean"]
+[[reduce]]
+metric = "s_inf"
+over = ["theta"]
+ops = ["max"]
+"#;
+        let study = Study::parse(text, None).unwrap();
+        let total = study.points();
+        let mut start = 0;
+        while start < total {
+            let end = (start + 37).min(total);
+            let v = &eval_values(&study, start, end)[0];
+            let lines = line_aggs(&study, Metric::SInf, start, v);
+            for r in &study.reductions {
+                let plain = reduce_values(&study, r, start, v);
+                if line_stride(&study, r) == 0 {
+                    let shared = reduce_values_with(&study, r, start, v, Some(&lines));
+                    assert_eq!(plain, shared, "chunk at {start}");
+                }
+            }
+            let c = eval_chunk(
+                &study,
+                crate::engine::Chunk {
+                    index: 0,
+                    start,
+                    end,
+                },
+            );
+            for (ri, r) in study.reductions.iter().enumerate() {
+                assert_eq!(c.reductions[ri], reduce_values(&study, r, start, v));
+            }
+            start = end;
+        }
     }
 }

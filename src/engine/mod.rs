@@ -73,28 +73,41 @@ impl Agg {
     }
 
     /// Pushes every value of `vs`: the same counts, min and max as pushing
-    /// them one by one; the sum is accumulated over the slice first, then
-    /// added (deterministic for a given chunk, which is all resume and shards
-    /// need). Branch-free, so it vectorises.
+    /// them one by one; the sum is accumulated over the slice first, in
+    /// eight interleaved partial sums added in a fixed order, then added
+    /// (deterministic for a given chunk, which is all resume and shards
+    /// need). Branch-free and lane-parallel, so it vectorises.
     pub fn push_slice(&mut self, metric: Metric, vs: &[f64]) {
+        const LANES: usize = 8;
         fn go(a: &mut Agg, vs: &[f64], feasible_if: impl Fn(f64) -> bool) {
-            let (mut numeric, mut feasible, mut sum) = (0u64, 0u64, 0.0f64);
-            let (mut lo, mut hi) = (a.min, a.max);
-            for &v in vs {
+            let mut numeric = [0u64; LANES];
+            let mut feasible = [0u64; LANES];
+            let mut sum = [0.0f64; LANES];
+            let (mut lo, mut hi) = ([a.min; LANES], [a.max; LANES]);
+            let mut step = |l: usize, v: f64| {
                 let num = !v.is_nan();
-                numeric += u64::from(num);
-                feasible += u64::from(feasible_if(v));
-                sum += if num { v } else { 0.0 };
+                numeric[l] += u64::from(num);
+                feasible[l] += u64::from(feasible_if(v));
+                sum[l] += if num { v } else { 0.0 };
                 // f64::min/max ignore a NaN operand.
-                lo = lo.min(v);
-                hi = hi.max(v);
+                lo[l] = lo[l].min(v);
+                hi[l] = hi[l].max(v);
+            };
+            let mut blocks = vs.chunks_exact(LANES);
+            for b in &mut blocks {
+                for (l, &v) in b.iter().enumerate() {
+                    step(l, v);
+                }
+            }
+            for (l, &v) in blocks.remainder().iter().enumerate() {
+                step(l, v);
             }
             a.points += vs.len() as u64;
-            a.numeric += numeric;
-            a.feasible += feasible;
-            a.sum += sum;
-            a.min = lo;
-            a.max = hi;
+            a.numeric += numeric.iter().sum::<u64>();
+            a.feasible += feasible.iter().sum::<u64>();
+            a.sum += sum.iter().sum::<f64>();
+            a.min = lo.iter().fold(a.min, |x, y| x.min(*y));
+            a.max = hi.iter().fold(a.max, |x, y| x.max(*y));
         }
         // One instance per rule, so the test is a constant inside the loop.
         use crate::study::FeasibleRule as R;
@@ -213,4 +226,41 @@ pub fn kept_axes(study: &Study, over: &[usize]) -> Vec<usize> {
 
 pub fn kept_of(naxes: usize, over: &[usize]) -> Vec<usize> {
     (0..naxes).filter(|a| !over.contains(a)).collect()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn push_slice_equals_pushing_one_by_one() {
+        // Lengths around the lane count, NaNs (infeasible points) and values
+        // on both sides of the feasibility threshold.
+        let mut seed = 7u64;
+        for len in [0usize, 1, 7, 8, 9, 31, 100] {
+            let vs: Vec<f64> = (0..len)
+                .map(|i| {
+                    seed = seed.wrapping_mul(6364136223846793005).wrapping_add(1);
+                    if i % 5 == 3 {
+                        f64::NAN
+                    } else {
+                        (seed >> 11) as f64 / (1u64 << 53) as f64 * 2.0
+                    }
+                })
+                .collect();
+            for metric in [Metric::SInf, Metric::Margin, Metric::Ratio] {
+                let (mut a, mut b) = (Agg::new(3), Agg::new(3));
+                a.push_slice(metric, &vs);
+                for &v in &vs {
+                    b.push(metric, v);
+                }
+                assert_eq!(
+                    (a.points, a.numeric, a.feasible, a.min, a.max),
+                    (b.points, b.numeric, b.feasible, b.min, b.max),
+                    "{metric:?} len {len}"
+                );
+                assert!((a.sum - b.sum).abs() <= 1e-12 * b.sum.abs().max(1.0));
+            }
+        }
+    }
 }
