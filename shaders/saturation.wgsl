@@ -210,11 +210,14 @@ fn facet_normal(n: u32, i0: u32, i1: u32, i2: u32) -> vec4<f32> {
 }
 
 // Per-point results of a segment (points along the torque line share G).
+// The host sets SEG per adapter when it compiles the kernel (GpuBackend::open:
+// 16 on GPUs, 64 on CPU adapters such as lavapipe, where the per-invocation
+// geometry dominates); the line below is the pattern it replaces.
 const SEG: u32 = 16u;
-var<private> seg_tau: array<vec4<f32>, 16>;
-var<private> seg_s: array<f32, 16>;
-var<private> seg_worst: array<f32, 16>;
-var<private> seg_alpha: array<f32, 16>;
+var<private> seg_tau: array<vec4<f32>, SEG>;
+var<private> seg_s: array<f32, SEG>;
+var<private> seg_worst: array<f32, SEG>;
+var<private> seg_alpha: array<f32, SEG>;
 
 // S∞ = max_F |cᵀb| / h_F over the facet normals, with the box metrics from
 // the same normals (MATH.md §4, §6), for the `cnt` torques of the segment:

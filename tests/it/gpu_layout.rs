@@ -48,6 +48,16 @@ macro_rules! check {
 }
 
 #[test]
+fn both_segment_lengths_of_the_kernel_validate() {
+    use taut::engine::gpu::encode::{saturation_source, SEG, SEG_CPU_ADAPTER};
+    for seg in [SEG, SEG_CPU_ADAPTER] {
+        let src = saturation_source(seg);
+        assert!(src.contains(&format!("const SEG: u32 = {seg}u;")));
+        module(&src);
+    }
+}
+
+#[test]
 fn kernels_parse_and_structs_match_the_wgsl_layout() {
     let sat = module(SATURATION_WGSL);
     check!(

@@ -22,8 +22,21 @@ pub const MAX_N: usize = 4;
 pub const MAX_M: usize = 16;
 pub const MAX_SLOTS: usize = 128;
 pub const MAX_AXES: usize = 8;
-/// Points one invocation evaluates along a torque line (`SEG` in the shader).
+/// Points one invocation evaluates along a torque line (`SEG` in the
+/// shader) on a GPU; [`SEG_CPU_ADAPTER`] on a CPU Vulkan driver.
 pub const SEG: u32 = 16;
+/// `SEG` on CPU adapters (lavapipe): each invocation rebuilds `G` and its
+/// facets, which there costs more than the points; 64 doubles the Fig. 3
+/// dispatch rate on lavapipe (`cargo bench --bench gpu`).
+pub const SEG_CPU_ADAPTER: u32 = 64;
+
+/// The shader source with `SEG = seg`.
+pub fn saturation_source(seg: u32) -> String {
+    const LINE: &str = "const SEG: u32 = 16u;";
+    let src = super::SATURATION_WGSL;
+    assert!(src.contains(LINE), "saturation.wgsl declares `{LINE}`");
+    src.replacen(LINE, &format!("const SEG: u32 = {seg}u;"), 1)
+}
 
 /// The uniform of `saturation.wgsl` (`struct Header`), 240 bytes.
 #[repr(C)]

@@ -63,6 +63,8 @@ pub struct GpuBackend {
     pipes: Pipelines,
     state: Mutex<Option<StudyBuffers>>,
     timings: Mutex<Timings>,
+    /// Points per invocation along a torque line, as compiled into the kernel.
+    seg: u32,
 }
 
 /// Storage/uniform binding-layout entry for binding `i`.
@@ -158,10 +160,15 @@ impl GpuBackend {
         }))
         .map_err(|e| format!("cannot open a device on {}: {e}", info.name))?;
         let scope = device.push_error_scope(wgpu::ErrorFilter::Validation);
+        let seg = if info.device_type == wgpu::DeviceType::Cpu {
+            encode::SEG_CPU_ADAPTER
+        } else {
+            encode::SEG
+        };
         let (sat, sat_layout) = pipeline(
             &device,
             "saturation",
-            SATURATION_WGSL,
+            &encode::saturation_source(seg),
             &saturation_bindings(),
         );
         let (red, red_layout) = pipeline(&device, "reduce", REDUCE_WGSL, &reduce_bindings());
@@ -181,6 +188,7 @@ impl GpuBackend {
             },
             state: Mutex::new(None),
             timings: Mutex::new(Timings::default()),
+            seg,
         })
     }
 
@@ -492,7 +500,10 @@ impl Backend for GpuBackend {
             .lock()
             .map_err(|_| BackendError::Device("GPU state poisoned".into()))?;
         if state.as_ref().is_none_or(|s| s.hash != study.hash) {
-            let enc = encode(study).map_err(BackendError::Device)?;
+            let mut enc = encode(study).map_err(BackendError::Device)?;
+            if enc.template.per_inv > 1 {
+                enc.template.per_inv = self.seg;
+            }
             let mk = |label: &str, bytes: &[u8]| {
                 self.device
                     .create_buffer_init(&wgpu::util::BufferInitDescriptor {
