@@ -136,19 +136,61 @@ impl Facets {
     /// `S∞` at torque `tau` (assumed in `range(G)`; 0 when there are no facets,
     /// i.e. rank 0, where `t = t_d` is optimal).
     pub fn s_inf(&self, tau: &[f64]) -> f64 {
-        let tau = &tau[..self.n];
-        let mut s = 0.0f64;
-        for (c, o) in self.normals.chunks_exact(self.n.max(1)).zip(&self.offsets) {
-            let mut v = -o;
-            for (a, b) in c.iter().zip(tau) {
-                v += a * b;
-            }
-            // `max` without NaN handling: the values are finite here.
-            if v.abs() > s {
-                s = v.abs();
+        // Fixed-size rows for the small n of planar networks: the dot
+        // products unroll and four running maxima overlap.
+        match self.n {
+            1 => self.s_inf_n::<1>(tau),
+            2 => self.s_inf_n::<2>(tau),
+            3 => self.s_inf_n::<3>(tau),
+            4 => self.s_inf_n::<4>(tau),
+            _ => {
+                let tau = &tau[..self.n];
+                let mut s = 0.0f64;
+                for (c, o) in self.normals.chunks_exact(self.n.max(1)).zip(&self.offsets) {
+                    let mut v = -o;
+                    for (a, b) in c.iter().zip(tau) {
+                        v += a * b;
+                    }
+                    // `max` without NaN handling: the values are finite here.
+                    if v.abs() > s {
+                        s = v.abs();
+                    }
+                }
+                s
             }
         }
-        s
+    }
+
+    fn s_inf_n<const N: usize>(&self, tau: &[f64]) -> f64 {
+        let t: [f64; N] = tau[..N].try_into().expect("n entries");
+        let value = |c: &[f64], o: f64| {
+            let mut v = -o;
+            for k in 0..N {
+                v += c[k] * t[k];
+            }
+            v.abs()
+        };
+        let mut s = [0.0f64; 4];
+        let mut rows = self.normals.chunks_exact(4 * N).zip(self.offsets.chunks_exact(4));
+        for (c, o) in &mut rows {
+            for l in 0..4 {
+                let v = value(&c[l * N..(l + 1) * N], o[l]);
+                if v > s[l] {
+                    s[l] = v;
+                }
+            }
+        }
+        let done = self.offsets.len() / 4 * 4;
+        for (c, o) in self.normals[done * N..]
+            .chunks_exact(N)
+            .zip(&self.offsets[done..])
+        {
+            let v = value(c, *o);
+            if v > s[0] {
+                s[0] = v;
+            }
+        }
+        s[0].max(s[1]).max(s[2].max(s[3]))
     }
 }
 
