@@ -1093,13 +1093,7 @@ mod tests {
     /// rank-deficient products, wide and tall (where nalgebra's SVD fails).
     #[test]
     fn independent_pinv_is_the_moore_penrose_inverse() {
-        let mut seed = 11u64;
-        let mut rnd = || {
-            seed = seed
-                .wrapping_mul(6364136223846793005)
-                .wrapping_add(1442695040888963407);
-            (seed >> 11) as f64 / (1u64 << 53) as f64 * 2.0 - 1.0
-        };
+        let mut rnd = crate::util::test_rng(11u64);
         for trial in 0..200 {
             let (n, m, k) = (1 + trial % 5, 1 + trial % 9, 1 + trial % 4);
             let a = DMatrix::from_fn(n, k, |_, _| rnd());

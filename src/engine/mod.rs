@@ -236,17 +236,10 @@ mod tests {
     fn push_slice_equals_pushing_one_by_one() {
         // Lengths around the lane count, NaNs (infeasible points) and values
         // on both sides of the feasibility threshold.
-        let mut seed = 7u64;
+        let mut rnd = crate::util::test_rng(7);
         for len in [0usize, 1, 7, 8, 9, 31, 100] {
             let vs: Vec<f64> = (0..len)
-                .map(|i| {
-                    seed = seed.wrapping_mul(6364136223846793005).wrapping_add(1);
-                    if i % 5 == 3 {
-                        f64::NAN
-                    } else {
-                        (seed >> 11) as f64 / (1u64 << 53) as f64 * 2.0
-                    }
-                })
+                .map(|i| if i % 5 == 3 { f64::NAN } else { 1.0 + rnd() })
                 .collect();
             for metric in [Metric::SInf, Metric::Margin, Metric::Ratio] {
                 let (mut a, mut b) = (Agg::new(3), Agg::new(3));

@@ -824,13 +824,6 @@ pub fn by_name(name: &str) -> Option<SpatialNetwork> {
 mod tests {
     use super::*;
 
-    fn rnd(seed: &mut u64) -> f64 {
-        *seed = seed
-            .wrapping_mul(6364136223846793005)
-            .wrapping_add(1442695040888963407);
-        (*seed >> 11) as f64 / (1u64 << 53) as f64 * 2.0 - 1.0
-    }
-
     /// A small network with one bar of each kind and nodes along both.
     fn two_bars() -> SpatialNetwork {
         let bar = |name: &str, mount: Mount, com: f64| SpatialBar {
@@ -899,18 +892,15 @@ mod tests {
 
     #[test]
     fn node_jacobians_equal_finite_differences() {
-        let mut seed = 3u64;
+        let mut rnd = crate::util::test_rng(3u64);
         for net in [two_bars(), plant2(100.0)] {
             net.validate().unwrap();
             let n = net.n();
             for trial in 0..20 {
                 let q: Vec<f64> = if net.name == "plant2" {
-                    plant2_home()
-                        .iter()
-                        .map(|v| v + 0.2 * rnd(&mut seed))
-                        .collect()
+                    plant2_home().iter().map(|v| v + 0.2 * rnd()).collect()
                 } else {
-                    (0..n).map(|_| 1.2 * rnd(&mut seed)).collect()
+                    (0..n).map(|_| 1.2 * rnd()).collect()
                 };
                 let mut jac = vec![[0.0; 3]; n];
                 let mut scratch = vec![[0.0; 3]; n];
@@ -943,8 +933,8 @@ mod tests {
         // Virtual work: a tendon pulling with unit tension does work −dℓ, so
         // its column of G is −∂ℓ/∂q, checked here by finite differences.
         let net = two_bars();
-        let mut seed = 5u64;
-        let q: Vec<f64> = (0..net.n()).map(|_| rnd(&mut seed)).collect();
+        let mut rnd = crate::util::test_rng(5u64);
+        let q: Vec<f64> = (0..net.n()).map(|_| rnd()).collect();
         let g = net.coupling(&q).unwrap();
         let len = |q: &[f64], j: usize| {
             let p = net.node_positions(q);
@@ -971,11 +961,11 @@ mod tests {
     fn m_dot_minus_2v_is_skew_and_m_matches_kinetic_energy() {
         let net = two_bars();
         let d = SpatialDynamics::new(&net, [0.0, 0.0, -9.81]);
-        let mut seed = 9u64;
+        let mut rnd = crate::util::test_rng(9u64);
         let n = net.n();
         for _ in 0..20 {
-            let q: Vec<f64> = (0..n).map(|_| rnd(&mut seed)).collect();
-            let qd: Vec<f64> = (0..n).map(|_| 2.0 * rnd(&mut seed)).collect();
+            let q: Vec<f64> = (0..n).map(|_| rnd()).collect();
+            let qd: Vec<f64> = (0..n).map(|_| 2.0 * rnd()).collect();
             let dm = d.mass_matrix_partials(&q);
             let mut mdot = DMatrix::zeros(n, n);
             for l in 0..n {
@@ -1110,15 +1100,12 @@ mod tests {
                 assert!(norm(sub(p[node], want)) < 1e-12, "node {node}");
             }
         }
-        let mut seed = 1u64;
+        let mut rnd = crate::util::test_rng(1u64);
         for trial in 0..10 {
             let q: Vec<f64> = if trial == 0 {
                 q.clone()
             } else {
-                plant2_home()
-                    .iter()
-                    .map(|v| v + 0.05 * rnd(&mut seed))
-                    .collect()
+                plant2_home().iter().map(|v| v + 0.05 * rnd()).collect()
             };
             let g = net.coupling(&q).unwrap();
             for j in 0..net.m() {

@@ -393,13 +393,7 @@ mod tests {
     fn matches_brute_force_over_references() {
         // Independent check: the optimum of a Chebyshev problem in k = 2 is
         // levelled on some 3 rows; enumerate all 3-subsets and sign patterns.
-        let mut seed = 11u64;
-        let mut rnd = || {
-            seed = seed
-                .wrapping_mul(6364136223846793005)
-                .wrapping_add(1442695040888963407);
-            (seed >> 11) as f64 / (1u64 << 53) as f64 * 2.0 - 1.0
-        };
+        let mut rnd = crate::util::test_rng(11u64);
         for _ in 0..50 {
             let m = 7;
             let a = DMatrix::from_fn(m, 2, |_, _| rnd());

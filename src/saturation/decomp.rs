@@ -243,13 +243,7 @@ mod tests {
     #[test]
     fn jacobi_reconstructs_rank_deficient_products() {
         // nalgebra 0.33's bidiagonal SVD fails this (errors of order 1).
-        let mut seed = 7u64;
-        let mut rnd = || {
-            seed = seed
-                .wrapping_mul(6364136223846793005)
-                .wrapping_add(1442695040888963407);
-            (seed >> 11) as f64 / (1u64 << 53) as f64 * 2.0 - 1.0
-        };
+        let mut rnd = crate::util::test_rng(7u64);
         for trial in 0..300 {
             let (n, m, k) = (1 + trial % 5, 2 + trial % 9, 1 + trial % 3);
             let a = DMatrix::from_fn(n, k, |_, _| rnd());

@@ -171,7 +171,10 @@ impl Facets {
             v.abs()
         };
         let mut s = [0.0f64; 4];
-        let mut rows = self.normals.chunks_exact(4 * N).zip(self.offsets.chunks_exact(4));
+        let mut rows = self
+            .normals
+            .chunks_exact(4 * N)
+            .zip(self.offsets.chunks_exact(4));
         for (c, o) in &mut rows {
             for l in 0..4 {
                 let v = value(&c[l * N..(l + 1) * N], o[l]);

@@ -85,13 +85,7 @@ mod tests {
     /// Brute force: the polygon's x-extent by scanning x finely.
     #[test]
     fn projection_matches_a_scan() {
-        let mut seed = 11u64;
-        let mut rnd = || {
-            seed = seed
-                .wrapping_mul(6364136223846793005)
-                .wrapping_add(1442695040888963407);
-            (seed >> 11) as f64 / (1u64 << 53) as f64 * 2.0 - 1.0
-        };
+        let mut rnd = crate::util::test_rng(11u64);
         for _ in 0..200 {
             let rows: Vec<[f64; 3]> = (0..6).map(|_| [rnd(), rnd(), rnd() + 0.8]).collect();
             let exact = x_interval(&rows, -10.0, 10.0);

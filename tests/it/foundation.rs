@@ -184,71 +184,9 @@ fn random_planar_networks_match_the_lp() {
     let mut rg = rng(5);
     let mut done = 0;
     while done < 200 {
-        let nchains = rg.gen_range(1..=2);
-        let mut chains = vec![];
-        let mut nodes = vec![];
-        for c in 0..nchains {
-            let nb = rg.gen_range(1..=2);
-            let bars: Vec<Bar> = (0..nb)
-                .map(|i| Bar {
-                    name: format!("b{c}{i}"),
-                    length: rg.gen_range(0.3..1.0),
-                    com: 0.2,
-                    mass: 1.0,
-                    inertia: 0.1,
-                })
-                .collect();
-            for i in 0..nb {
-                nodes.push(Node {
-                    name: format!("n{c}{i}"),
-                    at: NodeAt::Bar {
-                        chain: c,
-                        bar: i,
-                        along: Along::Fraction(rg.gen_range(0.3..1.0)),
-                        across: rg.gen_range(-0.1..0.1),
-                    },
-                });
-            }
-            chains.push(Chain {
-                name: format!("c{c}"),
-                base: [c as f64, 0.0],
-                bars,
-            });
-        }
-        for k in 0..3 {
-            nodes.push(Node {
-                name: format!("a{k}"),
-                at: NodeAt::Base {
-                    x: rg.gen_range(-1.0..2.0),
-                    y: rg.gen_range(-1.0..1.0),
-                },
-            });
-        }
-        let n: usize = chains.iter().map(|c| c.bars.len()).sum();
+        let n = rg.gen_range(1..=4);
         let m = rg.gen_range(n + 1..=n + 4);
-        let tendons: Vec<Tendon> = (0..m)
-            .map(|j| {
-                let from = rg.gen_range(0..nodes.len());
-                let mut to = rg.gen_range(0..nodes.len());
-                while to == from {
-                    to = rg.gen_range(0..nodes.len());
-                }
-                Tendon {
-                    name: format!("t{j}"),
-                    kind: TendonKind::Straight { from, to },
-                    yield_force: rg.gen_range(50.0..150.0),
-                }
-            })
-            .collect();
-        let net = Network {
-            name: "random".into(),
-            chains,
-            nodes,
-            tendons,
-        };
-        if net.validate().is_err() {
-            continue;
-        }
+        let net = crate::common::random_network(&mut rg, n, m, 0.0);
         let q: Vec<f64> = (0..n)
             .map(|_| rg.gen_range(0.0..std::f64::consts::TAU))
             .collect();

@@ -3,6 +3,7 @@
 mod chebyshev;
 mod cli_eval;
 mod codesign;
+mod common;
 mod control;
 mod foundation;
 mod gpu;

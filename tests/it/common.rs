@@ -1,0 +1,87 @@
+//! Helpers shared by the integration tests.
+
+use rand::Rng;
+use rand_chacha::ChaCha8Rng;
+use taut::model::{Along, Bar, Chain, Network, Node, NodeAt, Tendon, TendonKind};
+
+/// A random planar network with `n` bars (1 or 2 chains) and `m` tendons,
+/// straight and (with probability `pulleys`) pulley-routed, random geometry
+/// and yields; valid by [`Network::validate`].
+pub fn random_network(rg: &mut ChaCha8Rng, n: usize, m: usize, pulleys: f64) -> Network {
+    loop {
+        let nchains = if n >= 2 && rg.gen_bool(0.5) { 2 } else { 1 };
+        let per = [n - (nchains - 1) * (n / 2), n / 2];
+        let mut chains = vec![];
+        let mut nodes = vec![];
+        for (c, &nb) in per.iter().enumerate().take(nchains) {
+            let bars: Vec<Bar> = (0..nb)
+                .map(|i| Bar {
+                    name: format!("b{c}{i}"),
+                    length: rg.gen_range(0.3..1.0),
+                    com: 0.2,
+                    mass: 1.0,
+                    inertia: 0.1,
+                })
+                .collect();
+            for i in 0..nb {
+                nodes.push(Node {
+                    name: format!("n{c}{i}"),
+                    at: NodeAt::Bar {
+                        chain: c,
+                        bar: i,
+                        along: Along::Fraction(rg.gen_range(0.3..1.0)),
+                        across: rg.gen_range(-0.1..0.1),
+                    },
+                });
+            }
+            chains.push(Chain {
+                name: format!("c{c}"),
+                base: [c as f64 * 0.8, 0.0],
+                bars,
+            });
+        }
+        for k in 0..3 {
+            nodes.push(Node {
+                name: format!("a{k}"),
+                at: NodeAt::Base {
+                    x: rg.gen_range(-1.0..2.0),
+                    y: rg.gen_range(-1.0..1.0),
+                },
+            });
+        }
+        let tendons: Vec<Tendon> = (0..m)
+            .map(|j| {
+                let kind = if rg.gen_bool(pulleys) {
+                    let c = rg.gen_range(0..nchains);
+                    TendonKind::Pulley {
+                        chain: c,
+                        radii: (0..chains[c].bars.len())
+                            .map(|_| rg.gen_range(-0.2..0.2))
+                            .collect(),
+                    }
+                } else {
+                    let from = rg.gen_range(0..nodes.len());
+                    let mut to = rg.gen_range(0..nodes.len());
+                    while to == from {
+                        to = rg.gen_range(0..nodes.len());
+                    }
+                    TendonKind::Straight { from, to }
+                };
+                Tendon {
+                    name: format!("t{j}"),
+                    kind,
+                    yield_force: rg.gen_range(50.0..150.0),
+                }
+            })
+            .collect();
+        let net = Network {
+            name: format!("random-n{n}-m{m}"),
+            chains,
+            nodes,
+            tendons,
+        };
+        if net.validate().is_ok() {
+            return net;
+        }
+    }
+}
