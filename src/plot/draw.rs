@@ -22,14 +22,14 @@ pub struct Drawn {
     pub evaluation: Option<Result<Evaluation, Infeasible>>,
 }
 
-fn err(file: &Path) -> impl Fn(String) -> PlotError + '_ {
+pub(super) fn err(file: &Path) -> impl Fn(String) -> PlotError + '_ {
     move |message| PlotError::Draw {
         path: file.display().to_string(),
         message,
     }
 }
 
-fn s<E: std::fmt::Display>(e: E) -> String {
+pub(super) fn s<E: std::fmt::Display>(e: E) -> String {
     e.to_string()
 }
 
@@ -51,20 +51,11 @@ pub fn draw_network(
             net.n()
         )));
     }
-    if size.0 < 200 || size.1 < 150 {
-        return Err(err(file)(format!(
-            "{}×{} px is too small; use at least 200×150",
-            size.0, size.1
-        )));
-    }
-    let svg = is_svg(file)?;
+    let svg = prepare_output(file, size)?;
     let evaluation = tau.map(|tau| {
         let g = net.coupling(q).map_err(Infeasible::from)?;
         saturation::evaluate(&g, &net.yields(), tau)
     });
-    if let Some(dir) = file.parent().filter(|d| !d.as_os_str().is_empty()) {
-        std::fs::create_dir_all(dir).map_err(|e| err(file)(e.to_string()))?;
-    }
     let ev = evaluation.as_ref().and_then(|e| e.as_ref().ok());
     let res = if svg {
         let root = SVGBackend::new(file, size).into_drawing_area();
@@ -82,8 +73,24 @@ pub fn draw_network(
     })
 }
 
+/// Checks a drawing's output `file` and `size` and makes its directory;
+/// whether it is an SVG (else a PNG).
+pub(super) fn prepare_output(file: &Path, size: (u32, u32)) -> Result<bool, PlotError> {
+    if size.0 < 200 || size.1 < 150 {
+        return Err(err(file)(format!(
+            "{}×{} px is too small; use at least 200×150",
+            size.0, size.1
+        )));
+    }
+    let svg = is_svg(file)?;
+    if let Some(dir) = file.parent().filter(|d| !d.as_os_str().is_empty()) {
+        std::fs::create_dir_all(dir).map_err(|e| err(file)(e.to_string()))?;
+    }
+    Ok(svg)
+}
+
 /// Whether `file` names an SVG (else a PNG; other extensions are refused).
-pub(super) fn is_svg(file: &Path) -> Result<bool, PlotError> {
+fn is_svg(file: &Path) -> Result<bool, PlotError> {
     match file.extension().and_then(|e| e.to_str()) {
         Some(e) if e.eq_ignore_ascii_case("svg") => Ok(true),
         Some(e) if e.eq_ignore_ascii_case("png") => Ok(false),

@@ -5,7 +5,7 @@
 //! planar networks, with the same colour bar).
 
 use super::colors::ColorMap;
-use super::draw::{scene_chart, tension_bar, Drawn};
+use super::draw::{err, prepare_output, s, scene_chart, tension_bar, Drawn};
 use super::figure::{ensure_fonts, FONT};
 use super::PlotError;
 use crate::model::spatial::{Mount, SpatialNetwork, SpatialNodeAt};
@@ -28,10 +28,6 @@ pub fn project(p: [f64; 3]) -> (f64, f64) {
     (right, up)
 }
 
-fn s<E: std::fmt::Display>(e: E) -> String {
-    e.to_string()
-}
-
 /// Draws `net` at `q` into `file` (`.png`/`.svg`); with `tau`, tendons
 /// coloured by their `S∞`-optimal tensions.
 pub fn draw_spatial(
@@ -52,10 +48,7 @@ pub fn draw_spatial(
             )));
         }
     }
-    let svg = super::draw::is_svg(file)?;
-    if let Some(dir) = file.parent().filter(|d| !d.as_os_str().is_empty()) {
-        std::fs::create_dir_all(dir).map_err(|e| draw_err(file, e.to_string()))?;
-    }
+    let svg = prepare_output(file, size)?;
     let evaluation = evaluate(net, q, tau);
     let res = if svg {
         let root = SVGBackend::new(file, size).into_drawing_area();
@@ -64,18 +57,11 @@ pub fn draw_spatial(
         let root = BitMapBackend::new(file, size).into_drawing_area();
         draw(&root, &root, net, q, evaluation.as_ref()).and_then(|_| root.present().map_err(s))
     };
-    res.map_err(|m| draw_err(file, m))?;
+    res.map_err(err(file))?;
     Ok(Drawn {
         file: file.to_path_buf(),
         evaluation,
     })
-}
-
-fn draw_err(file: &Path, message: String) -> PlotError {
-    PlotError::Draw {
-        path: file.display().to_string(),
-        message,
-    }
 }
 
 fn evaluate(
@@ -100,7 +86,7 @@ pub fn draw_spatial_on<DB: DrawingBackend>(
     ensure_fonts();
     net.check_q(q).map_err(PlotError::Request)?;
     let evaluation = evaluate(net, q, tau);
-    draw(root, area, net, q, evaluation.as_ref()).map_err(|m| draw_err(Path::new(&net.name), m))
+    draw(root, area, net, q, evaluation.as_ref()).map_err(err(Path::new(&net.name)))
 }
 
 fn draw<DB: DrawingBackend>(
