@@ -20,9 +20,21 @@ pub const FACET_RTOL: f64 = 1e-10;
 /// (column `j` lies in the facet's hyperplane).
 pub const ONFACET_RTOL: f64 = 1e-9;
 
-/// Determinant of a small dense matrix (row-major `k × k`), by Gaussian
-/// elimination with partial pivoting. Destroys `a`.
+/// Determinant of a small dense matrix (row-major `k × k`): closed forms for
+/// `k ≤ 3`, else Gaussian elimination with partial pivoting (destroying `a`).
 pub fn det(a: &mut [f64], k: usize) -> f64 {
+    // Closed forms for the minors of n ≤ 4 (every planar built-in): the
+    // cofactor expansions, exact for these sizes as elimination is.
+    match k {
+        0 => return 1.0,
+        1 => return a[0],
+        2 => return a[0] * a[3] - a[1] * a[2],
+        3 => {
+            return a[0] * (a[4] * a[8] - a[5] * a[7]) - a[1] * (a[3] * a[8] - a[5] * a[6])
+                + a[2] * (a[3] * a[7] - a[4] * a[6])
+        }
+        _ => {}
+    }
     let mut d = 1.0;
     for col in 0..k {
         let mut piv = col;
@@ -206,10 +218,21 @@ pub fn enumerate_facets(ghat: &DMatrix<f64>, range: &DMatrix<f64>, gtd: &DVector
         n,
         ..Default::default()
     };
+    let r = range.ncols();
+    // c = U_r y / h, written straight into the flat normal list (no vector
+    // per facet: this runs once per facet of every geometry of a sweep).
     for_each_normal(&a, |_, y, h| {
-        let c = range * y / h;
-        out.offsets.push(c.dot(gtd));
-        out.normals.extend(c.iter());
+        let mut o = 0.0;
+        for i in 0..n {
+            let mut c = 0.0;
+            for k in 0..r {
+                c += range[(i, k)] * y[k];
+            }
+            c /= h;
+            o += c * gtd[i];
+            out.normals.push(c);
+        }
+        out.offsets.push(o);
     });
     out
 }
@@ -297,6 +320,16 @@ mod tests {
         assert!((det(&mut a, 2) - 5.0).abs() < 1e-15);
         let mut e: Vec<f64> = vec![];
         assert_eq!(det(&mut e, 0), 1.0);
+        // closed forms (k ≤ 3) and elimination (k ≥ 4) against nalgebra's LU
+        let mut rnd = crate::util::test_rng(3);
+        for k in 1..=6 {
+            for _ in 0..50 {
+                let m = DMatrix::from_fn(k, k, |_, _| rnd());
+                let mut rows: Vec<f64> = (0..k * k).map(|i| m[(i / k, i % k)]).collect();
+                let want = m.determinant();
+                assert!((det(&mut rows, k) - want).abs() < 1e-13, "k = {k}");
+            }
+        }
     }
 
     #[test]
