@@ -59,11 +59,11 @@ pub fn draw_network(
     let ev = evaluation.as_ref().and_then(|e| e.as_ref().ok());
     let res = if svg {
         let root = SVGBackend::new(file, size).into_drawing_area();
-        draw(&root, &root, net, q, tau, evaluation.as_ref(), ev)
+        draw(&root, &root, net, q, tau, evaluation.as_ref(), ev, None)
             .and_then(|_| root.present().map_err(s))
     } else {
         let root = BitMapBackend::new(file, size).into_drawing_area();
-        draw(&root, &root, net, q, tau, evaluation.as_ref(), ev)
+        draw(&root, &root, net, q, tau, evaluation.as_ref(), ev, None)
             .and_then(|_| root.present().map_err(s))
     };
     res.map_err(err(file))?;
@@ -102,12 +102,15 @@ fn is_svg(file: &Path) -> Result<bool, PlotError> {
 }
 
 /// Draws `net` at `q` into `area`, a part of the figure `root` (as [`draw_network`]).
+/// `emphasis` (one flag per tendon) colours the flagged tendons red and the
+/// others grey when no torque is given.
 pub fn draw_network_on<DB: DrawingBackend>(
     root: &DrawingArea<DB, Shift>,
     area: &DrawingArea<DB, Shift>,
     net: &Network,
     q: &[f64],
     tau: Option<&[f64]>,
+    emphasis: Option<&[bool]>,
 ) -> Result<(), PlotError> {
     ensure_fonts();
     let evaluation = tau.map(|tau| {
@@ -115,9 +118,11 @@ pub fn draw_network_on<DB: DrawingBackend>(
         saturation::evaluate(&g, &net.yields(), tau)
     });
     let ev = evaluation.as_ref().and_then(|e| e.as_ref().ok());
-    draw(root, area, net, q, tau, evaluation.as_ref(), ev).map_err(|message| PlotError::Draw {
-        path: net.name.clone(),
-        message,
+    draw(root, area, net, q, tau, evaluation.as_ref(), ev, emphasis).map_err(|message| {
+        PlotError::Draw {
+            path: net.name.clone(),
+            message,
+        }
     })
 }
 
@@ -129,11 +134,12 @@ pub fn draw_any_on<DB: DrawingBackend>(
     net: &crate::model::AnyNetwork,
     q: &[f64],
     tau: Option<&[f64]>,
+    emphasis: Option<&[bool]>,
 ) -> Result<(), PlotError> {
     match net {
-        crate::model::AnyNetwork::Planar(n) => draw_network_on(root, area, n, q, tau),
+        crate::model::AnyNetwork::Planar(n) => draw_network_on(root, area, n, q, tau, emphasis),
         crate::model::AnyNetwork::Spatial(n) => {
-            super::draw3d::draw_spatial_on(root, area, n, q, tau)
+            super::draw3d::draw_spatial_on(root, area, n, q, tau, emphasis)
         }
     }
 }
@@ -153,6 +159,7 @@ fn draw<DB: DrawingBackend>(
     tau: Option<&[f64]>,
     outcome: Option<&Result<Evaluation, Infeasible>>,
     ev: Option<&Evaluation>,
+    emphasis: Option<&[bool]>,
 ) -> Result<(), String> {
     area.fill(&WHITE).map_err(s)?;
     let (w, _) = area.dim_in_pixel();
@@ -221,12 +228,7 @@ fn draw<DB: DrawingBackend>(
 
     let fmax = net.yields().iter().copied().fold(0.0, f64::max);
     let cmap = ColorMap::Viridis;
-    let tendon_color = |j: usize| -> RGBColor {
-        match ev {
-            Some(e) => cmap.color(e.t_inf[j] / fmax),
-            None => RGBColor(0x9c, 0x5b, 0x2e),
-        }
-    };
+    let tendon_color = |j: usize| tendon_color(j, ev, emphasis, fmax, cmap);
     let label_font = (FONT, 13).into_font().color(&BLACK);
     let mut labels: Vec<((f64, f64), String)> = Vec::new();
 
@@ -428,6 +430,25 @@ pub(super) fn scene_chart<'a, DB: DrawingBackend>(
         .draw()
         .map_err(s)?;
     Ok((chart, per_px, ext))
+}
+
+/// Tendon `j`'s colour: its tension `t∞` on `cmap` when evaluated; else
+/// brown, or with `emphasis` red for the emphasised tendons and light grey
+/// for the others (the ranking figure: what a layout adds to the tendons
+/// every layout shares).
+pub(super) fn tendon_color(
+    j: usize,
+    ev: Option<&Evaluation>,
+    emphasis: Option<&[bool]>,
+    fmax: f64,
+    cmap: ColorMap,
+) -> RGBColor {
+    match (ev, emphasis) {
+        (Some(e), _) => cmap.color(e.t_inf[j] / fmax),
+        (None, Some(em)) if em.get(j).copied().unwrap_or(false) => RGBColor(0xd6, 0x27, 0x28),
+        (None, Some(_)) => RGBColor(0xc4, 0xc4, 0xc4),
+        (None, None) => RGBColor(0x9c, 0x5b, 0x2e),
+    }
 }
 
 /// The colour bar of tendon tensions, 0..`fmax` N, in `cbar`, its height

@@ -5,7 +5,7 @@
 //! planar networks, with the same colour bar).
 
 use super::colors::ColorMap;
-use super::draw::{err, prepare_output, s, scene_chart, tension_bar, Drawn};
+use super::draw::{err, prepare_output, s, scene_chart, tendon_color, tension_bar, Drawn};
 use super::figure::{ensure_fonts, FONT};
 use super::PlotError;
 use crate::model::spatial::{Mount, SpatialNetwork, SpatialNodeAt};
@@ -52,10 +52,12 @@ pub fn draw_spatial(
     let evaluation = evaluate(net, q, tau);
     let res = if svg {
         let root = SVGBackend::new(file, size).into_drawing_area();
-        draw(&root, &root, net, q, evaluation.as_ref()).and_then(|_| root.present().map_err(s))
+        draw(&root, &root, net, q, evaluation.as_ref(), None)
+            .and_then(|_| root.present().map_err(s))
     } else {
         let root = BitMapBackend::new(file, size).into_drawing_area();
-        draw(&root, &root, net, q, evaluation.as_ref()).and_then(|_| root.present().map_err(s))
+        draw(&root, &root, net, q, evaluation.as_ref(), None)
+            .and_then(|_| root.present().map_err(s))
     };
     res.map_err(err(file))?;
     Ok(Drawn {
@@ -75,18 +77,20 @@ fn evaluate(
     })
 }
 
-/// Draws `net` at `q` into `area`, a part of the figure `root`.
+/// Draws `net` at `q` into `area`, a part of the figure `root`; `emphasis`
+/// as for [`super::draw::draw_network_on`].
 pub fn draw_spatial_on<DB: DrawingBackend>(
     root: &DrawingArea<DB, Shift>,
     area: &DrawingArea<DB, Shift>,
     net: &SpatialNetwork,
     q: &[f64],
     tau: Option<&[f64]>,
+    emphasis: Option<&[bool]>,
 ) -> Result<(), PlotError> {
     ensure_fonts();
     net.check_q(q).map_err(PlotError::Request)?;
     let evaluation = evaluate(net, q, tau);
-    draw(root, area, net, q, evaluation.as_ref()).map_err(err(Path::new(&net.name)))
+    draw(root, area, net, q, evaluation.as_ref(), emphasis).map_err(err(Path::new(&net.name)))
 }
 
 fn draw<DB: DrawingBackend>(
@@ -95,6 +99,7 @@ fn draw<DB: DrawingBackend>(
     net: &SpatialNetwork,
     q: &[f64],
     outcome: Option<&Result<Evaluation, Infeasible>>,
+    emphasis: Option<&[bool]>,
 ) -> Result<(), String> {
     ensure_fonts();
     area.fill(&WHITE).map_err(s)?;
@@ -148,10 +153,7 @@ fn draw<DB: DrawingBackend>(
     let cmap = ColorMap::Viridis;
     // Tendons first, bars over them.
     for (j, t) in net.tendons.iter().enumerate() {
-        let color = match ev {
-            Some(e) => cmap.color(e.t_inf[j] / fmax),
-            None => RGBColor(0x9c, 0x5b, 0x2e),
-        };
+        let color = tendon_color(j, ev, emphasis, fmax, cmap);
         chart
             .draw_series(std::iter::once(PathElement::new(
                 vec![nodes[t.from], nodes[t.to]],

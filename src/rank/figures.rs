@@ -183,12 +183,15 @@ pub fn top_k(study: &Study, spec: &RankSpec, ranking: &Ranking, dir: &Path) -> R
         }],
     );
     let rs = ResultSet::with_manifest(&data_dir, manifest);
+    let drawn: Vec<usize> = ranking.rows[..k].iter().map(|r| r.network).collect();
+    let emphasis = layout_emphasis(study, &drawn);
     let file = dir.join(&spec.figure);
     let (row_h, w) = (420u32, 1300u32);
     let size = (w, row_h * k.max(1) as u32);
     let job = TopK {
         k,
         models: &models,
+        emphasis: &emphasis,
         labels: &labels,
         rs: &rs,
         field,
@@ -214,9 +217,30 @@ pub fn top_k(study: &Study, spec: &RankSpec, ranking: &Ranking, dir: &Path) -> R
     Ok(file)
 }
 
+/// Per drawn layout, which of its tendons to emphasise: those not shared by
+/// every network of the study (a layout's additions to kept base tendons,
+/// say); `None` when no tendon is shared by all, so nothing would stand out.
+fn layout_emphasis(study: &Study, networks: &[usize]) -> Vec<Option<Vec<bool>>> {
+    let in_all = |name: &str| {
+        study
+            .networks
+            .iter()
+            .all(|n| n.tendon_names().contains(&name))
+    };
+    networks
+        .iter()
+        .map(|&ni| {
+            let names = study.networks[ni].tendon_names();
+            let flags: Vec<bool> = names.iter().map(|t| !in_all(t)).collect();
+            (study.networks.len() > 1 && flags.iter().any(|f| !f)).then_some(flags)
+        })
+        .collect()
+}
+
 struct TopK<'a> {
     k: usize,
     models: &'a [Option<(crate::model::AnyNetwork, Vec<f64>)>],
+    emphasis: &'a [Option<Vec<bool>>],
     labels: &'a [String],
     rs: &'a ResultSet,
     field: &'a str,
@@ -237,7 +261,8 @@ impl TopK<'_> {
         for (i, area) in rows.iter().enumerate().take(self.k) {
             let (left, right) = area.split_horizontally(480);
             if let Some((net, q)) = &self.models[i] {
-                crate::plot::draw::draw_any_on(&root, &left, net, q, None)?;
+                let em = self.emphasis[i].as_deref();
+                crate::plot::draw::draw_any_on(&root, &left, net, q, None, em)?;
             }
             let mut req = PlotRequest::heatmap(&[self.field], self.file);
             req.x = Some(self.x.into());
@@ -372,4 +397,36 @@ pub fn crossover(
         figure: dir.join(&c.figure),
         csv: csv_path,
     }))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn study(layouts: &str) -> Study {
+        let text = format!(
+            "title = \"t\"\nmetrics = [\"s_inf\"]\n[[axes]]\nname = \"l\"\nbind = \"tau.8\"\nvalues = [0.0]\nunit = \"N\"\n[layouts]\nbase = \"plant2\"\n{layouts}"
+        );
+        Study::parse(&text, None).unwrap()
+    }
+
+    #[test]
+    fn emphasis_marks_what_a_layout_adds_to_the_shared_tendons() {
+        let s = study(
+            "with_base_tendons = true\nsizes = [0, 1]\ncandidates = [{ from = \"p121\", to = \"p221\" }, { from = \"p112\", to = \"p122\" }]\n",
+        );
+        let e = layout_emphasis(&s, &[0, 1, 2]);
+        // the base alone: nothing added, every tendon shared (grey)
+        assert_eq!(e[0].as_deref(), Some(&[false; 24][..]));
+        for f in &e[1..] {
+            let f = f.as_ref().unwrap();
+            assert_eq!(f.len(), 25);
+            assert!(f[..24].iter().all(|x| !x) && f[24]);
+        }
+        // layouts that share no tendon: no emphasis
+        let s = study(
+            "size = 1\ncandidates = [{ from = \"p121\", to = \"p221\" }, { from = \"p112\", to = \"p122\" }]\n",
+        );
+        assert!(layout_emphasis(&s, &[0, 1]).iter().all(Option::is_none));
+    }
 }
