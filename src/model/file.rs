@@ -121,6 +121,9 @@ pub enum NetworkError {
     },
     #[error("network file {path}: {message}")]
     Parse { path: String, message: String },
+    /// A network of the kind a command does not take (a 3-D one for a planar command).
+    #[error("{0}")]
+    WrongKind(String),
     #[error("network file {path}{line}: {message}", line = line.map(|l| format!(", line {l}")).unwrap_or_default())]
     Invalid {
         path: String,
@@ -152,20 +155,17 @@ pub fn load_any(path: &std::path::Path) -> Result<AnyNetwork, NetworkError> {
 
 /// Reads and validates a planar network TOML file.
 pub fn load_network(path: &std::path::Path) -> Result<Network, NetworkError> {
-    planar_only(load_any(path)?, &path.display().to_string())
+    planar_only(load_any(path)?)
 }
 
-fn planar_only(net: AnyNetwork, origin: &str) -> Result<Network, NetworkError> {
+fn planar_only(net: AnyNetwork) -> Result<Network, NetworkError> {
     net.into_planar("this command")
-        .map_err(|message| NetworkError::Parse {
-            path: origin.to_string(),
-            message,
-        })
+        .map_err(NetworkError::WrongKind)
 }
 
 /// Parses planar network TOML text; `origin` names it in messages.
 pub fn parse_network(src: &str, origin: &str, default_name: &str) -> Result<Network, NetworkError> {
-    planar_only(parse_any(src, origin, default_name)?, origin)
+    planar_only(parse_any(src, origin, default_name)?)
 }
 
 /// Parses network TOML text of either kind: `[[chains]]` make a planar
@@ -834,5 +834,5 @@ pub fn resolve_network(
     spec: &str,
     base_dir: Option<&std::path::Path>,
 ) -> Result<Network, NetworkError> {
-    planar_only(resolve_any(spec, base_dir)?, spec)
+    planar_only(resolve_any(spec, base_dir)?)
 }
