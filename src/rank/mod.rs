@@ -23,7 +23,8 @@
 //! the objective (best first, NaN last), then `alpha_min` (larger first),
 //! `worst_case_max`, `s_inf_mean` (smaller first), `feasible_fraction` (larger
 //! first), and finally the cell index (layout order), so ties are broken the
-//! same way on every machine.
+//! same way on every machine. Metrics are compared to 10 significant digits,
+//! so values equal but for rounding are ties.
 
 pub mod figures;
 
@@ -340,7 +341,27 @@ pub fn status_of(infeasible: u64, worst_case_max: f64, alpha_min: f64) -> Status
     }
 }
 
+/// `x` to [`KEY_DIGITS`] significant digits: design metrics that differ by
+/// rounding only (the exchange path's α* of layouts limited by the same
+/// facet, say) compare equal and fall through to the next key. Rounding is a
+/// function of each value alone, so the order stays total.
+pub fn key(x: f64) -> f64 {
+    if x == 0.0 || !x.is_finite() {
+        return x;
+    }
+    let e = x.abs().log10().floor() as i32 - (KEY_DIGITS - 1);
+    let unit = 10f64.powi(e);
+    if unit == 0.0 || !unit.is_finite() {
+        return x; // beyond f64's exponents: compare as is
+    }
+    (x / unit).round() * unit
+}
+
+/// Significant digits the ranking compares metrics to.
+pub const KEY_DIGITS: i32 = 10;
+
 fn cmp_key(a: f64, b: f64, maximise: bool) -> Ordering {
+    let (a, b) = (key(a), key(b));
     match (a.is_nan(), b.is_nan()) {
         (true, true) => Ordering::Equal,
         (true, false) => Ordering::Greater,
@@ -587,4 +608,25 @@ pub fn finish(study: &Study, spec: &RankSpec, dir: &Path, quiet: bool) -> Result
         }
     }
     Ok(ranking)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn keys_tie_values_equal_but_for_rounding() {
+        // two α* of the exchange path that differ in the 14th digit
+        assert_eq!(
+            cmp_key(1.4110221378138663, 1.4110221378138574, true),
+            Ordering::Equal
+        );
+        assert_eq!(cmp_key(0.5, 0.5 + 1e-8, true), Ordering::Greater);
+        assert_eq!(cmp_key(0.5, 0.5 + 1e-8, false), Ordering::Less);
+        assert_eq!(cmp_key(f64::NAN, 1.0, true), Ordering::Greater);
+        assert_eq!(cmp_key(f64::INFINITY, 1e300, true), Ordering::Less);
+        for x in [1e-300, 3.7e-5, 0.9999999999, 1.0, 123456.789, -2.5] {
+            assert!((key(x) - x).abs() <= 1e-9 * x.abs(), "{x}");
+        }
+    }
 }

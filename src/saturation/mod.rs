@@ -475,8 +475,8 @@ impl Prepared {
     /// facet limits it.
     ///
     /// With [`Method::Chebyshev`], per vertex `τ_v` of the box the largest `α`
-    /// with `S∞(α τ_v) ≤ 1` is found by bisection on the convex `α ↦ S∞(ατ_v)`
-    /// to a relative 1e-13; the result is NaN when the box has more than
+    /// with `S∞(α τ_v) ≤ 1` is found by regula falsi (Illinois) on the convex,
+    /// piecewise-linear `α ↦ S∞(ατ_v)` to a relative 1e-13; the result is NaN when the box has more than
     /// 2^[`MAX_BOX_DIMS`] vertices or a solve fails.
     pub fn alpha(&self, center: &[f64], half: &[f64]) -> f64 {
         if self.check_box(center, half).is_err() {
@@ -577,13 +577,41 @@ impl Prepared {
                 }
                 hi
             };
+            // The root of S∞(α τ_v) = 1 in [lo, hi]: α ↦ S∞(α τ_v) is convex
+            // and piecewise linear (a maximum of |α c·τ_v − o| over facets),
+            // so regula falsi with the Illinois weighting lands on it in a few
+            // solves where bisection needs ~45; it keeps a bracket
+            // f(lo) ≤ 0 < f(hi) (f = S∞ − 1) and stops, as bisection did,
+            // when the bracket is 1e-13 relative, or on an exact root.
             let (mut lo, mut hi) = (0.0, hi);
-            while hi - lo > 1e-13 * hi {
-                let mid = 0.5 * (lo + hi);
-                if s_at(mid)? <= 1.0 {
-                    lo = mid;
+            let (mut flo, mut fhi) = (s_at(lo)? - 1.0, s_at(hi)? - 1.0);
+            let mut last = 0i8;
+            for _ in 0..200 {
+                if hi - lo <= 1e-13 * hi {
+                    break;
+                }
+                let mut x = lo - flo * (hi - lo) / (fhi - flo);
+                if !(x > lo && x < hi) {
+                    x = 0.5 * (lo + hi);
+                }
+                let fx = s_at(x)? - 1.0;
+                if fx <= 0.0 {
+                    lo = x;
+                    flo = fx;
+                    if fx == 0.0 {
+                        break;
+                    }
+                    if last == -1 {
+                        fhi *= 0.5;
+                    }
+                    last = -1;
                 } else {
-                    hi = mid;
+                    hi = x;
+                    fhi = fx;
+                    if last == 1 {
+                        flo *= 0.5;
+                    }
+                    last = 1;
                 }
             }
             best = best.min(lo);

@@ -202,13 +202,15 @@ fn ranking_equals_brute_force() {
     // The order: status, then α* descending, then worst case ascending, then
     // mean S∞, then layout index (the documented tie-breaks).
     let mut order: Vec<usize> = (0..bf.len()).collect();
+    // Keys compare to 10 significant digits (taut::rank::key).
+    let k = taut::rank::key;
     order.sort_by(|&i, &j| {
         let (a, b) = (&bf[i], &bf[j]);
         a.5.cmp(&b.5)
-            .then(b.0.total_cmp(&a.0))
-            .then(a.1.total_cmp(&b.1))
-            .then(a.3.total_cmp(&b.3))
-            .then(b.2.total_cmp(&a.2))
+            .then(k(b.0).total_cmp(&k(a.0)))
+            .then(k(a.1).total_cmp(&k(b.1)))
+            .then(k(a.3).total_cmp(&k(b.3)))
+            .then(k(b.2).total_cmp(&k(a.2)))
             .then(i.cmp(&j))
     });
     let close =

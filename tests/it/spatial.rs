@@ -514,7 +514,9 @@ map = ["twist", "load"]
         .collect();
     assert_eq!(rows.len(), 4);
     let alphas: Vec<f64> = rows.iter().map(|r| r[5].parse().unwrap()).collect();
-    assert!(alphas.windows(2).all(|w| w[0] >= w[1]), "{alphas:?}");
+    // best first, compared to 10 significant digits (ties fall through)
+    let k = taut::rank::key;
+    assert!(alphas.windows(2).all(|w| k(w[0]) >= k(w[1])), "{alphas:?}");
     // α* of every layout, independently: α* scales the whole required
     // torque (the point's load and the box around it, MATH.md §6); at
     // 0.999·α* every vertex of every workspace point's box is feasible
