@@ -3,8 +3,8 @@
 //! an [`AnyNetwork`]; what they ask of it is the same for both kinds — `n`,
 //! `m`, the yields, `G(q)` and the default configuration — so every metric
 //! and reduction runs unchanged on a tensegrity tower. Commands whose
-//! maths is planar only (the GPU kernel, `mintime`, `simulate`, `compare`,
-//! `heatmap`) take the [`AnyNetwork::planar`] side and say so otherwise.
+//! maths is planar only (the GPU kernel, `mintime`, `simulate`, `compare`)
+//! take the [`AnyNetwork::planar`] side and say so otherwise.
 
 use super::spatial::SpatialNetwork;
 use super::{Degenerate, Network};

@@ -828,7 +828,7 @@ pub fn resolve_any(
 }
 
 /// Resolves a network argument of a command whose maths is planar
-/// (`mintime`, `simulate`, `compare`, `heatmap`): as [`resolve_any`], with an
+/// (`mintime`, `simulate`, `compare`): as [`resolve_any`], with an
 /// error naming the network when it is 3-D.
 pub fn resolve_network(
     spec: &str,
