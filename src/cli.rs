@@ -195,13 +195,21 @@ pub fn parse_q(s: &str, net: &Network) -> Result<Vec<f64>> {
 }
 
 pub fn parse_tau(s: &str, net: &Network) -> Result<Vec<f64>> {
+    parse_tau_n(s, net.n(), &net.name, false)
+}
+
+/// `--tau` for a network `name` with `n` generalized forces; `zero` (all
+/// zeros) where `allow_zero`.
+fn parse_tau_n(s: &str, n: usize, name: &str, allow_zero: bool) -> Result<Vec<f64>> {
+    if allow_zero && s.trim() == "zero" {
+        return Ok(vec![0.0; n]);
+    }
     let tau = parse_numbers(s)?;
-    if tau.len() != net.n() {
+    if tau.len() != n {
         bail!(
-            "--tau has {} entries, network `{}` has {} generalized forces",
+            "--tau has {} entries, network `{name}` has {n} generalized forces{}",
             tau.len(),
-            net.name,
-            net.n()
+            if allow_zero { " (or pass `zero`)" } else { "" }
         );
     }
     Ok(tau)
@@ -318,19 +326,7 @@ pub fn parse_q_spatial(s: &str, net: &crate::model::spatial::SpatialNetwork) -> 
 
 /// Parses `--tau` for a 3-D network: `zero` or its `n` generalized forces.
 pub fn parse_tau_spatial(s: &str, net: &crate::model::spatial::SpatialNetwork) -> Result<Vec<f64>> {
-    let n = net.n();
-    if s.trim() == "zero" {
-        return Ok(vec![0.0; n]);
-    }
-    let t = parse_numbers(s)?;
-    if t.len() != n {
-        bail!(
-            "--tau has {} entries, network `{}` has {n} generalized forces (or pass `zero`)",
-            t.len(),
-            net.name
-        );
-    }
-    Ok(t)
+    parse_tau_n(s, net.n(), &net.name, true)
 }
 
 /// A comma-separated list of finite numbers (a trailing `Nm` allowed).

@@ -417,12 +417,18 @@ pub fn eval_chunk(study: &Study, chunk: Chunk) -> ChunkResult {
     let slot = |m: &Metric| evaluated.iter().position(|e| e == m).expect("evaluated");
     // Line-segment aggregates, once per metric that two or more reductions
     // reduce along the line axis (e.g. S∞ over τ and over θ × τ).
+    let along: Vec<bool> = study
+        .reductions
+        .iter()
+        .map(|r| line_stride(study, r) == 0)
+        .collect();
     let mut lines: Vec<(Metric, Vec<Agg>)> = Vec::new();
     for r in &study.reductions {
         let shared = study
             .reductions
             .iter()
-            .filter(|o| o.metric == r.metric && line_stride(study, o) == 0)
+            .zip(&along)
+            .filter(|(o, &a)| a && o.metric == r.metric)
             .count();
         if shared >= 2 && !lines.iter().any(|(m, _)| *m == r.metric) {
             let v = &values[slot(&r.metric)];
@@ -432,11 +438,12 @@ pub fn eval_chunk(study: &Study, chunk: Chunk) -> ChunkResult {
     let reductions = study
         .reductions
         .iter()
-        .map(|r| {
+        .zip(&along)
+        .map(|(r, &a)| {
             let l = lines
                 .iter()
                 .find(|(m, _)| *m == r.metric)
-                .filter(|_| line_stride(study, r) == 0)
+                .filter(|_| a)
                 .map(|(_, a)| a.as_slice());
             reduce_values_with(study, r, chunk.start, &values[slot(&r.metric)], l)
         })

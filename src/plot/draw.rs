@@ -173,16 +173,7 @@ fn draw<DB: DrawingBackend>(
     }
     let subtitle = match outcome {
         None => "tendons in brown; give --tau to colour them by tension".to_string(),
-        Some(Ok(e)) => format!(
-            "S∞ = {:.1} %  ({}), tensions t∞ minimise the saturation",
-            100.0 * e.s_inf,
-            if e.feasible {
-                "every tendon taut and below yield"
-            } else {
-                "saturated: some tendon slackens or yields"
-            }
-        ),
-        Some(Err(why)) => format!("infeasible: {why}"),
+        Some(o) => outcome_line(o, ", tensions t∞ minimise the saturation"),
     };
     let (top, rest) = area.split_vertically(64);
     top.draw(&Text::new(
@@ -430,6 +421,23 @@ pub(super) fn scene_chart<'a, DB: DrawingBackend>(
         .draw()
         .map_err(s)?;
     Ok((chart, per_px, ext))
+}
+
+/// The evaluation for a drawing's subtitle: `S∞ = 12.3 %  (verdict)` and
+/// `tail`, or why there is no value.
+pub(super) fn outcome_line(outcome: &Result<Evaluation, Infeasible>, tail: &str) -> String {
+    match outcome {
+        Ok(e) => format!(
+            "S∞ = {:.1} %  ({}){tail}",
+            100.0 * e.s_inf,
+            if e.feasible {
+                "every tendon taut and below yield"
+            } else {
+                "saturated: some tendon slackens or yields"
+            }
+        ),
+        Err(why) => format!("infeasible: {why}"),
+    }
 }
 
 /// Tendon `j`'s colour: its tension `t∞` on `cmap` when evaluated; else

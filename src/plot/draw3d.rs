@@ -5,7 +5,9 @@
 //! planar networks, with the same colour bar).
 
 use super::colors::ColorMap;
-use super::draw::{err, prepare_output, s, scene_chart, tendon_color, tension_bar, Drawn};
+use super::draw::{
+    err, outcome_line, prepare_output, s, scene_chart, tendon_color, tension_bar, Drawn,
+};
 use super::figure::{ensure_fonts, FONT};
 use super::PlotError;
 use crate::model::spatial::{Mount, SpatialNetwork, SpatialNodeAt};
@@ -112,16 +114,7 @@ fn draw<DB: DrawingBackend>(
             net.n(),
             net.m()
         ),
-        Some(Ok(e)) => format!(
-            "S∞ = {:.1} %  ({}); colours: tensions t∞",
-            100.0 * e.s_inf,
-            if e.feasible {
-                "every tendon taut and below yield"
-            } else {
-                "saturated: some tendon slackens or yields"
-            }
-        ),
-        Some(Err(why)) => format!("infeasible: {why}"),
+        Some(o) => outcome_line(o, "; colours: tensions t∞"),
     };
     let (top, rest) = area.split_vertically(64);
     for (text, y, size, bold) in [(title, 22, 17, true), (subtitle, 48, 14, false)] {

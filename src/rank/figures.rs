@@ -221,17 +221,17 @@ pub fn top_k(study: &Study, spec: &RankSpec, ranking: &Ranking, dir: &Path) -> R
 /// every network of the study (a layout's additions to kept base tendons,
 /// say); `None` when no tendon is shared by all, so nothing would stand out.
 fn layout_emphasis(study: &Study, networks: &[usize]) -> Vec<Option<Vec<bool>>> {
-    let in_all = |name: &str| {
-        study
-            .networks
-            .iter()
-            .all(|n| n.tendon_names().contains(&name))
-    };
+    // the tendon names every network has, found once
+    let mut shared: Vec<&str> = study.networks[0].tendon_names();
+    for n in &study.networks[1..] {
+        let names = n.tendon_names();
+        shared.retain(|t| names.contains(t));
+    }
     networks
         .iter()
         .map(|&ni| {
             let names = study.networks[ni].tendon_names();
-            let flags: Vec<bool> = names.iter().map(|t| !in_all(t)).collect();
+            let flags: Vec<bool> = names.iter().map(|t| !shared.contains(t)).collect();
             (study.networks.len() > 1 && flags.iter().any(|f| !f)).then_some(flags)
         })
         .collect()
