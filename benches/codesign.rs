@@ -46,7 +46,6 @@ fn main() {
             quiet: true,
             max_points: u64::MAX,
             threads: Some(threads),
-            keep_chunks: false,
         };
         let t = Instant::now();
         let s = run_study(&study, b.as_ref(), &opts).unwrap();

@@ -51,7 +51,6 @@ fn main() {
         quiet: true,
         max_points: u64::MAX,
         threads: None,
-        keep_chunks: false,
     };
     let backend = cpu::CpuBackend { threads };
     let s = taut::engine::run::run_study(&study, &backend, &opts).unwrap();

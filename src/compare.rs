@@ -166,7 +166,6 @@ impl CompareArgs {
             quiet: true,
             max_points: crate::study::DEFAULT_MAX_POINTS,
             threads: Some(threads),
-            keep_chunks: false,
         };
         crate::util::write_atomic(&self.out.join("study.toml"), text.as_bytes())
             .or_else(|_| {

@@ -875,6 +875,10 @@ pub fn verify_dir(dir: &Path, opts: &VerifyOptions) -> Result<VerifyReport> {
             checkable: not_checkable,
         });
     }
+    // Every chunk's bytes must still match the checksum its run recorded:
+    // a flipped byte is refused here, naming its chunk, before any LP runs
+    // (the LP comparison below is for values a run computed wrongly).
+    crate::engine::run::check_complete(dir)?;
     let mut wanted: Vec<Metric> = fields
         .iter()
         .filter(|f| f.checkable.is_none())

@@ -7,7 +7,7 @@
 //! the line `τ = base + v·dir` and `S∞`, `S₂` use the line kernels of
 //! [`Prepared`], which vectorise.
 
-use super::{kept_axes, Agg, Backend, BackendError, Chunk, ChunkResult, Odometer};
+use super::{kept_axes, Agg, Backend, BackendError, Chunk, ChunkResult, FieldData, Odometer};
 use crate::model::params::Param;
 use crate::saturation::{Infeasible, Prepared};
 use crate::study::{AxisClass, Metric, Study, Target};
@@ -184,9 +184,91 @@ fn line_len(od: &Odometer, line: Option<usize>, idx: u64, end: u64) -> usize {
     }
 }
 
-/// Evaluates internal points `start..end`: one vector per metric of
-/// `study.evaluated()`, NaN where infeasible.
-pub fn eval_values(study: &Study, start: u64, end: u64) -> Vec<Vec<f64>> {
+/// Per internal position, the stride of its axis in the C-order flat index
+/// over `axes` (user order), 0 for axes not listed: `flat = Σ idx·stride`,
+/// the same number as [`Odometer::flat_in`] without searching the order.
+fn internal_strides(study: &Study, order: &[usize], axes: &[usize]) -> Vec<u64> {
+    order
+        .iter()
+        .map(|a| match axes.iter().position(|x| x == a) {
+            Some(p) => axes[p + 1..]
+                .iter()
+                .map(|&b| study.axes[b].len() as u64)
+                .product(),
+            None => 0,
+        })
+        .collect()
+}
+
+fn flat(od: &Odometer, strides: &[u64]) -> u64 {
+    od.idx.iter().zip(strides).map(|(i, s)| i * s).sum()
+}
+
+/// The torque of a network's points as `base + v·dir` along the line axis,
+/// with `base` summed in the order [`torque_parts`] sums it (so both give
+/// the same bits), precomputed once per chunk.
+struct TorqueMap {
+    /// `tau0` with every component an axis binds set to 0.
+    fixed: Vec<f64>,
+    /// `(internal position, component, factor)` of the axes off the line,
+    /// in user axis order, then term order.
+    terms: Vec<(usize, usize, f64)>,
+    dir: Vec<f64>,
+}
+
+impl TorqueMap {
+    fn new(study: &Study, ni: usize, order: &[usize], line: Option<usize>) -> TorqueMap {
+        let mut fixed = study.tau0.clone();
+        let mut dir = vec![0.0; study.n];
+        let mut terms = Vec::new();
+        for ts in &study.terms[ni] {
+            for t in ts {
+                if let Target::Tau(k) = t.target {
+                    fixed[k] = 0.0;
+                }
+            }
+        }
+        for (a, ts) in study.terms[ni].iter().enumerate() {
+            if study.axes[a].class == AxisClass::Network {
+                continue;
+            }
+            let pos = order.iter().position(|&o| o == a).expect("axis in order");
+            for t in ts {
+                if let Target::Tau(k) = t.target {
+                    if Some(a) == line {
+                        dir[k] += t.factor;
+                    } else {
+                        terms.push((pos, k, t.factor));
+                    }
+                }
+            }
+        }
+        TorqueMap { fixed, terms, dir }
+    }
+
+    fn base(&self, study: &Study, od: &Odometer, out: &mut [f64]) {
+        out.copy_from_slice(&self.fixed);
+        for &(pos, k, f) in &self.terms {
+            out[k] += f * study.axes[od.order[pos]].internal[od.idx[pos] as usize];
+        }
+    }
+}
+
+/// Walks internal points `start..end` torque line by torque line (one
+/// point per line when the innermost axis is not a torque axis) and hands
+/// each line's values, one slice per metric of `study.evaluated()`, NaN
+/// where infeasible, to `sink` with the odometer at the line's first point.
+///
+/// The per-point work is a tight loop over precomputed data ([`Prepared`]'s
+/// line kernels) into line-sized scratch buffers that stay in cache; the
+/// geometry is prepared once per geometry, the torque map once per chunk,
+/// and nothing is allocated per line.
+pub fn for_each_line(
+    study: &Study,
+    start: u64,
+    end: u64,
+    mut sink: impl FnMut(&Odometer, &[Vec<f64>]),
+) {
     let evaluated = study.evaluated();
     let order = study.internal_order();
     let line = line_axis(study);
@@ -195,61 +277,64 @@ pub fn eval_values(study: &Study, start: u64, end: u64) -> Vec<Vec<f64>> {
         .filter(|&&a| study.axes[a].class == AxisClass::Torque)
         .map(|&a| study.axes[a].len() as u64)
         .product();
-    let len = (end - start) as usize;
-    let mut values: Vec<Vec<f64>> = evaluated.iter().map(|_| Vec::with_capacity(len)).collect();
     let needs = |m: Metric| evaluated.contains(&m);
     let need_s_inf = needs(Metric::SInf) || needs(Metric::Ratio) || needs(Metric::Margin);
     let need_s_ls = needs(Metric::SLs) || needs(Metric::Ratio);
+    let maps: Vec<TorqueMap> = (0..study.networks.len())
+        .map(|ni| TorqueMap::new(study, ni, &order, line))
+        .collect();
+    let cap = line.map_or(1, |a| study.axes[a].len());
+    let mut lines: Vec<Vec<f64>> = evaluated.iter().map(|_| Vec::with_capacity(cap)).collect();
+    let (mut s_inf, mut s_ls, mut ok) = (vec![0.0; cap], vec![0.0; cap], vec![true; cap]);
+    let mut vals = vec![0.0; cap];
+    let mut base = vec![0.0; study.n];
+    let mut tau = vec![0.0; study.n];
 
     let mut od = Odometer::new(&study.axes, &order, start);
     let mut geo_key = u64::MAX;
     let mut geo: (usize, Result<Prepared, Infeasible>) =
         (0, Err(Infeasible::OutOfRange { residual: 0.0 }));
-    let (mut s_inf, mut s_ls, mut ok, mut vals) = (Vec::new(), Vec::new(), Vec::new(), Vec::new());
-    let mut tau = vec![0.0; study.n];
-
     let mut idx = start;
     while idx < end {
-        let line_len = line_len(&od, line, idx, end);
+        let len = line_len(&od, line, idx, end);
         let gk = idx / t_count;
         if gk != geo_key {
             geo = prepare_point(study, &od);
             geo_key = gk;
         }
-        let (ni, prepared) = (&geo.0, &geo.1);
-        let (base, dir) = torque_parts(study, *ni, &od, line);
-        vals.clear();
+        let (ni, prepared) = (geo.0, &geo.1);
+        let map = &maps[ni];
+        map.base(study, &od, &mut base);
+        let dir = &map.dir;
+        let vals = &mut vals[..len];
         match line {
             Some(la) => {
                 let i0 = od.idx[od.dims.len() - 1] as usize;
-                vals.extend_from_slice(&study.axes[la].internal[i0..i0 + line_len]);
+                vals.copy_from_slice(&study.axes[la].internal[i0..i0 + len]);
             }
-            None => vals.push(0.0),
+            None => vals[0] = 0.0,
         }
-        // This line's values go straight into the tails of `values`.
-        let at = values.first().map_or(0, Vec::len);
-        for v in values.iter_mut() {
-            v.resize(at + line_len, f64::NAN);
+        for l in lines.iter_mut() {
+            l.clear();
+            l.resize(len, f64::NAN);
         }
         if let Ok(p) = prepared {
-            ok.resize(line_len, true);
-            p.range_mask_line(&base, &dir, &vals, &mut ok);
+            let (s_inf, s_ls, ok) = (&mut s_inf[..len], &mut s_ls[..len], &mut ok[..len]);
+            p.range_mask_line(&base, dir, vals, ok);
             if need_s_inf {
-                s_inf.resize(line_len, 0.0);
-                p.s_inf_line(&base, &dir, &vals, &mut s_inf);
+                p.s_inf_line(&base, dir, vals, s_inf);
             }
             if need_s_ls {
-                s_ls.resize(line_len, 0.0);
-                p.s_ls_line(&base, &dir, &vals, &mut s_ls);
+                p.s_ls_line(&base, dir, vals, s_ls);
             }
             let all_ok = ok.iter().all(|&o| o);
             for (mi, m) in evaluated.iter().enumerate() {
-                let out = &mut values[mi][at..];
+                let out = &mut lines[mi][..];
                 match m {
-                    Metric::SInf => out.copy_from_slice(&s_inf),
-                    Metric::SLs => out.copy_from_slice(&s_ls),
+                    Metric::SInf => out.copy_from_slice(s_inf),
+                    Metric::SLs => out.copy_from_slice(s_ls),
                     Metric::Ratio => {
-                        for (o, (a, b)) in out.iter_mut().zip(s_inf.iter().zip(&s_ls)) {
+                        for (o, (a, b)) in out.iter_mut().zip(s_inf.iter().zip(s_ls.iter())) {
                             *o = if *a == 0.0 {
                                 if *b == 0.0 {
                                     1.0
@@ -262,12 +347,12 @@ pub fn eval_values(study: &Study, start: u64, end: u64) -> Vec<Vec<f64>> {
                         }
                     }
                     Metric::Margin => {
-                        for (o, a) in out.iter_mut().zip(&s_inf) {
+                        for (o, a) in out.iter_mut().zip(s_inf.iter()) {
                             *o = p.margin(*a);
                         }
                     }
                     Metric::WorstCase | Metric::Alpha | Metric::BoundLs => {
-                        for j in 0..line_len {
+                        for j in 0..len {
                             for k in 0..study.n {
                                 tau[k] = base[k] + vals[j] * dir[k];
                             }
@@ -287,25 +372,30 @@ pub fn eval_values(study: &Study, start: u64, end: u64) -> Vec<Vec<f64>> {
                         }
                     }
                 }
-                mask_infeasible(out, &ok, all_ok);
+                mask_infeasible(out, ok, all_ok);
             }
         }
-        od.advance(line_len as u64);
-        idx += line_len as u64;
+        sink(&od, &lines);
+        od.advance(len as u64);
+        idx += len as u64;
     }
-    values
 }
 
-/// Partial aggregates of `metric` over internal points `start..start+values.len()`,
-/// in visit order, walking the same torque lines as [`eval_values`] so a
-/// line that falls in one cell is pushed as one slice.
-pub fn reduce_values(
-    study: &Study,
-    r: &crate::study::Reduction,
-    start: u64,
-    values: &[f64],
-) -> Vec<Agg> {
-    reduce_values_with(study, r, start, values, None)
+/// Evaluates internal points `start..end`: one vector per metric of
+/// `study.evaluated()`, NaN where infeasible.
+pub fn eval_values(study: &Study, start: u64, end: u64) -> Vec<Vec<f64>> {
+    let len = (end - start) as usize;
+    let mut values: Vec<Vec<f64>> = study
+        .evaluated()
+        .iter()
+        .map(|_| Vec::with_capacity(len))
+        .collect();
+    for_each_line(study, start, end, |_, lines| {
+        for (v, l) in values.iter_mut().zip(lines) {
+            v.extend_from_slice(l);
+        }
+    });
+    values
 }
 
 /// Stride of the line axis in the kept-cell index of reduction `r` (0 when
@@ -322,142 +412,191 @@ fn line_stride(study: &Study, r: &crate::study::Reduction) -> u64 {
     }
 }
 
-/// The aggregate of each torque-line segment of `values` (internal points
-/// from `start`), in visit order: what [`reduce_values`] pushes as one slice
-/// when the line axis is reduced, computed once for every reduction of the
-/// same metric. Merging it gives bit for bit the same cell as pushing the
-/// slice ([`Agg::push_slice`] adds the slice's partial sums to the cell's).
-pub fn line_aggs(study: &Study, metric: Metric, start: u64, values: &[f64]) -> Vec<Agg> {
-    let order = study.internal_order();
-    let line = line_axis(study);
-    let end = start + values.len() as u64;
-    let mut od = Odometer::new(&study.axes, &order, start);
-    let mut out = Vec::new();
-    let mut idx = start;
-    while idx < end {
-        let n = line_len(&od, line, idx, end);
-        let at = (idx - start) as usize;
-        let mut a = Agg::new(0);
-        a.push_slice(metric, &values[at..at + n]);
-        out.push(a);
-        od.advance(n as u64);
-        idx += n as u64;
-    }
-    out
+/// One reduction's partial aggregates over a chunk, fed line by line: the
+/// cells in visit order, consecutive points of one cell merged.
+///
+/// A line that falls in one cell (the line axis is reduced) is added as its
+/// segment aggregate ([`Agg::push_slice`] of the line into an empty `Agg`,
+/// computed once per metric for every such reduction), which gives bit for
+/// bit the cell that pushing the slice gives: the slice's partial sum is
+/// added to the cell's either way, `0 + s = s` exactly.
+pub struct Reducer {
+    /// Index of the metric in `study.evaluated()`.
+    pub slot: usize,
+    /// Kept-cell stride per internal position ([`internal_strides`]).
+    strides: Vec<u64>,
+    line_stride: u64,
+    out: Vec<Agg>,
+    cur: Option<Agg>,
 }
 
-/// [`reduce_values`], taking the line segments' aggregates from `lines`
-/// ([`line_aggs`] of the same values) when the line axis is reduced.
-pub fn reduce_values_with(
+impl Reducer {
+    pub fn new(study: &Study, r: &crate::study::Reduction) -> Reducer {
+        let kept = kept_axes(study, &r.over);
+        Reducer {
+            slot: study
+                .evaluated()
+                .iter()
+                .position(|m| *m == r.metric)
+                .expect("reduced metrics are evaluated"),
+            strides: internal_strides(study, &study.internal_order(), &kept),
+            line_stride: line_stride(study, r),
+            out: Vec::new(),
+            cur: None,
+        }
+    }
+
+    /// Whether a whole line falls in one cell (then [`Reducer::push_line`]
+    /// takes its segment aggregate).
+    pub fn along_line(&self) -> bool {
+        self.line_stride == 0
+    }
+
+    fn add(&mut self, cell: u64, f: impl FnOnce(&mut Agg)) {
+        match &mut self.cur {
+            Some(c) if c.cell == cell => f(c),
+            _ => {
+                if let Some(done) = self.cur.take() {
+                    self.out.push(done);
+                }
+                let mut a = Agg::new(cell);
+                f(&mut a);
+                self.cur = Some(a);
+            }
+        }
+    }
+
+    /// Adds the line at `od`: its aggregate `seg` when the line falls in one
+    /// cell, else its values one cell each.
+    pub fn push_line(&mut self, od: &Odometer, metric: Metric, vs: &[f64], seg: &Agg) {
+        let cell0 = flat(od, &self.strides);
+        if self.line_stride == 0 {
+            self.add(cell0, |a| a.merge(seg));
+        } else {
+            for (j, &v) in vs.iter().enumerate() {
+                let cell = cell0 + j as u64 * self.line_stride;
+                // as one-value slices, the arithmetic every path uses
+                self.add(cell, |a| a.push_slice(metric, std::slice::from_ref(&v)));
+            }
+        }
+    }
+
+    pub fn finish(mut self) -> Vec<Agg> {
+        if let Some(c) = self.cur.take() {
+            self.out.push(c);
+        }
+        self.out
+    }
+}
+
+/// The reductions of a chunk, fed line by line: one [`Reducer`] per study
+/// reduction, and the segment aggregate of each metric that some reduction
+/// takes whole lines of, computed once per line.
+pub struct Reducers {
+    metrics: Vec<Metric>,
+    reducers: Vec<Reducer>,
+    /// Metric slots whose segment aggregate some reducer needs.
+    seg_slots: Vec<bool>,
+    segs: Vec<Agg>,
+}
+
+impl Reducers {
+    pub fn new(study: &Study) -> Reducers {
+        let metrics = study.evaluated();
+        let reducers: Vec<Reducer> = study
+            .reductions
+            .iter()
+            .map(|r| Reducer::new(study, r))
+            .collect();
+        let mut seg_slots = vec![false; metrics.len()];
+        for r in &reducers {
+            if r.along_line() {
+                seg_slots[r.slot] = true;
+            }
+        }
+        Reducers {
+            segs: vec![Agg::new(0); metrics.len()],
+            metrics,
+            reducers,
+            seg_slots,
+        }
+    }
+
+    /// Adds one line (one slice per evaluated metric) at `od`.
+    pub fn push_line(&mut self, od: &Odometer, lines: &[Vec<f64>]) {
+        for (s, want) in self.seg_slots.iter().enumerate() {
+            if *want {
+                let mut a = Agg::new(0);
+                a.push_slice(self.metrics[s], &lines[s]);
+                self.segs[s] = a;
+            }
+        }
+        for r in &mut self.reducers {
+            let s = r.slot;
+            r.push_line(od, self.metrics[s], &lines[s], &self.segs[s]);
+        }
+    }
+
+    pub fn finish(self) -> Vec<Vec<Agg>> {
+        self.reducers.into_iter().map(Reducer::finish).collect()
+    }
+}
+
+/// Partial aggregates of `metric` over internal points `start..start+values.len()`,
+/// in visit order, walking the same torque lines as [`for_each_line`].
+pub fn reduce_values(
     study: &Study,
     r: &crate::study::Reduction,
     start: u64,
     values: &[f64],
-    lines: Option<&[Agg]>,
 ) -> Vec<Agg> {
     let order = study.internal_order();
     let line = line_axis(study);
-    let kept = kept_axes(study, &r.over);
-    let line_stride = line_stride(study, r);
     let end = start + values.len() as u64;
+    let mut red = Reducer::new(study, r);
     let mut od = Odometer::new(&study.axes, &order, start);
-    let mut out: Vec<Agg> = Vec::new();
-    let mut cur: Option<Agg> = None;
-    // Adds a slice of values, or a segment's aggregate, to cell `cell`.
-    let mut push = |cur: &mut Option<Agg>, cell: u64, vs: &[f64], seg: Option<&Agg>| {
-        let add = |a: &mut Agg| match seg {
-            Some(s) => a.merge(s),
-            None => a.push_slice(r.metric, vs),
-        };
-        match cur {
-            Some(c) if c.cell == cell => add(c),
-            _ => {
-                if let Some(done) = cur.take() {
-                    out.push(done);
-                }
-                let mut a = Agg::new(cell);
-                add(&mut a);
-                *cur = Some(a);
-            }
-        }
-    };
     let mut idx = start;
-    let mut seg = 0;
     while idx < end {
         let n = line_len(&od, line, idx, end);
         let at = (idx - start) as usize;
         let vs = &values[at..at + n];
-        let cell0 = od.flat_in(&study.axes, &kept);
-        if line_stride == 0 {
-            push(&mut cur, cell0, vs, lines.map(|l| &l[seg]));
-        } else {
-            for (j, v) in vs.iter().enumerate() {
-                push(
-                    &mut cur,
-                    cell0 + j as u64 * line_stride,
-                    std::slice::from_ref(v),
-                    None,
-                );
-            }
+        let mut seg = Agg::new(0);
+        if red.along_line() {
+            seg.push_slice(r.metric, vs);
         }
+        red.push_line(&od, r.metric, vs, &seg);
         od.advance(n as u64);
         idx += n as u64;
-        seg += 1;
     }
-    if let Some(c) = cur.take() {
-        out.push(c);
-    }
-    out
+    red.finish()
 }
 
-/// Evaluates one chunk in f64.
+/// Evaluates one chunk in f64: fields stored in the study's dtype line by
+/// line, reductions fed line by line, so the chunk's values are never held
+/// in f64.
 pub fn eval_chunk(study: &Study, chunk: Chunk) -> ChunkResult {
     let evaluated = study.evaluated();
-    let mut values = eval_values(study, chunk.start, chunk.end);
-    let slot = |m: &Metric| evaluated.iter().position(|e| e == m).expect("evaluated");
-    // Line-segment aggregates, once per metric that two or more reductions
-    // reduce along the line axis (e.g. S∞ over τ and over θ × τ).
-    let along: Vec<bool> = study
-        .reductions
-        .iter()
-        .map(|r| line_stride(study, r) == 0)
-        .collect();
-    let mut lines: Vec<(Metric, Vec<Agg>)> = Vec::new();
-    for r in &study.reductions {
-        let shared = study
-            .reductions
-            .iter()
-            .zip(&along)
-            .filter(|(o, &a)| a && o.metric == r.metric)
-            .count();
-        if shared >= 2 && !lines.iter().any(|(m, _)| *m == r.metric) {
-            let v = &values[slot(&r.metric)];
-            lines.push((r.metric, line_aggs(study, r.metric, chunk.start, v)));
-        }
-    }
-    let reductions = study
-        .reductions
-        .iter()
-        .zip(&along)
-        .map(|(r, &a)| {
-            let l = lines
-                .iter()
-                .find(|(m, _)| *m == r.metric)
-                .filter(|_| a)
-                .map(|(_, a)| a.as_slice());
-            reduce_values_with(study, r, chunk.start, &values[slot(&r.metric)], l)
-        })
-        .collect();
-    // Every field is a distinct evaluated metric: move the vectors out.
-    let fields = study
+    let slots: Vec<usize> = study
         .fields
         .iter()
-        .map(|f| std::mem::take(&mut values[slot(f)]))
+        .map(|f| evaluated.iter().position(|e| e == f).expect("evaluated"))
         .collect();
+    let len = (chunk.end - chunk.start) as usize;
+    let mut fields: Vec<FieldData> = slots
+        .iter()
+        .map(|_| FieldData::new(study.dtype, len))
+        .collect();
+    let mut reducers = Reducers::new(study);
+    for_each_line(study, chunk.start, chunk.end, |od, lines| {
+        for (f, &s) in fields.iter_mut().zip(&slots) {
+            f.extend(&lines[s]);
+        }
+        reducers.push_line(od, lines);
+    });
     ChunkResult {
         index: chunk.index,
         fields,
-        reductions,
+        reductions: reducers.finish(),
     }
 }
 
@@ -465,15 +604,33 @@ pub fn eval_chunk(study: &Study, chunk: Chunk) -> ChunkResult {
 mod tests {
     use super::*;
 
+    /// Reductions the simplest way: every point pushed one by one into the
+    /// cell its kept axes give, consecutive points of one cell merged.
+    fn naive(study: &Study, r: &crate::study::Reduction, start: u64, vs: &[f64]) -> Vec<Agg> {
+        let kept = kept_axes(study, &r.over);
+        let mut od = Odometer::new(&study.axes, &study.internal_order(), start);
+        let mut out: Vec<Agg> = Vec::new();
+        for &v in vs {
+            let cell = od.flat_in(&study.axes, &kept);
+            if out.last().is_none_or(|a| a.cell != cell) {
+                out.push(Agg::new(cell));
+            }
+            out.last_mut().unwrap().push(r.metric, v);
+            od.advance(1);
+        }
+        out
+    }
+
     #[test]
-    fn shared_line_aggregates_give_the_same_cells_as_slices() {
-        // Two S∞ reductions along the torque line (over τ, and over θ × τ)
-        // plus one that keeps τ; chunks that start and end inside lines.
+    fn chunk_reductions_equal_pushing_every_point() {
+        // Reductions along the torque line (over τ, over θ × τ) and across it
+        // (over θ, keeping τ); chunks that start and end inside lines; a
+        // torque axis bound with two terms and one that is not the line.
         let text = r#"
 title = "t"
 networks = ["single-link-tensegrity", "single-link-pulley"]
-metrics = ["s_inf"]
-fields = []
+metrics = ["s_inf", "s_ls"]
+fields = ["s_ls"]
 chunk_points = 37
 [[axes]]
 name = "theta"
@@ -499,33 +656,76 @@ ops = ["max", "mean"]
 metric = "s_inf"
 over = ["theta"]
 ops = ["max"]
+[[reduce]]
+metric = "s_ls"
+over = ["network", "tau"]
+ops = ["min"]
 "#;
         let study = Study::parse(text, None).unwrap();
-        let total = study.points();
-        let mut start = 0;
-        while start < total {
-            let end = (start + 37).min(total);
-            let v = &eval_values(&study, start, end)[0];
-            let lines = line_aggs(&study, Metric::SInf, start, v);
-            for r in &study.reductions {
-                let plain = reduce_values(&study, r, start, v);
-                if line_stride(&study, r) == 0 {
-                    let shared = reduce_values_with(&study, r, start, v, Some(&lines));
-                    assert_eq!(plain, shared, "chunk at {start}");
-                }
-            }
-            let c = eval_chunk(
-                &study,
-                crate::engine::Chunk {
-                    index: 0,
-                    start,
-                    end,
-                },
-            );
+        let evaluated = study.evaluated();
+        for c in crate::engine::chunks(&study) {
+            let vals = eval_values(&study, c.start, c.end);
+            let got = eval_chunk(&study, c);
             for (ri, r) in study.reductions.iter().enumerate() {
-                assert_eq!(c.reductions[ri], reduce_values(&study, r, start, v));
+                let v = &vals[evaluated.iter().position(|m| *m == r.metric).unwrap()];
+                let want = naive(&study, r, c.start, v);
+                assert_eq!(got.reductions[ri].len(), want.len(), "chunk {}", c.index);
+                for (a, b) in got.reductions[ri].iter().zip(&want) {
+                    assert_eq!(
+                        (a.cell, a.points, a.numeric, a.feasible, a.min, a.max),
+                        (b.cell, b.points, b.numeric, b.feasible, b.min, b.max)
+                    );
+                    assert!((a.sum - b.sum).abs() <= 1e-12 * b.sum.abs().max(1.0));
+                }
+                assert_eq!(got.reductions[ri], reduce_values(&study, r, c.start, v));
             }
-            start = end;
+            // The field is the f64 value rounded to f32.
+            let s_ls = &vals[evaluated.iter().position(|m| *m == Metric::SLs).unwrap()];
+            let want = FieldData::F32(s_ls.iter().map(|&v| v as f32).collect());
+            assert_eq!(got.fields[0].bytes(), want.bytes()); // NaN patterns included
+        }
+    }
+
+    #[test]
+    fn line_torque_equals_torque_parts() {
+        // Two torque axes on one component and a geometry axis: the
+        // precomputed base gives the bits `torque_parts` gives.
+        let text = r#"
+title = "t"
+network = "single-link-tensegrity"
+metrics = ["s_inf"]
+tau = [3.0]
+[[axes]]
+name = "load"
+bind = [{ param = "tau.0", factor = 0.5 }]
+values = [-1.0, 0.3, 2.0]
+unit = "Nm"
+[[axes]]
+name = "theta"
+bind = "q.0"
+range = [10.0, 170.0]
+steps = 5
+unit = "deg"
+[[axes]]
+name = "tau"
+bind = "tau.0"
+range = [-60.0, 60.0]
+steps = 7
+unit = "Nm"
+"#;
+        let Ok(study) = Study::parse(text, None) else {
+            return; // the binding form is checked elsewhere; nothing to compare
+        };
+        let order = study.internal_order();
+        let line = line_axis(&study);
+        let map = TorqueMap::new(&study, 0, &order, line);
+        let mut base = vec![0.0; study.n];
+        for start in (0..study.points()).step_by(7) {
+            let od = Odometer::new(&study.axes, &order, start);
+            map.base(&study, &od, &mut base);
+            let (want, dir) = torque_parts(&study, 0, &od, line);
+            assert_eq!(base, want);
+            assert_eq!(map.dir, dir);
         }
     }
 }

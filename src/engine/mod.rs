@@ -129,12 +129,77 @@ impl Agg {
     }
 }
 
+/// One chunk's values of one field, in the study's dtype, internal order,
+/// `NaN` = infeasible: the bytes that go to the field file as they are.
+#[derive(Clone, Debug, PartialEq)]
+pub enum FieldData {
+    F32(Vec<f32>),
+    F64(Vec<f64>),
+}
+
+// Field files are little-endian; `FieldData::bytes` hands the values over
+// as they lie in memory.
+#[cfg(target_endian = "big")]
+compile_error!("taut writes little-endian .npy files from native floats");
+
+impl FieldData {
+    pub fn new(dtype: crate::study::Dtype, capacity: usize) -> FieldData {
+        match dtype {
+            crate::study::Dtype::F32 => FieldData::F32(Vec::with_capacity(capacity)),
+            crate::study::Dtype::F64 => FieldData::F64(Vec::with_capacity(capacity)),
+        }
+    }
+
+    /// Appends f64 values, rounded to the dtype (round to nearest, as `as f32`).
+    pub fn extend(&mut self, vs: &[f64]) {
+        match self {
+            FieldData::F32(d) => d.extend(vs.iter().map(|&v| v as f32)),
+            FieldData::F64(d) => d.extend_from_slice(vs),
+        }
+    }
+
+    pub fn len(&self) -> usize {
+        match self {
+            FieldData::F32(d) => d.len(),
+            FieldData::F64(d) => d.len(),
+        }
+    }
+
+    pub fn is_empty(&self) -> bool {
+        self.len() == 0
+    }
+
+    /// Value `i` as f64.
+    pub fn get(&self, i: usize) -> f64 {
+        match self {
+            FieldData::F32(d) => d[i] as f64,
+            FieldData::F64(d) => d[i],
+        }
+    }
+
+    /// The values as little-endian bytes.
+    pub fn bytes(&self) -> &[u8] {
+        match self {
+            FieldData::F32(d) => bytemuck::cast_slice(d),
+            FieldData::F64(d) => bytemuck::cast_slice(d),
+        }
+    }
+
+    /// Number of NaN values (infeasible points).
+    pub fn nan_count(&self) -> u64 {
+        match self {
+            FieldData::F32(d) => d.iter().filter(|v| v.is_nan()).count() as u64,
+            FieldData::F64(d) => d.iter().filter(|v| v.is_nan()).count() as u64,
+        }
+    }
+}
+
 /// What a backend returns for one chunk.
 #[derive(Clone, Debug, PartialEq)]
 pub struct ChunkResult {
     pub index: u64,
-    /// One slice per `study.fields`, internal order, `NaN` = infeasible.
-    pub fields: Vec<Vec<f64>>,
+    /// One per `study.fields`.
+    pub fields: Vec<FieldData>,
     /// One list per `study.reductions`, in visit order (a cell may recur;
     /// partials are merged in order, so results do not depend on sharding).
     pub reductions: Vec<Vec<Agg>>,

@@ -2,28 +2,47 @@
 //!
 //! ```text
 //! DIR/plan.json          what the chunks are (written first)
-//! DIR/chunks/*.bin       finished chunks (removed once the result is assembled)
+//! DIR/<metric>.npy       dense fields, user axis order, NaN = infeasible:
+//!                        created at full size when the run starts, each
+//!                        chunk written in place (output::fields)
+//! DIR/journal.bin        finished chunks: checksums of their bytes and their
+//!                        reduction partials (output::journal)
 //! DIR/shard-K-of-N.json  what a shard run did (shard runs only)
-//! DIR/<metric>.npy       dense fields, user axis order, NaN = infeasible
 //! DIR/<metric>_over_<axes>.csv   reductions
 //! DIR/manifest.json      axes, fields, dtype, shape, counts, timings, backend
 //! ```
 //!
 //! Chunks are numbered; shard `K/N` (1 ≤ K ≤ N) owns the chunks with
-//! `index mod N = K − 1`. `--resume` keeps every complete chunk file.
-//! Reductions are merged in chunk order, so sharded, resumed and plain runs
-//! give identical bytes.
+//! `index mod N = K − 1`. A chunk is finished when the journal has a record
+//! for it whose checksums match its bytes in the field files; `--resume`
+//! computes every other chunk. Reductions are merged in chunk order, so
+//! sharded, resumed and plain runs give identical bytes.
+//!
+//! **Durability**, as a database orders it: a chunk's bytes are written,
+//! the field files synced, and only then its record appended to the journal;
+//! syncs come in batches ([`COMMIT_EVERY`], [`COMMIT_BYTES`]), once more at the end. A kill
+//! at any moment leaves chunks that are either recorded and intact, or
+//! recomputed by `--resume`.
 
-use super::{chunks, kept_of, Agg, Backend, Chunk, Odometer};
-use crate::output::{chunkfile, npy, AxisEntry, FieldEntry, Manifest, Plan, ReductionEntry};
+use super::{chunks, kept_of, Agg, Backend, Chunk, ChunkResult};
+use crate::output::fields::{runs, FieldFiles};
+use crate::output::journal::{self, FieldSum, Record};
+use crate::output::{AxisEntry, FieldEntry, Manifest, Plan, ReductionEntry};
 use crate::study::{AxisClass, Dtype, Op, Study};
 use crate::util::write_atomic;
 use anyhow::{anyhow, bail, Context, Result};
-use rayon::prelude::*;
+use std::io::Write;
 use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicU64, Ordering};
 use std::sync::Mutex;
-use std::time::Instant;
+use std::time::{Duration, Instant};
+
+/// How often finished chunks are made durable: the field files synced,
+/// then their journal records appended (one sync per batch, not per chunk).
+pub const COMMIT_EVERY: Duration = Duration::from_secs(1);
+/// ... or as soon as this many bytes of records wait (reductions that keep
+/// many cells make large records; they must not pile up in memory).
+pub const COMMIT_BYTES: usize = 8 << 20;
 
 /// Largest number of cells one reduction may keep.
 pub const MAX_REDUCTION_CELLS: u64 = 1 << 24;
@@ -37,8 +56,6 @@ pub struct RunOptions {
     pub quiet: bool,
     pub max_points: u64,
     pub threads: Option<usize>,
-    /// Keep `chunks/` after assembling (for later merges or inspection).
-    pub keep_chunks: bool,
 }
 
 /// What a run did.
@@ -95,7 +112,7 @@ fn read_plan(dir: &Path) -> Result<Option<Plan>> {
 
 /// Prepares `dir`: creates it, checks it is writable and holds no other result.
 fn prepare_dir(dir: &Path, plan: &Plan, resume: bool) -> Result<()> {
-    std::fs::create_dir_all(dir.join("chunks"))
+    std::fs::create_dir_all(dir)
         .with_context(|| format!("cannot create output directory {}", dir.display()))?;
     let probe = dir.join(".taut-write-test");
     std::fs::write(&probe, b"")
@@ -113,8 +130,9 @@ fn prepare_dir(dir: &Path, plan: &Plan, resume: bool) -> Result<()> {
         _ => {}
     }
     // Leftovers of a killed run: temporary files never renamed.
-    for e in std::fs::read_dir(dir.join("chunks"))?.flatten() {
-        if e.file_name().to_string_lossy().contains(".tmp") {
+    for e in std::fs::read_dir(dir)?.flatten() {
+        let name = e.file_name().to_string_lossy().into_owned();
+        if name.starts_with('.') && name.contains(".tmp") {
             let _ = std::fs::remove_file(e.path());
         }
     }
@@ -186,6 +204,216 @@ impl Progress {
     }
 }
 
+/// `DIR/journal.bin`.
+pub fn journal_path(dir: &Path) -> PathBuf {
+    dir.join("journal.bin")
+}
+
+/// What a result directory holds of its plan's chunks.
+#[derive(Debug, Default)]
+pub struct ChunkStatus {
+    /// Finished chunks, sorted by index, with their journal records.
+    pub good: Vec<Record>,
+    /// Chunks whose record exists but whose bytes (or record) are damaged,
+    /// with why.
+    pub damaged: Vec<(u64, String)>,
+    /// Byte ranges of the journal that held no readable record.
+    pub torn: usize,
+}
+
+/// Reads `dir`'s journal and checks every record against the bytes in
+/// `files`: which chunks are finished and intact. A missing journal holds
+/// no chunks; a journal of another study is an error.
+pub fn chunk_status(dir: &Path, plan: &Plan, files: &FieldFiles) -> Result<ChunkStatus> {
+    let path = journal_path(dir);
+    let bytes = match std::fs::read(&path) {
+        Ok(b) => b,
+        Err(e) if e.kind() == std::io::ErrorKind::NotFound => return Ok(ChunkStatus::default()),
+        Err(e) => return Err(anyhow!("{}: {e}", path.display())),
+    };
+    let contents = journal::decode(&bytes, &plan.study_hash)
+        .map_err(|e| anyhow!("{}: {e}", path.display()))?;
+    let mut status = ChunkStatus {
+        torn: contents.damaged.len(),
+        ..Default::default()
+    };
+    let mut seen = vec![false; plan.chunks as usize];
+    let mut buf = Vec::new();
+    for rec in contents.records {
+        let Some(slot) = seen.get_mut(rec.index as usize) else {
+            status.damaged.push((
+                rec.index,
+                "the journal names a chunk the plan does not have".into(),
+            ));
+            continue;
+        };
+        if *slot {
+            continue; // a later duplicate of a finished chunk
+        }
+        if rec.reductions.len() != plan.reductions.len() {
+            status.damaged.push((
+                rec.index,
+                "the journal record does not match the plan's reductions".into(),
+            ));
+            continue;
+        }
+        let (start, end) = chunk_range(plan, rec.index);
+        match files.check(&runs(plan, start, end), &rec.fields, &mut buf) {
+            None => {
+                *slot = true;
+                status.good.push(rec);
+            }
+            Some(why) => status.damaged.push((rec.index, why)),
+        }
+    }
+    status.good.sort_by_key(|r| r.index);
+    // A chunk damaged once but recorded intact later is finished.
+    status
+        .damaged
+        .retain(|(i, _)| !seen.get(*i as usize).copied().unwrap_or(false));
+    Ok(status)
+}
+
+/// Internal flat range of chunk `index`.
+fn chunk_range(plan: &Plan, index: u64) -> (u64, u64) {
+    let start = index * plan.chunk_points;
+    (start, (start + plan.chunk_points).min(plan.points))
+}
+
+/// The reductions and infeasible counts of a result, folded from chunk
+/// records in chunk order whatever order they arrive in: a record waits
+/// until every chunk before it is folded. Chunks are handed out in order, so
+/// only about one record per worker waits, and memory does not grow with the
+/// number of chunks.
+pub struct Fold {
+    next: u64,
+    chunks: u64,
+    pending: std::collections::BTreeMap<u64, Record>,
+    cells: Vec<Vec<Agg>>,
+    infeasible: Vec<u64>,
+}
+
+impl Fold {
+    pub fn new(plan: &Plan) -> Fold {
+        let cells = plan
+            .reductions
+            .iter()
+            .map(|r| {
+                let n: u64 = kept_of(plan.axes.len(), &r.over)
+                    .iter()
+                    .map(|&a| plan.axes[a].len() as u64)
+                    .product();
+                (0..n).map(Agg::new).collect()
+            })
+            .collect();
+        Fold {
+            next: 0,
+            chunks: plan.chunks,
+            pending: Default::default(),
+            cells,
+            infeasible: vec![0; plan.fields.len()],
+        }
+    }
+
+    /// Adds one chunk's record (any order; a chunk once).
+    pub fn add(&mut self, rec: Record) -> Result<()> {
+        if rec.index < self.next || rec.index >= self.chunks {
+            bail!("chunk {}: folded twice or outside the plan", rec.index);
+        }
+        self.pending.insert(rec.index, rec);
+        while let Some(rec) = self.pending.remove(&self.next) {
+            if rec.fields.len() != self.infeasible.len() || rec.reductions.len() != self.cells.len()
+            {
+                bail!(
+                    "chunk {}: its record does not match the plan (fields or reductions)",
+                    rec.index
+                );
+            }
+            for (fi, f) in rec.fields.iter().enumerate() {
+                self.infeasible[fi] += f.nan;
+            }
+            for (ri, aggs) in rec.reductions.iter().enumerate() {
+                for a in aggs {
+                    let c = self.cells[ri].get_mut(a.cell as usize).ok_or_else(|| {
+                        anyhow!("chunk {}: reduction cell out of range", rec.index)
+                    })?;
+                    c.merge(a);
+                }
+            }
+            self.next += 1;
+        }
+        Ok(())
+    }
+
+    /// Whether every chunk of the plan is folded.
+    pub fn complete(&self) -> bool {
+        self.next == self.chunks
+    }
+}
+
+/// The journal record of a computed chunk (checksums of the bytes it wrote).
+fn record_of(r: &ChunkResult) -> Record {
+    Record {
+        index: r.index,
+        fields: r
+            .fields
+            .iter()
+            .map(|f| FieldSum {
+                crc: crc32fast::hash(f.bytes()),
+                nan: f.nan_count(),
+            })
+            .collect(),
+        reductions: r.reductions.clone(),
+    }
+}
+
+/// Makes finished chunks durable in batches: receives the records of
+/// chunks whose bytes are written, and every [`COMMIT_EVERY`] syncs the
+/// field files, then appends the records. At the end (all senders gone) it
+/// syncs the fields, appends the rest and syncs the journal. Records are
+/// folded into `fold` as they come.
+fn commit_loop(
+    rx: std::sync::mpsc::Receiver<Record>,
+    files: &FieldFiles,
+    mut journal: std::fs::File,
+    path: &Path,
+    mut fold: Option<&mut Fold>,
+) -> Result<()> {
+    use std::sync::mpsc::RecvTimeoutError;
+    let mut pending: Vec<u8> = Vec::new();
+    let mut last = Instant::now();
+    let mut commit = |pending: &mut Vec<u8>| -> Result<()> {
+        files.sync()?;
+        journal
+            .write_all(pending)
+            .with_context(|| format!("appending to {}", path.display()))?;
+        pending.clear();
+        Ok(())
+    };
+    loop {
+        match rx.recv_timeout(COMMIT_EVERY.saturating_sub(last.elapsed())) {
+            Ok(rec) => {
+                pending.extend(journal::encode(&rec));
+                if let Some(f) = fold.as_deref_mut() {
+                    f.add(rec)?;
+                }
+            }
+            Err(RecvTimeoutError::Timeout) => {}
+            Err(RecvTimeoutError::Disconnected) => break,
+        }
+        if last.elapsed() >= COMMIT_EVERY || pending.len() >= COMMIT_BYTES {
+            if !pending.is_empty() {
+                commit(&mut pending)?;
+            }
+            last = Instant::now();
+        }
+    }
+    commit(&mut pending)?;
+    journal
+        .sync_data()
+        .with_context(|| format!("syncing {}", path.display()))
+}
+
 /// Runs `study` on `backend` into `opts.out`; assembles the result when every
 /// chunk of the study is present.
 pub fn run_study(study: &Study, backend: &dyn Backend, opts: &RunOptions) -> Result<RunSummary> {
@@ -198,7 +426,43 @@ pub fn run_study(study: &Study, backend: &dyn Backend, opts: &RunOptions) -> Res
     }
     let plan = Plan::of(study);
     prepare_dir(&opts.out, &plan, opts.resume)?;
-    if opts.resume && opts.shard.is_none() {
+    let jpath = journal_path(&opts.out);
+    let fresh = !opts.resume || !jpath.exists();
+    let files = FieldFiles::open(&opts.out, &plan, fresh)?;
+    let status = if fresh {
+        ChunkStatus::default()
+    } else {
+        chunk_status(&opts.out, &plan, &files)?
+    };
+    if !opts.quiet && (!status.damaged.is_empty() || status.torn > 0) {
+        let show: Vec<String> = status
+            .damaged
+            .iter()
+            .take(5)
+            .map(|(i, why)| format!("chunk {i}: {why}"))
+            .collect();
+        eprintln!(
+            "notice: {} chunks are damaged and {} journal records unreadable; recomputing them{}{}",
+            status.damaged.len(),
+            status.torn,
+            if show.is_empty() { "" } else { ": " },
+            show.join("; ")
+        );
+    }
+    let all = chunks(study);
+    let mine: Vec<Chunk> = all
+        .iter()
+        .copied()
+        .filter(|c| opts.shard.is_none_or(|(k, n)| c.index % n == k - 1))
+        .collect();
+    let mut have = vec![false; all.len()];
+    for r in &status.good {
+        have[r.index as usize] = true;
+    }
+    let (reused, todo): (Vec<Chunk>, Vec<Chunk>) =
+        mine.into_iter().partition(|c| have[c.index as usize]);
+    // A finished result whose every chunk is intact stays as it is.
+    if opts.resume && opts.shard.is_none() && todo.is_empty() && status.damaged.is_empty() {
         if let Ok(text) = std::fs::read_to_string(opts.out.join("manifest.json")) {
             if let Ok(m) = serde_json::from_str::<Manifest>(&text) {
                 if m.study_hash == plan.study_hash {
@@ -218,22 +482,18 @@ pub fn run_study(study: &Study, backend: &dyn Backend, opts: &RunOptions) -> Res
             write_atomic(&opts.out.join("study.toml"), &text)?;
         }
     }
+    // The journal starts over with the intact records only (a damaged or
+    // torn record never survives a resume).
+    let mut jbytes = journal::header(&plan.study_hash);
+    for r in &status.good {
+        jbytes.extend(journal::encode(r));
+    }
+    write_atomic(&jpath, &jbytes).with_context(|| format!("writing {}", jpath.display()))?;
+    let jfile = std::fs::OpenOptions::new()
+        .append(true)
+        .open(&jpath)
+        .with_context(|| format!("opening {}", jpath.display()))?;
 
-    let all = chunks(study);
-    let mine: Vec<Chunk> = all
-        .iter()
-        .copied()
-        .filter(|c| opts.shard.is_none_or(|(k, n)| c.index % n == k - 1))
-        .collect();
-    let (todo, reused): (Vec<Chunk>, Vec<Chunk>) = mine.into_iter().partition(|c| {
-        !(opts.resume
-            && chunkfile::load(
-                &chunkfile::path(&opts.out, c.index),
-                &study.hash,
-                study.dtype,
-            )
-            .is_ok())
-    });
     let todo_points: u64 = todo.iter().map(|c| c.end - c.start).sum();
     let progress = Progress::new(todo_points, opts.quiet);
     // After a backend failure (validation error, device loss, out of memory)
@@ -247,34 +507,91 @@ pub fn run_study(study: &Study, backend: &dyn Backend, opts: &RunOptions) -> Res
         .build()
         .context("cannot start worker threads")?;
     let t_eval = Instant::now();
-    pool.install(|| {
-        todo.par_iter().try_for_each(|c| -> Result<()> {
-            let attempt = if failed.load(Ordering::Relaxed) {
-                None
-            } else {
-                Some(backend.eval_chunk(study, *c))
-            };
-            let result = match attempt {
-                Some(Ok(r)) => r,
-                None => cpu.eval_chunk(study, *c).map_err(|e| anyhow!("{e}"))?,
-                Some(Err(e)) => {
-                    failed.store(true, Ordering::Relaxed);
-                    fallback_notice.call_once(|| {
-                        eprintln!(
-                            "notice: {} failed ({e}); finishing the study on the CPU",
-                            backend.name()
-                        )
-                    });
-                    cpu.eval_chunk(study, *c).map_err(|e| anyhow!("{e}"))?
-                }
-            };
-            let bytes = chunkfile::encode(&study.hash, study.dtype, &result);
-            write_atomic(&chunkfile::path(&opts.out, c.index), &bytes)
+    // A run that will hold every chunk folds the reductions as chunks finish.
+    let mut fold = (reused.len() + todo.len() == all.len()).then(|| Fold::new(&plan));
+    if let Some(f) = fold.as_mut() {
+        for r in status.good {
+            f.add(r)?;
+        }
+    }
+    let (tx, rx) = std::sync::mpsc::channel::<Record>();
+    // Workers take chunks in order from one counter (so records reach the
+    // fold nearly in order); the first error stops them.
+    let next = AtomicU64::new(0);
+    let error: Mutex<Option<anyhow::Error>> = Mutex::new(None);
+    let eval_one = |c: &Chunk| -> Result<Record> {
+        let attempt = if failed.load(Ordering::Relaxed) {
+            None
+        } else {
+            Some(backend.eval_chunk(study, *c))
+        };
+        let result = match attempt {
+            Some(Ok(r)) => r,
+            None => cpu.eval_chunk(study, *c).map_err(|e| anyhow!("{e}"))?,
+            Some(Err(e)) => {
+                failed.store(true, Ordering::Relaxed);
+                fallback_notice.call_once(|| {
+                    eprintln!(
+                        "notice: {} failed ({e}); finishing the study on the CPU",
+                        backend.name()
+                    )
+                });
+                cpu.eval_chunk(study, *c).map_err(|e| anyhow!("{e}"))?
+            }
+        };
+        if result.fields.len() != plan.fields.len()
+            || result
+                .fields
+                .iter()
+                .any(|f| f.len() as u64 != c.end - c.start)
+        {
+            bail!(
+                "chunk {}: the backend returned fields of the wrong size",
+                c.index
+            );
+        }
+        let chunk_runs = runs(&plan, c.start, c.end);
+        for (fi, f) in result.fields.iter().enumerate() {
+            files
+                .write(fi, &chunk_runs, f.bytes())
                 .with_context(|| format!("writing chunk {}", c.index))?;
-            progress.add(c.end - c.start);
-            Ok(())
-        })
-    })?;
+        }
+        Ok(record_of(&result))
+    };
+    let committed = std::thread::scope(|s| {
+        let committer = s.spawn(|| commit_loop(rx, &files, jfile, &jpath, fold.as_mut()));
+        pool.scope(|ps| {
+            for _ in 0..threads {
+                let tx = tx.clone();
+                let (next, error, eval_one, todo, progress) =
+                    (&next, &error, &eval_one, &todo, &progress);
+                ps.spawn(move |_| loop {
+                    let i = next.fetch_add(1, Ordering::Relaxed) as usize;
+                    let Some(c) = todo.get(i) else { break };
+                    if error.lock().expect("error lock").is_some() {
+                        break;
+                    }
+                    match eval_one(c) {
+                        Ok(rec) => {
+                            // The committer has gone only if it failed; its error is reported.
+                            let _ = tx.send(rec);
+                            progress.add(c.end - c.start);
+                        }
+                        Err(e) => {
+                            error.lock().expect("error lock").get_or_insert(e);
+                            break;
+                        }
+                    }
+                });
+            }
+        });
+        drop(tx);
+        committer.join().expect("the commit thread does not panic")
+    });
+    if let Some(e) = error.into_inner().expect("error lock") {
+        return Err(e);
+    }
+    committed?;
     progress.finish();
     let eval_seconds = t_eval.elapsed().as_secs_f64();
 
@@ -285,11 +602,6 @@ pub fn run_study(study: &Study, backend: &dyn Backend, opts: &RunOptions) -> Res
         eval_seconds,
         manifest: None,
     };
-    let sources: Vec<PathBuf> = all
-        .iter()
-        .map(|c| chunkfile::path(&opts.out, c.index))
-        .collect();
-    let missing = sources.iter().filter(|p| !p.exists()).count();
     let info = RunInfo {
         backend: backend.name().to_string(),
         backend_detail: if failed.load(Ordering::Relaxed) {
@@ -316,11 +628,8 @@ pub fn run_study(study: &Study, backend: &dyn Backend, opts: &RunOptions) -> Res
             serde_json::to_string_pretty(&v)?.as_bytes(),
         )?;
     }
-    if missing == 0 {
-        let m = finalize(&plan, &opts.out, &sources, &info, wall)?;
-        if !opts.keep_chunks && opts.shard.is_none() {
-            let _ = std::fs::remove_dir_all(opts.out.join("chunks"));
-        }
+    if let Some(f) = fold.as_ref().filter(|f| f.complete()) {
+        let m = finalize(&plan, &opts.out, f, &info, wall)?;
         summary.complete = true;
         summary.manifest = Some(m);
     }
@@ -338,90 +647,34 @@ pub struct RunInfo {
     pub evaluated_points: u64,
 }
 
-/// Assembles fields and reductions from the chunk files `sources` (one per
-/// chunk, in order) into `dir`, and writes the manifest.
+/// Writes the reductions and the manifest of a result whose fields are in
+/// place in `dir`, from the fold of every chunk's record.
 pub fn finalize(
     plan: &Plan,
     dir: &Path,
-    sources: &[PathBuf],
+    fold: &Fold,
     info: &RunInfo,
     wall: Instant,
 ) -> Result<Manifest> {
     let t_write = Instant::now();
-    let dsize = plan.dtype.size();
-    let points = plan.points as usize;
-    let mut fields: Vec<Vec<u8>> = plan
-        .fields
-        .iter()
-        .map(|_| vec![0u8; points * dsize])
-        .collect();
     let kept: Vec<Vec<usize>> = plan
         .reductions
         .iter()
         .map(|r| kept_of(plan.axes.len(), &r.over))
         .collect();
-    let mut cells: Vec<Vec<Agg>> = kept
-        .iter()
-        .map(|k| {
-            let n: u64 = k.iter().map(|&a| plan.axes[a].len() as u64).product();
-            (0..n).map(Agg::new).collect()
-        })
-        .collect();
-    let all_axes: Vec<usize> = (0..plan.axes.len()).collect();
-    let identity_order = plan.internal_order == all_axes;
-    for (ci, src) in sources.iter().enumerate() {
-        let chunk = chunkfile::load(src, &plan.study_hash, plan.dtype).map_err(|e| anyhow!(e))?;
-        if chunk.index != ci as u64
-            || chunk.fields.len() != fields.len()
-            || chunk.reductions.len() != cells.len()
-        {
-            bail!(
-                "{}: does not match the plan (index or contents)",
-                src.display()
-            );
-        }
-        let start = ci as u64 * plan.chunk_points;
-        for (fi, data) in chunk.fields.iter().enumerate() {
-            if identity_order {
-                let at = start as usize * dsize;
-                fields[fi][at..at + data.len()].copy_from_slice(data);
-            } else {
-                let mut od = Odometer::new(&plan.axes, &plan.internal_order, start);
-                for v in data.chunks_exact(dsize) {
-                    let at = od.flat_in(&plan.axes, &all_axes) as usize * dsize;
-                    fields[fi][at..at + dsize].copy_from_slice(v);
-                    od.advance(1);
-                }
-            }
-        }
-        for (ri, aggs) in chunk.reductions.iter().enumerate() {
-            for a in aggs {
-                let c = cells[ri]
-                    .get_mut(a.cell as usize)
-                    .ok_or_else(|| anyhow!("{}: reduction cell out of range", src.display()))?;
-                c.merge(a);
-            }
-        }
-    }
-
+    let (cells, infeasible) = (&fold.cells, &fold.infeasible);
     let mut field_entries = Vec::new();
     for (fi, m) in plan.fields.iter().enumerate() {
-        let file = Plan::field_file(*m);
-        let infeasible = count_nan(&fields[fi], plan.dtype);
-        write_atomic(
-            &dir.join(&file),
-            &npy::file_bytes(plan.dtype, &plan.shape(), &fields[fi]),
-        )?;
         field_entries.push(FieldEntry {
             name: m.name().to_string(),
-            file,
+            file: Plan::field_file(*m),
             dtype: match plan.dtype {
                 Dtype::F32 => "float32".into(),
                 Dtype::F64 => "float64".into(),
             },
             shape: plan.shape(),
             axes: plan.axes.iter().map(|a| a.name.clone()).collect(),
-            infeasible,
+            infeasible: infeasible[fi],
         });
     }
     let mut red_entries = Vec::new();
@@ -477,17 +730,35 @@ pub fn finalize(
     Ok(manifest)
 }
 
-fn count_nan(bytes: &[u8], dtype: Dtype) -> u64 {
-    match dtype {
-        Dtype::F32 => bytes
-            .chunks_exact(4)
-            .filter(|c| f32::from_le_bytes((*c).try_into().unwrap()).is_nan())
-            .count() as u64,
-        Dtype::F64 => bytes
-            .chunks_exact(8)
-            .filter(|c| f64::from_le_bytes((*c).try_into().unwrap()).is_nan())
-            .count() as u64,
+/// Checks that `dir` holds every chunk of its plan intact (journal records
+/// whose checksums match the field files): `taut verify` refuses anything
+/// else, naming the chunks.
+pub fn check_complete(dir: &Path) -> Result<()> {
+    let plan = read_plan(dir)?
+        .ok_or_else(|| anyhow!("{} is not a taut result (no plan.json)", dir.display()))?;
+    let files = FieldFiles::open_read(dir, &plan)?;
+    let status = chunk_status(dir, &plan, &files)?;
+    if let Some((i, why)) = status.damaged.first() {
+        bail!(
+            "{}: {} chunks fail their checksums (chunk {i}: {why}); rerun with `taut run --resume` to recompute them",
+            dir.display(),
+            status.damaged.len()
+        );
     }
+    if (status.good.len() as u64) < plan.chunks {
+        let mut have = vec![false; plan.chunks as usize];
+        for r in &status.good {
+            have[r.index as usize] = true;
+        }
+        let first = have.iter().position(|h| !h).unwrap_or(0);
+        bail!(
+            "{}: {} of {} chunks are not in the journal (chunk {first} is the first); rerun with `taut run --resume`",
+            dir.display(),
+            plan.chunks - status.good.len() as u64,
+            plan.chunks
+        );
+    }
+    Ok(())
 }
 
 /// The CSV of one reduction: kept axis values (network names for the network
@@ -536,8 +807,11 @@ fn reduction_csv(plan: &Plan, kept: &[usize], ops: &[Op], cells: &[Agg]) -> Stri
     s
 }
 
-/// Joins shard directories into `out`: every chunk must be present in one of them.
-pub fn merge(dirs: &[PathBuf], out: &Path, keep_chunks: bool) -> Result<Manifest> {
+/// Joins shard directories into `out`: every chunk must be finished and
+/// intact in one of them. Each chunk's bytes are copied from its shard's
+/// field files to the same offsets in `out`'s, checked against their
+/// journal checksum on the way; a chunk that fails is an error naming it.
+pub fn merge(dirs: &[PathBuf], out: &Path) -> Result<Manifest> {
     let wall = Instant::now();
     let first = dirs
         .first()
@@ -547,7 +821,10 @@ pub fn merge(dirs: &[PathBuf], out: &Path, keep_chunks: bool) -> Result<Manifest
     let mut eval_seconds = 0.0;
     let mut computed = 0;
     let mut backends = Vec::new();
-    for d in dirs {
+    // Per chunk: the first directory whose journal records it, and the record.
+    let mut source: Vec<Option<(usize, Record)>> = vec![None; plan.chunks as usize];
+    let mut sources = Vec::new();
+    for (di, d) in dirs.iter().enumerate() {
         let p = read_plan(d)?
             .ok_or_else(|| anyhow!("{} is not a taut result (no plan.json)", d.display()))?;
         if !p.same_work(&plan) {
@@ -571,19 +848,23 @@ pub fn merge(dirs: &[PathBuf], out: &Path, keep_chunks: bool) -> Result<Manifest
                 }
             }
         }
-    }
-    let mut sources = Vec::new();
-    let mut missing = Vec::new();
-    for c in 0..plan.chunks {
-        match dirs
-            .iter()
-            .map(|d| chunkfile::path(d, c))
-            .find(|p| p.exists())
-        {
-            Some(p) => sources.push(p),
-            None => missing.push(c),
+        let jpath = journal_path(d);
+        let contents = match std::fs::read(&jpath) {
+            Ok(b) => journal::decode(&b, &plan.study_hash)
+                .map_err(|e| anyhow!("{}: {e}", jpath.display()))?,
+            Err(e) if e.kind() == std::io::ErrorKind::NotFound => Default::default(),
+            Err(e) => bail!("{}: {e}", jpath.display()),
+        };
+        for rec in contents.records {
+            if let Some(slot @ None) = source.get_mut(rec.index as usize) {
+                *slot = Some((di, rec));
+            }
         }
+        sources.push(FieldFiles::open_read(d, &plan)?);
     }
+    let missing: Vec<u64> = (0..plan.chunks)
+        .filter(|&c| source[c as usize].is_none())
+        .collect();
     if !missing.is_empty() {
         let show: Vec<String> = missing.iter().take(10).map(|c| c.to_string()).collect();
         bail!(
@@ -594,6 +875,14 @@ pub fn merge(dirs: &[PathBuf], out: &Path, keep_chunks: bool) -> Result<Manifest
         );
     }
     std::fs::create_dir_all(out).with_context(|| format!("cannot create {}", out.display()))?;
+    if let Some(old) = read_plan(out)? {
+        if !old.same_work(&plan) {
+            bail!(
+                "{} holds a result of another study; choose a new --out",
+                out.display()
+            );
+        }
+    }
     write_atomic(
         &out.join("plan.json"),
         serde_json::to_string_pretty(&plan)?.as_bytes(),
@@ -601,6 +890,36 @@ pub fn merge(dirs: &[PathBuf], out: &Path, keep_chunks: bool) -> Result<Manifest
     if let Ok(text) = std::fs::read(first.join("study.toml")) {
         write_atomic(&out.join("study.toml"), &text)?;
     }
+    let dst = FieldFiles::open(out, &plan, true)?;
+    let mut fold = Fold::new(&plan);
+    let mut jbytes = journal::header(&plan.study_hash);
+    let mut buf = Vec::new();
+    for (c, slot) in source.into_iter().enumerate() {
+        let (di, rec) = slot.expect("no chunk is missing");
+        let (start, end) = chunk_range(&plan, c as u64);
+        let chunk_runs = runs(&plan, start, end);
+        if rec.fields.len() != plan.fields.len() {
+            bail!(
+                "{}: chunk {c}'s journal record does not match the plan",
+                dirs[di].display()
+            );
+        }
+        for (fi, sum) in rec.fields.iter().enumerate() {
+            sources[di].read(fi, &chunk_runs, &mut buf)?;
+            if crc32fast::hash(&buf) != sum.crc {
+                bail!(
+                    "{}: chunk {c} does not match its checksum in {}; rerun that shard with `--resume`",
+                    sources[di].path(fi).display(),
+                    journal_path(&dirs[di]).display()
+                );
+            }
+            dst.write(fi, &chunk_runs, &buf)?;
+        }
+        jbytes.extend(journal::encode(&rec));
+        fold.add(rec)?;
+    }
+    dst.sync()?;
+    write_atomic(&journal_path(out), &jbytes)?;
     let info = RunInfo {
         backend: if backends.is_empty() {
             "unknown".into()
@@ -613,15 +932,5 @@ pub fn merge(dirs: &[PathBuf], out: &Path, keep_chunks: bool) -> Result<Manifest
         eval_seconds,
         evaluated_points: plan.points,
     };
-    let m = finalize(&plan, out, &sources, &info, wall)?;
-    if keep_chunks {
-        for (c, src) in sources.iter().enumerate() {
-            let dst = chunkfile::path(out, c as u64);
-            if src != &dst {
-                std::fs::create_dir_all(dst.parent().unwrap())?;
-                std::fs::copy(src, dst)?;
-            }
-        }
-    }
-    Ok(m)
+    finalize(&plan, out, &fold, &info, wall)
 }

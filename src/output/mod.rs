@@ -1,8 +1,10 @@
-//! Result files: NumPy `.npy` fields, chunk files (the unit of resume and
-//! sharding), the plan and the manifest. Every file is written atomically
-//! ([`crate::util::write_atomic`]: temporary name, then rename).
+//! Result files: NumPy `.npy` fields written in place ([`fields`]), the
+//! journal of finished chunks, the unit of resume and sharding
+//! ([`journal`]), the plan and the manifest. Every other file is written
+//! atomically ([`crate::util::write_atomic`]: temporary name, then rename).
 
-pub mod chunkfile;
+pub mod fields;
+pub mod journal;
 pub mod npy;
 
 use crate::study::{Axis, Dtype, Metric, Reduction, Study};

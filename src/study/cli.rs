@@ -87,9 +87,6 @@ pub struct RunArgs {
     /// Worker threads (default: all cores).
     #[arg(long)]
     pub threads: Option<usize>,
-    /// Keep the chunk files after assembling the result.
-    #[arg(long)]
-    pub keep_chunks: bool,
     /// After a complete run, re-check N random points against the Clarabel LP
     /// (as `taut verify --samples N`) and record the result in the manifest's
     /// `verify` section; exit 1 on a disagreement, 3 when points are unverified.
@@ -105,9 +102,6 @@ pub struct MergeArgs {
     /// Where to write the merged result.
     #[arg(long)]
     pub out: PathBuf,
-    /// Copy the chunk files into --out as well.
-    #[arg(long)]
-    pub keep_chunks: bool,
 }
 
 /// `taut run --verify N`: checks `N` random points of the finished result in
@@ -166,7 +160,6 @@ impl StudyCommand {
                     quiet: a.quiet,
                     max_points: a.max_points,
                     threads: Some(threads),
-                    keep_chunks: a.keep_chunks,
                 };
                 if !a.quiet {
                     eprintln!(
@@ -232,7 +225,7 @@ impl StudyCommand {
                 if a.dirs.iter().any(|d| d == &a.out) {
                     bail!("--out must differ from the shard directories");
                 }
-                let m = merge(&a.dirs, &a.out, a.keep_chunks)?;
+                let m = merge(&a.dirs, &a.out)?;
                 eprintln!("merged {} chunks into {}", m.chunks, a.out.display());
                 Ok(ExitCode::SUCCESS)
             }

@@ -26,7 +26,6 @@ fn run(study: &Study, out: &Path) -> Ranking {
         quiet: true,
         max_points: u64::MAX,
         threads: Some(2),
-        keep_chunks: false,
     };
     let s = run_study(study, &CpuBackend { threads: 2 }, &opts).unwrap();
     assert!(s.complete);

@@ -85,3 +85,29 @@ pub fn random_network(rg: &mut ChaCha8Rng, n: usize, m: usize, pulleys: f64) -> 
         }
     }
 }
+
+/// Rewrites the journal of the result in `dir` with the checksums of the
+/// field files as they are now: what a run that *computed* the edited
+/// values would have recorded. Tests of `taut verify`'s LP comparison use it
+/// to stand for a wrong engine (a plain edit is refused by the checksums).
+pub fn rejournal(dir: &std::path::Path) {
+    use taut::output::{fields, journal, Plan};
+    let plan: Plan =
+        serde_json::from_str(&std::fs::read_to_string(dir.join("plan.json")).unwrap()).unwrap();
+    let path = dir.join("journal.bin");
+    let contents = journal::decode(&std::fs::read(&path).unwrap(), &plan.study_hash).unwrap();
+    let files = fields::FieldFiles::open_read(dir, &plan).unwrap();
+    let mut out = journal::header(&plan.study_hash);
+    let mut buf = Vec::new();
+    for mut rec in contents.records {
+        let start = rec.index * plan.chunk_points;
+        let end = (start + plan.chunk_points).min(plan.points);
+        let runs = fields::runs(&plan, start, end);
+        for (fi, f) in rec.fields.iter_mut().enumerate() {
+            files.read(fi, &runs, &mut buf).unwrap();
+            f.crc = crc32fast::hash(&buf);
+        }
+        out.extend(journal::encode(&rec));
+    }
+    std::fs::write(&path, out).unwrap();
+}

@@ -32,7 +32,7 @@ fn fields(study: &Study, b: &dyn Backend) -> Vec<Vec<f64>> {
     for c in chunks(study) {
         let r = b.eval_chunk(study, c).unwrap();
         for (o, f) in out.iter_mut().zip(r.fields) {
-            o.extend(f);
+            o.extend((0..f.len()).map(|i| f.get(i)));
         }
     }
     out
@@ -144,7 +144,6 @@ fn fig3_reductions_agree_on_both_backends() {
             quiet: true,
             max_points: u64::MAX,
             threads: Some(2),
-            keep_chunks: false,
         };
         taut::engine::run::run_study(&study, b, &opts)
             .unwrap()

@@ -278,16 +278,31 @@ ops = ["max", "feasible_fraction"]
     assert_eq!(row[4], "2");
 }
 
-#[test]
-fn a_killed_run_resumes_without_recomputing_finished_chunks() {
-    let tmp = tempfile::tempdir().unwrap();
-    let study = write_study(
-        tmp.path(),
-        "p1.toml",
-        r#"
+/// The chunks of the result in `dir` that its journal records intact.
+fn finished_chunks(dir: &Path) -> Vec<u64> {
+    use taut::output::{fields::FieldFiles, Plan};
+    let Ok(text) = std::fs::read_to_string(dir.join("plan.json")) else {
+        return Vec::new();
+    };
+    let plan: Plan = serde_json::from_str(&text).unwrap();
+    let Ok(files) = FieldFiles::open_read(dir, &plan) else {
+        return Vec::new();
+    };
+    taut::engine::run::chunk_status(dir, &plan, &files)
+        .map(|s| s.good.iter().map(|r| r.index).collect())
+        .unwrap_or_default()
+}
+
+/// A Plant 1 study of 30⁴ points in 4096-point chunks (several seconds on
+/// one thread), with a field and a reduction.
+const P1: &str = r#"
 network = "plant1"
-metrics = ["s_inf"]
+metrics = ["s_inf", "worst_case", "alpha"]
+fields = ["s_inf", "alpha"]
 chunk_points = 4096
+[torque_box]
+lo = [-5.0, -5.0, -5.0, -5.0]
+hi = [5.0, 5.0, 5.0, 5.0]
 [[axes]]
 name = "t1"
 bind = "q.0"
@@ -316,95 +331,91 @@ unit = "deg"
 metric = "s_inf"
 over = ["t3", "t4"]
 ops = ["max", "mean", "feasible_fraction"]
-"#,
-    );
+"#;
+
+#[test]
+fn runs_killed_at_random_moments_resume_to_the_clean_bytes() {
+    let tmp = tempfile::tempdir().unwrap();
+    let study = write_study(tmp.path(), "p1.toml", P1);
     let total_chunks = (30u64 * 30 * 30 * 30).div_ceil(4096);
-    let out = tmp.path().join("killed");
-    let mut child = std::process::Command::new(bin())
-        .args([
-            "run",
-            study.to_str().unwrap(),
-            "--out",
-            out.to_str().unwrap(),
-            "-q",
-            "--threads",
-            "1",
-            "--keep-chunks",
-        ])
-        .spawn()
-        .unwrap();
-    let chunks = out.join("chunks");
-    let finished = |d: &Path| -> Vec<(String, std::time::SystemTime)> {
-        let mut v: Vec<_> = std::fs::read_dir(d)
-            .map(|r| {
-                r.flatten()
-                    .filter(|e| e.file_name().to_string_lossy().ends_with(".bin"))
-                    .map(|e| {
-                        (
-                            e.file_name().to_string_lossy().into_owned(),
-                            e.metadata().unwrap().modified().unwrap(),
-                        )
-                    })
-                    .collect()
-            })
-            .unwrap_or_default();
-        v.sort();
-        v
-    };
-    let t0 = std::time::Instant::now();
-    while finished(&chunks).len() < 3 {
-        assert!(t0.elapsed().as_secs() < 120, "no chunk finished");
-        std::thread::sleep(std::time::Duration::from_millis(2));
-    }
-    child.kill().unwrap(); // SIGKILL
-    child.wait().unwrap();
-    let before = finished(&chunks);
-    assert!(
-        !out.join("manifest.json").exists(),
-        "the run finished before it was killed"
-    );
-    assert!((before.len() as u64) < total_chunks);
-
-    taut()
-        .args([
-            "run",
-            study.to_str().unwrap(),
-            "--out",
-            out.to_str().unwrap(),
-            "-q",
-            "--resume",
-            "--keep-chunks",
-        ])
-        .assert()
-        .success();
-    let m: serde_json::Value =
-        serde_json::from_str(&std::fs::read_to_string(out.join("manifest.json")).unwrap()).unwrap();
-    assert_eq!(m["chunks_reused"].as_u64().unwrap(), before.len() as u64);
-    assert_eq!(
-        m["chunks_computed"].as_u64().unwrap(),
-        total_chunks - before.len() as u64
-    );
-    let after = finished(&chunks);
-    for (name, t) in &before {
-        let (_, t2) = after
-            .iter()
-            .find(|(n, _)| n == name)
-            .expect("finished chunk kept");
-        assert_eq!(t, t2, "chunk {name} was rewritten");
-    }
-
     let clean = tmp.path().join("clean");
+    let t = std::time::Instant::now();
     taut()
         .args([
             "run",
             study.to_str().unwrap(),
             "--out",
             clean.to_str().unwrap(),
-            "-q",
         ])
+        .args(["-q", "--threads", "1"])
         .assert()
         .success();
+    let clean_s = t.elapsed().as_secs_f64();
+
+    // Kill -9 at moments spread over the run (seeded), resuming each time;
+    // the last resume runs to the end.
+    let out = tmp.path().join("killed");
+    let mut seed = 0x2545_f491_4f6c_dd1du64;
+    let mut killed_partial = 0;
+    for round in 0..4 {
+        seed ^= seed << 13;
+        seed ^= seed >> 7;
+        seed ^= seed << 17;
+        let frac = (seed % 1000) as f64 / 1000.0;
+        let before = finished_chunks(&out);
+        let mut cmd = std::process::Command::new(bin());
+        cmd.args([
+            "run",
+            study.to_str().unwrap(),
+            "--out",
+            out.to_str().unwrap(),
+        ])
+        .args(["-q", "--threads", "1"]);
+        if round > 0 {
+            cmd.arg("--resume");
+        }
+        let mut child = cmd.spawn().unwrap();
+        // A moment inside what is left of the work (plus the start-up).
+        let left = (total_chunks - before.len() as u64) as f64 / total_chunks as f64;
+        std::thread::sleep(std::time::Duration::from_secs_f64(
+            (0.1 + 0.8 * frac) * clean_s * left + 0.02,
+        ));
+        let _ = child.kill(); // SIGKILL (a no-op when it already finished)
+        child.wait().unwrap();
+        let after = finished_chunks(&out);
+        // What was finished stays finished.
+        assert!(before.iter().all(|c| after.contains(c)), "round {round}");
+        if !out.join("manifest.json").exists() {
+            killed_partial += 1;
+        }
+    }
+    assert!(killed_partial > 0, "every run finished before its kill");
+    let reused = finished_chunks(&out).len() as u64;
+    let was_complete = out.join("manifest.json").exists();
+    taut()
+        .args([
+            "run",
+            study.to_str().unwrap(),
+            "--out",
+            out.to_str().unwrap(),
+        ])
+        .args(["-q", "--resume"])
+        .assert()
+        .success();
+    let m: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("manifest.json")).unwrap()).unwrap();
+    if !was_complete {
+        // Exactly the chunks not recorded were computed.
+        assert_eq!(m["chunks_reused"].as_u64().unwrap(), reused);
+        assert_eq!(
+            m["chunks_computed"].as_u64().unwrap(),
+            total_chunks - reused
+        );
+    }
     assert_eq!(result_files(&out), result_files(&clean));
+    let mut a = finished_chunks(&out);
+    a.sort();
+    assert_eq!(a, (0..total_chunks).collect::<Vec<_>>());
 
     // a finished result is not overwritten by accident
     let again = taut()
@@ -419,6 +430,139 @@ ops = ["max", "mean", "feasible_fraction"]
         .unwrap();
     assert!(!again.status.success());
     assert!(String::from_utf8_lossy(&again.stderr).contains("--resume"));
+}
+
+/// Byte offset of internal point `flat` of field `file` (f32, identity order).
+fn data_offset(dir: &Path, file: &str, flat: u64) -> u64 {
+    let bytes = std::fs::read(dir.join(file)).unwrap();
+    let hlen = u16::from_le_bytes([bytes[8], bytes[9]]) as u64;
+    10 + hlen + 4 * flat
+}
+
+fn flip_byte(path: &Path, at: u64) {
+    let mut b = std::fs::read(path).unwrap();
+    b[at as usize] ^= 0x10;
+    std::fs::write(path, b).unwrap();
+}
+
+#[test]
+fn corrupted_chunks_are_recomputed_by_resume_and_refused_by_merge_and_verify() {
+    let tmp = tempfile::tempdir().unwrap();
+    // MIXED with the torque axis last: internal order = file order, so the
+    // chunk of a byte is its offset / chunk size.
+    let text = MIXED.replace(
+        "[[axes]]\nname = \"tau\"\nbind = \"tau.0\"\nrange = [-30.0, 30.0]\nsteps = 13\nunit = \"Nm\"\n",
+        "",
+    ) + "[[axes]]\nname = \"tau\"\nbind = \"tau.0\"\nrange = [-30.0, 30.0]\nsteps = 13\nunit = \"Nm\"\n";
+    assert!(text.find("name = \"tau\"") > text.find("name = \"fy\""));
+    let study = write_study(tmp.path(), "ordered.toml", &text);
+    let run = |out: &Path, extra: &[&str]| {
+        taut()
+            .args([
+                "run",
+                study.to_str().unwrap(),
+                "--out",
+                out.to_str().unwrap(),
+                "-q",
+            ])
+            .args(extra)
+            .output()
+            .unwrap()
+    };
+    let clean = tmp.path().join("clean");
+    assert!(run(&clean, &[]).status.success());
+    let reference = result_files(&clean);
+    let m: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(clean.join("manifest.json")).unwrap())
+            .unwrap();
+    let chunk_points = m["chunk_points"].as_u64().unwrap();
+    let chunks = m["chunks"].as_u64().unwrap();
+    assert!(chunks >= 3, "the study needs several chunks");
+    let field = m["fields"][0]["file"].as_str().unwrap().to_string();
+    let copy = |name: &str| {
+        let d = tmp.path().join(name);
+        std::fs::create_dir_all(&d).unwrap();
+        for e in std::fs::read_dir(&clean).unwrap().flatten() {
+            std::fs::copy(e.path(), d.join(e.file_name())).unwrap();
+        }
+        d
+    };
+
+    // 1. One flipped data byte in chunk 1: verify refuses it naming the
+    //    chunk; resume recomputes exactly that chunk and restores the bytes.
+    let d = copy("flip");
+    flip_byte(&d.join(&field), data_offset(&d, &field, chunk_points + 5));
+    let v = taut()
+        .args(["verify", d.to_str().unwrap()])
+        .output()
+        .unwrap();
+    assert_eq!(v.status.code(), Some(2));
+    let err = String::from_utf8_lossy(&v.stderr);
+    assert!(
+        err.contains("chunk 1:") && err.contains("checksum"),
+        "{err}"
+    );
+    let o = run(&d, &["--resume"]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let m: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(d.join("manifest.json")).unwrap()).unwrap();
+    assert_eq!(m["chunks_computed"], 1);
+    assert_eq!(result_files(&d), reference);
+
+    // 2. A truncated field file: the chunks it cut are recomputed.
+    let d = copy("trunc");
+    let f = std::fs::OpenOptions::new()
+        .write(true)
+        .open(d.join(&field))
+        .unwrap();
+    f.set_len(data_offset(&d, &field, chunk_points * (chunks - 1) - 3))
+        .unwrap();
+    drop(f);
+    assert!(run(&d, &["--resume"]).status.success());
+    let m: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(d.join("manifest.json")).unwrap()).unwrap();
+    assert_eq!(m["chunks_computed"], 2);
+    assert_eq!(result_files(&d), reference);
+
+    // 3. A corrupted journal record (and garbage appended): that chunk is
+    //    recomputed, the others kept; nothing panics.
+    let d = copy("journal");
+    let jpath = d.join("journal.bin");
+    let mut j = std::fs::read(&jpath).unwrap();
+    let at = j.len() / 2;
+    j[at] ^= 0xff;
+    j.extend_from_slice(b"CHNK\xff\xff\xff\xff garbage");
+    std::fs::write(&jpath, &j).unwrap();
+    let o = run(&d, &["--resume"]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let m: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(d.join("manifest.json")).unwrap()).unwrap();
+    assert_eq!(m["chunks_computed"], 1);
+    assert_eq!(result_files(&d), reference);
+
+    // 4. merge refuses a shard whose chunk bytes were flipped, naming it.
+    let s1 = tmp.path().join("s1");
+    let s2 = tmp.path().join("s2");
+    assert!(run(&s1, &["--shard", "1/2"]).status.success());
+    assert!(run(&s2, &["--shard", "2/2"]).status.success());
+    flip_byte(&s2.join(&field), data_offset(&s2, &field, chunk_points + 1));
+    let o = taut()
+        .args(["merge", s1.to_str().unwrap(), s2.to_str().unwrap()])
+        .args(["--out", tmp.path().join("m").to_str().unwrap()])
+        .output()
+        .unwrap();
+    assert!(!o.status.success());
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(err.contains("chunk 1 does not match its checksum"), "{err}");
+    // ... and `--resume` on that shard repairs it, so the merge then succeeds.
+    assert!(run(&s2, &["--shard", "2/2", "--resume"]).status.success());
+    let merged = tmp.path().join("m2");
+    taut()
+        .args(["merge", s1.to_str().unwrap(), s2.to_str().unwrap()])
+        .args(["--out", merged.to_str().unwrap()])
+        .assert()
+        .success();
+    assert_eq!(result_files(&merged), reference);
 }
 
 const GOOD: &str = r#"
@@ -570,7 +714,6 @@ fn a_failing_backend_finishes_on_the_cpu_and_keeps_finished_chunks() {
         quiet: true,
         max_points: u64::MAX,
         threads: Some(1),
-        keep_chunks: false,
     };
     let s =
         taut::engine::run::run_study(&study, &Failing { ok_chunks: 3 }, &opts("failing")).unwrap();

@@ -164,6 +164,16 @@ fn an_edited_value_fails_and_names_its_point() {
     let mut bytes = original.clone();
     write_value(&mut bytes, flat, v + 1e-4);
     std::fs::write(&path, &bytes).unwrap();
+    // A plain edit fails the chunk's checksum, and verify refuses it.
+    let (code, _, err) = verify(&out, &["--all"]);
+    assert_eq!(code, 2, "{err}");
+    assert!(
+        err.contains("1 chunks fail their checksums (chunk "),
+        "{err}"
+    );
+    // The same value as a wrong engine would have written it (journal
+    // consistent with the bytes): the LP comparison catches it.
+    crate::common::rejournal(&out);
 
     let (code, text, err) = verify(&out, &["--all"]);
     assert_eq!(code, 1, "{text}{err}");
@@ -189,6 +199,7 @@ fn an_edited_value_fails_and_names_its_point() {
     let mut bytes = original.clone();
     write_value(&mut bytes, 1, 0.5); // tensegrity, θ = 0, τ = −20: infeasible
     std::fs::write(&path, &bytes).unwrap();
+    crate::common::rejournal(&out);
     let (code, text, _) = verify(&out, &["--all"]);
     assert_eq!(code, 1, "{text}");
     assert!(text.contains("1 infeasible-mask disagreements"), "{text}");
@@ -222,6 +233,7 @@ fn the_tolerance_follows_the_backend_in_the_manifest() {
         }
         std::fs::write(&path, &bytes).unwrap();
     }
+    crate::common::rejournal(&out);
     let (code, text, _) = verify(&out, &["--all"]);
     assert_eq!(code, 1, "cpu tolerance must reject 3e-5: {text}");
     let mpath = out.join("manifest.json");

@@ -14,7 +14,7 @@
 pub mod encode;
 
 use super::cpu::{eval_values, reduce_values};
-use super::{kept_axes, Agg, Backend, BackendError, Chunk, ChunkResult, Odometer};
+use super::{kept_axes, Agg, Backend, BackendError, Chunk, ChunkResult, FieldData, Odometer};
 use crate::study::{FeasibleRule, Study};
 use encode::{encode, Encoded, Header, RunAgg, RunHeader};
 use std::sync::Mutex;
@@ -525,10 +525,10 @@ impl Backend for GpuBackend {
         let evaluated = study.evaluated();
         let nmetrics = evaluated.len() as u64;
         let step = self.max_dispatch_points(nmetrics);
-        let mut fields: Vec<Vec<f64>> = study
+        let mut fields: Vec<FieldData> = study
             .fields
             .iter()
-            .map(|_| Vec::with_capacity((chunk.end - chunk.start) as usize))
+            .map(|_| FieldData::new(study.dtype, (chunk.end - chunk.start) as usize))
             .collect();
         let mut reductions: Vec<Vec<Agg>> = vec![Vec::new(); study.reductions.len()];
         let order = study.internal_order();
@@ -559,7 +559,7 @@ impl Backend for GpuBackend {
                 v
             };
             for (fi, f) in study.fields.iter().enumerate() {
-                fields[fi].extend(metric_values(slot(f)));
+                fields[fi].extend(&metric_values(slot(f)));
             }
             for (ri, r) in study.reductions.iter().enumerate() {
                 let kept = kept_axes(study, &r.over);
