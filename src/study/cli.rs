@@ -1,7 +1,7 @@
 //! `taut run` and `taut merge`.
 
 use crate::engine::cpu::CpuBackend;
-use crate::engine::gpu::GpuBackend;
+use crate::engine::gpu::{GpuBackend, OpenError};
 use crate::engine::run::{merge, run_study, RunOptions};
 use crate::engine::Backend;
 use crate::study::{Study, DEFAULT_MAX_POINTS};
@@ -19,9 +19,9 @@ pub enum StudyCommand {
 
 #[derive(clap::ValueEnum, Clone, Copy, Debug, PartialEq, Eq)]
 pub enum BackendChoice {
-    /// The GPU when wgpu finds an adapter (and the study fits the kernel), else the CPU.
+    /// A hardware GPU when wgpu finds one (and the study fits the kernel), else the CPU.
     Auto,
-    /// wgpu compute shaders in f32; an error when no adapter exists.
+    /// wgpu compute shaders in f32, software renderers (lavapipe) included; an error when no adapter exists.
     Gpu,
     /// f64 on all cores (rayon): the reference.
     Cpu,
@@ -46,12 +46,21 @@ pub fn select_backend(
         }
         return Ok(cpu());
     }
-    match GpuBackend::open() {
+    // `auto` never takes a software renderer: it runs on the same cores as
+    // the CPU engine, several times slower (lavapipe: 7.3 s against 1.6 s
+    // for the 4096² Fig. 3 study on 2 cores).
+    match GpuBackend::open_with(choice == BackendChoice::Gpu) {
         Ok(g) => {
             if !quiet {
                 eprintln!("using GPU adapter {}", g.adapter());
             }
             Ok(Box::new(g))
+        }
+        Err(e @ OpenError::SoftwareOnly(_)) if choice == BackendChoice::Auto => {
+            if !quiet {
+                eprintln!("notice: {e}; running on the CPU engine, which is faster (--backend gpu uses it anyway)");
+            }
+            Ok(cpu())
         }
         Err(e) if choice == BackendChoice::Auto => {
             if !quiet {

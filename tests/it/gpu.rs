@@ -223,3 +223,57 @@ fn rank_deficient_points_take_the_reference_path() {
         assert!(nan > 0, "the study has no infeasible point");
     }
 }
+
+#[test]
+fn auto_never_picks_a_software_adapter_and_gpu_still_runs_on_it() {
+    use taut::engine::gpu::OpenError;
+    let Some(any) = gpu() else { return };
+    let software = any.adapter().contains("Cpu");
+    drop(any);
+    match GpuBackend::open_with(false) {
+        Err(OpenError::SoftwareOnly(name)) => assert!(software, "{name}"),
+        Ok(g) => {
+            assert!(!g.adapter().contains(", Cpu,"), "{}", g.adapter());
+            eprintln!("notice: a hardware adapter is present ({}); the software-only case is not exercised here", g.adapter());
+            return;
+        }
+        Err(e) => panic!("an adapter opened with software allowed, not without: {e}"),
+    }
+    // Only software: `auto` runs on the CPU engine and says so in one line;
+    // `gpu` runs on the software adapter. Neither prints the loader's
+    // display-probing lines.
+    let tmp = tempfile::tempdir().unwrap();
+    let study = tmp.path().join("s.toml");
+    std::fs::write(
+        &study,
+        "network = \"single-link-tensegrity\"\nmetrics = [\"s_inf\"]\n[[axes]]\nname = \"theta\"\nbind = \"q.0\"\nrange = [30.0, 150.0]\nsteps = 9\nunit = \"deg\"\n",
+    )
+    .unwrap();
+    for (backend, want) in [("auto", "cpu"), ("gpu", "gpu")] {
+        let out = tmp.path().join(backend);
+        let o = std::process::Command::new(env!("CARGO_BIN_EXE_taut"))
+            .args([
+                "run",
+                study.to_str().unwrap(),
+                "--out",
+                out.to_str().unwrap(),
+            ])
+            .args(["--backend", backend])
+            .output()
+            .unwrap();
+        let err = String::from_utf8_lossy(&o.stderr);
+        assert!(o.status.success(), "{err}");
+        let m: serde_json::Value =
+            serde_json::from_str(&std::fs::read_to_string(out.join("manifest.json")).unwrap())
+                .unwrap();
+        assert_eq!(m["backend"], want, "--backend {backend}: {err}");
+        assert!(!err.contains("XDG_RUNTIME_DIR"), "{err}");
+        if backend == "auto" {
+            let notices: Vec<&str> = err
+                .lines()
+                .filter(|l| l.contains("software renderer"))
+                .collect();
+            assert_eq!(notices.len(), 1, "{err}");
+        }
+    }
+}

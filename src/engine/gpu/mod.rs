@@ -55,6 +55,31 @@ pub struct Timings {
     pub cpu_points: u64,
 }
 
+/// Why no GPU backend was opened.
+#[derive(Debug, thiserror::Error)]
+pub enum OpenError {
+    #[error("no GPU adapter")]
+    NoAdapter,
+    /// The only adapter is a software renderer and software was not allowed.
+    #[error("the only GPU adapter is {0}, a software renderer on the CPU cores")]
+    SoftwareOnly(String),
+    #[error("{0}")]
+    Device(String),
+}
+
+/// Keeps the Vulkan loader's display probing quiet: Mesa's device-select
+/// layer connects to Wayland and X to learn the display's GPU, and prints
+/// `XDG_RUNTIME_DIR is invalid` where there is none. A compute-only tool
+/// has no display; `NODEVICE_SELECT=1` turns the layer off (unless the user
+/// set it). Call it before any thread starts (it sets an environment
+/// variable): `taut`'s `main` does.
+pub fn quiet_display_probing() {
+    if std::env::var_os("NODEVICE_SELECT").is_none() {
+        // SAFETY-equivalent: called at the start of `main`, single-threaded.
+        std::env::set_var("NODEVICE_SELECT", "1");
+    }
+}
+
 pub struct GpuBackend {
     device: wgpu::Device,
     queue: wgpu::Queue,
@@ -142,15 +167,29 @@ pub fn reduce_bindings() -> Vec<wgpu::BufferBindingType> {
 }
 
 impl GpuBackend {
-    /// Opens the first adapter wgpu finds (any backend, lavapipe included).
-    pub fn open() -> Result<GpuBackend, String> {
+    /// Opens the best adapter wgpu finds: a hardware one (discrete, then
+    /// integrated, then any other that is not a CPU renderer), else, only
+    /// with `allow_software`, a software renderer (lavapipe/llvmpipe,
+    /// SwiftShader, WARP: wgpu's [`wgpu::DeviceType::Cpu`]), which runs on the
+    /// same cores as the CPU engine and is several times slower than it.
+    pub fn open_with(allow_software: bool) -> Result<GpuBackend, OpenError> {
         let instance =
             wgpu::Instance::new(wgpu::InstanceDescriptor::new_without_display_handle_from_env());
-        let adapter = pollster::block_on(instance.request_adapter(&wgpu::RequestAdapterOptions {
-            power_preference: wgpu::PowerPreference::HighPerformance,
-            ..Default::default()
-        }))
-        .map_err(|e| format!("no GPU adapter: {e}"))?;
+        let mut adapters = pollster::block_on(instance.enumerate_adapters(wgpu::Backends::all()));
+        let rank = |t: wgpu::DeviceType| match t {
+            wgpu::DeviceType::DiscreteGpu => 0,
+            wgpu::DeviceType::IntegratedGpu => 1,
+            wgpu::DeviceType::VirtualGpu | wgpu::DeviceType::Other => 2,
+            wgpu::DeviceType::Cpu => 3,
+        };
+        adapters.sort_by_key(|a| rank(a.get_info().device_type));
+        let adapter = match adapters.into_iter().next() {
+            None => return Err(OpenError::NoAdapter),
+            Some(a) if a.get_info().device_type == wgpu::DeviceType::Cpu && !allow_software => {
+                return Err(OpenError::SoftwareOnly(a.get_info().name))
+            }
+            Some(a) => a,
+        };
         let info = adapter.get_info();
         let limits = adapter.limits();
         let (device, queue) = pollster::block_on(adapter.request_device(&wgpu::DeviceDescriptor {
@@ -158,7 +197,7 @@ impl GpuBackend {
             required_limits: limits.clone(),
             ..Default::default()
         }))
-        .map_err(|e| format!("cannot open a device on {}: {e}", info.name))?;
+        .map_err(|e| OpenError::Device(format!("cannot open a device on {}: {e}", info.name)))?;
         let scope = device.push_error_scope(wgpu::ErrorFilter::Validation);
         let seg = if info.device_type == wgpu::DeviceType::Cpu {
             encode::SEG_CPU_ADAPTER
@@ -173,7 +212,10 @@ impl GpuBackend {
         );
         let (red, red_layout) = pipeline(&device, "reduce", REDUCE_WGSL, &reduce_bindings());
         if let Some(e) = pollster::block_on(scope.pop()) {
-            return Err(format!("the kernels do not compile on {}: {e}", info.name));
+            return Err(OpenError::Device(format!(
+                "the kernels do not compile on {}: {e}",
+                info.name
+            )));
         }
         Ok(GpuBackend {
             device,
@@ -190,6 +232,12 @@ impl GpuBackend {
             timings: Mutex::new(Timings::default()),
             seg,
         })
+    }
+
+    /// [`GpuBackend::open_with`], software renderers included (what
+    /// `--backend gpu` and the GPU tests use).
+    pub fn open() -> Result<GpuBackend, String> {
+        Self::open_with(true).map_err(|e| e.to_string())
     }
 
     /// Name, backend and driver of the adapter, for the user and the manifest.
