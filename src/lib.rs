@@ -7,7 +7,8 @@
 //! - [`lp`]: the Clarabel LP that verifies `S∞`;
 //! - [`study`]: study files → validated [`study::Study`];
 //! - [`engine`]: chunks, the CPU backend, runs, shards, resume, merge;
-//! - [`output`]: `.npy`, chunk files, plan and manifest;
+//! - [`output`]: `.npy` fields written in place, the journal of finished chunks, plan and manifest;
+//! - [`simd`]: the hot loops compiled for the baseline and for AVX2, chosen at run time;
 //! - [`trajectory`]: minimum time along a path (TOPP-RA on Theorem 2 / Corollary 2);
 //! - [`control`]: feedback simulation with an uncertain plant (paper §6, `taut simulate`);
 //! - [`verify`]: `taut verify`, results re-checked point by point against the LP;
@@ -27,6 +28,7 @@ pub mod output;
 pub mod plot;
 pub mod rank;
 pub mod saturation;
+pub mod simd;
 pub mod study;
 pub mod trajectory;
 pub mod util;

@@ -7,7 +7,9 @@
 //! the line `τ = base + v·dir` and `S∞`, `S₂` use the line kernels of
 //! [`Prepared`], which vectorise.
 
-use super::{kept_axes, Agg, Backend, BackendError, Chunk, ChunkResult, FieldData, Odometer};
+use super::{
+    kept_axes, Agg, Backend, BackendError, Chunk, ChunkResult, FieldData, FieldSink, Odometer,
+};
 use crate::model::params::Param;
 use crate::saturation::{Infeasible, Prepared};
 use crate::study::{AxisClass, Metric, Study, Target};
@@ -25,8 +27,13 @@ impl Backend for CpuBackend {
         "cpu"
     }
 
-    fn eval_chunk(&self, study: &Study, chunk: Chunk) -> Result<ChunkResult, BackendError> {
-        Ok(eval_chunk(study, chunk))
+    fn eval_chunk_into(
+        &self,
+        study: &Study,
+        chunk: Chunk,
+        sink: &mut dyn FieldSink,
+    ) -> Result<Vec<Vec<Agg>>, BackendError> {
+        eval_chunk_into(study, chunk, sink)
     }
 }
 
@@ -285,7 +292,8 @@ pub fn for_each_line(
         .collect();
     let cap = line.map_or(1, |a| study.axes[a].len());
     let mut lines: Vec<Vec<f64>> = evaluated.iter().map(|_| Vec::with_capacity(cap)).collect();
-    let (mut s_inf, mut s_ls, mut ok) = (vec![0.0; cap], vec![0.0; cap], vec![true; cap]);
+    let (mut s_inf, mut s_ls) = (Vec::with_capacity(cap), Vec::with_capacity(cap));
+    let mut ok = vec![true; cap];
     let mut vals = vec![0.0; cap];
     let mut base = vec![0.0; study.n];
     let mut tau = vec![0.0; study.n];
@@ -314,27 +322,27 @@ pub fn for_each_line(
             }
             None => vals[0] = 0.0,
         }
-        for l in lines.iter_mut() {
-            l.clear();
-            l.resize(len, f64::NAN);
+        for l in lines.iter_mut().chain([&mut s_inf, &mut s_ls]) {
+            l.resize(len, f64::NAN); // a no-op along lines of one length
         }
         if let Ok(p) = prepared {
-            let (s_inf, s_ls, ok) = (&mut s_inf[..len], &mut s_ls[..len], &mut ok[..len]);
-            p.range_mask_line(&base, dir, vals, ok);
+            let ok = &mut ok[..len];
+            let all_ok = p.range_mask_line(&base, dir, vals, ok);
             if need_s_inf {
-                p.s_inf_line(&base, dir, vals, s_inf);
+                p.s_inf_line(&base, dir, vals, &mut s_inf);
             }
             if need_s_ls {
-                p.s_ls_line(&base, dir, vals, s_ls);
+                p.s_ls_line(&base, dir, vals, &mut s_ls);
             }
-            let all_ok = ok.iter().all(|&o| o);
+            // S∞ and S₂ lines are swapped in after every metric that reads them.
+            let (mut swap_s_inf, mut swap_s_ls) = (None, None);
             for (mi, m) in evaluated.iter().enumerate() {
                 let out = &mut lines[mi][..];
                 match m {
-                    Metric::SInf => out.copy_from_slice(s_inf),
-                    Metric::SLs => out.copy_from_slice(s_ls),
+                    Metric::SInf => swap_s_inf = Some(mi),
+                    Metric::SLs => swap_s_ls = Some(mi),
                     Metric::Ratio => {
-                        for (o, (a, b)) in out.iter_mut().zip(s_inf.iter().zip(s_ls.iter())) {
+                        for (o, (a, b)) in out.iter_mut().zip(s_inf.iter().zip(&s_ls)) {
                             *o = if *a == 0.0 {
                                 if *b == 0.0 {
                                     1.0
@@ -347,7 +355,7 @@ pub fn for_each_line(
                         }
                     }
                     Metric::Margin => {
-                        for (o, a) in out.iter_mut().zip(s_inf.iter()) {
+                        for (o, a) in out.iter_mut().zip(&s_inf) {
                             *o = p.margin(*a);
                         }
                     }
@@ -374,6 +382,14 @@ pub fn for_each_line(
                 }
                 mask_infeasible(out, ok, all_ok);
             }
+            for (slot, src) in [(swap_s_inf, &mut s_inf), (swap_s_ls, &mut s_ls)] {
+                if let Some(mi) = slot {
+                    std::mem::swap(&mut lines[mi], src);
+                    mask_infeasible(&mut lines[mi], ok, all_ok);
+                }
+            }
+        } else {
+            lines.iter_mut().for_each(|l| l.fill(f64::NAN));
         }
         sink(&od, &lines);
         od.advance(len as u64);
@@ -571,33 +587,61 @@ pub fn reduce_values(
     red.finish()
 }
 
+/// Points per block that [`eval_chunk_into`] hands to its sink: 256 KiB of
+/// f32 per field, so a block stays in cache from its store to its write.
+pub const BLOCK_POINTS: usize = 1 << 16;
+
 /// Evaluates one chunk in f64: fields stored in the study's dtype line by
-/// line, reductions fed line by line, so the chunk's values are never held
-/// in f64.
-pub fn eval_chunk(study: &Study, chunk: Chunk) -> ChunkResult {
+/// line into blocks of [`BLOCK_POINTS`] handed to `sink`, reductions fed
+/// line by line, so the chunk's values are never held whole.
+pub fn eval_chunk_into(
+    study: &Study,
+    chunk: Chunk,
+    sink: &mut dyn FieldSink,
+) -> Result<Vec<Vec<Agg>>, BackendError> {
     let evaluated = study.evaluated();
     let slots: Vec<usize> = study
         .fields
         .iter()
         .map(|f| evaluated.iter().position(|e| e == f).expect("evaluated"))
         .collect();
-    let len = (chunk.end - chunk.start) as usize;
-    let mut fields: Vec<FieldData> = slots
+    let cap = BLOCK_POINTS.min((chunk.end - chunk.start) as usize);
+    let mut blocks: Vec<FieldData> = slots
         .iter()
-        .map(|_| FieldData::new(study.dtype, len))
+        .map(|_| FieldData::new(study.dtype, cap))
         .collect();
     let mut reducers = Reducers::new(study);
+    let mut failed: Option<BackendError> = None;
     for_each_line(study, chunk.start, chunk.end, |od, lines| {
-        for (f, &s) in fields.iter_mut().zip(&slots) {
-            f.extend(&lines[s]);
+        for (b, &s) in blocks.iter_mut().zip(&slots) {
+            b.extend(&lines[s]);
+        }
+        if blocks.first().is_some_and(|b| b.len() >= BLOCK_POINTS) && failed.is_none() {
+            for (fi, b) in blocks.iter_mut().enumerate() {
+                if let Err(e) = sink.put(fi, b) {
+                    failed = Some(e);
+                }
+                b.clear();
+            }
         }
         reducers.push_line(od, lines);
     });
-    ChunkResult {
-        index: chunk.index,
-        fields,
-        reductions: reducers.finish(),
+    if let Some(e) = failed {
+        return Err(e);
     }
+    for (fi, b) in blocks.iter().enumerate() {
+        if !b.is_empty() {
+            sink.put(fi, b)?;
+        }
+    }
+    Ok(reducers.finish())
+}
+
+/// [`eval_chunk_into`] into memory.
+pub fn eval_chunk(study: &Study, chunk: Chunk) -> ChunkResult {
+    CpuBackend { threads: 1 }
+        .eval_chunk(study, chunk)
+        .expect("collecting in memory does not fail")
 }
 
 #[cfg(test)]

@@ -78,45 +78,7 @@ impl Agg {
     /// (deterministic for a given chunk, which is all resume and shards
     /// need). Branch-free and lane-parallel, so it vectorises.
     pub fn push_slice(&mut self, metric: Metric, vs: &[f64]) {
-        const LANES: usize = 8;
-        fn go(a: &mut Agg, vs: &[f64], feasible_if: impl Fn(f64) -> bool) {
-            let mut numeric = [0u64; LANES];
-            let mut feasible = [0u64; LANES];
-            let mut sum = [0.0f64; LANES];
-            let (mut lo, mut hi) = ([a.min; LANES], [a.max; LANES]);
-            let mut step = |l: usize, v: f64| {
-                let num = !v.is_nan();
-                numeric[l] += u64::from(num);
-                feasible[l] += u64::from(feasible_if(v));
-                sum[l] += if num { v } else { 0.0 };
-                // f64::min/max ignore a NaN operand.
-                lo[l] = lo[l].min(v);
-                hi[l] = hi[l].max(v);
-            };
-            let mut blocks = vs.chunks_exact(LANES);
-            for b in &mut blocks {
-                for (l, &v) in b.iter().enumerate() {
-                    step(l, v);
-                }
-            }
-            for (l, &v) in blocks.remainder().iter().enumerate() {
-                step(l, v);
-            }
-            a.points += vs.len() as u64;
-            a.numeric += numeric.iter().sum::<u64>();
-            a.feasible += feasible.iter().sum::<u64>();
-            a.sum += sum.iter().sum::<f64>();
-            a.min = lo.iter().fold(a.min, |x, y| x.min(*y));
-            a.max = hi.iter().fold(a.max, |x, y| x.max(*y));
-        }
-        // One instance per rule, so the test is a constant inside the loop.
-        use crate::study::FeasibleRule as R;
-        match metric.feasible_rule() {
-            R::BelowOne => go(self, vs, |v| R::BelowOne.test(v)),
-            R::Positive => go(self, vs, |v| R::Positive.test(v)),
-            R::AtLeastOne => go(self, vs, |v| R::AtLeastOne.test(v)),
-            R::Never => go(self, vs, |v| R::Never.test(v)),
-        }
+        push_lanes(self, vs, metric.feasible_rule());
     }
 
     pub fn merge(&mut self, o: &Agg) {
@@ -126,6 +88,153 @@ impl Agg {
         self.sum += o.sum;
         self.min = self.min.min(o.min);
         self.max = self.max.max(o.max);
+    }
+}
+
+/// Lanes of [`Agg::push_slice`]'s partial sums: value `i` of a slice goes
+/// to lane `i mod 8`, and the lanes are added in order at the end (the same
+/// bits on every path).
+const LANES: usize = 8;
+
+/// The accumulators of [`Agg::push_slice`], one per lane.
+struct Lanes {
+    numeric: [f64; LANES],
+    feasible: [f64; LANES],
+    sum: [f64; LANES],
+    lo: [f64; LANES],
+    hi: [f64; LANES],
+}
+
+impl Lanes {
+    fn new(a: &Agg) -> Lanes {
+        Lanes {
+            numeric: [0.0; LANES],
+            feasible: [0.0; LANES],
+            sum: [0.0; LANES],
+            lo: [a.min; LANES],
+            hi: [a.max; LANES],
+        }
+    }
+
+    /// One value into lane `l`. Counts are f64 (exact below 2⁵³); the
+    /// minimum is `if v < lo { v } else { lo }`, which skips a NaN `v` as
+    /// `f64::min` does and is what MINPD computes.
+    #[inline(always)]
+    fn step(&mut self, rule: crate::study::FeasibleRule, l: usize, v: f64) {
+        let num = !v.is_nan();
+        self.numeric[l] += if num { 1.0 } else { 0.0 };
+        self.feasible[l] += if rule.test(v) { 1.0 } else { 0.0 };
+        self.sum[l] += if num { v } else { 0.0 };
+        self.lo[l] = if v < self.lo[l] { v } else { self.lo[l] };
+        self.hi[l] = if v > self.hi[l] { v } else { self.hi[l] };
+    }
+
+    fn finish(self, a: &mut Agg, len: usize) {
+        a.points += len as u64;
+        a.numeric += self.numeric.iter().map(|&c| c as u64).sum::<u64>();
+        a.feasible += self.feasible.iter().map(|&c| c as u64).sum::<u64>();
+        a.sum += self.sum.iter().sum::<f64>();
+        a.min = self.lo.iter().fold(a.min, |x, y| x.min(*y));
+        a.max = self.hi.iter().fold(a.max, |x, y| x.max(*y));
+    }
+}
+
+/// The body of [`Agg::push_slice`]: eight lanes, AVX2 where the CPU has it
+/// (the same arithmetic per lane, so the same bits).
+fn push_lanes(a: &mut Agg, vs: &[f64], rule: crate::study::FeasibleRule) {
+    let mut lanes = Lanes::new(a);
+    let mut blocks = vs.chunks_exact(LANES);
+    #[cfg(target_arch = "x86_64")]
+    if crate::simd::has_avx2() {
+        // SAFETY: the CPU supports AVX2 (checked at run time).
+        unsafe { push_blocks_avx2(&mut lanes, &mut blocks, rule) };
+    }
+    for b in &mut blocks {
+        for (l, &v) in b.iter().enumerate() {
+            lanes.step(rule, l, v);
+        }
+    }
+    for (l, &v) in blocks.remainder().iter().enumerate() {
+        lanes.step(rule, l, v);
+    }
+    lanes.finish(a, vs.len());
+}
+
+/// Whole blocks of eight through AVX2: two registers of four lanes per
+/// accumulator; lane `l` gets the same operations as [`Lanes::step`].
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+unsafe fn push_blocks_avx2(
+    lanes: &mut Lanes,
+    blocks: &mut std::slice::ChunksExact<'_, f64>,
+    rule: crate::study::FeasibleRule,
+) {
+    use crate::study::FeasibleRule as R;
+    use std::arch::x86_64::*;
+    let one = _mm256_set1_pd(1.0);
+    let zero = _mm256_setzero_pd();
+    // (macros, not closures: everything here is compiled with AVX2)
+    macro_rules! ld {
+        ($a:expr) => {
+            [
+                _mm256_loadu_pd($a.as_ptr()),
+                _mm256_loadu_pd($a.as_ptr().add(4)),
+            ]
+        };
+    }
+    macro_rules! st {
+        ($a:expr, $r:expr) => {
+            _mm256_storeu_pd($a.as_mut_ptr(), $r[0]);
+            _mm256_storeu_pd($a.as_mut_ptr().add(4), $r[1]);
+        };
+    }
+    let (mut num, mut fea, mut sum, mut lo, mut hi) = (
+        ld!(lanes.numeric),
+        ld!(lanes.feasible),
+        ld!(lanes.sum),
+        ld!(lanes.lo),
+        ld!(lanes.hi),
+    );
+    for b in blocks.by_ref() {
+        for h in 0..2 {
+            let v = _mm256_loadu_pd(b.as_ptr().add(4 * h));
+            let ord = _mm256_cmp_pd::<_CMP_ORD_Q>(v, v);
+            let feasible = match rule {
+                R::BelowOne => _mm256_cmp_pd::<_CMP_LT_OQ>(v, one),
+                R::Positive => _mm256_cmp_pd::<_CMP_GT_OQ>(v, zero),
+                R::AtLeastOne => _mm256_cmp_pd::<_CMP_GE_OQ>(v, one),
+                R::Never => zero,
+            };
+            num[h] = _mm256_add_pd(num[h], _mm256_and_pd(ord, one));
+            fea[h] = _mm256_add_pd(fea[h], _mm256_and_pd(feasible, one));
+            sum[h] = _mm256_add_pd(sum[h], _mm256_and_pd(ord, v));
+            // MINPD(v, lo) is `v < lo ? v : lo` (lo when v is NaN).
+            lo[h] = _mm256_min_pd(v, lo[h]);
+            hi[h] = _mm256_max_pd(v, hi[h]);
+        }
+    }
+    st!(lanes.numeric, num);
+    st!(lanes.feasible, fea);
+    st!(lanes.sum, sum);
+    st!(lanes.lo, lo);
+    st!(lanes.hi, hi);
+}
+
+crate::simd_fn! {
+    fn to_f32(out: &mut Vec<f32>, vs: &[f64]) {
+        out.extend(vs.iter().map(|&v| v as f32))
+    }
+}
+
+crate::simd_fn! {
+    fn nan_count_f32(d: &[f32]) -> u64 {
+        d.iter().filter(|v| v.is_nan()).count() as u64
+    }
+}
+
+crate::simd_fn! {
+    fn nan_count_f64(d: &[f64]) -> u64 {
+        d.iter().filter(|v| v.is_nan()).count() as u64
     }
 }
 
@@ -153,7 +262,7 @@ impl FieldData {
     /// Appends f64 values, rounded to the dtype (round to nearest, as `as f32`).
     pub fn extend(&mut self, vs: &[f64]) {
         match self {
-            FieldData::F32(d) => d.extend(vs.iter().map(|&v| v as f32)),
+            FieldData::F32(d) => to_f32(d, vs),
             FieldData::F64(d) => d.extend_from_slice(vs),
         }
     }
@@ -185,11 +294,18 @@ impl FieldData {
         }
     }
 
+    pub fn clear(&mut self) {
+        match self {
+            FieldData::F32(d) => d.clear(),
+            FieldData::F64(d) => d.clear(),
+        }
+    }
+
     /// Number of NaN values (infeasible points).
     pub fn nan_count(&self) -> u64 {
         match self {
-            FieldData::F32(d) => d.iter().filter(|v| v.is_nan()).count() as u64,
-            FieldData::F64(d) => d.iter().filter(|v| v.is_nan()).count() as u64,
+            FieldData::F32(d) => nan_count_f32(d),
+            FieldData::F64(d) => nan_count_f64(d),
         }
     }
 }
@@ -205,11 +321,38 @@ pub struct ChunkResult {
     pub reductions: Vec<Vec<Agg>>,
 }
 
-/// A backend failure; the run finishes the remaining chunks on the CPU.
+/// A backend failure. A device failure makes the run finish the remaining
+/// chunks on the CPU; an output failure (the sink could not store values)
+/// ends the run.
 #[derive(Debug, thiserror::Error)]
 pub enum BackendError {
     #[error("{0}")]
     Device(String),
+    #[error("{0}")]
+    Output(String),
+}
+
+/// Where a backend hands a chunk's field values as it computes them: for
+/// each field, consecutive blocks in chunk (internal) order, each block the
+/// next values after the previous one. `taut run` writes each block straight
+/// to its place in the field file, so a chunk's values pass through memory
+/// one cache-sized block at a time.
+pub trait FieldSink {
+    fn put(&mut self, field: usize, block: &FieldData) -> Result<(), BackendError>;
+}
+
+/// A sink that keeps every value: a chunk's whole fields in memory.
+pub struct Collect(pub Vec<FieldData>);
+
+impl FieldSink for Collect {
+    fn put(&mut self, field: usize, block: &FieldData) -> Result<(), BackendError> {
+        match (&mut self.0[field], block) {
+            (FieldData::F32(d), FieldData::F32(b)) => d.extend_from_slice(b),
+            (FieldData::F64(d), FieldData::F64(b)) => d.extend_from_slice(b),
+            _ => return Err(BackendError::Output("block of another dtype".into())),
+        }
+        Ok(())
+    }
 }
 
 /// Evaluates chunks of a study. CPU (f64, rayon) is the reference.
@@ -218,7 +361,33 @@ pub trait Backend: Sync {
     fn describe(&self) -> String;
     /// The short name written in the manifest (`cpu`, `gpu`).
     fn name(&self) -> &'static str;
-    fn eval_chunk(&self, study: &Study, chunk: Chunk) -> Result<ChunkResult, BackendError>;
+    /// Evaluates one chunk: its field values go to `sink` (see
+    /// [`FieldSink`]), its reduction partials are returned, one list per
+    /// `study.reductions`.
+    fn eval_chunk_into(
+        &self,
+        study: &Study,
+        chunk: Chunk,
+        sink: &mut dyn FieldSink,
+    ) -> Result<Vec<Vec<Agg>>, BackendError>;
+
+    /// Evaluates one chunk into memory (tests, benchmarks, small checks).
+    fn eval_chunk(&self, study: &Study, chunk: Chunk) -> Result<ChunkResult, BackendError> {
+        let len = (chunk.end - chunk.start) as usize;
+        let mut sink = Collect(
+            study
+                .fields
+                .iter()
+                .map(|_| FieldData::new(study.dtype, len))
+                .collect(),
+        );
+        let reductions = self.eval_chunk_into(study, chunk, &mut sink)?;
+        Ok(ChunkResult {
+            index: chunk.index,
+            fields: sink.0,
+            reductions,
+        })
+    }
 }
 
 /// Walks the internal grid: per-axis indices in internal order and the

@@ -24,7 +24,7 @@
 //! at any moment leaves chunks that are either recorded and intact, or
 //! recomputed by `--resume`.
 
-use super::{chunks, kept_of, Agg, Backend, Chunk, ChunkResult};
+use super::{chunks, kept_of, Agg, Backend, BackendError, Chunk};
 use crate::output::fields::{runs, FieldFiles};
 use crate::output::journal::{self, FieldSum, Record};
 use crate::output::{AxisEntry, FieldEntry, Manifest, Plan, ReductionEntry};
@@ -351,19 +351,61 @@ impl Fold {
     }
 }
 
-/// The journal record of a computed chunk (checksums of the bytes it wrote).
-fn record_of(r: &ChunkResult) -> Record {
-    Record {
-        index: r.index,
-        fields: r
-            .fields
-            .iter()
-            .map(|f| FieldSum {
-                crc: crc32fast::hash(f.bytes()),
-                nan: f.nan_count(),
-            })
-            .collect(),
-        reductions: r.reductions.clone(),
+/// The sink of one chunk in `taut run`: each block goes straight to its
+/// place in the field files, and the chunk's checksums and NaN counts are
+/// accumulated on the way (the bytes are never read back).
+struct ChunkWriter<'a> {
+    files: &'a FieldFiles,
+    runs: crate::output::fields::Runs,
+    /// Values written so far, per field.
+    written: Vec<u64>,
+    crc: Vec<crc32fast::Hasher>,
+    nan: Vec<u64>,
+}
+
+impl<'a> ChunkWriter<'a> {
+    fn new(files: &'a FieldFiles, plan: &Plan, c: &Chunk) -> ChunkWriter<'a> {
+        let nf = plan.fields.len();
+        ChunkWriter {
+            files,
+            runs: runs(plan, c.start, c.end),
+            written: vec![0; nf],
+            crc: vec![crc32fast::Hasher::new(); nf],
+            nan: vec![0; nf],
+        }
+    }
+
+    /// The journal record, once every field holds the chunk's `len` values.
+    fn record(self, index: u64, len: u64, reductions: Vec<Vec<Agg>>) -> Result<Record> {
+        if self.written.iter().any(|&w| w != len) {
+            bail!("chunk {index}: the backend returned fields of the wrong size");
+        }
+        Ok(Record {
+            index,
+            fields: self
+                .crc
+                .into_iter()
+                .zip(self.nan)
+                .map(|(h, nan)| FieldSum {
+                    crc: h.finalize(),
+                    nan,
+                })
+                .collect(),
+            reductions,
+        })
+    }
+}
+
+impl super::FieldSink for ChunkWriter<'_> {
+    fn put(&mut self, fi: usize, block: &super::FieldData) -> Result<(), super::BackendError> {
+        let bytes = block.bytes();
+        self.files
+            .write_from(fi, &self.runs, self.written[fi], bytes)
+            .map_err(|e| super::BackendError::Output(e.to_string()))?;
+        self.crc[fi].update(bytes);
+        self.nan[fi] += block.nan_count();
+        self.written[fi] += block.len() as u64;
+        Ok(())
     }
 }
 
@@ -520,43 +562,29 @@ pub fn run_study(study: &Study, backend: &dyn Backend, opts: &RunOptions) -> Res
     let next = AtomicU64::new(0);
     let error: Mutex<Option<anyhow::Error>> = Mutex::new(None);
     let eval_one = |c: &Chunk| -> Result<Record> {
-        let attempt = if failed.load(Ordering::Relaxed) {
-            None
-        } else {
-            Some(backend.eval_chunk(study, *c))
-        };
-        let result = match attempt {
-            Some(Ok(r)) => r,
-            None => cpu.eval_chunk(study, *c).map_err(|e| anyhow!("{e}"))?,
-            Some(Err(e)) => {
-                failed.store(true, Ordering::Relaxed);
-                fallback_notice.call_once(|| {
-                    eprintln!(
-                        "notice: {} failed ({e}); finishing the study on the CPU",
-                        backend.name()
-                    )
-                });
-                cpu.eval_chunk(study, *c).map_err(|e| anyhow!("{e}"))?
+        // A device failure falls back to the CPU, which rewrites the chunk
+        // from its start; an output failure ends the run.
+        if !failed.load(Ordering::Relaxed) {
+            let mut w = ChunkWriter::new(&files, &plan, c);
+            match backend.eval_chunk_into(study, *c, &mut w) {
+                Ok(reductions) => return w.record(c.index, c.end - c.start, reductions),
+                Err(BackendError::Output(e)) => bail!("writing chunk {}: {e}", c.index),
+                Err(BackendError::Device(e)) => {
+                    failed.store(true, Ordering::Relaxed);
+                    fallback_notice.call_once(|| {
+                        eprintln!(
+                            "notice: {} failed ({e}); finishing the study on the CPU",
+                            backend.name()
+                        )
+                    });
+                }
             }
-        };
-        if result.fields.len() != plan.fields.len()
-            || result
-                .fields
-                .iter()
-                .any(|f| f.len() as u64 != c.end - c.start)
-        {
-            bail!(
-                "chunk {}: the backend returned fields of the wrong size",
-                c.index
-            );
         }
-        let chunk_runs = runs(&plan, c.start, c.end);
-        for (fi, f) in result.fields.iter().enumerate() {
-            files
-                .write(fi, &chunk_runs, f.bytes())
-                .with_context(|| format!("writing chunk {}", c.index))?;
-        }
-        Ok(record_of(&result))
+        let mut w = ChunkWriter::new(&files, &plan, c);
+        let reductions = cpu
+            .eval_chunk_into(study, *c, &mut w)
+            .map_err(|e| anyhow!("writing chunk {}: {e}", c.index))?;
+        w.record(c.index, c.end - c.start, reductions)
     };
     let committed = std::thread::scope(|s| {
         let committer = s.spawn(|| commit_loop(rx, &files, jfile, &jpath, fold.as_mut()));

@@ -133,13 +133,42 @@ impl FieldFiles {
 
     /// Writes one chunk's bytes of field `fi` (in chunk order) to its runs.
     pub fn write(&self, fi: usize, runs: &Runs, bytes: &[u8]) -> Result<(), FileError> {
+        self.write_from(fi, runs, 0, bytes)
+    }
+
+    /// Writes the chunk's values `skip..` of field `fi` (`bytes`, in chunk
+    /// order, at most to the chunk's end) to where its runs put them.
+    pub fn write_from(
+        &self,
+        fi: usize,
+        runs: &Runs,
+        skip: u64,
+        bytes: &[u8],
+    ) -> Result<(), FileError> {
         let (path, f) = &self.files[fi];
+        let mut skip = skip;
         let mut from = 0usize;
         for &(start, len) in runs {
-            let n = (len * self.dsize) as usize;
-            f.write_all_at(&bytes[from..from + n], self.data_at + start * self.dsize)
-                .map_err(at(path))?;
+            if from == bytes.len() {
+                break;
+            }
+            if skip >= len {
+                skip -= len;
+                continue;
+            }
+            let n = (((len - skip) * self.dsize) as usize).min(bytes.len() - from);
+            f.write_all_at(
+                &bytes[from..from + n],
+                self.data_at + (start + skip) * self.dsize,
+            )
+            .map_err(at(path))?;
             from += n;
+            skip = 0;
+        }
+        if from < bytes.len() {
+            return Err(at(path)(std::io::Error::other(
+                "more values than the chunk holds",
+            )));
         }
         Ok(())
     }

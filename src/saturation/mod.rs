@@ -335,16 +335,26 @@ impl Prepared {
     }
 
     /// `max_k |a_k + v·b_k|` for each `v` of `values` into `out`: the shape of
-    /// both `S∞` (k = facets) and `S₂` (k = tendons) along a torque line.
+    /// both `S∞` (k = facets) and `S₂` (k = tendons) along a torque line
+    /// ([`line_max_abs`]).
     fn max_abs_affine_line(a: impl Iterator<Item = (f64, f64)>, values: &[f64], out: &mut [f64]) {
-        out.iter_mut().for_each(|o| *o = 0.0);
-        for (a, b) in a {
-            for (o, v) in out.iter_mut().zip(values) {
-                let x = (a + v * b).abs();
-                if x > *o {
-                    *o = x;
+        let mut ab = [(0.0, 0.0); FUSED_TERMS];
+        let mut k = 0;
+        let mut rest = a.peekable();
+        while k < FUSED_TERMS {
+            match rest.next() {
+                Some(t) => {
+                    ab[k] = t;
+                    k += 1;
                 }
+                None => break,
             }
+        }
+        if rest.peek().is_none() {
+            line_max_abs(&ab[..k], values, out);
+        } else {
+            let all: Vec<(f64, f64)> = ab.into_iter().chain(rest).collect();
+            line_max_abs(&all, values, out);
         }
     }
 
@@ -388,18 +398,29 @@ impl Prepared {
     }
 
     /// Whether each point of the torque line lies in `range(G)`.
-    pub fn range_mask_line(&self, base: &[f64], dir: &[f64], values: &[f64], ok: &mut [bool]) {
+    /// Returns whether every point is (so a full-rank `G` costs nothing per
+    /// point).
+    pub fn range_mask_line(
+        &self,
+        base: &[f64],
+        dir: &[f64],
+        values: &[f64],
+        ok: &mut [bool],
+    ) -> bool {
         if self.perp.is_empty() {
             ok.iter_mut().for_each(|o| *o = true);
-            return;
+            return true;
         }
         let mut tau = vec![0.0; self.n];
+        let mut all = true;
         for (o, v) in ok.iter_mut().zip(values) {
             for k in 0..self.n {
                 tau[k] = base[k] + v * dir[k];
             }
             *o = self.check_range(&tau).is_ok();
+            all &= *o;
         }
+        all
     }
 
     /// The margin `μ = (1 − S∞)·min f_y / 2` from a computed `S∞`.
@@ -507,12 +528,59 @@ impl Prepared {
     }
 }
 
+/// `out[j] = max_k |a_k + values[j]·b_k|` over `terms = [(a_k, b_k)]` (0
+/// without terms). Up to [`FUSED_TERMS`] terms are held in registers and
+/// the line walked once; more take one pass over `out` each. Both give the
+/// same bits: the maximum of the same numbers, in any order, is exact.
+#[inline(always)]
+fn fused_max_abs<const K: usize>(terms: &[(f64, f64)], values: &[f64], out: &mut [f64]) {
+    let ab: [(f64, f64); K] = terms[..K].try_into().expect("K terms");
+    for (o, &v) in out.iter_mut().zip(values) {
+        let mut m = 0.0f64;
+        for &(a, b) in &ab {
+            m = m.max((a + v * b).abs());
+        }
+        *o = m;
+    }
+}
+
+crate::simd_fn! {
+    fn line_max_abs(terms: &[(f64, f64)], values: &[f64], out: &mut [f64]) {
+        match terms.len() {
+            0 => out.iter_mut().for_each(|o| *o = 0.0),
+            1 => fused_max_abs::<1>(terms, values, out),
+            2 => fused_max_abs::<2>(terms, values, out),
+            3 => fused_max_abs::<3>(terms, values, out),
+            4 => fused_max_abs::<4>(terms, values, out),
+            5 => fused_max_abs::<5>(terms, values, out),
+            6 => fused_max_abs::<6>(terms, values, out),
+            7 => fused_max_abs::<7>(terms, values, out),
+            8 => fused_max_abs::<8>(terms, values, out),
+            _ => {
+                out.iter_mut().for_each(|o| *o = 0.0);
+                for &(a, b) in terms {
+                    for (o, v) in out.iter_mut().zip(values) {
+                        let x = (a + v * b).abs();
+                        if x > *o {
+                            *o = x;
+                        }
+                    }
+                }
+            }
+        }
+    }
+}
+
 /// `α* = 0` when `S∞(0) ≥ 1 − ALPHA_ZERO_TOL`: a network whose zero torque
 /// already needs tendons at 0 or at yield (`S∞(0) = 1` exactly: no strictly
 /// positive self-stress, common for random networks) has no margin, and the
 /// rounding of `S∞(0)` on either side of 1 must not decide between 0 and a
 /// positive `α*`; both methods use the same threshold.
 pub const ALPHA_ZERO_TOL: f64 = 1e-12;
+
+/// Most terms [`Prepared`]'s line kernels keep in registers (one pass over
+/// the line instead of one per term).
+pub const FUSED_TERMS: usize = 8;
 
 /// Most non-zero half-widths of a torque box whose vertices the Chebyshev
 /// path enumerates (2¹² = 4096 solves).

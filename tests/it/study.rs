@@ -293,8 +293,8 @@ fn finished_chunks(dir: &Path) -> Vec<u64> {
         .unwrap_or_default()
 }
 
-/// A Plant 1 study of 30⁴ points in 4096-point chunks (several seconds on
-/// one thread), with a field and a reduction.
+/// A Plant 1 study of 40⁴ points in 4096-point chunks (several seconds on
+/// one thread), with fields and a reduction.
 const P1: &str = r#"
 network = "plant1"
 metrics = ["s_inf", "worst_case", "alpha"]
@@ -307,25 +307,25 @@ hi = [5.0, 5.0, 5.0, 5.0]
 name = "t1"
 bind = "q.0"
 range = [5.0, 35.0]
-steps = 30
+steps = 40
 unit = "deg"
 [[axes]]
 name = "t2"
 bind = "q.1"
 range = [225.0, 255.0]
-steps = 30
+steps = 40
 unit = "deg"
 [[axes]]
 name = "t3"
 bind = "q.2"
 range = [185.0, 215.0]
-steps = 30
+steps = 40
 unit = "deg"
 [[axes]]
 name = "t4"
 bind = "q.3"
 range = [125.0, 155.0]
-steps = 30
+steps = 40
 unit = "deg"
 [[reduce]]
 metric = "s_inf"
@@ -337,7 +337,7 @@ ops = ["max", "mean", "feasible_fraction"]
 fn runs_killed_at_random_moments_resume_to_the_clean_bytes() {
     let tmp = tempfile::tempdir().unwrap();
     let study = write_study(tmp.path(), "p1.toml", P1);
-    let total_chunks = (30u64 * 30 * 30 * 30).div_ceil(4096);
+    let total_chunks = (40u64 * 40 * 40 * 40).div_ceil(4096);
     let clean = tmp.path().join("clean");
     let t = std::time::Instant::now();
     taut()
@@ -375,11 +375,9 @@ fn runs_killed_at_random_moments_resume_to_the_clean_bytes() {
             cmd.arg("--resume");
         }
         let mut child = cmd.spawn().unwrap();
-        // A moment inside what is left of the work (plus the start-up).
-        let left = (total_chunks - before.len() as u64) as f64 / total_chunks as f64;
-        std::thread::sleep(std::time::Duration::from_secs_f64(
-            (0.1 + 0.8 * frac) * clean_s * left + 0.02,
-        ));
+        // 0.3–2.5 s after the start: inside the run (which takes several
+        // seconds) and, past the first second, after a commit or two.
+        std::thread::sleep(std::time::Duration::from_secs_f64(0.3 + 2.2 * frac));
         let _ = child.kill(); // SIGKILL (a no-op when it already finished)
         child.wait().unwrap();
         let after = finished_chunks(&out);
@@ -687,13 +685,14 @@ impl taut::engine::Backend for Failing {
     fn name(&self) -> &'static str {
         "gpu"
     }
-    fn eval_chunk(
+    fn eval_chunk_into(
         &self,
         study: &taut::study::Study,
         chunk: taut::engine::Chunk,
-    ) -> Result<taut::engine::ChunkResult, taut::engine::BackendError> {
+        sink: &mut dyn taut::engine::FieldSink,
+    ) -> Result<Vec<Vec<taut::engine::Agg>>, taut::engine::BackendError> {
         if chunk.index < self.ok_chunks {
-            Ok(taut::engine::cpu::eval_chunk(study, chunk))
+            taut::engine::cpu::eval_chunk_into(study, chunk, sink)
         } else {
             Err(taut::engine::BackendError::Device(
                 "device lost (simulated)".into(),
@@ -735,4 +734,38 @@ fn a_failing_backend_finishes_on_the_cpu_and_keeps_finished_chunks() {
         result_files(&tmp.path().join("failing")),
         result_files(&tmp.path().join("cpu"))
     );
+}
+
+#[test]
+fn the_avx2_and_baseline_kernels_give_the_same_bytes() {
+    // Every metric along torque lines, a torque box, reductions: the study
+    // run with the AVX2 copies of the hot loops (where the CPU has AVX2) and
+    // with the baseline copies (TAUT_NO_AVX2=1).
+    let tmp = tempfile::tempdir().unwrap();
+    let text = MIXED.replace(
+        "metrics = [\"s_inf\", \"s_ls\", \"ratio\", \"margin\"]",
+        "metrics = [\"s_inf\", \"s_ls\", \"ratio\", \"margin\", \"worst_case\", \"alpha\", \"bound_ls\"]",
+    ) + "[torque_box]\nlo = [-3.0]\nhi = [3.0]\n";
+    let study = write_study(tmp.path(), "all.toml", &text);
+    let mut results = Vec::new();
+    for no_avx2 in [false, true] {
+        let out = tmp.path().join(format!("r{no_avx2}"));
+        let mut cmd = taut();
+        cmd.args([
+            "run",
+            study.to_str().unwrap(),
+            "--out",
+            out.to_str().unwrap(),
+            "-q",
+        ]);
+        if no_avx2 {
+            cmd.env("TAUT_NO_AVX2", "1");
+        } else {
+            cmd.env_remove("TAUT_NO_AVX2");
+        }
+        cmd.assert().success();
+        results.push(result_files(&out));
+    }
+    assert_eq!(results[0].len(), 7 + 2);
+    assert_eq!(results[0], results[1]);
 }

@@ -14,7 +14,7 @@
 pub mod encode;
 
 use super::cpu::{eval_values, reduce_values};
-use super::{kept_axes, Agg, Backend, BackendError, Chunk, ChunkResult, FieldData, Odometer};
+use super::{kept_axes, Agg, Backend, BackendError, Chunk, FieldData, FieldSink, Odometer};
 use crate::study::{FeasibleRule, Study};
 use encode::{encode, Encoded, Header, RunAgg, RunHeader};
 use std::sync::Mutex;
@@ -542,7 +542,12 @@ impl Backend for GpuBackend {
         "gpu"
     }
 
-    fn eval_chunk(&self, study: &Study, chunk: Chunk) -> Result<ChunkResult, BackendError> {
+    fn eval_chunk_into(
+        &self,
+        study: &Study,
+        chunk: Chunk,
+        sink: &mut dyn FieldSink,
+    ) -> Result<Vec<Vec<Agg>>, BackendError> {
         let mut state = self
             .state
             .lock()
@@ -668,10 +673,9 @@ impl Backend for GpuBackend {
             t.cpu_points += sub.cpu_points.len() as u64;
             s = e;
         }
-        Ok(ChunkResult {
-            index: chunk.index,
-            fields,
-            reductions,
-        })
+        for (fi, f) in fields.iter().enumerate() {
+            sink.put(fi, f)?;
+        }
+        Ok(reductions)
     }
 }
