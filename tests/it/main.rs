@@ -9,6 +9,7 @@ mod foundation;
 mod gpu;
 mod gpu_layout;
 mod mintime;
+mod oracle;
 mod plot;
 mod spatial;
 mod study;
