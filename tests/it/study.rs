@@ -339,7 +339,6 @@ fn runs_killed_at_random_moments_resume_to_the_clean_bytes() {
     let study = write_study(tmp.path(), "p1.toml", P1);
     let total_chunks = (40u64 * 40 * 40 * 40).div_ceil(4096);
     let clean = tmp.path().join("clean");
-    let t = std::time::Instant::now();
     taut()
         .args([
             "run",
@@ -350,7 +349,6 @@ fn runs_killed_at_random_moments_resume_to_the_clean_bytes() {
         .args(["-q", "--threads", "1"])
         .assert()
         .success();
-    let clean_s = t.elapsed().as_secs_f64();
 
     // Kill -9 at moments spread over the run (seeded), resuming each time;
     // the last resume runs to the end.
