@@ -110,10 +110,52 @@ fn read_plan(dir: &Path) -> Result<Option<Plan>> {
     })?))
 }
 
+/// An exclusive lock on a result directory for as long as it lives
+/// (`DIR/.taut.lock`, an OS file lock, so it is released when the process
+/// ends, kill -9 included). A second `run`, `--resume` or `merge` into the
+/// same directory is refused with the holder's process id.
+pub struct DirLock {
+    _file: std::fs::File,
+}
+
+impl DirLock {
+    pub fn acquire(dir: &Path) -> Result<DirLock> {
+        use std::io::{Read, Seek};
+        let path = dir.join(".taut.lock");
+        let mut f = std::fs::OpenOptions::new()
+            .read(true)
+            .write(true)
+            .create(true)
+            .truncate(false)
+            .open(&path)
+            .with_context(|| format!("cannot create {}", path.display()))?;
+        match f.try_lock() {
+            Ok(()) => {}
+            Err(std::fs::TryLockError::WouldBlock) => {
+                let mut pid = String::new();
+                let _ = f.read_to_string(&mut pid);
+                bail!(
+                    "{} is in use by process {} (another taut run, --resume or merge); wait for it or choose another --out",
+                    dir.display(),
+                    pid.trim()
+                );
+            }
+            Err(std::fs::TryLockError::Error(e)) => {
+                bail!("cannot lock {}: {e}", path.display())
+            }
+        }
+        f.set_len(0)?;
+        f.rewind()?;
+        write!(f, "{}", std::process::id())?;
+        Ok(DirLock { _file: f })
+    }
+}
+
 /// Prepares `dir`: creates it, checks it is writable and holds no other result.
-fn prepare_dir(dir: &Path, plan: &Plan, resume: bool) -> Result<()> {
+fn prepare_dir(dir: &Path, plan: &Plan, resume: bool) -> Result<DirLock> {
     std::fs::create_dir_all(dir)
         .with_context(|| format!("cannot create output directory {}", dir.display()))?;
+    let lock = DirLock::acquire(dir)?;
     let probe = dir.join(".taut-write-test");
     std::fs::write(&probe, b"")
         .with_context(|| format!("output directory {} is not writable", dir.display()))?;
@@ -140,7 +182,7 @@ fn prepare_dir(dir: &Path, plan: &Plan, resume: bool) -> Result<()> {
         &dir.join("plan.json"),
         serde_json::to_string_pretty(plan)?.as_bytes(),
     )?;
-    Ok(())
+    Ok(lock)
 }
 
 /// Progress on stderr: a bar on a terminal, a line every few seconds otherwise.
@@ -467,7 +509,7 @@ pub fn run_study(study: &Study, backend: &dyn Backend, opts: &RunOptions) -> Res
         }
     }
     let plan = Plan::of(study);
-    prepare_dir(&opts.out, &plan, opts.resume)?;
+    let _lock = prepare_dir(&opts.out, &plan, opts.resume)?;
     let jpath = journal_path(&opts.out);
     let fresh = !opts.resume || !jpath.exists();
     let files = FieldFiles::open(&opts.out, &plan, fresh)?;
@@ -903,6 +945,7 @@ pub fn merge(dirs: &[PathBuf], out: &Path) -> Result<Manifest> {
         );
     }
     std::fs::create_dir_all(out).with_context(|| format!("cannot create {}", out.display()))?;
+    let _lock = DirLock::acquire(out)?;
     if let Some(old) = read_plan(out)? {
         if !old.same_work(&plan) {
             bail!(

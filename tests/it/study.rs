@@ -767,3 +767,68 @@ fn the_avx2_and_baseline_kernels_give_the_same_bytes() {
     assert_eq!(results[0].len(), 7 + 2);
     assert_eq!(results[0], results[1]);
 }
+
+#[test]
+fn a_result_directory_in_use_is_refused_with_the_holder() {
+    let tmp = tempfile::tempdir().unwrap();
+    let study = write_study(tmp.path(), "p1.toml", P1);
+    let out = tmp.path().join("busy");
+    let mut first = std::process::Command::new(bin())
+        .args([
+            "run",
+            study.to_str().unwrap(),
+            "--out",
+            out.to_str().unwrap(),
+        ])
+        .args(["-q", "--threads", "1"])
+        .spawn()
+        .unwrap();
+    // Until the first run holds the lock (its plan is written under it).
+    let t0 = std::time::Instant::now();
+    while !out.join("plan.json").exists() {
+        assert!(t0.elapsed().as_secs() < 60);
+        std::thread::sleep(std::time::Duration::from_millis(5));
+    }
+    for extra in [&["--resume"][..], &[]] {
+        let o = taut()
+            .args([
+                "run",
+                study.to_str().unwrap(),
+                "--out",
+                out.to_str().unwrap(),
+                "-q",
+            ])
+            .args(extra)
+            .output()
+            .unwrap();
+        let err = String::from_utf8_lossy(&o.stderr);
+        assert!(!o.status.success());
+        assert!(
+            err.contains(&format!("is in use by process {}", first.id())),
+            "{err}"
+        );
+    }
+    let o = taut()
+        .args([
+            "merge",
+            out.to_str().unwrap(),
+            "--out",
+            out.to_str().unwrap(),
+        ])
+        .output()
+        .unwrap();
+    assert!(!o.status.success());
+    first.kill().unwrap();
+    first.wait().unwrap();
+    // Released with its process: the resume goes ahead.
+    taut()
+        .args([
+            "run",
+            study.to_str().unwrap(),
+            "--out",
+            out.to_str().unwrap(),
+        ])
+        .args(["-q", "--resume"])
+        .assert()
+        .success();
+}
