@@ -98,7 +98,7 @@ fn events_csv(study: &SimStudy, sum: &Summary) -> String {
 fn thin<T>(v: &[T], max: usize) -> Vec<&T> {
     let k = v.len().div_ceil(max).max(1);
     let mut out: Vec<&T> = v.iter().step_by(k).collect();
-    if (v.len() - 1) % k != 0 {
+    if !(v.len() - 1).is_multiple_of(k) {
         out.push(v.last().expect("non-empty"));
     }
     out
