@@ -487,6 +487,13 @@ pub fn load_result(dir: &Path) -> Result<LoadedResult> {
                 .unwrap_or_else(|| ".".into())
         )
     })?;
+    // The network files must be the bytes the run read.
+    if let Some(why) = crate::study::changed_input(&manifest.inputs, &study.inputs) {
+        bail!(
+            "{}: {why}; verify needs the inputs the result was made from",
+            dir.display()
+        );
+    }
     let shape = study.shape();
     let names: Vec<&str> = study.axes.iter().map(|a| a.name.as_str()).collect();
     let mnames: Vec<&str> = manifest.axes.iter().map(|a| a.name.as_str()).collect();

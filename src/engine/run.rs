@@ -162,8 +162,9 @@ fn prepare_dir(dir: &Path, plan: &Plan, resume: bool) -> Result<DirLock> {
     let _ = std::fs::remove_file(&probe);
     match read_plan(dir)? {
         Some(old) if !old.same_work(plan) => bail!(
-            "{} holds a result of another study (or other chunking); choose a new --out",
-            dir.display()
+            "{} holds a result of another study ({}); choose a new --out",
+            dir.display(),
+            old.difference(plan)
         ),
         Some(_) if !resume => bail!(
             "{} already holds a run of this study; pass --resume to continue it, or choose a new --out",
@@ -273,7 +274,7 @@ pub fn chunk_status(dir: &Path, plan: &Plan, files: &FieldFiles) -> Result<Chunk
         Err(e) if e.kind() == std::io::ErrorKind::NotFound => return Ok(ChunkStatus::default()),
         Err(e) => return Err(anyhow!("{}: {e}", path.display())),
     };
-    let contents = journal::decode(&bytes, &plan.study_hash)
+    let contents = journal::decode(&bytes, &plan.identity())
         .map_err(|e| anyhow!("{}: {e}", path.display()))?;
     let mut status = ChunkStatus {
         torn: contents.damaged.len(),
@@ -568,7 +569,7 @@ pub fn run_study(study: &Study, backend: &dyn Backend, opts: &RunOptions) -> Res
     }
     // The journal starts over with the intact records only (a damaged or
     // torn record never survives a resume).
-    let mut jbytes = journal::header(&plan.study_hash);
+    let mut jbytes = journal::header(&plan.identity());
     for r in &status.good {
         jbytes.extend(journal::encode(r));
     }
@@ -766,6 +767,7 @@ pub fn finalize(
         title: plan.title.clone(),
         study_path: plan.study_path.clone(),
         study_hash: plan.study_hash.clone(),
+        inputs: plan.inputs.clone(),
         backend: info.backend.clone(),
         backend_detail: info.backend_detail.clone(),
         networks: plan.networks.clone(),
@@ -899,9 +901,10 @@ pub fn merge(dirs: &[PathBuf], out: &Path) -> Result<Manifest> {
             .ok_or_else(|| anyhow!("{} is not a taut result (no plan.json)", d.display()))?;
         if !p.same_work(&plan) {
             bail!(
-                "{} holds another study than {}",
+                "{} holds another study than {} ({})",
                 d.display(),
-                first.display()
+                first.display(),
+                plan.difference(&p)
             );
         }
         for e in std::fs::read_dir(d)?.flatten() {
@@ -920,7 +923,7 @@ pub fn merge(dirs: &[PathBuf], out: &Path) -> Result<Manifest> {
         }
         let jpath = journal_path(d);
         let contents = match std::fs::read(&jpath) {
-            Ok(b) => journal::decode(&b, &plan.study_hash)
+            Ok(b) => journal::decode(&b, &plan.identity())
                 .map_err(|e| anyhow!("{}: {e}", jpath.display()))?,
             Err(e) if e.kind() == std::io::ErrorKind::NotFound => Default::default(),
             Err(e) => bail!("{}: {e}", jpath.display()),
@@ -949,8 +952,9 @@ pub fn merge(dirs: &[PathBuf], out: &Path) -> Result<Manifest> {
     if let Some(old) = read_plan(out)? {
         if !old.same_work(&plan) {
             bail!(
-                "{} holds a result of another study; choose a new --out",
-                out.display()
+                "{} holds a result of another study ({}); choose a new --out",
+                out.display(),
+                old.difference(&plan)
             );
         }
     }
@@ -963,7 +967,7 @@ pub fn merge(dirs: &[PathBuf], out: &Path) -> Result<Manifest> {
     }
     let dst = FieldFiles::open(out, &plan, true)?;
     let mut fold = Fold::new(&plan);
-    let mut jbytes = journal::header(&plan.study_hash);
+    let mut jbytes = journal::header(&plan.identity());
     let mut buf = Vec::new();
     for (c, slot) in source.into_iter().enumerate() {
         let (di, rec) = slot.expect("no chunk is missing");

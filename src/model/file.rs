@@ -793,21 +793,30 @@ pub fn spatial_to_toml(net: &SpatialNetwork) -> Result<String, String> {
 }
 
 /// Resolves a network argument of either kind: a built-in name (planar or
-/// 3-D) or a path to a TOML file (relative to `base_dir` when it is not
-/// found as given).
+/// 3-D) or a path to a TOML file. A relative path is relative to `base_dir`
+/// when one is given (a study's directory: the same study reads the same
+/// file wherever it is run), else to the current directory.
 pub fn resolve_any(
     spec: &str,
     base_dir: Option<&std::path::Path>,
 ) -> Result<AnyNetwork, NetworkError> {
+    resolve_any_file(spec, base_dir).map(|(net, _)| net)
+}
+
+/// [`resolve_any`], also returning the file it read (`None` for a built-in).
+pub fn resolve_any_file(
+    spec: &str,
+    base_dir: Option<&std::path::Path>,
+) -> Result<(AnyNetwork, Option<std::path::PathBuf>), NetworkError> {
     if let Some(net) = super::builtin::by_name(spec) {
-        return Ok(net.into());
+        return Ok((net.into(), None));
     }
     if let Some(net) = super::spatial::by_name(spec) {
-        return Ok(net.into());
+        return Ok((net.into(), None));
     }
     let p = std::path::Path::new(spec);
     let p = match base_dir {
-        Some(d) if p.is_relative() && !p.exists() => d.join(p),
+        Some(d) if p.is_relative() => d.join(p),
         _ => p.to_path_buf(),
     };
     if !p.exists() && !spec.ends_with(".toml") {
@@ -824,7 +833,7 @@ pub fn resolve_any(
             ),
         });
     }
-    load_any(&p)
+    load_any(&p).map(|n| (n, Some(p)))
 }
 
 /// Resolves a network argument of a command whose maths is planar

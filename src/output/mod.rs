@@ -7,7 +7,7 @@ pub mod fields;
 pub mod journal;
 pub mod npy;
 
-use crate::study::{Axis, Dtype, Metric, Reduction, Study};
+use crate::study::{Axis, Dtype, InputFile, Metric, Reduction, Study};
 use serde::{Deserialize, Serialize};
 
 /// What finalising a result needs, written at the start of a run as
@@ -18,6 +18,9 @@ pub struct Plan {
     pub title: String,
     pub study_path: Option<String>,
     pub study_hash: String,
+    /// The network files the study read, pinned by their bytes.
+    #[serde(default)]
+    pub inputs: Vec<InputFile>,
     pub networks: Vec<String>,
     pub axes: Vec<Axis>,
     /// Axis indices in evaluation (chunk) order.
@@ -43,6 +46,7 @@ impl Plan {
                     .to_string()
             }),
             study_hash: study.hash.clone(),
+            inputs: study.inputs.clone(),
             networks: study
                 .networks
                 .iter()
@@ -59,13 +63,40 @@ impl Plan {
         }
     }
 
-    /// Whether two plans describe the same chunks (shards and resume).
+    /// Whether two plans describe the same chunks (shards and resume):
+    /// the same study text and the same bytes of every network file.
     pub fn same_work(&self, o: &Plan) -> bool {
         self.study_hash == o.study_hash
+            && self.inputs == o.inputs
             && self.points == o.points
             && self.chunk_points == o.chunk_points
             && self.fields == o.fields
             && self.dtype == o.dtype
+    }
+
+    /// What the journal is tied to: the study text and its input files.
+    pub fn identity(&self) -> String {
+        use sha2::Digest;
+        let mut h = sha2::Sha256::new();
+        h.update(self.study_hash.as_bytes());
+        for f in &self.inputs {
+            h.update(b"\0");
+            h.update(f.path.as_bytes());
+            h.update(b"\0");
+            h.update(f.sha256.as_bytes());
+        }
+        h.finalize().iter().map(|b| format!("{b:02x}")).collect()
+    }
+
+    /// Why `self` (an earlier run's plan) and `now` differ, for an error.
+    pub fn difference(&self, now: &Plan) -> String {
+        if self.study_hash != now.study_hash {
+            "the study text differs".into()
+        } else if let Some(why) = crate::study::changed_input(&self.inputs, &now.inputs) {
+            why
+        } else {
+            "the chunking or fields differ".into()
+        }
     }
 
     pub fn shape(&self) -> Vec<usize> {
@@ -124,6 +155,9 @@ pub struct Manifest {
     pub title: String,
     pub study_path: Option<String>,
     pub study_hash: String,
+    /// The network files the study read, pinned by their bytes.
+    #[serde(default)]
+    pub inputs: Vec<InputFile>,
     pub backend: String,
     pub backend_detail: String,
     pub networks: Vec<String>,

@@ -18,6 +18,7 @@ pub fn synthetic_manifest(title: &str, axes: Vec<AxisEntry>, fields: Vec<FieldEn
         title: title.to_string(),
         study_path: None,
         study_hash: String::new(),
+        inputs: Vec::new(),
         backend: "cpu".into(),
         backend_detail: "figure data".into(),
         networks: Vec::new(),

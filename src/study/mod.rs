@@ -236,6 +236,9 @@ pub struct Study {
     pub source: Option<PathBuf>,
     /// SHA-256 of the study text (hex).
     pub hash: String,
+    /// The files besides the study text that determine its result: every
+    /// network file it names, with the SHA-256 of the bytes read.
+    pub inputs: Vec<InputFile>,
     pub networks: Vec<AnyNetwork>,
     /// Number of generalized coordinates, shared by every network.
     pub n: usize,
@@ -283,6 +286,45 @@ fn sha256_hex(bytes: &[u8]) -> String {
         .iter()
         .map(|b| format!("{b:02x}"))
         .collect()
+}
+
+/// A file a study read, pinned by its bytes.
+#[derive(Clone, Debug, PartialEq, Eq, Serialize, Deserialize)]
+pub struct InputFile {
+    /// The path as read (absolute where it can be made so).
+    pub path: String,
+    pub sha256: String,
+}
+
+impl InputFile {
+    /// Pins `path` (its bytes now).
+    pub fn pin(path: &Path) -> Result<InputFile, std::io::Error> {
+        let bytes = std::fs::read(path)?;
+        Ok(InputFile {
+            path: std::fs::canonicalize(path)
+                .unwrap_or_else(|_| path.to_path_buf())
+                .display()
+                .to_string(),
+            sha256: sha256_hex(&bytes),
+        })
+    }
+}
+
+/// The first input of `old` that `new` lacks or whose bytes differ, as a
+/// sentence naming the file; `None` when both pin the same bytes.
+pub fn changed_input(old: &[InputFile], new: &[InputFile]) -> Option<String> {
+    for o in old {
+        match new.iter().find(|n| n.path == o.path) {
+            None => return Some(format!("network file {} is no longer read", o.path)),
+            Some(n) if n.sha256 != o.sha256 => {
+                return Some(format!("network file {} has changed since the run", o.path))
+            }
+            _ => {}
+        }
+    }
+    new.iter()
+        .find(|n| !old.iter().any(|o| o.path == n.path))
+        .map(|n| format!("network file {} was not read by the run", n.path))
 }
 
 /// The default chunk size: about 64 chunks, between 2¹² and 2²⁰ points,
@@ -333,6 +375,19 @@ impl Study {
             message,
         };
         let base_dir = path.and_then(|p| p.parent());
+        let mut inputs: Vec<InputFile> = Vec::new();
+        let pin = |inputs: &mut Vec<InputFile>, read: Option<PathBuf>| -> Result<(), StudyError> {
+            if let Some(p) = read {
+                let f = InputFile::pin(&p).map_err(|e| StudyError::Invalid {
+                    path: shown.clone(),
+                    message: format!("reading {}: {e}", p.display()),
+                })?;
+                if !inputs.contains(&f) {
+                    inputs.push(f);
+                }
+            }
+            Ok(())
+        };
 
         let (specs, networks, layout_axis) = if let Some(lay) = &file.layouts {
             if file.network.is_some() || file.networks.is_some() {
@@ -340,13 +395,12 @@ impl Study {
                     "give `[layouts]` or `network`/`networks`, not both (the layouts' base network replaces them)".into(),
                 ));
             }
-            let mut base =
-                crate::model::file::resolve_any(&lay.base, base_dir).map_err(|source| {
-                    StudyError::Network {
-                        path: shown.clone(),
-                        source,
-                    }
+            let (mut base, read) = crate::model::file::resolve_any_file(&lay.base, base_dir)
+                .map_err(|source| StudyError::Network {
+                    path: shown.clone(),
+                    source,
                 })?;
+            pin(&mut inputs, read)?;
             let default_yield = match file.yield_force {
                 Some(fy) if !(fy.is_finite() && fy > 0.0) => {
                     return Err(bad(format!("`yield` must be > 0, got {fy}")))
@@ -396,12 +450,14 @@ impl Study {
             };
             let mut networks = Vec::new();
             for s in &specs {
-                let mut net = crate::model::file::resolve_any(s, base_dir).map_err(|source| {
-                    StudyError::Network {
-                        path: shown.clone(),
-                        source,
-                    }
-                })?;
+                let (mut net, read) =
+                    crate::model::file::resolve_any_file(s, base_dir).map_err(|source| {
+                        StudyError::Network {
+                            path: shown.clone(),
+                            source,
+                        }
+                    })?;
+                pin(&mut inputs, read)?;
                 if let Some(fy) = file.yield_force {
                     if !(fy.is_finite() && fy > 0.0) {
                         return Err(bad(format!("`yield` must be > 0, got {fy}")));
@@ -782,6 +838,7 @@ impl Study {
             title: file.title.unwrap_or_else(|| specs.join(" vs ")),
             source: path.map(Path::to_path_buf),
             hash: String::new(),
+            inputs,
             networks,
             n,
             axes,

@@ -95,9 +95,9 @@ pub fn rejournal(dir: &std::path::Path) {
     let plan: Plan =
         serde_json::from_str(&std::fs::read_to_string(dir.join("plan.json")).unwrap()).unwrap();
     let path = dir.join("journal.bin");
-    let contents = journal::decode(&std::fs::read(&path).unwrap(), &plan.study_hash).unwrap();
+    let contents = journal::decode(&std::fs::read(&path).unwrap(), &plan.identity()).unwrap();
     let files = fields::FieldFiles::open_read(dir, &plan).unwrap();
-    let mut out = journal::header(&plan.study_hash);
+    let mut out = journal::header(&plan.identity());
     let mut buf = Vec::new();
     for mut rec in contents.records {
         let start = rec.index * plan.chunk_points;

@@ -820,15 +820,113 @@ fn a_result_directory_in_use_is_refused_with_the_holder() {
     assert!(!o.status.success());
     first.kill().unwrap();
     first.wait().unwrap();
-    // Released with its process: the resume goes ahead.
+    // Released with its process.
+    assert!(taut::engine::run::DirLock::acquire(&out).is_ok());
+}
+
+#[test]
+fn network_files_are_read_beside_the_study_and_pinned_by_their_bytes() {
+    let tmp = tempfile::tempdir().unwrap();
+    let net = String::from_utf8(
+        taut()
+            .args(["plants", "--toml", "single-link-tensegrity"])
+            .output()
+            .unwrap()
+            .stdout,
+    )
+    .unwrap();
+    assert!(net.contains("yield = 100.0"));
+    // The study's directory holds arm.toml; the directory it is run from
+    // holds another arm.toml (yields 50 N), which must not be read.
+    let sdir = tmp.path().join("study");
+    let cwd = tmp.path().join("elsewhere");
+    std::fs::create_dir_all(&sdir).unwrap();
+    std::fs::create_dir_all(&cwd).unwrap();
+    std::fs::write(sdir.join("arm.toml"), &net).unwrap();
+    std::fs::write(
+        cwd.join("arm.toml"),
+        net.replace("yield = 100.0", "yield = 50.0"),
+    )
+    .unwrap();
+    let study = write_study(
+        &sdir,
+        "s.toml",
+        r#"
+network = "arm.toml"
+metrics = ["s_inf"]
+chunk_points = 8
+[[axes]]
+name = "theta"
+bind = "q.0"
+range = [30.0, 150.0]
+steps = 9
+unit = "deg"
+[[axes]]
+name = "tau"
+bind = "tau.0"
+range = [-20.0, 20.0]
+steps = 5
+unit = "Nm"
+"#,
+    );
+    let run = |out: &Path, extra: &[&str]| {
+        taut()
+            .current_dir(&cwd)
+            .args([
+                "run",
+                study.to_str().unwrap(),
+                "--out",
+                out.to_str().unwrap(),
+                "-q",
+            ])
+            .args(extra)
+            .output()
+            .unwrap()
+    };
+    let full = tmp.path().join("full");
+    assert!(run(&full, &[]).status.success());
+    let m: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(full.join("manifest.json")).unwrap())
+            .unwrap();
+    let pinned = m["inputs"][0]["path"].as_str().unwrap().to_string();
+    assert!(pinned.ends_with("study/arm.toml"), "{pinned}");
+    assert_eq!(m["inputs"].as_array().unwrap().len(), 1);
+    // The same study run from its own directory: the same result.
+    let here = tmp.path().join("here");
     taut()
-        .args([
-            "run",
-            study.to_str().unwrap(),
-            "--out",
-            out.to_str().unwrap(),
-        ])
-        .args(["-q", "--resume"])
+        .current_dir(&sdir)
+        .args(["run", "s.toml", "--out", here.to_str().unwrap(), "-q"])
         .assert()
         .success();
+    assert_eq!(result_files(&here), result_files(&full));
+
+    // Shard 1 of 2, then the network file is edited, then shard 2.
+    let (s1, s2) = (tmp.path().join("s1"), tmp.path().join("s2"));
+    assert!(run(&s1, &["--shard", "1/2"]).status.success());
+    std::fs::write(
+        sdir.join("arm.toml"),
+        net.replace("yield = 100.0", "yield = 90.0"),
+    )
+    .unwrap();
+    assert!(run(&s2, &["--shard", "2/2"]).status.success());
+    let o = taut()
+        .args(["merge", s1.to_str().unwrap(), s2.to_str().unwrap()])
+        .args(["--out", tmp.path().join("m").to_str().unwrap()])
+        .output()
+        .unwrap();
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(!o.status.success());
+    assert!(err.contains("arm.toml has changed since the run"), "{err}");
+    // --resume and verify of the first result name the file too.
+    let o = run(&s1, &["--shard", "1/2", "--resume"]);
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(!o.status.success());
+    assert!(err.contains("arm.toml has changed since the run"), "{err}");
+    let o = taut()
+        .args(["verify", full.to_str().unwrap()])
+        .output()
+        .unwrap();
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(2), "{err}");
+    assert!(err.contains("arm.toml has changed since the run"), "{err}");
 }
