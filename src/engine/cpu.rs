@@ -39,15 +39,92 @@ pub fn point_model(
     usize,
     Result<(crate::model::AnyNetwork, Vec<f64>), Infeasible>,
 ) {
+    let mut q = vec![0.0; study.n];
+    let mut set = PointSet::default();
+    let ni = point_settings(study, od, &mut q, &mut set);
+    let net = match set.network(study, ni) {
+        Ok(std::borrow::Cow::Owned(net)) => net,
+        Ok(std::borrow::Cow::Borrowed(net)) => net.clone(),
+        Err(e) => return (ni, Err(e)),
+    };
+    set.turn(&net, &mut q);
+    (ni, Ok((net, q)))
+}
+
+/// What the axes set at a grid point besides `q`: model parameters and
+/// `turn_z` angles (empty for the usual configuration-only point, so
+/// nothing is allocated).
+#[derive(Default)]
+struct PointSet {
+    params: Vec<(Param, f64)>,
+    turns: Vec<(usize, f64)>,
+}
+
+impl PointSet {
+    /// The point's network: the study's own when no parameter moves
+    /// (borrowed: no clone per point), else a copy with the parameters
+    /// applied and validated.
+    fn network<'s>(
+        &self,
+        study: &'s Study,
+        ni: usize,
+    ) -> Result<std::borrow::Cow<'s, crate::model::AnyNetwork>, Infeasible> {
+        let base = &study.networks[ni];
+        if self.params.is_empty() {
+            // `Study::parse` validated every network it made (files,
+            // built-ins and layouts are checked; `yield` is checked > 0), so
+            // only a parameter can make one invalid.
+            debug_assert!(base.validate().is_ok());
+            return Ok(std::borrow::Cow::Borrowed(base));
+        }
+        let mut net = base.clone();
+        for (p, v) in &self.params {
+            p.apply_any(&mut net, *v);
+        }
+        // A parameter value the model cannot take (e.g. a negative length) is a
+        // point without a value, like a degenerate tendon.
+        match net.validate() {
+            Ok(()) => Ok(std::borrow::Cow::Owned(net)),
+            Err(e) => Err(Infeasible::InvalidModel(e)),
+        }
+    }
+
+    /// Turns act on the configuration the `q.K` terms made (Target::TurnZ).
+    fn turn(&self, net: &crate::model::AnyNetwork, q: &mut [f64]) {
+        if let crate::model::AnyNetwork::Spatial(sn) = net {
+            for &(b, angle) in &self.turns {
+                sn.turn_z(q, b, angle);
+            }
+        }
+    }
+}
+
+/// The network index of the odometer's point; writes its configuration
+/// into `q` (`study.n` entries) and its parameters and turns into `set`.
+fn point_settings(study: &Study, od: &Odometer, q: &mut [f64], set: &mut PointSet) -> usize {
     let net_axis = study
         .axes
         .iter()
         .position(|a| a.class == AxisClass::Network);
     let ni = net_axis.map(|a| od.axis_index(a) as usize).unwrap_or(0);
-    let mut q = study.q0.clone();
-    let mut q_bound = vec![false; study.n];
-    let mut params: Vec<(Param, f64)> = Vec::new();
-    let mut turns: Vec<(usize, f64)> = Vec::new();
+    q.copy_from_slice(&study.q0);
+    let nq = q.len();
+    // Coordinates bound by an axis start from 0 (the first 64 tracked in a
+    // bit set, any others in a vector).
+    let mut bound_small = 0u64;
+    let mut bound_big: Vec<bool> = Vec::new();
+    let mut first_bind = |k: usize| -> bool {
+        if k < 64 {
+            let new = bound_small & (1 << k) == 0;
+            bound_small |= 1 << k;
+            new
+        } else {
+            if bound_big.is_empty() {
+                bound_big = vec![false; nq];
+            }
+            !std::mem::replace(&mut bound_big[k], true)
+        }
+    };
     for (a, terms) in study.terms[ni].iter().enumerate() {
         if study.axes[a].class == AxisClass::Network {
             continue;
@@ -56,48 +133,67 @@ pub fn point_model(
         for t in terms {
             match t.target {
                 Target::Q(k) => {
-                    if !q_bound[k] {
-                        q_bound[k] = true;
+                    if first_bind(k) {
                         q[k] = 0.0;
                     }
                     q[k] += t.factor * v;
                 }
-                Target::Param(p) => match params.iter_mut().find(|(pp, _)| *pp == p) {
+                Target::Param(p) => match set.params.iter_mut().find(|(pp, _)| *pp == p) {
                     Some((_, acc)) => *acc += t.factor * v,
-                    None => params.push((p, t.factor * v)),
+                    None => set.params.push((p, t.factor * v)),
                 },
-                Target::TurnZ(b) => turns.push((b, t.factor * v)),
+                Target::TurnZ(b) => set.turns.push((b, t.factor * v)),
                 Target::Tau(_) => {}
             }
         }
     }
-    let mut net = study.networks[ni].clone();
-    for (p, v) in &params {
-        p.apply_any(&mut net, *v);
-    }
-    // Turns act on the configuration the `q.K` terms made (Target::TurnZ).
-    if let crate::model::AnyNetwork::Spatial(sn) = &net {
-        for &(b, angle) in &turns {
-            sn.turn_z(&mut q, b, angle);
-        }
-    }
-    // A parameter value the model cannot take (e.g. a negative length) is a
-    // point without a value, like a degenerate tendon.
-    match net.validate() {
-        Ok(()) => (ni, Ok((net, q))),
-        Err(e) => (ni, Err(Infeasible::InvalidModel(e))),
-    }
+    ni
 }
 
 /// The geometry of one grid point: the network index, `G` prepared or why not.
+///
+/// Allocation-light: the network is borrowed unless a parameter moves,
+/// `q` lives on the stack, and a planar `G` of a small network is built
+/// into a stack buffer and prepared by [`crate::saturation::small`] (the
+/// same numbers as `Prepared::new` on `Network::coupling`).
 pub fn prepare_point(study: &Study, od: &Odometer) -> (usize, Result<Prepared, Infeasible>) {
-    let (ni, model) = point_model(study, od);
-    let prepared = model.and_then(|(net, q)| {
-        net.coupling(&q)
-            .map(|g| Prepared::new(&g, &net.yields()))
-            .map_err(Infeasible::from)
+    const STACK_Q: usize = 16;
+    let mut q_stack = [0.0; STACK_Q];
+    let mut q_heap = Vec::new();
+    let q: &mut [f64] = if study.n <= STACK_Q {
+        &mut q_stack[..study.n]
+    } else {
+        q_heap.resize(study.n, 0.0);
+        &mut q_heap
+    };
+    let mut set = PointSet::default();
+    let ni = point_settings(study, od, q, &mut set);
+    let prepared = set.network(study, ni).and_then(|net| {
+        set.turn(&net, q);
+        prepare_network(&net, q)
     });
     (ni, prepared)
+}
+
+/// `G(q)` of `net` prepared.
+fn prepare_network(net: &crate::model::AnyNetwork, q: &[f64]) -> Result<Prepared, Infeasible> {
+    use crate::saturation::small;
+    let (n, m) = (net.n(), net.m());
+    match net {
+        crate::model::AnyNetwork::Planar(p) if small::fits(n, m) => {
+            let mut g = [0.0; small::MAX_N * small::MAX_M];
+            p.coupling_into(q, &mut g[..n * m])?;
+            let mut fy = [0.0; small::MAX_M];
+            for (f, t) in fy.iter_mut().zip(&p.tendons) {
+                *f = t.yield_force;
+            }
+            Ok(Prepared::from_col_major(&g[..n * m], n, m, &fy[..m]))
+        }
+        _ => net
+            .coupling(q)
+            .map(|g| Prepared::new(&g, &net.yields()))
+            .map_err(Infeasible::from),
+    }
 }
 
 /// `(G, yields, τ)` of one grid point.
@@ -275,12 +371,22 @@ pub fn eval_values(study: &Study, start: u64, end: u64) -> Vec<Vec<f64>> {
                                 Metric::BoundLs => p.ls_bound(&tau),
                                 _ => {
                                     let b = study.torque_box.as_ref().expect("validated");
-                                    let center: Vec<f64> =
-                                        tau.iter().zip(&b.center).map(|(t, c)| t + c).collect();
-                                    if *m == Metric::WorstCase {
-                                        p.worst_case(&center, &b.half).unwrap_or(f64::NAN)
+                                    // The box centre τ + c, on the stack for small n.
+                                    let mut stack = [0.0; 16];
+                                    let mut heap = Vec::new();
+                                    let center: &mut [f64] = if study.n <= stack.len() {
+                                        &mut stack[..study.n]
                                     } else {
-                                        p.alpha(&center, &b.half)
+                                        heap.resize(study.n, 0.0);
+                                        &mut heap
+                                    };
+                                    for ((o, t), c) in center.iter_mut().zip(&tau).zip(&b.center) {
+                                        *o = t + c;
+                                    }
+                                    if *m == Metric::WorstCase {
+                                        p.worst_case(center, &b.half).unwrap_or(f64::NAN)
+                                    } else {
+                                        p.alpha(center, &b.half)
                                     }
                                 }
                             };

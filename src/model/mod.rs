@@ -273,6 +273,18 @@ impl Network {
     /// Position of node `i` and its Jacobian `∂p/∂q` (2 × n, column-major as
     /// `jac[k] = [∂x/∂q_k, ∂y/∂q_k]`) at configuration `q`.
     pub fn node_kinematics(&self, q: &[f64], i: usize, jac: &mut [[f64; 2]]) -> [f64; 2] {
+        self.node_kinematics_with(|k| q[k].sin_cos(), i, jac)
+    }
+
+    /// [`Network::node_kinematics`] with `(sin q_k, cos q_k)` given by `trig`
+    /// (so [`Network::coupling_into`] computes each once per configuration;
+    /// the same values in the same operations, so the same bits).
+    fn node_kinematics_with(
+        &self,
+        trig: impl Fn(usize) -> (f64, f64),
+        i: usize,
+        jac: &mut [[f64; 2]],
+    ) -> [f64; 2] {
         jac.iter_mut().for_each(|c| *c = [0.0, 0.0]);
         match self.nodes[i].at {
             NodeAt::Base { x, y } => [x, y],
@@ -282,11 +294,11 @@ impl Network {
                 along,
                 across,
             } => {
-                let off = self.chain_offsets()[chain];
+                let off: usize = self.chains[..chain].iter().map(|c| c.bars.len()).sum();
                 let ch = &self.chains[chain];
                 let mut p = ch.base;
                 for (k, b) in ch.bars.iter().enumerate().take(bar) {
-                    let (s, c) = q[off + k].sin_cos();
+                    let (s, c) = trig(off + k);
                     p[0] += b.length * c;
                     p[1] += b.length * s;
                     jac[off + k] = [-b.length * s, b.length * c];
@@ -296,7 +308,7 @@ impl Network {
                     Along::Metres(v) => v,
                     Along::Fraction(f) => f * b.length,
                 };
-                let (s, c) = q[off + bar].sin_cos();
+                let (s, c) = trig(off + bar);
                 // p += x e + y e⊥ with e = (c, s), e⊥ = (−s, c); ∂/∂θ: x e⊥ − y e.
                 p[0] += x * c - across * s;
                 p[1] += x * s + across * c;
@@ -337,6 +349,16 @@ impl Network {
     ///
     /// Fails with [`Degenerate`] when a straight tendon has zero length.
     pub fn coupling(&self, q: &[f64]) -> Result<DMatrix<f64>, Degenerate> {
+        let mut g = DMatrix::zeros(self.n(), self.m());
+        self.coupling_into(q, g.as_mut_slice())?;
+        Ok(g)
+    }
+
+    /// [`Network::coupling`] into `g` (n × m, column-major), allocating
+    /// nothing for up to 16 coordinates: the sweeps build one `G` per grid
+    /// point. `sin`/`cos` of each coordinate are taken once.
+    pub fn coupling_into(&self, q: &[f64], g: &mut [f64]) -> Result<(), Degenerate> {
+        const STACK: usize = 16;
         let n = self.n();
         assert_eq!(
             q.len(),
@@ -344,19 +366,40 @@ impl Network {
             "configuration has {} entries, network has {n} coordinates",
             q.len()
         );
-        let m = self.m();
-        let mut g = DMatrix::zeros(n, m);
-        let mut ja = vec![[0.0; 2]; n];
-        let mut jb = vec![[0.0; 2]; n];
-        let offs = self.chain_offsets();
+        assert_eq!(g.len(), n * self.m(), "G has n × m entries");
+        if n <= STACK {
+            let mut trig = [(0.0, 0.0); STACK];
+            let (mut ja, mut jb) = ([[0.0; 2]; STACK], [[0.0; 2]; STACK]);
+            self.coupling_with(q, g, &mut trig[..n], &mut ja[..n], &mut jb[..n])
+        } else {
+            let mut trig = vec![(0.0, 0.0); n];
+            let (mut ja, mut jb) = (vec![[0.0; 2]; n], vec![[0.0; 2]; n]);
+            self.coupling_with(q, g, &mut trig, &mut ja, &mut jb)
+        }
+    }
+
+    fn coupling_with(
+        &self,
+        q: &[f64],
+        g: &mut [f64],
+        trig: &mut [(f64, f64)],
+        ja: &mut [[f64; 2]],
+        jb: &mut [[f64; 2]],
+    ) -> Result<(), Degenerate> {
+        let n = q.len();
+        for (t, v) in trig.iter_mut().zip(q) {
+            *t = v.sin_cos();
+        }
+        let trig = &*trig;
         let size = self.size();
         let tol = ZERO_LENGTH_RTOL * size;
         let noise = NOISE_RTOL * size;
         for (j, t) in self.tendons.iter().enumerate() {
+            let col = &mut g[j * n..(j + 1) * n];
             match &t.kind {
                 TendonKind::Straight { from, to } => {
-                    let pa = self.node_kinematics(q, *from, &mut ja);
-                    let pb = self.node_kinematics(q, *to, &mut jb);
+                    let pa = self.node_kinematics_with(|k| trig[k], *from, ja);
+                    let pb = self.node_kinematics_with(|k| trig[k], *to, jb);
                     let d = [pa[0] - pb[0], pa[1] - pb[1]];
                     let len = d[0].hypot(d[1]);
                     if !(len > tol) {
@@ -367,19 +410,20 @@ impl Network {
                     let u = [d[0] / len, d[1] / len];
                     for k in 0..n {
                         let v = (jb[k][0] - ja[k][0]) * u[0] + (jb[k][1] - ja[k][1]) * u[1];
-                        g[(k, j)] = if v.abs() < noise { 0.0 } else { v };
+                        col[k] = if v.abs() < noise { 0.0 } else { v };
                     }
                 }
                 TendonKind::Pulley { chain, radii } => {
-                    let off = offs[*chain];
+                    let off: usize = self.chains[..*chain].iter().map(|c| c.bars.len()).sum();
+                    col.iter_mut().for_each(|v| *v = 0.0);
                     for (k, r) in radii.iter().enumerate() {
                         let next = radii.get(k + 1).copied().unwrap_or(0.0);
-                        g[(off + k, j)] = r - next;
+                        col[off + k] = r - next;
                     }
                 }
             }
         }
-        Ok(g)
+        Ok(())
     }
 
     /// Index of the bar called `name` as `(chain, bar)`.

@@ -23,6 +23,7 @@
 pub mod chebyshev;
 pub mod decomp;
 pub mod gauge;
+pub mod small;
 
 use crate::model::Degenerate;
 pub use chebyshev::NullspaceForm;
@@ -214,8 +215,30 @@ pub struct Prepared {
 }
 
 impl Prepared {
-    /// Prepared with the solver [`choose_method`] picks.
+    /// Prepared with the solver [`choose_method`] picks: by [`small`] when
+    /// `G` is small enough (the same numbers, without the heap), else by the
+    /// general path [`Prepared::new_general`].
     pub fn new(g: &DMatrix<f64>, fy: &[f64]) -> Self {
+        let (n, m) = g.shape();
+        if small::fits(n, m) {
+            return small::prepare(g.as_slice(), n, m, fy);
+        }
+        Self::build(g, fy, None)
+    }
+
+    /// [`Prepared::new`] of `G` given column-major (n × m) as a slice, for
+    /// callers that build `G` without a `DMatrix` (the sweeps).
+    pub fn from_col_major(g: &[f64], n: usize, m: usize, fy: &[f64]) -> Self {
+        assert_eq!(g.len(), n * m);
+        if small::fits(n, m) {
+            return small::prepare(g, n, m, fy);
+        }
+        Self::build(&DMatrix::from_column_slice(n, m, g), fy, None)
+    }
+
+    /// [`Prepared::new`] on the general nalgebra path whatever the size: the
+    /// reference [`small`] is tested against.
+    pub fn new_general(g: &DMatrix<f64>, fy: &[f64]) -> Self {
         Self::build(g, fy, None)
     }
 
@@ -428,6 +451,9 @@ impl Prepared {
     /// A box `center ± half` lies in `range(G)` iff its center and every
     /// edge direction do.
     fn check_box(&self, center: &[f64], half: &[f64]) -> Result<(), Infeasible> {
+        if self.perp.is_empty() {
+            return Ok(()); // full row rank: every torque is in range
+        }
         self.check_range(center)?;
         let mut e = vec![0.0; self.n];
         for (i, &h) in half.iter().enumerate() {

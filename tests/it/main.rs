@@ -10,6 +10,7 @@ mod gpu;
 mod gpu_layout;
 mod mintime;
 mod plot;
+mod small;
 mod spatial;
 mod study;
 mod verify;
