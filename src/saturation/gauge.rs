@@ -145,6 +145,16 @@ impl Facets {
         &self.normals[f * self.n..(f + 1) * self.n]
     }
 
+    /// `(normal, offset)` of every facet, the normal as an array; `N` must
+    /// be `self.n`.
+    pub fn rows<const N: usize>(&self) -> impl Iterator<Item = (&[f64; N], f64)> + '_ {
+        assert_eq!(N, self.n);
+        self.normals
+            .chunks_exact(N)
+            .map(|c| -> &[f64; N] { c.try_into().expect("N entries") })
+            .zip(self.offsets.iter().copied())
+    }
+
     /// `S∞` at torque `tau` (assumed in `range(G)`; 0 when there are no facets,
     /// i.e. rank 0, where `t = t_d` is optimal).
     pub fn s_inf(&self, tau: &[f64]) -> f64 {

@@ -388,9 +388,37 @@ impl Prepared {
             return;
         }
         let f = &self.facets;
+        if base.len() >= f.n && dir.len() >= f.n {
+            match f.n {
+                1 => return self.s_inf_line_n::<1>(fixed(base), fixed(dir), values, out),
+                2 => return self.s_inf_line_n::<2>(fixed(base), fixed(dir), values, out),
+                3 => return self.s_inf_line_n::<3>(fixed(base), fixed(dir), values, out),
+                4 => return self.s_inf_line_n::<4>(fixed(base), fixed(dir), values, out),
+                _ => {}
+            }
+        }
         let dot = |c: &[f64], x: &[f64]| c.iter().zip(x).map(|(a, b)| a * b).sum::<f64>();
         Self::max_abs_affine_line(
             (0..f.count()).map(|k| (dot(f.normal(k), base) - f.offsets[k], dot(f.normal(k), dir))),
+            values,
+            out,
+        );
+    }
+
+    /// [`Prepared::s_inf_line`] for `n = N`: the same sums over fixed-size
+    /// rows (they unroll; the values are the same).
+    fn s_inf_line_n<const N: usize>(
+        &self,
+        base: &[f64; N],
+        dir: &[f64; N],
+        values: &[f64],
+        out: &mut [f64],
+    ) {
+        let dot = |c: &[f64; N], x: &[f64; N]| c.iter().zip(x).map(|(a, b)| a * b).sum::<f64>();
+        Self::max_abs_affine_line(
+            self.facets
+                .rows::<N>()
+                .map(|(c, o)| (dot(c, base) - o, dot(c, dir))),
             values,
             out,
         );
@@ -484,6 +512,15 @@ impl Prepared {
             return Ok(worst);
         }
         let f = &self.facets;
+        if center.len() >= f.n && half.len() >= f.n {
+            match f.n {
+                1 => return Ok(self.worst_case_n::<1>(fixed(center), fixed(half))),
+                2 => return Ok(self.worst_case_n::<2>(fixed(center), fixed(half))),
+                3 => return Ok(self.worst_case_n::<3>(fixed(center), fixed(half))),
+                4 => return Ok(self.worst_case_n::<4>(fixed(center), fixed(half))),
+                _ => {}
+            }
+        }
         Ok((0..f.count())
             .map(|k| {
                 let c = f.normal(k);
@@ -512,6 +549,15 @@ impl Prepared {
             return self.alpha_by_vertices(center, half).unwrap_or(f64::NAN);
         }
         let f = &self.facets;
+        if center.len() >= f.n && half.len() >= f.n {
+            match f.n {
+                1 => return self.alpha_n::<1>(fixed(center), fixed(half)),
+                2 => return self.alpha_n::<2>(fixed(center), fixed(half)),
+                3 => return self.alpha_n::<3>(fixed(center), fixed(half)),
+                4 => return self.alpha_n::<4>(fixed(center), fixed(half)),
+                _ => {}
+            }
+        }
         let mut a = f64::INFINITY;
         for k in 0..f.count() {
             let c = f.normal(k);
@@ -531,6 +577,45 @@ impl Prepared {
         }
         a
     }
+
+    /// The facet part of [`Prepared::worst_case`] for `n = N` (the same
+    /// sums over fixed-size rows).
+    fn worst_case_n<const N: usize>(&self, center: &[f64; N], half: &[f64; N]) -> f64 {
+        self.facets
+            .rows::<N>()
+            .map(|(c, o)| {
+                let mid: f64 = c.iter().zip(center).map(|(a, b)| a * b).sum::<f64>() - o;
+                let spread: f64 = c.iter().zip(half).map(|(a, b)| a.abs() * b).sum();
+                mid.abs() + spread
+            })
+            .fold(0.0, f64::max)
+    }
+
+    /// The facet part of [`Prepared::alpha`] for `n = N` (the same sums over
+    /// fixed-size rows).
+    fn alpha_n<const N: usize>(&self, center: &[f64; N], half: &[f64; N]) -> f64 {
+        let mut a = f64::INFINITY;
+        for (c, o) in self.facets.rows::<N>() {
+            if o.abs() >= 1.0 - ALPHA_ZERO_TOL {
+                return 0.0;
+            }
+            let mid: f64 = c.iter().zip(center).map(|(a, b)| a * b).sum();
+            let spread: f64 = c.iter().zip(half).map(|(a, b)| a.abs() * b).sum();
+            let (wp, wm) = (mid + spread, mid - spread);
+            if wp > 0.0 {
+                a = a.min((1.0 + o) / wp);
+            }
+            if wm < 0.0 {
+                a = a.min((1.0 - o) / -wm);
+            }
+        }
+        a
+    }
+}
+
+/// The first `N` entries of `x` as an array (callers check the length).
+fn fixed<const N: usize>(x: &[f64]) -> &[f64; N] {
+    x[..N].try_into().expect("N entries")
 }
 
 /// `α* = 0` when `S∞(0) ≥ 1 − ALPHA_ZERO_TOL`: a network whose zero torque

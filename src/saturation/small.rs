@@ -373,29 +373,17 @@ fn facets<const N: usize, const R: usize>(
     for (c, ac) in col_norms.iter_mut().zip(a) {
         *c = na_dot(ac, ac).sqrt();
     }
-    // One subset's unnormalised normal `y` and the product of its columns'
-    // norms: the tests and the facet of `for_each_normal` / `enumerate_facets`.
-    let mut emit = |mut y: [f64; R], scale: f64| {
-        let norm = na_dot(&y, &y).sqrt();
-        if norm > FACET_RTOL * scale && scale > 0.0 {
-            for v in &mut y {
-                *v /= norm;
-            }
-            let h: f64 = a.iter().map(|ac| na_dot(&y, ac).abs()).sum();
-            if h > 0.0 {
-                // c = U_r y / h, o = cᵀ G t_d
-                let mut o = 0.0;
-                for i in 0..N {
-                    let mut c = 0.0;
-                    for k in 0..R {
-                        c += range[k][i] * y[k];
-                    }
-                    c /= h;
-                    o += c * gtd[i];
-                    out.normals.push(c);
-                }
-                out.offsets.push(o);
-            }
+    // Subsets' unnormalised normals `y` and the products of their columns'
+    // norms, gathered in blocks and then tested, normalised and mapped
+    // lane by lane (`for_each_normal` / `enumerate_facets` per lane, in the
+    // same order of operations; the lane loops vectorise).
+    let mut block = Block::<R>::default();
+    let mut emit = |y: [f64; R], scale: f64| {
+        block.y[block.len] = y;
+        block.scale[block.len] = scale;
+        block.len += 1;
+        if block.len == LANES {
+            block.flush(a, range, gtd, &mut out);
         }
     };
     // Subsets in lexicographic order (`next_subset`); the scale is the
@@ -464,5 +452,92 @@ fn facets<const N: usize, const R: usize>(
             }
         }
     }
+    block.flush(a, range, gtd, &mut out);
     out
+}
+
+/// Subsets per block of [`facets`].
+const LANES: usize = 8;
+
+/// Up to [`LANES`] subsets' normals awaiting their tests.
+struct Block<const R: usize> {
+    len: usize,
+    y: [[f64; R]; LANES],
+    scale: [f64; LANES],
+}
+
+impl<const R: usize> Default for Block<R> {
+    fn default() -> Self {
+        Block {
+            len: 0,
+            y: [[0.0; R]; LANES],
+            scale: [0.0; LANES],
+        }
+    }
+}
+
+impl<const R: usize> Block<R> {
+    /// Tests, normalises and maps the block's normals (each lane exactly as
+    /// `for_each_normal` and `enumerate_facets` do one subset) and pushes
+    /// the facets in subset order. Unused lanes hold a zero normal, which
+    /// fails the first test.
+    #[inline(always)]
+    fn flush<const N: usize>(
+        &mut self,
+        a: &[[f64; R]],
+        range: &[[f64; N]; N],
+        gtd: &[f64; N],
+        out: &mut Facets,
+    ) {
+        if self.len == 0 {
+            return;
+        }
+        for l in self.len..LANES {
+            self.y[l] = [0.0; R];
+            self.scale[l] = 0.0;
+        }
+        // ‖y‖ (nalgebra's dot: the plain sum from 0 below eight entries).
+        let mut norm = [0.0; LANES];
+        for (nl, y) in norm.iter_mut().zip(&self.y) {
+            let mut t = 0.0;
+            for v in y {
+                t += v * v;
+            }
+            *nl = t.sqrt();
+        }
+        let mut keep = [false; LANES];
+        let mut y = self.y;
+        for l in 0..LANES {
+            keep[l] = norm[l] > FACET_RTOL * self.scale[l] && self.scale[l] > 0.0;
+            for v in &mut y[l] {
+                *v /= norm[l];
+            }
+        }
+        // h = Σ_j |yᵀa_j| (every term ≥ 0, so the sum's starting zero does
+        // not matter).
+        let mut h = [0.0; LANES];
+        for ac in a {
+            for (hl, yl) in h.iter_mut().zip(&y) {
+                *hl += na_dot(yl, ac).abs();
+            }
+        }
+        for l in 0..self.len {
+            if !(keep[l] && h[l] > 0.0) {
+                continue;
+            }
+            // c = U_r y / h, o = cᵀ G t_d
+            let mut o = 0.0;
+            for i in 0..N {
+                let mut c = 0.0;
+                for k in 0..R {
+                    c += range[k][i] * y[l][k];
+                }
+                c /= h[l];
+                o += c * gtd[i];
+                out.normals.push(c);
+            }
+            out.offsets.push(o);
+        }
+        self.len = 0;
+    }
 }
