@@ -170,19 +170,38 @@ pub fn prepare_point(study: &Study, od: &Odometer) -> (usize, Result<Prepared, I
     let ni = point_settings(study, od, q, &mut set);
     let prepared = set.network(study, ni).and_then(|net| {
         set.turn(&net, q);
-        prepare_network(&net, q)
+        // Several networks, this one the study's own: they may share bars
+        // and nodes (a `[layouts]` study), and then columns of G.
+        let shared = study.networks.len() > 1 && matches!(net, std::borrow::Cow::Borrowed(_));
+        prepare_network(&net, q, shared)
     });
     (ni, prepared)
 }
 
-/// `G(q)` of `net` prepared.
-fn prepare_network(net: &crate::model::AnyNetwork, q: &[f64]) -> Result<Prepared, Infeasible> {
+thread_local! {
+    /// G columns shared between the layouts a worker thread evaluates.
+    static COLUMNS: std::cell::RefCell<crate::model::columns::ColumnCache> =
+        Default::default();
+}
+
+/// `G(q)` of `net` prepared; `shared`: take straight-tendon columns from
+/// the thread's [`crate::model::columns::ColumnCache`] (the same numbers).
+fn prepare_network(
+    net: &crate::model::AnyNetwork,
+    q: &[f64],
+    shared: bool,
+) -> Result<Prepared, Infeasible> {
+    use crate::model::columns::ColumnCache;
     use crate::saturation::small;
     let (n, m) = (net.n(), net.m());
     match net {
         crate::model::AnyNetwork::Planar(p) if small::fits(n, m) => {
             let mut g = [0.0; small::MAX_N * small::MAX_M];
-            p.coupling_into(q, &mut g[..n * m])?;
+            if shared && ColumnCache::serves(p) {
+                COLUMNS.with_borrow_mut(|c| c.coupling(p, q, &mut g[..n * m]))?;
+            } else {
+                p.coupling_into(q, &mut g[..n * m])?;
+            }
             let mut fy = [0.0; small::MAX_M];
             for (f, t) in fy.iter_mut().zip(&p.tendons) {
                 *f = t.yield_force;

@@ -392,34 +392,50 @@ impl Network {
         }
         let trig = &*trig;
         let size = self.size();
-        let tol = ZERO_LENGTH_RTOL * size;
-        let noise = NOISE_RTOL * size;
-        for (j, t) in self.tendons.iter().enumerate() {
-            let col = &mut g[j * n..(j + 1) * n];
-            match &t.kind {
-                TendonKind::Straight { from, to } => {
-                    let pa = self.node_kinematics_with(|k| trig[k], *from, ja);
-                    let pb = self.node_kinematics_with(|k| trig[k], *to, jb);
-                    let d = [pa[0] - pb[0], pa[1] - pb[1]];
-                    let len = d[0].hypot(d[1]);
-                    if !(len > tol) {
-                        return Err(Degenerate {
-                            tendon: t.name.clone(),
-                        });
-                    }
-                    let u = [d[0] / len, d[1] / len];
-                    for k in 0..n {
-                        let v = (jb[k][0] - ja[k][0]) * u[0] + (jb[k][1] - ja[k][1]) * u[1];
-                        col[k] = if v.abs() < noise { 0.0 } else { v };
-                    }
+        for j in 0..self.tendons.len() {
+            self.tendon_column(j, trig, size, ja, jb, &mut g[j * n..(j + 1) * n])?;
+        }
+        Ok(())
+    }
+
+    /// Column `j` of `G` into `col` (n entries), with `trig[k] = sin_cos(q_k)`,
+    /// `size` = [`Network::size`] and `ja`, `jb` scratch (n entries each).
+    pub(crate) fn tendon_column(
+        &self,
+        j: usize,
+        trig: &[(f64, f64)],
+        size: f64,
+        ja: &mut [[f64; 2]],
+        jb: &mut [[f64; 2]],
+        col: &mut [f64],
+    ) -> Result<(), Degenerate> {
+        let n = col.len();
+        let t = &self.tendons[j];
+        match &t.kind {
+            TendonKind::Straight { from, to } => {
+                let tol = ZERO_LENGTH_RTOL * size;
+                let noise = NOISE_RTOL * size;
+                let pa = self.node_kinematics_with(|k| trig[k], *from, ja);
+                let pb = self.node_kinematics_with(|k| trig[k], *to, jb);
+                let d = [pa[0] - pb[0], pa[1] - pb[1]];
+                let len = d[0].hypot(d[1]);
+                if !(len > tol) {
+                    return Err(Degenerate {
+                        tendon: t.name.clone(),
+                    });
                 }
-                TendonKind::Pulley { chain, radii } => {
-                    let off: usize = self.chains[..*chain].iter().map(|c| c.bars.len()).sum();
-                    col.iter_mut().for_each(|v| *v = 0.0);
-                    for (k, r) in radii.iter().enumerate() {
-                        let next = radii.get(k + 1).copied().unwrap_or(0.0);
-                        col[off + k] = r - next;
-                    }
+                let u = [d[0] / len, d[1] / len];
+                for k in 0..n {
+                    let v = (jb[k][0] - ja[k][0]) * u[0] + (jb[k][1] - ja[k][1]) * u[1];
+                    col[k] = if v.abs() < noise { 0.0 } else { v };
+                }
+            }
+            TendonKind::Pulley { chain, radii } => {
+                let off: usize = self.chains[..*chain].iter().map(|c| c.bars.len()).sum();
+                col.iter_mut().for_each(|v| *v = 0.0);
+                for (k, r) in radii.iter().enumerate() {
+                    let next = radii.get(k + 1).copied().unwrap_or(0.0);
+                    col[off + k] = r - next;
                 }
             }
         }
@@ -450,6 +466,7 @@ impl Network {
 }
 
 pub mod any;
+pub mod columns;
 pub mod params;
 
 pub use any::AnyNetwork;

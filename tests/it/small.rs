@@ -274,3 +274,94 @@ steps = 5
         None,
     );
 }
+
+#[test]
+fn column_cache_gives_coupling_into_bits() {
+    use taut::model::columns::ColumnCache;
+    use taut::model::{Along, Bar, Chain, Network, Node, NodeAt, Tendon, TendonKind};
+    let mut rg = ChaCha8Rng::seed_from_u64(18);
+    let mut cache = ColumnCache::new();
+    for n in 1..=4 {
+        // One base (its chains and nodes) with layouts of random tendons,
+        // plus another base now and then (the cache starts over for it).
+        let base = random_network(&mut rg, n, 12, 0.2);
+        let other = random_network(&mut rg, n, 5, 0.2);
+        let qs: Vec<Vec<f64>> = (0..6)
+            .map(|_| (0..n).map(|_| rg.gen_range(-3.2..3.2)).collect())
+            .collect();
+        for layout in 0..40 {
+            let mut net = if layout % 7 == 6 {
+                other.clone()
+            } else {
+                base.clone()
+            };
+            let m = rg.gen_range(1..=6);
+            let picks: Vec<usize> = (0..m)
+                .map(|_| rg.gen_range(0..base.tendons.len()))
+                .collect();
+            if layout % 7 != 6 {
+                net.tendons = picks.iter().map(|&j| base.tendons[j].clone()).collect();
+            }
+            for q in &qs {
+                let mut want = vec![f64::NAN; n * net.m()];
+                let mut got = vec![f64::NAN; n * net.m()];
+                let a = net.coupling_into(q, &mut want);
+                let b = cache.coupling(&net, q, &mut got);
+                assert_eq!(a, b);
+                if a.is_ok() {
+                    assert_eq!(bits(&want), bits(&got), "n={n} layout {layout}");
+                }
+            }
+        }
+    }
+    // A tendon of zero length at q = 0 (its nodes meet), cached at q = 0.5.
+    let net = Network {
+        name: "meet".into(),
+        chains: vec![Chain {
+            name: "c".into(),
+            base: [0.0, 0.0],
+            bars: vec![Bar {
+                name: "b".into(),
+                length: 1.0,
+                com: 0.5,
+                mass: 1.0,
+                inertia: 0.1,
+            }],
+        }],
+        nodes: vec![
+            Node {
+                name: "tip".into(),
+                at: NodeAt::Bar {
+                    chain: 0,
+                    bar: 0,
+                    along: Along::Fraction(1.0),
+                    across: 0.0,
+                },
+            },
+            Node {
+                name: "a".into(),
+                at: NodeAt::Base { x: 1.0, y: 0.0 },
+            },
+            Node {
+                name: "b".into(),
+                at: NodeAt::Base { x: 0.0, y: 1.0 },
+            },
+        ],
+        tendons: [(0, 2), (0, 1)]
+            .iter()
+            .enumerate()
+            .map(|(j, &(from, to))| Tendon {
+                name: format!("t{j}"),
+                kind: TendonKind::Straight { from, to },
+                yield_force: 100.0,
+            })
+            .collect(),
+    };
+    for q in [0.5, 0.0, 0.5, 0.0] {
+        let (mut want, mut got) = ([0.0; 2], [0.0; 2]);
+        let a = net.coupling_into(&[q], &mut want);
+        assert_eq!(a, cache.coupling(&net, &[q], &mut got), "q = {q}");
+        assert_eq!(a.is_err(), q == 0.0);
+        assert_eq!(bits(&want), bits(&got));
+    }
+}
