@@ -20,8 +20,10 @@ use std::hash::{BuildHasherDefault, Hash, Hasher};
 
 /// Most coordinates the cache serves (the key holds `q` inline).
 pub const MAX_N: usize = 4;
-/// Most cached columns (configurations × node pairs) before it starts over.
-const MAX_ENTRIES: usize = 1 << 21;
+/// Most cached columns (configurations × node pairs) before it starts over:
+/// at most 16 MiB of columns per thread (n = 4); a 64² workspace of 15
+/// candidates needs 61 440.
+const MAX_ENTRIES: usize = 1 << 19;
 /// Most nodes of a network the cache serves (the pair table is nodes²).
 const MAX_NODES: usize = 64;
 
