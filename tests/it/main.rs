@@ -11,6 +11,7 @@ mod gpu_layout;
 mod mintime;
 mod oracle;
 mod plot;
+mod small;
 mod spatial;
 mod study;
 mod verify;
