@@ -78,6 +78,11 @@ impl Agg {
     /// (deterministic for a given chunk, which is all resume and shards
     /// need). Branch-free and lane-parallel, so it vectorises.
     pub fn push_slice(&mut self, metric: Metric, vs: &[f64]) {
+        // One value (lines one point long: studies without a torque axis)
+        // is one `push`: the same bits (its lane sum is `v` exactly).
+        if let [v] = vs {
+            return self.push(metric, *v);
+        }
         push_lanes(self, vs, metric.feasible_rule());
     }
 
