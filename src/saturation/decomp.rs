@@ -167,6 +167,24 @@ pub fn complete_basis(q: &DMatrix<f64>) -> DMatrix<f64> {
     out
 }
 
+/// The one-sided Jacobi rotation `(c, s)` that makes columns `p`, `q`
+/// orthogonal, from `α = ‖w_p‖²`, `β = ‖w_q‖²`, `γ = w_pᵀw_q`; `None` when
+/// they already are (to rounding) or one is below `noise`. Shared by this
+/// SVD and the fixed-size one of [`super::small`], so both rotate alike.
+#[inline(always)]
+pub fn jacobi_rotation(alpha: f64, beta: f64, gamma: f64, noise: f64) -> Option<(f64, f64)> {
+    if gamma == 0.0
+        || gamma.abs() <= f64::EPSILON * (alpha * beta).sqrt()
+        || alpha.min(beta) <= noise
+    {
+        return None;
+    }
+    let zeta = (beta - alpha) / (2.0 * gamma);
+    let t = zeta.signum() / (zeta.abs() + (1.0 + zeta * zeta).sqrt());
+    let c = 1.0 / (1.0 + t * t).sqrt();
+    Some((c, c * t))
+}
+
 /// One-sided (Hestenes) Jacobi SVD: rotates the columns of `a` (n × m) until
 /// they are mutually orthogonal, returning `(A V, V)` with `V` (m × m)
 /// orthogonal. Columns of `A V` are `σ_j u_j`; those of `V` with `σ_j = 0`
@@ -190,17 +208,10 @@ pub fn jacobi_svd(a: &DMatrix<f64>) -> (DMatrix<f64>, DMatrix<f64>) {
                     beta += y * y;
                     gamma += x * y;
                 }
-                if gamma == 0.0
-                    || gamma.abs() <= f64::EPSILON * (alpha * beta).sqrt()
-                    || alpha.min(beta) <= noise
-                {
+                let Some((c, s)) = jacobi_rotation(alpha, beta, gamma, noise) else {
                     continue;
-                }
+                };
                 rotated = true;
-                let zeta = (beta - alpha) / (2.0 * gamma);
-                let t = zeta.signum() / (zeta.abs() + (1.0 + zeta * zeta).sqrt());
-                let c = 1.0 / (1.0 + t * t).sqrt();
-                let s = c * t;
                 for i in 0..n {
                     let (x, y) = (w[(i, p)], w[(i, q)]);
                     w[(i, p)] = c * x - s * y;

@@ -89,17 +89,10 @@ fn jacobi<const L: usize>(w: &mut [[f64; L]], rows: usize, v: &mut [[f64; MAX_N]
                     beta += y * y;
                     gamma += x * y;
                 }
-                if gamma == 0.0
-                    || gamma.abs() <= f64::EPSILON * (alpha * beta).sqrt()
-                    || alpha.min(beta) <= noise
-                {
+                let Some((c, s)) = super::decomp::jacobi_rotation(alpha, beta, gamma, noise) else {
                     continue;
-                }
+                };
                 rotated = true;
-                let zeta = (beta - alpha) / (2.0 * gamma);
-                let t = zeta.signum() / (zeta.abs() + (1.0 + zeta * zeta).sqrt());
-                let c = 1.0 / (1.0 + t * t).sqrt();
-                let s = c * t;
                 for (x, y) in wp.iter_mut().zip(wq.iter_mut()) {
                     let (a, b) = (*x, *y);
                     *x = c * a - s * b;
