@@ -4,27 +4,12 @@
 //! `cargo bench --bench prepare`.
 
 use std::hint::black_box;
-use std::time::Instant;
 use taut::model::{builtin, Network};
 use taut::saturation::Prepared;
 
-/// Median seconds per call of `f` over 5 timed batches of `iters` calls.
-fn time_per_call(iters: usize, mut f: impl FnMut(usize)) -> f64 {
-    for i in 0..iters.min(100) {
-        f(i);
-    }
-    let mut v: Vec<f64> = (0..5)
-        .map(|_| {
-            let t = Instant::now();
-            for i in 0..iters {
-                f(i);
-            }
-            t.elapsed().as_secs_f64() / iters as f64
-        })
-        .collect();
-    v.sort_by(f64::total_cmp);
-    v[2]
-}
+#[path = "common/timing.rs"]
+mod timing;
+use timing::time_per_call;
 
 fn main() {
     let two_link = {

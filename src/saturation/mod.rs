@@ -543,12 +543,7 @@ impl Prepared {
             }
         }
         Ok((0..f.count())
-            .map(|k| {
-                let c = f.normal(k);
-                let mid: f64 = c.iter().zip(center).map(|(a, b)| a * b).sum::<f64>() - f.offsets[k];
-                let spread: f64 = c.iter().zip(half).map(|(a, b)| a.abs() * b).sum();
-                mid.abs() + spread
-            })
+            .map(|k| facet_worst(f.normal(k), f.offsets[k], center, half))
             .fold(0.0, f64::max))
     }
 
@@ -581,19 +576,9 @@ impl Prepared {
         }
         let mut a = f64::INFINITY;
         for k in 0..f.count() {
-            let c = f.normal(k);
-            let o = f.offsets[k];
-            if o.abs() >= 1.0 - ALPHA_ZERO_TOL {
-                return 0.0;
-            }
-            let mid: f64 = c.iter().zip(center).map(|(a, b)| a * b).sum();
-            let spread: f64 = c.iter().zip(half).map(|(a, b)| a.abs() * b).sum();
-            let (wp, wm) = (mid + spread, mid - spread);
-            if wp > 0.0 {
-                a = a.min((1.0 + o) / wp);
-            }
-            if wm < 0.0 {
-                a = a.min((1.0 - o) / -wm);
+            match facet_alpha(f.normal(k), f.offsets[k], center, half, a) {
+                Some(next) => a = next,
+                None => return 0.0,
             }
         }
         a
@@ -604,11 +589,7 @@ impl Prepared {
     fn worst_case_n<const N: usize>(&self, center: &[f64; N], half: &[f64; N]) -> f64 {
         self.facets
             .rows::<N>()
-            .map(|(c, o)| {
-                let mid: f64 = c.iter().zip(center).map(|(a, b)| a * b).sum::<f64>() - o;
-                let spread: f64 = c.iter().zip(half).map(|(a, b)| a.abs() * b).sum();
-                mid.abs() + spread
-            })
+            .map(|(c, o)| facet_worst(c, o, center, half))
             .fold(0.0, f64::max)
     }
 
@@ -617,17 +598,9 @@ impl Prepared {
     fn alpha_n<const N: usize>(&self, center: &[f64; N], half: &[f64; N]) -> f64 {
         let mut a = f64::INFINITY;
         for (c, o) in self.facets.rows::<N>() {
-            if o.abs() >= 1.0 - ALPHA_ZERO_TOL {
-                return 0.0;
-            }
-            let mid: f64 = c.iter().zip(center).map(|(a, b)| a * b).sum();
-            let spread: f64 = c.iter().zip(half).map(|(a, b)| a.abs() * b).sum();
-            let (wp, wm) = (mid + spread, mid - spread);
-            if wp > 0.0 {
-                a = a.min((1.0 + o) / wp);
-            }
-            if wm < 0.0 {
-                a = a.min((1.0 - o) / -wm);
+            match facet_alpha(c, o, center, half, a) {
+                Some(next) => a = next,
+                None => return 0.0,
             }
         }
         a
@@ -680,6 +653,36 @@ crate::simd_fn! {
             }
         }
     }
+}
+
+/// One facet's part of [`Prepared::worst_case`]: `|cᵀcenter − o| + |c|ᵀhalf`
+/// (shared by the general and the fixed-size rows, which inline it with
+/// their lengths known).
+#[inline(always)]
+fn facet_worst(c: &[f64], o: f64, center: &[f64], half: &[f64]) -> f64 {
+    let mid: f64 = c.iter().zip(center).map(|(a, b)| a * b).sum::<f64>() - o;
+    let spread: f64 = c.iter().zip(half).map(|(a, b)| a.abs() * b).sum();
+    mid.abs() + spread
+}
+
+/// One facet's bound on [`Prepared::alpha`]: the running minimum `a`
+/// lowered by this facet, or `None` when zero torque already saturates it
+/// (`|o| ≥ 1 −` [`ALPHA_ZERO_TOL`], so `α* = 0`).
+#[inline(always)]
+fn facet_alpha(c: &[f64], o: f64, center: &[f64], half: &[f64], mut a: f64) -> Option<f64> {
+    if o.abs() >= 1.0 - ALPHA_ZERO_TOL {
+        return None;
+    }
+    let mid: f64 = c.iter().zip(center).map(|(a, b)| a * b).sum();
+    let spread: f64 = c.iter().zip(half).map(|(a, b)| a.abs() * b).sum();
+    let (wp, wm) = (mid + spread, mid - spread);
+    if wp > 0.0 {
+        a = a.min((1.0 + o) / wp);
+    }
+    if wm < 0.0 {
+        a = a.min((1.0 - o) / -wm);
+    }
+    Some(a)
 }
 
 /// `α* = 0` when `S∞(0) ≥ 1 − ALPHA_ZERO_TOL`: a network whose zero torque
