@@ -110,13 +110,7 @@ impl Dynamics {
 
     /// `V(q, q̇)` from the Christoffel symbols (module docs).
     pub fn coriolis(&self, q: &[f64], qd: &[f64]) -> DMatrix<f64> {
-        let n = self.n;
-        let dm = self.mass_matrix_partials(q);
-        DMatrix::from_fn(n, n, |k, j| {
-            (0..n)
-                .map(|i| 0.5 * (dm[i][(k, j)] + dm[j][(k, i)] - dm[k][(i, j)]) * qd[i])
-                .sum()
-        })
+        christoffel_coriolis(&self.mass_matrix_partials(q), qd)
     }
 
     /// `V(q, q̇) q̇` without forming `V`; for these chains it reduces to
@@ -172,6 +166,19 @@ impl Dynamics {
             DVector::from_column_slice(tau) - self.coriolis_times(q, qd) - self.gravity_torque(q);
         self.mass_matrix(q).cholesky().map(|c| c.solve(&rhs))
     }
+}
+
+/// `V(q, q̇)` of any mass matrix from its partials `dm[l] = ∂M/∂q_l`
+/// (n of them, n × n each): `V_kj = Σ_i c_ijk q̇_i` with the Christoffel symbols
+/// `c_ijk = ½ (∂M_kj/∂q_i + ∂M_ki/∂q_j − ∂M_ij/∂q_k)`, which makes `Ṁ − 2V`
+/// skew (shared by the planar and the 3-D models).
+pub fn christoffel_coriolis(dm: &[DMatrix<f64>], qd: &[f64]) -> DMatrix<f64> {
+    let n = dm.len();
+    DMatrix::from_fn(n, n, |k, j| {
+        (0..n)
+            .map(|i| 0.5 * (dm[i][(k, j)] + dm[j][(k, i)] - dm[k][(i, j)]) * qd[i])
+            .sum()
+    })
 }
 
 /// Generalized forces as a function of `(t, q, q̇)`.

@@ -72,15 +72,10 @@ impl SpatialDynamics {
     }
 
     /// `V(q, q̇)`, `V_kj = Σ_i c_ijk q̇_i`,
-    /// `c_ijk = ½ (∂M_kj/∂q_i + ∂M_ki/∂q_j − ∂M_ij/∂q_k)`.
+    /// `c_ijk = ½ (∂M_kj/∂q_i + ∂M_ki/∂q_j − ∂M_ij/∂q_k)`
+    /// ([`christoffel_coriolis`](crate::model::dynamics::christoffel_coriolis)).
     pub fn coriolis(&self, q: &[f64], qd: &[f64]) -> DMatrix<f64> {
-        let n = self.n;
-        let dm = self.mass_matrix_partials(q);
-        DMatrix::from_fn(n, n, |k, j| {
-            (0..n)
-                .map(|i| 0.5 * (dm[i][(k, j)] + dm[j][(k, i)] - dm[k][(i, j)]) * qd[i])
-                .sum()
-        })
+        crate::model::dynamics::christoffel_coriolis(&self.mass_matrix_partials(q), qd)
     }
 
     /// Centre of mass of bar `b` and its Jacobian columns (bar coordinates).
