@@ -221,9 +221,7 @@ fn eval(args: EvalArgs) -> Result<ExitCode> {
         crate::model::AnyNetwork::Spatial(n) => return eval_spatial(args, n),
     };
     if let Some(fy) = args.fy {
-        if !(fy.is_finite() && fy > 0.0) {
-            bail!("--fy must be > 0, got {fy}");
-        }
+        crate::numeric::positive("--fy", fy)?;
         net.set_uniform_yield(fy);
     }
     let q = parse_q(&args.q, &net)?;
@@ -333,10 +331,10 @@ pub fn parse_tau_spatial(s: &str, net: &crate::model::spatial::SpatialNetwork) -
 fn parse_numbers(s: &str) -> Result<Vec<f64>> {
     crate::util::parse_list(s, |p| {
         let p = p.trim().trim_end_matches("Nm");
-        p.parse::<f64>()
-            .ok()
-            .filter(|v| v.is_finite())
-            .ok_or_else(|| format!("`{p}` is not a number"))
+        let v = p
+            .parse::<f64>()
+            .map_err(|_| format!("`{p}` is not a number"))?;
+        crate::numeric::signed("--tau entry", v).map_err(|e| e.to_string())
     })
     .map_err(anyhow::Error::msg)
 }
@@ -348,9 +346,7 @@ fn eval_spatial(
     mut net: crate::model::spatial::SpatialNetwork,
 ) -> Result<ExitCode> {
     if let Some(fy) = args.fy {
-        if !(fy.is_finite() && fy > 0.0) {
-            bail!("--fy must be > 0, got {fy}");
-        }
+        crate::numeric::positive("--fy", fy)?;
         net.set_uniform_yield(fy);
     }
     let n = net.n();

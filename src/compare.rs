@@ -110,9 +110,7 @@ fn side(v: &[f64], feasible: impl Fn(f64) -> bool) -> Side {
 
 impl CompareArgs {
     pub fn run(self) -> Result<ExitCode> {
-        if !(self.fy.is_finite() && self.fy > 0.0) {
-            bail!("--fy must be > 0, got {}", self.fy);
-        }
+        crate::numeric::positive("--fy", self.fy)?;
         let na = crate::model::file::resolve_network(&self.a, None)?;
         let nb = crate::model::file::resolve_network(&self.b, None)?;
         if na.name == nb.name {

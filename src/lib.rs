@@ -24,6 +24,7 @@ pub mod control;
 pub mod engine;
 pub mod lp;
 pub mod model;
+pub mod numeric;
 pub mod output;
 pub mod plot;
 pub mod rank;

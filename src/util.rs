@@ -44,9 +44,7 @@ pub fn parse_angle(s: &str) -> Result<f64, String> {
         .trim()
         .parse()
         .map_err(|_| format!("`{s}` is not an angle (examples: 60deg, 1.05rad, 1.05)"))?;
-    if !v.is_finite() {
-        return Err(format!("angle `{s}` is not finite"));
-    }
+    crate::numeric::signed(format_args!("angle `{s}`"), v).map_err(|e| e.to_string())?;
     Ok(v * scale)
 }
 

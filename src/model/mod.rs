@@ -163,7 +163,7 @@ impl Network {
     /// Checks the invariants the maths relies on. Returns a message naming the
     /// offending item; [`file::parse_network`] maps it to the file's field.
     pub fn validate(&self) -> Result<(), String> {
-        let finite_pos = |v: f64| v.is_finite() && v > 0.0;
+        use crate::numeric::{non_negative, positive, signed};
         if self.chains.iter().all(|c| c.bars.is_empty()) {
             return Err(
                 "the network has no bars (at least one chain with one bar is needed)".into(),
@@ -172,44 +172,39 @@ impl Network {
         if self.tendons.is_empty() {
             return Err("the network has no tendons".into());
         }
+        let guard = |e: crate::numeric::NumberError| e.to_string();
         for c in &self.chains {
-            if !c.base.iter().all(|v| v.is_finite()) {
-                return Err(format!("chain `{}`: base must be finite", c.name));
+            for (i, v) in c.base.iter().enumerate() {
+                signed(format_args!("chain `{}`: base[{i}]", c.name), *v).map_err(guard)?;
             }
             for b in &c.bars {
-                if !finite_pos(b.length) {
-                    return Err(format!(
-                        "bar `{}`: length must be > 0, got {}",
-                        b.name, b.length
-                    ));
-                }
+                positive(format_args!("bar `{}`: length", b.name), b.length).map_err(guard)?;
                 for (what, v) in [("com", b.com), ("mass", b.mass), ("inertia", b.inertia)] {
-                    if !(v.is_finite() && v >= 0.0) {
-                        return Err(format!("bar `{}`: {what} must be ≥ 0, got {v}", b.name));
-                    }
+                    non_negative(format_args!("bar `{}`: {what}", b.name), v).map_err(guard)?;
                 }
             }
         }
         for nd in &self.nodes {
             match &nd.at {
-                NodeAt::Base { x, y } if !(x.is_finite() && y.is_finite()) => {
-                    return Err(format!("node `{}`: coordinates must be finite", nd.name));
+                NodeAt::Base { x, y } => {
+                    signed(format_args!("node `{}`: x", nd.name), *x).map_err(guard)?;
+                    signed(format_args!("node `{}`: y", nd.name), *y).map_err(guard)?;
                 }
                 NodeAt::Bar { chain, bar, .. }
                     if *chain >= self.chains.len() || *bar >= self.chains[*chain].bars.len() =>
                 {
                     return Err(format!("node `{}`: bar does not exist", nd.name));
                 }
-                _ => {}
+                NodeAt::Bar {
+                    along: Along::Metres(v) | Along::Fraction(v),
+                    ..
+                } => {
+                    signed(format_args!("node `{}`: along", nd.name), *v).map_err(guard)?;
+                }
             }
         }
         for t in &self.tendons {
-            if !finite_pos(t.yield_force) {
-                return Err(format!(
-                    "tendon `{}`: yield must be > 0, got {}",
-                    t.name, t.yield_force
-                ));
-            }
+            positive(format_args!("tendon `{}`: yield", t.name), t.yield_force).map_err(guard)?;
             match &t.kind {
                 TendonKind::Straight { from, to } => {
                     if *from >= self.nodes.len() || *to >= self.nodes.len() {
@@ -246,8 +241,9 @@ impl Network {
                             nb
                         ));
                     }
-                    if !radii.iter().all(|r| r.is_finite()) {
-                        return Err(format!("tendon `{}`: radii must be finite", t.name));
+                    for (i, r) in radii.iter().enumerate() {
+                        signed(format_args!("tendon `{}`: radii[{i}]", t.name), *r)
+                            .map_err(guard)?;
                     }
                 }
             }

@@ -177,11 +177,10 @@ impl DrawArgs {
     pub fn run(self) -> Result<ExitCode> {
         let mut net = crate::model::file::resolve_any(&self.network, None)?;
         if let Some(fy) = self.fy {
-            if !(fy.is_finite() && fy > 0.0) {
-                bail!("--fy must be > 0, got {fy}");
-            }
+            crate::numeric::positive("--fy", fy)?;
             net.set_uniform_yield(fy);
         }
+        super::check_size(self.width, self.height).map_err(anyhow::Error::msg)?;
         let size = (self.width, self.height);
         let d = match &net {
             crate::model::AnyNetwork::Planar(net) => {

@@ -682,7 +682,15 @@ pub fn plan(schema: &Schema, req: &PlotRequest) -> Result<FigurePlan, PlotError>
         })
         .collect();
 
-    let first = &panels[0].series[0].field;
+    let Some(first) = panels
+        .first()
+        .and_then(|p| p.series.first())
+        .map(|s| &s.field)
+    else {
+        return Err(PlotError::Request(
+            "the plot has no panels (`panels = []`)".into(),
+        ));
+    };
     let mut quantity = Quantity::of(first);
     if req.kind == PlotKind::Ratio {
         quantity = Quantity {
@@ -768,6 +776,13 @@ pub fn plan(schema: &Schema, req: &PlotRequest) -> Result<FigurePlan, PlotError>
     } else {
         (600, 440)
     };
+    let width = req
+        .width
+        .unwrap_or_else(|| (pw * cols).min(u32::MAX as usize) as u32);
+    let height = req
+        .height
+        .unwrap_or_else(|| (ph * rows + 110).min(u32::MAX as usize) as u32);
+    super::check_size(width, height).map_err(PlotError::Request)?;
     Ok(FigurePlan {
         kind: req.kind,
         title: req.title.clone().unwrap_or_else(|| schema.title.clone()),
@@ -779,8 +794,8 @@ pub fn plan(schema: &Schema, req: &PlotRequest) -> Result<FigurePlan, PlotError>
         quantity,
         levels,
         range: req.range.map(|[a, b]| [a / scale, b / scale]),
-        width: req.width.unwrap_or((pw * cols) as u32),
-        height: req.height.unwrap_or((ph * rows + 110) as u32),
+        width,
+        height,
         file: req.file.clone(),
     })
 }

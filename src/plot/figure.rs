@@ -167,12 +167,7 @@ pub fn render_plan(rs: &ResultSet, p: &FigurePlan) -> Result<Rendered, PlotError
         .extension()
         .is_some_and(|e| e.eq_ignore_ascii_case("svg"));
     let size = (p.width, p.height);
-    if p.width < 200 || p.height < 150 {
-        return Err(draw_err(&p.file)(format!(
-            "{}×{} px is too small for a figure; use at least 200×150",
-            p.width, p.height
-        )));
-    }
+    super::check_size(p.width, p.height).map_err(draw_err(&p.file))?;
     let res = if svg {
         let root = SVGBackend::new(&p.file, size).into_drawing_area();
         draw_figure(&root, &root, p, &data, &levels)

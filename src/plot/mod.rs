@@ -26,6 +26,29 @@ pub use figure::{render, Rendered};
 pub use levels::{level_curves, LevelCurve};
 pub use request::{Fix, FixValue, Operand, PanelSpec, PlotKind, PlotRequest};
 
+/// Largest side of a picture (px).
+pub const MAX_SIDE: u32 = 16384;
+/// Most pixels of a picture (64 Mpx: 192 MiB of RGB while it is drawn).
+pub const MAX_PIXELS: u64 = 1 << 26;
+
+/// Checks a picture size before anything is allocated or drawn: at least
+/// 200 × 150 px (room for axes and labels), at most [`MAX_SIDE`] per side
+/// and [`MAX_PIXELS`] in all.
+pub fn check_size(width: u32, height: u32) -> Result<(), String> {
+    if width < 200 || height < 150 {
+        return Err(format!(
+            "{width}×{height} px is too small for a figure; use at least 200×150"
+        ));
+    }
+    if width > MAX_SIDE || height > MAX_SIDE || u64::from(width) * u64::from(height) > MAX_PIXELS {
+        return Err(format!(
+            "{width}×{height} px is too large; at most {MAX_SIDE} px per side and {} Mpx in all",
+            MAX_PIXELS >> 20
+        ));
+    }
+    Ok(())
+}
+
 /// Why a figure could not be made.
 #[derive(Debug, thiserror::Error)]
 pub enum PlotError {

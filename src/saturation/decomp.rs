@@ -123,12 +123,13 @@ impl Decomposition {
     /// `‖τ − U_r U_rᵀ τ‖₂`, the distance of `τ` from `range(G)`.
     pub fn range_residual(&self, tau: &DVector<f64>) -> f64 {
         let proj = &self.range * (self.range.transpose() * tau);
-        (tau - proj).norm()
+        crate::numeric::norm2((tau - proj).iter().copied())
     }
 
     /// The range test with the tolerance of the module docs.
     pub fn in_range(&self, tau: &DVector<f64>, mean_yield: f64) -> bool {
-        self.range_residual(tau) <= self.range_tolerance(tau.norm(), mean_yield)
+        let norm = crate::numeric::norm2(tau.iter().copied());
+        self.range_residual(tau) <= self.range_tolerance(norm, mean_yield)
     }
 
     /// The absolute residual allowed for a torque of norm `tau_norm`.
@@ -138,31 +139,47 @@ impl Decomposition {
 }
 
 /// An orthonormal basis of the complement of the orthonormal columns of `q`
-/// (m × r): Gram–Schmidt, twice, of the unit vectors against `q` and the
-/// vectors already taken, keeping the largest residual each time.
+/// (m × r): the last `m − r` columns of `Q = H₀ H₁ ⋯ H_{r−1}`, the
+/// Householder reflections that triangularise `q` (its first `r` columns
+/// span `range(q)`, so the others span the complement). `O(r·m·(m − r))`
+/// flops: 10⁶ for a 1000-tendon network of rank 1.
 pub fn complete_basis(q: &DMatrix<f64>) -> DMatrix<f64> {
     let (m, r) = q.shape();
-    let mut basis: Vec<DVector<f64>> = (0..r).map(|c| q.column(c).into_owned()).collect();
-    let mut out = DMatrix::zeros(m, m - r);
-    for c in 0..m - r {
-        let mut best: Option<DVector<f64>> = None;
-        for i in 0..m {
-            let mut x = DVector::zeros(m);
-            x[i] = 1.0;
-            for _ in 0..2 {
-                for b in &basis {
-                    let d = b.dot(&x);
-                    x.axpy(-d, b, 1.0);
+    let mut a = q.clone();
+    // Reflector j acts on rows j.. : H_j = I − 2 v vᵀ, ‖v‖ = 1 (identity
+    // when its column is already zero below the diagonal).
+    let mut reflectors: Vec<DVector<f64>> = Vec::with_capacity(r);
+    for j in 0..r {
+        let x = a.view((j, j), (m - j, 1)).clone_owned();
+        let norm = crate::numeric::norm2(x.iter().copied());
+        let mut v = DVector::zeros(m - j);
+        if norm > 0.0 {
+            v.copy_from(&x.column(0));
+            v[0] += if x[0] >= 0.0 { norm } else { -norm };
+            let vn = crate::numeric::norm2(v.iter().copied());
+            v /= vn;
+            for c in j..r {
+                let d: f64 = (0..m - j).map(|i| v[i] * a[(j + i, c)]).sum();
+                for i in 0..m - j {
+                    a[(j + i, c)] -= 2.0 * d * v[i];
                 }
             }
-            if best.as_ref().is_none_or(|b| x.norm() > b.norm()) {
-                best = Some(x);
+        }
+        reflectors.push(v);
+    }
+    let mut out = DMatrix::zeros(m, m - r);
+    for c in 0..m - r {
+        let mut x = DVector::zeros(m);
+        x[r + c] = 1.0;
+        for (j, v) in reflectors.iter().enumerate().rev() {
+            let d: f64 = (0..m - j).map(|i| v[i] * x[j + i]).sum();
+            if d != 0.0 {
+                for i in 0..m - j {
+                    x[j + i] -= 2.0 * d * v[i];
+                }
             }
         }
-        let x = best.expect("m > r");
-        let x = &x / x.norm();
         out.set_column(c, &x);
-        basis.push(x);
     }
     out
 }
@@ -267,6 +284,19 @@ mod tests {
             let r = &d.range;
             assert!((r.transpose() * r - DMatrix::identity(d.rank, d.rank)).amax() < 1e-12);
             assert!((r * (r.transpose() * &g) - &g).amax() < 1e-12);
+        }
+    }
+
+    #[test]
+    fn complement_is_orthonormal_and_orthogonal() {
+        let mut rnd = crate::util::test_rng(11u64);
+        for (m, r) in [(2, 1), (5, 2), (9, 4), (30, 21), (300, 3)] {
+            let g = DMatrix::from_fn(r, m, |_, _| rnd());
+            let d = Decomposition::new(&g);
+            let c = complete_basis(&d.pinv.clone().qr().q());
+            assert_eq!(c.shape(), (m, m - r));
+            assert!((c.transpose() * &c - DMatrix::identity(m - r, m - r)).amax() < 1e-12);
+            assert!((&g * &c).amax() < 1e-12, "m = {m}, r = {r}");
         }
     }
 

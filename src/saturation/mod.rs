@@ -134,7 +134,7 @@ fn min_of(v: &[f64]) -> f64 {
 /// Chebyshev exchange, per [`choose_method`], with the minimizing tensions
 /// recovered), and the least-squares solution.
 pub fn evaluate(g: &DMatrix<f64>, fy: &[f64], tau: &[f64]) -> Result<Evaluation, Infeasible> {
-    let dec = Decomposition::new(g);
+    let dec = Decomposition::without_null(g);
     evaluate_with(g, fy, tau, choose_method(g.ncols(), dec.rank))
 }
 
@@ -148,7 +148,12 @@ pub fn evaluate_with(
     let (n, m) = g.shape();
     assert_eq!(fy.len(), m);
     assert_eq!(tau.len(), n);
-    let dec = Decomposition::new(g);
+    // Only the exchange works in the nullspace form; the facets need no
+    // basis of null(G) (m − r columns: 999 for a 1000-tendon arm).
+    let dec = match method {
+        Method::Chebyshev => Decomposition::new(g),
+        Method::Facets => Decomposition::without_null(g),
+    };
     let tau_v = DVector::from_column_slice(tau);
     if !dec.in_range(&tau_v, mean(fy)) {
         return Err(Infeasible::OutOfRange {
@@ -302,13 +307,9 @@ impl Prepared {
             return 0.0;
         }
         let n = self.n;
-        (0..n)
-            .map(|i| {
-                let r: f64 = (0..n).map(|k| self.perp[i * n + k] * tau[k]).sum();
-                r * r
-            })
-            .sum::<f64>()
-            .sqrt()
+        crate::numeric::norm2(
+            (0..n).map(|i| (0..n).map(|k| self.perp[i * n + k] * tau[k]).sum::<f64>()),
+        )
     }
 
     pub fn check_range(&self, tau: &[f64]) -> Result<(), Infeasible> {
@@ -316,7 +317,7 @@ impl Prepared {
             return Ok(());
         }
         let residual = self.range_residual(tau);
-        let norm = tau.iter().map(|v| v * v).sum::<f64>().sqrt();
+        let norm = crate::numeric::norm2(tau.iter().copied());
         if residual <= self.range_abs_tol + decomp::RANGE_RTOL * norm {
             Ok(())
         } else {

@@ -280,6 +280,80 @@ pub enum StudyError {
 /// Default limit on grid points (`--max-points`).
 pub const DEFAULT_MAX_POINTS: u64 = 10_000_000_000;
 
+/// Most values one axis may have: its values are held in memory (twice:
+/// as written and in internal units), 64 MiB at this size.
+pub const MAX_AXIS_STEPS: u64 = 1 << 22;
+
+/// Most points a grid may have whatever `--max-points` says (2⁴⁸ ≈ 2.8·10¹⁴:
+/// a century of evaluation at 10⁵ points/s, and far from overflowing the
+/// engine's u64 point indices).
+pub const MAX_GRID_POINTS: u64 = 1 << 48;
+
+/// Refuses a worst case or α* over a torque box with more than
+/// 2^`MAX_BOX_DIMS` vertices for a network whose `S∞` may be solved by the
+/// Chebyshev exchange (MATH.md §6: it enumerates the vertices; the facet
+/// path needs none). The method depends on the rank of `G`, so every rank
+/// the network can have is considered.
+fn check_box_vertices(
+    networks: &[AnyNetwork],
+    metrics: &[Metric],
+    torque_box: Option<&TorqueBox>,
+) -> Result<(), String> {
+    use crate::saturation::{choose_method, Method, MAX_BOX_DIMS};
+    let (Some(b), Some(metric)) = (
+        torque_box,
+        metrics
+            .iter()
+            .find(|m| matches!(m, Metric::WorstCase | Metric::Alpha)),
+    ) else {
+        return Ok(());
+    };
+    let dims = b.half.iter().filter(|h| **h != 0.0).count();
+    if dims <= MAX_BOX_DIMS {
+        return Ok(());
+    }
+    for net in networks {
+        let (n, m) = (net.n(), net.m());
+        if (1..=n.min(m)).any(|r| choose_method(m, r) == Method::Chebyshev) {
+            return Err(format!(
+                "metric `{}`: the torque box has {dims} non-zero widths (2^{dims} vertices); network `{}` \
+                 (n = {n}, m = {m}) is solved by the Chebyshev exchange, which enumerates the vertices, \
+                 at most 2^{MAX_BOX_DIMS}: give at most {MAX_BOX_DIMS} components a non-zero width",
+                metric.name(),
+                net.name()
+            ));
+        }
+    }
+    Ok(())
+}
+
+/// Checks the axis sizes from the file alone, before any axis value is
+/// allocated (`steps = 10^12` is refused here, not by running out of memory).
+fn check_grid_size(axes: &[file::AxisFile], networks: usize) -> Result<(), String> {
+    let mut total = networks.max(1) as u64;
+    for (ai, a) in axes.iter().enumerate() {
+        let len = match (a.steps, &a.values) {
+            (Some(s), _) => s.max(1) as u64,
+            (None, Some(v)) => v.len().max(1) as u64,
+            (None, None) => 1,
+        };
+        if len > MAX_AXIS_STEPS {
+            return Err(format!(
+                "axes[{ai}] (`{}`): {len} steps, more than one axis may have ({MAX_AXIS_STEPS}); \
+                 split the sweep over more axes or shards",
+                a.name
+            ));
+        }
+        total = total.saturating_mul(len);
+    }
+    if total > MAX_GRID_POINTS {
+        return Err(format!(
+            "the grid has {total} points (or more), more than taut evaluates ({MAX_GRID_POINTS}); use fewer steps"
+        ));
+    }
+    Ok(())
+}
+
 fn sha256_hex(bytes: &[u8]) -> String {
     use sha2::Digest;
     sha2::Sha256::digest(bytes)
@@ -402,10 +476,8 @@ impl Study {
                 })?;
             pin(&mut inputs, read)?;
             let default_yield = match file.yield_force {
-                Some(fy) if !(fy.is_finite() && fy > 0.0) => {
-                    return Err(bad(format!("`yield` must be > 0, got {fy}")))
-                }
                 Some(fy) => {
+                    crate::numeric::positive("`yield`", fy).map_err(|e| bad(e.to_string()))?;
                     base.set_uniform_yield(fy);
                     fy
                 }
@@ -459,9 +531,7 @@ impl Study {
                     })?;
                 pin(&mut inputs, read)?;
                 if let Some(fy) = file.yield_force {
-                    if !(fy.is_finite() && fy > 0.0) {
-                        return Err(bad(format!("`yield` must be > 0, got {fy}")));
-                    }
+                    crate::numeric::positive("`yield`", fy).map_err(|e| bad(e.to_string()))?;
                     net.set_uniform_yield(fy);
                 }
                 networks.push(net);
@@ -544,6 +614,7 @@ impl Study {
                 )))
             }
         };
+        crate::numeric::signed_all("`q`", &q0).map_err(|e| bad(e.to_string()))?;
         let tau0 = match &file.tau {
             None => vec![0.0; n],
             Some(v) if v.len() == n => v.clone(),
@@ -554,6 +625,7 @@ impl Study {
                 )))
             }
         };
+        crate::numeric::signed_all("`tau`", &tau0).map_err(|e| bad(e.to_string()))?;
         let torque_box = match &file.torque_box {
             None => None,
             Some(b) => {
@@ -562,6 +634,9 @@ impl Study {
                         "`torque_box`: `lo` and `hi` need {n} entries each"
                     )));
                 }
+                crate::numeric::signed_all("`torque_box.lo`", &b.lo)
+                    .and_then(|_| crate::numeric::signed_all("`torque_box.hi`", &b.hi))
+                    .map_err(|e| bad(e.to_string()))?;
                 if let Some(i) = (0..n).find(|&i| {
                     !(b.lo[i] <= b.hi[i]) || !b.lo[i].is_finite() || !b.hi[i].is_finite()
                 }) {
@@ -591,6 +666,7 @@ impl Study {
             }
         }
 
+        check_grid_size(&file.axes, networks.len()).map_err(&bad)?;
         // Axes.
         let mut axes = Vec::new();
         let mut terms: Vec<Vec<Vec<Term>>> = vec![Vec::new(); networks.len()];
@@ -637,9 +713,8 @@ impl Study {
                         return Err(bad(format!("{at}: `range` needs two numbers [lo, hi]")));
                     }
                     let (lo, hi) = (r[0], r[1]);
-                    if !(lo.is_finite() && hi.is_finite()) {
-                        return Err(bad(format!("{at}: `range` must be finite")));
-                    }
+                    crate::numeric::signed_all(format_args!("{at}: `range`"), r)
+                        .map_err(|e| bad(e.to_string()))?;
                     if steps < 1 {
                         return Err(bad(format!("{at}: `steps` must be ≥ 1, got {steps}")));
                     }
@@ -661,9 +736,8 @@ impl Study {
                     if v.is_empty() {
                         return Err(bad(format!("{at}: `values` is empty")));
                     }
-                    if v.iter().any(|x| !x.is_finite()) {
-                        return Err(bad(format!("{at}: `values` must be finite")));
-                    }
+                    crate::numeric::signed_all(format_args!("{at}: `values`"), v)
+                        .map_err(|e| bad(e.to_string()))?;
                     v.clone()
                 }
                 (Some(_), None, None) => return Err(bad(format!("{at}: `range` needs `steps`"))),
@@ -687,6 +761,13 @@ impl Study {
                     "{at}: `transform = \"reciprocal\"` needs non-zero values"
                 )));
             }
+            let internal: Vec<f64> = values
+                .iter()
+                .map(|v| if reciprocal { scale / v } else { v * scale })
+                .collect();
+            crate::numeric::signed_all(format_args!("{at}: internal value"), &internal)
+                .map_err(|e| bad(e.to_string()))?;
+            let max_internal = internal.iter().fold(0.0f64, |a, v| a.max(v.abs()));
             let raw_terms: Vec<(String, f64, bool)> = match &a.bind {
                 BindFile::One(s) => vec![(s.clone(), 1.0, false)],
                 BindFile::Many(v) if !v.is_empty() => v
@@ -700,9 +781,16 @@ impl Study {
             for (ni, net) in networks.iter().enumerate() {
                 let mut ts = Vec::new();
                 for (p, factor, optional) in &raw_terms {
-                    if !factor.is_finite() {
-                        return Err(bad(format!("{at}: factor of `{p}` must be finite")));
-                    }
+                    // The largest value this term adds: factor × the axis's
+                    // largest internal value, within the guarded range too.
+                    crate::numeric::signed(format_args!("{at}: factor of `{p}`"), *factor)
+                        .and_then(|_| {
+                            crate::numeric::signed(
+                                format_args!("{at}: factor × value of `{p}`"),
+                                factor * max_internal,
+                            )
+                        })
+                        .map_err(|e| bad(e.to_string()))?;
                     let target = match resolve_target(net, p) {
                         Ok(t) => t,
                         Err(_) if *optional => continue,
@@ -743,10 +831,7 @@ impl Study {
             axes.push(Axis {
                 name: a.name.clone(),
                 unit,
-                internal: values
-                    .iter()
-                    .map(|v| if reciprocal { scale / v } else { v * scale })
-                    .collect(),
+                internal,
                 values,
                 class: if all_tau {
                     AxisClass::Torque
@@ -826,6 +911,7 @@ impl Study {
                 "nothing to output: `fields = []` and no `[[reduce]]`".into()
             ));
         }
+        check_box_vertices(&networks, &metrics, torque_box.as_ref()).map_err(&bad)?;
 
         let total: u64 = axes.iter().map(|a| a.len() as u64).product();
         let plot_files = file.plot.clone();

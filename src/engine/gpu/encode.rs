@@ -323,6 +323,7 @@ pub fn encode(study: &Study) -> Result<Encoded, String> {
         data.extend(s.values);
     }
 
+    check_f32_range(study, &data)?;
     let evaluated = study.evaluated();
     let mask: u32 = evaluated
         .iter()
@@ -370,6 +371,67 @@ pub fn encode(study: &Study) -> Result<Encoded, String> {
         template: t,
         slot_of,
     })
+}
+
+/// Largest magnitude of a number the f32 kernel is given. Within it the
+/// kernel's largest products (an `(n−1)`-cofactor of `Ĝ = G D⁻¹` for n = 4:
+/// `(1e6 · 1e6)³ = 1e36`) stay below f32's overflow at 3.4·10³⁸; the f64
+/// CPU engine accepts the whole guarded range (`numeric::MAX_MAGNITUDE`).
+pub const F32_MAX_INPUT: f64 = 1e6;
+
+/// Smallest yield force the f32 kernel is given (`2/f_y ≤ 2·10⁶`).
+pub const F32_MIN_YIELD: f64 = 1e-6;
+
+/// Refuses a study whose numbers the f32 kernel cannot hold safely (the
+/// caller then runs the CPU engine): every geometry number, yield, axis
+/// value, axis value × binding factor, `q`, `tau` and torque-box entry.
+fn check_f32_range(study: &Study, data: &[f32]) -> Result<(), String> {
+    let beyond = |what: &str, v: f64| {
+        format!("{what} = {v:e} is beyond the f32 kernel's safe range (|x| ≤ {F32_MAX_INPUT:e})")
+    };
+    if let Some(v) = data.iter().find(|v| f64::from(v.abs()) > F32_MAX_INPUT) {
+        return Err(beyond("a network or axis number", f64::from(*v)));
+    }
+    for net in &study.networks {
+        if let Some(fy) = net.yields().into_iter().find(|f| *f < F32_MIN_YIELD) {
+            return Err(format!(
+                "network `{}`: yield {fy:e} N is below the f32 kernel's smallest ({F32_MIN_YIELD:e})",
+                net.name()
+            ));
+        }
+    }
+    for terms in &study.terms {
+        for (a, axis_terms) in terms.iter().enumerate() {
+            let max = study.axes[a]
+                .internal
+                .iter()
+                .fold(0.0f64, |m, v| m.max(v.abs()));
+            for t in axis_terms {
+                if (t.factor * max).abs() > F32_MAX_INPUT {
+                    return Err(beyond(
+                        &format!("axis `{}`: factor × value", study.axes[a].name),
+                        t.factor * max,
+                    ));
+                }
+            }
+        }
+    }
+    let boxed = study
+        .torque_box
+        .iter()
+        .flat_map(|b| b.center.iter().zip(&b.half).map(|(c, h)| c.abs() + h));
+    for (what, v) in study
+        .q0
+        .iter()
+        .map(|v| ("q", *v))
+        .chain(study.tau0.iter().map(|v| ("tau", *v)))
+        .chain(boxed.map(|v| ("torque_box", v)))
+    {
+        if v.abs() > F32_MAX_INPUT {
+            return Err(beyond(what, v));
+        }
+    }
+    Ok(())
 }
 
 #[cfg(test)]

@@ -191,6 +191,8 @@ impl SpatialNetwork {
 
     /// The invariants the maths relies on, with a message naming the item.
     pub fn validate(&self) -> Result<(), String> {
+        use crate::numeric::{non_negative, positive, signed};
+        let guard = |e: crate::numeric::NumberError| e.to_string();
         if self.bars.is_empty() {
             return Err("the network has no bars".into());
         }
@@ -198,27 +200,20 @@ impl SpatialNetwork {
             return Err("the network has no tendons".into());
         }
         for b in &self.bars {
-            if !(b.length.is_finite() && b.length > 0.0) {
-                return Err(format!(
-                    "bar `{}`: length must be > 0, got {}",
-                    b.name, b.length
-                ));
-            }
+            positive(format_args!("bar `{}`: length", b.name), b.length).map_err(guard)?;
             for (what, v) in [("com", b.com), ("mass", b.mass), ("inertia", b.inertia)] {
-                if !(v.is_finite() && v >= 0.0) {
-                    return Err(format!("bar `{}`: {what} must be ≥ 0, got {v}", b.name));
-                }
+                non_negative(format_args!("bar `{}`: {what}", b.name), v).map_err(guard)?;
             }
             if let Mount::Pinned { pivot } = b.mount {
-                if !pivot.iter().all(|v| v.is_finite()) {
-                    return Err(format!("bar `{}`: pivot must be finite", b.name));
-                }
+                crate::numeric::signed_all(format_args!("bar `{}`: pivot", b.name), &pivot)
+                    .map_err(guard)?;
             }
         }
         for nd in &self.nodes {
             match &nd.at {
-                SpatialNodeAt::Base(p) if !p.iter().all(|v| v.is_finite()) => {
-                    return Err(format!("node `{}`: coordinates must be finite", nd.name));
+                SpatialNodeAt::Base(p) => {
+                    crate::numeric::signed_all(format_args!("node `{}`: base", nd.name), p)
+                        .map_err(guard)?;
                 }
                 SpatialNodeAt::Bar { bar, .. } if *bar >= self.bars.len() => {
                     return Err(format!("node `{}`: bar does not exist", nd.name));
@@ -226,22 +221,16 @@ impl SpatialNetwork {
                 SpatialNodeAt::Bar {
                     along: Along::Metres(v) | Along::Fraction(v),
                     ..
-                } if !v.is_finite() => {
-                    return Err(format!("node `{}`: `along` must be finite", nd.name));
+                } => {
+                    signed(format_args!("node `{}`: along", nd.name), *v).map_err(guard)?;
                 }
-                _ => {}
             }
         }
         if let Some(h) = &self.home {
             self.check_q(h).map_err(|e| format!("home pose: {e}"))?;
         }
         for t in &self.tendons {
-            if !(t.yield_force.is_finite() && t.yield_force > 0.0) {
-                return Err(format!(
-                    "tendon `{}`: yield must be > 0, got {}",
-                    t.name, t.yield_force
-                ));
-            }
+            positive(format_args!("tendon `{}`: yield", t.name), t.yield_force).map_err(guard)?;
             if t.from >= self.nodes.len() || t.to >= self.nodes.len() {
                 return Err(format!("tendon `{}`: node does not exist", t.name));
             }
@@ -275,10 +264,7 @@ impl SpatialNetwork {
                 self.n()
             ));
         }
-        if !q.iter().all(|v| v.is_finite()) {
-            return Err("configuration entries must be finite".into());
-        }
-        Ok(())
+        crate::numeric::signed_all("configuration", q).map_err(|e| e.to_string())
     }
 
     pub fn find_bar(&self, name: &str) -> Option<usize> {
