@@ -105,9 +105,11 @@ fn read_plan(dir: &Path) -> Result<Option<Plan>> {
         return Ok(None);
     }
     let text = std::fs::read_to_string(&p).with_context(|| format!("reading {}", p.display()))?;
-    Ok(Some(serde_json::from_str(&text).with_context(|| {
-        format!("{} is not a taut plan", p.display())
-    })?))
+    let plan: Plan = serde_json::from_str(&text)
+        .with_context(|| format!("{} is not a taut plan", p.display()))?;
+    plan.check()
+        .map_err(|why| anyhow!("{} is damaged or was edited: {why}", p.display()))?;
+    Ok(Some(plan))
 }
 
 /// An exclusive lock on a result directory for as long as it lives
@@ -121,7 +123,7 @@ pub struct DirLock {
 impl DirLock {
     pub fn acquire(dir: &Path) -> Result<DirLock> {
         use std::io::{Read, Seek};
-        let path = dir.join(".taut.lock");
+        let path = dir.join(LOCK_FILE);
         let mut f = std::fs::OpenOptions::new()
             .read(true)
             .write(true)
@@ -152,7 +154,61 @@ impl DirLock {
 }
 
 /// Prepares `dir`: creates it, checks it is writable and holds no other result.
+/// The lock file of a result directory.
+const LOCK_FILE: &str = ".taut.lock";
+
+/// taut's own scratch names in a result directory: the lock, the write
+/// probe and temporary files of [`write_atomic`] not yet renamed.
+fn is_scratch(name: &str) -> bool {
+    name == LOCK_FILE
+        || name == ".taut-write-test"
+        || (name.starts_with('.') && name.contains(".tmp"))
+}
+
+/// The plan of the result already in the output directory `dir`, if any;
+/// an error when `dir` holds another study's result, or is not empty and
+/// holds no taut result at all (so nothing of someone else's is mixed with
+/// or overwritten by a result).
+fn check_out_dir(dir: &Path, plan: &Plan) -> Result<Option<Plan>> {
+    match read_plan(dir)? {
+        Some(old) if !old.same_work(plan) => bail!(
+            "{} holds a result of another study ({}); choose a new --out",
+            dir.display(),
+            old.difference(plan)
+        ),
+        Some(old) => Ok(Some(old)),
+        None => {
+            let mut other: Vec<String> = std::fs::read_dir(dir)
+                .with_context(|| format!("reading {}", dir.display()))?
+                .flatten()
+                .map(|e| e.file_name().to_string_lossy().into_owned())
+                .filter(|n| !is_scratch(n))
+                .collect();
+            if other.is_empty() {
+                return Ok(None);
+            }
+            other.sort();
+            bail!(
+                "{} is not empty and holds no taut result (it has {}{}); choose an empty or new --out",
+                dir.display(),
+                other
+                    .iter()
+                    .take(3)
+                    .map(|n| format!("`{n}`"))
+                    .collect::<Vec<_>>()
+                    .join(", "),
+                if other.len() > 3 { ", …" } else { "" }
+            )
+        }
+    }
+}
+
 fn prepare_dir(dir: &Path, plan: &Plan, resume: bool) -> Result<DirLock> {
+    if dir.is_dir() {
+        // Before the lock file is created: refusing a directory of someone
+        // else's leaves nothing in it. Checked again under the lock.
+        check_out_dir(dir, plan)?;
+    }
     std::fs::create_dir_all(dir)
         .with_context(|| format!("cannot create output directory {}", dir.display()))?;
     let lock = DirLock::acquire(dir)?;
@@ -160,12 +216,7 @@ fn prepare_dir(dir: &Path, plan: &Plan, resume: bool) -> Result<DirLock> {
     std::fs::write(&probe, b"")
         .with_context(|| format!("output directory {} is not writable", dir.display()))?;
     let _ = std::fs::remove_file(&probe);
-    match read_plan(dir)? {
-        Some(old) if !old.same_work(plan) => bail!(
-            "{} holds a result of another study ({}); choose a new --out",
-            dir.display(),
-            old.difference(plan)
-        ),
+    match check_out_dir(dir, plan)? {
         Some(_) if !resume => bail!(
             "{} already holds a run of this study; pass --resume to continue it, or choose a new --out",
             dir.display()
@@ -551,6 +602,17 @@ pub fn run_study(study: &Study, backend: &dyn Backend, opts: &RunOptions) -> Res
         if let Ok(text) = std::fs::read_to_string(opts.out.join("manifest.json")) {
             if let Ok(m) = serde_json::from_str::<Manifest>(&text) {
                 if m.study_hash == plan.study_hash {
+                    let mut fold = Fold::new(&plan);
+                    for r in status.good {
+                        fold.add(r)?;
+                    }
+                    let fixed = repair_reductions(&plan, &opts.out, &fold)?;
+                    if !fixed.is_empty() && !opts.quiet {
+                        eprintln!(
+                            "notice: rewrote {} from the journal (missing or changed)",
+                            fixed.join(", ")
+                        );
+                    }
                     return Ok(RunSummary {
                         complete: true,
                         chunks_computed: 0,
@@ -718,6 +780,38 @@ pub struct RunInfo {
     pub evaluated_points: u64,
 }
 
+/// Each reduction's file name and CSV text, from the fold of every chunk.
+fn reduction_texts(plan: &Plan, fold: &Fold) -> Vec<(String, String)> {
+    plan.reductions
+        .iter()
+        .enumerate()
+        .map(|(ri, r)| {
+            let kept = kept_of(plan.axes.len(), &r.over);
+            (
+                plan.reduction_file(r),
+                reduction_csv(plan, &kept, &r.ops, &fold.cells[ri]),
+            )
+        })
+        .collect()
+}
+
+/// `--resume` of a finished result: every field chunk passed its CRC, so
+/// what is left to check is the other files the manifest lists. Each
+/// reduction CSV is regenerated from the journal's partials and rewritten
+/// where it is missing or differs; the names rewritten are returned.
+fn repair_reductions(plan: &Plan, dir: &Path, fold: &Fold) -> Result<Vec<String>> {
+    let mut fixed = Vec::new();
+    for (file, csv) in reduction_texts(plan, fold) {
+        let path = dir.join(&file);
+        if std::fs::read(&path).ok().as_deref() != Some(csv.as_bytes()) {
+            write_atomic(&path, csv.as_bytes())
+                .with_context(|| format!("writing {}", path.display()))?;
+            fixed.push(file);
+        }
+    }
+    Ok(fixed)
+}
+
 /// Writes the reductions and the manifest of a result whose fields are in
 /// place in `dir`, from the fold of every chunk's record.
 pub fn finalize(
@@ -728,11 +822,6 @@ pub fn finalize(
     wall: Instant,
 ) -> Result<Manifest> {
     let t_write = Instant::now();
-    let kept: Vec<Vec<usize>> = plan
-        .reductions
-        .iter()
-        .map(|r| kept_of(plan.axes.len(), &r.over))
-        .collect();
     let (cells, infeasible) = (&fold.cells, &fold.infeasible);
     let mut field_entries = Vec::new();
     for (fi, m) in plan.fields.iter().enumerate() {
@@ -749,9 +838,12 @@ pub fn finalize(
         });
     }
     let mut red_entries = Vec::new();
-    for (ri, r) in plan.reductions.iter().enumerate() {
-        let file = plan.reduction_file(r);
-        let csv = reduction_csv(plan, &kept[ri], &r.ops, &cells[ri]);
+    for (ri, (r, (file, csv))) in plan
+        .reductions
+        .iter()
+        .zip(reduction_texts(plan, fold))
+        .enumerate()
+    {
         write_atomic(&dir.join(&file), csv.as_bytes())?;
         red_entries.push(ReductionEntry {
             metric: r.metric.name().to_string(),
@@ -804,8 +896,9 @@ pub fn finalize(
 
 /// Checks that `dir` holds every chunk of its plan intact (journal records
 /// whose checksums match the field files): `taut verify` refuses anything
-/// else, naming the chunks.
-pub fn check_complete(dir: &Path) -> Result<()> {
+/// else, naming the chunks. Returns each reduction's file name and the CSV
+/// the journal's partials give (what the file must hold).
+pub fn check_complete(dir: &Path) -> Result<Vec<(String, String)>> {
     let plan = read_plan(dir)?
         .ok_or_else(|| anyhow!("{} is not a taut result (no plan.json)", dir.display()))?;
     let files = FieldFiles::open_read(dir, &plan)?;
@@ -830,7 +923,11 @@ pub fn check_complete(dir: &Path) -> Result<()> {
             plan.chunks
         );
     }
-    Ok(())
+    let mut fold = Fold::new(&plan);
+    for r in status.good {
+        fold.add(r)?;
+    }
+    Ok(reduction_texts(&plan, &fold))
 }
 
 /// The CSV of one reduction: kept axis values (network names for the network
@@ -947,17 +1044,12 @@ pub fn merge(dirs: &[PathBuf], out: &Path) -> Result<Manifest> {
             show.join(", ")
         );
     }
+    if out.is_dir() {
+        check_out_dir(out, &plan)?; // before the lock file, as in `prepare_dir`
+    }
     std::fs::create_dir_all(out).with_context(|| format!("cannot create {}", out.display()))?;
     let _lock = DirLock::acquire(out)?;
-    if let Some(old) = read_plan(out)? {
-        if !old.same_work(&plan) {
-            bail!(
-                "{} holds a result of another study ({}); choose a new --out",
-                out.display(),
-                old.difference(&plan)
-            );
-        }
-    }
+    check_out_dir(out, &plan)?;
     write_atomic(
         &out.join("plan.json"),
         serde_json::to_string_pretty(&plan)?.as_bytes(),

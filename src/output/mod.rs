@@ -63,6 +63,53 @@ impl Plan {
         }
     }
 
+    /// Checks that a plan read from disk is consistent in itself, so that
+    /// nothing computed from it (chunk ranges, the odometer, cell indices)
+    /// can go out of bounds: an edited or damaged `plan.json` is an error.
+    pub fn check(&self) -> Result<(), String> {
+        let naxes = self.axes.len();
+        let mut seen = vec![false; naxes];
+        for &a in &self.internal_order {
+            if a >= naxes || std::mem::replace(&mut seen[a], true) {
+                return Err("`internal_order` is not a permutation of the axes".into());
+            }
+        }
+        if seen.iter().any(|s| !s) {
+            return Err("`internal_order` is not a permutation of the axes".into());
+        }
+        let mut points: u64 = 1;
+        for a in &self.axes {
+            if a.values.is_empty() || a.values.len() != a.internal.len() {
+                return Err(format!("axis `{}` has inconsistent values", a.name));
+            }
+            if a.class == crate::study::AxisClass::Network && a.len() != self.networks.len() {
+                return Err(format!("axis `{}` does not match the networks", a.name));
+            }
+            points = points
+                .checked_mul(a.len() as u64)
+                .filter(|p| *p <= crate::study::MAX_GRID_POINTS)
+                .ok_or("the axes have too many points")?;
+        }
+        if points != self.points {
+            return Err(format!(
+                "`points` = {}, its axes give {points}",
+                self.points
+            ));
+        }
+        if self.chunk_points == 0 || self.chunks != self.points.div_ceil(self.chunk_points) {
+            return Err("`chunks` and `chunk_points` do not match `points`".into());
+        }
+        for r in &self.reductions {
+            if r.over.is_empty() || r.ops.is_empty() || r.over.iter().any(|&a| a >= naxes) {
+                return Err(format!(
+                    "a reduction of `{}` names axes it does not have",
+                    r.metric.name()
+                ));
+            }
+        }
+        Ok(())
+    }
+
     /// Whether two plans describe the same chunks (shards and resume):
     /// the same study text and the same bytes of every network file.
     pub fn same_work(&self, o: &Plan) -> bool {

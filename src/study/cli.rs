@@ -136,6 +136,36 @@ fn verify_into_manifest(out: &std::path::Path, n: u64, quiet: bool) -> Result<Ex
     Ok(ExitCode::from(code))
 }
 
+/// Exit status of `taut run` when the numeric result is complete but a
+/// `[[plot]]` or the ranking could not be written.
+pub const EXIT_OUTPUTS_FAILED: u8 = 4;
+
+/// Draws the study's `[[plot]]`s and writes its ranking from the finished
+/// result in `out`.
+fn draw_outputs(
+    study: &Study,
+    out: &std::path::Path,
+    m: &crate::output::Manifest,
+    quiet: bool,
+) -> Result<()> {
+    if !study.plots.is_empty() {
+        let rs = crate::plot::ResultSet::with_manifest(out, m.clone());
+        for p in &study.plots {
+            let mut req = p.clone();
+            req.file = out.join(&p.file);
+            let r = crate::plot::render(&rs, &req)
+                .with_context(|| format!("drawing [[plot]] `{}`", p.file.display()))?;
+            if !quiet {
+                eprintln!("  {}", crate::plot::cli::describe(&r));
+            }
+        }
+    }
+    if let Some(spec) = &study.rank {
+        crate::rank::finish(study, spec, out, quiet)?;
+    }
+    Ok(())
+}
+
 fn parse_shard(s: &str) -> Result<(u64, u64), String> {
     let (k, n) = s
         .split_once('/')
@@ -180,53 +210,52 @@ impl StudyCommand {
                     );
                 }
                 let s = run_study(&study, backend.as_ref(), &opts)?;
-                if let Some(m) = &s.manifest {
+                let Some(m) = &s.manifest else {
+                    if a.verify.is_some() {
+                        eprintln!("note: --verify skipped: the result is not complete yet (a shard run; verify after `taut merge`)");
+                    }
                     if !a.quiet {
+                        let (k, n) = a.shard.unwrap_or((1, 1));
                         eprintln!(
-                            "done: {} points in {:.3} s ({:.3e} points/s), files written in {:.3} s; {} chunks computed, {} reused",
-                            m.points, m.eval_seconds, m.points_per_second, m.write_seconds, m.chunks_computed, m.chunks_reused
+                            "shard {k}/{n}: {} chunks computed, {} reused in {:.3} s; join the shards with `taut merge DIR... --out OUT`",
+                            s.chunks_computed, s.chunks_reused, s.eval_seconds
                         );
-                        for f in &m.fields {
-                            eprintln!(
-                                "  {}  {:?} {}  ({} infeasible)",
-                                a.out.join(&f.file).display(),
-                                f.shape,
-                                f.dtype,
-                                f.infeasible
-                            );
-                        }
-                        for r in &m.reductions {
-                            eprintln!("  {}", a.out.join(&r.file).display());
-                        }
                     }
-                    if !study.plots.is_empty() {
-                        let rs = crate::plot::ResultSet::with_manifest(&a.out, m.clone());
-                        for p in &study.plots {
-                            let mut req = p.clone();
-                            req.file = a.out.join(&p.file);
-                            let r = crate::plot::render(&rs, &req).with_context(|| {
-                                format!("drawing [[plot]] `{}`", p.file.display())
-                            })?;
-                            if !a.quiet {
-                                eprintln!("  {}", crate::plot::cli::describe(&r));
-                            }
-                        }
-                    }
-                    if let Some(spec) = &study.rank {
-                        crate::rank::finish(&study, spec, &a.out, a.quiet)?;
-                    }
-                } else if a.verify.is_some() {
-                    eprintln!("note: --verify skipped: the result is not complete yet (a shard run; verify after `taut merge`)");
-                }
-                if let (Some(n), Some(_)) = (a.verify, &s.manifest) {
-                    return verify_into_manifest(&a.out, n, a.quiet);
-                }
-                if s.manifest.is_none() && !a.quiet {
-                    let (k, n) = a.shard.unwrap_or((1, 1));
+                    return Ok(ExitCode::SUCCESS);
+                };
+                // The figures and rankings are drawn from the finished result
+                // before the run reports success; if one fails, the numeric
+                // result stays valid and the message says so.
+                if let Err(e) = draw_outputs(&study, &a.out, m, a.quiet) {
+                    eprintln!("error: {e:#}");
                     eprintln!(
-                        "shard {k}/{n}: {} chunks computed, {} reused in {:.3} s; join the shards with `taut merge DIR... --out OUT`",
-                        s.chunks_computed, s.chunks_reused, s.eval_seconds
+                        "note: the numeric result in {} is complete and valid (`taut verify {}` checks it); \
+                         only the figures or rankings above failed",
+                        a.out.display(),
+                        a.out.display()
                     );
+                    return Ok(ExitCode::from(EXIT_OUTPUTS_FAILED));
+                }
+                if !a.quiet {
+                    eprintln!(
+                        "done: {} points in {:.3} s ({:.3e} points/s), files written in {:.3} s; {} chunks computed, {} reused",
+                        m.points, m.eval_seconds, m.points_per_second, m.write_seconds, m.chunks_computed, m.chunks_reused
+                    );
+                    for f in &m.fields {
+                        eprintln!(
+                            "  {}  {:?} {}  ({} infeasible)",
+                            a.out.join(&f.file).display(),
+                            f.shape,
+                            f.dtype,
+                            f.infeasible
+                        );
+                    }
+                    for r in &m.reductions {
+                        eprintln!("  {}", a.out.join(&r.file).display());
+                    }
+                }
+                if let Some(n) = a.verify {
+                    return verify_into_manifest(&a.out, n, a.quiet);
                 }
                 Ok(ExitCode::SUCCESS)
             }
