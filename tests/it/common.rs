@@ -111,3 +111,15 @@ pub fn rejournal(dir: &std::path::Path) {
     }
     std::fs::write(&path, out).unwrap();
 }
+
+/// The `taut` binary of this build, as a command.
+pub fn taut() -> assert_cmd::Command {
+    assert_cmd::Command::cargo_bin("taut").unwrap()
+}
+
+/// Writes `text` to `dir/name` and returns the path.
+pub fn write_file(dir: &std::path::Path, name: &str, text: &str) -> std::path::PathBuf {
+    let p = dir.join(name);
+    std::fs::write(&p, text).unwrap();
+    p
+}

@@ -1,0 +1,612 @@
+//! Results a user can trust: every number guarded at the boundary, result
+//! directories protected, `verify` checking all it reads, no crash on any
+//! input. One test per way `main` once gave a wrong result without a word
+//! or crashed.
+
+use crate::common::{taut, write_file};
+use std::path::Path;
+
+/// A small study of the single-link tensegrity with a field and reductions.
+const SMALL: &str = r#"
+network = "single-link-tensegrity"
+metrics = ["s_inf", "s_ls"]
+yield = 100.0
+chunk_points = 50
+
+[[axes]]
+name = "theta"
+bind = "q.0"
+range = [30.0, 150.0]
+steps = 13
+unit = "deg"
+
+[[axes]]
+name = "tau"
+bind = "tau.0"
+range = [-40.0, 40.0]
+steps = 17
+unit = "Nm"
+
+[[reduce]]
+metric = "s_inf"
+over = ["tau"]
+ops = ["max", "min", "mean", "feasible_fraction"]
+"#;
+
+fn run_ok(study: &Path, out: &Path) {
+    let o = taut()
+        .args(["run", "-q", "--backend", "cpu", "--out"])
+        .arg(out)
+        .arg(study)
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+}
+
+/// Runs `args` and returns (exit code, stderr), asserting it did not panic.
+fn code_and_err(args: &[&str]) -> (i32, String) {
+    let o = taut().args(args).output().unwrap();
+    let err = String::from_utf8_lossy(&o.stderr).into_owned();
+    assert!(!err.contains("panicked"), "{err}");
+    (o.status.code().unwrap_or(-1), err)
+}
+
+fn eval_json(args: &[&str]) -> serde_json::Value {
+    let o = taut()
+        .arg("eval")
+        .args(args)
+        .arg("--json")
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    serde_json::from_slice(&o.stdout).unwrap()
+}
+
+#[test]
+fn a_nan_torque_in_a_study_is_refused_with_its_name() {
+    let tmp = tempfile::tempdir().unwrap();
+    let study = write_file(tmp.path(), "nan.toml", &format!("tau = [nan]\n{SMALL}"));
+    let out = tmp.path().join("out");
+    let (code, err) = code_and_err(&[
+        "run",
+        study.to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert_eq!(code, 2, "{err}");
+    assert!(
+        err.contains("`tau`[0] = NaN is not a finite number"),
+        "{err}"
+    );
+    assert!(err.contains("nan.toml"), "{err}");
+    assert!(!out.exists());
+}
+
+#[test]
+fn numbers_beyond_the_guarded_range_are_refused_everywhere() {
+    // the command line
+    let (code, err) = code_and_err(&[
+        "eval",
+        "single-link-tensegrity",
+        "--q",
+        "0",
+        "--tau",
+        "1e155",
+    ]);
+    assert_eq!(code, 2, "{err}");
+    assert!(err.contains("1e155") && err.contains("1e12"), "{err}");
+    let (code, err) = code_and_err(&[
+        "eval",
+        "single-link-tensegrity",
+        "--q",
+        "30deg",
+        "--tau",
+        "1",
+        "--fy",
+        "1e155",
+    ]);
+    assert_eq!(code, 2, "{err}");
+    assert!(err.contains("--fy = 1e155"), "{err}");
+    // a study's yield and axis range
+    let tmp = tempfile::tempdir().unwrap();
+    for (name, text, expect) in [
+        (
+            "fy.toml",
+            SMALL.replace("yield = 100.0", "yield = 1e155"),
+            "`yield` = 1e155",
+        ),
+        (
+            "range.toml",
+            SMALL.replace("[-40.0, 40.0]", "[-1e200, 40.0]"),
+            "`range`[0] = -1e200",
+        ),
+    ] {
+        let study = write_file(tmp.path(), name, &text);
+        let out = tmp.path().join(name.replace(".toml", ""));
+        let (code, err) = code_and_err(&[
+            "run",
+            study.to_str().unwrap(),
+            "--out",
+            out.to_str().unwrap(),
+        ]);
+        assert_eq!(code, 2, "{err}");
+        assert!(err.contains(expect), "{err} lacks {expect}");
+    }
+    // a network file
+    let o = taut()
+        .args(["plants", "--toml", "single-link-tensegrity"])
+        .output()
+        .unwrap();
+    let text = String::from_utf8(o.stdout)
+        .unwrap()
+        .replace("length = 0.8660254037844386", "length = 1e300");
+    assert!(text.contains("1e300"));
+    let net = write_file(tmp.path(), "net.toml", &text);
+    let (code, err) = code_and_err(&["eval", net.to_str().unwrap(), "--q", "30deg", "--tau", "1"]);
+    assert_eq!(code, 2, "{err}");
+    assert!(
+        err.contains("length = 1e300") && err.contains("net.toml"),
+        "{err}"
+    );
+}
+
+/// `S∞` and `S₂` are dimensionless: scaling every force (yields and torque)
+/// by `k` leaves them unchanged, and the tensions scale by `k` — for `k`
+/// from 1e-9 to 1e9, i.e. yields from 1e-7 to 1e11 N, where squaring the
+/// torque or yield in an unscaled norm would have lost or overflowed it.
+#[test]
+fn forces_far_apart_in_magnitude_evaluate_correctly() {
+    let base = eval_json(&[
+        "single-link-tensegrity",
+        "--q",
+        "60deg",
+        "--tau",
+        "10",
+        "--fy",
+        "100",
+    ]);
+    let s0 = base["s_inf"].as_f64().unwrap();
+    let l0 = base["s_ls"].as_f64().unwrap();
+    assert!(s0 > 0.05 && s0 < 1.0, "{s0}");
+    for k in [1e-9, 1e-4, 1e4, 1e9] {
+        let v = eval_json(&[
+            "single-link-tensegrity",
+            "--q",
+            "60deg",
+            "--tau",
+            &format!("{:e}", 10.0 * k),
+            "--fy",
+            &format!("{:e}", 100.0 * k),
+        ]);
+        let s = v["s_inf"].as_f64().unwrap();
+        let l = v["s_ls"].as_f64().unwrap();
+        assert!((s - s0).abs() < 1e-12, "k = {k}: S∞ {s} vs {s0}");
+        assert!((l - l0).abs() < 1e-12, "k = {k}: S₂ {l} vs {l0}");
+        // G t∞ = τ: the tensions produce the torque, at the scale k
+        let g: Vec<f64> = v["G"][0]
+            .as_array()
+            .unwrap()
+            .iter()
+            .map(|x| x.as_f64().unwrap())
+            .collect();
+        let t: Vec<f64> = v["t_inf"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .map(|x| x.as_f64().unwrap())
+            .collect();
+        let tau: f64 = g.iter().zip(&t).map(|(a, b)| a * b).sum();
+        assert!(
+            (tau - 10.0 * k).abs() <= 1e-9 * 10.0 * k,
+            "k = {k}: G t = {tau}"
+        );
+    }
+    // A torque 1e11 where G vanishes (θ = 0: both tendons along the link)
+    // is outside range(G), not a perfect saturation of 0.
+    let v = eval_json(&["single-link-tensegrity", "--q", "0", "--tau", "1e11"]);
+    assert_eq!(v["feasible"], false);
+    assert!(
+        v["infeasible"]
+            .as_str()
+            .unwrap()
+            .contains("outside range(G)"),
+        "{v}"
+    );
+}
+
+#[test]
+fn a_worst_case_over_a_box_with_too_many_vertices_is_an_error() {
+    let tmp = tempfile::tempdir().unwrap();
+    let lo: Vec<String> = (0..21)
+        .map(|i| if i < 13 { "-1".into() } else { "0".into() })
+        .collect();
+    let hi: Vec<String> = (0..21)
+        .map(|i| if i < 13 { "1".into() } else { "0".into() })
+        .collect();
+    let text = format!(
+        r#"
+network = "plant2"
+metrics = ["worst_case"]
+yield = 100.0
+
+[torque_box]
+lo = [{}]
+hi = [{}]
+
+[[axes]]
+name = "load"
+bind = "tau.8"
+range = [-1.0, 1.0]
+steps = 2
+unit = "N"
+"#,
+        lo.join(", "),
+        hi.join(", ")
+    );
+    let study = write_file(tmp.path(), "box.toml", &text);
+    let out = tmp.path().join("out");
+    let (code, err) = code_and_err(&[
+        "run",
+        study.to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert_eq!(code, 2, "{err}");
+    assert!(
+        err.contains("13 non-zero widths") && err.contains("plant2"),
+        "{err}"
+    );
+    assert!(!out.exists());
+}
+
+#[test]
+fn run_and_merge_refuse_a_directory_that_holds_something_else() {
+    let tmp = tempfile::tempdir().unwrap();
+    let study = write_file(tmp.path(), "s.toml", SMALL);
+    let foreign = tmp.path().join("photos");
+    std::fs::create_dir(&foreign).unwrap();
+    std::fs::write(foreign.join("holiday.jpg"), b"not ours").unwrap();
+    let (code, err) = code_and_err(&[
+        "run",
+        study.to_str().unwrap(),
+        "--out",
+        foreign.to_str().unwrap(),
+    ]);
+    assert_eq!(code, 2, "{err}");
+    assert!(
+        err.contains("not empty") && err.contains("holiday.jpg"),
+        "{err}"
+    );
+    // merge: a finished shard set into the same foreign directory
+    let a = tmp.path().join("a");
+    let o = taut()
+        .args(["run", "-q", "--backend", "cpu", "--shard", "1/1", "--out"])
+        .arg(&a)
+        .arg(&study)
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let (code, err) = code_and_err(&[
+        "merge",
+        a.to_str().unwrap(),
+        "--out",
+        foreign.to_str().unwrap(),
+    ]);
+    assert_eq!(code, 2, "{err}");
+    assert!(err.contains("not empty"), "{err}");
+    assert!(!foreign.join("manifest.json").exists());
+    assert_eq!(
+        std::fs::read_dir(&foreign).unwrap().count(),
+        1,
+        "only the photo stays"
+    );
+}
+
+#[test]
+fn resume_restores_every_listed_file_of_a_finished_result() {
+    let tmp = tempfile::tempdir().unwrap();
+    let study = write_file(tmp.path(), "s.toml", SMALL);
+    let out = tmp.path().join("out");
+    run_ok(&study, &out);
+    let field = std::fs::read(out.join("s_inf.npy")).unwrap();
+    let csv_name = "s_inf_over_tau.csv";
+    let csv = std::fs::read(out.join(csv_name)).unwrap();
+    let resume = || {
+        let o = taut()
+            .args(["run", "--resume", "--backend", "cpu", "--out"])
+            .arg(&out)
+            .arg(&study)
+            .output()
+            .unwrap();
+        let err = String::from_utf8_lossy(&o.stderr).into_owned();
+        assert!(o.status.success(), "{err}");
+        err
+    };
+    // Every chunk intact, a reduction edited: rewritten from the journal.
+    std::fs::write(out.join(csv_name), b"theta,max\n1,2\n").unwrap();
+    let err = resume();
+    assert_eq!(std::fs::read(out.join(csv_name)).unwrap(), csv, "{err}");
+    assert!(err.contains(csv_name), "{err}");
+    // A field deleted: its chunks are recomputed.
+    std::fs::remove_file(out.join("s_inf.npy")).unwrap();
+    std::fs::remove_file(out.join(csv_name)).unwrap();
+    let err = resume();
+    assert_eq!(
+        std::fs::read(out.join("s_inf.npy")).unwrap(),
+        field,
+        "{err}"
+    );
+    assert_eq!(std::fs::read(out.join(csv_name)).unwrap(), csv, "{err}");
+    let (code, err) = code_and_err(&["verify", out.to_str().unwrap(), "--samples", "5"]);
+    assert_eq!(code, 0, "{err}");
+}
+
+#[test]
+fn a_failing_plot_leaves_a_valid_result_and_says_so() {
+    let tmp = tempfile::tempdir().unwrap();
+    // Planned fine, fails when drawn: its folder would be the file
+    // `study.toml` the run copies into the result.
+    let text = format!(
+        "{SMALL}\n[[plot]]\nfile = \"study.toml/fig.png\"\nmetric = \"s_inf\"\nx = \"theta\"\ny = \"tau\"\n"
+    );
+    let study = write_file(tmp.path(), "s.toml", &text);
+    let out = tmp.path().join("out");
+    let (code, err) = code_and_err(&[
+        "run",
+        "--backend",
+        "cpu",
+        study.to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert_eq!(code, 4, "{err}");
+    assert!(err.contains("complete and valid"), "{err}");
+    assert!(
+        !err.contains("done:"),
+        "success reported before the plot: {err}"
+    );
+    let (code, err) = code_and_err(&["verify", out.to_str().unwrap(), "--samples", "5"]);
+    assert_eq!(code, 0, "{err}");
+}
+
+fn edit_json(path: &Path, f: impl FnOnce(&mut serde_json::Value)) {
+    let mut v: serde_json::Value = serde_json::from_slice(&std::fs::read(path).unwrap()).unwrap();
+    f(&mut v);
+    std::fs::write(path, serde_json::to_vec_pretty(&v).unwrap()).unwrap();
+}
+
+#[test]
+fn verify_checks_axis_values_and_reductions() {
+    let tmp = tempfile::tempdir().unwrap();
+    let study = write_file(tmp.path(), "s.toml", SMALL);
+    let out = tmp.path().join("out");
+    run_ok(&study, &out);
+    let (code, err) = code_and_err(&["verify", out.to_str().unwrap(), "--samples", "5"]);
+    assert_eq!(code, 0, "{err}");
+
+    // An edited axis value in the manifest.
+    let axes = tmp.path().join("axes");
+    copy_dir(&out, &axes);
+    edit_json(&axes.join("manifest.json"), |v| {
+        v["axes"][0]["values"][3] = 61.5.into()
+    });
+    let (code, err) = code_and_err(&["verify", axes.to_str().unwrap(), "--samples", "5"]);
+    assert_eq!(code, 2, "{err}");
+    assert!(
+        err.contains("axis `theta`") && err.contains("value [3]"),
+        "{err}"
+    );
+
+    // An edited reduction value.
+    let red = tmp.path().join("red");
+    copy_dir(&out, &red);
+    let p = red.join("s_inf_over_tau.csv");
+    let text = std::fs::read_to_string(&p).unwrap();
+    let mut lines: Vec<String> = text.lines().map(String::from).collect();
+    let mut cols: Vec<String> = lines[2].split(',').map(String::from).collect();
+    cols[1] = "0.5".into(); // the max of the second θ
+    lines[2] = cols.join(",");
+    std::fs::write(&p, lines.join("\n") + "\n").unwrap();
+    let o = taut()
+        .args(["verify"])
+        .arg(&red)
+        .args(["--samples", "5"])
+        .output()
+        .unwrap();
+    let report = String::from_utf8_lossy(&o.stdout);
+    assert_eq!(o.status.code(), Some(1), "{report}");
+    assert!(
+        report.contains("s_inf_over_tau.csv") && report.contains("DIFFERS"),
+        "{report}"
+    );
+    assert!(report.contains("cells that disagree: 1"), "{report}");
+}
+
+/// A worst case over a box of 2¹³ vertices on the facet path is computed
+/// exactly but cannot be checked by LP (more than 4096 LPs per point):
+/// verify says so and exits 3, as documented, not 0.
+#[test]
+fn verify_exits_3_when_a_field_is_not_checkable() {
+    let tmp = tempfile::tempdir().unwrap();
+    // 13 pulley joints on one chain, 14 pulley tendons: facets (C(14, 12) subsets).
+    let mut net = String::from(
+        "name = \"snake\"\nyield = 100.0\n\n[[chains]]\nname = \"c\"\nbase = [0.0, 0.0]\n",
+    );
+    for i in 0..13 {
+        net += &format!("[[chains.bars]]\nname = \"b{i}\"\nlength = 0.1\ncom = 0.05\nmass = 0.1\ninertia = 0.001\n");
+    }
+    for j in 0..14 {
+        let radii: Vec<String> = (0..13)
+            .map(|i| {
+                format!(
+                    "{:.3}",
+                    0.01 * (1.0 + ((i * 7 + j * 3) % 5) as f64)
+                        * if (i + j) % 2 == 0 { 1.0 } else { -1.0 }
+                )
+            })
+            .collect();
+        net += &format!(
+            "\n[[tendons]]\nname = \"t{j}\"\nchain = \"c\"\nradii = [{}]\n",
+            radii.join(", ")
+        );
+    }
+    write_file(tmp.path(), "snake.toml", &net);
+    let ones = vec!["0.01"; 13].join(", ");
+    let text = format!(
+        "network = \"snake.toml\"\nmetrics = [\"worst_case\"]\n\n[torque_box]\nlo = [{}]\nhi = [{ones}]\n\n[[axes]]\nname = \"tau0\"\nbind = \"tau.0\"\nvalues = [0.0, 0.01]\nunit = \"Nm\"\n",
+        ones.replace("0.01", "-0.01")
+    );
+    let study = write_file(tmp.path(), "s.toml", &text);
+    let out = tmp.path().join("out");
+    run_ok(&study, &out);
+    let o = taut().args(["verify"]).arg(&out).output().unwrap();
+    let report = String::from_utf8_lossy(&o.stdout);
+    assert_eq!(
+        o.status.code(),
+        Some(3),
+        "{report}{}",
+        String::from_utf8_lossy(&o.stderr)
+    );
+    assert!(report.contains("not checkable"), "{report}");
+}
+
+#[test]
+fn huge_grids_are_refused_before_anything_is_allocated() {
+    let tmp = tempfile::tempdir().unwrap();
+    for (steps, expect) in [
+        ("1000000000000", "more than one axis may have"),
+        ("100000000", "more than one axis may have"),
+    ] {
+        let study = write_file(
+            tmp.path(),
+            "big.toml",
+            &SMALL.replace("steps = 17", &format!("steps = {steps}")),
+        );
+        let out = tmp.path().join("out");
+        let (code, err) = code_and_err(&[
+            "run",
+            study.to_str().unwrap(),
+            "--out",
+            out.to_str().unwrap(),
+        ]);
+        assert_eq!(code, 2, "{err}");
+        assert!(err.contains(expect), "{err}");
+    }
+    // four axes of 2²² each: 2⁸⁸ points, refused from the sizes alone
+    let mut text = SMALL
+        .replace("steps = 17", "steps = 4194304")
+        .replace("steps = 13", "steps = 4194304");
+    text += "\n[[axes]]\nname = \"f\"\nbind = \"yield\"\nrange = [1.0, 2.0]\nsteps = 4194304\n";
+    let study = write_file(tmp.path(), "grid.toml", &text);
+    let (code, err) = code_and_err(&[
+        "run",
+        study.to_str().unwrap(),
+        "--out",
+        tmp.path().join("o").to_str().unwrap(),
+    ]);
+    assert_eq!(code, 2, "{err}");
+    assert!(err.contains("more than taut evaluates"), "{err}");
+}
+
+#[test]
+fn picture_sizes_are_capped_with_a_clear_error() {
+    let tmp = tempfile::tempdir().unwrap();
+    let study = write_file(tmp.path(), "s.toml", SMALL);
+    let out = tmp.path().join("out");
+    run_ok(&study, &out);
+    let png = tmp.path().join("big.png");
+    let (code, err) = code_and_err(&[
+        "plot",
+        out.to_str().unwrap(),
+        "--metric",
+        "s_inf",
+        "--x",
+        "theta",
+        "--y",
+        "tau",
+        "--width",
+        "100000",
+        "--height",
+        "100000",
+        "--out",
+        png.to_str().unwrap(),
+    ]);
+    assert_eq!(code, 2, "{err}");
+    assert!(err.contains("too large"), "{err}");
+    assert!(!png.exists());
+    let (code, err) = code_and_err(&[
+        "draw",
+        "plant1",
+        "--q",
+        "0,0,0,0",
+        "--width",
+        "100000",
+        "--height",
+        "100000",
+        "--out",
+        png.to_str().unwrap(),
+    ]);
+    assert_eq!(code, 2, "{err}");
+    assert!(err.contains("too large"), "{err}");
+}
+
+/// `taut eval` on a network of 1000 tendons takes the engine's solver
+/// (facets need no nullspace basis) and agrees with the closed form of a
+/// rank-1 network: `S∞ = |τ − ĝ·1| / Σ|ĝ_j|` with `ĝ_j = g_j f_y/2`.
+#[test]
+fn eval_handles_a_thousand_tendons() {
+    let tmp = tempfile::tempdir().unwrap();
+    let mut net = String::from(
+        "name = \"thousand\"\nyield = 100.0\n\n[[chains]]\nname = \"arm\"\nbase = [0.0, 0.0]\n[[chains.bars]]\nname = \"link\"\nlength = 1.0\ncom = 0.5\nmass = 1.0\ninertia = 0.08\n\n[[nodes]]\nname = \"tip\"\nbar = \"link\"\nalong_fraction = 1.0\nacross = 0.0\n",
+    );
+    for i in 0..1000 {
+        let a = 2.0 * std::f64::consts::PI * i as f64 / 1000.0 + 0.001;
+        net += &format!(
+            "\n[[nodes]]\nname = \"b{i}\"\nbase = [{}, {}]\n",
+            2.0 * a.cos(),
+            2.0 * a.sin()
+        );
+    }
+    for i in 0..1000 {
+        net += &format!("\n[[tendons]]\nname = \"t{i}\"\nfrom = \"b{i}\"\nto = \"tip\"\n");
+    }
+    let path = write_file(tmp.path(), "thousand.toml", &net);
+    // Ran for more than 10 minutes on `main` (an O(m⁴) nullspace basis);
+    // a timeout turns a return of that into a failure, not a hang.
+    let o = taut()
+        .args([
+            "eval",
+            path.to_str().unwrap(),
+            "--q",
+            "30deg",
+            "--tau",
+            "40",
+            "--json",
+        ])
+        .timeout(std::time::Duration::from_secs(120))
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    let g: Vec<f64> = v["G"][0]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|x| x.as_f64().unwrap())
+        .collect();
+    assert_eq!(g.len(), 1000);
+    let ghat: Vec<f64> = g.iter().map(|x| x * 50.0).collect();
+    let b = 40.0 - ghat.iter().sum::<f64>();
+    let expect = b.abs() / ghat.iter().map(|x| x.abs()).sum::<f64>();
+    let s = v["s_inf"].as_f64().unwrap();
+    assert!((s - expect).abs() < 1e-12, "S∞ {s}, closed form {expect}");
+}
+
+fn copy_dir(from: &Path, to: &Path) {
+    std::fs::create_dir_all(to).unwrap();
+    for e in std::fs::read_dir(from).unwrap().flatten() {
+        if e.file_type().unwrap().is_file() {
+            std::fs::copy(e.path(), to.join(e.file_name())).unwrap();
+        }
+    }
+}
