@@ -91,6 +91,53 @@ pub fn signed_all(what: impl Display, v: &[f64]) -> Result<(), NumberError> {
     Ok(())
 }
 
+/// Keys whose integers are identifiers, not quantities (exempt from the
+/// magnitude bound of [`check_toml`]).
+const NOT_QUANTITIES: &[&str] = &["seed"];
+
+/// The guard over a whole TOML file before it is deserialized: every
+/// number in it, at any depth, is finite and `|x| ≤ MAX_MAGNITUDE` (its
+/// error names the key, e.g. `axes[0].range[1]`). Text that is not TOML
+/// passes here; the typed parse that follows reports its syntax. The typed
+/// validation then applies the stricter per-quantity rules ([`positive`]).
+pub fn check_toml(src: &str) -> Result<(), NumberError> {
+    let Ok(table) = toml::from_str::<toml::Table>(src) else {
+        return Ok(());
+    };
+    fn walk(v: &toml::Value, path: &mut String, key: &str) -> Result<(), NumberError> {
+        match v {
+            toml::Value::Float(x) => signed(&*path, *x).map(|_| ()),
+            toml::Value::Integer(i) if !NOT_QUANTITIES.contains(&key) => {
+                signed(&*path, *i as f64).map(|_| ())
+            }
+            toml::Value::Array(a) => {
+                for (i, x) in a.iter().enumerate() {
+                    let len = path.len();
+                    path.push_str(&format!("[{i}]"));
+                    walk(x, path, key)?;
+                    path.truncate(len);
+                }
+                Ok(())
+            }
+            toml::Value::Table(t) => {
+                for (k, x) in t {
+                    let len = path.len();
+                    if !path.is_empty() {
+                        path.push('.');
+                    }
+                    path.push_str(k);
+                    walk(x, path, k)?;
+                    path.truncate(len);
+                }
+                Ok(())
+            }
+            _ => Ok(()),
+        }
+    }
+    let mut path = String::new();
+    walk(&toml::Value::Table(table), &mut path, "")
+}
+
 /// `‖v‖₂`, scaled by the largest entry so that it neither overflows nor
 /// underflows (`‖(1e200, 1e200)‖ = 1.414e200`, not ∞). NaN in, NaN out.
 pub fn norm2(v: impl IntoIterator<Item = f64> + Clone) -> f64 {
@@ -143,6 +190,17 @@ mod tests {
         ));
         let e = signed_all("tau", &[1.0, f64::INFINITY]).unwrap_err();
         assert!(e.to_string().starts_with("tau[1] = inf"), "{e}");
+    }
+
+    #[test]
+    fn toml_guard_names_the_key_of_any_number() {
+        let e = check_toml("a = 1\n[[axes]]\nrange = [0.0, 1e200]\n").unwrap_err();
+        assert!(e.to_string().starts_with("axes[0].range[1] = 1e200"), "{e}");
+        let e = check_toml("[limits]\nv = nan\n").unwrap_err();
+        assert!(matches!(e, NumberError::NotFinite { .. }), "{e}");
+        assert!(check_toml("seed = 123456789012345678\nx = -1e12\n").is_ok());
+        assert!(check_toml("not toml [").is_ok());
+        assert!(check_toml("n = 10000000000000\n").is_err());
     }
 
     #[test]

@@ -212,6 +212,10 @@ fn unit_factor(u: AngleUnit) -> f64 {
 
 pub fn parse(src: &str, origin: &FsPath) -> Result<SimStudy, StudyError> {
     let p = origin.display().to_string();
+    crate::numeric::check_toml(src).map_err(|e| StudyError::Parse {
+        path: p.clone(),
+        message: e.to_string(),
+    })?;
     let file: StudyFile = toml::from_str(src).map_err(|e| StudyError::Parse {
         path: p.clone(),
         message: e.to_string(),

@@ -171,6 +171,10 @@ pub fn parse_network(src: &str, origin: &str, default_name: &str) -> Result<Netw
 /// Parses network TOML text of either kind: `[[chains]]` make a planar
 /// network, `[[bars]]` a 3-D one.
 pub fn parse_any(src: &str, origin: &str, default_name: &str) -> Result<AnyNetwork, NetworkError> {
+    crate::numeric::check_toml(src).map_err(|e| NetworkError::Parse {
+        path: origin.to_string(),
+        message: e.to_string(),
+    })?;
     let file: NetworkFile = toml::from_str(src).map_err(|e| NetworkError::Parse {
         path: origin.to_string(),
         message: e.to_string(),

@@ -422,6 +422,10 @@ impl Study {
         let shown = path
             .map(|p| p.display().to_string())
             .unwrap_or_else(|| "<inline>".into());
+        crate::numeric::check_toml(src).map_err(|e| StudyError::Invalid {
+            path: shown.clone(),
+            message: e.to_string(),
+        })?;
         let file: StudyFile = toml::from_str(src).map_err(|e| StudyError::Invalid {
             path: shown.clone(),
             message: e.to_string(),

@@ -190,6 +190,10 @@ pub fn load(path: &FsPath) -> Result<MinTimeStudy, StudyError> {
 
 pub fn parse(src: &str, origin: &FsPath) -> Result<MinTimeStudy, StudyError> {
     let p = origin.display().to_string();
+    crate::numeric::check_toml(src).map_err(|e| StudyError::Parse {
+        path: p.clone(),
+        message: e.to_string(),
+    })?;
     let file: StudyFile = toml::from_str(src).map_err(|e| StudyError::Parse {
         path: p.clone(),
         message: e.to_string(),

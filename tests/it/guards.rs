@@ -74,10 +74,7 @@ fn a_nan_torque_in_a_study_is_refused_with_its_name() {
         out.to_str().unwrap(),
     ]);
     assert_eq!(code, 2, "{err}");
-    assert!(
-        err.contains("`tau`[0] = NaN is not a finite number"),
-        "{err}"
-    );
+    assert!(err.contains("tau[0] = NaN is not a finite number"), "{err}");
     assert!(err.contains("nan.toml"), "{err}");
     assert!(!out.exists());
 }
@@ -113,12 +110,12 @@ fn numbers_beyond_the_guarded_range_are_refused_everywhere() {
         (
             "fy.toml",
             SMALL.replace("yield = 100.0", "yield = 1e155"),
-            "`yield` = 1e155",
+            "yield = 1e155",
         ),
         (
             "range.toml",
             SMALL.replace("[-40.0, 40.0]", "[-1e200, 40.0]"),
-            "`range`[0] = -1e200",
+            "axes[1].range[0] = -1e200",
         ),
     ] {
         let study = write_file(tmp.path(), name, &text);
@@ -146,6 +143,41 @@ fn numbers_beyond_the_guarded_range_are_refused_everywhere() {
     assert_eq!(code, 2, "{err}");
     assert!(
         err.contains("length = 1e300") && err.contains("net.toml"),
+        "{err}"
+    );
+}
+
+/// The f32 kernel takes a study only when every number it is given fits
+/// its safe range; the CPU engine takes the rest.
+#[test]
+fn the_gpu_kernel_refuses_numbers_beyond_f32s_safe_range() {
+    let ok = taut::study::Study::parse(SMALL, None).unwrap();
+    assert!(taut::engine::gpu::GpuBackend::supports(&ok).is_ok());
+    for (from, to) in [
+        ("[-40.0, 40.0]", "[-4e7, 4e7]"),
+        ("yield = 100.0", "yield = 1e-7"),
+    ] {
+        let study = taut::study::Study::parse(&SMALL.replace(from, to), None).unwrap();
+        let why = taut::engine::gpu::GpuBackend::supports(&study).unwrap_err();
+        assert!(why.contains("f32 kernel"), "{why}");
+    }
+    // `auto` then runs it on the CPU, with the reason.
+    let tmp = tempfile::tempdir().unwrap();
+    let study = write_file(
+        tmp.path(),
+        "s.toml",
+        &SMALL.replace("[-40.0, 40.0]", "[-4e7, 4e7]"),
+    );
+    let out = tmp.path().join("out");
+    let (code, err) = code_and_err(&[
+        "run",
+        study.to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert_eq!(code, 0, "{err}");
+    assert!(
+        err.contains("f32 kernel") && err.contains("running on the CPU"),
         "{err}"
     );
 }
