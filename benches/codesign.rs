@@ -7,8 +7,8 @@
 use std::time::Instant;
 use taut::engine::cpu::CpuBackend;
 use taut::engine::gpu::GpuBackend;
-use taut::engine::run::{run_study, RunOptions};
 use taut::engine::Backend;
+use taut::run::{run_study, RunOptions};
 use taut::study::Study;
 
 fn main() {

@@ -18,8 +18,8 @@
 use rayon::prelude::*;
 use std::io::Write;
 use std::time::Instant;
-use taut::engine::run::{run_study, RunOptions};
 use taut::engine::{chunks, cpu};
+use taut::run::{run_study, RunOptions};
 use taut::study::Study;
 
 /// Peak resident set since the last reset, in MiB (Linux; 0 elsewhere).

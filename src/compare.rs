@@ -4,7 +4,7 @@
 //! and their difference `S∞(A) − S∞(B)`, and prints which network sustains
 //! more torque where, and by how much (`summary.csv` holds the same table).
 
-use crate::engine::run::{run_study, RunOptions};
+use crate::run::{run_study, RunOptions};
 use crate::study::Study;
 use anyhow::{bail, Context, Result};
 use std::path::PathBuf;

@@ -28,6 +28,7 @@ pub mod numeric;
 pub mod output;
 pub mod plot;
 pub mod rank;
+pub mod run;
 pub mod saturation;
 pub mod simd;
 pub mod study;

@@ -8,7 +8,6 @@
 
 pub mod cpu;
 pub mod gpu;
-pub mod run;
 
 use crate::study::{Axis, Metric, Study};
 use serde::{Deserialize, Serialize};

@@ -2,8 +2,8 @@
 
 use crate::engine::cpu::CpuBackend;
 use crate::engine::gpu::{GpuBackend, OpenError};
-use crate::engine::run::{merge, run_study, RunOptions};
 use crate::engine::Backend;
+use crate::run::{merge, run_study, RunOptions};
 use crate::study::{Study, DEFAULT_MAX_POINTS};
 use anyhow::{bail, Context, Result};
 use std::path::PathBuf;
@@ -190,7 +190,7 @@ impl StudyCommand {
             StudyCommand::Run(a) => {
                 let study = Study::load(&a.study)?;
                 let threads = a.threads.unwrap_or_else(rayon::current_num_threads).max(1);
-                crate::engine::run::check_limits(&study, a.max_points)?;
+                crate::run::check_limits(&study, a.max_points)?;
                 let backend = select_backend(a.backend, &study, threads, a.quiet)?;
                 let opts = RunOptions {
                     out: a.out.clone(),

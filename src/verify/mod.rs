@@ -962,7 +962,7 @@ pub fn verify_dir(dir: &Path, opts: &VerifyOptions) -> Result<VerifyReport> {
     // Every chunk's bytes must still match the checksum its run recorded:
     // a flipped byte is refused here, naming its chunk, before any LP runs
     // (the LP comparison below is for values a run computed wrongly).
-    let expected_csv = crate::engine::run::check_complete(dir)?;
+    let expected_csv = crate::run::check_complete(dir)?;
     let stored: Vec<reductions::StoredField> = fields
         .iter()
         .zip(&manifest.fields)

@@ -5,8 +5,8 @@
 
 use std::path::{Path, PathBuf};
 use taut::engine::cpu::CpuBackend;
-use taut::engine::run::{run_study, RunOptions};
 use taut::rank::{Ranking, Status};
+use taut::run::{run_study, RunOptions};
 use taut::saturation::Prepared;
 use taut::study::{AxisClass, Study};
 

@@ -188,7 +188,7 @@ fn make_reference_result() -> tempfile::TempDir {
         )
         .unwrap();
         let study = Study::load(&study_path).unwrap();
-        let opts = taut::engine::run::RunOptions {
+        let opts = taut::run::RunOptions {
             out: tmp.path().join("result"),
             shard: None,
             resume: false,
@@ -196,8 +196,7 @@ fn make_reference_result() -> tempfile::TempDir {
             max_points: 1 << 20,
             threads: Some(1),
         };
-        taut::engine::run::run_study(&study, &taut::engine::cpu::CpuBackend { threads: 1 }, &opts)
-            .unwrap();
+        taut::run::run_study(&study, &taut::engine::cpu::CpuBackend { threads: 1 }, &opts).unwrap();
         tmp
     }
 }
@@ -304,7 +303,7 @@ proptest! {
         }
         // `--resume` on the mutated result: recomputes or refuses, never panics.
         if let Ok(study) = Study::load(&src.parent().unwrap().join("s.toml")) {
-            let opts = taut::engine::run::RunOptions {
+            let opts = taut::run::RunOptions {
                 out: dir.clone(),
                 shard: None,
                 resume: true,
@@ -312,7 +311,7 @@ proptest! {
                 max_points: 1 << 20,
                 threads: Some(1),
             };
-            if let Err(e) = taut::engine::run::run_study(&study, &taut::engine::cpu::CpuBackend { threads: 1 }, &opts) {
+            if let Err(e) = taut::run::run_study(&study, &taut::engine::cpu::CpuBackend { threads: 1 }, &opts) {
                 let msg = format!("{e:#}");
                 prop_assert!(msg.contains(file) || msg.contains(&dir.display().to_string()), "resume, {file}: {msg}");
             }

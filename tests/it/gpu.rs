@@ -137,7 +137,7 @@ fn fig3_reductions_agree_on_both_backends() {
     let study = Study::load(std::path::Path::new("studies/paper-fig3.toml")).unwrap();
     let tmp = tempfile::tempdir().unwrap();
     let run = |b: &dyn Backend, dir: &str| {
-        let opts = taut::engine::run::RunOptions {
+        let opts = taut::run::RunOptions {
             out: tmp.path().join(dir),
             shard: None,
             resume: false,
@@ -145,7 +145,7 @@ fn fig3_reductions_agree_on_both_backends() {
             max_points: u64::MAX,
             threads: Some(2),
         };
-        taut::engine::run::run_study(&study, b, &opts)
+        taut::run::run_study(&study, b, &opts)
             .unwrap()
             .manifest
             .unwrap()

@@ -288,7 +288,7 @@ fn finished_chunks(dir: &Path) -> Vec<u64> {
     let Ok(files) = FieldFiles::open_read(dir, &plan) else {
         return Vec::new();
     };
-    taut::engine::run::chunk_status(dir, &plan, &files)
+    taut::run::chunk_status(dir, &plan, &files)
         .map(|s| s.good.iter().map(|r| r.index).collect())
         .unwrap_or_default()
 }
@@ -704,7 +704,7 @@ fn a_failing_backend_finishes_on_the_cpu_and_keeps_finished_chunks() {
     let tmp = tempfile::tempdir().unwrap();
     let path = write_study(tmp.path(), "mixed.toml", MIXED);
     let study = taut::study::Study::load(&path).unwrap();
-    let opts = |dir: &str| taut::engine::run::RunOptions {
+    let opts = |dir: &str| taut::run::RunOptions {
         out: tmp.path().join(dir),
         shard: None,
         resume: false,
@@ -712,8 +712,7 @@ fn a_failing_backend_finishes_on_the_cpu_and_keeps_finished_chunks() {
         max_points: u64::MAX,
         threads: Some(1),
     };
-    let s =
-        taut::engine::run::run_study(&study, &Failing { ok_chunks: 3 }, &opts("failing")).unwrap();
+    let s = taut::run::run_study(&study, &Failing { ok_chunks: 3 }, &opts("failing")).unwrap();
     let m = s.manifest.unwrap();
     assert!(
         m.backend_detail.contains("remaining chunks on the CPU"),
@@ -721,7 +720,7 @@ fn a_failing_backend_finishes_on_the_cpu_and_keeps_finished_chunks() {
         m.backend_detail
     );
     assert_eq!(m.chunks_computed, m.chunks);
-    let clean = taut::engine::run::run_study(
+    let clean = taut::run::run_study(
         &study,
         &taut::engine::cpu::CpuBackend { threads: 1 },
         &opts("cpu"),
@@ -821,7 +820,7 @@ fn a_result_directory_in_use_is_refused_with_the_holder() {
     first.kill().unwrap();
     first.wait().unwrap();
     // Released with its process.
-    assert!(taut::engine::run::DirLock::acquire(&out).is_ok());
+    assert!(taut::run::DirLock::acquire(&out).is_ok());
 }
 
 #[test]

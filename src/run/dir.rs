@@ -1,0 +1,146 @@
+//! The result directory: its plan, its lock, what may already be in it.
+
+use super::*;
+
+pub(super) fn read_plan(dir: &Path) -> Result<Option<Plan>> {
+    let p = dir.join("plan.json");
+    if !p.exists() {
+        return Ok(None);
+    }
+    let text = std::fs::read_to_string(&p).with_context(|| format!("reading {}", p.display()))?;
+    let plan: Plan = serde_json::from_str(&text)
+        .with_context(|| format!("{} is not a taut plan", p.display()))?;
+    plan.check()
+        .map_err(|why| anyhow!("{} is damaged or was edited: {why}", p.display()))?;
+    Ok(Some(plan))
+}
+
+/// An exclusive lock on a result directory for as long as it lives
+/// (`DIR/.taut.lock`, an OS file lock, so it is released when the process
+/// ends, kill -9 included). A second `run`, `--resume` or `merge` into the
+/// same directory is refused with the holder's process id.
+pub struct DirLock {
+    _file: std::fs::File,
+}
+
+impl DirLock {
+    pub fn acquire(dir: &Path) -> Result<DirLock> {
+        use std::io::{Read, Seek};
+        let path = dir.join(LOCK_FILE);
+        let mut f = std::fs::OpenOptions::new()
+            .read(true)
+            .write(true)
+            .create(true)
+            .truncate(false)
+            .open(&path)
+            .with_context(|| format!("cannot create {}", path.display()))?;
+        match f.try_lock() {
+            Ok(()) => {}
+            Err(std::fs::TryLockError::WouldBlock) => {
+                let mut pid = String::new();
+                let _ = f.read_to_string(&mut pid);
+                bail!(
+                    "{} is in use by process {} (another taut run, --resume or merge); wait for it or choose another --out",
+                    dir.display(),
+                    pid.trim()
+                );
+            }
+            Err(std::fs::TryLockError::Error(e)) => {
+                bail!("cannot lock {}: {e}", path.display())
+            }
+        }
+        f.set_len(0)?;
+        f.rewind()?;
+        write!(f, "{}", std::process::id())?;
+        Ok(DirLock { _file: f })
+    }
+}
+
+/// Prepares `dir`: creates it, checks it is writable and holds no other result.
+/// The lock file of a result directory.
+pub(super) const LOCK_FILE: &str = ".taut.lock";
+
+/// taut's own scratch names in a result directory: the lock, the write
+/// probe and temporary files of [`write_atomic`] not yet renamed.
+pub(super) fn is_scratch(name: &str) -> bool {
+    name == LOCK_FILE
+        || name == ".taut-write-test"
+        || (name.starts_with('.') && name.contains(".tmp"))
+}
+
+/// The plan of the result already in the output directory `dir`, if any;
+/// an error when `dir` holds another study's result, or is not empty and
+/// holds no taut result at all (so nothing of someone else's is mixed with
+/// or overwritten by a result).
+pub(super) fn check_out_dir(dir: &Path, plan: &Plan) -> Result<Option<Plan>> {
+    match read_plan(dir)? {
+        Some(old) if !old.same_work(plan) => bail!(
+            "{} holds a result of another study ({}); choose a new --out",
+            dir.display(),
+            old.difference(plan)
+        ),
+        Some(old) => Ok(Some(old)),
+        None => {
+            let mut other: Vec<String> = std::fs::read_dir(dir)
+                .with_context(|| format!("reading {}", dir.display()))?
+                .flatten()
+                .map(|e| e.file_name().to_string_lossy().into_owned())
+                .filter(|n| !is_scratch(n))
+                .collect();
+            if other.is_empty() {
+                return Ok(None);
+            }
+            other.sort();
+            bail!(
+                "{} is not empty and holds no taut result (it has {}{}); choose an empty or new --out",
+                dir.display(),
+                other
+                    .iter()
+                    .take(3)
+                    .map(|n| format!("`{n}`"))
+                    .collect::<Vec<_>>()
+                    .join(", "),
+                if other.len() > 3 { ", …" } else { "" }
+            )
+        }
+    }
+}
+
+pub(super) fn prepare_dir(dir: &Path, plan: &Plan, resume: bool) -> Result<DirLock> {
+    if dir.is_dir() {
+        // Before the lock file is created: refusing a directory of someone
+        // else's leaves nothing in it. Checked again under the lock.
+        check_out_dir(dir, plan)?;
+    }
+    std::fs::create_dir_all(dir)
+        .with_context(|| format!("cannot create output directory {}", dir.display()))?;
+    let lock = DirLock::acquire(dir)?;
+    let probe = dir.join(".taut-write-test");
+    std::fs::write(&probe, b"")
+        .with_context(|| format!("output directory {} is not writable", dir.display()))?;
+    let _ = std::fs::remove_file(&probe);
+    match check_out_dir(dir, plan)? {
+        Some(_) if !resume => bail!(
+            "{} already holds a run of this study; pass --resume to continue it, or choose a new --out",
+            dir.display()
+        ),
+        _ => {}
+    }
+    // Leftovers of a killed run: temporary files never renamed.
+    for e in std::fs::read_dir(dir)?.flatten() {
+        let name = e.file_name().to_string_lossy().into_owned();
+        if name.starts_with('.') && name.contains(".tmp") {
+            let _ = std::fs::remove_file(e.path());
+        }
+    }
+    write_atomic(
+        &dir.join("plan.json"),
+        serde_json::to_string_pretty(plan)?.as_bytes(),
+    )?;
+    Ok(lock)
+}
+
+/// `DIR/journal.bin`.
+pub fn journal_path(dir: &Path) -> PathBuf {
+    dir.join("journal.bin")
+}

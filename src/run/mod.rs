@@ -1,0 +1,503 @@
+//! Running a study into a result directory:
+//!
+//! ```text
+//! DIR/plan.json          what the chunks are (written first)
+//! DIR/<metric>.npy       dense fields, user axis order, NaN = infeasible:
+//!                        created at full size when the run starts, each
+//!                        chunk written in place (output::fields)
+//! DIR/journal.bin        finished chunks: checksums of their bytes and their
+//!                        reduction partials (output::journal)
+//! DIR/shard-K-of-N.json  what a shard run did (shard runs only)
+//! DIR/<metric>_over_<axes>.csv   reductions
+//! DIR/manifest.json      axes, fields, dtype, shape, counts, timings, backend
+//! ```
+//!
+//! Chunks are numbered; shard `K/N` (1 ≤ K ≤ N) owns the chunks with
+//! `index mod N = K − 1`. A chunk is finished when the journal has a record
+//! for it whose checksums match its bytes in the field files; `--resume`
+//! computes every other chunk. Reductions are merged in chunk order, so
+//! sharded, resumed and plain runs give identical bytes.
+//!
+//! **Durability**, as a database orders it: a chunk's bytes are written,
+//! the field files synced, and only then its record appended to the journal;
+//! syncs come in batches ([`COMMIT_EVERY`], [`COMMIT_BYTES`]), once more at the end. A kill
+//! at any moment leaves chunks that are either recorded and intact, or
+//! recomputed by `--resume`.
+
+mod dir;
+mod finish;
+mod merge;
+mod status;
+
+use dir::{check_out_dir, prepare_dir, read_plan};
+pub use dir::{journal_path, DirLock};
+pub use finish::{finalize, RunInfo};
+use finish::{reduction_texts, repair_reductions};
+pub use merge::merge;
+use status::chunk_range;
+pub use status::{check_complete, chunk_status, ChunkStatus, Fold};
+
+use crate::engine::{chunks, kept_of, Agg, Backend, BackendError, Chunk, FieldSink};
+use crate::output::fields::{runs, FieldFiles};
+use crate::output::journal::{self, FieldSum, Record};
+use crate::output::{AxisEntry, FieldEntry, Manifest, Plan, ReductionEntry};
+use crate::study::{AxisClass, Dtype, Op, Study};
+use crate::util::write_atomic;
+use anyhow::{anyhow, bail, Context, Result};
+use std::io::Write;
+use std::path::{Path, PathBuf};
+use std::sync::atomic::{AtomicU64, Ordering};
+use std::sync::Mutex;
+use std::time::{Duration, Instant};
+
+/// How often finished chunks are made durable: the field files synced,
+/// then their journal records appended (one sync per batch, not per chunk).
+pub const COMMIT_EVERY: Duration = Duration::from_secs(1);
+
+/// ... or as soon as this many bytes of records wait (reductions that keep
+/// many cells make large records; they must not pile up in memory).
+pub const COMMIT_BYTES: usize = 8 << 20;
+
+/// Largest number of cells one reduction may keep.
+pub const MAX_REDUCTION_CELLS: u64 = 1 << 24;
+
+#[derive(Clone, Debug)]
+pub struct RunOptions {
+    pub out: PathBuf,
+    /// `(K, N)`, 1-based.
+    pub shard: Option<(u64, u64)>,
+    pub resume: bool,
+    pub quiet: bool,
+    pub max_points: u64,
+    pub threads: Option<usize>,
+}
+
+/// What a run did.
+#[derive(Clone, Debug)]
+pub struct RunSummary {
+    pub complete: bool,
+    pub chunks_computed: u64,
+    pub chunks_reused: u64,
+    pub eval_seconds: f64,
+    pub manifest: Option<Manifest>,
+}
+
+/// Checks limits that do not need the file system.
+pub fn check_limits(study: &Study, max_points: u64) -> Result<()> {
+    let points = study.points();
+    if points > max_points {
+        bail!(
+            "the grid has {points} points, more than --max-points {max_points}; \
+             use fewer steps or raise --max-points"
+        );
+    }
+    let field_bytes = points.saturating_mul(study.dtype.size() as u64);
+    if !study.fields.is_empty() && field_bytes > (1u64 << 34) {
+        bail!(
+            "each dense field would take {:.1} GiB; set `fields = []` and use [[reduce]] for sweeps this large",
+            field_bytes as f64 / (1u64 << 30) as f64
+        );
+    }
+    for r in &study.reductions {
+        let cells: u64 = kept_of(study.axes.len(), &r.over)
+            .iter()
+            .map(|&a| study.axes[a].len() as u64)
+            .product();
+        if cells > MAX_REDUCTION_CELLS {
+            bail!(
+                "reduction of `{}` keeps {cells} cells (more than {MAX_REDUCTION_CELLS}); reduce over more axes",
+                r.metric.name()
+            );
+        }
+    }
+    Ok(())
+}
+
+/// Progress on stderr: a bar on a terminal, a line every few seconds otherwise.
+struct Progress {
+    bar: Option<indicatif::ProgressBar>,
+    plain: bool,
+    total: u64,
+    done: AtomicU64,
+    start: Instant,
+    last: Mutex<Instant>,
+}
+
+impl Progress {
+    fn new(total_points: u64, quiet: bool) -> Progress {
+        use std::io::IsTerminal;
+        let tty = std::io::stderr().is_terminal();
+        let bar = (!quiet && tty).then(|| {
+            let b = indicatif::ProgressBar::new(total_points);
+            b.set_style(
+                indicatif::ProgressStyle::with_template(
+                    "{bar:40} {percent:>3}% {human_pos}/{human_len} points  {per_sec}  eta {eta}",
+                )
+                .expect("valid template"),
+            );
+            b
+        });
+        Progress {
+            bar,
+            plain: !quiet && !tty,
+            total: total_points,
+            done: AtomicU64::new(0),
+            start: Instant::now(),
+            last: Mutex::new(Instant::now()),
+        }
+    }
+
+    fn add(&self, points: u64) {
+        let done = self.done.fetch_add(points, Ordering::Relaxed) + points;
+        if let Some(b) = &self.bar {
+            b.set_position(done);
+        } else if self.plain {
+            let mut last = self.last.lock().expect("progress lock");
+            if last.elapsed().as_secs_f64() >= 3.0 || done == self.total {
+                *last = Instant::now();
+                let t = self.start.elapsed().as_secs_f64();
+                let rate = done as f64 / t.max(1e-9);
+                let eta = (self.total - done) as f64 / rate.max(1e-9);
+                eprintln!(
+                    "progress: {done}/{} points ({:.1} %), {rate:.3e} points/s, eta {eta:.0} s",
+                    self.total,
+                    100.0 * done as f64 / self.total.max(1) as f64
+                );
+            }
+        }
+    }
+
+    fn finish(&self) {
+        if let Some(b) = &self.bar {
+            b.finish_and_clear();
+        }
+    }
+}
+
+/// The sink of one chunk in `taut run`: each block goes straight to its
+/// place in the field files, and the chunk's checksums and NaN counts are
+/// accumulated on the way (the bytes are never read back).
+struct ChunkWriter<'a> {
+    files: &'a FieldFiles,
+    runs: crate::output::fields::Runs,
+    /// Values written so far, per field.
+    written: Vec<u64>,
+    crc: Vec<crc32fast::Hasher>,
+    nan: Vec<u64>,
+}
+
+impl<'a> ChunkWriter<'a> {
+    fn new(files: &'a FieldFiles, plan: &Plan, c: &Chunk) -> ChunkWriter<'a> {
+        let nf = plan.fields.len();
+        ChunkWriter {
+            files,
+            runs: runs(plan, c.start, c.end),
+            written: vec![0; nf],
+            crc: vec![crc32fast::Hasher::new(); nf],
+            nan: vec![0; nf],
+        }
+    }
+
+    /// The journal record, once every field holds the chunk's `len` values.
+    fn record(self, index: u64, len: u64, reductions: Vec<Vec<Agg>>) -> Result<Record> {
+        if self.written.iter().any(|&w| w != len) {
+            bail!("chunk {index}: the backend returned fields of the wrong size");
+        }
+        Ok(Record {
+            index,
+            fields: self
+                .crc
+                .into_iter()
+                .zip(self.nan)
+                .map(|(h, nan)| FieldSum {
+                    crc: h.finalize(),
+                    nan,
+                })
+                .collect(),
+            reductions,
+        })
+    }
+}
+
+impl FieldSink for ChunkWriter<'_> {
+    fn put(
+        &mut self,
+        fi: usize,
+        block: &crate::engine::FieldData,
+    ) -> Result<(), crate::engine::BackendError> {
+        let bytes = block.bytes();
+        self.files
+            .write_from(fi, &self.runs, self.written[fi], bytes)
+            .map_err(|e| crate::engine::BackendError::Output(e.to_string()))?;
+        self.crc[fi].update(bytes);
+        self.nan[fi] += block.nan_count();
+        self.written[fi] += block.len() as u64;
+        Ok(())
+    }
+}
+
+/// Makes finished chunks durable in batches: receives the records of
+/// chunks whose bytes are written, and every [`COMMIT_EVERY`] syncs the
+/// field files, then appends the records. At the end (all senders gone) it
+/// syncs the fields, appends the rest and syncs the journal. Records are
+/// folded into `fold` as they come.
+fn commit_loop(
+    rx: std::sync::mpsc::Receiver<Record>,
+    files: &FieldFiles,
+    mut journal: std::fs::File,
+    path: &Path,
+    mut fold: Option<&mut Fold>,
+) -> Result<()> {
+    use std::sync::mpsc::RecvTimeoutError;
+    let mut pending: Vec<u8> = Vec::new();
+    let mut last = Instant::now();
+    let mut commit = |pending: &mut Vec<u8>| -> Result<()> {
+        files.sync()?;
+        journal
+            .write_all(pending)
+            .with_context(|| format!("appending to {}", path.display()))?;
+        pending.clear();
+        Ok(())
+    };
+    loop {
+        match rx.recv_timeout(COMMIT_EVERY.saturating_sub(last.elapsed())) {
+            Ok(rec) => {
+                pending.extend(journal::encode(&rec));
+                if let Some(f) = fold.as_deref_mut() {
+                    f.add(rec)?;
+                }
+            }
+            Err(RecvTimeoutError::Timeout) => {}
+            Err(RecvTimeoutError::Disconnected) => break,
+        }
+        if last.elapsed() >= COMMIT_EVERY || pending.len() >= COMMIT_BYTES {
+            if !pending.is_empty() {
+                commit(&mut pending)?;
+            }
+            last = Instant::now();
+        }
+    }
+    commit(&mut pending)?;
+    journal
+        .sync_data()
+        .with_context(|| format!("syncing {}", path.display()))
+}
+
+/// Runs `study` on `backend` into `opts.out`; assembles the result when every
+/// chunk of the study is present.
+pub fn run_study(study: &Study, backend: &dyn Backend, opts: &RunOptions) -> Result<RunSummary> {
+    let wall = Instant::now();
+    check_limits(study, opts.max_points)?;
+    if let Some((k, n)) = opts.shard {
+        if n == 0 || k == 0 || k > n {
+            bail!("--shard {k}/{n}: K must be in 1..=N");
+        }
+    }
+    let plan = Plan::of(study);
+    let _lock = prepare_dir(&opts.out, &plan, opts.resume)?;
+    let jpath = journal_path(&opts.out);
+    let fresh = !opts.resume || !jpath.exists();
+    let files = FieldFiles::open(&opts.out, &plan, fresh)?;
+    let status = if fresh {
+        ChunkStatus::default()
+    } else {
+        chunk_status(&opts.out, &plan, &files)?
+    };
+    if !opts.quiet && (!status.damaged.is_empty() || status.torn > 0) {
+        let show: Vec<String> = status
+            .damaged
+            .iter()
+            .take(5)
+            .map(|(i, why)| format!("chunk {i}: {why}"))
+            .collect();
+        eprintln!(
+            "notice: {} chunks are damaged and {} journal records unreadable; recomputing them{}{}",
+            status.damaged.len(),
+            status.torn,
+            if show.is_empty() { "" } else { ": " },
+            show.join("; ")
+        );
+    }
+    let all = chunks(study);
+    let mine: Vec<Chunk> = all
+        .iter()
+        .copied()
+        .filter(|c| opts.shard.is_none_or(|(k, n)| c.index % n == k - 1))
+        .collect();
+    let mut have = vec![false; all.len()];
+    for r in &status.good {
+        have[r.index as usize] = true;
+    }
+    let (reused, todo): (Vec<Chunk>, Vec<Chunk>) =
+        mine.into_iter().partition(|c| have[c.index as usize]);
+    // A finished result whose every chunk is intact stays as it is.
+    if opts.resume && opts.shard.is_none() && todo.is_empty() && status.damaged.is_empty() {
+        if let Ok(text) = std::fs::read_to_string(opts.out.join("manifest.json")) {
+            if let Ok(m) = serde_json::from_str::<Manifest>(&text) {
+                if m.study_hash == plan.study_hash {
+                    let mut fold = Fold::new(&plan);
+                    for r in status.good {
+                        fold.add(r)?;
+                    }
+                    let fixed = repair_reductions(&plan, &opts.out, &fold)?;
+                    if !fixed.is_empty() && !opts.quiet {
+                        eprintln!(
+                            "notice: rewrote {} from the journal (missing or changed)",
+                            fixed.join(", ")
+                        );
+                    }
+                    return Ok(RunSummary {
+                        complete: true,
+                        chunks_computed: 0,
+                        chunks_reused: m.chunks,
+                        eval_seconds: 0.0,
+                        manifest: Some(m),
+                    });
+                }
+            }
+        }
+    }
+    if let Some(src) = &study.source {
+        if let Ok(text) = std::fs::read(src) {
+            write_atomic(&opts.out.join("study.toml"), &text)?;
+        }
+    }
+    // The journal starts over with the intact records only (a damaged or
+    // torn record never survives a resume).
+    let mut jbytes = journal::header(&plan.identity());
+    for r in &status.good {
+        jbytes.extend(journal::encode(r));
+    }
+    write_atomic(&jpath, &jbytes).with_context(|| format!("writing {}", jpath.display()))?;
+    let jfile = std::fs::OpenOptions::new()
+        .append(true)
+        .open(&jpath)
+        .with_context(|| format!("opening {}", jpath.display()))?;
+
+    let todo_points: u64 = todo.iter().map(|c| c.end - c.start).sum();
+    let progress = Progress::new(todo_points, opts.quiet);
+    // After a backend failure (validation error, device loss, out of memory)
+    // every remaining chunk runs on the CPU; finished chunks stay.
+    let failed = std::sync::atomic::AtomicBool::new(false);
+    let fallback_notice = std::sync::Once::new();
+    let threads = opts.threads.unwrap_or_else(rayon::current_num_threads);
+    let cpu = crate::engine::cpu::CpuBackend { threads };
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(threads)
+        .build()
+        .context("cannot start worker threads")?;
+    let t_eval = Instant::now();
+    // A run that will hold every chunk folds the reductions as chunks finish.
+    let mut fold = (reused.len() + todo.len() == all.len()).then(|| Fold::new(&plan));
+    if let Some(f) = fold.as_mut() {
+        for r in status.good {
+            f.add(r)?;
+        }
+    }
+    let (tx, rx) = std::sync::mpsc::channel::<Record>();
+    // Workers take chunks in order from one counter (so records reach the
+    // fold nearly in order); the first error stops them.
+    let next = AtomicU64::new(0);
+    let error: Mutex<Option<anyhow::Error>> = Mutex::new(None);
+    let eval_one = |c: &Chunk| -> Result<Record> {
+        // A device failure falls back to the CPU, which rewrites the chunk
+        // from its start; an output failure ends the run.
+        if !failed.load(Ordering::Relaxed) {
+            let mut w = ChunkWriter::new(&files, &plan, c);
+            match backend.eval_chunk_into(study, *c, &mut w) {
+                Ok(reductions) => return w.record(c.index, c.end - c.start, reductions),
+                Err(BackendError::Output(e)) => bail!("writing chunk {}: {e}", c.index),
+                Err(BackendError::Device(e)) => {
+                    failed.store(true, Ordering::Relaxed);
+                    fallback_notice.call_once(|| {
+                        eprintln!(
+                            "notice: {} failed ({e}); finishing the study on the CPU",
+                            backend.name()
+                        )
+                    });
+                }
+            }
+        }
+        let mut w = ChunkWriter::new(&files, &plan, c);
+        let reductions = cpu
+            .eval_chunk_into(study, *c, &mut w)
+            .map_err(|e| anyhow!("writing chunk {}: {e}", c.index))?;
+        w.record(c.index, c.end - c.start, reductions)
+    };
+    let committed = std::thread::scope(|s| {
+        let committer = s.spawn(|| commit_loop(rx, &files, jfile, &jpath, fold.as_mut()));
+        pool.scope(|ps| {
+            for _ in 0..threads {
+                let tx = tx.clone();
+                let (next, error, eval_one, todo, progress) =
+                    (&next, &error, &eval_one, &todo, &progress);
+                ps.spawn(move |_| loop {
+                    let i = next.fetch_add(1, Ordering::Relaxed) as usize;
+                    let Some(c) = todo.get(i) else { break };
+                    if error.lock().expect("error lock").is_some() {
+                        break;
+                    }
+                    match eval_one(c) {
+                        Ok(rec) => {
+                            // The committer has gone only if it failed; its error is reported.
+                            let _ = tx.send(rec);
+                            progress.add(c.end - c.start);
+                        }
+                        Err(e) => {
+                            error.lock().expect("error lock").get_or_insert(e);
+                            break;
+                        }
+                    }
+                });
+            }
+        });
+        drop(tx);
+        committer.join().expect("the commit thread does not panic")
+    });
+    if let Some(e) = error.into_inner().expect("error lock") {
+        return Err(e);
+    }
+    committed?;
+    progress.finish();
+    let eval_seconds = t_eval.elapsed().as_secs_f64();
+
+    let mut summary = RunSummary {
+        complete: false,
+        chunks_computed: todo.len() as u64,
+        chunks_reused: reused.len() as u64,
+        eval_seconds,
+        manifest: None,
+    };
+    let info = RunInfo {
+        backend: backend.name().to_string(),
+        backend_detail: if failed.load(Ordering::Relaxed) {
+            format!(
+                "{}; failed, remaining chunks on the CPU",
+                backend.describe()
+            )
+        } else {
+            backend.describe()
+        },
+        chunks_computed: summary.chunks_computed,
+        chunks_reused: summary.chunks_reused,
+        eval_seconds,
+        evaluated_points: todo_points,
+    };
+    if let Some((k, n)) = opts.shard {
+        let v = serde_json::json!({
+            "shard": format!("{k}/{n}"), "backend": info.backend, "backend_detail": info.backend_detail,
+            "chunks_computed": info.chunks_computed, "chunks_reused": info.chunks_reused,
+            "eval_seconds": eval_seconds, "points": todo_points,
+        });
+        write_atomic(
+            &opts.out.join(format!("shard-{k}-of-{n}.json")),
+            serde_json::to_string_pretty(&v)?.as_bytes(),
+        )?;
+    }
+    if let Some(f) = fold.as_ref().filter(|f| f.complete()) {
+        let m = finalize(&plan, &opts.out, f, &info, wall)?;
+        summary.complete = true;
+        summary.manifest = Some(m);
+    }
+    Ok(summary)
+}
