@@ -19,7 +19,6 @@
 #![allow(clippy::neg_cmp_op_on_partial_ord)]
 
 pub mod cli;
-pub mod compare;
 pub mod control;
 pub mod engine;
 pub mod lp;

@@ -8,6 +8,7 @@
 
 pub mod cpu;
 pub mod gpu;
+pub mod select;
 
 use crate::study::{Axis, Metric, Study};
 use serde::{Deserialize, Serialize};

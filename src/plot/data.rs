@@ -6,8 +6,8 @@
 //! Fields are C-ordered in the manifest's axis order (last axis fastest), NaN
 //! where a point is infeasible.
 
-use super::request::{Fix, FixValue, Operand, PlotKind, PlotRequest};
 use super::PlotError;
+use super::{Fix, FixValue, Operand, PlotKind, PlotRequest};
 use crate::output::Manifest;
 use crate::study::{Metric, Study};
 use std::collections::HashMap;

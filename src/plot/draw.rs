@@ -126,24 +126,6 @@ pub fn draw_network_on<DB: DrawingBackend>(
     })
 }
 
-/// Draws a network of either kind into `area`: planar as [`draw_network_on`],
-/// 3-D as [`super::draw3d::draw_spatial_on`].
-pub fn draw_any_on<DB: DrawingBackend>(
-    root: &DrawingArea<DB, Shift>,
-    area: &DrawingArea<DB, Shift>,
-    net: &crate::model::AnyNetwork,
-    q: &[f64],
-    tau: Option<&[f64]>,
-    emphasis: Option<&[bool]>,
-) -> Result<(), PlotError> {
-    match net {
-        crate::model::AnyNetwork::Planar(n) => draw_network_on(root, area, n, q, tau, emphasis),
-        crate::model::AnyNetwork::Spatial(n) => {
-            super::draw3d::draw_spatial_on(root, area, n, q, tau, emphasis)
-        }
-    }
-}
-
 fn list(v: &[f64], f: impl Fn(f64) -> String) -> String {
     v.iter().map(|x| f(*x)).collect::<Vec<_>>().join(", ")
 }

@@ -10,8 +10,8 @@
 use super::colors::{infeasible_rgb, ColorMap};
 use super::data::{plan, FigurePlan, Grid2, ResultSet};
 use super::levels::{level_curves, LevelCurve};
-use super::request::{PlotKind, PlotRequest};
 use super::PlotError;
+use super::{PlotKind, PlotRequest};
 use plotters::coord::Shift;
 use plotters::element::DashedPathElement;
 use plotters::prelude::*;

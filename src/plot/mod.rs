@@ -5,26 +5,24 @@
 //! network at a configuration with tendons coloured by their `S∞`-optimal
 //! tensions.
 //!
-//! - [`request`]: what a figure shows ([`PlotRequest`]), as typed on the command line or in `[[plot]]`;
+//! - the request, what a figure shows ([`PlotRequest`]), as typed on the command line or in `[[plot]]`, is part of the study vocabulary (`crate::study::plot`);
 //! - [`data`]: a result's axes and fields, requests resolved into panels, 2-D/1-D slices;
 //! - [`levels`]: level curves in axis units ([`level_curves`]), testable without images;
 //! - [`figure`]: drawing with plotters onto PNG or SVG;
 //! - [`draw`]: the network drawing of `taut draw`;
 //! - [`cli`]: `taut plot` and `taut draw`.
 
-pub mod cli;
 pub mod colors;
 pub mod data;
 pub mod draw;
 pub mod draw3d;
 pub mod figure;
 pub mod levels;
-pub mod request;
 
+pub use crate::study::plot::{Fix, FixValue, Operand, PanelSpec, PlotKind, PlotRequest};
 pub use data::{plan, AxisView, FigurePlan, Grid2, Quantity, ResultSet, Schema};
 pub use figure::{render, Rendered};
 pub use levels::{level_curves, LevelCurve};
-pub use request::{Fix, FixValue, Operand, PanelSpec, PlotKind, PlotRequest};
 
 /// Largest side of a picture (px).
 pub const MAX_SIDE: u32 = 16384;
@@ -60,4 +58,36 @@ pub enum PlotError {
     Result { path: String, message: String },
     #[error("cannot draw {path}: {message}")]
     Draw { path: String, message: String },
+}
+
+/// Checks every `[[plot]]` of a study against the result it will have
+/// (its axes and fields), before anything runs: `plot[i]: why` for the
+/// first that does not fit.
+pub fn check_study(study: &crate::study::Study) -> Result<(), String> {
+    let schema = Schema::of_study(study);
+    for (i, req) in study.plots.iter().enumerate() {
+        plan(&schema, req).map_err(|e| format!("plot[{i}]: {e}"))?;
+    }
+    Ok(())
+}
+
+/// Draws a network of either kind into `area`: planar as [`draw::draw_network_on`],
+/// 3-D as [`draw3d::draw_spatial_on`] (here, above both, so neither
+/// drawing module depends on the other's dispatcher).
+pub fn draw_any_on<DB: plotters::prelude::DrawingBackend>(
+    root: &plotters::prelude::DrawingArea<DB, plotters::coord::Shift>,
+    area: &plotters::prelude::DrawingArea<DB, plotters::coord::Shift>,
+    net: &crate::model::AnyNetwork,
+    q: &[f64],
+    tau: Option<&[f64]>,
+    emphasis: Option<&[bool]>,
+) -> Result<(), PlotError> {
+    match net {
+        crate::model::AnyNetwork::Planar(n) => {
+            draw::draw_network_on(root, area, n, q, tau, emphasis)
+        }
+        crate::model::AnyNetwork::Spatial(n) => {
+            draw3d::draw_spatial_on(root, area, n, q, tau, emphasis)
+        }
+    }
 }

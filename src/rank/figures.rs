@@ -263,7 +263,7 @@ impl TopK<'_> {
             let (left, right) = area.split_horizontally(480);
             if let Some((net, q)) = &self.models[i] {
                 let em = self.emphasis[i].as_deref();
-                crate::plot::draw::draw_any_on(&root, &left, net, q, None, em)?;
+                crate::plot::draw_any_on(&root, &left, net, q, None, em)?;
             }
             let mut req = PlotRequest::heatmap(&[self.field], self.file);
             req.x = Some(self.x.into());
@@ -276,7 +276,7 @@ impl TopK<'_> {
                 "{}: {} = {}",
                 self.labels[i],
                 self.spec.objective.name(),
-                crate::plot::figure::fmt_tick(self.spec.objective.of(&self.ranking.rows[i]))
+                crate::plot::figure::fmt_tick(self.ranking.rows[i].objective(self.spec.objective))
             ));
             if crate::plot::Quantity::of(self.field).is_saturation() {
                 req.range = Some([0.0, 200.0]);
@@ -322,7 +322,7 @@ pub fn crossover(
     let pos = |v: f64, ax: &Axis| ax.values.iter().position(|x| *x == v).unwrap_or(0);
     for r in &ranking.rows {
         let at = pos(r.design[xi], xa) * ny + pos(r.design[yi], ya);
-        let v = spec.objective.of(r);
+        let v = r.objective(spec.objective);
         if r.network == c.a {
             obj_a[at] = v;
         } else if r.network == c.b {

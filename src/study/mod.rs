@@ -5,9 +5,10 @@
 //! shape (`deny_unknown_fields`), [`Study`] the checked value the engine
 //! trusts. Every error names the field and says how to fix it.
 
-pub mod cli;
 pub mod file;
 pub mod layouts;
+pub mod plot;
+pub mod rank;
 
 use crate::model::params::Param;
 use crate::model::AnyNetwork;
@@ -255,9 +256,9 @@ pub struct Study {
     pub torque_box: Option<TorqueBox>,
     /// Figures to draw into the result directory (`[[plot]]`), checked
     /// against the result's axes and fields; `file` is relative to `--out`.
-    pub plots: Vec<crate::plot::PlotRequest>,
+    pub plots: Vec<plot::PlotRequest>,
     /// `[rank]`: design metrics per layout/design and `ranking.csv`.
-    pub rank: Option<crate::rank::RankSpec>,
+    pub rank: Option<rank::RankSpec>,
 }
 
 /// A study file that cannot be used, with a message saying why.
@@ -895,7 +896,7 @@ impl Study {
         let rank = match &file.rank {
             None => None,
             Some(f) => Some(
-                crate::rank::RankSpec::from_file(
+                rank::RankSpec::from_file(
                     f,
                     &axes,
                     &terms,
@@ -944,10 +945,11 @@ impl Study {
             plots: Vec::new(),
             rank,
         };
-        let schema = crate::plot::Schema::of_study(&study);
+        // The requests are parsed here; whether each fits the result the
+        // study will have is checked by `crate::plot::check_study` (plots
+        // consume results; the study does not depend on them).
         for (i, p) in plot_files.iter().enumerate() {
             let req = plot_request(p, i).map_err(|e| bad(format!("plot[{i}]: {e}")))?;
-            crate::plot::plan(&schema, &req).map_err(|e| bad(format!("plot[{i}]: {e}")))?;
             study.plots.push(req);
         }
         if let Some(f) = study.plots.iter().enumerate().find_map(|(i, p)| {
@@ -1050,16 +1052,14 @@ pub fn resolve_target(net: &AnyNetwork, p: &str) -> Result<Target, String> {
         })
 }
 
-fn fixes(
-    t: &std::collections::BTreeMap<String, AngleOrNumber>,
-) -> Result<Vec<crate::plot::Fix>, String> {
+fn fixes(t: &std::collections::BTreeMap<String, AngleOrNumber>) -> Result<Vec<plot::Fix>, String> {
     t.iter()
         .map(|(axis, v)| {
             let value = match v {
-                AngleOrNumber::Number(x) => crate::plot::FixValue::Value(*x),
-                AngleOrNumber::Text(s) => crate::plot::FixValue::parse(s)?,
+                AngleOrNumber::Number(x) => plot::FixValue::Value(*x),
+                AngleOrNumber::Text(s) => plot::FixValue::parse(s)?,
             };
-            Ok(crate::plot::Fix {
+            Ok(plot::Fix {
                 axis: axis.clone(),
                 value,
             })
@@ -1068,8 +1068,8 @@ fn fixes(
 }
 
 /// A `[[plot]]` table as a request (checked against the study by the caller).
-fn plot_request(p: &file::PlotFile, i: usize) -> Result<crate::plot::PlotRequest, String> {
-    use crate::plot::{Operand, PanelSpec, PlotKind};
+fn plot_request(p: &file::PlotFile, i: usize) -> Result<plot::PlotRequest, String> {
+    use plot::{Operand, PanelSpec, PlotKind};
     let kind = match &p.kind {
         Some(k) => PlotKind::parse(k)?,
         None => PlotKind::Heatmap,
@@ -1115,7 +1115,7 @@ fn plot_request(p: &file::PlotFile, i: usize) -> Result<crate::plot::PlotRequest
             "`file = \"{file}\"` must be a relative path inside the result directory"
         ));
     }
-    Ok(crate::plot::PlotRequest {
+    Ok(plot::PlotRequest {
         kind,
         metrics,
         vs: p.vs.as_deref().map(Operand::parse).transpose()?,

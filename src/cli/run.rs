@@ -1,8 +1,7 @@
 //! `taut run` and `taut merge`.
 
-use crate::engine::cpu::CpuBackend;
-use crate::engine::gpu::{GpuBackend, OpenError};
-use crate::engine::Backend;
+use super::args::parse_shard;
+pub use crate::engine::select::{select_backend, BackendChoice};
 use crate::run::{merge, run_study, RunOptions};
 use crate::study::{Study, DEFAULT_MAX_POINTS};
 use anyhow::{bail, Context, Result};
@@ -15,61 +14,6 @@ pub enum StudyCommand {
     Run(RunArgs),
     /// Join the directories of sharded runs into one result.
     Merge(MergeArgs),
-}
-
-#[derive(clap::ValueEnum, Clone, Copy, Debug, PartialEq, Eq)]
-pub enum BackendChoice {
-    /// A hardware GPU when wgpu finds one (and the study fits the kernel), else the CPU.
-    Auto,
-    /// wgpu compute shaders in f32, software renderers (lavapipe) included; an error when no adapter exists.
-    Gpu,
-    /// f64 on all cores (rayon): the reference.
-    Cpu,
-}
-
-/// Picks the backend for `study`, printing one line about the choice.
-pub fn select_backend(
-    choice: BackendChoice,
-    study: &Study,
-    threads: usize,
-    quiet: bool,
-) -> Result<Box<dyn Backend>> {
-    let cpu = || -> Box<dyn Backend> { Box::new(CpuBackend { threads }) };
-    if choice == BackendChoice::Cpu {
-        return Ok(cpu());
-    }
-    if let Err(why) = GpuBackend::supports(study) {
-        if !quiet {
-            eprintln!(
-                "notice: the GPU kernel cannot evaluate this study ({why}); running on the CPU"
-            );
-        }
-        return Ok(cpu());
-    }
-    // `auto` never takes a software renderer: it runs on the same cores as
-    // the CPU engine, several times slower (lavapipe: 7.3 s against 1.6 s
-    // for the 4096² Fig. 3 study on 2 cores).
-    match GpuBackend::open_with(choice == BackendChoice::Gpu) {
-        Ok(g) => {
-            if !quiet {
-                eprintln!("using GPU adapter {}", g.adapter());
-            }
-            Ok(Box::new(g))
-        }
-        Err(e @ OpenError::SoftwareOnly(_)) if choice == BackendChoice::Auto => {
-            if !quiet {
-                eprintln!("notice: {e}; running on the CPU engine, which is faster (--backend gpu uses it anyway)");
-            }
-            Ok(cpu())
-        }
-        Err(e) if choice == BackendChoice::Auto => {
-            if !quiet {
-                eprintln!("notice: {e}; running on the CPU");
-            }
-            Ok(cpu())
-        }
-        Err(e) => bail!("--backend gpu: {e}"),
-    }
 }
 
 #[derive(clap::Args, Debug)]
@@ -156,7 +100,7 @@ fn draw_outputs(
             let r = crate::plot::render(&rs, &req)
                 .with_context(|| format!("drawing [[plot]] `{}`", p.file.display()))?;
             if !quiet {
-                eprintln!("  {}", crate::plot::cli::describe(&r));
+                eprintln!("  {}", super::plot::describe(&r));
             }
         }
     }
@@ -166,32 +110,17 @@ fn draw_outputs(
     Ok(())
 }
 
-fn parse_shard(s: &str) -> Result<(u64, u64), String> {
-    let (k, n) = s
-        .split_once('/')
-        .ok_or_else(|| format!("`{s}`: write K/N, e.g. 2/8"))?;
-    let k: u64 = k
-        .trim()
-        .parse()
-        .map_err(|_| format!("`{s}`: K is not a number"))?;
-    let n: u64 = n
-        .trim()
-        .parse()
-        .map_err(|_| format!("`{s}`: N is not a number"))?;
-    if n == 0 || k == 0 || k > n {
-        return Err(format!("`{s}`: need 1 ≤ K ≤ N"));
-    }
-    Ok((k, n))
-}
-
 impl StudyCommand {
     pub fn run(self) -> Result<ExitCode> {
         match self {
             StudyCommand::Run(a) => {
                 let study = Study::load(&a.study)?;
+                crate::plot::check_study(&study)
+                    .map_err(|e| anyhow::anyhow!("study {}: {e}", a.study.display()))?;
                 let threads = a.threads.unwrap_or_else(rayon::current_num_threads).max(1);
                 crate::run::check_limits(&study, a.max_points)?;
-                let backend = select_backend(a.backend, &study, threads, a.quiet)?;
+                let backend = select_backend(a.backend, &study, threads, a.quiet)
+                    .map_err(|e| anyhow::anyhow!("--backend gpu: {e}"))?;
                 let opts = RunOptions {
                     out: a.out.clone(),
                     shard: a.shard,

@@ -38,7 +38,7 @@ pub struct CompareArgs {
     #[arg(long)]
     pub out: PathBuf,
     #[arg(long, value_enum, default_value = "cpu")]
-    pub backend: crate::study::cli::BackendChoice,
+    pub backend: super::run::BackendChoice,
 }
 
 /// `BIND=LO..HI:STEPS` as a study `[[axes]]` table.
@@ -156,7 +156,8 @@ impl CompareArgs {
         text.push_str(&axis_toml("y", &self.y)?);
         let study = Study::parse(&text, None)?;
         let threads = rayon::current_num_threads();
-        let backend = crate::study::cli::select_backend(self.backend, &study, threads, false)?;
+        let backend = super::run::select_backend(self.backend, &study, threads, false)
+            .map_err(|e| anyhow::anyhow!("--backend gpu: {e}"))?;
         let opts = RunOptions {
             out: self.out.clone(),
             shard: None,

@@ -1,0 +1,249 @@
+//! The `[rank]` request of a study: what the ranking sorts by, which axes
+//! are the workspace (reduced) and which the design (kept), and the
+//! reductions it adds to the study. The ranking itself — reading the
+//! reductions of a finished result, sorting, the CSV and the figures — is
+//! `crate::rank`.
+
+use super::file::RankFile;
+use super::{Axis, AxisClass, Metric, Op, Reduction, Target, Term};
+use std::path::{Path, PathBuf};
+
+/// What the ranking sorts by.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Objective {
+    /// Largest smallest sustainable torque scale `α*` first.
+    Alpha,
+    /// Smallest worst-case `S∞` over the torque box first.
+    WorstCase,
+    /// Largest feasible fraction first.
+    FeasibleFraction,
+    /// Smallest mean `S∞` first.
+    MeanSInf,
+    /// Smallest max `S∞` first.
+    MaxSInf,
+}
+
+impl Objective {
+    pub const ALL: [Objective; 5] = [
+        Objective::Alpha,
+        Objective::WorstCase,
+        Objective::FeasibleFraction,
+        Objective::MeanSInf,
+        Objective::MaxSInf,
+    ];
+
+    pub fn name(self) -> &'static str {
+        match self {
+            Objective::Alpha => "alpha",
+            Objective::WorstCase => "worst_case",
+            Objective::FeasibleFraction => "feasible_fraction",
+            Objective::MeanSInf => "mean_s_inf",
+            Objective::MaxSInf => "max_s_inf",
+        }
+    }
+
+    pub fn parse(s: &str) -> Result<Objective, String> {
+        Objective::ALL
+            .into_iter()
+            .find(|o| o.name() == s)
+            .ok_or_else(|| {
+                let names: Vec<&str> = Objective::ALL.iter().map(|o| o.name()).collect();
+                format!(
+                    "[rank] objective: unknown `{s}` (objectives: {})",
+                    names.join(", ")
+                )
+            })
+    }
+
+    /// Larger is better.
+    pub fn maximise(self) -> bool {
+        matches!(self, Objective::Alpha | Objective::FeasibleFraction)
+    }
+}
+
+/// Where layout `a` beats layout `b` over two design axes.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Crossover {
+    pub x: usize,
+    pub y: usize,
+    pub a: usize,
+    pub b: usize,
+    pub figure: PathBuf,
+}
+
+/// A validated `[rank]` table.
+#[derive(Clone, Debug, PartialEq)]
+pub struct RankSpec {
+    pub objective: Objective,
+    pub top: usize,
+    pub figure: PathBuf,
+    /// The two axes of the top-k maps.
+    pub map: Option<[usize; 2]>,
+    pub map_metric: Metric,
+    pub crossover: Option<Crossover>,
+    /// Reduced axes (q/τ bound), sorted.
+    pub workspace: Vec<usize>,
+    /// Kept parameter axes (user order), beside the network axis.
+    pub design: Vec<usize>,
+}
+
+/// The metrics and ops the ranking reads.
+pub const RANK_REDUCTIONS: [(Metric, &[Op]); 4] = [
+    (Metric::SInf, &[Op::Max, Op::Mean, Op::FeasibleFraction]),
+    (Metric::WorstCase, &[Op::Max]),
+    (Metric::Alpha, &[Op::Min]),
+    (Metric::BoundLs, &[Op::Max]),
+];
+
+fn rel_file(s: &str, what: &str) -> Result<PathBuf, String> {
+    if Path::new(s).is_absolute() || s.contains("..") {
+        return Err(format!(
+            "[rank] {what} = \"{s}\" must be a relative path inside the result directory"
+        ));
+    }
+    let ext = Path::new(s)
+        .extension()
+        .and_then(|e| e.to_str())
+        .map(str::to_ascii_lowercase);
+    if !matches!(ext.as_deref(), Some("png") | Some("svg")) {
+        return Err(format!("[rank] {what} = \"{s}\": name a .png or .svg file"));
+    }
+    Ok(s.into())
+}
+
+/// Whether an axis only moves the configuration or the torque.
+pub fn is_workspace(axis: usize, axes: &[Axis], terms: &[Vec<Vec<Term>>]) -> bool {
+    axes[axis].class != AxisClass::Network
+        && terms.iter().all(|t| {
+            t[axis]
+                .iter()
+                .all(|t| matches!(t.target, Target::Q(_) | Target::Tau(_) | Target::TurnZ(_)))
+        })
+}
+
+impl RankSpec {
+    /// Checks `[rank]` against the study's axes and networks and adds the
+    /// metrics and reductions it needs.
+    #[allow(clippy::too_many_arguments)]
+    pub fn from_file(
+        f: &RankFile,
+        axes: &[Axis],
+        terms: &[Vec<Vec<Term>>],
+        network_names: &[String],
+        has_box: bool,
+        metrics: &mut Vec<Metric>,
+        reductions: &mut Vec<Reduction>,
+    ) -> Result<RankSpec, String> {
+        if !has_box {
+            return Err(
+                "[rank] needs a `[torque_box]` (the required torque set of worst_case and alpha)"
+                    .into(),
+            );
+        }
+        let objective = Objective::parse(f.objective.as_deref().unwrap_or("alpha"))?;
+        let workspace: Vec<usize> = (0..axes.len())
+            .filter(|&a| is_workspace(a, axes, terms))
+            .collect();
+        if workspace.is_empty() {
+            return Err(
+                "[rank] needs workspace axes (bound to q.K, tau.K or turn_z.BAR) to reduce over"
+                    .into(),
+            );
+        }
+        let design: Vec<usize> = (0..axes.len())
+            .filter(|&a| axes[a].class != AxisClass::Network && !workspace.contains(&a))
+            .collect();
+        let axis = |name: &str, what: &str| -> Result<usize, String> {
+            axes.iter().position(|a| a.name == name).ok_or_else(|| {
+                let names: Vec<&str> = axes.iter().map(|a| a.name.as_str()).collect();
+                format!(
+                    "[rank] {what}: no axis `{name}` (axes: {})",
+                    names.join(", ")
+                )
+            })
+        };
+        let map = match &f.map {
+            None => None,
+            Some(v) if v.len() == 2 => {
+                let (x, y) = (axis(&v[0], "map")?, axis(&v[1], "map")?);
+                if x == y || !workspace.contains(&x) || !workspace.contains(&y) {
+                    return Err(format!(
+                        "[rank] map = [\"{}\", \"{}\"]: name two different workspace axes (q.K, tau.K or turn_z.BAR)",
+                        v[0], v[1]
+                    ));
+                }
+                Some([x, y])
+            }
+            Some(_) => return Err("[rank] map needs two axis names".into()),
+        };
+        let map_metric = Metric::parse(f.map_metric.as_deref().unwrap_or("s_inf"))
+            .map_err(|e| format!("[rank] map_metric: {e}"))?;
+        let crossover = match &f.crossover {
+            None => None,
+            Some(c) => {
+                let (x, y) = (axis(&c.x, "crossover.x")?, axis(&c.y, "crossover.y")?);
+                let mut want = vec![x, y];
+                want.sort_unstable();
+                if x == y || want != design {
+                    let names: Vec<&str> = design.iter().map(|&a| axes[a].name.as_str()).collect();
+                    return Err(format!(
+                        "[rank] crossover: x and y must be the study's two design axes (it has: {})",
+                        if names.is_empty() { "none".into() } else { names.join(", ") }
+                    ));
+                }
+                let net = |n: &str, what: &str| -> Result<usize, String> {
+                    network_names.iter().position(|m| m == n).ok_or_else(|| {
+                        format!(
+                            "[rank] crossover.{what}: no network `{n}` (networks: {})",
+                            network_names.join(", ")
+                        )
+                    })
+                };
+                let (a, b) = (net(&c.a, "a")?, net(&c.b, "b")?);
+                if a == b {
+                    return Err("[rank] crossover: `a` and `b` must differ".into());
+                }
+                let figure = rel_file(
+                    c.figure.as_deref().unwrap_or("crossover.png"),
+                    "crossover.figure",
+                )?;
+                Some(Crossover { x, y, a, b, figure })
+            }
+        };
+        for (m, ops) in RANK_REDUCTIONS.iter().chain([(map_metric, &[][..])].iter()) {
+            if !metrics.contains(m) {
+                metrics.push(*m);
+            }
+            if ops.is_empty() {
+                continue;
+            }
+            match reductions
+                .iter_mut()
+                .find(|r| r.metric == *m && r.over == workspace)
+            {
+                Some(r) => {
+                    for o in ops.iter() {
+                        if !r.ops.contains(o) {
+                            r.ops.push(*o);
+                        }
+                    }
+                }
+                None => reductions.push(Reduction {
+                    metric: *m,
+                    over: workspace.clone(),
+                    ops: ops.to_vec(),
+                }),
+            }
+        }
+        Ok(RankSpec {
+            objective,
+            top: f.top.unwrap_or(4),
+            figure: rel_file(f.figure.as_deref().unwrap_or("ranking-top.png"), "figure")?,
+            map,
+            map_metric,
+            crossover,
+            workspace,
+            design,
+        })
+    }
+}
