@@ -1,19 +1,22 @@
 //! taut: percent saturation of tendon-driven robots and tensegrity
-//! structures over dense design grids (see README.md and MATH.md).
+//! structures over dense design grids (see README.md; the maths every
+//! "MATH.md §N" cites is `docs/MATH.md`, the layering `docs/ARCHITECTURE.md`).
 //!
-//! Where things live:
-//! - [`model`]: networks (bars, nodes, tendons), `G(q)` by virtual work, built-in plants;
-//! - [`saturation`]: the f64 reference maths (rank, `G⁺`, `G⊥`, `S∞` by facets, `S₂`, metrics);
+//! Where things live, lowest layer first (a module uses only its own layer
+//! or lower ones; `tests/it/layers.rs` checks it):
+//! - [`util`], [`numeric`], [`simd`]: small helpers; the one numeric guard
+//!   every input number passes and overflow-safe norms; AVX2 dispatch;
+//! - [`model`]: networks (bars, nodes, tendons), `G(q)` by virtual work, dynamics, built-in plants, network files;
+//! - [`saturation`]: the f64 reference maths (rank, `G⁺`, `G⊥`, `S∞` by facets or the exchange, `S₂`, metrics);
 //! - [`lp`]: the Clarabel LP that verifies `S∞`;
-//! - [`study`]: study files → validated [`study::Study`];
-//! - [`engine`]: chunks, the CPU backend, runs, shards, resume, merge;
+//! - [`study`]: study files → validated [`study::Study`], with its rank and plot requests;
+//! - [`engine`]: the backend trait, chunks and aggregates; the CPU (rayon, f64) and GPU (wgpu, f32) backends;
 //! - [`output`]: `.npy` fields written in place, the journal of finished chunks, plan and manifest;
-//! - [`simd`]: the hot loops compiled for the baseline and for AVX2, chosen at run time;
+//! - [`run`]: a study into a result directory — runs, shards, resume, merge, the directory lock;
+//! - [`verify`], [`rank`], [`plot`]: consumers of results — LP re-checks, rankings, figures;
 //! - [`trajectory`]: minimum time along a path (TOPP-RA on Theorem 2 / Corollary 2);
 //! - [`control`]: feedback simulation with an uncertain plant (paper §6, `taut simulate`);
-//! - [`verify`]: `taut verify`, results re-checked point by point against the LP;
-//! - [`plot`]: heatmaps with level curves, comparisons, bounds, network drawings;
-//! - [`cli`]: the `taut` command line.
+//! - [`cli`]: the `taut` command line, one file per subcommand.
 
 // `!(a < b)` is how the input checks reject NaN along with out-of-order values.
 #![allow(clippy::neg_cmp_op_on_partial_ord)]

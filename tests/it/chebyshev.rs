@@ -194,7 +194,7 @@ fn prepared_picks_the_exchange_for_large_networks_and_agrees_with_evaluate() {
 fn exchange_worst_case_and_alpha_equal_the_facet_closed_forms() {
     // The same G through both methods: the facet path has closed forms for
     // the worst case and α* (MATH.md §6), the exchange path maximises over
-    // vertices and bisects per vertex. Boxes of 1–3 non-zero half-widths.
+    // vertices and finds each vertex's limit by regula falsi. Boxes of 1–3 non-zero half-widths.
     let mut rg = ChaCha8Rng::seed_from_u64(9);
     let mut compared = 0;
     for trial in 0..300 {

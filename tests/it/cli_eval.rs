@@ -1,10 +1,6 @@
 //! `taut eval`, `taut plants` and network-file errors through the real binary.
 
-use assert_cmd::Command;
-
-fn taut() -> Command {
-    Command::cargo_bin("taut").unwrap()
-}
+use crate::common::taut;
 
 #[test]
 fn eval_json_has_the_documented_keys() {

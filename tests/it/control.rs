@@ -4,7 +4,7 @@
 //! loop for the steady errors, a hand-computed `ḡ`, the forward dynamics
 //! for the closed-loop decomposition, and RK4's order of accuracy.
 
-use assert_cmd::Command;
+use crate::common::taut;
 use nalgebra::DVector;
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
@@ -466,10 +466,6 @@ fn closed_loop_decomposition_matches_the_forward_dynamics() {
         );
     }
     assert!(clipped > 0, "no state exercised the clipping term");
-}
-
-fn taut() -> Command {
-    Command::cargo_bin("taut").unwrap()
 }
 
 #[test]

@@ -10,6 +10,7 @@ mod fuzz;
 mod gpu;
 mod gpu_layout;
 mod guards;
+mod layers;
 mod mintime;
 mod oracle;
 mod plot;

@@ -3,7 +3,7 @@
 //! dynamics, an open-loop RK4 replay for the trajectories, a convex search
 //! for infeasibility, an exact scaling law for the co-design metric.
 
-use assert_cmd::Command;
+use crate::common::taut;
 use nalgebra::DVector;
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
@@ -440,10 +440,6 @@ fn codesign_time_follows_the_torque_scaling_law() {
     }
     let ranked = metric::rank(&metric::min_times(&problems, &c));
     assert_eq!(ranked, vec![4, 3, 2, 1, 0]);
-}
-
-fn taut() -> Command {
-    Command::cargo_bin("taut").unwrap()
 }
 
 fn read_csv(path: &std::path::Path) -> (Vec<String>, Vec<Vec<String>>) {

@@ -2,15 +2,11 @@
 //! checked against the saturation maths, and requests for what a result
 //! does not hold failing with a list of what it does.
 
-use assert_cmd::Command;
+use crate::common::taut;
 use std::collections::HashSet;
 use std::path::{Path, PathBuf};
 use taut::model::{builtin, TendonKind};
 use taut::plot::{level_curves, Fix, FixValue, ResultSet};
-
-fn taut() -> Command {
-    Command::cargo_bin("taut").unwrap()
-}
 
 fn run_study(dir: &Path, name: &str, text: &str) -> PathBuf {
     let study = dir.join(name);

@@ -3,16 +3,12 @@
 //! Clarabel), 3-D parameters and `turn_z`, layouts on a 3-D base with the
 //! base's tendons kept, the ranking of them, `taut draw` and the GPU notice.
 
-use assert_cmd::Command;
+use crate::common::taut;
 use std::path::{Path, PathBuf};
 use taut::model::file::{parse_any, spatial_to_toml};
 use taut::model::spatial::{self, Mount, SpatialNetwork};
 use taut::model::AnyNetwork;
 use taut::output::npy;
-
-fn taut() -> Command {
-    Command::cargo_bin("taut").unwrap()
-}
 
 fn tmp(name: &str) -> PathBuf {
     let d = std::env::temp_dir().join(format!("taut-spatial-{}-{name}", std::process::id()));

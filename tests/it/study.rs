@@ -1,13 +1,10 @@
 //! Studies through the real binary: shards, resume after SIGKILL, values
 //! against `taut eval`, and bad study files.
 
+use crate::common::taut;
 use assert_cmd::Command;
 use std::path::{Path, PathBuf};
 use taut::output::npy;
-
-fn taut() -> Command {
-    Command::cargo_bin("taut").unwrap()
-}
 
 fn bin() -> PathBuf {
     assert_cmd::cargo::cargo_bin("taut")

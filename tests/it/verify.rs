@@ -2,12 +2,8 @@
 //! results pass, an edited value fails and is named, tolerances follow the
 //! manifest's backend, and broken result directories are clear errors.
 
-use assert_cmd::Command;
+use crate::common::taut;
 use std::path::{Path, PathBuf};
-
-fn taut() -> Command {
-    Command::cargo_bin("taut").unwrap()
-}
 
 /// Two networks (a network axis), geometry and torque axes, every metric, and
 /// infeasible points: θ = 0 puts the tensegrity's tendons along its bar.
