@@ -1,4 +1,4 @@
-//! Co-design sweep (issue 6): every 6-tendon network of 15 candidate tendons
+//! Co-design sweep: every 6-tendon network of 15 candidate tendons
 //! on the two-link arm (C(15, 6) = 5005 layouts) over a 64² configuration grid
 //! with a torque box, ranked by α*; the same study on the CPU (f64) and the
 //! GPU (f32, wgpu) in one run, each end to end (`run_study` + `ranking.csv`).

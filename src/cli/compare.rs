@@ -1,4 +1,4 @@
-//! `taut compare A B`: two networks on the same grid (issue 6). The grid is
+//! `taut compare A B`: two networks on the same grid. The grid is
 //! a study made from the command line (`networks = [A, B]` and two axes), run
 //! by the engine into `--out`; the command draws both `S∞` maps side by side
 //! and their difference `S∞(A) − S∞(B)`, and prints which network sustains
@@ -119,6 +119,32 @@ impl CompareArgs {
                 na.name
             );
         }
+        let text = self.study_text(&na.name, &nb.name)?;
+        let study = Study::parse(&text, None)?;
+        let rs = self.run_study(&study, &text)?;
+        let (r1, r2) = self.draw_maps(&rs, &study, &na.name, &nb.name)?;
+        let rows = self.summary_rows(&rs)?;
+        let w = rows.iter().map(|r| r.0.chars().count()).max().unwrap_or(0);
+        println!("{:w$}  {:>24}  {:>24}", "", na.name, nb.name);
+        let mut csv = format!("quantity,{},{}\n", na.name, nb.name);
+        for (k, a, b) in &rows {
+            let pad = w - k.chars().count();
+            println!("{k}{:pad$}  {a:>24}  {b:>24}", "");
+            csv.push_str(&format!("{},{a},{b}\n", k.trim()));
+        }
+        crate::util::write_atomic(&self.out.join("summary.csv"), csv.as_bytes())?;
+        println!(
+            "wrote {}, {}, {}",
+            r1.file.display(),
+            r2.file.display(),
+            self.out.join("summary.csv").display()
+        );
+        Ok(ExitCode::SUCCESS)
+    }
+
+    /// The study the comparison runs: both networks, the two axes, `S∞`
+    /// (and `α*` with `--box`).
+    fn study_text(&self, a: &str, b: &str) -> Result<String> {
         let metrics = if self.r#box.is_some() {
             vec!["s_inf", "alpha"]
         } else {
@@ -126,7 +152,7 @@ impl CompareArgs {
         };
         let mut text = format!(
             "title = {:?}\nnetworks = [{:?}, {:?}]\nmetrics = {metrics:?}\nyield = {}\n",
-            format!("{} vs {}", na.name, nb.name),
+            format!("{a} vs {b}"),
             self.a,
             self.b,
             self.fy
@@ -154,7 +180,12 @@ impl CompareArgs {
         }
         text.push_str(&axis_toml("x", &self.x)?);
         text.push_str(&axis_toml("y", &self.y)?);
-        let study = Study::parse(&text, None)?;
+        Ok(text)
+    }
+
+    /// Runs the comparison study into `--out` (the study text is kept
+    /// beside the result, as `taut run` keeps its study file).
+    fn run_study(&self, study: &Study, text: &str) -> Result<crate::plot::ResultSet> {
         let threads = rayon::current_num_threads();
         let backend = super::run::select_backend(self.backend, &study, threads, false)
             .map_err(|e| anyhow::anyhow!("--backend gpu: {e}"))?;
@@ -166,40 +197,46 @@ impl CompareArgs {
             max_points: crate::study::DEFAULT_MAX_POINTS,
             threads: Some(threads),
         };
-        crate::util::write_atomic(&self.out.join("study.toml"), text.as_bytes())
-            .or_else(|_| {
-                std::fs::create_dir_all(&self.out)?;
-                crate::util::write_atomic(&self.out.join("study.toml"), text.as_bytes())
-            })
-            .with_context(|| format!("writing {}", self.out.display()))?;
-        let s = run_study(&study, backend.as_ref(), &opts)?;
+        let s = run_study(study, backend.as_ref(), &opts)?;
         let m = s.manifest.context("the comparison run did not complete")?;
-        let rs = crate::plot::ResultSet::with_manifest(&self.out, m);
+        crate::util::write_atomic(&self.out.join("study.toml"), text.as_bytes())
+            .with_context(|| format!("writing {}", self.out.display()))?;
+        Ok(crate::plot::ResultSet::with_manifest(&self.out, m))
+    }
+
+    /// Both `S∞` maps side by side, and their difference.
+    fn draw_maps(
+        &self,
+        rs: &crate::plot::ResultSet,
+        study: &Study,
+        a: &str,
+        b: &str,
+    ) -> Result<(crate::plot::Rendered, crate::plot::Rendered)> {
         let (xn, yn) = (study.axes[1].name.clone(), study.axes[2].name.clone());
         let mut maps = crate::plot::PlotRequest::heatmap(&["s_inf"], self.out.join("maps.png"));
         maps.x = Some(xn.clone());
         maps.y = Some(yn.clone());
-        maps.title = Some(format!("S∞: {} | {}", na.name, nb.name));
-        let r1 = crate::plot::render(&rs, &maps)?;
+        maps.title = Some(format!("S∞: {a} | {b}"));
+        let r1 = crate::plot::render(rs, &maps)?;
         let mut diff = crate::plot::PlotRequest::heatmap(&[], self.out.join("difference.png"));
         diff.kind = crate::plot::PlotKind::Difference;
-        diff.metrics = vec![
-            crate::plot::Operand::parse(&format!("s_inf@network={}", na.name))
-                .map_err(anyhow::Error::msg)?,
-        ];
+        diff.metrics = vec![crate::plot::Operand::parse(&format!("s_inf@network={a}"))
+            .map_err(anyhow::Error::msg)?];
         diff.vs = Some(
-            crate::plot::Operand::parse(&format!("s_inf@network={}", nb.name))
+            crate::plot::Operand::parse(&format!("s_inf@network={b}"))
                 .map_err(anyhow::Error::msg)?,
         );
         diff.x = Some(xn);
         diff.y = Some(yn);
         diff.title = Some(format!(
-            "S∞({}) − S∞({}): < 0 where {} is less saturated",
-            na.name, nb.name, na.name
+            "S∞({a}) − S∞({b}): < 0 where {a} is less saturated"
         ));
-        let r2 = crate::plot::render(&rs, &diff)?;
+        let r2 = crate::plot::render(rs, &diff)?;
+        Ok((r1, r2))
+    }
 
-        // The table.
+    /// The summary table: per quantity, network A's and B's value.
+    fn summary_rows(&self, rs: &crate::plot::ResultSet) -> Result<Vec<(String, String, String)>> {
         let s_inf = rs.field("s_inf")?;
         let half = s_inf.len() / 2;
         let (va, vb) = (&s_inf[..half], &s_inf[half..]);
@@ -313,21 +350,6 @@ impl CompareArgs {
                 String::new(),
             ));
         }
-        let w = rows.iter().map(|r| r.0.chars().count()).max().unwrap_or(0);
-        println!("{:w$}  {:>24}  {:>24}", "", na.name, nb.name);
-        let mut csv = format!("quantity,{},{}\n", na.name, nb.name);
-        for (k, a, b) in &rows {
-            let pad = w - k.chars().count();
-            println!("{k}{:pad$}  {a:>24}  {b:>24}", "");
-            csv.push_str(&format!("{},{a},{b}\n", k.trim()));
-        }
-        crate::util::write_atomic(&self.out.join("summary.csv"), csv.as_bytes())?;
-        println!(
-            "wrote {}, {}, {}",
-            r1.file.display(),
-            r2.file.display(),
-            self.out.join("summary.csv").display()
-        );
-        Ok(ExitCode::SUCCESS)
+        Ok(rows)
     }
 }

@@ -488,7 +488,8 @@ fn spatial(
         };
         let mass = b.mass.unwrap_or(1.0);
         let com = b.com.unwrap_or(length / 2.0);
-        let (theta, phi) = super::spatial::angles(e0, e1);
+        let (theta, phi) =
+            super::spatial::angles(glam::DVec3::from_array(e0), glam::DVec3::from_array(e1));
         let mount = match b.mount.get_ref().as_str() {
             "pinned" => {
                 home.extend([theta, phi]);
@@ -754,7 +755,7 @@ pub fn spatial_to_toml(net: &SpatialNetwork) -> Result<String, String> {
         .unwrap_or(DEFAULT_YIELD);
     let mut s = String::new();
     let _ = writeln!(s, "name = {:?}\nyield = {fy:?}\n", net.name);
-    let p = |v: [f64; 3]| format!("[{:?}, {:?}, {:?}]", v[0], v[1], v[2]);
+    let p = |v: glam::DVec3| format!("[{:?}, {:?}, {:?}]", v.x, v.y, v.z);
     for (b, e) in net.bars.iter().zip(&ends) {
         let mount = match b.mount {
             Mount::Pinned { .. } => "pinned",
@@ -775,7 +776,7 @@ pub fn spatial_to_toml(net: &SpatialNetwork) -> Result<String, String> {
     for nd in &net.nodes {
         let _ = writeln!(s, "[[nodes]]\nname = {:?}", nd.name);
         let _ = match nd.at {
-            SpatialNodeAt::Base(v) => writeln!(s, "base = {}", p(v)),
+            SpatialNodeAt::Base(v) => writeln!(s, "base = {}", p(glam::DVec3::from_array(v))),
             SpatialNodeAt::Bar { bar, along } => {
                 let _ = writeln!(s, "bar = {:?}", net.bars[bar].name);
                 match along {

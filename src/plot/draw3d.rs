@@ -22,11 +22,11 @@ const AZIMUTH_DEG: f64 = -60.0;
 const ELEVATION_DEG: f64 = 20.0;
 
 /// Screen coordinates `(right, up)` of a world point (m).
-pub fn project(p: [f64; 3]) -> (f64, f64) {
+pub fn project(p: glam::DVec3) -> (f64, f64) {
     let (sa, ca) = AZIMUTH_DEG.to_radians().sin_cos();
     let (se, ce) = ELEVATION_DEG.to_radians().sin_cos();
-    let right = -sa * p[0] + ca * p[1];
-    let up = -se * ca * p[0] - se * sa * p[1] + ce * p[2];
+    let right = -sa * p.x + ca * p.y;
+    let up = -se * ca * p.x - se * sa * p.y + ce * p.z;
     (right, up)
 }
 

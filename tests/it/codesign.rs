@@ -1,4 +1,4 @@
-//! Co-design (issue 6): layouts as an axis, rankings, ratio sweeps.
+//! Co-design: layouts as an axis, rankings, ratio sweeps.
 //! Every expected value is computed here independently of the engine: with
 //! `saturation::Prepared` (the f64 reference) point by point, or from the
 //! closed forms of G₁, G₂ (MATH.md §7).
@@ -335,4 +335,54 @@ fn ratio_sweep_crossover_matches_closed_form() {
     }
     assert!(checked > 30, "{checked}");
     assert!(dir.path().join("crossover.png").exists());
+}
+
+/// `taut compare`: both maps, their difference and the summary table, whose
+/// feasible counts equal those of the two `S∞` fields the run wrote.
+#[test]
+fn compare_writes_maps_and_a_summary_that_matches_its_fields() {
+    let tmp = tempfile::tempdir().unwrap();
+    let out = tmp.path().join("cmp");
+    let o = crate::common::taut()
+        .args([
+            "compare",
+            "single-link-pulley",
+            "single-link-tensegrity",
+            "--x",
+            "q.0=30deg..150deg:13",
+            "--y",
+            "tau.0=-40..40:17",
+            "--out",
+        ])
+        .arg(&out)
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    for f in [
+        "maps.png",
+        "difference.png",
+        "summary.csv",
+        "study.toml",
+        "manifest.json",
+    ] {
+        assert!(out.join(f).exists(), "{f}");
+    }
+    let (_, s_inf) =
+        taut::output::npy::read(&std::fs::read(out.join("s_inf.npy")).unwrap()).unwrap();
+    let half = s_inf.len() / 2;
+    let feasible = |v: &[f64]| v.iter().filter(|x| **x < 1.0).count();
+    let csv = std::fs::read_to_string(out.join("summary.csv")).unwrap();
+    let row = csv
+        .lines()
+        .find(|l| l.starts_with("feasible (S∞ < 1)"))
+        .unwrap();
+    let cols: Vec<&str> = row.split(',').collect();
+    assert!(
+        cols[1].starts_with(&format!("{} (", feasible(&s_inf[..half]))),
+        "{row}"
+    );
+    assert!(
+        cols[2].starts_with(&format!("{} (", feasible(&s_inf[half..]))),
+        "{row}"
+    );
 }

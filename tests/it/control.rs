@@ -1,4 +1,4 @@
-//! Feedback simulation (issue 8, MATH.md §9), each property checked against
+//! Feedback simulation (MATH.md §9), each property checked against
 //! an independent computation: the LP for the min-max tensions and for
 //! whether a torque needs clipping, closed-form equilibria of the closed
 //! loop for the steady errors, a hand-computed `ḡ`, the forward dynamics

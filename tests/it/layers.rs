@@ -74,7 +74,12 @@ fn modules_import_only_their_own_or_lower_layers_and_form_no_cycle() {
     let mut upward = Vec::new();
     for f in &files {
         let rel = f.strip_prefix("src").unwrap();
-        let first = rel.components().next().unwrap().as_os_str().to_string_lossy();
+        let first = rel
+            .components()
+            .next()
+            .unwrap()
+            .as_os_str()
+            .to_string_lossy();
         let module = first.trim_end_matches(".rs").to_string();
         if module == "lib" || module == "main" {
             continue;
@@ -90,12 +95,19 @@ fn modules_import_only_their_own_or_lower_layers_and_form_no_cycle() {
                 continue; // a re-export or item of the crate root
             };
             if theirs > mine {
-                upward.push(format!("{} uses crate::{used} (layer {theirs} above {mine})", f.display()));
+                upward.push(format!(
+                    "{} uses crate::{used} (layer {theirs} above {mine})",
+                    f.display()
+                ));
             }
             graph.entry(module.clone()).or_default().insert(used);
         }
     }
-    assert!(upward.is_empty(), "imports against the layering:\n{}", upward.join("\n"));
+    assert!(
+        upward.is_empty(),
+        "imports against the layering:\n{}",
+        upward.join("\n")
+    );
     // No cycle among the top-level modules (within a layer too).
     fn visit(
         m: &str,

@@ -1,4 +1,4 @@
-//! Dynamics, minimum-time solver and `taut mintime` (issue 7), each checked
+//! Dynamics, minimum-time solver and `taut mintime`, each checked
 //! against an independent computation: energy and finite differences for the
 //! dynamics, an open-loop RK4 replay for the trajectories, a convex search
 //! for infeasibility, an exact scaling law for the co-design metric.

@@ -1,5 +1,5 @@
 //! Every shipped study against its outputs as they were before the engine
-//! was rewritten for speed (issue 14): `tests/oracle/<study>/` holds the
+//! was rewritten for speed: `tests/oracle/<study>/` holds the
 //! `.npy` fields and CSVs of `taut run studies/<study>.toml --backend cpu`
 //! from that version. A run today must give them back: float32 fields
 //! within 2 ulp (bit-identical where the arithmetic is unchanged, which is

@@ -1,4 +1,4 @@
-//! 3-D networks (issue 9) through every layer: the network TOML format,
+//! 3-D networks through every layer: the network TOML format,
 //! studies over Plant 2 on the engine (against direct evaluation and
 //! Clarabel), 3-D parameters and `turn_z`, layouts on a 3-D base with the
 //! base's tendons kept, the ranking of them, `taut draw` and the GPU notice.
@@ -607,7 +607,7 @@ fn draw_plant2_with_tensions() {
     );
     assert_eq!((w, h), (640, 560));
     // The view keeps z up: a higher point is drawn higher.
-    let (_, lo) = taut::plot::draw3d::project([0.3, 0.2, 0.0]);
-    let (_, hi) = taut::plot::draw3d::project([0.3, 0.2, 1.0]);
+    let (_, lo) = taut::plot::draw3d::project(glam::DVec3::new(0.3, 0.2, 0.0));
+    let (_, hi) = taut::plot::draw3d::project(glam::DVec3::new(0.3, 0.2, 1.0));
     assert!(hi > lo);
 }

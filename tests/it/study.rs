@@ -2,7 +2,6 @@
 //! against `taut eval`, and bad study files.
 
 use crate::common::taut;
-use assert_cmd::Command;
 use std::path::{Path, PathBuf};
 use taut::output::npy;
 

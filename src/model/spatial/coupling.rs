@@ -2,56 +2,49 @@
 //! and the coupling matrix `G(q)` (the module docs of [`super`]: a tendon
 //! from A to B has the column `J_Bᵀu − J_Aᵀu`).
 
-use super::{direction, norm, sub, Mount, SpatialNetwork, SpatialNodeAt};
+use super::{direction, Mount, SpatialNetwork, SpatialNodeAt};
 use crate::model::{Along, Degenerate, NOISE_RTOL, ZERO_LENGTH_RTOL};
+use glam::DVec3;
 use nalgebra::DMatrix;
 
 impl SpatialNetwork {
     /// Position of a point `s` metres along bar `b` (from the pinned / first
     /// end) and its Jacobian columns for the bar's own coordinates
     /// (`jac[c] = ∂p/∂q_{off+c}`).
-    fn point_on_bar(&self, q: &[f64], b: usize, s: f64, jac: &mut [[f64; 3]; 5]) -> [f64; 3] {
+    fn point_on_bar(&self, q: &[f64], b: usize, s: f64, jac: &mut [DVec3; 5]) -> DVec3 {
         let bar = &self.bars[b];
         let off = self.offsets()[b];
         match bar.mount {
             Mount::Pinned { pivot } => {
                 let [psi, pt, pp] = direction(q[off], q[off + 1]);
-                jac[0] = [s * pt[0], s * pt[1], s * pt[2]];
-                jac[1] = [s * pp[0], s * pp[1], s * pp[2]];
-                [
-                    pivot[0] + s * psi[0],
-                    pivot[1] + s * psi[1],
-                    pivot[2] + s * psi[2],
-                ]
+                jac[0] = s * pt;
+                jac[1] = s * pp;
+                DVec3::from_array(pivot) + s * psi
             }
             Mount::Free => {
                 let [psi, pt, pp] = direction(q[off + 3], q[off + 4]);
                 let r = s - bar.com;
-                jac[0] = [1.0, 0.0, 0.0];
-                jac[1] = [0.0, 1.0, 0.0];
-                jac[2] = [0.0, 0.0, 1.0];
-                jac[3] = [r * pt[0], r * pt[1], r * pt[2]];
-                jac[4] = [r * pp[0], r * pp[1], r * pp[2]];
-                [
-                    q[off] + r * psi[0],
-                    q[off + 1] + r * psi[1],
-                    q[off + 2] + r * psi[2],
-                ]
+                jac[0] = DVec3::X;
+                jac[1] = DVec3::Y;
+                jac[2] = DVec3::Z;
+                jac[3] = r * pt;
+                jac[4] = r * pp;
+                DVec3::new(q[off], q[off + 1], q[off + 2]) + r * psi
             }
         }
     }
 
     /// Position of node `i` and its full Jacobian `∂p/∂q` (`jac[k] = ∂p/∂q_k`).
-    pub fn node_kinematics(&self, q: &[f64], i: usize, jac: &mut [[f64; 3]]) -> [f64; 3] {
-        jac.iter_mut().for_each(|c| *c = [0.0; 3]);
+    pub fn node_kinematics(&self, q: &[f64], i: usize, jac: &mut [DVec3]) -> DVec3 {
+        jac.iter_mut().for_each(|c| *c = DVec3::ZERO);
         match self.nodes[i].at {
-            SpatialNodeAt::Base(p) => p,
+            SpatialNodeAt::Base(p) => DVec3::from_array(p),
             SpatialNodeAt::Bar { bar, along } => {
                 let s = match along {
                     Along::Metres(v) => v,
                     Along::Fraction(f) => f * self.bars[bar].length,
                 };
-                let mut local = [[0.0; 3]; 5];
+                let mut local = [DVec3::ZERO; 5];
                 let p = self.point_on_bar(q, bar, s, &mut local);
                 let off = self.offsets()[bar];
                 let d = self.bars[bar].dofs();
@@ -61,16 +54,16 @@ impl SpatialNetwork {
         }
     }
 
-    pub fn node_positions(&self, q: &[f64]) -> Vec<[f64; 3]> {
-        let mut jac = vec![[0.0; 3]; self.n()];
+    pub fn node_positions(&self, q: &[f64]) -> Vec<DVec3> {
+        let mut jac = vec![DVec3::ZERO; self.n()];
         (0..self.nodes.len())
             .map(|i| self.node_kinematics(q, i, &mut jac))
             .collect()
     }
 
     /// Both ends of every bar at `q`.
-    pub fn bar_endpoints(&self, q: &[f64]) -> Vec<[[f64; 3]; 2]> {
-        let mut jac = [[0.0; 3]; 5];
+    pub fn bar_endpoints(&self, q: &[f64]) -> Vec<[DVec3; 2]> {
+        let mut jac = [DVec3::ZERO; 5];
         (0..self.bars.len())
             .map(|b| {
                 [
@@ -86,22 +79,22 @@ impl SpatialNetwork {
         let n = self.n();
         assert_eq!(q.len(), n, "configuration length (use check_q first)");
         let mut g = DMatrix::zeros(n, self.m());
-        let mut ja = vec![[0.0; 3]; n];
-        let mut jb = vec![[0.0; 3]; n];
+        let mut ja = vec![DVec3::ZERO; n];
+        let mut jb = vec![DVec3::ZERO; n];
         let size = self.size();
         for (j, t) in self.tendons.iter().enumerate() {
             let pa = self.node_kinematics(q, t.from, &mut ja);
             let pb = self.node_kinematics(q, t.to, &mut jb);
-            let d = sub(pa, pb);
-            let len = norm(d);
+            let d = pa - pb;
+            let len = d.length();
             if !(len > ZERO_LENGTH_RTOL * size) {
                 return Err(Degenerate {
                     tendon: t.name.clone(),
                 });
             }
-            let u = [d[0] / len, d[1] / len, d[2] / len];
+            let u = d / len;
             for k in 0..n {
-                let v: f64 = (0..3).map(|c| (jb[k][c] - ja[k][c]) * u[c]).sum();
+                let v = (jb[k] - ja[k]).dot(u);
                 g[(k, j)] = if v.abs() < NOISE_RTOL * size { 0.0 } else { v };
             }
         }
@@ -127,8 +120,8 @@ mod tests {
                 } else {
                     (0..n).map(|_| 1.2 * rnd()).collect()
                 };
-                let mut jac = vec![[0.0; 3]; n];
-                let mut scratch = vec![[0.0; 3]; n];
+                let mut jac = vec![DVec3::ZERO; n];
+                let mut scratch = vec![DVec3::ZERO; n];
                 for i in 0..net.nodes.len() {
                     net.node_kinematics(&q, i, &mut jac);
                     for k in 0..n {
@@ -164,7 +157,7 @@ mod tests {
         let len = |q: &[f64], j: usize| {
             let p = net.node_positions(q);
             let t = &net.tendons[j];
-            norm(sub(p[t.from], p[t.to]))
+            (p[t.from] - p[t.to]).length()
         };
         for j in 0..net.m() {
             for k in 0..net.n() {

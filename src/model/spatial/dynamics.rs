@@ -12,6 +12,7 @@
 //!   zero gravity (§8), `γ = 0`.
 
 use super::{direction, Mount, SpatialBar, SpatialNetwork};
+use glam::DVec3;
 use nalgebra::{DMatrix, DVector};
 
 /// `M(q)`, `V(q, q̇)`, `g(q)` of a [`SpatialNetwork`] (module docs).
@@ -79,31 +80,18 @@ impl SpatialDynamics {
     }
 
     /// Centre of mass of bar `b` and its Jacobian columns (bar coordinates).
-    fn com(&self, q: &[f64], b: usize) -> ([f64; 3], Vec<[f64; 3]>) {
+    fn com(&self, q: &[f64], b: usize) -> (DVec3, Vec<DVec3>) {
         let bar = &self.bars[b];
         let off = self.offsets[b];
         match bar.mount {
             Mount::Pinned { pivot } => {
                 let [psi, pt, pp] = direction(q[off], q[off + 1]);
                 let s = bar.com;
-                (
-                    [
-                        pivot[0] + s * psi[0],
-                        pivot[1] + s * psi[1],
-                        pivot[2] + s * psi[2],
-                    ],
-                    vec![pt.map(|v| s * v), pp.map(|v| s * v)],
-                )
+                (DVec3::from_array(pivot) + s * psi, vec![s * pt, s * pp])
             }
             Mount::Free => (
-                [q[off], q[off + 1], q[off + 2]],
-                vec![
-                    [1.0, 0.0, 0.0],
-                    [0.0, 1.0, 0.0],
-                    [0.0, 0.0, 1.0],
-                    [0.0; 3],
-                    [0.0; 3],
-                ],
+                DVec3::new(q[off], q[off + 1], q[off + 2]),
+                vec![DVec3::X, DVec3::Y, DVec3::Z, DVec3::ZERO, DVec3::ZERO],
             ),
         }
     }
@@ -114,7 +102,7 @@ impl SpatialDynamics {
         for b in 0..self.bars.len() {
             let (_, jac) = self.com(q, b);
             for (c, col) in jac.iter().enumerate() {
-                let d: f64 = (0..3).map(|x| col[x] * self.gravity[x]).sum();
+                let d = col.dot(DVec3::from_array(self.gravity));
                 g[self.offsets[b] + c] = -self.bars[b].mass * d;
             }
         }
@@ -131,7 +119,7 @@ impl SpatialDynamics {
         (0..self.bars.len())
             .map(|b| {
                 let (p, _) = self.com(q, b);
-                -self.bars[b].mass * (0..3).map(|x| p[x] * self.gravity[x]).sum::<f64>()
+                -self.bars[b].mass * p.dot(DVec3::from_array(self.gravity))
             })
             .sum()
     }
@@ -196,7 +184,7 @@ mod tests {
             );
             // ½ q̇ᵀMq̇ equals Σ ½ m |ṗ_c|² + ½ I |ψ̇|², from node velocities.
             let mut ke = 0.0;
-            let mut jac = vec![[0.0; 3]; n];
+            let mut jac = vec![DVec3::ZERO; n];
             for (b, bar) in net.bars.iter().enumerate() {
                 let com_node = SpatialNetwork {
                     nodes: vec![SpatialNode {
@@ -209,13 +197,12 @@ mod tests {
                     ..net.clone()
                 };
                 com_node.node_kinematics(&q, 0, &mut jac);
-                let v: [f64; 3] =
-                    std::array::from_fn(|c| (0..n).map(|k| jac[k][c] * qd[k]).sum::<f64>());
-                ke += 0.5 * bar.mass * (v[0] * v[0] + v[1] * v[1] + v[2] * v[2]);
+                let v: DVec3 = (0..n).map(|k| jac[k] * qd[k]).sum();
+                ke += 0.5 * bar.mass * v.length_squared();
                 let off = net.offsets()[b] + if bar.mount == Mount::Free { 3 } else { 0 };
                 let [_, pt, pp] = direction(q[off], q[off + 1]);
-                let w: [f64; 3] = std::array::from_fn(|c| pt[c] * qd[off] + pp[c] * qd[off + 1]);
-                ke += 0.5 * bar.inertia * (w[0] * w[0] + w[1] * w[1] + w[2] * w[2]);
+                let w = pt * qd[off] + pp * qd[off + 1];
+                ke += 0.5 * bar.inertia * w.length_squared();
             }
             assert!((ke - d.kinetic_energy(&q, &qd)).abs() < 1e-12 * (1.0 + ke));
         }

@@ -38,6 +38,7 @@ pub use plant2::{
 };
 
 use super::{Along, ZERO_LENGTH_RTOL};
+use glam::DVec3;
 
 /// How a 3-D bar is held.
 #[derive(Clone, Debug, PartialEq)]
@@ -109,29 +110,21 @@ pub struct SpatialNetwork {
 }
 
 /// `ψ`, `ψ_θ`, `ψ_φ` (module docs).
-pub fn direction(theta: f64, phi: f64) -> [[f64; 3]; 3] {
+pub fn direction(theta: f64, phi: f64) -> [DVec3; 3] {
     let (st, ct) = theta.sin_cos();
     let (sp, cp) = phi.sin_cos();
     [
-        [ct * cp, ct * sp, st],
-        [-st * cp, -st * sp, ct],
-        [-ct * sp, ct * cp, 0.0],
+        DVec3::new(ct * cp, ct * sp, st),
+        DVec3::new(-st * cp, -st * sp, ct),
+        DVec3::new(-ct * sp, ct * cp, 0.0),
     ]
 }
 
-fn sub(a: [f64; 3], b: [f64; 3]) -> [f64; 3] {
-    [a[0] - b[0], a[1] - b[1], a[2] - b[2]]
-}
-
-fn norm(a: [f64; 3]) -> f64 {
-    (a[0] * a[0] + a[1] * a[1] + a[2] * a[2]).sqrt()
-}
-
 /// `(θ, φ)` of the direction from `a` to `b`.
-pub fn angles(a: [f64; 3], b: [f64; 3]) -> (f64, f64) {
-    let d = sub(b, a);
-    let horiz = d[0].hypot(d[1]);
-    (d[2].atan2(horiz), d[1].atan2(d[0]))
+pub fn angles(a: DVec3, b: DVec3) -> (f64, f64) {
+    let d = b - a;
+    let horiz = d.x.hypot(d.y);
+    (d.z.atan2(horiz), d.y.atan2(d.x))
 }
 
 impl SpatialNetwork {
@@ -243,7 +236,9 @@ impl SpatialNetwork {
             if let (SpatialNodeAt::Base(a), SpatialNodeAt::Base(b)) =
                 (&self.nodes[t.from].at, &self.nodes[t.to].at)
             {
-                if norm(sub(*a, *b)) <= ZERO_LENGTH_RTOL * self.size() {
+                if (DVec3::from_array(*a) - DVec3::from_array(*b)).length()
+                    <= ZERO_LENGTH_RTOL * self.size()
+                {
                     return Err(format!(
                         "tendon `{}`: base nodes `{}` and `{}` coincide",
                         t.name, self.nodes[t.from].name, self.nodes[t.to].name

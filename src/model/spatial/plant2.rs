@@ -3,6 +3,7 @@
 
 use super::{angles, Mount, SpatialBar, SpatialNetwork, SpatialNode, SpatialNodeAt, SpatialTendon};
 use crate::model::Along;
+use glam::DVec3;
 
 /// Plant 2 (Fig. 6): a two-stage, three-bar tensegrity tower.
 ///
@@ -79,7 +80,9 @@ pub fn plant2_with(shape: &Plant2Shape, fy: f64) -> SpatialNetwork {
     for i in 0..3 {
         bars.push(bar(
             format!("bar{}1", i + 1),
-            Mount::Pinned { pivot: g.ground[i] },
+            Mount::Pinned {
+                pivot: g.ground[i].to_array(),
+            },
         ));
     }
     for i in 0..3 {
@@ -89,7 +92,7 @@ pub fn plant2_with(shape: &Plant2Shape, fy: f64) -> SpatialNetwork {
     for i in 0..3 {
         nodes.push(SpatialNode {
             name: format!("p{}11", i + 1),
-            at: SpatialNodeAt::Base(g.ground[i]),
+            at: SpatialNodeAt::Base(g.ground[i].to_array()),
         });
     }
     let on = |name: String, bar: usize, f: f64| SpatialNode {
@@ -162,10 +165,10 @@ pub const PLANT2_OVERLAP: f64 = 0.2;
 pub const PLANT2_OFFSET_DEG: f64 = 55.0;
 
 struct Plant2Geometry {
-    ground: [[f64; 3]; 3],
-    upper1: [[f64; 3]; 3],
-    lower2: [[f64; 3]; 3],
-    upper2: [[f64; 3]; 3],
+    ground: [DVec3; 3],
+    upper1: [DVec3; 3],
+    lower2: [DVec3; 3],
+    upper2: [DVec3; 3],
 }
 
 fn plant2_geometry(shape: &Plant2Shape) -> Plant2Geometry {
@@ -175,15 +178,15 @@ fn plant2_geometry(shape: &Plant2Shape) -> Plant2Geometry {
     let h = (PLANT2_BAR * PLANT2_BAR - chord * chord).sqrt();
     let at = |deg: f64, z: f64| {
         let a = deg.to_radians();
-        [r * a.cos(), r * a.sin(), z]
+        DVec3::new(r * a.cos(), r * a.sin(), z)
     };
     let tw_deg = shape.twist_deg;
     let z2 = h * (1.0 - shape.overlap);
     let mut g = Plant2Geometry {
-        ground: [[0.0; 3]; 3],
-        upper1: [[0.0; 3]; 3],
-        lower2: [[0.0; 3]; 3],
-        upper2: [[0.0; 3]; 3],
+        ground: [DVec3::ZERO; 3],
+        upper1: [DVec3::ZERO; 3],
+        lower2: [DVec3::ZERO; 3],
+        upper2: [DVec3::ZERO; 3],
     };
     for i in 0..3 {
         let a = 120.0 * i as f64;
@@ -213,9 +216,9 @@ pub fn plant2_home_with(shape: &Plant2Shape) -> Vec<f64> {
         let (a, b) = (g.lower2[i], g.upper2[i]);
         let (t, p) = angles(a, b);
         q.extend([
-            (a[0] + b[0]) / 2.0,
-            (a[1] + b[1]) / 2.0,
-            (a[2] + b[2]) / 2.0,
+            (a.x + b.x) / 2.0,
+            (a.y + b.y) / 2.0,
+            (a.z + b.z) / 2.0,
             t,
             p,
         ]);
@@ -240,7 +243,6 @@ pub fn plant2_twisted(twist: f64) -> Vec<f64> {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::model::spatial::{norm, sub};
 
     #[test]
     #[ignore = "a form-finding search, run by hand"]
@@ -289,7 +291,7 @@ mod tests {
                 (6 + i, geo.lower2[i]),
                 (9 + i, geo.upper2[i]),
             ] {
-                assert!(norm(sub(p[node], want)) < 1e-12, "node {node}");
+                assert!((p[node] - want).length() < 1e-12, "node {node}");
             }
         }
         let mut rnd = crate::util::test_rng(1u64);
