@@ -187,7 +187,7 @@ impl CompareArgs {
     /// beside the result, as `taut run` keeps its study file).
     fn run_study(&self, study: &Study, text: &str) -> Result<crate::plot::ResultSet> {
         let threads = rayon::current_num_threads();
-        let backend = super::run::select_backend(self.backend, &study, threads, false)
+        let backend = super::run::select_backend(self.backend, study, threads, false)
             .map_err(|e| anyhow::anyhow!("--backend gpu: {e}"))?;
         let opts = RunOptions {
             out: self.out.clone(),

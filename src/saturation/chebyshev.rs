@@ -138,6 +138,12 @@ fn independent_rows(a: &DMatrix<f64>) -> Option<Vec<usize>> {
 
 /// `min_λ ‖a λ + w‖∞` for `a` (m × k) of full column rank, by the exchange
 /// method of the module docs.
+///
+/// One function on purpose (about 160 lines): the iteration — levelled
+/// solve on the reference, the most violated row, the ratio test, the
+/// exchange, the anti-cycling switch — shares its state (reference,
+/// signs, factorisation) on every line, and reads top to bottom in the
+/// order of MATH.md §5.2; split, each part would take and return all of it.
 pub fn minimax(a: &DMatrix<f64>, w: &DVector<f64>) -> Result<Minimax, ExchangeError> {
     let (m, k) = a.shape();
     assert_eq!(w.len(), m, "w has {} entries, A has {m} rows", w.len());

@@ -185,36 +185,8 @@ pub fn run(
                     }),
                 );
                 if plots {
-                    let names: Vec<String> =
-                        study.net.tendons.iter().map(|t| t.name.clone()).collect();
-                    let label = match method {
-                        Method::Lambda2 => "Corollary 2 (λ₂)",
-                        Method::LambdaFree => "Theorem 2 (λ free)",
-                    };
-                    let ta = format!(
-                        "{}: tensions, {label}, T = {:.4} s",
-                        study.title, sol.total_time
-                    );
-                    let tp = TensionPlot {
-                        title: &ta,
-                        names: &names,
-                        which: &study.plot_tendons,
-                        min: &study.bounds.min,
-                        max: &study.bounds.max,
-                    };
-                    let tb = format!("{}: phase plane, {label}", study.title);
-                    let stem_a = out.join(format!("{key}-tensions"));
-                    let stem_b = out.join(format!("{key}-phase"));
-                    match plot::tensions(&stem_a, sol, &tp)
-                        .and_then(|_| plot::phase_plane(&stem_b, sol, &tb))
-                    {
-                        Ok(()) => {
-                            for st in [stem_a, stem_b] {
-                                files.push(st.with_extension("png"));
-                                files.push(st.with_extension("svg"));
-                            }
-                        }
-                        Err(e) => plot_warnings.push(e.to_string()),
+                    if let Err(e) = method_plots(study, sol, method, out, &mut files) {
+                        plot_warnings.push(e);
                     }
                 }
             }
@@ -227,44 +199,11 @@ pub fn run(
         }
         methods.push(MethodReport { method, outcome });
     }
-    let mut ranking = Vec::new();
-    if !study.sweep.is_empty() {
-        let designs = study.designs();
-        let cfg = base_cfg;
-        let times = metric::min_times_with(&designs, &cfg, |(_, net)| {
-            net.validate().map_err(MinTimeError::Invalid)?;
-            study.problem(net)
-        });
-        let order = metric::rank(&times);
-        let mut csv = String::from("rank");
-        for (name, _, _) in &study.sweep {
-            let _ = write!(csv, ",{name}");
-        }
-        let _ = writeln!(csv, ",time_{},infeasible", cfg.method.name());
-        let mut rest: Vec<usize> = (0..designs.len()).filter(|i| times[*i].is_err()).collect();
-        let mut all = order.clone();
-        all.append(&mut rest);
-        for (r, &i) in all.iter().enumerate() {
-            let vals: Vec<String> = designs[i].0.iter().map(|v| format!("{v}")).collect();
-            let (t, why) = match &times[i] {
-                Ok(t) => (csv_float(*t), String::new()),
-                Err(e) => (
-                    String::new(),
-                    format!("\"{}\"", e.to_string().replace('"', "'")),
-                ),
-            };
-            let rank = if times[i].is_ok() {
-                (r + 1).to_string()
-            } else {
-                String::new()
-            };
-            let _ = writeln!(csv, "{rank},{},{t},{why}", vals.join(","));
-            ranking.push((designs[i].0.clone(), times[i].clone()));
-        }
-        write(out.join("ranking.csv"), csv, &mut files)?;
-        summary.insert("sweep_designs".into(), designs.len().into());
-        summary.insert("sweep_feasible".into(), order.len().into());
-    }
+    let ranking = if study.sweep.is_empty() {
+        Vec::new()
+    } else {
+        write_sweep(study, base_cfg, out, &mut files, &mut summary)?
+    };
     write(
         out.join("summary.json"),
         serde_json::to_string_pretty(&serde_json::Value::Object(summary))
@@ -278,4 +217,91 @@ pub fn run(
         plot_warnings,
         ranking,
     })
+}
+
+/// The tension and phase-plane figures of one method's solution (their
+/// files appended to `files`); the error is a warning for the report.
+fn method_plots(
+    study: &MinTimeStudy,
+    sol: &Solution,
+    method: Method,
+    out: &Path,
+    files: &mut Vec<PathBuf>,
+) -> Result<(), String> {
+    let names: Vec<String> = study.net.tendons.iter().map(|t| t.name.clone()).collect();
+    let label = match method {
+        Method::Lambda2 => "Corollary 2 (λ₂)",
+        Method::LambdaFree => "Theorem 2 (λ free)",
+    };
+    let ta = format!(
+        "{}: tensions, {label}, T = {:.4} s",
+        study.title, sol.total_time
+    );
+    let tp = TensionPlot {
+        title: &ta,
+        names: &names,
+        which: &study.plot_tendons,
+        min: &study.bounds.min,
+        max: &study.bounds.max,
+    };
+    let tb = format!("{}: phase plane, {label}", study.title);
+    let stem_a = out.join(format!("{}-tensions", method.name()));
+    let stem_b = out.join(format!("{}-phase", method.name()));
+    plot::tensions(&stem_a, sol, &tp)
+        .and_then(|_| plot::phase_plane(&stem_b, sol, &tb))
+        .map_err(|e| e.to_string())?;
+    for st in [stem_a, stem_b] {
+        files.push(st.with_extension("png"));
+        files.push(st.with_extension("svg"));
+    }
+    Ok(())
+}
+
+/// The sweep of `study` ranked by minimum time: `ranking.csv` and the
+/// summary's counts.
+#[allow(clippy::type_complexity)]
+fn write_sweep(
+    study: &MinTimeStudy,
+    base_cfg: Config,
+    out: &Path,
+    files: &mut Vec<PathBuf>,
+    summary: &mut serde_json::Map<String, serde_json::Value>,
+) -> Result<Vec<(Vec<f64>, Result<f64, MinTimeError>)>, RunError> {
+    let mut ranking = Vec::new();
+    let designs = study.designs();
+    let cfg = base_cfg;
+    let times = metric::min_times_with(&designs, &cfg, |(_, net)| {
+        net.validate().map_err(MinTimeError::Invalid)?;
+        study.problem(net)
+    });
+    let order = metric::rank(&times);
+    let mut csv = String::from("rank");
+    for (name, _, _) in &study.sweep {
+        let _ = write!(csv, ",{name}");
+    }
+    let _ = writeln!(csv, ",time_{},infeasible", cfg.method.name());
+    let mut rest: Vec<usize> = (0..designs.len()).filter(|i| times[*i].is_err()).collect();
+    let mut all = order.clone();
+    all.append(&mut rest);
+    for (r, &i) in all.iter().enumerate() {
+        let vals: Vec<String> = designs[i].0.iter().map(|v| format!("{v}")).collect();
+        let (t, why) = match &times[i] {
+            Ok(t) => (csv_float(*t), String::new()),
+            Err(e) => (
+                String::new(),
+                format!("\"{}\"", e.to_string().replace('"', "'")),
+            ),
+        };
+        let rank = if times[i].is_ok() {
+            (r + 1).to_string()
+        } else {
+            String::new()
+        };
+        let _ = writeln!(csv, "{rank},{},{t},{why}", vals.join(","));
+        ranking.push((designs[i].0.clone(), times[i].clone()));
+    }
+    write(out.join("ranking.csv"), csv, files)?;
+    summary.insert("sweep_designs".into(), designs.len().into());
+    summary.insert("sweep_feasible".into(), order.len().into());
+    Ok(ranking)
 }

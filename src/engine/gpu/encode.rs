@@ -194,6 +194,114 @@ fn param_slots(net: &Network, s: &Slots, p: Param) -> Option<Vec<(usize, f32)>> 
     })
 }
 
+/// Appends network `ni`'s structure (chains, nodes, tendons, the terms its
+/// axes drive) to `cfg` and its numbers to `data`; fills its 4-word entry
+/// at the head of `cfg`.
+fn encode_network(
+    study: &Study,
+    ni: usize,
+    net: &crate::model::Network,
+    cfg: &mut Vec<u32>,
+    data: &mut Vec<f32>,
+) -> Result<(), String> {
+    if net.m() > MAX_M {
+        return Err(format!(
+            "network `{}` has m = {} tendons (the GPU kernel handles m ≤ {MAX_M})",
+            net.name,
+            net.m()
+        ));
+    }
+    let s = slots_of(net);
+    if s.values.len() > MAX_SLOTS {
+        return Err(format!(
+            "network `{}` has {} numbers (the GPU kernel holds ≤ {MAX_SLOTS})",
+            net.name,
+            s.values.len()
+        ));
+    }
+    let struct_off = cfg.len() as u32;
+    let offs = net.chain_offsets();
+    cfg.extend([
+        net.chains.len() as u32,
+        net.nodes.len() as u32,
+        net.m() as u32,
+        (net.size() as f32).to_bits(),
+    ]);
+    for (c, ch) in net.chains.iter().enumerate() {
+        cfg.extend([
+            offs[c] as u32,
+            ch.bars.len() as u32,
+            s.chain_base[c] as u32,
+            0,
+        ]);
+    }
+    for (i, nd) in net.nodes.iter().enumerate() {
+        let e = match nd.at {
+            NodeAt::Base { .. } => [0, 0, 0, 0],
+            NodeAt::Bar {
+                chain, bar, along, ..
+            } => [
+                1,
+                chain as u32,
+                bar as u32,
+                u32::from(matches!(along, Along::Fraction(_))),
+            ],
+        };
+        cfg.extend(e);
+        cfg.extend([s.node[i] as u32, s.node[i] as u32 + 1]);
+    }
+    for (j, t) in net.tendons.iter().enumerate() {
+        match &t.kind {
+            TendonKind::Straight { from, to } => cfg.extend([0, *from as u32, *to as u32]),
+            TendonKind::Pulley { chain, .. } => cfg.extend([1, *chain as u32, 0]),
+        }
+        cfg.extend([s.tendon_yield[j] as u32, s.tendon_radius[j] as u32]);
+    }
+    // terms
+    let terms_off = cfg.len() as u32;
+    let mut set_by: Vec<Option<Param>> = vec![None; s.values.len()];
+    for terms in &study.terms[ni] {
+        cfg.push(0);
+        let count_at = cfg.len() - 1;
+        let mut count = 0;
+        for t in terms {
+            let entries: Vec<(u32, u32, f32)> = match t.target {
+                Target::Q(k) => vec![(0, k as u32, t.factor as f32)],
+                Target::Tau(k) => vec![(1, k as u32, t.factor as f32)],
+                Target::TurnZ(_) => unreachable!("3-D networks are refused above"),
+                Target::Param(p) => {
+                    let slots = param_slots(net, &s, p).ok_or_else(|| {
+                        format!("parameter {p:?} is not modelled by the GPU kernel")
+                    })?;
+                    for &(k, _) in &slots {
+                        // Two different parameters on one number: the CPU applies
+                        // them in order, the kernel would add them.
+                        if set_by[k].is_some_and(|q| q != p) {
+                            return Err(format!("two parameters drive the same number ({p:?})"));
+                        }
+                        set_by[k] = Some(p);
+                    }
+                    slots
+                        .into_iter()
+                        .map(|(k, sign)| (2, k as u32, sign * t.factor as f32))
+                        .collect()
+                }
+            };
+            for (kind, index, f) in entries {
+                cfg.extend([kind, index, f.to_bits()]);
+                count += 1;
+            }
+        }
+        cfg[count_at] = count;
+    }
+    cfg[4 * ni] = struct_off;
+    cfg[4 * ni + 1] = data.len() as u32;
+    cfg[4 * ni + 2] = s.values.len() as u32;
+    cfg[4 * ni + 3] = terms_off;
+    data.extend(s.values);
+    Ok(())
+}
+
 /// Packs `study`, or says why the GPU kernel cannot evaluate it.
 pub fn encode(study: &Study) -> Result<Encoded, String> {
     if let Some(net) = study.networks.iter().find(|n| n.planar().is_none()) {
@@ -224,103 +332,7 @@ pub fn encode(study: &Study) -> Result<Encoded, String> {
     }
     for (ni, net) in study.networks.iter().enumerate() {
         let net = net.planar().expect("3-D networks are refused above");
-        if net.m() > MAX_M {
-            return Err(format!(
-                "network `{}` has m = {} tendons (the GPU kernel handles m ≤ {MAX_M})",
-                net.name,
-                net.m()
-            ));
-        }
-        let s = slots_of(net);
-        if s.values.len() > MAX_SLOTS {
-            return Err(format!(
-                "network `{}` has {} numbers (the GPU kernel holds ≤ {MAX_SLOTS})",
-                net.name,
-                s.values.len()
-            ));
-        }
-        let struct_off = cfg.len() as u32;
-        let offs = net.chain_offsets();
-        cfg.extend([
-            net.chains.len() as u32,
-            net.nodes.len() as u32,
-            net.m() as u32,
-            (net.size() as f32).to_bits(),
-        ]);
-        for (c, ch) in net.chains.iter().enumerate() {
-            cfg.extend([
-                offs[c] as u32,
-                ch.bars.len() as u32,
-                s.chain_base[c] as u32,
-                0,
-            ]);
-        }
-        for (i, nd) in net.nodes.iter().enumerate() {
-            let e = match nd.at {
-                NodeAt::Base { .. } => [0, 0, 0, 0],
-                NodeAt::Bar {
-                    chain, bar, along, ..
-                } => [
-                    1,
-                    chain as u32,
-                    bar as u32,
-                    u32::from(matches!(along, Along::Fraction(_))),
-                ],
-            };
-            cfg.extend(e);
-            cfg.extend([s.node[i] as u32, s.node[i] as u32 + 1]);
-        }
-        for (j, t) in net.tendons.iter().enumerate() {
-            match &t.kind {
-                TendonKind::Straight { from, to } => cfg.extend([0, *from as u32, *to as u32]),
-                TendonKind::Pulley { chain, .. } => cfg.extend([1, *chain as u32, 0]),
-            }
-            cfg.extend([s.tendon_yield[j] as u32, s.tendon_radius[j] as u32]);
-        }
-        // terms
-        let terms_off = cfg.len() as u32;
-        let mut set_by: Vec<Option<Param>> = vec![None; s.values.len()];
-        for terms in &study.terms[ni] {
-            cfg.push(0);
-            let count_at = cfg.len() - 1;
-            let mut count = 0;
-            for t in terms {
-                let entries: Vec<(u32, u32, f32)> = match t.target {
-                    Target::Q(k) => vec![(0, k as u32, t.factor as f32)],
-                    Target::Tau(k) => vec![(1, k as u32, t.factor as f32)],
-                    Target::TurnZ(_) => unreachable!("3-D networks are refused above"),
-                    Target::Param(p) => {
-                        let slots = param_slots(net, &s, p).ok_or_else(|| {
-                            format!("parameter {p:?} is not modelled by the GPU kernel")
-                        })?;
-                        for &(k, _) in &slots {
-                            // Two different parameters on one number: the CPU applies
-                            // them in order, the kernel would add them.
-                            if set_by[k].is_some_and(|q| q != p) {
-                                return Err(format!(
-                                    "two parameters drive the same number ({p:?})"
-                                ));
-                            }
-                            set_by[k] = Some(p);
-                        }
-                        slots
-                            .into_iter()
-                            .map(|(k, sign)| (2, k as u32, sign * t.factor as f32))
-                            .collect()
-                    }
-                };
-                for (kind, index, f) in entries {
-                    cfg.extend([kind, index, f.to_bits()]);
-                    count += 1;
-                }
-            }
-            cfg[count_at] = count;
-        }
-        cfg[4 * ni] = struct_off;
-        cfg[4 * ni + 1] = data.len() as u32;
-        cfg[4 * ni + 2] = s.values.len() as u32;
-        cfg[4 * ni + 3] = terms_off;
-        data.extend(s.values);
+        encode_network(study, ni, net, &mut cfg, &mut data)?;
     }
 
     check_f32_range(study, &data)?;

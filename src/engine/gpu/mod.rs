@@ -324,6 +324,13 @@ impl GpuBackend {
         Ok(v)
     }
 
+    /// Evaluates internal points `start..end` in one submission.
+    ///
+    /// One function on purpose (about 190 lines): it records a single
+    /// command encoder — the header, bind groups, the saturation dispatch,
+    /// the reduction passes and the read-backs — whose buffers must all
+    /// live until the submission completes; split, each step would have to
+    /// hand every buffer back to the next.
     fn eval_range(
         &self,
         study: &Study,
