@@ -6,6 +6,7 @@
 pub mod fields;
 pub mod journal;
 pub mod npy;
+pub mod report;
 
 use crate::study::{Axis, Dtype, InputFile, Metric, Reduction, Study};
 use serde::{Deserialize, Serialize};
@@ -220,7 +221,7 @@ pub struct Manifest {
     pub write_seconds: f64,
     pub wall_seconds: f64,
     pub points_per_second: f64,
-    /// The LP check of `taut run --verify N` (see [`crate::verify`]).
+    /// The LP check of `taut run --verify N` (see [`report`]).
     #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub verify: Option<crate::verify::VerifyReport>,
+    pub verify: Option<report::VerifyReport>,
 }

@@ -15,26 +15,8 @@
 use crate::engine::{kept_of, Agg};
 use crate::output::Manifest;
 use crate::study::{FeasibleRule, Metric, Op};
-use serde::{Deserialize, Serialize};
 
-/// The check of one reduction CSV.
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
-pub struct ReductionReport {
-    pub file: String,
-    pub metric: String,
-    pub over: Vec<String>,
-    pub cells: u64,
-    /// The CSV is byte-identical to the one regenerated from the journal.
-    pub matches_journal: bool,
-    /// The reduction was recomputed from the stored field (`false`: the
-    /// metric has no dense field, so only the journal check applies).
-    pub recomputed_from_field: bool,
-    /// Cells whose recomputed values disagree beyond the tolerance.
-    pub disagreements: u64,
-    /// The first problem found, in words.
-    pub first_problem: Option<String>,
-    pub passed: bool,
-}
+pub use crate::output::report::ReductionReport;
 
 /// A stored dense field, as read by `verify`.
 pub struct StoredField<'a> {
