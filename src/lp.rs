@@ -9,7 +9,8 @@
 use crate::saturation::{Decomposition, Infeasible};
 use clarabel::algebra::CscMatrix;
 use clarabel::solver::{
-    DefaultSettingsBuilder, DefaultSolver, IPSolver, NonnegativeConeT, SolverStatus,
+    DefaultSettings, DefaultSettingsBuilder, DefaultSolver, IPSolver, NonnegativeConeT,
+    SolverStatus,
 };
 use nalgebra::{DMatrix, DVector};
 
@@ -22,6 +23,20 @@ pub enum LpOutcome {
     Infeasible(Infeasible),
     /// Clarabel stopped without a solution (numerical trouble); never agreement.
     Failed(String),
+}
+
+/// The Clarabel settings of every LP taut solves (this one, and `taut
+/// verify`'s α LP): quiet, gap and feasibility tolerances of 1e-12, at most
+/// 200 iterations.
+pub fn settings() -> DefaultSettings<f64> {
+    DefaultSettingsBuilder::default()
+        .verbose(false)
+        .tol_gap_abs(1e-12)
+        .tol_gap_rel(1e-12)
+        .tol_feas(1e-12)
+        .max_iter(200)
+        .build()
+        .expect("valid settings")
 }
 
 /// Solves `min_λ ‖D t(λ) − e‖∞` for `τ = G t` with Clarabel.
@@ -60,15 +75,7 @@ pub fn s_inf(g: &DMatrix<f64>, fy: &[f64], tau: &[f64]) -> LpOutcome {
     let mut q = vec![0.0; nv];
     q[k] = 1.0;
     let cones = [NonnegativeConeT(2 * m)];
-    let settings = DefaultSettingsBuilder::default()
-        .verbose(false)
-        .tol_gap_abs(1e-12)
-        .tol_gap_rel(1e-12)
-        .tol_feas(1e-12)
-        .max_iter(200)
-        .build()
-        .expect("valid settings");
-    let mut solver = match DefaultSolver::new(&p, &q, &amat, &rhs, &cones, settings) {
+    let mut solver = match DefaultSolver::new(&p, &q, &amat, &rhs, &cones, settings()) {
         Ok(s) => s,
         Err(e) => return LpOutcome::Failed(format!("{e:?}")),
     };

@@ -41,9 +41,7 @@ use crate::saturation::{saturation_of, Decomposition};
 use crate::study::{Metric, Study};
 use anyhow::{anyhow, bail, Context, Result};
 use clarabel::algebra::CscMatrix;
-use clarabel::solver::{
-    DefaultSettingsBuilder, DefaultSolver, IPSolver, NonnegativeConeT, SolverStatus,
-};
+use clarabel::solver::{DefaultSolver, IPSolver, NonnegativeConeT, SolverStatus};
 use nalgebra::{DMatrix, DVector};
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
@@ -409,16 +407,8 @@ fn alpha_lp(p: &DVector<f64>, null: &DMatrix<f64>, fy: &[f64]) -> Result<f64, St
     let mut q = vec![0.0; nv];
     q[k] = -1.0;
     let cones = [NonnegativeConeT(2 * m + 1)];
-    let settings = DefaultSettingsBuilder::default()
-        .verbose(false)
-        .tol_gap_abs(1e-12)
-        .tol_gap_rel(1e-12)
-        .tol_feas(1e-12)
-        .max_iter(200)
-        .build()
-        .expect("valid settings");
-    let mut solver =
-        DefaultSolver::new(&pm, &q, &a, &rhs, &cones, settings).map_err(|e| format!("{e:?}"))?;
+    let mut solver = DefaultSolver::new(&pm, &q, &a, &rhs, &cones, lp::settings())
+        .map_err(|e| format!("{e:?}"))?;
     solver.solve();
     match solver.solution.status {
         SolverStatus::Solved | SolverStatus::AlmostSolved => Ok(solver.solution.x[k].max(0.0)),
