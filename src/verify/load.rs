@@ -3,10 +3,9 @@
 //! the checks that the two describe the same grid, and the dense fields.
 
 use super::compare::Tolerance;
-use super::MAX_VERTICES;
+use super::{VerifyError, MAX_VERTICES};
 use crate::output::{npy, Manifest};
 use crate::study::{Metric, Study};
-use anyhow::{anyhow, bail, Context, Result};
 use std::path::{Path, PathBuf};
 
 /// A result directory, loaded and checked for `verify`.
@@ -18,7 +17,7 @@ pub struct LoadedResult {
 
 /// Reads `DIR/manifest.json` and the study it was made from, with clear
 /// errors for directories that are not (finished) taut results.
-pub fn load_result(dir: &Path) -> Result<LoadedResult> {
+pub fn load_result(dir: &Path) -> Result<LoadedResult, VerifyError> {
     let manifest = read_manifest(dir)?;
     let study = read_study(dir, &manifest)?;
     check_axes(dir, &manifest, &study)?;
@@ -28,11 +27,11 @@ pub fn load_result(dir: &Path) -> Result<LoadedResult> {
         .map(|n| n.name().to_string())
         .collect();
     if manifest.networks != names {
-        bail!(
-            "{}: the manifest names networks {:?}, its study {names:?}",
-            dir.display(),
-            manifest.networks
-        );
+        return Err(VerifyError::NetworksMismatch {
+            dir: dir.to_path_buf(),
+            manifest: manifest.networks,
+            study: names,
+        });
     }
     Ok(LoadedResult {
         dir: dir.to_path_buf(),
@@ -42,59 +41,50 @@ pub fn load_result(dir: &Path) -> Result<LoadedResult> {
 }
 
 /// `DIR/manifest.json`, or why `dir` holds no finished result.
-fn read_manifest(dir: &Path) -> Result<Manifest> {
+fn read_manifest(dir: &Path) -> Result<Manifest, VerifyError> {
+    let dir_buf = || dir.to_path_buf();
     if !dir.is_dir() {
-        bail!("{} is not a directory", dir.display());
+        return Err(VerifyError::NotADirectory { dir: dir_buf() });
     }
     let mpath = dir.join("manifest.json");
     if !mpath.exists() {
         if dir.join("plan.json").exists() {
-            bail!(
-                "{} holds an unfinished taut run (plan.json but no manifest.json): finish it with `taut run --resume`, or join shards with `taut merge`",
-                dir.display()
-            );
+            return Err(VerifyError::UnfinishedRun { dir: dir_buf() });
         }
-        bail!(
-            "{} is not a taut result: no manifest.json (a finished `taut run --out DIR` writes one)",
-            dir.display()
-        );
+        return Err(VerifyError::NotAResult { dir: dir_buf() });
     }
-    let text =
-        std::fs::read_to_string(&mpath).with_context(|| format!("reading {}", mpath.display()))?;
-    serde_json::from_str(&text).with_context(|| {
-        format!(
-            "{} is not a taut manifest (made by another program or version?)",
-            mpath.display()
-        )
+    let text = read_text(&mpath)?;
+    serde_json::from_str(&text).map_err(|source| VerifyError::NotAManifest {
+        path: mpath,
+        source,
+    })
+}
+
+fn read_text(path: &Path) -> Result<String, VerifyError> {
+    std::fs::read_to_string(path).map_err(|source| VerifyError::Read {
+        path: path.to_path_buf(),
+        source,
     })
 }
 
 /// The study of the result: `DIR/study.toml` (the copy the run made), else
 /// the original file; its text must have the manifest's hash and its
 /// network files the bytes the run read.
-fn read_study(dir: &Path, manifest: &Manifest) -> Result<Study> {
+fn read_study(dir: &Path, manifest: &Manifest) -> Result<Study, VerifyError> {
     let original = manifest.study_path.as_ref().map(PathBuf::from);
     let copy = dir.join("study.toml");
     let (src, read_from) = if copy.exists() {
-        (
-            std::fs::read_to_string(&copy)
-                .with_context(|| format!("reading {}", copy.display()))?,
-            copy.clone(),
-        )
+        (read_text(&copy)?, copy.clone())
     } else if let Some(p) = original.as_ref().filter(|p| p.exists()) {
-        (
-            std::fs::read_to_string(p).with_context(|| format!("reading {}", p.display()))?,
-            p.clone(),
-        )
+        (read_text(p)?, p.clone())
     } else {
-        bail!(
-            "{}: the result has no study.toml and its study file {} is missing; verify needs the study the result was made from",
-            dir.display(),
-            original
+        return Err(VerifyError::StudyMissing {
+            dir: dir.to_path_buf(),
+            study_path: original
                 .as_ref()
                 .map(|p| format!("`{}`", p.display()))
-                .unwrap_or_else(|| "(none recorded)".into())
-        );
+                .unwrap_or_else(|| "(none recorded)".into()),
+        });
     };
     let hash = {
         use sha2::Digest;
@@ -104,62 +94,64 @@ fn read_study(dir: &Path, manifest: &Manifest) -> Result<Study> {
             .collect::<String>()
     };
     if hash != manifest.study_hash {
-        bail!(
-            "{} does not match the result: its SHA-256 is {hash}, the manifest records {}",
-            read_from.display(),
-            manifest.study_hash
-        );
+        return Err(VerifyError::StudyHashMismatch {
+            path: read_from,
+            hash,
+            recorded: manifest.study_hash.clone(),
+        });
     }
     // Relative network paths resolve against the original study's directory.
     let base = original.unwrap_or_else(|| copy.clone());
-    let study = Study::parse(&src, Some(&base)).with_context(|| {
-        let hint = if base.is_relative() && base != copy {
+    let study = Study::parse(&src, Some(&base)).map_err(|source| VerifyError::Study {
+        dir: dir.to_path_buf(),
+        relative_to: base
+            .parent()
+            .map(|p| p.display().to_string())
+            .filter(|s| !s.is_empty())
+            .unwrap_or_else(|| ".".into()),
+        hint: if base.is_relative() && base != copy {
             format!(
                 "; the manifest's study_path `{}` is relative to the directory `taut run` ran in: run verify from there",
                 base.display()
             )
         } else {
             String::new()
-        };
-        format!(
-            "loading the study of {} (network paths relative to {}{hint})",
-            dir.display(),
-            base.parent()
-                .map(|p| p.display().to_string())
-                .filter(|s| !s.is_empty())
-                .unwrap_or_else(|| ".".into())
-        )
+        },
+        source: Box::new(source),
     })?;
     // The network files must be the bytes the run read.
     if let Some(why) = crate::study::changed_input(&manifest.inputs, &study.inputs) {
-        bail!(
-            "{}: {why}; verify needs the inputs the result was made from",
-            dir.display()
-        );
+        return Err(VerifyError::ChangedInput {
+            dir: dir.to_path_buf(),
+            why,
+        });
     }
     Ok(study)
 }
 
 /// The manifest's axes are the study's: names, sizes, and (the field files
 /// carry no coordinates of their own) values, units and bindings.
-fn check_axes(dir: &Path, manifest: &Manifest, study: &Study) -> Result<()> {
+fn check_axes(dir: &Path, manifest: &Manifest, study: &Study) -> Result<(), VerifyError> {
     let shape = study.shape();
-    let names: Vec<&str> = study.axes.iter().map(|a| a.name.as_str()).collect();
-    let mnames: Vec<&str> = manifest.axes.iter().map(|a| a.name.as_str()).collect();
+    let names: Vec<String> = study.axes.iter().map(|a| a.name.clone()).collect();
+    let mnames: Vec<String> = manifest.axes.iter().map(|a| a.name.clone()).collect();
     let mshape: Vec<usize> = manifest.axes.iter().map(|a| a.values.len()).collect();
     if names != mnames || shape != mshape {
-        bail!(
-            "{}: the manifest's axes {mnames:?} {mshape:?} differ from its study's {names:?} {shape:?}",
-            dir.display()
-        );
+        return Err(VerifyError::AxesMismatch {
+            dir: dir.to_path_buf(),
+            manifest_axes: mnames,
+            manifest_shape: mshape,
+            study_axes: names,
+            study_shape: shape,
+        });
     }
     for (ma, sa) in manifest.axes.iter().zip(&study.axes) {
-        let differ = |what: &str, m: String, s: String| {
-            anyhow!(
-                "{}: the manifest's axis `{}` has {what} {m}, its study {s}; the manifest was edited or belongs to another result",
-                dir.display(),
-                ma.name
-            )
+        let differ = |what: &str, m: String, s: String| VerifyError::AxisMismatch {
+            dir: dir.to_path_buf(),
+            axis: ma.name.clone(),
+            what: what.to_string(),
+            manifest: m,
+            study: s,
         };
         if let Some(i) =
             (0..ma.values.len()).find(|&i| ma.values[i].to_bits() != sa.values[i].to_bits())
@@ -204,26 +196,34 @@ pub(super) fn read_fields(
     study: &Study,
     manifest: &Manifest,
     nverts: usize,
-) -> Result<Vec<Field>> {
+) -> Result<Vec<Field>, VerifyError> {
     let mut fields = Vec::new();
     for f in &manifest.fields {
-        let metric = Metric::parse(&f.name)
-            .map_err(|e| anyhow!("{}: manifest field: {e}", dir.display()))?;
-        let path = dir.join(&f.file);
-        let bytes = std::fs::read(&path).map_err(|e| {
-            anyhow!(
-                "the manifest lists field `{}` in {}, which cannot be read ({e}); the result is incomplete or was moved",
-                f.name,
-                path.display()
-            )
+        let metric = Metric::parse(&f.name).map_err(|message| VerifyError::UnknownField {
+            dir: dir.to_path_buf(),
+            message,
         })?;
-        let (shape, values) = npy::read(&bytes).map_err(|e| anyhow!("{}: {e}", path.display()))?;
+        let path = dir.join(&f.file);
+        let bytes = match std::fs::read(&path) {
+            Ok(b) => b,
+            Err(cause) => {
+                return Err(VerifyError::UnreadableField {
+                    field: f.name.clone(),
+                    path,
+                    cause,
+                })
+            }
+        };
+        let (shape, values) = match npy::read(&bytes) {
+            Ok(v) => v,
+            Err(message) => return Err(VerifyError::DamagedField { path, message }),
+        };
         if shape != study.shape() {
-            bail!(
-                "{}: shape {shape:?}, the study's grid is {:?}",
-                path.display(),
-                study.shape()
-            );
+            return Err(VerifyError::FieldShape {
+                path,
+                shape,
+                grid: study.shape(),
+            });
         }
         let not_checkable = match metric {
             Metric::WorstCase | Metric::Alpha if nverts > MAX_VERTICES => Some(format!(

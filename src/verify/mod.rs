@@ -29,8 +29,16 @@
 //! - `gpu` (f32 arithmetic), or a merged/unknown backend: `1e-4·s` (`+ ε₃₂·|ref|` as float32).
 //!
 //! `ratio` uses the propagated tolerance `(tol(S₂) + r·tol(S∞)) / S∞ + rounding·r`.
+//!
+//! The parts: [`load`](load_result) reads the result and checks that its
+//! manifest and study agree, `sample` draws the points, `reference` computes
+//! the references, `compare` holds the tolerances and fills in each field's
+//! report, [`reductions`] checks the CSVs; [`verify_dir`] runs them in turn.
+//! The report types live in [`crate::output::report`] (the manifest holds
+//! one); what stops a check altogether is a [`VerifyError`].
 
 mod compare;
+mod error;
 mod load;
 pub mod reductions;
 mod reference;
@@ -38,13 +46,13 @@ mod sample;
 
 pub use crate::output::report::{Coord, FieldReport, PointReport, ReductionReport, VerifyReport};
 pub use compare::Tolerance;
+pub use error::VerifyError;
 pub use load::{load_result, LoadedResult};
 pub use sample::sample_points;
 
 use crate::engine::cpu::point_inputs;
 use crate::output::{FieldEntry, Manifest};
 use crate::study::{Metric, Study};
-use anyhow::{bail, Result};
 use compare::{compare_field, coords, Inputs};
 use load::Field;
 use rayon::prelude::*;
@@ -70,26 +78,25 @@ pub struct VerifyOptions {
 }
 
 /// Verifies the result in `dir`.
-pub fn verify_dir(dir: &Path, opts: &VerifyOptions) -> Result<VerifyReport> {
+pub fn verify_dir(dir: &Path, opts: &VerifyOptions) -> Result<VerifyReport, VerifyError> {
     let start = std::time::Instant::now();
     let r = load_result(dir)?;
     let (study, manifest) = (&r.study, &r.manifest);
     if manifest.fields.is_empty() {
-        bail!(
-            "{} has no dense fields (`fields = []`): there is nothing to verify",
-            dir.display()
-        );
+        return Err(VerifyError::NoFields {
+            dir: dir.to_path_buf(),
+        });
     }
     let total = study.points();
     if total != manifest.points {
-        bail!(
-            "{}: the manifest counts {} points, its study {total}",
-            dir.display(),
-            manifest.points
-        );
+        return Err(VerifyError::PointsMismatch {
+            dir: dir.to_path_buf(),
+            manifest: manifest.points,
+            study: total,
+        });
     }
     if opts.samples == Some(0) {
-        bail!("--samples must be ≥ 1");
+        return Err(VerifyError::NoSamples);
     }
     let nverts = vertex_count(study);
     let fields = load::read_fields(dir, study, manifest, nverts)?;
@@ -141,11 +148,12 @@ fn check_reductions(
     dir: &Path,
     manifest: &Manifest,
     fields: &[Field],
-) -> Result<Vec<ReductionReport>> {
+) -> Result<Vec<ReductionReport>, VerifyError> {
     // Every chunk's bytes must still match the checksum its run recorded:
     // a flipped byte is refused here, naming its chunk, before any LP runs
     // (the LP comparison is for values a run computed wrongly).
-    let expected_csv = crate::run::check_complete(dir)?;
+    let expected_csv =
+        crate::run::check_complete(dir).map_err(|e| VerifyError::Chunks(format!("{e:#}")))?;
     let stored: Vec<reductions::StoredField> = fields
         .iter()
         .zip(&manifest.fields)
@@ -157,14 +165,9 @@ fn check_reductions(
         .collect();
     reductions::check(manifest, &expected_csv, &stored, |file| {
         let path = dir.join(file);
-        std::fs::read_to_string(&path).map_err(|e| {
-            format!(
-                "the manifest lists reduction {}, which cannot be read ({e}); the result is incomplete or was moved",
-                path.display()
-            )
-        })
+        std::fs::read_to_string(&path)
+            .map_err(|cause| VerifyError::UnreadableReduction { path, cause })
     })
-    .map_err(anyhow::Error::msg)
 }
 
 /// The metrics whose references are computed at every sampled point: those

@@ -12,6 +12,7 @@
 //!   the rounding and summation error, and the feasible count within the
 //!   number of values that lie within rounding of the metric's threshold.
 
+use super::VerifyError;
 use crate::engine::{kept_of, Agg};
 use crate::output::Manifest;
 use crate::study::{FeasibleRule, Metric, Op};
@@ -33,8 +34,8 @@ pub fn check(
     manifest: &Manifest,
     expected: &[(String, String)],
     fields: &[StoredField],
-    csv_of: impl Fn(&str) -> Result<String, String>,
-) -> Result<Vec<ReductionReport>, String> {
+    csv_of: impl Fn(&str) -> Result<String, VerifyError>,
+) -> Result<Vec<ReductionReport>, VerifyError> {
     let shape: Vec<usize> = manifest.axes.iter().map(|a| a.values.len()).collect();
     let mut out = Vec::new();
     for (ri, r) in manifest.reductions.iter().enumerate() {
@@ -58,7 +59,10 @@ pub fn check(
                 _ => "the journal's plan has no such reduction".into(),
             });
         }
-        let bad = |e: String| format!("manifest.json: reduction {}: {e}", r.file);
+        let bad = |message: String| VerifyError::BadReduction {
+            file: r.file.clone(),
+            message,
+        };
         let metric = Metric::parse(&r.metric).map_err(bad)?;
         let ops: Vec<Op> = r
             .ops

@@ -2,6 +2,11 @@
 //! Clarabel LP for `S∞` (and over the torque-box vertices for the worst
 //! case), a QR pseudo-inverse for `S₂` and the bound, and an LP of its own
 //! for `α*`. None of them uses the facet enumeration the engine evaluates.
+//!
+//! A reference that cannot be computed is not an error of `verify`: the
+//! `String` of [`independent_pinv`], [`ls_and_bound`] and [`alpha_lp`]
+//! (Clarabel's status, a failed factorisation) becomes [`Ref::Failed`], and
+//! the point is counted unverified in the report.
 
 use super::{PINV_RTOL, RATIO_MIN_S_INF};
 use crate::engine::cpu::point_inputs;
