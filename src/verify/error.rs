@@ -176,3 +176,34 @@ pub enum VerifyError {
     #[error("manifest.json: reduction {file}: {message}")]
     BadReduction { file: String, message: String },
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use std::io::{Error, ErrorKind};
+
+    /// Through `anyhow` (as `taut verify` prints it), a cause kept as the
+    /// source follows its message once; one written into the message is not
+    /// repeated.
+    #[test]
+    fn causes_are_printed_once() {
+        let gone = || Error::new(ErrorKind::NotFound, "gone");
+        let e = VerifyError::Read {
+            path: "d/manifest.json".into(),
+            source: gone(),
+        };
+        assert_eq!(
+            format!("{:#}", anyhow::Error::from(e)),
+            "reading d/manifest.json: gone"
+        );
+        let e = VerifyError::UnreadableField {
+            field: "s_ls".into(),
+            path: "d/s_ls.npy".into(),
+            cause: gone(),
+        };
+        assert_eq!(
+            format!("{:#}", anyhow::Error::from(e)),
+            "the manifest lists field `s_ls` in d/s_ls.npy, which cannot be read (gone); the result is incomplete or was moved"
+        );
+    }
+}
