@@ -12,29 +12,12 @@
 //!   the rounding and summation error, and the feasible count within the
 //!   number of values that lie within rounding of the metric's threshold.
 
+use super::VerifyError;
 use crate::engine::{kept_of, Agg};
 use crate::output::Manifest;
 use crate::study::{FeasibleRule, Metric, Op};
-use serde::{Deserialize, Serialize};
 
-/// The check of one reduction CSV.
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
-pub struct ReductionReport {
-    pub file: String,
-    pub metric: String,
-    pub over: Vec<String>,
-    pub cells: u64,
-    /// The CSV is byte-identical to the one regenerated from the journal.
-    pub matches_journal: bool,
-    /// The reduction was recomputed from the stored field (`false`: the
-    /// metric has no dense field, so only the journal check applies).
-    pub recomputed_from_field: bool,
-    /// Cells whose recomputed values disagree beyond the tolerance.
-    pub disagreements: u64,
-    /// The first problem found, in words.
-    pub first_problem: Option<String>,
-    pub passed: bool,
-}
+pub use crate::output::report::ReductionReport;
 
 /// A stored dense field, as read by `verify`.
 pub struct StoredField<'a> {
@@ -51,8 +34,8 @@ pub fn check(
     manifest: &Manifest,
     expected: &[(String, String)],
     fields: &[StoredField],
-    csv_of: impl Fn(&str) -> Result<String, String>,
-) -> Result<Vec<ReductionReport>, String> {
+    csv_of: impl Fn(&str) -> Result<String, VerifyError>,
+) -> Result<Vec<ReductionReport>, VerifyError> {
     let shape: Vec<usize> = manifest.axes.iter().map(|a| a.values.len()).collect();
     let mut out = Vec::new();
     for (ri, r) in manifest.reductions.iter().enumerate() {
@@ -76,7 +59,10 @@ pub fn check(
                 _ => "the journal's plan has no such reduction".into(),
             });
         }
-        let bad = |e: String| format!("manifest.json: reduction {}: {e}", r.file);
+        let bad = |message: String| VerifyError::BadReduction {
+            file: r.file.clone(),
+            message,
+        };
         let metric = Metric::parse(&r.metric).map_err(bad)?;
         let ops: Vec<Op> = r
             .ops
