@@ -5,14 +5,21 @@
 //! shape (`deny_unknown_fields`), [`Study`] the checked value the engine
 //! trusts. Every error names the field and says how to fix it.
 
+mod axes;
 pub mod file;
 pub mod layouts;
+mod metrics;
+mod networks;
 pub mod plot;
+mod point;
+pub mod prelude;
 pub mod rank;
+
+pub use axes::{resolve_target, BindingError};
 
 use crate::model::params::Param;
 use crate::model::AnyNetwork;
-use file::{AngleOrNumber, BindFile, StudyFile};
+use file::StudyFile;
 use serde::{Deserialize, Serialize};
 use std::path::{Path, PathBuf};
 
@@ -262,7 +269,13 @@ pub struct Study {
 }
 
 /// A study file that cannot be used, with a message saying why.
+///
+/// Each variant's `Display` is `study PATH: MESSAGE` (`cannot read study
+/// PATH: …` for [`StudyError::Io`]); the specific variants carry the
+/// details a program embedding taut can match on, [`StudyError::Invalid`]
+/// the remaining failures.
 #[derive(Debug, thiserror::Error)]
+#[non_exhaustive]
 pub enum StudyError {
     #[error("cannot read study {path}: {source}")]
     Io {
@@ -276,6 +289,90 @@ pub enum StudyError {
         path: String,
         source: crate::model::file::NetworkError,
     },
+    /// Neither `network`, `networks` nor `[layouts]` names a network.
+    #[error("study {path}: {message}")]
+    MissingNetwork { path: String, message: String },
+    /// A number outside the range taut accepts (`yield`, `q`, an axis value…).
+    #[error("study {path}: {source}")]
+    NumberOutOfRange {
+        path: String,
+        source: crate::numeric::NumberError,
+    },
+    /// `context` (`` `metrics` ``, `` `fields` ``, `reduce[K].metric`) names
+    /// `metric`, which is not a metric.
+    #[error("study {path}: {context}: {message}")]
+    UnknownMetric {
+        path: String,
+        context: String,
+        metric: String,
+        message: String,
+    },
+    /// `axes[index]` (named `axis`) is malformed: its name, unit, values,
+    /// transform or the kind of its bindings.
+    #[error("study {path}: axes[{index}] (`{axis}`): {message}")]
+    BadAxis {
+        path: String,
+        index: usize,
+        axis: String,
+        message: String,
+    },
+    /// A `bind` term of `axes[index]` (named `axis`), `binding`, names what
+    /// a network does not have (a parameter, a coordinate, a bar): `source`
+    /// says which network and why.
+    #[error("study {path}: axes[{index}] (`{axis}`).bind: {source}")]
+    UnknownBinding {
+        path: String,
+        index: usize,
+        axis: String,
+        binding: String,
+        source: Box<BindingError>,
+    },
+}
+
+impl StudyError {
+    /// The study path the error names.
+    pub fn path(&self) -> &str {
+        match self {
+            StudyError::Io { path, .. }
+            | StudyError::Invalid { path, .. }
+            | StudyError::Network { path, .. }
+            | StudyError::MissingNetwork { path, .. }
+            | StudyError::NumberOutOfRange { path, .. }
+            | StudyError::UnknownMetric { path, .. }
+            | StudyError::BadAxis { path, .. }
+            | StudyError::UnknownBinding { path, .. } => path,
+        }
+    }
+
+    pub(crate) fn invalid(path: &str, message: impl Into<String>) -> StudyError {
+        StudyError::Invalid {
+            path: path.to_string(),
+            message: message.into(),
+        }
+    }
+
+    pub(crate) fn number(path: &str, source: crate::numeric::NumberError) -> StudyError {
+        StudyError::NumberOutOfRange {
+            path: path.to_string(),
+            source,
+        }
+    }
+
+    /// The same error naming the study `shown` (all but [`StudyError::Io`],
+    /// which names the file it could not read).
+    fn with_path(mut self, shown: &str) -> StudyError {
+        match &mut self {
+            StudyError::Io { .. } => {}
+            StudyError::Invalid { path, .. }
+            | StudyError::Network { path, .. }
+            | StudyError::MissingNetwork { path, .. }
+            | StudyError::NumberOutOfRange { path, .. }
+            | StudyError::UnknownMetric { path, .. }
+            | StudyError::BadAxis { path, .. }
+            | StudyError::UnknownBinding { path, .. } => *path = shown.to_string(),
+        }
+        self
+    }
 }
 
 /// Default limit on grid points (`--max-points`).
@@ -289,71 +386,6 @@ pub const MAX_AXIS_STEPS: u64 = 1 << 22;
 /// a century of evaluation at 10⁵ points/s, and far from overflowing the
 /// engine's u64 point indices).
 pub const MAX_GRID_POINTS: u64 = 1 << 48;
-
-/// Refuses a worst case or α* over a torque box with more than
-/// 2^`MAX_BOX_DIMS` vertices for a network whose `S∞` may be solved by the
-/// Chebyshev exchange (MATH.md §6: it enumerates the vertices; the facet
-/// path needs none). The method depends on the rank of `G`, so every rank
-/// the network can have is considered.
-fn check_box_vertices(
-    networks: &[AnyNetwork],
-    metrics: &[Metric],
-    torque_box: Option<&TorqueBox>,
-) -> Result<(), String> {
-    use crate::saturation::{choose_method, Method, MAX_BOX_DIMS};
-    let (Some(b), Some(metric)) = (
-        torque_box,
-        metrics
-            .iter()
-            .find(|m| matches!(m, Metric::WorstCase | Metric::Alpha)),
-    ) else {
-        return Ok(());
-    };
-    let dims = b.half.iter().filter(|h| **h != 0.0).count();
-    if dims <= MAX_BOX_DIMS {
-        return Ok(());
-    }
-    for net in networks {
-        let (n, m) = (net.n(), net.m());
-        if (1..=n.min(m)).any(|r| choose_method(m, r) == Method::Chebyshev) {
-            return Err(format!(
-                "metric `{}`: the torque box has {dims} non-zero widths (2^{dims} vertices); network `{}` \
-                 (n = {n}, m = {m}) is solved by the Chebyshev exchange, which enumerates the vertices, \
-                 at most 2^{MAX_BOX_DIMS}: give at most {MAX_BOX_DIMS} components a non-zero width",
-                metric.name(),
-                net.name()
-            ));
-        }
-    }
-    Ok(())
-}
-
-/// Checks the axis sizes from the file alone, before any axis value is
-/// allocated (`steps = 10^12` is refused here, not by running out of memory).
-fn check_grid_size(axes: &[file::AxisFile], networks: usize) -> Result<(), String> {
-    let mut total = networks.max(1) as u64;
-    for (ai, a) in axes.iter().enumerate() {
-        let len = match (a.steps, &a.values) {
-            (Some(s), _) => s.max(1) as u64,
-            (None, Some(v)) => v.len().max(1) as u64,
-            (None, None) => 1,
-        };
-        if len > MAX_AXIS_STEPS {
-            return Err(format!(
-                "axes[{ai}] (`{}`): {len} steps, more than one axis may have ({MAX_AXIS_STEPS}); \
-                 split the sweep over more axes or shards",
-                a.name
-            ));
-        }
-        total = total.saturating_mul(len);
-    }
-    if total > MAX_GRID_POINTS {
-        return Err(format!(
-            "the grid has {total} points (or more), more than taut evaluates ({MAX_GRID_POINTS}); use fewer steps"
-        ));
-    }
-    Ok(())
-}
 
 fn sha256_hex(bytes: &[u8]) -> String {
     use sha2::Digest;
@@ -411,7 +443,7 @@ pub fn default_chunk_points(total: u64) -> u64 {
 impl Study {
     /// Reads and validates a study file.
     pub fn load(path: &Path) -> Result<Study, StudyError> {
-        let src = std::fs::read_to_string(path).map_err(|source| StudyError::Io {
+        let src = prelude::read(path).map_err(|source| StudyError::Io {
             path: path.display().to_string(),
             source,
         })?;
@@ -423,476 +455,46 @@ impl Study {
         let shown = path
             .map(|p| p.display().to_string())
             .unwrap_or_else(|| "<inline>".into());
-        crate::numeric::check_toml(src).map_err(|e| StudyError::Invalid {
-            path: shown.clone(),
-            message: e.to_string(),
-        })?;
-        let file: StudyFile = toml::from_str(src).map_err(|e| StudyError::Invalid {
-            path: shown.clone(),
-            message: e.to_string(),
-        })?;
-        let mut study = Study::from_file(file, path).map_err(|e| match e {
-            StudyError::Invalid { message, .. } => StudyError::Invalid {
-                path: shown.clone(),
-                message,
-            },
-            StudyError::Network { source, .. } => StudyError::Network {
+        let file: StudyFile = prelude::parse(src).map_err(|e| match e {
+            prelude::PreludeError::Number(source) => StudyError::NumberOutOfRange {
                 path: shown.clone(),
                 source,
             },
-            other => other,
+            prelude::PreludeError::Toml(e) => StudyError::Invalid {
+                path: shown.clone(),
+                message: e.to_string(),
+            },
         })?;
+        let mut study = Study::from_file(file, path).map_err(|e| e.with_path(&shown))?;
         study.hash = sha256_hex(src.as_bytes());
         Ok(study)
     }
 
-    /// Validates a parsed file.
+    /// Validates a parsed file, step by step: the networks, what to compute,
+    /// the base point, the axes, the reductions and `[rank]`, the chunking
+    /// and the figures.
     pub fn from_file(file: StudyFile, path: Option<&Path>) -> Result<Study, StudyError> {
         let shown = path.map(|p| p.display().to_string()).unwrap_or_default();
-        let bad = |message: String| StudyError::Invalid {
-            path: shown.clone(),
-            message,
-        };
+        let shown = shown.as_str();
         let base_dir = path.and_then(|p| p.parent());
-        let mut inputs: Vec<InputFile> = Vec::new();
-        let pin = |inputs: &mut Vec<InputFile>, read: Option<PathBuf>| -> Result<(), StudyError> {
-            if let Some(p) = read {
-                let f = InputFile::pin(&p).map_err(|e| StudyError::Invalid {
-                    path: shown.clone(),
-                    message: format!("reading {}: {e}", p.display()),
-                })?;
-                if !inputs.contains(&f) {
-                    inputs.push(f);
-                }
-            }
-            Ok(())
-        };
-
-        let (specs, networks, layout_axis) = if let Some(lay) = &file.layouts {
-            if file.network.is_some() || file.networks.is_some() {
-                return Err(bad(
-                    "give `[layouts]` or `network`/`networks`, not both (the layouts' base network replaces them)".into(),
-                ));
-            }
-            let (mut base, read) = crate::model::file::resolve_any_file(&lay.base, base_dir)
-                .map_err(|source| StudyError::Network {
-                    path: shown.clone(),
-                    source,
-                })?;
-            pin(&mut inputs, read)?;
-            let default_yield = match file.yield_force {
-                Some(fy) => {
-                    crate::numeric::positive("`yield`", fy).map_err(|e| bad(e.to_string()))?;
-                    base.set_uniform_yield(fy);
-                    fy
-                }
-                None => base
-                    .yields()
-                    .first()
-                    .copied()
-                    .unwrap_or(crate::model::file::DEFAULT_YIELD),
-            };
-            let cands = layouts::candidates(&base, lay, default_yield).map_err(&bad)?;
-            let sets = layouts::subsets(lay, &cands).map_err(&bad)?;
-            let nets = layouts::networks(&base, lay, &cands, &sets);
-            for net in &nets {
-                net.validate()
-                    .map_err(|e| bad(format!("layout `{}`: {e}", net.name())))?;
-            }
-            let specs: Vec<String> = nets.iter().map(|n| n.name().to_string()).collect();
-            let bind = format!(
-                "{} layouts of {} candidate tendons on `{}`{}",
-                nets.len(),
-                cands.len(),
-                base.name(),
-                if lay.with_base_tendons {
-                    " (with its own tendons)"
-                } else {
-                    ""
-                }
-            );
-            (specs, nets, Some(bind))
-        } else {
-            let specs: Vec<String> = match (&file.network, &file.networks) {
-                (Some(n), None) => vec![n.clone()],
-                (None, Some(ns)) if !ns.is_empty() => ns.clone(),
-                (None, Some(_)) => return Err(bad("`networks` is empty".into())),
-                (Some(_), Some(_)) => {
-                    return Err(bad("give `network` or `networks`, not both".into()))
-                }
-                (None, None) => return Err(bad(
-                    "missing `network = \"NAME\"` (a built-in, see `taut plants`, or a network TOML file), or a `[layouts]` table"
-                        .into(),
-                )),
-            };
-            let mut networks = Vec::new();
-            for s in &specs {
-                let (mut net, read) =
-                    crate::model::file::resolve_any_file(s, base_dir).map_err(|source| {
-                        StudyError::Network {
-                            path: shown.clone(),
-                            source,
-                        }
-                    })?;
-                pin(&mut inputs, read)?;
-                if let Some(fy) = file.yield_force {
-                    crate::numeric::positive("`yield`", fy).map_err(|e| bad(e.to_string()))?;
-                    net.set_uniform_yield(fy);
-                }
-                networks.push(net);
-            }
-            (specs, networks, None)
-        };
-        let n = networks[0].n();
-        if let Some(other) = networks.iter().find(|net| net.n() != n) {
-            return Err(bad(format!(
-                "networks must share the number of coordinates: `{}` has {n}, `{}` has {}",
-                networks[0].name(),
-                other.name(),
-                other.n()
-            )));
-        }
-
-        let parse_list = |what: &str, v: &[String]| -> Result<Vec<Metric>, StudyError> {
-            let mut out = Vec::new();
-            for s in v {
-                let m = Metric::parse(s).map_err(|e| bad(format!("`{what}`: {e}")))?;
-                if out.contains(&m) {
-                    return Err(bad(format!("`{what}`: `{s}` is listed twice")));
-                }
-                out.push(m);
-            }
-            Ok(out)
-        };
-        let metrics = parse_list("metrics", &file.metrics)?;
-        if metrics.is_empty() {
-            return Err(bad(
-                "`metrics` is empty (e.g. metrics = [\"s_inf\", \"s_ls\"])".into(),
-            ));
-        }
-        let fields = match &file.fields {
-            Some(f) => parse_list("fields", f)?,
-            None => metrics.clone(),
-        };
-        if let Some(m) = fields.iter().find(|m| !metrics.contains(m)) {
-            return Err(bad(format!("`fields`: `{}` is not in `metrics`", m.name())));
-        }
-
-        let dtype = match file.dtype.as_deref() {
-            None | Some("f32") => Dtype::F32,
-            Some("f64") => Dtype::F64,
-            Some(other) => {
-                return Err(bad(format!(
-                    "`dtype` must be \"f32\" or \"f64\", got \"{other}\""
-                )))
-            }
-        };
-
-        let q0 = match &file.q {
-            // Planar: zeros; 3-D: the home pose, which networks sharing
-            // their bars share.
-            None => {
-                let q = networks[0].default_q();
-                if let Some(other) = networks.iter().find(|net| net.default_q() != q) {
-                    return Err(bad(format!(
-                        "networks `{}` and `{}` have different home poses; give `q`",
-                        networks[0].name(),
-                        other.name()
-                    )));
-                }
-                q
-            }
-            Some(v) if v.len() == n => v
-                .iter()
-                .enumerate()
-                .map(|(i, a)| match a {
-                    AngleOrNumber::Number(x) => Ok(*x),
-                    AngleOrNumber::Text(s) => {
-                        crate::util::parse_angle(s).map_err(|e| bad(format!("q[{i}]: {e}")))
-                    }
-                })
-                .collect::<Result<_, _>>()?,
-            Some(v) => {
-                return Err(bad(format!(
-                    "`q` has {} entries, the network has {n} coordinates",
-                    v.len()
-                )))
-            }
-        };
-        crate::numeric::signed_all("`q`", &q0).map_err(|e| bad(e.to_string()))?;
-        let tau0 = match &file.tau {
-            None => vec![0.0; n],
-            Some(v) if v.len() == n => v.clone(),
-            Some(v) => {
-                return Err(bad(format!(
-                    "`tau` has {} entries, the network has {n} coordinates",
-                    v.len()
-                )))
-            }
-        };
-        crate::numeric::signed_all("`tau`", &tau0).map_err(|e| bad(e.to_string()))?;
-        let torque_box = match &file.torque_box {
-            None => None,
-            Some(b) => {
-                if b.lo.len() != n || b.hi.len() != n {
-                    return Err(bad(format!(
-                        "`torque_box`: `lo` and `hi` need {n} entries each"
-                    )));
-                }
-                crate::numeric::signed_all("`torque_box.lo`", &b.lo)
-                    .and_then(|_| crate::numeric::signed_all("`torque_box.hi`", &b.hi))
-                    .map_err(|e| bad(e.to_string()))?;
-                if let Some(i) = (0..n).find(|&i| {
-                    !(b.lo[i] <= b.hi[i]) || !b.lo[i].is_finite() || !b.hi[i].is_finite()
-                }) {
-                    return Err(bad(format!(
-                        "`torque_box`: lo[{i}] = {} must be ≤ hi[{i}] = {}",
-                        b.lo[i], b.hi[i]
-                    )));
-                }
-                if n > 24 {
-                    return Err(bad("`torque_box` supports at most 24 coordinates".into()));
-                }
-                Some(TorqueBox {
-                    center: (0..n).map(|i| (b.lo[i] + b.hi[i]) / 2.0).collect(),
-                    half: (0..n).map(|i| (b.hi[i] - b.lo[i]) / 2.0).collect(),
-                })
-            }
-        };
-        if torque_box.is_none() {
-            if let Some(m) = metrics
-                .iter()
-                .find(|m| matches!(m, Metric::WorstCase | Metric::Alpha))
-            {
-                return Err(bad(format!(
-                    "metric `{}` needs a `[torque_box]` with `lo` and `hi` ({n} entries each)",
-                    m.name()
-                )));
-            }
-        }
-
-        check_grid_size(&file.axes, networks.len()).map_err(&bad)?;
-        // Axes.
-        let mut axes = Vec::new();
-        let mut terms: Vec<Vec<Vec<Term>>> = vec![Vec::new(); networks.len()];
-        if networks.len() > 1 || layout_axis.is_some() {
-            axes.push(Axis {
-                name: if layout_axis.is_some() {
-                    "layout".into()
-                } else {
-                    "network".into()
-                },
-                unit: String::new(),
-                values: (0..networks.len()).map(|i| i as f64).collect(),
-                internal: (0..networks.len()).map(|i| i as f64).collect(),
-                class: AxisClass::Network,
-                bind: layout_axis.clone().unwrap_or_else(|| specs.join(", ")),
-            });
-            for t in &mut terms {
-                t.push(Vec::new());
-            }
-        }
-        for (ai, a) in file.axes.iter().enumerate() {
-            let at = format!("axes[{ai}] (`{}`)", a.name);
-            if a.name.is_empty() || a.name.contains(['/', '\\', ',']) {
-                return Err(bad(format!(
-                    "{at}: a name needs at least one character and no / \\ ,"
-                )));
-            }
-            if axes.iter().any(|x: &Axis| x.name == a.name) {
-                return Err(bad(format!("{at}: duplicate axis name")));
-            }
-            let unit = a.unit.clone().unwrap_or_default();
-            let scale = match unit.as_str() {
-                "deg" => std::f64::consts::PI / 180.0,
-                "" | "rad" | "N" | "Nm" | "m" => 1.0,
-                other => {
-                    return Err(bad(format!(
-                        "{at}: unknown unit `{other}` (deg, rad, N, Nm, m, or none)"
-                    )))
-                }
-            };
-            let values: Vec<f64> = match (&a.range, a.steps, &a.values) {
-                (Some(r), Some(steps), None) => {
-                    if r.len() != 2 {
-                        return Err(bad(format!("{at}: `range` needs two numbers [lo, hi]")));
-                    }
-                    let (lo, hi) = (r[0], r[1]);
-                    crate::numeric::signed_all(format_args!("{at}: `range`"), r)
-                        .map_err(|e| bad(e.to_string()))?;
-                    if steps < 1 {
-                        return Err(bad(format!("{at}: `steps` must be ≥ 1, got {steps}")));
-                    }
-                    if steps == 1 {
-                        vec![lo]
-                    } else {
-                        if !(lo < hi) {
-                            return Err(bad(format!(
-                                "{at}: `range` = [{lo}, {hi}] is empty or reversed; write [low, high] with low < high"
-                            )));
-                        }
-                        let k = (steps - 1) as f64;
-                        (0..steps)
-                            .map(|i| lo + (hi - lo) * (i as f64 / k))
-                            .collect()
-                    }
-                }
-                (None, None, Some(v)) => {
-                    if v.is_empty() {
-                        return Err(bad(format!("{at}: `values` is empty")));
-                    }
-                    crate::numeric::signed_all(format_args!("{at}: `values`"), v)
-                        .map_err(|e| bad(e.to_string()))?;
-                    v.clone()
-                }
-                (Some(_), None, None) => return Err(bad(format!("{at}: `range` needs `steps`"))),
-                _ => {
-                    return Err(bad(format!(
-                        "{at}: give either `range = [lo, hi]` with `steps = N`, or `values = [...]`"
-                    )))
-                }
-            };
-            let reciprocal = match a.transform.as_deref() {
-                None => false,
-                Some("reciprocal") => true,
-                Some(other) => {
-                    return Err(bad(format!(
-                        "{at}: unknown `transform = \"{other}\"` (only \"reciprocal\")"
-                    )))
-                }
-            };
-            if reciprocal && values.contains(&0.0) {
-                return Err(bad(format!(
-                    "{at}: `transform = \"reciprocal\"` needs non-zero values"
-                )));
-            }
-            let internal: Vec<f64> = values
-                .iter()
-                .map(|v| if reciprocal { scale / v } else { v * scale })
-                .collect();
-            crate::numeric::signed_all(format_args!("{at}: internal value"), &internal)
-                .map_err(|e| bad(e.to_string()))?;
-            let max_internal = internal.iter().fold(0.0f64, |a, v| a.max(v.abs()));
-            let raw_terms: Vec<(String, f64, bool)> = match &a.bind {
-                BindFile::One(s) => vec![(s.clone(), 1.0, false)],
-                BindFile::Many(v) if !v.is_empty() => v
-                    .iter()
-                    .map(|t| (t.param.clone(), t.factor, t.optional))
-                    .collect(),
-                BindFile::Many(_) => return Err(bad(format!("{at}: `bind` is empty"))),
-            };
-            let mut all_tau = true;
-            let mut resolved_any = false;
-            for (ni, net) in networks.iter().enumerate() {
-                let mut ts = Vec::new();
-                for (p, factor, optional) in &raw_terms {
-                    // The largest value this term adds: factor × the axis's
-                    // largest internal value, within the guarded range too.
-                    crate::numeric::signed(format_args!("{at}: factor of `{p}`"), *factor)
-                        .and_then(|_| {
-                            crate::numeric::signed(
-                                format_args!("{at}: factor × value of `{p}`"),
-                                factor * max_internal,
-                            )
-                        })
-                        .map_err(|e| bad(e.to_string()))?;
-                    let target = match resolve_target(net, p) {
-                        Ok(t) => t,
-                        Err(_) if *optional => continue,
-                        Err(e) => return Err(bad(format!("{at}.bind: {e}"))),
-                    };
-                    resolved_any = true;
-                    if (unit == "deg" || unit == "rad")
-                        && !matches!(target, Target::Q(_) | Target::TurnZ(_))
-                    {
-                        return Err(bad(format!(
-                            "{at}: unit `{unit}` only suits `q.K` and `turn_z.BAR` bindings, not `{p}`"
-                        )));
-                    }
-                    all_tau &= matches!(target, Target::Tau(_));
-                    ts.push(Term {
-                        target,
-                        factor: *factor,
-                    });
-                }
-                terms[ni].push(ts);
-            }
-            if !resolved_any {
-                return Err(bad(format!(
-                    "{at}: no network has any parameter of `bind` (every term is optional and missing)"
-                )));
-            }
-            let bind = raw_terms
-                .iter()
-                .map(|(p, f, _)| {
-                    if *f == 1.0 {
-                        p.clone()
-                    } else {
-                        format!("{f}*{p}")
-                    }
-                })
-                .collect::<Vec<_>>()
-                .join(" + ");
-            axes.push(Axis {
-                name: a.name.clone(),
-                unit,
-                internal,
-                values,
-                class: if all_tau {
-                    AxisClass::Torque
-                } else {
-                    AxisClass::Geometry
-                },
-                bind,
-            });
-        }
-
-        let mut reductions = Vec::new();
-        for (ri, r) in file.reduce.iter().enumerate() {
-            let at = format!("reduce[{ri}]");
-            let metric = Metric::parse(&r.metric).map_err(|e| bad(format!("{at}.metric: {e}")))?;
-            if !metrics.contains(&metric) {
-                return Err(bad(format!(
-                    "{at}.metric: `{}` is not in `metrics`",
-                    r.metric
-                )));
-            }
-            let mut over = Vec::new();
-            for o in &r.over {
-                let i = axes.iter().position(|a| a.name == *o).ok_or_else(|| {
-                    let names: Vec<&str> = axes.iter().map(|a| a.name.as_str()).collect();
-                    bad(format!(
-                        "{at}.over: no axis `{o}` (axes: {})",
-                        names.join(", ")
-                    ))
-                })?;
-                if over.contains(&i) {
-                    return Err(bad(format!("{at}.over: `{o}` listed twice")));
-                }
-                over.push(i);
-            }
-            over.sort_unstable();
-            if over.is_empty() {
-                return Err(bad(format!("{at}.over is empty: name the axes to reduce")));
-            }
-            let ops = r
-                .ops
-                .iter()
-                .map(|o| Op::parse(o).map_err(|e| bad(format!("{at}.ops: {e}"))))
-                .collect::<Result<Vec<_>, _>>()?;
-            if ops.is_empty() {
-                return Err(bad(format!(
-                    "{at}.ops is empty (max, min, mean, feasible_fraction)"
-                )));
-            }
-            if metric == Metric::Ratio && ops.contains(&Op::FeasibleFraction) {
-                return Err(bad(format!(
-                    "{at}: feasible_fraction has no meaning for `ratio`"
-                )));
-            }
-            reductions.push(Reduction { metric, over, ops });
-        }
-        let mut metrics = metrics;
+        let networks::Networks {
+            specs,
+            networks,
+            layout_bind,
+            inputs,
+            n,
+        } = networks::networks(&file, base_dir, shown)?;
+        let (mut metrics, fields) = metrics::metrics_and_fields(&file, shown)?;
+        let dtype = metrics::dtype(&file, shown)?;
+        let point::BasePoint {
+            q0,
+            tau0,
+            torque_box,
+        } = point::base_point(&file, &networks, n, &metrics, shown)?;
+        axes::check_grid_size(&file.axes, networks.len(), shown)?;
+        let axes::Axes { axes, terms } =
+            axes::axes(&file.axes, &networks, &specs, layout_bind.as_deref(), shown)?;
+        let mut reductions = metrics::reductions(&file.reduce, &metrics, &axes, shown)?;
         let rank = match &file.rank {
             None => None,
             Some(f) => Some(
@@ -908,24 +510,20 @@ impl Study {
                     &mut metrics,
                     &mut reductions,
                 )
-                .map_err(&bad)?,
+                .map_err(|e| StudyError::invalid(shown, e))?,
             ),
         };
         if fields.is_empty() && reductions.is_empty() {
-            return Err(bad(
-                "nothing to output: `fields = []` and no `[[reduce]]`".into()
+            return Err(StudyError::invalid(
+                shown,
+                "nothing to output: `fields = []` and no `[[reduce]]`",
             ));
         }
-        check_box_vertices(&networks, &metrics, torque_box.as_ref()).map_err(&bad)?;
-
-        let total: u64 = axes.iter().map(|a| a.len() as u64).product();
-        let plot_files = file.plot.clone();
-        let chunk_points = match file.chunk_points {
-            Some(0) => return Err(bad("`chunk_points` must be ≥ 1".into())),
-            Some(c) => c,
-            None => default_chunk_points(total),
-        };
-        let mut study = Study {
+        point::check_box_vertices(&networks, &metrics, torque_box.as_ref())
+            .map_err(|e| StudyError::invalid(shown, e))?;
+        let chunk_points = metrics::chunk_points(&file, &axes, shown)?;
+        let plots = plot::requests(&file.plot, shown)?;
+        Ok(Study {
             title: file.title.unwrap_or_else(|| specs.join(" vs ")),
             source: path.map(Path::to_path_buf),
             hash: String::new(),
@@ -942,28 +540,9 @@ impl Study {
             q0,
             tau0,
             torque_box,
-            plots: Vec::new(),
+            plots,
             rank,
-        };
-        // The requests are parsed here; whether each fits the result the
-        // study will have is checked by `crate::plot::check_study` (plots
-        // consume results; the study does not depend on them).
-        for (i, p) in plot_files.iter().enumerate() {
-            let req = plot_request(p, i).map_err(|e| bad(format!("plot[{i}]: {e}")))?;
-            study.plots.push(req);
-        }
-        if let Some(f) = study.plots.iter().enumerate().find_map(|(i, p)| {
-            study.plots[..i]
-                .iter()
-                .any(|q| q.file == p.file)
-                .then_some(&p.file)
-        }) {
-            return Err(bad(format!(
-                "two [[plot]]s write `{}`; give each its own `file`",
-                f.display()
-            )));
-        }
-        Ok(study)
+        })
     }
 
     /// Total number of grid points.
@@ -995,139 +574,4 @@ impl Study {
         o.extend((0..self.axes.len()).filter(|&i| self.axes[i].class == AxisClass::Torque));
         o
     }
-}
-
-/// Resolves a binding name: `q.K`, `tau.K`, `turn_z.BAR` (3-D) or a model
-/// parameter path.
-pub fn resolve_target(net: &AnyNetwork, p: &str) -> Result<Target, String> {
-    let n = net.n();
-    let name = net.name();
-    let index = |k: usize, what: &str| -> Result<usize, String> {
-        if k >= n {
-            return Err(format!(
-                "`{what}.{k}`: network `{name}` has coordinates 0..{}",
-                n - 1
-            ));
-        }
-        Ok(k)
-    };
-    if let Some(k) = p.strip_prefix("q.").and_then(|r| r.parse::<usize>().ok()) {
-        return index(k, "q").map(Target::Q);
-    }
-    if let Some(k) = p.strip_prefix("tau.").and_then(|r| r.parse::<usize>().ok()) {
-        return index(k, "tau").map(Target::Tau);
-    }
-    if let Some(bar) = p.strip_prefix("turn_z.") {
-        let Some(sn) = net.spatial() else {
-            return Err(format!(
-                "`{p}`: `turn_z.BAR` turns a 3-D bar; network `{name}` is planar (bind `q.K`)"
-            ));
-        };
-        return sn.find_bar(bar).map(Target::TurnZ).ok_or_else(|| {
-            let bars: Vec<&str> = sn.bars.iter().map(|b| b.name.as_str()).collect();
-            format!(
-                "`{p}`: network `{name}` has no bar `{bar}` (bars: {})",
-                bars.join(", ")
-            )
-        });
-    }
-    Param::try_resolve_any(net, p)
-        .map(Target::Param)
-        .ok_or_else(|| {
-            let mut names: Vec<String> = (0..n).map(|k| format!("q.{k}")).collect();
-            names.extend((0..n).map(|k| format!("tau.{k}")));
-            if let Some(sn) = net.spatial() {
-                names.extend(sn.bars.iter().map(|b| format!("turn_z.{}", b.name)));
-            }
-            names.extend(Param::all_names_any(net));
-            match crate::util::nearest(p, names.iter().map(String::as_str)) {
-                Some(s) => format!(
-                    "unknown binding `{p}` for network `{name}`; did you mean `{s}`?"
-                ),
-                None => format!(
-                "unknown binding `{p}` for network `{name}` (q.K, tau.K, or a parameter such as {})",
-                names.iter().skip(2 * n).take(4).cloned().collect::<Vec<_>>().join(", ")
-            ),
-            }
-        })
-}
-
-fn fixes(t: &std::collections::BTreeMap<String, AngleOrNumber>) -> Result<Vec<plot::Fix>, String> {
-    t.iter()
-        .map(|(axis, v)| {
-            let value = match v {
-                AngleOrNumber::Number(x) => plot::FixValue::Value(*x),
-                AngleOrNumber::Text(s) => plot::FixValue::parse(s)?,
-            };
-            Ok(plot::Fix {
-                axis: axis.clone(),
-                value,
-            })
-        })
-        .collect()
-}
-
-/// A `[[plot]]` table as a request (checked against the study by the caller).
-fn plot_request(p: &file::PlotFile, i: usize) -> Result<plot::PlotRequest, String> {
-    use plot::{Operand, PanelSpec, PlotKind};
-    let kind = match &p.kind {
-        Some(k) => PlotKind::parse(k)?,
-        None => PlotKind::Heatmap,
-    };
-    let mut metrics: Vec<Operand> = Vec::new();
-    match (&p.metric, &p.metrics) {
-        (Some(_), Some(_)) => return Err("give `metric` or `metrics`, not both".into()),
-        (Some(m), None) => metrics.push(Operand::parse(m)?),
-        (None, Some(ms)) => {
-            for m in ms {
-                metrics.push(Operand::parse(m)?);
-            }
-        }
-        (None, None) => {}
-    }
-    let panels = p
-        .panels
-        .iter()
-        .map(|q| {
-            let mut a = Operand::parse(&q.metric)?;
-            a.fix.extend(fixes(&q.fix)?);
-            Ok(PanelSpec {
-                a,
-                b: q.vs.as_deref().map(Operand::parse).transpose()?,
-                label: q.label.clone(),
-            })
-        })
-        .collect::<Result<Vec<_>, String>>()?;
-    if !panels.is_empty() && !metrics.is_empty() {
-        return Err("give `metric(s)` or `[[plot.panels]]`, not both".into());
-    }
-    let range = match &p.range {
-        None => None,
-        Some(r) if r.len() == 2 => Some([r[0], r[1]]),
-        Some(_) => return Err("`range` needs two numbers [low, high]".into()),
-    };
-    let file = p
-        .file
-        .clone()
-        .unwrap_or_else(|| format!("plot{}-{}.png", i + 1, kind.name()));
-    if std::path::Path::new(&file).is_absolute() || file.contains("..") {
-        return Err(format!(
-            "`file = \"{file}\"` must be a relative path inside the result directory"
-        ));
-    }
-    Ok(plot::PlotRequest {
-        kind,
-        metrics,
-        vs: p.vs.as_deref().map(Operand::parse).transpose()?,
-        panels,
-        x: p.x.clone(),
-        y: p.y.clone(),
-        fix: fixes(&p.fix)?,
-        levels: p.levels.clone(),
-        range,
-        title: p.title.clone(),
-        width: p.width,
-        height: p.height,
-        file: file.into(),
-    })
 }

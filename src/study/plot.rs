@@ -7,6 +7,8 @@
 //! its own selections (they override the figure's `--fix`), so a difference
 //! between two networks reads `s_inf@network=A` minus `s_inf@network=B`.
 
+use super::file::{AngleOrNumber, PlotFile};
+use super::StudyError;
 use std::path::PathBuf;
 
 /// The kinds of figure (see README.md, "Plots").
@@ -210,6 +212,110 @@ impl PlotRequest {
             file: file.into(),
         }
     }
+}
+
+/// The `[[plot]]` tables of a study as requests, each writing its own file
+/// (whether each fits the result the study will have is checked by
+/// `crate::plot::check_study`: plots consume results; the study does not
+/// depend on them).
+pub(super) fn requests(files: &[PlotFile], shown: &str) -> Result<Vec<PlotRequest>, StudyError> {
+    let bad = |message: String| StudyError::invalid(shown, message);
+    let mut plots: Vec<PlotRequest> = Vec::new();
+    for (i, p) in files.iter().enumerate() {
+        let req = request(p, i).map_err(|e| bad(format!("plot[{i}]: {e}")))?;
+        plots.push(req);
+    }
+    if let Some(f) = plots.iter().enumerate().find_map(|(i, p)| {
+        plots[..i]
+            .iter()
+            .any(|q| q.file == p.file)
+            .then_some(&p.file)
+    }) {
+        return Err(bad(format!(
+            "two [[plot]]s write `{}`; give each its own `file`",
+            f.display()
+        )));
+    }
+    Ok(plots)
+}
+
+fn fixes(t: &std::collections::BTreeMap<String, AngleOrNumber>) -> Result<Vec<Fix>, String> {
+    t.iter()
+        .map(|(axis, v)| {
+            let value = match v {
+                AngleOrNumber::Number(x) => FixValue::Value(*x),
+                AngleOrNumber::Text(s) => FixValue::parse(s)?,
+            };
+            Ok(Fix {
+                axis: axis.clone(),
+                value,
+            })
+        })
+        .collect()
+}
+
+/// A `[[plot]]` table as a request (checked against the study by the caller).
+fn request(p: &PlotFile, i: usize) -> Result<PlotRequest, String> {
+    let kind = match &p.kind {
+        Some(k) => PlotKind::parse(k)?,
+        None => PlotKind::Heatmap,
+    };
+    let mut metrics: Vec<Operand> = Vec::new();
+    match (&p.metric, &p.metrics) {
+        (Some(_), Some(_)) => return Err("give `metric` or `metrics`, not both".into()),
+        (Some(m), None) => metrics.push(Operand::parse(m)?),
+        (None, Some(ms)) => {
+            for m in ms {
+                metrics.push(Operand::parse(m)?);
+            }
+        }
+        (None, None) => {}
+    }
+    let panels = p
+        .panels
+        .iter()
+        .map(|q| {
+            let mut a = Operand::parse(&q.metric)?;
+            a.fix.extend(fixes(&q.fix)?);
+            Ok(PanelSpec {
+                a,
+                b: q.vs.as_deref().map(Operand::parse).transpose()?,
+                label: q.label.clone(),
+            })
+        })
+        .collect::<Result<Vec<_>, String>>()?;
+    if !panels.is_empty() && !metrics.is_empty() {
+        return Err("give `metric(s)` or `[[plot.panels]]`, not both".into());
+    }
+    let range = match &p.range {
+        None => None,
+        Some(r) if r.len() == 2 => Some([r[0], r[1]]),
+        Some(_) => return Err("`range` needs two numbers [low, high]".into()),
+    };
+    let file = p
+        .file
+        .clone()
+        .unwrap_or_else(|| format!("plot{}-{}.png", i + 1, kind.name()));
+    if std::path::Path::new(&file).is_absolute() || file.contains("..") {
+        return Err(format!(
+            "`file = \"{file}\"` must be a relative path inside the result directory"
+        ));
+    }
+    Ok(PlotRequest {
+        kind,
+        metrics,
+        vs: p.vs.as_deref().map(Operand::parse).transpose()?,
+        panels,
+        x: p.x.clone(),
+        y: p.y.clone(),
+        fix: fixes(&p.fix)?,
+        levels: p.levels.clone(),
+        range,
+        title: p.title.clone(),
+        width: p.width,
+        height: p.height,
+        file: file.into(),
+    })
 }
 
 #[cfg(test)]
