@@ -53,7 +53,6 @@
 use super::reference::Reference;
 use super::sim::{Integrator, SimConfig};
 use super::{Controller, Disturbance, Gains, Model, Plant, Robust, TensionRule};
-use crate::model::file::resolve_network;
 use crate::model::params::Param;
 use crate::model::Network;
 use crate::trajectory::study::{self as mt, AngleUnit, PerTendon, TensionFile};
@@ -196,11 +195,7 @@ pub struct SimStudy {
 }
 
 pub fn load(path: &FsPath) -> Result<SimStudy, StudyError> {
-    let src = std::fs::read_to_string(path).map_err(|source| StudyError::Read {
-        path: path.display().to_string(),
-        source,
-    })?;
-    parse(&src, path)
+    parse(&mt::read(path)?, path)
 }
 
 fn unit_factor(u: AngleUnit) -> f64 {
@@ -212,22 +207,14 @@ fn unit_factor(u: AngleUnit) -> f64 {
 
 pub fn parse(src: &str, origin: &FsPath) -> Result<SimStudy, StudyError> {
     let p = origin.display().to_string();
-    crate::numeric::check_toml(src).map_err(|e| StudyError::Parse {
-        path: p.clone(),
-        message: e.to_string(),
-    })?;
-    let file: StudyFile = toml::from_str(src).map_err(|e| StudyError::Parse {
-        path: p.clone(),
-        message: e.to_string(),
-    })?;
+    let (file, base_dir): (StudyFile, _) = mt::open(src, origin)?;
     let invalid = |message: String| StudyError::Invalid {
         path: p.clone(),
         message,
     };
-    let base_dir = origin.parent().filter(|d| !d.as_os_str().is_empty());
 
     // The model network, its bounds and gravity; the reference.
-    let (net, mut bounds, mut gravity, reference, label) = match &file.reference {
+    let (net, bounds, gravity, reference, label) = match &file.reference {
         ReferenceFile::Mintime {
             study,
             method,
@@ -239,10 +226,7 @@ pub fn parse(src: &str, origin: &FsPath) -> Result<SimStudy, StudyError> {
                     "`network` cannot be set with a mintime reference: the model is the mintime study's network".into(),
                 ));
             }
-            let sp = match base_dir {
-                Some(d) if FsPath::new(study).is_relative() => d.join(study),
-                _ => PathBuf::from(study),
-            };
+            let sp = crate::study::prelude::relative_to(base_dir, study);
             let ms = mt::load(&sp).map_err(|e| invalid(format!("[reference]: {e}")))?;
             let method = method.unwrap_or(ms.methods[0]);
             let scale = time_scale.unwrap_or(1.0);
@@ -283,7 +267,7 @@ pub fn parse(src: &str, origin: &FsPath) -> Result<SimStudy, StudyError> {
             let spec = file.network.as_deref().ok_or_else(|| {
                 invalid("`network` is required unless the reference is a mintime study".into())
             })?;
-            let net = resolve_network(spec, base_dir).map_err(|e| invalid(e.to_string()))?;
+            let net = mt::network(spec, base_dir).map_err(invalid)?;
             let n = net.n();
             let bounds = TensionBounds::from_yields(&net);
             let (r, label) = match other {
@@ -356,22 +340,9 @@ pub fn parse(src: &str, origin: &FsPath) -> Result<SimStudy, StudyError> {
     };
     let n = net.n();
     let m = net.m();
-    if let Some(g) = file.gravity {
-        gravity = g;
-    }
-    if !gravity.iter().all(|g| g.is_finite()) {
-        return Err(invalid("gravity must be finite".into()));
-    }
+    let gravity = mt::check_gravity(file.gravity.unwrap_or(gravity)).map_err(invalid)?;
     let per_tendon = |v: &PerTendon, what: &str| -> Result<Vec<f64>, StudyError> {
-        match v {
-            PerTendon::One(x) => Ok(vec![*x; m]),
-            PerTendon::Each(xs) if xs.len() == m => Ok(xs.clone()),
-            PerTendon::Each(xs) => Err(invalid(format!(
-                "{what} lists {} values, network `{}` has {m} tendons",
-                xs.len(),
-                net.name
-            ))),
-        }
+        mt::per_tendon(v, what, &net).map_err(invalid)
     };
     let per_coord = |v: &PerCoord, what: &str| -> Result<Vec<f64>, StudyError> {
         match v {
@@ -384,17 +355,7 @@ pub fn parse(src: &str, origin: &FsPath) -> Result<SimStudy, StudyError> {
             ))),
         }
     };
-    if let Some(t) = &file.tension {
-        if let Some(v) = &t.min {
-            bounds.min = per_tendon(v, "tension.min")?;
-        }
-        if let Some(v) = &t.max {
-            bounds.max = per_tendon(v, "tension.max")?;
-        }
-    }
-    bounds
-        .validate(m)
-        .map_err(|e| invalid(format!("[tension]: {e}")))?;
+    let bounds = mt::tension_bounds(bounds, file.tension.as_ref(), &net).map_err(invalid)?;
 
     // Controller.
     let c = &file.controller;

@@ -180,58 +180,96 @@ pub struct MinTimeStudy {
 }
 
 pub fn load(path: &FsPath) -> Result<MinTimeStudy, StudyError> {
-    let p = path.display().to_string();
-    let src = std::fs::read_to_string(path).map_err(|source| StudyError::Read {
-        path: p.clone(),
+    parse(&read(path)?, path)
+}
+
+/// The text of the `taut mintime` or `taut simulate` study at `path`.
+pub(crate) fn read(path: &FsPath) -> Result<String, StudyError> {
+    crate::study::prelude::read(path).map_err(|source| StudyError::Read {
+        path: path.display().to_string(),
         source,
+    })
+}
+
+/// The prelude of `taut mintime` and `taut simulate` study files: the
+/// numbers of `src` guarded, the text parsed into the file's shape `F`, and
+/// the directory relative paths start from (that of `origin`).
+pub(crate) fn open<'a, F: serde::de::DeserializeOwned>(
+    src: &str,
+    origin: &'a FsPath,
+) -> Result<(F, Option<&'a FsPath>), StudyError> {
+    let file = crate::study::prelude::parse(src).map_err(|e| StudyError::Parse {
+        path: origin.display().to_string(),
+        message: e.to_string(),
     })?;
-    parse(&src, path)
+    Ok((file, crate::study::prelude::base_dir(origin)))
+}
+
+/// The model network `spec` (a built-in or a network file relative to
+/// `base_dir`); the error is the study's message.
+pub(crate) fn network(spec: &str, base_dir: Option<&FsPath>) -> Result<Network, String> {
+    resolve_network(spec, base_dir).map_err(|e| e.to_string())
+}
+
+/// `bounds` with `[tension]`'s `min` and `max` (one number, or one per
+/// tendon of `net`) applied, then checked.
+pub(crate) fn tension_bounds(
+    mut bounds: TensionBounds,
+    tension: Option<&TensionFile>,
+    net: &Network,
+) -> Result<TensionBounds, String> {
+    if let Some(t) = tension {
+        if let Some(v) = &t.min {
+            bounds.min = per_tendon(v, "tension.min", net)?;
+        }
+        if let Some(v) = &t.max {
+            bounds.max = per_tendon(v, "tension.max", net)?;
+        }
+    }
+    bounds
+        .validate(net.m())
+        .map_err(|e| format!("[tension]: {e}"))?;
+    Ok(bounds)
+}
+
+/// One value per tendon of `net`: `v` repeated, or `v` itself if it has one
+/// per tendon; `what` names the key.
+pub(crate) fn per_tendon(v: &PerTendon, what: &str, net: &Network) -> Result<Vec<f64>, String> {
+    let m = net.m();
+    match v {
+        PerTendon::One(x) => Ok(vec![*x; m]),
+        PerTendon::Each(xs) if xs.len() == m => Ok(xs.clone()),
+        PerTendon::Each(xs) => Err(format!(
+            "{what} lists {} values, network `{}` has {m} tendons",
+            xs.len(),
+            net.name
+        )),
+    }
+}
+
+/// Checks `gravity` (m/s²) is finite.
+pub(crate) fn check_gravity(gravity: [f64; 2]) -> Result<[f64; 2], String> {
+    if !gravity.iter().all(|g| g.is_finite()) {
+        return Err("gravity must be finite".into());
+    }
+    Ok(gravity)
 }
 
 pub fn parse(src: &str, origin: &FsPath) -> Result<MinTimeStudy, StudyError> {
     let p = origin.display().to_string();
-    crate::numeric::check_toml(src).map_err(|e| StudyError::Parse {
-        path: p.clone(),
-        message: e.to_string(),
-    })?;
-    let file: StudyFile = toml::from_str(src).map_err(|e| StudyError::Parse {
-        path: p.clone(),
-        message: e.to_string(),
-    })?;
+    let (file, base_dir): (StudyFile, _) = open(src, origin)?;
     let invalid = |message: String| StudyError::Invalid {
         path: p.clone(),
         message,
     };
-    let base_dir = origin.parent().filter(|d| !d.as_os_str().is_empty());
-    let net = resolve_network(&file.network, base_dir).map_err(|e| invalid(e.to_string()))?;
-    let m = net.m();
-    let per = |v: &PerTendon, what: &str| -> Result<Vec<f64>, StudyError> {
-        match v {
-            PerTendon::One(x) => Ok(vec![*x; m]),
-            PerTendon::Each(xs) if xs.len() == m => Ok(xs.clone()),
-            PerTendon::Each(xs) => Err(invalid(format!(
-                "tension.{what} lists {} values, network `{}` has {m} tendons",
-                xs.len(),
-                net.name
-            ))),
-        }
-    };
-    let mut bounds = TensionBounds::from_yields(&net);
-    if let Some(t) = &file.tension {
-        if let Some(v) = &t.min {
-            bounds.min = per(v, "min")?;
-        }
-        if let Some(v) = &t.max {
-            bounds.max = per(v, "max")?;
-        }
-    }
-    bounds
-        .validate(m)
-        .map_err(|e| invalid(format!("[tension]: {e}")))?;
-    let gravity = file.gravity.unwrap_or([0.0, 0.0]);
-    if !gravity.iter().all(|g| g.is_finite()) {
-        return Err(invalid("gravity must be finite".into()));
-    }
+    let net = network(&file.network, base_dir).map_err(invalid)?;
+    let bounds = tension_bounds(
+        TensionBounds::from_yields(&net),
+        file.tension.as_ref(),
+        &net,
+    )
+    .map_err(invalid)?;
+    let gravity = check_gravity(file.gravity.unwrap_or([0.0, 0.0])).map_err(invalid)?;
     let intervals = file.intervals.unwrap_or(1000);
     if !(2..=10_000_000).contains(&intervals) {
         return Err(invalid(format!(
