@@ -5,6 +5,7 @@ mod cli_eval;
 mod codesign;
 mod common;
 mod control;
+mod errors;
 mod foundation;
 mod fuzz;
 mod gpu;
