@@ -98,10 +98,7 @@ fn plants(toml: Option<String>) -> Result<ExitCode> {
                 .with_context(|| format!("no built-in plant `{name}`"))?
                 .into(),
         };
-        print!(
-            "{}",
-            crate::model::file::any_to_toml(&net).map_err(anyhow::Error::msg)?
-        );
+        print!("{}", crate::model::file::any_to_toml(&net)?);
     } else {
         for (name, about) in crate::model::builtin::PLANTS {
             let net = crate::model::builtin::by_name(name).expect("listed");

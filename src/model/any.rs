@@ -7,7 +7,7 @@
 //! take the [`AnyNetwork::planar`] side and say so otherwise.
 
 use super::spatial::SpatialNetwork;
-use super::{Degenerate, Network};
+use super::{Degenerate, ModelError, Network};
 use nalgebra::DMatrix;
 
 #[derive(Clone, Debug, PartialEq)]
@@ -67,13 +67,13 @@ impl AnyNetwork {
 
     /// The planar network, or an error naming `what` (the command or
     /// feature that needs one).
-    pub fn into_planar(self, what: &str) -> Result<Network, String> {
+    pub fn into_planar(self, what: &str) -> Result<Network, ModelError> {
         match self {
             AnyNetwork::Planar(n) => Ok(n),
-            AnyNetwork::Spatial(n) => Err(format!(
-                "`{}` is a 3-D network; {what} takes planar networks only",
-                n.name
-            )),
+            AnyNetwork::Spatial(n) => Err(ModelError::NotPlanar {
+                network: n.name,
+                what: what.to_string(),
+            }),
         }
     }
 
@@ -105,7 +105,7 @@ impl AnyNetwork {
         }
     }
 
-    pub fn validate(&self) -> Result<(), String> {
+    pub fn validate(&self) -> Result<(), ModelError> {
         match self {
             AnyNetwork::Planar(n) => n.validate(),
             AnyNetwork::Spatial(n) => n.validate(),

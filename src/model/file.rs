@@ -29,7 +29,7 @@ use super::any::AnyNetwork;
 use super::spatial::{
     Mount, SpatialBar, SpatialNetwork, SpatialNode, SpatialNodeAt, SpatialTendon,
 };
-use super::{Along, Bar, Chain, Network, Node, NodeAt, Tendon, TendonKind};
+use super::{Along, Bar, Chain, ModelError, Network, Node, NodeAt, Tendon, TendonKind};
 use serde::Deserialize;
 use toml::Spanned;
 
@@ -160,7 +160,7 @@ pub fn load_network(path: &std::path::Path) -> Result<Network, NetworkError> {
 
 fn planar_only(net: AnyNetwork) -> Result<Network, NetworkError> {
     net.into_planar("this command")
-        .map_err(NetworkError::WrongKind)
+        .map_err(|e| NetworkError::WrongKind(e.to_string()))
 }
 
 /// Parses planar network TOML text; `origin` names it in messages.
@@ -447,7 +447,7 @@ fn planar(
         nodes,
         tendons,
     };
-    net.validate().map_err(|m| invalid(None, m))?;
+    net.validate().map_err(|m| invalid(None, m.to_string()))?;
     Ok(net)
 }
 
@@ -625,7 +625,8 @@ fn spatial(
         tendons,
         home: Some(home),
     };
-    net.validate().map_err(|m| ctx.invalid(None, m))?;
+    net.validate()
+        .map_err(|m| ctx.invalid(None, m.to_string()))?;
     Ok(net)
 }
 
@@ -729,7 +730,7 @@ pub fn to_toml(net: &Network) -> String {
 }
 
 /// Writes a network of either kind as TOML ([`to_toml`], [`spatial_to_toml`]).
-pub fn any_to_toml(net: &AnyNetwork) -> Result<String, String> {
+pub fn any_to_toml(net: &AnyNetwork) -> Result<String, ModelError> {
     match net {
         AnyNetwork::Planar(n) => Ok(to_toml(n)),
         AnyNetwork::Spatial(n) => spatial_to_toml(n),
@@ -738,14 +739,12 @@ pub fn any_to_toml(net: &AnyNetwork) -> Result<String, String> {
 
 /// Writes a 3-D network as TOML: bars by their ends in the home pose (an
 /// error when the network has none), base nodes, nodes on bars, tendons.
-pub fn spatial_to_toml(net: &SpatialNetwork) -> Result<String, String> {
+pub fn spatial_to_toml(net: &SpatialNetwork) -> Result<String, ModelError> {
     use std::fmt::Write;
-    let home = net.home.as_ref().ok_or_else(|| {
-        format!(
-            "`{}` has no home pose to write its bars' ends from",
-            net.name
-        )
-    })?;
+    let home = net
+        .home
+        .as_ref()
+        .ok_or_else(|| ModelError::NoHomePose(net.name.clone()))?;
     let ends = net.bar_endpoints(home);
     let fy = net
         .tendons

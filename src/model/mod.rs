@@ -19,7 +19,10 @@
 
 pub mod builtin;
 pub mod dynamics;
+mod error;
 pub mod file;
+
+pub use error::ModelError;
 
 use nalgebra::DMatrix;
 
@@ -162,88 +165,98 @@ impl Network {
 
     /// Checks the invariants the maths relies on. Returns a message naming the
     /// offending item; [`file::parse_network`] maps it to the file's field.
-    pub fn validate(&self) -> Result<(), String> {
+    pub fn validate(&self) -> Result<(), ModelError> {
         use crate::numeric::{non_negative, positive, signed};
         if self.chains.iter().all(|c| c.bars.is_empty()) {
-            return Err(
-                "the network has no bars (at least one chain with one bar is needed)".into(),
-            );
+            return Err(ModelError::NoBars { planar: true });
         }
         if self.tendons.is_empty() {
-            return Err("the network has no tendons".into());
+            return Err(ModelError::NoTendons);
         }
-        let guard = |e: crate::numeric::NumberError| e.to_string();
         for c in &self.chains {
             for (i, v) in c.base.iter().enumerate() {
-                signed(format_args!("chain `{}`: base[{i}]", c.name), *v).map_err(guard)?;
+                signed(format_args!("chain `{}`: base[{i}]", c.name), *v)?;
             }
             for b in &c.bars {
-                positive(format_args!("bar `{}`: length", b.name), b.length).map_err(guard)?;
+                positive(format_args!("bar `{}`: length", b.name), b.length)?;
                 for (what, v) in [("com", b.com), ("mass", b.mass), ("inertia", b.inertia)] {
-                    non_negative(format_args!("bar `{}`: {what}", b.name), v).map_err(guard)?;
+                    non_negative(format_args!("bar `{}`: {what}", b.name), v)?;
                 }
             }
         }
         for nd in &self.nodes {
             match &nd.at {
                 NodeAt::Base { x, y } => {
-                    signed(format_args!("node `{}`: x", nd.name), *x).map_err(guard)?;
-                    signed(format_args!("node `{}`: y", nd.name), *y).map_err(guard)?;
+                    signed(format_args!("node `{}`: x", nd.name), *x)?;
+                    signed(format_args!("node `{}`: y", nd.name), *y)?;
                 }
                 NodeAt::Bar { chain, bar, .. }
                     if *chain >= self.chains.len() || *bar >= self.chains[*chain].bars.len() =>
                 {
-                    return Err(format!("node `{}`: bar does not exist", nd.name));
+                    return Err(ModelError::item(
+                        format_args!("node `{}`", nd.name),
+                        "bar does not exist",
+                    ));
                 }
                 NodeAt::Bar {
                     along: Along::Metres(v) | Along::Fraction(v),
                     ..
                 } => {
-                    signed(format_args!("node `{}`: along", nd.name), *v).map_err(guard)?;
+                    signed(format_args!("node `{}`: along", nd.name), *v)?;
                 }
             }
         }
         for t in &self.tendons {
-            positive(format_args!("tendon `{}`: yield", t.name), t.yield_force).map_err(guard)?;
+            positive(format_args!("tendon `{}`: yield", t.name), t.yield_force)?;
             match &t.kind {
                 TendonKind::Straight { from, to } => {
                     if *from >= self.nodes.len() || *to >= self.nodes.len() {
-                        return Err(format!("tendon `{}`: node does not exist", t.name));
+                        return Err(ModelError::item(
+                            format_args!("tendon `{}`", t.name),
+                            "node does not exist",
+                        ));
                     }
                     if from == to {
-                        return Err(format!(
-                            "tendon `{}`: `from` and `to` are the same node, a zero-length tendon",
-                            t.name
+                        return Err(ModelError::item(
+                            format_args!("tendon `{}`", t.name),
+                            "`from` and `to` are the same node, a zero-length tendon",
                         ));
                     }
                     if let (NodeAt::Base { x: xa, y: ya }, NodeAt::Base { x: xb, y: yb }) =
                         (&self.nodes[*from].at, &self.nodes[*to].at)
                     {
                         if (xa - xb).hypot(ya - yb) <= ZERO_LENGTH_RTOL * self.size() {
-                            return Err(format!(
-                                "tendon `{}`: base nodes `{}` and `{}` coincide, a zero-length tendon",
-                                t.name, self.nodes[*from].name, self.nodes[*to].name
+                            return Err(ModelError::item(
+                                format_args!("tendon `{}`", t.name),
+                                format!(
+                                    "base nodes `{}` and `{}` coincide, a zero-length tendon",
+                                    self.nodes[*from].name, self.nodes[*to].name
+                                ),
                             ));
                         }
                     }
                 }
                 TendonKind::Pulley { chain, radii } => {
                     if *chain >= self.chains.len() {
-                        return Err(format!("tendon `{}`: chain does not exist", t.name));
+                        return Err(ModelError::item(
+                            format_args!("tendon `{}`", t.name),
+                            "chain does not exist",
+                        ));
                     }
                     let nb = self.chains[*chain].bars.len();
                     if radii.len() != nb {
-                        return Err(format!(
-                            "tendon `{}`: radii has {} entries, chain `{}` has {} joints",
-                            t.name,
-                            radii.len(),
-                            self.chains[*chain].name,
-                            nb
+                        return Err(ModelError::item(
+                            format_args!("tendon `{}`", t.name),
+                            format!(
+                                "radii has {} entries, chain `{}` has {} joints",
+                                radii.len(),
+                                self.chains[*chain].name,
+                                nb
+                            ),
                         ));
                     }
                     for (i, r) in radii.iter().enumerate() {
-                        signed(format_args!("tendon `{}`: radii[{i}]", t.name), *r)
-                            .map_err(guard)?;
+                        signed(format_args!("tendon `{}`: radii[{i}]", t.name), *r)?;
                     }
                 }
             }

@@ -20,7 +20,7 @@
 //! The `_any` functions take either kind of network ([`AnyNetwork`]).
 
 use super::spatial::{Mount, SpatialNetwork, SpatialNodeAt};
-use super::{Along, AnyNetwork, Network, NodeAt, TendonKind};
+use super::{Along, AnyNetwork, ModelError, Network, NodeAt, TendonKind};
 
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub enum Param {
@@ -77,15 +77,14 @@ impl Param {
     }
 
     /// Resolves a path against `net`; the error lists the nearest valid name.
-    pub fn resolve(net: &Network, path: &str) -> Result<Param, String> {
+    pub fn resolve(net: &Network, path: &str) -> Result<Param, ModelError> {
         Self::try_resolve(net, path).ok_or_else(|| {
             let names = Self::all_names(net);
-            match crate::util::nearest(path, names.iter().map(String::as_str)) {
-                Some(s) => format!(
-                    "unknown parameter `{path}` for network `{}`; did you mean `{s}`?",
-                    net.name
-                ),
-                None => format!("unknown parameter `{path}` for network `{}`", net.name),
+            ModelError::UnknownParameter {
+                path: path.to_string(),
+                network: net.name.clone(),
+                suggestion: crate::util::nearest(path, names.iter().map(String::as_str))
+                    .map(|s| s.to_string()),
             }
         })
     }

@@ -39,7 +39,8 @@ pub fn draw_spatial(
     file: &Path,
     size: (u32, u32),
 ) -> Result<Drawn, PlotError> {
-    net.check_q(q).map_err(PlotError::Request)?;
+    net.check_q(q)
+        .map_err(|e| PlotError::Request(e.to_string()))?;
     if let Some(t) = tau {
         if t.len() != net.n() {
             return Err(PlotError::Request(format!(
@@ -90,7 +91,8 @@ pub fn draw_spatial_on<DB: DrawingBackend>(
     emphasis: Option<&[bool]>,
 ) -> Result<(), PlotError> {
     ensure_fonts();
-    net.check_q(q).map_err(PlotError::Request)?;
+    net.check_q(q)
+        .map_err(|e| PlotError::Request(e.to_string()))?;
     let evaluation = evaluate(net, q, tau);
     draw(root, area, net, q, evaluation.as_ref(), emphasis).map_err(err(Path::new(&net.name)))
 }

@@ -41,7 +41,7 @@ pub enum Infeasible {
     Degenerate(#[from] Degenerate),
     /// A study set a model parameter to a value the model cannot take.
     #[error("model parameters out of range: {0}")]
-    InvalidModel(String),
+    InvalidModel(crate::model::ModelError),
     /// The Chebyshev exchange stopped without an optimum (numerical trouble).
     #[error("S∞ solver failed: {0}")]
     Numerical(String),

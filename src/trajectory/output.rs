@@ -232,7 +232,8 @@ pub fn run(
         let designs = study.designs();
         let cfg = base_cfg;
         let times = metric::min_times_with(&designs, &cfg, |(_, net)| {
-            net.validate().map_err(MinTimeError::Invalid)?;
+            net.validate()
+                .map_err(|e| MinTimeError::Invalid(e.to_string()))?;
             study.problem(net)
         });
         let order = metric::rank(&times);

@@ -37,7 +37,7 @@ pub use plant2::{
     PLANT2_OFFSET_DEG, PLANT2_OVERLAP, PLANT2_RADIUS, PLANT2_TWIST_DEG,
 };
 
-use super::{Along, ZERO_LENGTH_RTOL};
+use super::{Along, ModelError, ZERO_LENGTH_RTOL};
 
 /// How a 3-D bar is held.
 #[derive(Clone, Debug, PartialEq)]
@@ -190,63 +190,70 @@ impl SpatialNetwork {
     }
 
     /// The invariants the maths relies on, with a message naming the item.
-    pub fn validate(&self) -> Result<(), String> {
+    pub fn validate(&self) -> Result<(), ModelError> {
         use crate::numeric::{non_negative, positive, signed};
-        let guard = |e: crate::numeric::NumberError| e.to_string();
         if self.bars.is_empty() {
-            return Err("the network has no bars".into());
+            return Err(ModelError::NoBars { planar: false });
         }
         if self.tendons.is_empty() {
-            return Err("the network has no tendons".into());
+            return Err(ModelError::NoTendons);
         }
         for b in &self.bars {
-            positive(format_args!("bar `{}`: length", b.name), b.length).map_err(guard)?;
+            positive(format_args!("bar `{}`: length", b.name), b.length)?;
             for (what, v) in [("com", b.com), ("mass", b.mass), ("inertia", b.inertia)] {
-                non_negative(format_args!("bar `{}`: {what}", b.name), v).map_err(guard)?;
+                non_negative(format_args!("bar `{}`: {what}", b.name), v)?;
             }
             if let Mount::Pinned { pivot } = b.mount {
-                crate::numeric::signed_all(format_args!("bar `{}`: pivot", b.name), &pivot)
-                    .map_err(guard)?;
+                crate::numeric::signed_all(format_args!("bar `{}`: pivot", b.name), &pivot)?;
             }
         }
         for nd in &self.nodes {
             match &nd.at {
                 SpatialNodeAt::Base(p) => {
-                    crate::numeric::signed_all(format_args!("node `{}`: base", nd.name), p)
-                        .map_err(guard)?;
+                    crate::numeric::signed_all(format_args!("node `{}`: base", nd.name), p)?;
                 }
                 SpatialNodeAt::Bar { bar, .. } if *bar >= self.bars.len() => {
-                    return Err(format!("node `{}`: bar does not exist", nd.name));
+                    return Err(ModelError::item(
+                        format_args!("node `{}`", nd.name),
+                        "bar does not exist",
+                    ));
                 }
                 SpatialNodeAt::Bar {
                     along: Along::Metres(v) | Along::Fraction(v),
                     ..
                 } => {
-                    signed(format_args!("node `{}`: along", nd.name), *v).map_err(guard)?;
+                    signed(format_args!("node `{}`: along", nd.name), *v)?;
                 }
             }
         }
         if let Some(h) = &self.home {
-            self.check_q(h).map_err(|e| format!("home pose: {e}"))?;
+            self.check_q(h)
+                .map_err(|e| ModelError::HomePose(Box::new(e)))?;
         }
         for t in &self.tendons {
-            positive(format_args!("tendon `{}`: yield", t.name), t.yield_force).map_err(guard)?;
+            positive(format_args!("tendon `{}`: yield", t.name), t.yield_force)?;
             if t.from >= self.nodes.len() || t.to >= self.nodes.len() {
-                return Err(format!("tendon `{}`: node does not exist", t.name));
+                return Err(ModelError::item(
+                    format_args!("tendon `{}`", t.name),
+                    "node does not exist",
+                ));
             }
             if t.from == t.to {
-                return Err(format!(
-                    "tendon `{}`: `from` and `to` are the same node, a zero-length tendon",
-                    t.name
+                return Err(ModelError::item(
+                    format_args!("tendon `{}`", t.name),
+                    "`from` and `to` are the same node, a zero-length tendon",
                 ));
             }
             if let (SpatialNodeAt::Base(a), SpatialNodeAt::Base(b)) =
                 (&self.nodes[t.from].at, &self.nodes[t.to].at)
             {
                 if norm(sub(*a, *b)) <= ZERO_LENGTH_RTOL * self.size() {
-                    return Err(format!(
-                        "tendon `{}`: base nodes `{}` and `{}` coincide",
-                        t.name, self.nodes[t.from].name, self.nodes[t.to].name
+                    return Err(ModelError::item(
+                        format_args!("tendon `{}`", t.name),
+                        format!(
+                            "base nodes `{}` and `{}` coincide",
+                            self.nodes[t.from].name, self.nodes[t.to].name
+                        ),
                     ));
                 }
             }
@@ -255,16 +262,15 @@ impl SpatialNetwork {
     }
 
     /// Checks that `q` has `n` finite entries.
-    pub fn check_q(&self, q: &[f64]) -> Result<(), String> {
+    pub fn check_q(&self, q: &[f64]) -> Result<(), ModelError> {
         if q.len() != self.n() {
-            return Err(format!(
-                "configuration has {} entries, network `{}` has {} coordinates",
-                q.len(),
-                self.name,
-                self.n()
-            ));
+            return Err(ModelError::ConfigurationLength {
+                network: self.name.clone(),
+                got: q.len(),
+                want: self.n(),
+            });
         }
-        crate::numeric::signed_all("configuration", q).map_err(|e| e.to_string())
+        Ok(crate::numeric::signed_all("configuration", q)?)
     }
 
     pub fn find_bar(&self, name: &str) -> Option<usize> {
