@@ -23,6 +23,7 @@
 //! the reader looks for the next `CHNK` whose payload CRC holds, so one bad
 //! record costs one chunk, never the records after it.
 
+pub use super::JournalError;
 use crate::engine::Agg;
 
 const MAGIC: &[u8; 8] = b"TAUTJNL1";
@@ -196,12 +197,12 @@ pub struct Contents {
 
 /// Decodes a whole journal of the study with `hash`. A journal of another
 /// study is an error; damaged records are skipped and reported.
-pub fn decode(bytes: &[u8], hash: &str) -> Result<Contents, String> {
+pub fn decode(bytes: &[u8], hash: &str) -> Result<Contents, JournalError> {
     if bytes.len() < HEADER_LEN || bytes[..HEADER_LEN] != header(hash)[..] {
         return Err(if bytes.starts_with(MAGIC) {
-            "the journal belongs to another study (hash differs)".into()
+            JournalError::OtherStudy
         } else {
-            "not a taut journal (bad header)".into()
+            JournalError::BadHeader
         });
     }
     let mut out = Contents::default();
@@ -270,6 +271,7 @@ mod tests {
         assert_eq!(c.records, (0..5).map(sample).collect::<Vec<_>>());
         assert!(decode(&journal(1), "abd")
             .unwrap_err()
+            .to_string()
             .contains("another study"));
     }
 

@@ -3,9 +3,12 @@
 //! ([`journal`]), the plan and the manifest. Every other file is written
 //! atomically ([`crate::util::write_atomic`]: temporary name, then rename).
 
+mod error;
 pub mod fields;
 pub mod journal;
 pub mod npy;
+
+pub use error::{JournalError, NpyError, PlanError};
 
 use crate::study::{Axis, Dtype, InputFile, Metric, Reduction, Study};
 use serde::{Deserialize, Serialize};
@@ -66,45 +69,42 @@ impl Plan {
     /// Checks that a plan read from disk is consistent in itself, so that
     /// nothing computed from it (chunk ranges, the odometer, cell indices)
     /// can go out of bounds: an edited or damaged `plan.json` is an error.
-    pub fn check(&self) -> Result<(), String> {
+    pub fn check(&self) -> Result<(), PlanError> {
         let naxes = self.axes.len();
         let mut seen = vec![false; naxes];
         for &a in &self.internal_order {
             if a >= naxes || std::mem::replace(&mut seen[a], true) {
-                return Err("`internal_order` is not a permutation of the axes".into());
+                return Err(PlanError::InternalOrder);
             }
         }
         if seen.iter().any(|s| !s) {
-            return Err("`internal_order` is not a permutation of the axes".into());
+            return Err(PlanError::InternalOrder);
         }
         let mut points: u64 = 1;
         for a in &self.axes {
             if a.values.is_empty() || a.values.len() != a.internal.len() {
-                return Err(format!("axis `{}` has inconsistent values", a.name));
+                return Err(PlanError::AxisValues(a.name.clone()));
             }
             if a.class == crate::study::AxisClass::Network && a.len() != self.networks.len() {
-                return Err(format!("axis `{}` does not match the networks", a.name));
+                return Err(PlanError::AxisNetworks(a.name.clone()));
             }
             points = points
                 .checked_mul(a.len() as u64)
                 .filter(|p| *p <= crate::study::MAX_GRID_POINTS)
-                .ok_or("the axes have too many points")?;
+                .ok_or(PlanError::TooManyPoints)?;
         }
         if points != self.points {
-            return Err(format!(
-                "`points` = {}, its axes give {points}",
-                self.points
-            ));
+            return Err(PlanError::Points {
+                points: self.points,
+                axes: points,
+            });
         }
         if self.chunk_points == 0 || self.chunks != self.points.div_ceil(self.chunk_points) {
-            return Err("`chunks` and `chunk_points` do not match `points`".into());
+            return Err(PlanError::Chunks);
         }
         for r in &self.reductions {
             if r.over.is_empty() || r.ops.is_empty() || r.over.iter().any(|&a| a >= naxes) {
-                return Err(format!(
-                    "a reduction of `{}` names axes it does not have",
-                    r.metric.name()
-                ));
+                return Err(PlanError::ReductionAxes(r.metric.name().to_string()));
             }
         }
         Ok(())

@@ -1,5 +1,6 @@
 //! NumPy `.npy` version 1.0 files (little-endian, C order), as `numpy.load` reads them.
 
+pub use super::NpyError;
 use crate::study::Dtype;
 
 /// The `.npy` header for an array of `dtype` and `shape`.
@@ -40,39 +41,42 @@ pub fn file_bytes(dtype: Dtype, shape: &[usize], data: &[u8]) -> Vec<u8> {
 
 /// Reads a `.npy` file written by [`file_bytes`] back as f64 values with its
 /// shape (for `taut verify`, plots and tests).
-pub fn read(bytes: &[u8]) -> Result<(Vec<usize>, Vec<f64>), String> {
+pub fn read(bytes: &[u8]) -> Result<(Vec<usize>, Vec<f64>), NpyError> {
     if bytes.len() < 10 || &bytes[..6] != b"\x93NUMPY" {
-        return Err("not a .npy file".into());
+        return Err(NpyError::NotNpy);
     }
     let hlen = u16::from_le_bytes([bytes[8], bytes[9]]) as usize;
-    let head = std::str::from_utf8(bytes.get(10..10 + hlen).ok_or("truncated header")?)
-        .map_err(|_| "header is not text")?;
+    let head = std::str::from_utf8(bytes.get(10..10 + hlen).ok_or(NpyError::TruncatedHeader)?)
+        .map_err(|_| NpyError::HeaderNotText)?;
     let size = if head.contains("'<f4'") {
         4
     } else if head.contains("'<f8'") {
         8
     } else {
-        return Err(format!("unsupported dtype in {head}"));
+        return Err(NpyError::UnsupportedDtype(head.to_string()));
     };
     let shape_s = head
         .split("'shape': (")
         .nth(1)
         .and_then(|s| s.split(')').next())
-        .ok_or("no shape")?;
+        .ok_or(NpyError::NoShape)?;
     let shape: Vec<usize> = shape_s
         .split(',')
         .map(str::trim)
         .filter(|s| !s.is_empty())
-        .map(|s| s.parse().map_err(|_| format!("bad shape {shape_s}")))
+        .map(|s| {
+            s.parse()
+                .map_err(|_| NpyError::BadShape(shape_s.to_string()))
+        })
         .collect::<Result<_, _>>()?;
     let data = &bytes[10 + hlen..];
     let count: usize = shape.iter().product();
     if data.len() != count * size {
-        return Err(format!(
-            "data has {} bytes, shape {shape:?} needs {}",
-            data.len(),
-            count * size
-        ));
+        return Err(NpyError::WrongSize {
+            got: data.len(),
+            shape,
+            need: count * size,
+        });
     }
     let values = if size == 4 {
         data.chunks_exact(4)

@@ -889,7 +889,7 @@ impl ResultSet {
             message,
         };
         let bytes = std::fs::read(&path).map_err(|e| err(e.to_string()))?;
-        let (shape, values) = crate::output::npy::read(&bytes).map_err(err)?;
+        let (shape, values) = crate::output::npy::read(&bytes).map_err(|e| err(e.to_string()))?;
         let want: Vec<usize> = self.schema.axes.iter().map(|a| a.len()).collect();
         if shape != want {
             return Err(err(format!(
