@@ -7,11 +7,13 @@ pub(super) fn read_plan(dir: &Path) -> Result<Option<Plan>> {
     if !p.exists() {
         return Ok(None);
     }
-    let text = std::fs::read_to_string(&p).with_context(|| format!("reading {}", p.display()))?;
-    let plan: Plan = serde_json::from_str(&text)
-        .with_context(|| format!("{} is not a taut plan", p.display()))?;
+    let text = std::fs::read_to_string(&p).map_err(RunError::io(IoOp::Read, &p))?;
+    let plan: Plan = serde_json::from_str(&text).map_err(|error| RunError::NotAPlan {
+        path: p.clone(),
+        error,
+    })?;
     plan.check()
-        .map_err(|why| anyhow!("{} is damaged or was edited: {why}", p.display()))?;
+        .map_err(|why| RunError::PlanDamaged { path: p, why })?;
     Ok(Some(plan))
 }
 
@@ -33,20 +35,19 @@ impl DirLock {
             .create(true)
             .truncate(false)
             .open(&path)
-            .with_context(|| format!("cannot create {}", path.display()))?;
+            .map_err(RunError::io(IoOp::Create, &path))?;
         match f.try_lock() {
             Ok(()) => {}
             Err(std::fs::TryLockError::WouldBlock) => {
                 let mut pid = String::new();
                 let _ = f.read_to_string(&mut pid);
-                bail!(
-                    "{} is in use by process {} (another taut run, --resume or merge); wait for it or choose another --out",
-                    dir.display(),
-                    pid.trim()
-                );
+                return Err(RunError::InUse {
+                    dir: dir.to_path_buf(),
+                    pid: pid.trim().to_string(),
+                });
             }
             Err(std::fs::TryLockError::Error(e)) => {
-                bail!("cannot lock {}: {e}", path.display())
+                return Err(RunError::io(IoOp::Lock, &path)(e));
             }
         }
         f.set_len(0)?;
@@ -74,15 +75,14 @@ pub(super) fn is_scratch(name: &str) -> bool {
 /// or overwritten by a result).
 pub(super) fn check_out_dir(dir: &Path, plan: &Plan) -> Result<Option<Plan>> {
     match read_plan(dir)? {
-        Some(old) if !old.same_work(plan) => bail!(
-            "{} holds a result of another study ({}); choose a new --out",
-            dir.display(),
-            old.difference(plan)
-        ),
+        Some(old) if !old.same_work(plan) => Err(RunError::OtherStudy {
+            dir: dir.to_path_buf(),
+            why: old.difference(plan),
+        }),
         Some(old) => Ok(Some(old)),
         None => {
             let mut other: Vec<String> = std::fs::read_dir(dir)
-                .with_context(|| format!("reading {}", dir.display()))?
+                .map_err(RunError::io(IoOp::Read, dir))?
                 .flatten()
                 .map(|e| e.file_name().to_string_lossy().into_owned())
                 .filter(|n| !is_scratch(n))
@@ -91,17 +91,10 @@ pub(super) fn check_out_dir(dir: &Path, plan: &Plan) -> Result<Option<Plan>> {
                 return Ok(None);
             }
             other.sort();
-            bail!(
-                "{} is not empty and holds no taut result (it has {}{}); choose an empty or new --out",
-                dir.display(),
-                other
-                    .iter()
-                    .take(3)
-                    .map(|n| format!("`{n}`"))
-                    .collect::<Vec<_>>()
-                    .join(", "),
-                if other.len() > 3 { ", …" } else { "" }
-            )
+            Err(RunError::NotEmpty {
+                dir: dir.to_path_buf(),
+                files: other,
+            })
         }
     }
 }
@@ -112,18 +105,17 @@ pub(super) fn prepare_dir(dir: &Path, plan: &Plan, resume: bool) -> Result<DirLo
         // else's leaves nothing in it. Checked again under the lock.
         check_out_dir(dir, plan)?;
     }
-    std::fs::create_dir_all(dir)
-        .with_context(|| format!("cannot create output directory {}", dir.display()))?;
+    std::fs::create_dir_all(dir).map_err(RunError::io(IoOp::CreateOutDir, dir))?;
     let lock = DirLock::acquire(dir)?;
     let probe = dir.join(".taut-write-test");
-    std::fs::write(&probe, b"")
-        .with_context(|| format!("output directory {} is not writable", dir.display()))?;
+    std::fs::write(&probe, b"").map_err(RunError::io(IoOp::NotWritable, dir))?;
     let _ = std::fs::remove_file(&probe);
     match check_out_dir(dir, plan)? {
-        Some(_) if !resume => bail!(
-            "{} already holds a run of this study; pass --resume to continue it, or choose a new --out",
-            dir.display()
-        ),
+        Some(_) if !resume => {
+            return Err(RunError::AlreadyRun {
+                dir: dir.to_path_buf(),
+            })
+        }
         _ => {}
     }
     // Leftovers of a killed run: temporary files never renamed.

@@ -37,8 +37,7 @@ pub(super) fn repair_reductions(plan: &Plan, dir: &Path, fold: &Fold) -> Result<
     for (file, csv) in reduction_texts(plan, fold) {
         let path = dir.join(&file);
         if std::fs::read(&path).ok().as_deref() != Some(csv.as_bytes()) {
-            write_atomic(&path, csv.as_bytes())
-                .with_context(|| format!("writing {}", path.display()))?;
+            write_atomic(&path, csv.as_bytes()).map_err(RunError::io(IoOp::Write, &path))?;
             fixed.push(file);
         }
     }

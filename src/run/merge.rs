@@ -8,11 +8,8 @@ use super::*;
 /// journal checksum on the way; a chunk that fails is an error naming it.
 pub fn merge(dirs: &[PathBuf], out: &Path) -> Result<Manifest> {
     let wall = Instant::now();
-    let first = dirs
-        .first()
-        .ok_or_else(|| anyhow!("taut merge needs at least one directory"))?;
-    let plan = read_plan(first)?
-        .ok_or_else(|| anyhow!("{} is not a taut result (no plan.json)", first.display()))?;
+    let first = dirs.first().ok_or(RunError::NoDirectories)?;
+    let plan = read_plan(first)?.ok_or_else(|| RunError::NotATautResult { dir: first.clone() })?;
     let mut eval_seconds = 0.0;
     let mut computed = 0;
     let mut backends = Vec::new();
@@ -20,15 +17,13 @@ pub fn merge(dirs: &[PathBuf], out: &Path) -> Result<Manifest> {
     let mut source: Vec<Option<(usize, Record)>> = vec![None; plan.chunks as usize];
     let mut sources = Vec::new();
     for (di, d) in dirs.iter().enumerate() {
-        let p = read_plan(d)?
-            .ok_or_else(|| anyhow!("{} is not a taut result (no plan.json)", d.display()))?;
+        let p = read_plan(d)?.ok_or_else(|| RunError::NotATautResult { dir: d.clone() })?;
         if !p.same_work(&plan) {
-            bail!(
-                "{} holds another study than {} ({})",
-                d.display(),
-                first.display(),
-                plan.difference(&p)
-            );
+            return Err(RunError::MergeOtherStudy {
+                dir: d.clone(),
+                first: first.clone(),
+                why: plan.difference(&p),
+            });
         }
         for e in std::fs::read_dir(d)?.flatten() {
             let name = e.file_name().to_string_lossy().into_owned();
@@ -46,10 +41,12 @@ pub fn merge(dirs: &[PathBuf], out: &Path) -> Result<Manifest> {
         }
         let jpath = journal_path(d);
         let contents = match std::fs::read(&jpath) {
-            Ok(b) => journal::decode(&b, &plan.identity())
-                .map_err(|e| anyhow!("{}: {e}", jpath.display()))?,
+            Ok(b) => journal::decode(&b, &plan.identity()).map_err(|why| RunError::Journal {
+                path: jpath.clone(),
+                why,
+            })?,
             Err(e) if e.kind() == std::io::ErrorKind::NotFound => Default::default(),
-            Err(e) => bail!("{}: {e}", jpath.display()),
+            Err(e) => return Err(RunError::io(IoOp::Access, &jpath)(e)),
         };
         for rec in contents.records {
             if let Some(slot @ None) = source.get_mut(rec.index as usize) {
@@ -62,18 +59,15 @@ pub fn merge(dirs: &[PathBuf], out: &Path) -> Result<Manifest> {
         .filter(|&c| source[c as usize].is_none())
         .collect();
     if !missing.is_empty() {
-        let show: Vec<String> = missing.iter().take(10).map(|c| c.to_string()).collect();
-        bail!(
-            "{} of {} chunks are missing (e.g. {}); run the remaining shards first",
-            missing.len(),
-            plan.chunks,
-            show.join(", ")
-        );
+        return Err(RunError::ShardsMissing {
+            missing,
+            total: plan.chunks,
+        });
     }
     if out.is_dir() {
         check_out_dir(out, &plan)?; // before the lock file, as in `prepare_dir`
     }
-    std::fs::create_dir_all(out).with_context(|| format!("cannot create {}", out.display()))?;
+    std::fs::create_dir_all(out).map_err(RunError::io(IoOp::Create, out))?;
     let _lock = DirLock::acquire(out)?;
     check_out_dir(out, &plan)?;
     write_atomic(
@@ -92,19 +86,19 @@ pub fn merge(dirs: &[PathBuf], out: &Path) -> Result<Manifest> {
         let (start, end) = chunk_range(&plan, c as u64);
         let chunk_runs = runs(&plan, start, end);
         if rec.fields.len() != plan.fields.len() {
-            bail!(
-                "{}: chunk {c}'s journal record does not match the plan",
-                dirs[di].display()
-            );
+            return Err(RunError::RecordMismatch {
+                dir: dirs[di].clone(),
+                chunk: c as u64,
+            });
         }
         for (fi, sum) in rec.fields.iter().enumerate() {
             sources[di].read(fi, &chunk_runs, &mut buf)?;
             if crc32fast::hash(&buf) != sum.crc {
-                bail!(
-                    "{}: chunk {c} does not match its checksum in {}; rerun that shard with `--resume`",
-                    sources[di].path(fi).display(),
-                    journal_path(&dirs[di]).display()
-                );
+                return Err(RunError::ChunkChecksum {
+                    file: sources[di].path(fi).to_path_buf(),
+                    journal: journal_path(&dirs[di]),
+                    chunk: c as u64,
+                });
             }
             dst.write(fi, &chunk_runs, &buf)?;
         }

@@ -25,12 +25,14 @@
 //! recomputed by `--resume`.
 
 mod dir;
+mod error;
 mod finish;
 mod merge;
 mod status;
 
 use dir::{check_out_dir, prepare_dir, read_plan};
 pub use dir::{journal_path, DirLock};
+pub use error::{FoldProblem, IoOp, LimitError, RunError};
 pub use finish::{finalize, RunInfo};
 use finish::{reduction_texts, repair_reductions};
 pub use merge::merge;
@@ -43,12 +45,14 @@ use crate::output::journal::{self, FieldSum, Record};
 use crate::output::{AxisEntry, FieldEntry, Manifest, Plan, ReductionEntry};
 use crate::study::{AxisClass, Dtype, Op, Study};
 use crate::util::write_atomic;
-use anyhow::{anyhow, bail, Context, Result};
 use std::io::Write;
 use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicU64, Ordering};
 use std::sync::Mutex;
 use std::time::{Duration, Instant};
+
+/// The runner's results: a [`RunError`] unless another error is named.
+type Result<T, E = RunError> = std::result::Result<T, E>;
 
 /// How often finished chunks are made durable: the field files synced,
 /// then their journal records appended (one sync per batch, not per chunk).
@@ -83,20 +87,19 @@ pub struct RunSummary {
 }
 
 /// Checks limits that do not need the file system.
-pub fn check_limits(study: &Study, max_points: u64) -> Result<()> {
+pub fn check_limits(study: &Study, max_points: u64) -> Result<(), LimitError> {
     let points = study.points();
     if points > max_points {
-        bail!(
-            "the grid has {points} points, more than --max-points {max_points}; \
-             use fewer steps or raise --max-points"
-        );
+        return Err(LimitError::TooManyPoints {
+            points,
+            max: max_points,
+        });
     }
     let field_bytes = points.saturating_mul(study.dtype.size() as u64);
     if !study.fields.is_empty() && field_bytes > (1u64 << 34) {
-        bail!(
-            "each dense field would take {:.1} GiB; set `fields = []` and use [[reduce]] for sweeps this large",
-            field_bytes as f64 / (1u64 << 30) as f64
-        );
+        return Err(LimitError::FieldTooLarge {
+            gib: field_bytes as f64 / (1u64 << 30) as f64,
+        });
     }
     for r in &study.reductions {
         let cells: u64 = kept_of(study.axes.len(), &r.over)
@@ -104,10 +107,11 @@ pub fn check_limits(study: &Study, max_points: u64) -> Result<()> {
             .map(|&a| study.axes[a].len() as u64)
             .product();
         if cells > MAX_REDUCTION_CELLS {
-            bail!(
-                "reduction of `{}` keeps {cells} cells (more than {MAX_REDUCTION_CELLS}); reduce over more axes",
-                r.metric.name()
-            );
+            return Err(LimitError::TooManyCells {
+                metric: r.metric.name().to_string(),
+                cells,
+                max: MAX_REDUCTION_CELLS,
+            });
         }
     }
     Ok(())
@@ -201,7 +205,7 @@ impl<'a> ChunkWriter<'a> {
     /// The journal record, once every field holds the chunk's `len` values.
     fn record(self, index: u64, len: u64, reductions: Vec<Vec<Agg>>) -> Result<Record> {
         if self.written.iter().any(|&w| w != len) {
-            bail!("chunk {index}: the backend returned fields of the wrong size");
+            return Err(RunError::WrongFieldSize { chunk: index });
         }
         Ok(Record {
             index,
@@ -255,7 +259,7 @@ fn commit_loop(
         files.sync()?;
         journal
             .write_all(pending)
-            .with_context(|| format!("appending to {}", path.display()))?;
+            .map_err(RunError::io(IoOp::Append, path))?;
         pending.clear();
         Ok(())
     };
@@ -278,9 +282,7 @@ fn commit_loop(
         }
     }
     commit(&mut pending)?;
-    journal
-        .sync_data()
-        .with_context(|| format!("syncing {}", path.display()))
+    journal.sync_data().map_err(RunError::io(IoOp::Sync, path))
 }
 
 /// Runs `study` on `backend` into `opts.out`; assembles the result when every
@@ -290,7 +292,7 @@ pub fn run_study(study: &Study, backend: &dyn Backend, opts: &RunOptions) -> Res
     check_limits(study, opts.max_points)?;
     if let Some((k, n)) = opts.shard {
         if n == 0 || k == 0 || k > n {
-            bail!("--shard {k}/{n}: K must be in 1..=N");
+            return Err(RunError::BadShard { k, n });
         }
     }
     let plan = Plan::of(study);
@@ -368,11 +370,11 @@ pub fn run_study(study: &Study, backend: &dyn Backend, opts: &RunOptions) -> Res
     for r in &status.good {
         jbytes.extend(journal::encode(r));
     }
-    write_atomic(&jpath, &jbytes).with_context(|| format!("writing {}", jpath.display()))?;
+    write_atomic(&jpath, &jbytes).map_err(RunError::io(IoOp::Write, &jpath))?;
     let jfile = std::fs::OpenOptions::new()
         .append(true)
         .open(&jpath)
-        .with_context(|| format!("opening {}", jpath.display()))?;
+        .map_err(RunError::io(IoOp::Open, &jpath))?;
 
     let todo_points: u64 = todo.iter().map(|c| c.end - c.start).sum();
     let progress = Progress::new(todo_points, opts.quiet);
@@ -385,7 +387,7 @@ pub fn run_study(study: &Study, backend: &dyn Backend, opts: &RunOptions) -> Res
     let pool = rayon::ThreadPoolBuilder::new()
         .num_threads(threads)
         .build()
-        .context("cannot start worker threads")?;
+        .map_err(|error| RunError::Threads { error })?;
     let t_eval = Instant::now();
     // A run that will hold every chunk folds the reductions as chunks finish.
     let mut fold = (reused.len() + todo.len() == all.len()).then(|| Fold::new(&plan));
@@ -398,7 +400,7 @@ pub fn run_study(study: &Study, backend: &dyn Backend, opts: &RunOptions) -> Res
     // Workers take chunks in order from one counter (so records reach the
     // fold nearly in order); the first error stops them.
     let next = AtomicU64::new(0);
-    let error: Mutex<Option<anyhow::Error>> = Mutex::new(None);
+    let error: Mutex<Option<RunError>> = Mutex::new(None);
     let eval_one = |c: &Chunk| -> Result<Record> {
         // A device failure falls back to the CPU, which rewrites the chunk
         // from its start; an output failure ends the run.
@@ -406,7 +408,12 @@ pub fn run_study(study: &Study, backend: &dyn Backend, opts: &RunOptions) -> Res
             let mut w = ChunkWriter::new(&files, &plan, c);
             match backend.eval_chunk_into(study, *c, &mut w) {
                 Ok(reductions) => return w.record(c.index, c.end - c.start, reductions),
-                Err(BackendError::Output(e)) => bail!("writing chunk {}: {e}", c.index),
+                Err(BackendError::Output(e)) => {
+                    return Err(RunError::Backend {
+                        chunk: c.index,
+                        error: BackendError::Output(e),
+                    })
+                }
                 Err(BackendError::Device(e)) => {
                     failed.store(true, Ordering::Relaxed);
                     fallback_notice.call_once(|| {
@@ -419,9 +426,12 @@ pub fn run_study(study: &Study, backend: &dyn Backend, opts: &RunOptions) -> Res
             }
         }
         let mut w = ChunkWriter::new(&files, &plan, c);
-        let reductions = cpu
-            .eval_chunk_into(study, *c, &mut w)
-            .map_err(|e| anyhow!("writing chunk {}: {e}", c.index))?;
+        let reductions =
+            cpu.eval_chunk_into(study, *c, &mut w)
+                .map_err(|error| RunError::Backend {
+                    chunk: c.index,
+                    error,
+                })?;
         w.record(c.index, c.end - c.start, reductions)
     };
     let committed = std::thread::scope(|s| {

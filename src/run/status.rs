@@ -23,10 +23,10 @@ pub fn chunk_status(dir: &Path, plan: &Plan, files: &FieldFiles) -> Result<Chunk
     let bytes = match std::fs::read(&path) {
         Ok(b) => b,
         Err(e) if e.kind() == std::io::ErrorKind::NotFound => return Ok(ChunkStatus::default()),
-        Err(e) => return Err(anyhow!("{}: {e}", path.display())),
+        Err(e) => return Err(RunError::io(IoOp::Access, &path)(e)),
     };
-    let contents = journal::decode(&bytes, &plan.identity())
-        .map_err(|e| anyhow!("{}: {e}", path.display()))?;
+    let contents =
+        journal::decode(&bytes, &plan.identity()).map_err(|why| RunError::Journal { path, why })?;
     let mut status = ChunkStatus {
         torn: contents.damaged.len(),
         ..Default::default()
@@ -112,25 +112,31 @@ impl Fold {
     /// Adds one chunk's record (any order; a chunk once).
     pub fn add(&mut self, rec: Record) -> Result<()> {
         if rec.index < self.next || rec.index >= self.chunks {
-            bail!("chunk {}: folded twice or outside the plan", rec.index);
+            return Err(RunError::Fold {
+                chunk: rec.index,
+                problem: FoldProblem::TwiceOrOutside,
+            });
         }
         self.pending.insert(rec.index, rec);
         while let Some(rec) = self.pending.remove(&self.next) {
             if rec.fields.len() != self.infeasible.len() || rec.reductions.len() != self.cells.len()
             {
-                bail!(
-                    "chunk {}: its record does not match the plan (fields or reductions)",
-                    rec.index
-                );
+                return Err(RunError::Fold {
+                    chunk: rec.index,
+                    problem: FoldProblem::RecordMismatch,
+                });
             }
             for (fi, f) in rec.fields.iter().enumerate() {
                 self.infeasible[fi] += f.nan;
             }
             for (ri, aggs) in rec.reductions.iter().enumerate() {
                 for a in aggs {
-                    let c = self.cells[ri].get_mut(a.cell as usize).ok_or_else(|| {
-                        anyhow!("chunk {}: reduction cell out of range", rec.index)
-                    })?;
+                    let c = self.cells[ri]
+                        .get_mut(a.cell as usize)
+                        .ok_or(RunError::Fold {
+                            chunk: rec.index,
+                            problem: FoldProblem::CellOutOfRange,
+                        })?;
                     c.merge(a);
                 }
             }
@@ -150,16 +156,18 @@ impl Fold {
 /// else, naming the chunks. Returns each reduction's file name and the CSV
 /// the journal's partials give (what the file must hold).
 pub fn check_complete(dir: &Path) -> Result<Vec<(String, String)>> {
-    let plan = read_plan(dir)?
-        .ok_or_else(|| anyhow!("{} is not a taut result (no plan.json)", dir.display()))?;
+    let plan = read_plan(dir)?.ok_or_else(|| RunError::NotATautResult {
+        dir: dir.to_path_buf(),
+    })?;
     let files = FieldFiles::open_read(dir, &plan)?;
     let status = chunk_status(dir, &plan, &files)?;
     if let Some((i, why)) = status.damaged.first() {
-        bail!(
-            "{}: {} chunks fail their checksums (chunk {i}: {why}); rerun with `taut run --resume` to recompute them",
-            dir.display(),
-            status.damaged.len()
-        );
+        return Err(RunError::Damaged {
+            dir: dir.to_path_buf(),
+            count: status.damaged.len(),
+            first: *i,
+            why: why.clone(),
+        });
     }
     if (status.good.len() as u64) < plan.chunks {
         let mut have = vec![false; plan.chunks as usize];
@@ -167,12 +175,12 @@ pub fn check_complete(dir: &Path) -> Result<Vec<(String, String)>> {
             have[r.index as usize] = true;
         }
         let first = have.iter().position(|h| !h).unwrap_or(0);
-        bail!(
-            "{}: {} of {} chunks are not in the journal (chunk {first} is the first); rerun with `taut run --resume`",
-            dir.display(),
-            plan.chunks - status.good.len() as u64,
-            plan.chunks
-        );
+        return Err(RunError::MissingChunks {
+            dir: dir.to_path_buf(),
+            missing: plan.chunks - status.good.len() as u64,
+            total: plan.chunks,
+            first: first as u64,
+        });
     }
     let mut fold = Fold::new(&plan);
     for r in status.good {
