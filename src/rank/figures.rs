@@ -2,14 +2,18 @@
 //! workspace beside its saturation map, re-evaluated on the f64 CPU path), and
 //! the crossover map of two layouts over two design axes.
 
-use super::{Objective, RankSpec, Ranking, Row};
+use super::{Objective, RankError, RankSpec, Ranking, Row};
 use crate::engine::Odometer;
 use crate::output::{npy, AxisEntry, FieldEntry, Manifest};
 use crate::plot::{FixValue, PlotRequest, ResultSet};
 use crate::study::{Axis, AxisClass, Dtype, Study};
-use anyhow::{Context, Result};
 use plotters::prelude::*;
 use std::path::{Path, PathBuf};
+
+type Result<T, E = RankError> = std::result::Result<T, E>;
+
+/// What drawing the top-k figure can fail with (a plot or a backend error).
+type DrawError = Box<dyn std::error::Error + Send + Sync>;
 
 /// A manifest for figure data written by taut itself (not a `taut run`).
 pub fn synthetic_manifest(title: &str, axes: Vec<AxisEntry>, fields: Vec<FieldEntry>) -> Manifest {
@@ -54,8 +58,12 @@ pub fn write_npy(path: &Path, shape: &[usize], values: &[f64]) -> Result<()> {
     if let Some(d) = path.parent() {
         std::fs::create_dir_all(d)?;
     }
-    crate::util::write_atomic(path, &npy::file_bytes(Dtype::F64, shape, &bytes))
-        .with_context(|| format!("writing {}", path.display()))
+    crate::util::write_atomic(path, &npy::file_bytes(Dtype::F64, shape, &bytes)).map_err(|error| {
+        RankError::Write {
+            path: path.to_path_buf(),
+            error,
+        }
+    })
 }
 
 /// The study restricted to row `r`'s network and design point, the map axes
@@ -134,10 +142,9 @@ pub fn top_k(study: &Study, spec: &RankSpec, ranking: &Ranking, dir: &Path) -> R
                 .copied()
                 .filter(|&a| study.axes[a].len() > 1)
                 .collect();
-            anyhow::ensure!(
-                w.len() >= 2,
-                "[rank] top-k figure: the workspace needs two axes with several values (or set `top = 0`)"
-            );
+            if w.len() < 2 {
+                return Err(RankError::NoMapAxes);
+            }
             [w[0], w[1]]
         }
     };
@@ -214,7 +221,10 @@ pub fn top_k(study: &Study, spec: &RankSpec, ranking: &Ranking, dir: &Path) -> R
     } else {
         job.draw(BitMapBackend::new(&file, size).into_drawing_area())
     }
-    .with_context(|| format!("drawing {}", file.display()))?;
+    .map_err(|error| RankError::Draw {
+        file: file.clone(),
+        error,
+    })?;
     Ok(file)
 }
 
@@ -256,8 +266,8 @@ impl TopK<'_> {
     fn draw<DB: DrawingBackend>(
         &self,
         root: DrawingArea<DB, plotters::coord::Shift>,
-    ) -> Result<()> {
-        root.fill(&WHITE).map_err(|e| anyhow::anyhow!("{e}"))?;
+    ) -> Result<(), DrawError> {
+        root.fill(&WHITE).map_err(|e| e.to_string())?;
         let rows = root.split_evenly((self.k.max(1), 1));
         for (i, area) in rows.iter().enumerate().take(self.k) {
             let (left, right) = area.split_horizontally(480);
@@ -284,7 +294,7 @@ impl TopK<'_> {
             let p = crate::plot::plan(&self.rs.schema, &req)?;
             crate::plot::figure::render_plan_on(&root, &right, self.rs, &p)?;
         }
-        root.present().map_err(|e| anyhow::anyhow!("{e}"))?;
+        root.present().map_err(|e| e.to_string())?;
         Ok(())
     }
 }

@@ -26,13 +26,17 @@
 //! same way on every machine. Metrics are compared to 10 significant digits,
 //! so values equal but for rounding are ties.
 
+mod error;
 pub mod figures;
+
+pub use error::RankError;
 
 pub use crate::study::rank::{is_workspace, Crossover, Objective, RankSpec, RANK_REDUCTIONS};
 use crate::study::{AxisClass, Metric, Study};
-use anyhow::{anyhow, bail, Context, Result};
 use std::cmp::Ordering;
 use std::path::{Path, PathBuf};
+
+type Result<T, E = RankError> = std::result::Result<T, E>;
 
 /// Why a layout cannot serve everywhere in its workspace.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord)]
@@ -180,18 +184,23 @@ impl Ranking {
 /// Reads one reduction CSV: per row, the named op columns and `points`, `infeasible`.
 fn read_reduction(dir: &Path, file: &str, ops: &[&str]) -> Result<Vec<(Vec<f64>, u64, u64)>> {
     let path = dir.join(file);
-    let text =
-        std::fs::read_to_string(&path).with_context(|| format!("reading {}", path.display()))?;
+    let text = std::fs::read_to_string(&path).map_err(|error| RankError::Read {
+        path: path.clone(),
+        error,
+    })?;
     let mut lines = text.lines();
     let head: Vec<&str> = lines
         .next()
-        .ok_or_else(|| anyhow!("{} is empty", path.display()))?
+        .ok_or_else(|| RankError::Empty { path: path.clone() })?
         .split(',')
         .collect();
     let col = |name: &str| {
         head.iter()
             .position(|h| *h == name)
-            .ok_or_else(|| anyhow!("{} has no column `{name}`", path.display()))
+            .ok_or_else(|| RankError::NoColumn {
+                path: path.clone(),
+                column: name.to_string(),
+            })
     };
     let idx: Vec<usize> = ops.iter().map(|o| col(o)).collect::<Result<_>>()?;
     let (pc, ic) = (col("points")?, col("infeasible")?);
@@ -201,9 +210,12 @@ fn read_reduction(dir: &Path, file: &str, ops: &[&str]) -> Result<Vec<(Vec<f64>,
             let f: Vec<&str> = l.split(',').collect();
             let num = |i: usize| -> Result<f64> {
                 f.get(i)
-                    .ok_or_else(|| anyhow!("{}: short row", path.display()))?
+                    .ok_or_else(|| RankError::ShortRow { path: path.clone() })?
                     .parse::<f64>()
-                    .with_context(|| format!("{}: not a number", path.display()))
+                    .map_err(|error| RankError::NotANumber {
+                        path: path.clone(),
+                        error,
+                    })
             };
             Ok((
                 idx.iter().map(|&i| num(i)).collect::<Result<_>>()?,
@@ -240,10 +252,10 @@ pub fn write_ranking(study: &Study, spec: &RankSpec, dir: &Path) -> Result<Ranki
     let dims: Vec<usize> = kept.iter().map(|&k| study.axes[k].len()).collect();
     let cells: usize = dims.iter().product();
     if [s.len(), w.len(), a.len(), b.len()] != [cells; 4] {
-        bail!(
-            "the reductions in {} do not match the study ({cells} cells expected)",
-            dir.display()
-        );
+        return Err(RankError::Mismatch {
+            dir: dir.to_path_buf(),
+            cells,
+        });
     }
     let mut rows = Vec::with_capacity(cells);
     for c in 0..cells {
@@ -281,8 +293,12 @@ pub fn write_ranking(study: &Study, spec: &RankSpec, dir: &Path) -> Result<Ranki
     }
     sort_rows(&mut rows, spec.objective);
     let file = dir.join("ranking.csv");
-    crate::util::write_atomic(&file, ranking_csv(study, spec, &rows).as_bytes())
-        .with_context(|| format!("writing {}", file.display()))?;
+    crate::util::write_atomic(&file, ranking_csv(study, spec, &rows).as_bytes()).map_err(
+        |error| RankError::Write {
+            path: file.clone(),
+            error,
+        },
+    )?;
     Ok(Ranking { rows, file })
 }
 
