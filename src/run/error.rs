@@ -231,7 +231,7 @@ mod tests {
     use super::*;
 
     #[test]
-    fn messages_read_as_the_anyhow_chains_did() {
+    fn messages_read_as_the_old_context_chains() {
         let e = RunError::NotEmpty {
             dir: "out".into(),
             files: ["a", "b", "c", "d"].map(String::from).to_vec(),
@@ -249,13 +249,12 @@ mod tests {
             "12 of 40 chunks are missing (e.g. 0, 1, 2, 3, 4, 5, 6, 7, 8, 9); run the remaining shards first"
         );
         // What `.with_context("writing P")` printed with `{:#}`, once: the
-        // cause is in the message and not repeated as a source.
+        // cause is in the message and not repeated as a source (which the
+        // command line's `{:#}` would print a second time).
         let io = || std::io::Error::other("disk full");
         let e = RunError::io(IoOp::Write, std::path::Path::new("o/j.bin"))(io());
-        assert_eq!(
-            format!("{:#}", anyhow::Error::from(e)),
-            format!("{:#}", anyhow::Error::from(io()).context("writing o/j.bin"))
-        );
+        assert_eq!(e.to_string(), "writing o/j.bin: disk full");
+        assert!(std::error::Error::source(&e).is_none());
         let e = RunError::io(IoOp::NotWritable, std::path::Path::new("o"))(io());
         assert_eq!(
             e.to_string(),
