@@ -216,7 +216,12 @@ pub(super) fn read_fields(
         };
         let (shape, values) = match npy::read(&bytes) {
             Ok(v) => v,
-            Err(message) => return Err(VerifyError::DamagedField { path, message }),
+            Err(e) => {
+                return Err(VerifyError::DamagedField {
+                    path,
+                    message: e.to_string(),
+                })
+            }
         };
         if shape != study.shape() {
             return Err(VerifyError::FieldShape {
