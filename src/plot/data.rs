@@ -380,9 +380,48 @@ fn fmt_op(op: &Operand) -> String {
     s
 }
 
-/// Checks `req` against `schema` and expands it into panels.
+fn bad(m: String) -> PlotError {
+    PlotError::Request(m)
+}
+
+/// Checks `req` against `schema` and expands it into panels, in steps: the
+/// output file (`check_file`), the plotted axes and the indices the others
+/// are held at (`Selection`), the panels (`resolve_panels`), the quantity
+/// shown and its unit (`quantity`), the levels and range (`levels`,
+/// `check_range`) and the picture size (`size`).
 pub fn plan(schema: &Schema, req: &PlotRequest) -> Result<FigurePlan, PlotError> {
-    let bad = |m: String| PlotError::Request(m);
+    check_file(req)?;
+    let sel = Selection::resolve(schema, req)?;
+    let panels = resolve_panels(&sel, req)?;
+    let quantity = quantity(req, &panels)?;
+    let scale = if req.kind == PlotKind::Ratio {
+        1.0
+    } else {
+        quantity.scale
+    };
+    let levels = levels(req, &quantity, scale)?;
+    check_range(req)?;
+    let (width, height) = size(req, panels.len())?;
+    let x = sel.x;
+    Ok(FigurePlan {
+        kind: req.kind,
+        title: req.title.clone().unwrap_or_else(|| schema.title.clone()),
+        x,
+        y: sel.y,
+        x_values: schema.axes[x].values.clone(),
+        x_label: schema.axes[x].label(),
+        panels,
+        quantity,
+        levels,
+        range: req.range.map(|[a, b]| [a / scale, b / scale]),
+        width,
+        height,
+        file: req.file.clone(),
+    })
+}
+
+/// The output is a `.png` or `.svg` file.
+fn check_file(req: &PlotRequest) -> Result<(), PlotError> {
     let ext = req
         .file
         .extension()
@@ -394,8 +433,13 @@ pub fn plan(schema: &Schema, req: &PlotRequest) -> Result<FigurePlan, PlotError>
             req.file.display()
         )));
     }
+    Ok(())
+}
+
+/// The plotted axes: `x`, and `y` for a map; by default the first axes with
+/// more than one value, networks last. Each has several increasing values.
+fn plot_axes(schema: &Schema, req: &PlotRequest) -> Result<(usize, Option<usize>), PlotError> {
     let is_network = |i: usize| schema.axes[i].labels.is_some();
-    // Default axes: the first axes with more than one value, networks last.
     let mut candidates: Vec<usize> = (0..schema.axes.len())
         .filter(|&i| schema.axes[i].len() > 1 && !is_network(i))
         .collect();
@@ -448,58 +492,115 @@ pub fn plan(schema: &Schema, req: &PlotRequest) -> Result<FigurePlan, PlotError>
             )));
         }
     }
-    let plotted = |a: usize| a == x || Some(a) == y;
+    Ok((x, y))
+}
 
-    let mut global = vec![None; schema.axes.len()];
-    for f in &req.fix {
-        let a = schema.axis(&f.axis)?;
-        if plotted(a) {
-            return Err(bad(format!(
-                "`--fix {}={}`: axis `{}` is plotted; fix another axis",
-                f.axis, f.value, f.axis
-            )));
-        }
-        global[a] = Some(schema.fix_index(a, &f.value)?);
-    }
-    let select = |op: &Operand, base: &[Option<usize>]| -> Result<Vec<Option<usize>>, PlotError> {
-        schema.field(&op.metric)?;
-        let mut at = base.to_vec();
-        for f in &op.fix {
+/// The plotted axes of a request and the indices the other axes are held at.
+struct Selection<'a> {
+    schema: &'a Schema,
+    x: usize,
+    y: Option<usize>,
+    /// The request's `fix`: an index per axis, `None` where it is free.
+    global: Vec<Option<usize>>,
+    /// The network axis when it is not plotted (expanded into panels).
+    net_axis: Option<usize>,
+}
+
+impl<'a> Selection<'a> {
+    /// The plotted axes ([`plot_axes`]) and the request's fixed axes.
+    fn resolve(schema: &'a Schema, req: &PlotRequest) -> Result<Selection<'a>, PlotError> {
+        let (x, y) = plot_axes(schema, req)?;
+        let mut sel = Selection {
+            schema,
+            x,
+            y,
+            global: vec![None; schema.axes.len()],
+            net_axis: None,
+        };
+        for f in &req.fix {
             let a = schema.axis(&f.axis)?;
-            if plotted(a) {
+            if sel.plotted(a) {
+                return Err(bad(format!(
+                    "`--fix {}={}`: axis `{}` is plotted; fix another axis",
+                    f.axis, f.value, f.axis
+                )));
+            }
+            sel.global[a] = Some(schema.fix_index(a, &f.value)?);
+        }
+        sel.net_axis = (0..schema.axes.len()).find(|&i| sel.is_network(i) && !sel.plotted(i));
+        Ok(sel)
+    }
+
+    fn is_network(&self, i: usize) -> bool {
+        self.schema.axes[i].labels.is_some()
+    }
+
+    fn plotted(&self, a: usize) -> bool {
+        a == self.x || Some(a) == self.y
+    }
+
+    /// The indices of an operand: the request's, then its own `@axis=value`.
+    fn select(&self, op: &Operand) -> Result<Vec<Option<usize>>, PlotError> {
+        self.schema.field(&op.metric)?;
+        let mut at = self.global.clone();
+        for f in &op.fix {
+            let a = self.schema.axis(&f.axis)?;
+            if self.plotted(a) {
                 return Err(bad(format!(
                     "`{}`: axis `{}` is plotted; fix another axis",
                     fmt_op(op),
                     f.axis
                 )));
             }
-            at[a] = Some(schema.fix_index(a, &f.value)?);
+            at[a] = Some(self.schema.fix_index(a, &f.value)?);
         }
         Ok(at)
-    };
-    // Free axes (not plotted, not fixed): the network axis is expanded into
-    // panels, the others are held at their middle index.
-    let finish = |at: &[Option<usize>]| -> Vec<usize> {
+    }
+
+    /// The network indices a panel is drawn for: every network when neither
+    /// operand pins the network axis, else one panel (`None`).
+    fn networks(&self, a: &[Option<usize>], b: Option<&[Option<usize>]>) -> Vec<Option<usize>> {
+        match self.net_axis {
+            Some(na) if a[na].is_none() && b.is_none_or(|b| b[na].is_none()) => {
+                (0..self.schema.axes[na].len()).map(Some).collect()
+            }
+            _ => vec![None],
+        }
+    }
+
+    /// Every axis's index: `at` with the network `net` pinned, the free axes
+    /// (not plotted, not fixed) held at their middle index.
+    fn pin(&self, at: &[Option<usize>], net: Option<usize>) -> Vec<usize> {
+        let mut at = at.to_vec();
+        if let (Some(na), Some(k)) = (self.net_axis, net) {
+            at[na] = Some(k);
+        }
         at.iter()
             .enumerate()
-            .map(|(i, v)| v.unwrap_or(schema.axes[i].len() / 2))
+            .map(|(i, v)| v.unwrap_or(self.schema.axes[i].len() / 2))
             .collect()
-    };
-    let describe = |at: &[usize], skip_network: bool| -> Vec<String> {
-        (0..schema.axes.len())
-            .filter(|&i| !plotted(i) && schema.axes[i].len() > 1)
-            .filter(|&i| !(skip_network && is_network(i)))
-            .map(|i| schema.axes[i].value_text(at[i]))
-            .collect()
-    };
-    let net_axis = (0..schema.axes.len()).find(|&i| is_network(i) && !plotted(i));
-
-    // Explicit panels, or operands × networks.
-    struct Raw {
-        a: Operand,
-        b: Option<Operand>,
-        label: Option<String>,
     }
+
+    /// `θ = 30°`-style texts of the axes held fixed (with several values).
+    fn describe(&self, at: &[usize]) -> Vec<String> {
+        (0..self.schema.axes.len())
+            .filter(|&i| !self.plotted(i) && self.schema.axes[i].len() > 1)
+            .map(|i| self.schema.axes[i].value_text(at[i]))
+            .collect()
+    }
+}
+
+/// A panel as requested, before the network axis is expanded: an operand,
+/// the second of a comparison, and an explicit title.
+struct Raw {
+    a: Operand,
+    b: Option<Operand>,
+    label: Option<String>,
+}
+
+/// Explicit panels, or one per operand (one holding every metric for a
+/// line plot); a comparison needs a second operand.
+fn operands(schema: &Schema, req: &PlotRequest) -> Result<Vec<Raw>, PlotError> {
     let raws: Vec<Raw> = if !req.panels.is_empty() {
         req.panels
             .iter()
@@ -563,113 +664,30 @@ pub fn plan(schema: &Schema, req: &PlotRequest) -> Result<FigurePlan, PlotError>
                 req.kind.name()
             )));
     }
+    Ok(raws)
+}
+
+/// The panels: each operand (pair) per network, titled `(a) …`, `(b) …` when
+/// there are several.
+fn resolve_panels(sel: &Selection, req: &PlotRequest) -> Result<Vec<PanelPlan>, PlotError> {
     let mut panels = Vec::new();
-    let letters = "abcdefghijklmnopqrstuvwxyz";
-    for r in &raws {
-        let a_at = select(&r.a, &global)?;
-        let b_at = r.b.as_ref().map(|b| select(b, &global)).transpose()?;
-        // Expand the network axis when no selection pins it.
-        let nets: Vec<Option<usize>> = match net_axis {
-            Some(na) if a_at[na].is_none() && b_at.as_ref().is_none_or(|b| b[na].is_none()) => {
-                (0..schema.axes[na].len()).map(Some).collect()
-            }
-            _ => vec![None],
-        };
-        for net in nets {
-            let pin = |at: &[Option<usize>]| {
-                let mut at = at.to_vec();
-                if let (Some(na), Some(k)) = (net_axis, net) {
-                    at[na] = Some(k);
+    for r in &operands(sel.schema, req)? {
+        let a_at = sel.select(&r.a)?;
+        let b_at = r.b.as_ref().map(|b| sel.select(b)).transpose()?;
+        for net in sel.networks(&a_at, b_at.as_deref()) {
+            let a = sel.pin(&a_at, net);
+            let (auto, series) = match (&r.b, &b_at) {
+                (Some(bo), Some(b_at)) => {
+                    comparison_panel(sel, req.kind, &r.a, a, bo, sel.pin(b_at, net))
                 }
-                finish(&at)
+                _ => single_panel(sel, req, &r.a, a)?,
             };
-            let a = pin(&a_at);
-            let mut series = vec![Slice {
-                field: r.a.metric.clone(),
-                at: a.clone(),
-            }];
-            let mut what = Quantity::of(&r.a.metric).symbol;
-            if let (Some(bo), Some(b_at)) = (&r.b, &b_at) {
-                let b = pin(b_at);
-                let op = if req.kind == PlotKind::Ratio {
-                    "/"
-                } else {
-                    "−"
-                };
-                let (da, db) = (describe(&a, false), describe(&b, false));
-                if da == db {
-                    what = format!("{what} {op} {}", Quantity::of(&bo.metric).symbol);
-                } else {
-                    // Different selections: say which side is which.
-                    let side = |q: &str, d: &[String], o: &[String]| {
-                        let own: Vec<&String> = d.iter().filter(|s| !o.contains(s)).collect();
-                        format!(
-                            "{q}[{}]",
-                            own.iter()
-                                .map(|s| s.as_str())
-                                .collect::<Vec<_>>()
-                                .join(", ")
-                        )
-                    };
-                    what = format!(
-                        "{} {op} {}",
-                        side(&what, &da, &db),
-                        side(&Quantity::of(&bo.metric).symbol, &db, &da)
-                    );
-                }
-                series.push(Slice {
-                    field: bo.metric.clone(),
-                    at: b.clone(),
-                });
-                let mut ctx: Vec<String> = describe(&a, false)
-                    .into_iter()
-                    .filter(|s| describe(&b, false).contains(s))
-                    .collect();
-                ctx.insert(0, what);
-                panels.push((r.label.clone(), ctx.join(" · "), series));
-                continue;
-            }
-            if req.kind == PlotKind::Line || req.kind == PlotKind::Bounds {
-                series.clear();
-                let mut wanted: Vec<String> = if req.kind == PlotKind::Bounds {
-                    schema
-                        .field("bound_ls")
-                        .map_err(|e| bad(format!("a bounds plot draws the §4 bound: {e}")))?;
-                    let mut w: Vec<String> = if req.metrics.is_empty() {
-                        ["s_inf", "s_ls"]
-                            .iter()
-                            .filter(|m| schema.fields.iter().any(|f| f == *m))
-                            .map(|m| m.to_string())
-                            .collect()
-                    } else {
-                        req.metrics.iter().map(|o| o.metric.clone()).collect()
-                    };
-                    w.push("bound_ls".into());
-                    w
-                } else {
-                    req.metrics.iter().map(|o| o.metric.clone()).collect()
-                };
-                if wanted.is_empty() {
-                    wanted.push(r.a.metric.clone());
-                }
-                for w in &wanted {
-                    schema.field(w)?;
-                    series.push(Slice {
-                        field: w.clone(),
-                        at: a.clone(),
-                    });
-                }
-                what = String::new();
-            }
-            let mut ctx = describe(&a, false);
-            if !what.is_empty() {
-                ctx.insert(0, what);
-            }
-            panels.push((r.label.clone(), ctx.join(" · "), series));
+            panels.push((r.label.clone(), auto, series));
         }
     }
+    let letters = "abcdefghijklmnopqrstuvwxyz";
     let many = panels.len() > 1;
-    let panels: Vec<PanelPlan> = panels
+    Ok(panels
         .into_iter()
         .enumerate()
         .map(|(i, (label, auto, series))| PanelPlan {
@@ -680,8 +698,114 @@ pub fn plan(schema: &Schema, req: &PlotRequest) -> Result<FigurePlan, PlotError>
             },
             series,
         })
-        .collect();
+        .collect())
+}
 
+/// A difference or ratio of two selections: its automatic title and the
+/// two slices.
+fn comparison_panel(
+    sel: &Selection,
+    kind: PlotKind,
+    ao: &Operand,
+    a: Vec<usize>,
+    bo: &Operand,
+    b: Vec<usize>,
+) -> (String, Vec<Slice>) {
+    let mut what = Quantity::of(&ao.metric).symbol;
+    let op = if kind == PlotKind::Ratio { "/" } else { "−" };
+    let (da, db) = (sel.describe(&a), sel.describe(&b));
+    if da == db {
+        what = format!("{what} {op} {}", Quantity::of(&bo.metric).symbol);
+    } else {
+        // Different selections: say which side is which.
+        let side = |q: &str, d: &[String], o: &[String]| {
+            let own: Vec<&String> = d.iter().filter(|s| !o.contains(s)).collect();
+            format!(
+                "{q}[{}]",
+                own.iter()
+                    .map(|s| s.as_str())
+                    .collect::<Vec<_>>()
+                    .join(", ")
+            )
+        };
+        what = format!(
+            "{} {op} {}",
+            side(&what, &da, &db),
+            side(&Quantity::of(&bo.metric).symbol, &db, &da)
+        );
+    }
+    let mut ctx: Vec<String> = da.into_iter().filter(|s| db.contains(s)).collect();
+    ctx.insert(0, what);
+    let series = vec![
+        Slice {
+            field: ao.metric.clone(),
+            at: a,
+        },
+        Slice {
+            field: bo.metric.clone(),
+            at: b,
+        },
+    ];
+    (ctx.join(" · "), series)
+}
+
+/// One selection: a heatmap of its metric, or the curves of a line or
+/// bounds plot (every requested metric; `s_inf`, `s_ls` and the §4 bound).
+fn single_panel(
+    sel: &Selection,
+    req: &PlotRequest,
+    ao: &Operand,
+    a: Vec<usize>,
+) -> Result<(String, Vec<Slice>), PlotError> {
+    let schema = sel.schema;
+    let mut ctx = sel.describe(&a);
+    if req.kind != PlotKind::Line && req.kind != PlotKind::Bounds {
+        let what = Quantity::of(&ao.metric).symbol;
+        if !what.is_empty() {
+            ctx.insert(0, what);
+        }
+        let series = vec![Slice {
+            field: ao.metric.clone(),
+            at: a,
+        }];
+        return Ok((ctx.join(" · "), series));
+    }
+    let mut wanted: Vec<String> = if req.kind == PlotKind::Bounds {
+        schema
+            .field("bound_ls")
+            .map_err(|e| bad(format!("a bounds plot draws the §4 bound: {e}")))?;
+        let mut w: Vec<String> = if req.metrics.is_empty() {
+            ["s_inf", "s_ls"]
+                .iter()
+                .filter(|m| schema.fields.iter().any(|f| f == *m))
+                .map(|m| m.to_string())
+                .collect()
+        } else {
+            req.metrics.iter().map(|o| o.metric.clone()).collect()
+        };
+        w.push("bound_ls".into());
+        w
+    } else {
+        req.metrics.iter().map(|o| o.metric.clone()).collect()
+    };
+    if wanted.is_empty() {
+        wanted.push(ao.metric.clone());
+    }
+    let mut series = Vec::new();
+    for w in &wanted {
+        schema.field(w)?;
+        series.push(Slice {
+            field: w.clone(),
+            at: a.clone(),
+        });
+    }
+    Ok((ctx.join(" · "), series))
+}
+
+/// What the values are (the colour bar's or value axis's label): a ratio,
+/// a difference, the saturations of a line plot, or the first panel's
+/// metric; every panel of a figure shares one unit.
+fn quantity(req: &PlotRequest, panels: &[PanelPlan]) -> Result<Quantity, PlotError> {
     let Some(first) = panels
         .first()
         .and_then(|p| p.series.first())
@@ -743,12 +867,13 @@ pub fn plan(schema: &Schema, req: &PlotRequest) -> Result<FigurePlan, PlotError>
             Quantity::of(&p.field).unit
         )));
     }
-    let scale = if req.kind == PlotKind::Ratio {
-        1.0
-    } else {
-        quantity.scale
-    };
-    let levels = match &req.levels {
+    Ok(quantity)
+}
+
+/// Level curves in stored units (`scale` from display units): the
+/// request's, or 20, 60, 100 % on a saturation heatmap, 0 on a difference.
+fn levels(req: &PlotRequest, quantity: &Quantity, scale: f64) -> Result<Vec<f64>, PlotError> {
+    Ok(match &req.levels {
         Some(l) => {
             if let Some(v) = l.iter().find(|v| !v.is_finite()) {
                 return Err(bad(format!("level {v} is not a finite number")));
@@ -758,7 +883,11 @@ pub fn plan(schema: &Schema, req: &PlotRequest) -> Result<FigurePlan, PlotError>
         None if req.kind == PlotKind::Heatmap && quantity.is_saturation() => vec![0.2, 0.6, 1.0],
         None if req.kind == PlotKind::Difference => vec![0.0],
         None => Vec::new(),
-    };
+    })
+}
+
+/// A colour or value range is `[low, high]` with `low < high`.
+fn check_range(req: &PlotRequest) -> Result<(), PlotError> {
     if let Some([lo, hi]) = req.range {
         if !(lo < hi) {
             return Err(bad(format!(
@@ -766,10 +895,15 @@ pub fn plan(schema: &Schema, req: &PlotRequest) -> Result<FigurePlan, PlotError>
             )));
         }
     }
+    Ok(())
+}
+
+/// The picture size: the request's, or 600 px per panel column and
+/// 520 (a map) or 440 px per row, plus the title and legend.
+fn size(req: &PlotRequest, panels: usize) -> Result<(u32, u32), PlotError> {
     let (rows, cols) = {
-        let n = panels.len();
-        let c = n.min(3);
-        (n.div_ceil(c), c)
+        let c = panels.min(3);
+        (panels.div_ceil(c), c)
     };
     let (pw, ph) = if req.kind.is_map() {
         (600, 520)
@@ -783,21 +917,7 @@ pub fn plan(schema: &Schema, req: &PlotRequest) -> Result<FigurePlan, PlotError>
         .height
         .unwrap_or_else(|| (ph * rows + 110).min(u32::MAX as usize) as u32);
     super::check_size(width, height).map_err(PlotError::Request)?;
-    Ok(FigurePlan {
-        kind: req.kind,
-        title: req.title.clone().unwrap_or_else(|| schema.title.clone()),
-        x,
-        y,
-        x_values: schema.axes[x].values.clone(),
-        x_label: schema.axes[x].label(),
-        panels,
-        quantity,
-        levels,
-        range: req.range.map(|[a, b]| [a / scale, b / scale]),
-        width,
-        height,
-        file: req.file.clone(),
-    })
+    Ok((width, height))
 }
 
 /// A 2-D slice in axis units: `z[iy · nx + ix]`, NaN where infeasible.
