@@ -8,10 +8,11 @@
 //! infeasible stretches shaded.
 
 use super::colors::{infeasible_rgb, ColorMap};
-use super::data::{plan, FigurePlan, Grid2, ResultSet};
+use super::data::{plan, FigurePlan, Grid2, Quantity, ResultSet};
 use super::levels::{level_curves, LevelCurve};
 use super::PlotError;
 use super::{PlotKind, PlotRequest};
+use plotters::coord::types::RangedCoordf64;
 use plotters::coord::Shift;
 use plotters::element::DashedPathElement;
 use plotters::prelude::*;
@@ -292,17 +293,16 @@ fn draw_figure<DB: DrawingBackend>(
         match d {
             PanelData::Map { grid, curves } => {
                 any_nan |= grid.z.iter().any(|v| !v.is_finite());
-                draw_map(
-                    root,
-                    area,
-                    &p.panels[i].title,
-                    &p.panels[i].series[0].field,
+                let panel = MapPanel {
+                    title: &p.panels[i].title,
+                    field: &p.panels[i].series[0].field,
                     grid,
                     curves,
-                    &scale,
-                    p,
+                    scale: &scale,
+                    plan: p,
                     levels,
-                )?;
+                };
+                draw_map(root, area, &panel)?;
             }
             PanelData::Lines { series } => {
                 any_nan |= series.iter().any(|(_, v)| v.iter().any(|x| !x.is_finite()));
@@ -334,51 +334,42 @@ fn level_text(v: f64, p: &FigurePlan) -> String {
     }
 }
 
-#[allow(clippy::too_many_arguments)]
+/// A map panel to draw, with what every panel of the figure shares.
+struct MapPanel<'a> {
+    title: &'a str,
+    /// The field of the panel's first slice (the colour bar caption of a heatmap).
+    field: &'a str,
+    grid: &'a Grid2,
+    curves: &'a [LevelCurve],
+    scale: &'a Scale,
+    plan: &'a FigurePlan,
+    levels: &'a [f64],
+}
+
+type MapChart<'a, DB> = ChartContext<'a, DB, Cartesian2d<RangedCoordf64, RangedCoordf64>>;
+
+/// A map panel in `area`: the raster, the axes, the level curves and their
+/// labels, a frame, and the colour bar on the right.
 fn draw_map<DB: DrawingBackend>(
     root: &DrawingArea<DB, Shift>,
     area: &DrawingArea<DB, Shift>,
-    title: &str,
-    grid_field: &str,
-    grid: &Grid2,
-    curves: &[LevelCurve],
-    sc: &Scale,
-    p: &FigurePlan,
-    levels: &[f64],
+    m: &MapPanel,
 ) -> Result<(), String> {
     let (aw, _) = area.dim_in_pixel();
     let cbar_w = 104.min(aw / 4);
     let (main, cbar) = area.split_horizontally(aw - cbar_w);
+    let grid = m.grid;
     let (x0, x1) = (grid.x.values[0], grid.x.values[grid.nx() - 1]);
     let (y0, y1) = (grid.y.values[0], grid.y.values[grid.ny() - 1]);
     let mut chart = ChartBuilder::on(&main)
-        .caption(title, (FONT, 17))
+        .caption(m.title, (FONT, 17))
         .margin(10)
         .margin_right(6)
         .x_label_area_size(50)
         .y_label_area_size(64)
         .build_cartesian_2d(x0..x1, y0..y1)
         .map_err(s)?;
-    let (xr, yr) = chart.plotting_area().get_pixel_range();
-    let (pw, ph) = ((xr.end - xr.start).max(1), (yr.end - yr.start).max(1));
-    // The raster: pixel centres mapped to axis coordinates.
-    let mut buf = Vec::with_capacity((pw * ph * 3) as usize);
-    for j in 0..ph {
-        let y = y1 - (j as f64 + 0.5) / ph as f64 * (y1 - y0);
-        for i in 0..pw {
-            let x = x0 + (i as f64 + 0.5) / pw as f64 * (x1 - x0);
-            let v = grid.sample(x, y);
-            let c = if v.is_finite() {
-                sc.rgb(v)
-            } else {
-                infeasible_rgb((xr.start + i) as i64, (yr.start + j) as i64)
-            };
-            buf.extend_from_slice(&c);
-        }
-    }
-    let bmp = BitMapElement::with_owned_buffer((xr.start, yr.start), (pw as u32, ph as u32), buf)
-        .ok_or("raster size mismatch")?;
-    root.draw(&bmp).map_err(s)?;
+    draw_raster(root, &chart, m)?;
     let xfmt = |v: &f64| fmt_tick(*v);
     chart
         .configure_mesh()
@@ -393,9 +384,55 @@ fn draw_map<DB: DrawingBackend>(
         .y_label_formatter(&xfmt)
         .draw()
         .map_err(s)?;
-    // Level curves: a white halo under a black line, dashed below the top level.
-    let n = levels.len();
-    for (k, c) in curves.iter().enumerate() {
+    draw_level_curves(&mut chart, m)?;
+    label_level_curves(root, &chart, m)?;
+    let (xr, yr) = chart.plotting_area().get_pixel_range();
+    root.draw(&Rectangle::new(
+        [(xr.start, yr.start), (xr.end, yr.end)],
+        BLACK.stroke_width(1),
+    ))
+    .map_err(s)?;
+    draw_colour_bar(root, &cbar, yr, m)
+}
+
+/// The raster: pixel centres of the plot area mapped to axis coordinates,
+/// the grid interpolated there, infeasible points hatched.
+fn draw_raster<DB: DrawingBackend>(
+    root: &DrawingArea<DB, Shift>,
+    chart: &MapChart<DB>,
+    m: &MapPanel,
+) -> Result<(), String> {
+    let grid = m.grid;
+    let (x0, x1) = (grid.x.values[0], grid.x.values[grid.nx() - 1]);
+    let (y0, y1) = (grid.y.values[0], grid.y.values[grid.ny() - 1]);
+    let (xr, yr) = chart.plotting_area().get_pixel_range();
+    let (pw, ph) = ((xr.end - xr.start).max(1), (yr.end - yr.start).max(1));
+    let mut buf = Vec::with_capacity((pw * ph * 3) as usize);
+    for j in 0..ph {
+        let y = y1 - (j as f64 + 0.5) / ph as f64 * (y1 - y0);
+        for i in 0..pw {
+            let x = x0 + (i as f64 + 0.5) / pw as f64 * (x1 - x0);
+            let v = grid.sample(x, y);
+            let c = if v.is_finite() {
+                m.scale.rgb(v)
+            } else {
+                infeasible_rgb((xr.start + i) as i64, (yr.start + j) as i64)
+            };
+            buf.extend_from_slice(&c);
+        }
+    }
+    let bmp = BitMapElement::with_owned_buffer((xr.start, yr.start), (pw as u32, ph as u32), buf)
+        .ok_or("raster size mismatch")?;
+    root.draw(&bmp).map_err(s)
+}
+
+/// Level curves: a white halo under a black line, dashed below the top level.
+fn draw_level_curves<DB: DrawingBackend>(
+    chart: &mut MapChart<DB>,
+    m: &MapPanel,
+) -> Result<(), String> {
+    let n = m.levels.len();
+    for (k, c) in m.curves.iter().enumerate() {
         for path in &c.paths {
             let pts: Vec<(f64, f64)> = path.iter().map(|q| (q[0], q[1])).collect();
             chart
@@ -417,10 +454,27 @@ fn draw_map<DB: DrawingBackend>(
             }
         }
     }
-    // Inline labels, at most two per level, kept apart from each other.
+    Ok(())
+}
+
+/// Pixel length of a polyline.
+fn pixel_length(px: &[(i32, i32)]) -> f64 {
+    px.windows(2)
+        .map(|w| (((w[1].0 - w[0].0).pow(2) + (w[1].1 - w[0].1).pow(2)) as f64).sqrt())
+        .sum::<f64>()
+}
+
+/// Inline labels of the level curves, at most two per level (on its
+/// longest paths), kept apart from each other and from the frame.
+fn label_level_curves<DB: DrawingBackend>(
+    root: &DrawingArea<DB, Shift>,
+    chart: &MapChart<DB>,
+    m: &MapPanel,
+) -> Result<(), String> {
+    let (xr, yr) = chart.plotting_area().get_pixel_range();
     let mut placed: Vec<(i32, i32)> = Vec::new();
     let font = (FONT, 13).into_font().color(&BLACK);
-    for (k, c) in curves.iter().enumerate() {
+    for (k, c) in m.curves.iter().enumerate() {
         let mut paths: Vec<(f64, Vec<(i32, i32)>)> = c
             .paths
             .iter()
@@ -429,16 +483,12 @@ fn draw_map<DB: DrawingBackend>(
                     .iter()
                     .map(|q| chart.backend_coord(&(q[0], q[1])))
                     .collect();
-                let len = px
-                    .windows(2)
-                    .map(|w| (((w[1].0 - w[0].0).pow(2) + (w[1].1 - w[0].1).pow(2)) as f64).sqrt())
-                    .sum::<f64>();
-                (len, px)
+                (pixel_length(&px), px)
             })
             .filter(|(len, _)| *len > 70.0)
             .collect();
         paths.sort_by(|a, b| b.0.total_cmp(&a.0));
-        let text = level_text(c.level, p);
+        let text = level_text(c.level, m.plan);
         for (len, px) in paths.iter().take(2) {
             // Try a few positions along the path; take the first far from others.
             for frac in [0.5, 0.3, 0.7, 0.15, 0.85] {
@@ -484,16 +534,21 @@ fn draw_map<DB: DrawingBackend>(
             }
         }
     }
-    // Frame.
-    root.draw(&Rectangle::new(
-        [(xr.start, yr.start), (xr.end, yr.end)],
-        BLACK.stroke_width(1),
-    ))
-    .map_err(s)?;
+    Ok(())
+}
 
-    // Colour bar, aligned with the plot area.
+/// The colour bar in `cbar`, aligned with the plot area's pixel rows `yr`:
+/// the colours, tick labels, a caption reading upwards, the levels as
+/// lines, and triangles for values beyond the range.
+fn draw_colour_bar<DB: DrawingBackend>(
+    root: &DrawingArea<DB, Shift>,
+    cbar: &DrawingArea<DB, Shift>,
+    yr: std::ops::Range<i32>,
+    m: &MapPanel,
+) -> Result<(), String> {
+    let sc = m.scale;
     let (_, cy) = cbar.get_pixel_range();
-    let mut bar = ChartBuilder::on(&cbar)
+    let mut bar = ChartBuilder::on(cbar)
         .margin_top((yr.start - cy.start).max(0) as u32)
         .margin_bottom((cy.end - yr.end).max(0) as u32)
         .margin_left(8)
@@ -516,6 +571,7 @@ fn draw_map<DB: DrawingBackend>(
             .ok_or("colour bar size mismatch")?,
     )
     .map_err(s)?;
+    let xfmt = |v: &f64| fmt_tick(*v);
     bar.configure_mesh()
         .disable_mesh()
         .disable_x_axis()
@@ -526,9 +582,9 @@ fn draw_map<DB: DrawingBackend>(
         .map_err(s)?;
     // The bar's caption, reading upwards beside the tick labels.
     let (cbx, _) = cbar.get_pixel_range();
-    let caption = match p.kind {
-        PlotKind::Heatmap => super::data::Quantity::of(grid_field).label(),
-        _ => p.quantity.label(),
+    let caption = match m.plan.kind {
+        PlotKind::Heatmap => Quantity::of(m.field).label(),
+        _ => m.plan.quantity.label(),
     };
     root.draw(&Text::new(
         caption,
@@ -540,7 +596,7 @@ fn draw_map<DB: DrawingBackend>(
             .pos(Pos::new(HPos::Center, VPos::Center)),
     ))
     .map_err(s)?;
-    for &l in levels {
+    for &l in m.levels {
         if l >= sc.lo && l <= sc.hi {
             let y = bar.backend_coord(&(0.0, l)).1;
             let style = BLACK.stroke_width(2);
@@ -556,33 +612,36 @@ fn draw_map<DB: DrawingBackend>(
     // Triangles for values beyond the range ("extend" in matplotlib).
     let mid = (bx.start + bx.end) / 2;
     if sc.over {
-        let c = sc.cmap.color(1.0);
         let tri = vec![
             (bx.start, by.start - 2),
             (bx.end, by.start - 2),
             (mid, by.start - 14),
         ];
-        root.draw(&Polygon::new(tri.clone(), c.filled()))
-            .map_err(s)?;
-        let mut t = tri;
-        t.push(t[0]);
-        root.draw(&PathElement::new(t, BLACK.stroke_width(1)))
-            .map_err(s)?;
+        draw_extend(root, tri, sc.cmap.color(1.0))?;
     }
     if sc.under {
-        let c = sc.cmap.color(0.0);
         let tri = vec![
             (bx.start, by.end + 2),
             (bx.end, by.end + 2),
             (mid, by.end + 14),
         ];
-        root.draw(&Polygon::new(tri.clone(), c.filled()))
-            .map_err(s)?;
-        let mut t = tri;
-        t.push(t[0]);
-        root.draw(&PathElement::new(t, BLACK.stroke_width(1)))
-            .map_err(s)?;
+        draw_extend(root, tri, sc.cmap.color(0.0))?;
     }
+    Ok(())
+}
+
+/// A filled, outlined triangle at an end of the colour bar.
+fn draw_extend<DB: DrawingBackend>(
+    root: &DrawingArea<DB, Shift>,
+    tri: Vec<(i32, i32)>,
+    c: RGBColor,
+) -> Result<(), String> {
+    root.draw(&Polygon::new(tri.clone(), c.filled()))
+        .map_err(s)?;
+    let mut t = tri;
+    t.push(t[0]);
+    root.draw(&PathElement::new(t, BLACK.stroke_width(1)))
+        .map_err(s)?;
     Ok(())
 }
 
@@ -714,7 +773,7 @@ fn draw_lines<DB: DrawingBackend>(
                 pieces.push(Vec::new());
             }
         }
-        let name = super::data::Quantity::of(field).symbol;
+        let name = Quantity::of(field).symbol;
         let mut first = true;
         for piece in pieces.into_iter().filter(|p| p.len() > 1) {
             let anno = match dash {
@@ -880,7 +939,7 @@ fn level_symbol(p: &FigurePlan) -> String {
             let syms: Vec<String> = p
                 .panels
                 .iter()
-                .map(|q| super::data::Quantity::of(&q.series[0].field).symbol)
+                .map(|q| Quantity::of(&q.series[0].field).symbol)
                 .collect();
             if syms.iter().all(|x| *x == syms[0]) {
                 syms[0].clone()
