@@ -2,6 +2,7 @@
 //! tensions with their bounds, `S` over time, and the gain condition (5).
 //! The font is the one [`crate::trajectory::plot::ensure_font`] registers.
 
+use crate::plot::legend::{draw_series_labels, line_sample, LegendStyle};
 use crate::trajectory::plot::{ensure_font, PlotError};
 use plotters::coord::Shift;
 use plotters::prelude::*;
@@ -102,18 +103,11 @@ fn chart<DB: DrawingBackend>(root: DrawingArea<DB, Shift>, p: &TimePlot) -> Resu
                 .map_err(e)?
         };
         if !s.label.is_empty() {
-            anno.label(s.label.clone()).legend(move |(x, y)| {
-                PathElement::new(vec![(x, y), (x + 20, y)], color.stroke_width(2))
-            });
+            anno.label(s.label.clone())
+                .legend(line_sample(color.stroke_width(2), 20));
         }
     }
-    c.configure_series_labels()
-        .position(SeriesLabelPosition::UpperRight)
-        .background_style(WHITE.mix(0.85))
-        .border_style(BLACK)
-        .label_font(("sans-serif", 14))
-        .draw()
-        .map_err(e)?;
+    draw_series_labels(&mut c, &LegendStyle::upper_right(14))?;
     root.present().map_err(e)
 }
 

@@ -9,6 +9,7 @@
 
 use super::colors::{infeasible_rgb, ColorMap};
 use super::data::{plan, FigurePlan, Grid2, Quantity, ResultSet};
+use super::legend::{draw_series_labels, line_sample, LegendStyle};
 use super::levels::{level_curves, LevelCurve};
 use super::PlotError;
 use super::{PlotKind, PlotRequest};
@@ -757,9 +758,7 @@ fn draw_lines<DB: DrawingBackend>(
             )))
             .map_err(s)?
             .label("100 % (saturated)")
-            .legend(move |(x, y)| {
-                PathElement::new(vec![(x, y), (x + 24, y)], grey.stroke_width(1))
-            });
+            .legend(line_sample(grey.stroke_width(1), 24));
     }
     for (k, (field, v)) in series.iter().enumerate() {
         let (color, dash, width) = series_style(field, k);
@@ -809,15 +808,13 @@ fn draw_lines<DB: DrawingBackend>(
                 )
             });
     }
-    chart
-        .configure_series_labels()
-        .position(SeriesLabelPosition::UpperMiddle)
-        .background_style(WHITE.mix(0.9))
-        .border_style(RGBColor(0x90, 0x90, 0x90))
-        .label_font((FONT, 14))
-        .draw()
-        .map_err(s)?;
-    Ok(())
+    let legend = LegendStyle {
+        position: SeriesLabelPosition::UpperMiddle,
+        background: 0.9,
+        border: RGBColor(0x90, 0x90, 0x90),
+        font_size: 14,
+    };
+    draw_series_labels(&mut chart, &legend)
 }
 
 fn draw_legend<DB: DrawingBackend>(

@@ -17,6 +17,7 @@ pub mod data;
 pub mod draw;
 pub mod draw3d;
 pub mod figure;
+pub mod legend;
 pub mod levels;
 
 pub use crate::study::plot::{Fix, FixValue, Operand, PanelSpec, PlotKind, PlotRequest};

@@ -7,6 +7,7 @@
 //! [`FONT_CANDIDATES`] that exists.
 
 use super::Solution;
+use crate::plot::legend::{draw_series_labels, line_sample, LegendStyle};
 use plotters::coord::Shift;
 use plotters::prelude::*;
 use std::path::Path;
@@ -131,9 +132,7 @@ fn tension_chart<DB: DrawingBackend>(
             .draw_series(LineSeries::new(pts, color.stroke_width(1)))
             .map_err(e)?
             .label(p.names[j].clone())
-            .legend(move |(x, y)| {
-                PathElement::new(vec![(x, y), (x + 20, y)], color.stroke_width(2))
-            });
+            .legend(line_sample(color.stroke_width(2), 20));
         for bound in [p.min[j], p.max[j]] {
             chart
                 .draw_series(DashedLineSeries::new(
@@ -155,14 +154,7 @@ fn tension_chart<DB: DrawingBackend>(
             ))
             .map_err(e)?;
     }
-    chart
-        .configure_series_labels()
-        .position(SeriesLabelPosition::UpperRight)
-        .background_style(WHITE.mix(0.85))
-        .border_style(BLACK)
-        .label_font(("sans-serif", 15))
-        .draw()
-        .map_err(e)?;
+    draw_series_labels(&mut chart, &LegendStyle::upper_right(15))?;
     root.present().map_err(e)
 }
 
@@ -207,7 +199,7 @@ fn phase_chart<DB: DrawingBackend>(
         .draw_series(LineSeries::new(mvc, COLORS[1].stroke_width(2)))
         .map_err(e)?
         .label("MVC")
-        .legend(|(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], COLORS[1].stroke_width(2)));
+        .legend(line_sample(COLORS[1].stroke_width(2), 20));
     let traj: Vec<(f64, f64)> = sol
         .s
         .iter()
@@ -218,7 +210,7 @@ fn phase_chart<DB: DrawingBackend>(
         .draw_series(LineSeries::new(traj, COLORS[0].stroke_width(2)))
         .map_err(e)?
         .label("ds/dt (time-optimal)")
-        .legend(|(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], COLORS[0].stroke_width(2)));
+        .legend(line_sample(COLORS[0].stroke_width(2), 20));
     chart
         .draw_series(
             sol.switches
@@ -228,14 +220,7 @@ fn phase_chart<DB: DrawingBackend>(
         .map_err(e)?
         .label("switching point")
         .legend(|(x, y)| Circle::new((x + 10, y), 5, BLACK.stroke_width(2)));
-    chart
-        .configure_series_labels()
-        .position(SeriesLabelPosition::UpperRight)
-        .background_style(WHITE.mix(0.85))
-        .border_style(BLACK)
-        .label_font(("sans-serif", 15))
-        .draw()
-        .map_err(e)?;
+    draw_series_labels(&mut chart, &LegendStyle::upper_right(15))?;
     root.present().map_err(e)
 }
 
