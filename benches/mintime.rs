@@ -8,23 +8,13 @@
 use std::hint::black_box;
 use std::time::Instant;
 use taut::model::builtin;
-use taut::trajectory::path::TipCurve;
-use taut::trajectory::{metric, solve, Config, Method, MinTimeError, Path, Problem, TensionBounds};
-
-fn curve() -> TipCurve {
-    TipCurve::Cubic {
-        k: 4.0,
-        s0: 0.5,
-        x0: 0.0,
-        c: 0.25,
-        s_start: 0.0,
-        s_end: 1.0,
-    }
-}
+use taut::trajectory::{
+    metric, solve, Config, Method, MinTimeError, Path, Problem, TensionBounds, FIG7_CURVE,
+};
 
 fn problem(a2: f64, r: f64) -> Result<Problem, MinTimeError> {
     let net = builtin::two_link_pulley(builtin::A, a2, r, 100.0);
-    let path = Path::tip(&net, curve(), 1.0, None)?;
+    let path = Path::tip(&net, FIG7_CURVE, 1.0, None)?;
     let m = net.m();
     Problem::new(net, [0.0, 0.0], path, TensionBounds::uniform(m, 5.0, 95.0))
 }

@@ -41,7 +41,7 @@ pub mod topp;
 use crate::model::dynamics::Dynamics;
 use crate::model::{Degenerate, Network};
 pub use constraints::{Method, Station, TensionBounds};
-pub use path::{Path, PathError};
+pub use path::{Path, PathError, FIG7_CURVE};
 use topp::Interval;
 
 /// Upper limit on `x = ṡ²` (the MVC of a path with no speed-dependent load).

@@ -146,6 +146,20 @@ pub enum TipCurve {
     Spline { x: Spline, y: Spline, end: f64 },
 }
 
+/// The path of the paper's Fig. 7 (§5): `x = 4 (s − 0.5)³`, `y = s + 0.25`,
+/// `s ∈ [0, 1]`. The paper prints `y = s + 5`, beyond the reach of the
+/// two-link arm; `c = 0.25` keeps the whole path in its workspace (see
+/// `studies/paper-fig7.toml`). A `paper-cubic` study path takes its `k`,
+/// `s0`, `x0` and `s_range` defaults from here.
+pub const FIG7_CURVE: TipCurve = TipCurve::Cubic {
+    k: 4.0,
+    s0: 0.5,
+    x0: 0.0,
+    c: 0.25,
+    s_start: 0.0,
+    s_end: 1.0,
+};
+
 impl TipCurve {
     pub fn polyline(points: Vec<[f64; 2]>) -> Result<Self, String> {
         if points.len() < 2 {
@@ -620,14 +634,7 @@ mod tests {
     #[test]
     fn two_bar_closed_form_derivatives() {
         let net = builtin::by_name("two-link-pulley").unwrap();
-        let curve = TipCurve::Cubic {
-            k: 4.0,
-            s0: 0.5,
-            x0: 0.0,
-            c: 0.25,
-            s_start: 0.0,
-            s_end: 1.0,
-        };
+        let curve = FIG7_CURVE;
         for elbow in [1.0, -1.0] {
             let p = Path::tip(&net, curve.clone(), elbow, None).unwrap();
             check_derivatives(&net, &p, Some(&curve));
@@ -661,14 +668,11 @@ mod tests {
     #[test]
     fn unreachable_is_reported_with_s() {
         let net = builtin::by_name("two-link-pulley").unwrap();
-        let curve = TipCurve::Cubic {
-            k: 4.0,
-            s0: 0.5,
-            x0: 0.0,
-            c: 5.0,
-            s_start: 0.0,
-            s_end: 1.0,
-        };
+        // The paper's printed `y = s + 5`.
+        let mut curve = FIG7_CURVE;
+        if let TipCurve::Cubic { c, .. } = &mut curve {
+            *c = 5.0;
+        }
         match Path::tip(&net, curve, 1.0, None) {
             Err(PathError::Unreachable { s, .. }) => assert_eq!(s, 0.0),
             other => panic!("{other:?}"),

@@ -28,7 +28,7 @@
 //! values = [0.08, 0.1, 0.12]
 //! ```
 
-use super::path::TipCurve;
+use super::path::{TipCurve, FIG7_CURVE};
 use super::{Config, Method, MinTimeError, Path, Problem, TensionBounds};
 use crate::model::file::resolve_network;
 use crate::model::params::Param;
@@ -308,11 +308,23 @@ impl MinTimeStudy {
                 elbow,
                 q0,
             } => {
-                let [a, b] = s_range.unwrap_or([0.0, 1.0]);
+                // Defaults from the paper's curve; `c` is always given.
+                let TipCurve::Cubic {
+                    k: k_fig7,
+                    s0: s0_fig7,
+                    x0: x0_fig7,
+                    s_start,
+                    s_end,
+                    ..
+                } = FIG7_CURVE
+                else {
+                    unreachable!("FIG7_CURVE is a cubic")
+                };
+                let [a, b] = s_range.unwrap_or([s_start, s_end]);
                 let curve = TipCurve::Cubic {
-                    k: k.unwrap_or(4.0),
-                    s0: s0.unwrap_or(0.5),
-                    x0: x0.unwrap_or(0.0),
+                    k: k.unwrap_or(k_fig7),
+                    s0: s0.unwrap_or(s0_fig7),
+                    x0: x0.unwrap_or(x0_fig7),
                     c: *c,
                     s_start: a,
                     s_end: b,

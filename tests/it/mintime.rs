@@ -172,15 +172,7 @@ fn energy_is_conserved_without_tendons_or_gravity() {
 /// The paper's Fig. 7 problem: two-link pulley arm, 5 ≤ t ≤ 95 N, c = 0.25.
 fn fig7() -> Problem {
     let net = builtin::by_name("two-link-pulley").unwrap();
-    let curve = TipCurve::Cubic {
-        k: 4.0,
-        s0: 0.5,
-        x0: 0.0,
-        c: 0.25,
-        s_start: 0.0,
-        s_end: 1.0,
-    };
-    let path = Path::tip(&net, curve, 1.0, None).unwrap();
+    let path = Path::tip(&net, taut::trajectory::FIG7_CURVE, 1.0, None).unwrap();
     let m = net.m();
     Problem::new(net, [0.0, 0.0], path, TensionBounds::uniform(m, 5.0, 95.0)).unwrap()
 }
