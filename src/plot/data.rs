@@ -916,7 +916,7 @@ fn size(req: &PlotRequest, panels: usize) -> Result<(u32, u32), PlotError> {
     let height = req
         .height
         .unwrap_or_else(|| (ph * rows + 110).min(u32::MAX as usize) as u32);
-    super::check_size(width, height).map_err(PlotError::Request)?;
+    super::check_size(width, height)?;
     Ok((width, height))
 }
 

@@ -169,7 +169,7 @@ pub fn render_plan(rs: &ResultSet, p: &FigurePlan) -> Result<Rendered, PlotError
         .extension()
         .is_some_and(|e| e.eq_ignore_ascii_case("svg"));
     let size = (p.width, p.height);
-    super::check_size(p.width, p.height).map_err(draw_err(&p.file))?;
+    super::check_size(p.width, p.height).map_err(|e| draw_err(&p.file)(e.to_string()))?;
     let res = if svg {
         let root = SVGBackend::new(&p.file, size).into_drawing_area();
         draw_figure(&root, &root, p, &data, &levels)

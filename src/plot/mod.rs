@@ -32,18 +32,18 @@ pub const MAX_PIXELS: u64 = 1 << 26;
 
 /// Checks a picture size before anything is allocated or drawn: at least
 /// 200 × 150 px (room for axes and labels), at most [`MAX_SIDE`] per side
-/// and [`MAX_PIXELS`] in all.
-pub fn check_size(width: u32, height: u32) -> Result<(), String> {
+/// and [`MAX_PIXELS`] in all ([`PlotError::Request`] saying which).
+pub fn check_size(width: u32, height: u32) -> Result<(), PlotError> {
     if width < 200 || height < 150 {
-        return Err(format!(
+        return Err(PlotError::Request(format!(
             "{width}×{height} px is too small for a figure; use at least 200×150"
-        ));
+        )));
     }
     if width > MAX_SIDE || height > MAX_SIDE || u64::from(width) * u64::from(height) > MAX_PIXELS {
-        return Err(format!(
+        return Err(PlotError::Request(format!(
             "{width}×{height} px is too large; at most {MAX_SIDE} px per side and {} Mpx in all",
             MAX_PIXELS >> 20
-        ));
+        )));
     }
     Ok(())
 }
@@ -59,15 +59,21 @@ pub enum PlotError {
     Result { path: String, message: String },
     #[error("cannot draw {path}: {message}")]
     Draw { path: String, message: String },
+    /// `[[plot]]` number `index` of a study does not fit its result.
+    #[error("plot[{index}]: {error}")]
+    Study { index: usize, error: Box<PlotError> },
 }
 
 /// Checks every `[[plot]]` of a study against the result it will have
 /// (its axes and fields), before anything runs: `plot[i]: why` for the
-/// first that does not fit.
-pub fn check_study(study: &crate::study::Study) -> Result<(), String> {
+/// first that does not fit ([`PlotError::Study`]).
+pub fn check_study(study: &crate::study::Study) -> Result<(), PlotError> {
     let schema = Schema::of_study(study);
     for (i, req) in study.plots.iter().enumerate() {
-        plan(&schema, req).map_err(|e| format!("plot[{i}]: {e}"))?;
+        plan(&schema, req).map_err(|e| PlotError::Study {
+            index: i,
+            error: Box::new(e),
+        })?;
     }
     Ok(())
 }
