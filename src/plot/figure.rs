@@ -8,9 +8,11 @@
 //! infeasible stretches shaded.
 
 use super::colors::{infeasible_rgb, ColorMap};
-use super::data::{plan, FigurePlan, Grid2, Quantity, ResultSet};
 use super::legend::{draw_series_labels, line_sample, LegendStyle};
 use super::levels::{level_curves, LevelCurve};
+use super::plan::{plan, FigurePlan};
+use super::schema::Quantity;
+use super::slice::{Grid2, ResultSet};
 use super::PlotError;
 use super::{PlotKind, PlotRequest};
 use plotters::coord::types::RangedCoordf64;

@@ -11,7 +11,7 @@
 //! the data equals `c`, so a curve point is within one grid step of the
 //! true level set of a smooth field.
 
-use super::data::Grid2;
+use super::slice::Grid2;
 
 /// The level curves of one level: polylines of `(x, y)` in axis units.
 #[derive(Clone, Debug, PartialEq)]
@@ -141,7 +141,7 @@ pub fn level_curves(grid: &Grid2, levels: &[f64]) -> Vec<LevelCurve> {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::plot::data::AxisView;
+    use crate::plot::AxisView;
 
     fn axis(name: &str, lo: f64, hi: f64, n: usize) -> AxisView {
         AxisView {

@@ -6,24 +6,31 @@
 //! tensions.
 //!
 //! - the request, what a figure shows ([`PlotRequest`]), as typed on the command line or in `[[plot]]`, is part of the study vocabulary (`crate::study::plot`);
-//! - [`data`]: a result's axes and fields, requests resolved into panels, 2-D/1-D slices;
+//! - [`schema`]: what a result holds, its axes and fields ([`Schema`]), and how a metric is shown ([`Quantity`]);
+//! - [`plan`](mod@plan): a request checked against a schema and resolved into panels ([`plan()`], [`FigurePlan`]);
+//! - [`slice`]: a result directory read ([`ResultSet`]) and sliced into 2-D grids ([`Grid2`]) and 1-D lines;
 //! - [`levels`]: level curves in axis units ([`level_curves`]), testable without images;
 //! - [`figure`]: drawing with plotters onto PNG or SVG;
+//! - [`legend`]: the legend box of a chart, shared with the minimum-time and feedback plots;
 //! - [`draw`]: the network drawing of `taut draw`;
 //! - [`cli`]: `taut plot` and `taut draw`.
 
 pub mod colors;
-pub mod data;
 pub mod draw;
 pub mod draw3d;
 pub mod figure;
 pub mod legend;
 pub mod levels;
+pub mod plan;
+pub mod schema;
+pub mod slice;
 
 pub use crate::study::plot::{Fix, FixValue, Operand, PanelSpec, PlotKind, PlotRequest};
-pub use data::{plan, AxisView, FigurePlan, Grid2, Quantity, ResultSet, Schema};
 pub use figure::{render, Rendered};
 pub use levels::{level_curves, LevelCurve};
+pub use plan::{plan, FigurePlan};
+pub use schema::{AxisView, Quantity, Schema};
+pub use slice::{Grid2, ResultSet};
 
 /// Largest side of a picture (px).
 pub const MAX_SIDE: u32 = 16384;
