@@ -15,7 +15,7 @@ pub struct LegendStyle {
     /// Opacity of the box's white background.
     pub background: f64,
     pub border: RGBColor,
-    /// Label font size (px) of [`FONT`].
+    /// Label font size (px), in the figures' `sans-serif`.
     pub font_size: u32,
 }
 

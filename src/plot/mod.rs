@@ -8,12 +8,12 @@
 //! - the request, what a figure shows ([`PlotRequest`]), as typed on the command line or in `[[plot]]`, is part of the study vocabulary (`crate::study::plot`);
 //! - [`schema`]: what a result holds, its axes and fields ([`Schema`]), and how a metric is shown ([`Quantity`]);
 //! - [`plan`](mod@plan): a request checked against a schema and resolved into panels ([`plan()`], [`FigurePlan`]);
-//! - [`slice`]: a result directory read ([`ResultSet`]) and sliced into 2-D grids ([`Grid2`]) and 1-D lines;
+//! - [`slice`](mod@slice): a result directory read ([`ResultSet`]) and sliced into 2-D grids ([`Grid2`]) and 1-D lines;
 //! - [`levels`]: level curves in axis units ([`level_curves`]), testable without images;
 //! - [`figure`]: drawing with plotters onto PNG or SVG;
 //! - [`legend`]: the legend box of a chart, shared with the minimum-time and feedback plots;
 //! - [`draw`]: the network drawing of `taut draw`;
-//! - [`cli`]: `taut plot` and `taut draw`.
+//! - [`crate::cli`]: `taut plot` and `taut draw`.
 
 pub mod colors;
 pub mod draw;
