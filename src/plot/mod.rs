@@ -6,23 +6,31 @@
 //! tensions.
 //!
 //! - the request, what a figure shows ([`PlotRequest`]), as typed on the command line or in `[[plot]]`, is part of the study vocabulary (`crate::study::plot`);
-//! - [`data`]: a result's axes and fields, requests resolved into panels, 2-D/1-D slices;
+//! - [`schema`]: what a result holds, its axes and fields ([`Schema`]), and how a metric is shown ([`Quantity`]);
+//! - [`plan`](mod@plan): a request checked against a schema and resolved into panels ([`plan()`], [`FigurePlan`]);
+//! - [`slice`](mod@slice): a result directory read ([`ResultSet`]) and sliced into 2-D grids ([`Grid2`]) and 1-D lines;
 //! - [`levels`]: level curves in axis units ([`level_curves`]), testable without images;
 //! - [`figure`]: drawing with plotters onto PNG or SVG;
+//! - [`legend`]: the legend box of a chart, shared with the minimum-time and feedback plots;
 //! - [`draw`]: the network drawing of `taut draw`;
-//! - [`cli`]: `taut plot` and `taut draw`.
+//! - [`crate::cli`]: `taut plot` and `taut draw`.
 
 pub mod colors;
-pub mod data;
 pub mod draw;
 pub mod draw3d;
 pub mod figure;
+pub mod legend;
 pub mod levels;
+pub mod plan;
+pub mod schema;
+pub mod slice;
 
 pub use crate::study::plot::{Fix, FixValue, Operand, PanelSpec, PlotKind, PlotRequest};
-pub use data::{plan, AxisView, FigurePlan, Grid2, Quantity, ResultSet, Schema};
 pub use figure::{render, Rendered};
 pub use levels::{level_curves, LevelCurve};
+pub use plan::{plan, FigurePlan};
+pub use schema::{AxisView, Quantity, Schema};
+pub use slice::{Grid2, ResultSet};
 
 /// Largest side of a picture (px).
 pub const MAX_SIDE: u32 = 16384;
@@ -31,18 +39,18 @@ pub const MAX_PIXELS: u64 = 1 << 26;
 
 /// Checks a picture size before anything is allocated or drawn: at least
 /// 200 × 150 px (room for axes and labels), at most [`MAX_SIDE`] per side
-/// and [`MAX_PIXELS`] in all.
-pub fn check_size(width: u32, height: u32) -> Result<(), String> {
+/// and [`MAX_PIXELS`] in all ([`PlotError::Request`] saying which).
+pub fn check_size(width: u32, height: u32) -> Result<(), PlotError> {
     if width < 200 || height < 150 {
-        return Err(format!(
+        return Err(PlotError::Request(format!(
             "{width}×{height} px is too small for a figure; use at least 200×150"
-        ));
+        )));
     }
     if width > MAX_SIDE || height > MAX_SIDE || u64::from(width) * u64::from(height) > MAX_PIXELS {
-        return Err(format!(
+        return Err(PlotError::Request(format!(
             "{width}×{height} px is too large; at most {MAX_SIDE} px per side and {} Mpx in all",
             MAX_PIXELS >> 20
-        ));
+        )));
     }
     Ok(())
 }
@@ -58,15 +66,21 @@ pub enum PlotError {
     Result { path: String, message: String },
     #[error("cannot draw {path}: {message}")]
     Draw { path: String, message: String },
+    /// `[[plot]]` number `index` of a study does not fit its result.
+    #[error("plot[{index}]: {error}")]
+    Study { index: usize, error: Box<PlotError> },
 }
 
 /// Checks every `[[plot]]` of a study against the result it will have
 /// (its axes and fields), before anything runs: `plot[i]: why` for the
-/// first that does not fit.
-pub fn check_study(study: &crate::study::Study) -> Result<(), String> {
+/// first that does not fit ([`PlotError::Study`]).
+pub fn check_study(study: &crate::study::Study) -> Result<(), PlotError> {
     let schema = Schema::of_study(study);
     for (i, req) in study.plots.iter().enumerate() {
-        plan(&schema, req).map_err(|e| format!("plot[{i}]: {e}"))?;
+        plan(&schema, req).map_err(|e| PlotError::Study {
+            index: i,
+            error: Box::new(e),
+        })?;
     }
     Ok(())
 }
