@@ -1,5 +1,5 @@
 //! Columns of `G(q)` shared between networks that share their bars and
-//! nodes: the layouts of a `[layouts]` study (issue 6) are one base network
+//! nodes: the layouts of a `[layouts]` study are one base network
 //! with different subsets of the candidate tendons, and a sweep visits
 //! every configuration once per layout, so each candidate's column at each
 //! configuration is the same numbers thousands of times.

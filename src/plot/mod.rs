@@ -1,4 +1,4 @@
-//! Figures (issue 5): heatmaps of any metric over two axes of a result, with
+//! Figures: heatmaps of any metric over two axes of a result, with
 //! a colour bar, labelled level curves and infeasible points hatched;
 //! difference and ratio maps; the §4 upper bound (`bound_ls`, MATH.md §6)
 //! beside the exact `S∞`, `S₂` along a line of the grid; drawings of a

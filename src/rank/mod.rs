@@ -1,4 +1,4 @@
-//! Design metrics and rankings of tendon layouts and designs (issue 6).
+//! Design metrics and rankings of tendon layouts and designs.
 //!
 //! A study with a `[rank]` table reduces, per cell of the network/`layout`
 //! axis × the design axes (axes bound to model parameters), over the

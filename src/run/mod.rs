@@ -305,20 +305,8 @@ pub fn run_study(study: &Study, backend: &dyn Backend, opts: &RunOptions) -> Res
     } else {
         chunk_status(&opts.out, &plan, &files)?
     };
-    if !opts.quiet && (!status.damaged.is_empty() || status.torn > 0) {
-        let show: Vec<String> = status
-            .damaged
-            .iter()
-            .take(5)
-            .map(|(i, why)| format!("chunk {i}: {why}"))
-            .collect();
-        eprintln!(
-            "notice: {} chunks are damaged and {} journal records unreadable; recomputing them{}{}",
-            status.damaged.len(),
-            status.torn,
-            if show.is_empty() { "" } else { ": " },
-            show.join("; ")
-        );
+    if !opts.quiet {
+        report_damage(&status);
     }
     let all = chunks(study);
     let mine: Vec<Chunk> = all
@@ -332,31 +320,9 @@ pub fn run_study(study: &Study, backend: &dyn Backend, opts: &RunOptions) -> Res
     }
     let (reused, todo): (Vec<Chunk>, Vec<Chunk>) =
         mine.into_iter().partition(|c| have[c.index as usize]);
-    // A finished result whose every chunk is intact stays as it is.
     if opts.resume && opts.shard.is_none() && todo.is_empty() && status.damaged.is_empty() {
-        if let Ok(text) = std::fs::read_to_string(opts.out.join("manifest.json")) {
-            if let Ok(m) = serde_json::from_str::<Manifest>(&text) {
-                if m.study_hash == plan.study_hash {
-                    let mut fold = Fold::new(&plan);
-                    for r in status.good {
-                        fold.add(r)?;
-                    }
-                    let fixed = repair_reductions(&plan, &opts.out, &fold)?;
-                    if !fixed.is_empty() && !opts.quiet {
-                        eprintln!(
-                            "notice: rewrote {} from the journal (missing or changed)",
-                            fixed.join(", ")
-                        );
-                    }
-                    return Ok(RunSummary {
-                        complete: true,
-                        chunks_computed: 0,
-                        chunks_reused: m.chunks,
-                        eval_seconds: 0.0,
-                        manifest: Some(m),
-                    });
-                }
-            }
+        if let Some(done) = finished_result(&plan, opts, &status)? {
+            return Ok(done);
         }
     }
     if let Some(src) = &study.source {
@@ -364,31 +330,7 @@ pub fn run_study(study: &Study, backend: &dyn Backend, opts: &RunOptions) -> Res
             write_atomic(&opts.out.join("study.toml"), &text)?;
         }
     }
-    // The journal starts over with the intact records only (a damaged or
-    // torn record never survives a resume).
-    let mut jbytes = journal::header(&plan.identity());
-    for r in &status.good {
-        jbytes.extend(journal::encode(r));
-    }
-    write_atomic(&jpath, &jbytes).map_err(RunError::io(IoOp::Write, &jpath))?;
-    let jfile = std::fs::OpenOptions::new()
-        .append(true)
-        .open(&jpath)
-        .map_err(RunError::io(IoOp::Open, &jpath))?;
-
-    let todo_points: u64 = todo.iter().map(|c| c.end - c.start).sum();
-    let progress = Progress::new(todo_points, opts.quiet);
-    // After a backend failure (validation error, device loss, out of memory)
-    // every remaining chunk runs on the CPU; finished chunks stay.
-    let failed = std::sync::atomic::AtomicBool::new(false);
-    let fallback_notice = std::sync::Once::new();
-    let threads = opts.threads.unwrap_or_else(rayon::current_num_threads);
-    let cpu = crate::engine::cpu::CpuBackend { threads };
-    let pool = rayon::ThreadPoolBuilder::new()
-        .num_threads(threads)
-        .build()
-        .map_err(|error| RunError::Threads { error })?;
-    let t_eval = Instant::now();
+    let jfile = restart_journal(&jpath, &plan, &status.good)?;
     // A run that will hold every chunk folds the reductions as chunks finish.
     let mut fold = (reused.len() + todo.len() == all.len()).then(|| Fold::new(&plan));
     if let Some(f) = fold.as_mut() {
@@ -396,79 +338,22 @@ pub fn run_study(study: &Study, backend: &dyn Backend, opts: &RunOptions) -> Res
             f.add(r)?;
         }
     }
-    let (tx, rx) = std::sync::mpsc::channel::<Record>();
-    // Workers take chunks in order from one counter (so records reach the
-    // fold nearly in order); the first error stops them.
-    let next = AtomicU64::new(0);
-    let error: Mutex<Option<RunError>> = Mutex::new(None);
-    let eval_one = |c: &Chunk| -> Result<Record> {
-        // A device failure falls back to the CPU, which rewrites the chunk
-        // from its start; an output failure ends the run.
-        if !failed.load(Ordering::Relaxed) {
-            let mut w = ChunkWriter::new(&files, &plan, c);
-            match backend.eval_chunk_into(study, *c, &mut w) {
-                Ok(reductions) => return w.record(c.index, c.end - c.start, reductions),
-                Err(BackendError::Output(e)) => {
-                    return Err(RunError::Backend {
-                        chunk: c.index,
-                        error: BackendError::Output(e),
-                    })
-                }
-                Err(BackendError::Device(e)) => {
-                    failed.store(true, Ordering::Relaxed);
-                    fallback_notice.call_once(|| {
-                        eprintln!(
-                            "notice: {} failed ({e}); finishing the study on the CPU",
-                            backend.name()
-                        )
-                    });
-                }
-            }
-        }
-        let mut w = ChunkWriter::new(&files, &plan, c);
-        let reductions =
-            cpu.eval_chunk_into(study, *c, &mut w)
-                .map_err(|error| RunError::Backend {
-                    chunk: c.index,
-                    error,
-                })?;
-        w.record(c.index, c.end - c.start, reductions)
+    let todo_points: u64 = todo.iter().map(|c| c.end - c.start).sum();
+    let t_eval = Instant::now();
+    let chunks_run = ChunkRun {
+        study,
+        backend,
+        plan: &plan,
+        files: &files,
+        jpath: &jpath,
+        threads: opts.threads.unwrap_or_else(rayon::current_num_threads),
     };
-    let committed = std::thread::scope(|s| {
-        let committer = s.spawn(|| commit_loop(rx, &files, jfile, &jpath, fold.as_mut()));
-        pool.scope(|ps| {
-            for _ in 0..threads {
-                let tx = tx.clone();
-                let (next, error, eval_one, todo, progress) =
-                    (&next, &error, &eval_one, &todo, &progress);
-                ps.spawn(move |_| loop {
-                    let i = next.fetch_add(1, Ordering::Relaxed) as usize;
-                    let Some(c) = todo.get(i) else { break };
-                    if error.lock().expect("error lock").is_some() {
-                        break;
-                    }
-                    match eval_one(c) {
-                        Ok(rec) => {
-                            // The committer has gone only if it failed; its error is reported.
-                            let _ = tx.send(rec);
-                            progress.add(c.end - c.start);
-                        }
-                        Err(e) => {
-                            error.lock().expect("error lock").get_or_insert(e);
-                            break;
-                        }
-                    }
-                });
-            }
-        });
-        drop(tx);
-        committer.join().expect("the commit thread does not panic")
-    });
-    if let Some(e) = error.into_inner().expect("error lock") {
-        return Err(e);
-    }
-    committed?;
-    progress.finish();
+    let failed = chunks_run.evaluate(
+        &todo,
+        jfile,
+        fold.as_mut(),
+        Progress::new(todo_points, opts.quiet),
+    )?;
     let eval_seconds = t_eval.elapsed().as_secs_f64();
 
     let mut summary = RunSummary {
@@ -480,7 +365,7 @@ pub fn run_study(study: &Study, backend: &dyn Backend, opts: &RunOptions) -> Res
     };
     let info = RunInfo {
         backend: backend.name().to_string(),
-        backend_detail: if failed.load(Ordering::Relaxed) {
+        backend_detail: if failed {
             format!(
                 "{}; failed, remaining chunks on the CPU",
                 backend.describe()
@@ -494,15 +379,7 @@ pub fn run_study(study: &Study, backend: &dyn Backend, opts: &RunOptions) -> Res
         evaluated_points: todo_points,
     };
     if let Some((k, n)) = opts.shard {
-        let v = serde_json::json!({
-            "shard": format!("{k}/{n}"), "backend": info.backend, "backend_detail": info.backend_detail,
-            "chunks_computed": info.chunks_computed, "chunks_reused": info.chunks_reused,
-            "eval_seconds": eval_seconds, "points": todo_points,
-        });
-        write_atomic(
-            &opts.out.join(format!("shard-{k}-of-{n}.json")),
-            serde_json::to_string_pretty(&v)?.as_bytes(),
-        )?;
+        write_shard_report(&opts.out, k, n, &info)?;
     }
     if let Some(f) = fold.as_ref().filter(|f| f.complete()) {
         let m = finalize(&plan, &opts.out, f, &info, wall)?;
@@ -510,4 +387,201 @@ pub fn run_study(study: &Study, backend: &dyn Backend, opts: &RunOptions) -> Res
         summary.manifest = Some(m);
     }
     Ok(summary)
+}
+
+/// The notice of a resume that found damaged chunks or torn records.
+fn report_damage(status: &ChunkStatus) {
+    if status.damaged.is_empty() && status.torn == 0 {
+        return;
+    }
+    let show: Vec<String> = status
+        .damaged
+        .iter()
+        .take(5)
+        .map(|(i, why)| format!("chunk {i}: {why}"))
+        .collect();
+    eprintln!(
+        "notice: {} chunks are damaged and {} journal records unreadable; recomputing them{}{}",
+        status.damaged.len(),
+        status.torn,
+        if show.is_empty() { "" } else { ": " },
+        show.join("; ")
+    );
+}
+
+/// `--resume` of a result whose every chunk is intact: it stays as it is
+/// (its manifest keeps the backend and timings of the run that made it),
+/// but every reduction CSV it lists is checked against the journal and
+/// rewritten where it differs. `None` when there is no manifest of this
+/// study to keep (then the run goes on and writes one).
+fn finished_result(
+    plan: &Plan,
+    opts: &RunOptions,
+    status: &ChunkStatus,
+) -> Result<Option<RunSummary>> {
+    let Ok(text) = std::fs::read_to_string(opts.out.join("manifest.json")) else {
+        return Ok(None);
+    };
+    let Ok(m) = serde_json::from_str::<Manifest>(&text) else {
+        return Ok(None);
+    };
+    if m.study_hash != plan.study_hash {
+        return Ok(None);
+    }
+    let mut fold = Fold::new(plan);
+    for r in &status.good {
+        fold.add(r.clone())?;
+    }
+    let fixed = repair_reductions(plan, &opts.out, &fold)?;
+    if !fixed.is_empty() && !opts.quiet {
+        eprintln!(
+            "notice: rewrote {} from the journal (missing or changed)",
+            fixed.join(", ")
+        );
+    }
+    Ok(Some(RunSummary {
+        complete: true,
+        chunks_computed: 0,
+        chunks_reused: m.chunks,
+        eval_seconds: 0.0,
+        manifest: Some(m),
+    }))
+}
+
+/// Starts the journal over with the intact records only (a damaged or torn
+/// record never survives a resume) and opens it for appending.
+fn restart_journal(jpath: &Path, plan: &Plan, good: &[Record]) -> Result<std::fs::File> {
+    let mut jbytes = journal::header(&plan.identity());
+    for r in good {
+        jbytes.extend(journal::encode(r));
+    }
+    write_atomic(jpath, &jbytes).map_err(RunError::io(IoOp::Write, jpath))?;
+    std::fs::OpenOptions::new()
+        .append(true)
+        .open(jpath)
+        .map_err(RunError::io(IoOp::Open, jpath))
+}
+
+/// `DIR/shard-K-of-N.json`: what a shard run did (`taut merge` sums them).
+fn write_shard_report(out: &Path, k: u64, n: u64, info: &RunInfo) -> Result<()> {
+    let v = serde_json::json!({
+        "shard": format!("{k}/{n}"), "backend": info.backend, "backend_detail": info.backend_detail,
+        "chunks_computed": info.chunks_computed, "chunks_reused": info.chunks_reused,
+        "eval_seconds": info.eval_seconds, "points": info.evaluated_points,
+    });
+    write_atomic(
+        &out.join(format!("shard-{k}-of-{n}.json")),
+        serde_json::to_string_pretty(&v)?.as_bytes(),
+    )?;
+    Ok(())
+}
+
+/// What the workers of one run share.
+struct ChunkRun<'a> {
+    study: &'a Study,
+    backend: &'a dyn Backend,
+    plan: &'a Plan,
+    files: &'a FieldFiles,
+    jpath: &'a Path,
+    threads: usize,
+}
+
+impl ChunkRun<'_> {
+    /// Evaluates `todo` on `threads` workers taking chunks in order from one
+    /// counter (so records reach the fold nearly in order), while one thread
+    /// commits them (fields synced, then records appended to `jfile`, folded
+    /// into `fold`). The first error stops every worker. After a backend
+    /// failure (validation error, device loss, out of memory) every
+    /// remaining chunk runs on the CPU; finished chunks stay. Returns
+    /// whether the backend failed.
+    fn evaluate(
+        &self,
+        todo: &[Chunk],
+        jfile: std::fs::File,
+        fold: Option<&mut Fold>,
+        progress: Progress,
+    ) -> Result<bool> {
+        let failed = std::sync::atomic::AtomicBool::new(false);
+        let fallback_notice = std::sync::Once::new();
+        let cpu = crate::engine::cpu::CpuBackend {
+            threads: self.threads,
+        };
+        let pool = rayon::ThreadPoolBuilder::new()
+            .num_threads(self.threads)
+            .build()
+            .map_err(|error| RunError::Threads { error })?;
+        let (tx, rx) = std::sync::mpsc::channel::<Record>();
+        let next = AtomicU64::new(0);
+        let error: Mutex<Option<RunError>> = Mutex::new(None);
+        let (study, plan, files, backend) = (self.study, self.plan, self.files, self.backend);
+        let eval_one = |c: &Chunk| -> Result<Record> {
+            // A device failure falls back to the CPU, which rewrites the chunk
+            // from its start; an output failure ends the run.
+            if !failed.load(Ordering::Relaxed) {
+                let mut w = ChunkWriter::new(files, plan, c);
+                match backend.eval_chunk_into(study, *c, &mut w) {
+                    Ok(reductions) => return w.record(c.index, c.end - c.start, reductions),
+                    Err(BackendError::Output(e)) => {
+                        return Err(RunError::Backend {
+                            chunk: c.index,
+                            error: BackendError::Output(e),
+                        })
+                    }
+                    Err(BackendError::Device(e)) => {
+                        failed.store(true, Ordering::Relaxed);
+                        fallback_notice.call_once(|| {
+                            eprintln!(
+                                "notice: {} failed ({e}); finishing the study on the CPU",
+                                backend.name()
+                            )
+                        });
+                    }
+                }
+            }
+            let mut w = ChunkWriter::new(files, plan, c);
+            let reductions =
+                cpu.eval_chunk_into(study, *c, &mut w)
+                    .map_err(|error| RunError::Backend {
+                        chunk: c.index,
+                        error,
+                    })?;
+            w.record(c.index, c.end - c.start, reductions)
+        };
+        let jpath = self.jpath;
+        let committed = std::thread::scope(|s| {
+            let committer = s.spawn(|| commit_loop(rx, files, jfile, jpath, fold));
+            pool.scope(|ps| {
+                for _ in 0..self.threads {
+                    let tx = tx.clone();
+                    let (next, error, eval_one, progress) = (&next, &error, &eval_one, &progress);
+                    ps.spawn(move |_| loop {
+                        let i = next.fetch_add(1, Ordering::Relaxed) as usize;
+                        let Some(c) = todo.get(i) else { break };
+                        if error.lock().expect("error lock").is_some() {
+                            break;
+                        }
+                        match eval_one(c) {
+                            Ok(rec) => {
+                                // The committer has gone only if it failed; its error is reported.
+                                let _ = tx.send(rec);
+                                progress.add(c.end - c.start);
+                            }
+                            Err(e) => {
+                                error.lock().expect("error lock").get_or_insert(e);
+                                break;
+                            }
+                        }
+                    });
+                }
+            });
+            drop(tx);
+            committer.join().expect("the commit thread does not panic")
+        });
+        if let Some(e) = error.into_inner().expect("error lock") {
+            return Err(e);
+        }
+        committed?;
+        progress.finish();
+        Ok(failed.load(Ordering::Relaxed))
+    }
 }

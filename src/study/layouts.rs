@@ -1,4 +1,4 @@
-//! Tendon layouts as a study axis (issue 6): a `[layouts]` table names a base
+//! Tendon layouts as a study axis: a `[layouts]` table names a base
 //! network (its bars and nodes; its own tendons only with
 //! `with_base_tendons = true`) and candidate
 //! tendons, and asks for every network of `size` of them (`C(K, m)` for `K`
