@@ -7,7 +7,7 @@
 //! - `tracking-error`, `tensions`, `saturation`, `gain` as PNG and SVG.
 
 use super::plot::{self, Series, TimePlot};
-use super::sim::{simulate, SimError, Simulation, Summary};
+use super::sim::{simulate, Sample, SimError, Simulation, Summary};
 use super::study::{coordinate_names, SimStudy};
 use super::Robust;
 use crate::util::write_atomic;
@@ -104,46 +104,88 @@ fn thin<T>(v: &[T], max: usize) -> Vec<&T> {
     out
 }
 
+/// One figure of [`plots`]: its title, y-axis label and curves.
+struct Figure {
+    title: String,
+    y_label: &'static str,
+    series: Vec<Series>,
+}
+
+/// What the figures of [`plots`] share: the study, its summary, the thinned
+/// samples and the time span `[t0, t1]`.
+struct Frame<'a> {
+    study: &'a SimStudy,
+    sum: &'a Summary,
+    pts: Vec<&'a Sample>,
+    t0: f64,
+    t1: f64,
+}
+
 fn plots(study: &SimStudy, sim: &Simulation, out: &Path) -> Result<Vec<PathBuf>, String> {
-    let net = &study.controller.model.net;
-    let b = &study.controller.model.bounds;
-    let coords = coordinate_names(net);
     let sum = &sim.summary;
-    let pts = thin(&sim.samples, 3000);
+    let fr = Frame {
+        study,
+        sum,
+        pts: thin(&sim.samples, 3000),
+        t0: 0.0,
+        t1: sum.duration,
+    };
     let shade: Vec<(f64, f64)> = sum.events.iter().map(|e| (e.start, e.end)).collect();
-    let (t0, t1) = (0.0, sum.duration);
     let mut stems = Vec::new();
-    let mut emit = |name: &str, p: TimePlot| -> Result<(), String> {
+    let mut emit = |name: &str, fig: Figure| -> Result<(), String> {
+        let p = TimePlot {
+            title: &fig.title,
+            y_label: fig.y_label,
+            series: fig.series,
+            shade: &shade,
+        };
         let stem = out.join(name);
         plot::draw(&stem, &p).map_err(|e| e.to_string())?;
         stems.push(stem);
         Ok(())
     };
 
+    emit("tracking-error", tracking_error_figure(&fr))?;
+    emit("tensions", tensions_figure(&fr))?;
+    emit("saturation", saturation_figure(&fr))?;
+    emit("gain", gain_figure(&fr))?;
+    Ok(stems
+        .into_iter()
+        .flat_map(|s| [s.with_extension("png"), s.with_extension("svg")])
+        .collect())
+}
+
+/// `tracking-error`: z = q − q_d per coordinate.
+fn tracking_error_figure(fr: &Frame) -> Figure {
+    let (study, sum, pts) = (fr.study, fr.sum, &fr.pts);
+    let coords = coordinate_names(&study.controller.model.net);
     let title = format!(
         "{}: tracking error z = q − q_d (max {:.3e} rad, end {:.3e} rad)",
         study.title, sum.z_max, sum.z_end
     );
-    emit(
-        "tracking-error",
-        TimePlot {
-            title: &title,
-            y_label: "z (rad)",
-            series: coords
-                .iter()
-                .enumerate()
-                .map(|(i, c)| Series {
-                    label: format!("z {c}"),
-                    points: pts.iter().map(|s| (s.time, s.z[i])).collect(),
-                    dashed: false,
-                    faint: false,
-                    color: Some(i),
-                })
-                .collect(),
-            shade: &shade,
-        },
-    )?;
+    Figure {
+        title,
+        y_label: "z (rad)",
+        series: coords
+            .iter()
+            .enumerate()
+            .map(|(i, c)| Series {
+                label: format!("z {c}"),
+                points: pts.iter().map(|s| (s.time, s.z[i])).collect(),
+                dashed: false,
+                faint: false,
+                color: Some(i),
+            })
+            .collect(),
+    }
+}
 
+/// `tensions`: applied and commanded tensions of the plotted tendons, with
+/// their bounds dashed.
+fn tensions_figure(fr: &Frame) -> Figure {
+    let (study, sum, pts) = (fr.study, fr.sum, &fr.pts);
+    let net = &study.controller.model.net;
+    let b = &study.controller.model.bounds;
     let mut series = Vec::new();
     for (c, &j) in study.plot_tendons.iter().enumerate() {
         let name = &net.tendons[j].name;
@@ -172,7 +214,7 @@ fn plots(study: &SimStudy, sim: &Simulation, out: &Path) -> Result<Vec<PathBuf>,
     for v in bound_values {
         series.push(Series {
             label: String::new(),
-            points: vec![(t0, v), (t1, v)],
+            points: vec![(fr.t0, v), (fr.t1, v)],
             dashed: true,
             faint: false,
             color: None,
@@ -184,46 +226,46 @@ fn plots(study: &SimStudy, sim: &Simulation, out: &Path) -> Result<Vec<PathBuf>,
         sum.clips,
         sum.events.len()
     );
-    emit(
-        "tensions",
-        TimePlot {
-            title: &title,
-            y_label: "tension (N)",
-            series,
-            shade: &shade,
-        },
-    )?;
+    Figure {
+        title,
+        y_label: "tension (N)",
+        series,
+    }
+}
 
+/// `saturation`: S of the commanded tensions, in percent.
+fn saturation_figure(fr: &Frame) -> Figure {
+    let (study, sum, pts) = (fr.study, fr.sum, &fr.pts);
     let title = format!(
         "{}: saturation S of the commanded tensions (max {:.1} %)",
         study.title,
         100.0 * sum.s_max
     );
-    emit(
-        "saturation",
-        TimePlot {
-            title: &title,
-            y_label: "S (%)",
-            series: vec![
-                Series {
-                    label: "100·S(t_cmd)".into(),
-                    points: pts.iter().map(|s| (s.time, 100.0 * s.s_cmd)).collect(),
-                    dashed: false,
-                    faint: false,
-                    color: Some(0),
-                },
-                Series {
-                    label: "100 % (a tendon at a bound)".into(),
-                    points: vec![(t0, 100.0), (t1, 100.0)],
-                    dashed: true,
-                    faint: false,
-                    color: None,
-                },
-            ],
-            shade: &shade,
-        },
-    )?;
+    Figure {
+        title,
+        y_label: "S (%)",
+        series: vec![
+            Series {
+                label: "100·S(t_cmd)".into(),
+                points: pts.iter().map(|s| (s.time, 100.0 * s.s_cmd)).collect(),
+                dashed: false,
+                faint: false,
+                color: Some(0),
+            },
+            Series {
+                label: "100 % (a tendon at a bound)".into(),
+                points: vec![(fr.t0, 100.0), (fr.t1, 100.0)],
+                dashed: true,
+                faint: false,
+                color: None,
+            },
+        ],
+    }
+}
 
+/// `gain`: the gain condition (5), ‖d_t‖∞ against k_d (1 − ‖E‖∞).
+fn gain_figure(fr: &Frame) -> Figure {
+    let (study, sum, pts) = (fr.study, fr.sum, &fr.pts);
     let g = &study.controller.gains;
     let title = format!(
         "{}: gain condition (5), k_d = {} vs required {}",
@@ -232,37 +274,29 @@ fn plots(study: &SimStudy, sim: &Simulation, out: &Path) -> Result<Vec<PathBuf>,
         sum.k_required
             .map_or("∞ (ḡ ≥ 1)".to_string(), |k| format!("{k:.4}"))
     );
-    emit(
-        "gain",
-        TimePlot {
-            title: &title,
-            y_label: "N·m",
-            series: vec![
-                Series {
-                    label: "‖d_t‖∞".into(),
-                    points: pts.iter().map(|s| (s.time, s.dt_norm())).collect(),
-                    dashed: false,
-                    faint: false,
-                    color: Some(1),
-                },
-                Series {
-                    label: "k_d (1 − ‖E‖∞)".into(),
-                    points: pts
-                        .iter()
-                        .map(|s| (s.time, g.k_d * (1.0 - s.e_norm)))
-                        .collect(),
-                    dashed: false,
-                    faint: false,
-                    color: Some(0),
-                },
-            ],
-            shade: &shade,
-        },
-    )?;
-    Ok(stems
-        .into_iter()
-        .flat_map(|s| [s.with_extension("png"), s.with_extension("svg")])
-        .collect())
+    Figure {
+        title,
+        y_label: "N·m",
+        series: vec![
+            Series {
+                label: "‖d_t‖∞".into(),
+                points: pts.iter().map(|s| (s.time, s.dt_norm())).collect(),
+                dashed: false,
+                faint: false,
+                color: Some(1),
+            },
+            Series {
+                label: "k_d (1 − ‖E‖∞)".into(),
+                points: pts
+                    .iter()
+                    .map(|s| (s.time, g.k_d * (1.0 - s.e_norm)))
+                    .collect(),
+                dashed: false,
+                faint: false,
+                color: Some(0),
+            },
+        ],
+    }
 }
 
 /// Simulates `study` and writes its files into `out`.

@@ -205,16 +205,73 @@ fn unit_factor(u: AngleUnit) -> f64 {
     }
 }
 
+/// `StudyError::Invalid` for the study at `path` (what each step of
+/// [`parse`] reports).
+fn invalid_at(path: &str) -> impl Fn(String) -> StudyError + '_ {
+    move |message| StudyError::Invalid {
+        path: path.to_string(),
+        message,
+    }
+}
+
+/// One value per coordinate (bar) of `net`: `v` repeated, or `v` itself if it
+/// has one per coordinate; `what` names the key.
+fn per_coord(v: &PerCoord, what: &str, net: &Network, p: &str) -> Result<Vec<f64>, StudyError> {
+    let n = net.n();
+    match v {
+        PerCoord::One(x) => Ok(vec![*x; n]),
+        PerCoord::Each(xs) if xs.len() == n => Ok(xs.clone()),
+        PerCoord::Each(xs) => Err(invalid_at(p)(format!(
+            "{what} lists {} values, network `{}` has {n} coordinates (bars)",
+            xs.len(),
+            net.name
+        ))),
+    }
+}
+
+/// What the reference step gives: the model network, its tension bounds and
+/// gravity (before `[tension]` and `gravity` apply), the reference and its label.
+type ModelAndReference = (Network, TensionBounds, [f64; 2], Reference, String);
+
 pub fn parse(src: &str, origin: &FsPath) -> Result<SimStudy, StudyError> {
     let p = origin.display().to_string();
     let (file, base_dir): (StudyFile, _) = mt::open(src, origin)?;
-    let invalid = |message: String| StudyError::Invalid {
-        path: p.clone(),
-        message,
-    };
+    let invalid = invalid_at(&p);
 
     // The model network, its bounds and gravity; the reference.
-    let (net, bounds, gravity, reference, label) = match &file.reference {
+    let (net, bounds, gravity, reference, label) = model_and_reference(&file, base_dir, &p)?;
+    let gravity = mt::check_gravity(file.gravity.unwrap_or(gravity)).map_err(&invalid)?;
+    let bounds = mt::tension_bounds(bounds, file.tension.as_ref(), &net).map_err(&invalid)?;
+
+    let gains = controller_gains(&file.controller, &net, &p)?;
+    let model = Model::new(net.clone(), gravity, bounds);
+    let plant = plant(&file.plant, file.disturbance.as_ref(), &net, gravity, &p)?;
+    let config = sim_config(&file.simulation, net.n(), &p)?;
+    let plot_tendons =
+        crate::trajectory::study::resolve_plot_tendons(&net, file.plot_tendons.as_deref())
+            .map_err(&invalid)?;
+    Ok(SimStudy {
+        title: file
+            .title
+            .unwrap_or_else(|| format!("feedback simulation of {}", net.name)),
+        controller: Controller { model, gains },
+        plant,
+        reference,
+        reference_label: label,
+        config,
+        plot_tendons,
+        origin: origin.to_path_buf(),
+    })
+}
+
+/// The model network, its bounds and gravity, and the reference: a mintime
+/// study's, or `network` with a joint spline or sine.
+fn model_and_reference(
+    file: &StudyFile,
+    base_dir: Option<&FsPath>,
+    p: &str,
+) -> Result<ModelAndReference, StudyError> {
+    match &file.reference {
         ReferenceFile::Mintime {
             study,
             method,
@@ -222,143 +279,151 @@ pub fn parse(src: &str, origin: &FsPath) -> Result<SimStudy, StudyError> {
             intervals,
         } => {
             if file.network.is_some() {
-                return Err(invalid(
+                return Err(invalid_at(p)(
                     "`network` cannot be set with a mintime reference: the model is the mintime study's network".into(),
                 ));
             }
-            let sp = crate::study::prelude::relative_to(base_dir, study);
-            let ms = mt::load(&sp).map_err(|e| invalid(format!("[reference]: {e}")))?;
-            let method = method.unwrap_or(ms.methods[0]);
-            let scale = time_scale.unwrap_or(1.0);
-            if !(scale.is_finite() && scale > 0.0) {
+            mintime_reference(study, *method, *time_scale, *intervals, base_dir, p)
+        }
+        other => network_reference(file.network.as_deref(), other, base_dir, p),
+    }
+}
+
+/// `[reference] kind = "mintime"`: the mintime study `study` solved with
+/// `method`, and its network, bounds and gravity.
+fn mintime_reference(
+    study: &str,
+    method: Option<Method>,
+    time_scale: Option<f64>,
+    intervals: Option<usize>,
+    base_dir: Option<&FsPath>,
+    p: &str,
+) -> Result<ModelAndReference, StudyError> {
+    let invalid = invalid_at(p);
+    let sp = crate::study::prelude::relative_to(base_dir, study);
+    let ms = mt::load(&sp).map_err(|e| invalid(format!("[reference]: {e}")))?;
+    let method = method.unwrap_or(ms.methods[0]);
+    let scale = time_scale.unwrap_or(1.0);
+    if !(scale.is_finite() && scale > 0.0) {
+        return Err(invalid(format!(
+            "reference.time_scale must be > 0, got {scale}"
+        )));
+    }
+    let cfg = Config {
+        method,
+        intervals: intervals.unwrap_or(ms.config.intervals),
+        ..ms.config
+    };
+    let problem = ms
+        .problem(&ms.net)
+        .map_err(|e| invalid(format!("[reference]: {e}")))?;
+    let sol = solve(&problem, &cfg).map_err(|e| {
+        invalid(format!(
+            "[reference]: the mintime study `{}` has no {} trajectory: {e}",
+            sp.display(),
+            method.name()
+        ))
+    })?;
+    let label = format!(
+        "minimum time ({}) of `{}`, T = {:.6} s, played at time scale {scale}",
+        method.name(),
+        sp.display(),
+        sol.total_time
+    );
+    let r = Reference::MinTime {
+        path: problem.path,
+        solution: Box::new(sol),
+        time_scale: scale,
+    };
+    Ok((ms.net.clone(), ms.bounds.clone(), ms.gravity, r, label))
+}
+
+/// A joint-spline or sine reference on the network `network` (required),
+/// with the yield bounds and no gravity.
+fn network_reference(
+    network: Option<&str>,
+    reference: &ReferenceFile,
+    base_dir: Option<&FsPath>,
+    p: &str,
+) -> Result<ModelAndReference, StudyError> {
+    let invalid = invalid_at(p);
+    let spec = network.ok_or_else(|| {
+        invalid("`network` is required unless the reference is a mintime study".into())
+    })?;
+    let net = mt::network(spec, base_dir).map_err(&invalid)?;
+    let n = net.n();
+    let bounds = TensionBounds::from_yields(&net);
+    let (r, label) = match reference {
+        ReferenceFile::JointSpline {
+            waypoints,
+            unit,
+            duration,
+        } => {
+            if !(duration.is_finite() && *duration > 0.0) {
                 return Err(invalid(format!(
-                    "reference.time_scale must be > 0, got {scale}"
+                    "reference.duration must be > 0, got {duration}"
                 )));
             }
-            let cfg = Config {
-                method,
-                intervals: intervals.unwrap_or(ms.config.intervals),
-                ..ms.config
-            };
-            let problem = ms
-                .problem(&ms.net)
-                .map_err(|e| invalid(format!("[reference]: {e}")))?;
-            let sol = solve(&problem, &cfg).map_err(|e| {
-                invalid(format!(
-                    "[reference]: the mintime study `{}` has no {} trajectory: {e}",
-                    sp.display(),
-                    method.name()
-                ))
-            })?;
-            let label = format!(
-                "minimum time ({}) of `{}`, T = {:.6} s, played at time scale {scale}",
-                method.name(),
-                sp.display(),
-                sol.total_time
-            );
-            let r = Reference::MinTime {
-                path: problem.path,
-                solution: Box::new(sol),
-                time_scale: scale,
-            };
-            (ms.net.clone(), ms.bounds.clone(), ms.gravity, r, label)
+            let f = unit_factor(*unit);
+            let w: Vec<Vec<f64>> = waypoints
+                .iter()
+                .map(|q| q.iter().map(|v| v * f).collect())
+                .collect();
+            let path = Path::joint(&net, &w).map_err(|e| invalid(format!("[reference]: {e}")))?;
+            (
+                Reference::Timed {
+                    path,
+                    duration: *duration,
+                },
+                format!(
+                    "joint spline through {} waypoints, minimum-jerk timing over {duration} s",
+                    waypoints.len()
+                ),
+            )
         }
-        other => {
-            let spec = file.network.as_deref().ok_or_else(|| {
-                invalid("`network` is required unless the reference is a mintime study".into())
-            })?;
-            let net = mt::network(spec, base_dir).map_err(invalid)?;
-            let n = net.n();
-            let bounds = TensionBounds::from_yields(&net);
-            let (r, label) = match other {
-                ReferenceFile::JointSpline {
-                    waypoints,
-                    unit,
-                    duration,
-                } => {
-                    if !(duration.is_finite() && *duration > 0.0) {
-                        return Err(invalid(format!(
-                            "reference.duration must be > 0, got {duration}"
-                        )));
-                    }
-                    let f = unit_factor(*unit);
-                    let w: Vec<Vec<f64>> = waypoints
-                        .iter()
-                        .map(|q| q.iter().map(|v| v * f).collect())
-                        .collect();
-                    let path =
-                        Path::joint(&net, &w).map_err(|e| invalid(format!("[reference]: {e}")))?;
-                    (
-                        Reference::Timed {
-                            path,
-                            duration: *duration,
-                        },
-                        format!(
-                            "joint spline through {} waypoints, minimum-jerk timing over {duration} s",
-                            waypoints.len()
-                        ),
-                    )
-                }
-                ReferenceFile::Sine {
-                    center,
-                    amplitude,
-                    unit,
-                    frequency,
-                    duration,
-                } => {
-                    if center.len() != n || amplitude.len() != n {
-                        return Err(invalid(format!(
-                            "reference.center and reference.amplitude need {n} values each (network `{}`)",
-                            net.name
-                        )));
-                    }
-                    let ok = frequency.is_finite()
-                        && *frequency >= 0.0
-                        && duration.is_finite()
-                        && *duration > 0.0
-                        && center.iter().chain(amplitude).all(|v| v.is_finite());
-                    if !ok {
-                        return Err(invalid(
-                            "reference: frequency must be ≥ 0, duration > 0, center and amplitude finite".into(),
-                        ));
-                    }
-                    let f = unit_factor(*unit);
-                    (
-                        Reference::Sine {
-                            center: center.iter().map(|v| v * f).collect(),
-                            amplitude: amplitude.iter().map(|v| v * f).collect(),
-                            frequency: *frequency,
-                            duration: *duration,
-                        },
-                        format!("sine at {frequency} Hz for {duration} s"),
-                    )
-                }
-                ReferenceFile::Mintime { .. } => unreachable!("handled above"),
-            };
-            (net, bounds, [0.0, 0.0], r, label)
+        ReferenceFile::Sine {
+            center,
+            amplitude,
+            unit,
+            frequency,
+            duration,
+        } => {
+            if center.len() != n || amplitude.len() != n {
+                return Err(invalid(format!(
+                    "reference.center and reference.amplitude need {n} values each (network `{}`)",
+                    net.name
+                )));
+            }
+            let ok = frequency.is_finite()
+                && *frequency >= 0.0
+                && duration.is_finite()
+                && *duration > 0.0
+                && center.iter().chain(amplitude).all(|v| v.is_finite());
+            if !ok {
+                return Err(invalid(
+                    "reference: frequency must be ≥ 0, duration > 0, center and amplitude finite"
+                        .into(),
+                ));
+            }
+            let f = unit_factor(*unit);
+            (
+                Reference::Sine {
+                    center: center.iter().map(|v| v * f).collect(),
+                    amplitude: amplitude.iter().map(|v| v * f).collect(),
+                    frequency: *frequency,
+                    duration: *duration,
+                },
+                format!("sine at {frequency} Hz for {duration} s"),
+            )
         }
+        ReferenceFile::Mintime { .. } => unreachable!("handled above"),
     };
-    let n = net.n();
-    let m = net.m();
-    let gravity = mt::check_gravity(file.gravity.unwrap_or(gravity)).map_err(invalid)?;
-    let per_tendon = |v: &PerTendon, what: &str| -> Result<Vec<f64>, StudyError> {
-        mt::per_tendon(v, what, &net).map_err(invalid)
-    };
-    let per_coord = |v: &PerCoord, what: &str| -> Result<Vec<f64>, StudyError> {
-        match v {
-            PerCoord::One(x) => Ok(vec![*x; n]),
-            PerCoord::Each(xs) if xs.len() == n => Ok(xs.clone()),
-            PerCoord::Each(xs) => Err(invalid(format!(
-                "{what} lists {} values, network `{}` has {n} coordinates (bars)",
-                xs.len(),
-                net.name
-            ))),
-        }
-    };
-    let bounds = mt::tension_bounds(bounds, file.tension.as_ref(), &net).map_err(invalid)?;
+    Ok((net, bounds, [0.0, 0.0], r, label))
+}
 
-    // Controller.
-    let c = &file.controller;
+/// `[controller]`: the gains, checked against the `n` coordinates of `net`.
+fn controller_gains(c: &ControllerFile, net: &Network, p: &str) -> Result<Gains, StudyError> {
+    let invalid = invalid_at(p);
     let robust = match (c.robust.unwrap_or(RobustChoice::Sign), c.boundary_layer) {
         (RobustChoice::Sign, None) => Robust::Sign,
         (RobustChoice::Sign, Some(_)) => {
@@ -376,17 +441,26 @@ pub fn parse(src: &str, origin: &FsPath) -> Result<SimStudy, StudyError> {
         }
     };
     let gains = Gains {
-        lambda: per_coord(&c.lambda, "controller.lambda")?,
-        k_r: per_coord(&c.k_r, "controller.k_r")?,
+        lambda: per_coord(&c.lambda, "controller.lambda", net, p)?,
+        k_r: per_coord(&c.k_r, "controller.k_r", net, p)?,
         k_d: c.k_d,
         robust,
         rule: c.tensions.unwrap_or(TensionRule::MinMax),
     };
-    gains.validate(n).map_err(invalid)?;
-    let model = Model::new(net.clone(), gravity, bounds);
+    gains.validate(net.n()).map_err(invalid)?;
+    Ok(gains)
+}
 
-    // Plant.
-    let pf = &file.plant;
+/// `[plant]` and `[disturbance]`: the true robot, `net` perturbed, with its
+/// gravity (default: the model's `gravity`), tendon gains and disturbance.
+fn plant(
+    pf: &PlantFile,
+    disturbance: Option<&DisturbanceFile>,
+    net: &Network,
+    gravity: [f64; 2],
+    p: &str,
+) -> Result<Plant, StudyError> {
+    let invalid = invalid_at(p);
     let mut true_net = net.clone();
     let bar_index: Vec<(usize, usize)> = true_net
         .chains
@@ -401,7 +475,7 @@ pub fn parse(src: &str, origin: &FsPath) -> Result<SimStudy, StudyError> {
         }
     };
     if let Some(v) = &pf.mass_scale {
-        let s = per_coord(v, "plant.mass_scale")?;
+        let s = per_coord(v, "plant.mass_scale", net, p)?;
         positive(&s, "mass_scale")?;
         for (k, &(ci, bi)) in bar_index.iter().enumerate() {
             let b = &mut true_net.chains[ci].bars[bi];
@@ -410,7 +484,7 @@ pub fn parse(src: &str, origin: &FsPath) -> Result<SimStudy, StudyError> {
         }
     }
     if let Some(v) = &pf.length_scale {
-        let s = per_coord(v, "plant.length_scale")?;
+        let s = per_coord(v, "plant.length_scale", net, p)?;
         positive(&s, "length_scale")?;
         for (k, &(ci, bi)) in bar_index.iter().enumerate() {
             let b = &mut true_net.chains[ci].bars[bi];
@@ -431,17 +505,33 @@ pub fn parse(src: &str, origin: &FsPath) -> Result<SimStudy, StudyError> {
         .map_err(|e| invalid(format!("[plant]: the perturbed robot is invalid: {e}")))?;
     let tendon_scale = match &pf.tendon_scale {
         Some(v) => {
-            let s = per_tendon(v, "plant.tendon_scale")?;
+            let s = mt::per_tendon(v, "plant.tendon_scale", net).map_err(&invalid)?;
             positive(&s, "tendon_scale")?;
             s
         }
-        None => vec![1.0; m],
+        None => vec![1.0; net.m()],
     };
     let plant_gravity = pf.gravity.unwrap_or(gravity);
     if !plant_gravity.iter().all(|g| g.is_finite()) {
         return Err(invalid("plant.gravity must be finite".into()));
     }
-    let disturbance = match &file.disturbance {
+    let disturbance = disturbance_of(disturbance, net, p)?;
+    Ok(Plant::new(
+        true_net,
+        plant_gravity,
+        tendon_scale,
+        disturbance,
+    ))
+}
+
+/// `[disturbance]` (default none), checked against the coordinates of `net`.
+fn disturbance_of(
+    file: Option<&DisturbanceFile>,
+    net: &Network,
+    p: &str,
+) -> Result<Disturbance, StudyError> {
+    let n = net.n();
+    let disturbance = match file {
         None => Disturbance::None,
         Some(DisturbanceFile::Signal {
             constant,
@@ -455,14 +545,17 @@ pub fn parse(src: &str, origin: &FsPath) -> Result<SimStudy, StudyError> {
             phase: phase.unwrap_or(0.0),
         },
         Some(DisturbanceFile::Opposing { magnitude }) => Disturbance::Opposing {
-            magnitude: per_coord(magnitude, "disturbance.magnitude")?,
+            magnitude: per_coord(magnitude, "disturbance.magnitude", net, p)?,
         },
     };
-    disturbance.validate(n).map_err(invalid)?;
-    let plant = Plant::new(true_net, plant_gravity, tendon_scale, disturbance);
+    disturbance.validate(n).map_err(invalid_at(p))?;
+    Ok(disturbance)
+}
 
-    // Simulation.
-    let sf = &file.simulation;
+/// `[simulation]`: the integrator, hold and initial error of a robot with
+/// `n` coordinates.
+fn sim_config(sf: &SimulationFile, n: usize, p: &str) -> Result<SimConfig, StudyError> {
+    let invalid = invalid_at(p);
     let integrator = match sf.integrator {
         IntegratorChoice::Rk4 => {
             if sf.rtol.is_some()
@@ -534,21 +627,7 @@ pub fn parse(src: &str, origin: &FsPath) -> Result<SimStudy, StudyError> {
         }
         _ => {}
     }
-    let plot_tendons =
-        crate::trajectory::study::resolve_plot_tendons(&net, file.plot_tendons.as_deref())
-            .map_err(invalid)?;
-    Ok(SimStudy {
-        title: file
-            .title
-            .unwrap_or_else(|| format!("feedback simulation of {}", net.name)),
-        controller: Controller { model, gains },
-        plant,
-        reference,
-        reference_label: label,
-        config,
-        plot_tendons,
-        origin: origin.to_path_buf(),
-    })
+    Ok(config)
 }
 
 /// The bar names of a network in coordinate order.
