@@ -271,24 +271,64 @@ impl Unique {
     }
 }
 
+/// The planar side of [`parse_any`]: `[[chains]]` of bars, nodes on the
+/// base (`[x, y]`) or on a bar, straight or pulley tendons.
 fn planar(
     file: NetworkFile,
     ctx: &Ctx,
     default_name: &str,
     default_yield: f64,
 ) -> Result<Network, NetworkError> {
-    let (src, invalid) = (ctx.src, |line, message| ctx.invalid(line, message));
-    let mut seen = Unique::default();
-    let mut unique = |kind: &str, name: &str| seen.check(ctx, kind, name);
+    let mut unique = Unique::default();
+    let chains = planar_chains(&file.chains, ctx, &mut unique)?;
+    let nodes = planar_nodes(&file.nodes, &chains, ctx, &mut unique)?;
+    let tendons = planar_tendons(&file, &chains, &nodes, ctx, &mut unique, default_yield)?;
+    let net = Network {
+        name: network_name(file.name, default_name),
+        chains,
+        nodes,
+        tendons,
+    };
+    net.validate()
+        .map_err(|m| ctx.invalid(None, m.to_string()))?;
+    Ok(net)
+}
 
+/// The network's name: the file's, else `default_name`.
+fn network_name(name: Option<String>, default_name: &str) -> String {
+    name.unwrap_or_else(|| default_name.to_string())
+}
+
+/// A bar's `(com, mass, inertia)`, each the file's or its default for a
+/// bar of `length`: com at the middle, 1 kg, inertia `m a²/12`.
+fn inertials(
+    length: f64,
+    com: Option<f64>,
+    mass: Option<f64>,
+    inertia: Option<f64>,
+) -> (f64, f64, f64) {
+    let mass = mass.unwrap_or(1.0);
+    (
+        com.unwrap_or(length / 2.0),
+        mass,
+        inertia.unwrap_or(mass * length * length / 12.0),
+    )
+}
+
+/// The planar chains and their bars, in file order.
+fn planar_chains(
+    files: &[ChainFile],
+    ctx: &Ctx,
+    unique: &mut Unique,
+) -> Result<Vec<Chain>, NetworkError> {
     let mut chains = Vec::new();
-    for (ci, c) in file.chains.iter().enumerate() {
-        unique("chain", &c.name)?;
+    for (ci, c) in files.iter().enumerate() {
+        unique.check(ctx, "chain", &c.name)?;
         let mut bars = Vec::new();
         for (bi, b) in c.bars.iter().enumerate() {
-            unique("bar", &b.name)?;
+            unique.check(ctx, "bar", &b.name)?;
             if !(b.length.is_finite() && b.length > 0.0) {
-                return Err(invalid(
+                return Err(ctx.invalid(
                     None,
                     format!(
                         "chains[{ci}].bars[{bi}].length: must be > 0, got {}",
@@ -296,13 +336,13 @@ fn planar(
                     ),
                 ));
             }
-            let mass = b.mass.unwrap_or(1.0);
+            let (com, mass, inertia) = inertials(b.length, b.com, b.mass, b.inertia);
             bars.push(Bar {
                 name: b.name.clone(),
                 length: b.length,
-                com: b.com.unwrap_or(b.length / 2.0),
+                com,
                 mass,
-                inertia: b.inertia.unwrap_or(mass * b.length * b.length / 12.0),
+                inertia,
             });
         }
         chains.push(Chain {
@@ -311,128 +351,140 @@ fn planar(
             bars,
         });
     }
-    let find_bar = |name: &str| {
-        chains.iter().enumerate().find_map(|(ci, c)| {
-            c.bars
-                .iter()
-                .position(|b| b.name == name)
-                .map(|bi| (ci, bi))
-        })
-    };
+    Ok(chains)
+}
 
+/// The planar nodes, in file order.
+fn planar_nodes(
+    files: &[NodeFile],
+    chains: &[Chain],
+    ctx: &Ctx,
+    unique: &mut Unique,
+) -> Result<Vec<Node>, NetworkError> {
     let mut nodes = Vec::new();
-    for (i, nd) in file.nodes.iter().enumerate() {
-        unique("node", &nd.name)?;
-        let at = match (&nd.base, &nd.bar) {
-            (Some(p), None) => {
-                if p.get_ref().len() != 2 {
-                    return Err(invalid(
-                        ctx.at(p),
-                        format!(
-                            "nodes[{i}].base: a planar node has [x, y], got {} numbers",
-                            p.get_ref().len()
-                        ),
-                    ));
-                }
-                let p = p.get_ref();
-                if nd.along.is_some() || nd.along_fraction.is_some() || nd.across.is_some() {
-                    return Err(invalid(
-                        None,
-                        format!("nodes[{i}] (`{}`): `along`/`across` belong to nodes on a bar, not base nodes", nd.name),
-                    ));
-                }
-                NodeAt::Base { x: p[0], y: p[1] }
-            }
-            (None, Some(bar)) => {
-                let (chain, bi) = find_bar(bar.get_ref()).ok_or_else(|| {
-                    let names: Vec<&str> = chains
-                        .iter()
-                        .flat_map(|c| c.bars.iter().map(|b| b.name.as_str()))
-                        .collect();
-                    invalid(
-                        Some(line_of(src, bar.span().start)),
-                        format!(
-                            "nodes[{i}].bar: no bar named `{}` (bars: {})",
-                            bar.get_ref(),
-                            names.join(", ")
-                        ),
-                    )
-                })?;
-                let along = along_of(ctx, i, nd, bar)?;
-                NodeAt::Bar {
-                    chain,
-                    bar: bi,
-                    along,
-                    across: nd.across.unwrap_or(0.0),
-                }
-            }
-            _ => {
-                return Err(invalid(
-                    None,
-                    format!(
-                    "nodes[{i}] (`{}`): give exactly one of `base = [x, y]` or `bar = \"NAME\"`",
-                    nd.name
-                ),
-                ))
-            }
-        };
+    for (i, nd) in files.iter().enumerate() {
+        unique.check(ctx, "node", &nd.name)?;
         nodes.push(Node {
             name: nd.name.clone(),
-            at,
+            at: planar_node_at(ctx, i, nd, chains)?,
         });
     }
+    Ok(nodes)
+}
 
-    let names: Vec<&str> = nodes.iter().map(|n: &Node| n.name.as_str()).collect();
-    let node_index = |field: &str, i: usize, s: &Spanned<String>| ctx.node(&names, field, i, s);
+/// Where planar node `i` sits: on the base or on a bar of `chains`.
+fn planar_node_at(
+    ctx: &Ctx,
+    i: usize,
+    nd: &NodeFile,
+    chains: &[Chain],
+) -> Result<NodeAt, NetworkError> {
+    match (&nd.base, &nd.bar) {
+        (Some(p), None) => {
+            if p.get_ref().len() != 2 {
+                return Err(ctx.invalid(
+                    ctx.at(p),
+                    format!(
+                        "nodes[{i}].base: a planar node has [x, y], got {} numbers",
+                        p.get_ref().len()
+                    ),
+                ));
+            }
+            let p = p.get_ref();
+            if nd.along.is_some() || nd.along_fraction.is_some() || nd.across.is_some() {
+                return Err(ctx.invalid(
+                    None,
+                    format!("nodes[{i}] (`{}`): `along`/`across` belong to nodes on a bar, not base nodes", nd.name),
+                ));
+            }
+            Ok(NodeAt::Base { x: p[0], y: p[1] })
+        }
+        (None, Some(bar)) => {
+            let found = chains.iter().enumerate().find_map(|(ci, c)| {
+                c.bars
+                    .iter()
+                    .position(|b| b.name == *bar.get_ref())
+                    .map(|bi| (ci, bi))
+            });
+            let (chain, bi) = found.ok_or_else(|| {
+                let names = chains
+                    .iter()
+                    .flat_map(|c| c.bars.iter().map(|b| b.name.as_str()));
+                no_bar(ctx, i, bar, names)
+            })?;
+            let along = along_of(ctx, i, nd, bar)?;
+            Ok(NodeAt::Bar {
+                chain,
+                bar: bi,
+                along,
+                across: nd.across.unwrap_or(0.0),
+            })
+        }
+        _ => Err(ctx.invalid(
+            None,
+            format!(
+                "nodes[{i}] (`{}`): give exactly one of `base = [x, y]` or `bar = \"NAME\"`",
+                nd.name
+            ),
+        )),
+    }
+}
 
+/// `nodes[i].bar` names no bar of `names`.
+fn no_bar<'a>(
+    ctx: &Ctx,
+    i: usize,
+    bar: &Spanned<String>,
+    names: impl Iterator<Item = &'a str>,
+) -> NetworkError {
+    let names: Vec<&str> = names.collect();
+    ctx.invalid(
+        ctx.at(bar),
+        format!(
+            "nodes[{i}].bar: no bar named `{}` (bars: {})",
+            bar.get_ref(),
+            names.join(", ")
+        ),
+    )
+}
+
+/// The node indices of straight tendon `i` from `a` to `b`, two distinct
+/// nodes of `names`.
+fn straight_ends(
+    ctx: &Ctx,
+    names: &[&str],
+    i: usize,
+    a: &Spanned<String>,
+    b: &Spanned<String>,
+) -> Result<(usize, usize), NetworkError> {
+    let from = ctx.node(names, "from", i, a)?;
+    let to = ctx.node(names, "to", i, b)?;
+    if from == to {
+        return Err(ctx.invalid(
+            ctx.at(b),
+            format!(
+                "tendons[{i}].to: same node as `from` (`{}`), a zero-length tendon",
+                b.get_ref()
+            ),
+        ));
+    }
+    Ok((from, to))
+}
+
+/// The planar tendons, in file order.
+fn planar_tendons(
+    file: &NetworkFile,
+    chains: &[Chain],
+    nodes: &[Node],
+    ctx: &Ctx,
+    unique: &mut Unique,
+    default_yield: f64,
+) -> Result<Vec<Tendon>, NetworkError> {
+    let names: Vec<&str> = nodes.iter().map(|n| n.name.as_str()).collect();
     let mut tendons = Vec::new();
     for (i, t) in file.tendons.iter().enumerate() {
-        unique("tendon", &t.name)?;
-        let kind = match (&t.from, &t.to, &t.chain, &t.radii) {
-            (Some(a), Some(b), None, None) => {
-                let from = node_index("from", i, a)?;
-                let to = node_index("to", i, b)?;
-                if from == to {
-                    return Err(invalid(
-                        Some(line_of(src, b.span().start)),
-                        format!("tendons[{i}].to: same node as `from` (`{}`), a zero-length tendon", b.get_ref()),
-                    ));
-                }
-                TendonKind::Straight { from, to }
-            }
-            (None, None, Some(c), Some(radii)) => {
-                let chain = chains.iter().position(|ch| ch.name == *c.get_ref()).ok_or_else(|| {
-                    invalid(
-                        Some(line_of(src, c.span().start)),
-                        format!("tendons[{i}].chain: no chain named `{}`", c.get_ref()),
-                    )
-                })?;
-                if radii.len() != chains[chain].bars.len() {
-                    return Err(invalid(
-                        Some(line_of(src, c.span().start)),
-                        format!(
-                            "tendons[{i}].radii: {} entries, chain `{}` has {} joints",
-                            radii.len(),
-                            c.get_ref(),
-                            chains[chain].bars.len()
-                        ),
-                    ));
-                }
-                TendonKind::Pulley {
-                    chain,
-                    radii: radii.clone(),
-                }
-            }
-            _ => {
-                return Err(invalid(
-                    None,
-                    format!(
-                        "tendons[{i}] (`{}`): a tendon is either straight (`from` and `to`) or a pulley (`chain` and `radii`)",
-                        t.name
-                    ),
-                ))
-            }
-        };
+        unique.check(ctx, "tendon", &t.name)?;
+        let kind = planar_tendon_kind(ctx, i, t, chains, &names)?;
         let yield_force = ctx.tendon_yield(i, t, default_yield)?;
         tendons.push(Tendon {
             name: t.name.clone(),
@@ -440,15 +492,57 @@ fn planar(
             yield_force,
         });
     }
+    Ok(tendons)
+}
 
-    let net = Network {
-        name: file.name.unwrap_or_else(|| default_name.to_string()),
-        chains,
-        nodes,
-        tendons,
-    };
-    net.validate().map_err(|m| invalid(None, m.to_string()))?;
-    Ok(net)
+/// Planar tendon `i`: straight between two of the nodes `names`, or a
+/// pulley routing along one of `chains`.
+fn planar_tendon_kind(
+    ctx: &Ctx,
+    i: usize,
+    t: &TendonFile,
+    chains: &[Chain],
+    names: &[&str],
+) -> Result<TendonKind, NetworkError> {
+    match (&t.from, &t.to, &t.chain, &t.radii) {
+        (Some(a), Some(b), None, None) => {
+            let (from, to) = straight_ends(ctx, names, i, a, b)?;
+            Ok(TendonKind::Straight { from, to })
+        }
+        (None, None, Some(c), Some(radii)) => {
+            let chain = chains
+                .iter()
+                .position(|ch| ch.name == *c.get_ref())
+                .ok_or_else(|| {
+                    ctx.invalid(
+                        ctx.at(c),
+                        format!("tendons[{i}].chain: no chain named `{}`", c.get_ref()),
+                    )
+                })?;
+            if radii.len() != chains[chain].bars.len() {
+                return Err(ctx.invalid(
+                    ctx.at(c),
+                    format!(
+                        "tendons[{i}].radii: {} entries, chain `{}` has {} joints",
+                        radii.len(),
+                        c.get_ref(),
+                        chains[chain].bars.len()
+                    ),
+                ));
+            }
+            Ok(TendonKind::Pulley {
+                chain,
+                radii: radii.clone(),
+            })
+        }
+        _ => Err(ctx.invalid(
+            None,
+            format!(
+                "tendons[{i}] (`{}`): a tendon is either straight (`from` and `to`) or a pulley (`chain` and `radii`)",
+                t.name
+            ),
+        )),
+    }
 }
 
 /// The 3-D side of [`parse_any`]: `[[bars]]` with their home-pose ends,
@@ -464,134 +558,169 @@ fn spatial(
     let mut home = Vec::new();
     for (bi, b) in file.bars.iter().enumerate() {
         unique.check(ctx, "bar", &b.name)?;
-        let [e0, e1] = *b.ends.get_ref();
-        if !e0.iter().chain(&e1).all(|v| v.is_finite()) {
-            return Err(ctx.invalid(ctx.at(&b.ends), format!("bars[{bi}].ends: must be finite")));
-        }
-        let d = [e1[0] - e0[0], e1[1] - e0[1], e1[2] - e0[2]];
-        let len = (d[0] * d[0] + d[1] * d[1] + d[2] * d[2]).sqrt();
-        if !(len > 0.0) {
+        bars.push(spatial_bar(ctx, bi, b, &mut home)?);
+    }
+    let nodes = spatial_nodes(&file.nodes, &bars, ctx, &mut unique)?;
+    let tendons = spatial_tendons(&file, &nodes, ctx, &mut unique, default_yield)?;
+    let net = SpatialNetwork {
+        name: network_name(file.name, default_name),
+        bars,
+        nodes,
+        tendons,
+        home: Some(home),
+    };
+    net.validate()
+        .map_err(|m| ctx.invalid(None, m.to_string()))?;
+    Ok(net)
+}
+
+/// 3-D bar `bi` from its home-pose ends; appends its home coordinates
+/// (`θ, φ` for a pinned bar, its centre of mass and `θ, φ` for a free one)
+/// to `home`.
+fn spatial_bar(
+    ctx: &Ctx,
+    bi: usize,
+    b: &Bar3File,
+    home: &mut Vec<f64>,
+) -> Result<SpatialBar, NetworkError> {
+    let [e0, e1] = *b.ends.get_ref();
+    if !e0.iter().chain(&e1).all(|v| v.is_finite()) {
+        return Err(ctx.invalid(ctx.at(&b.ends), format!("bars[{bi}].ends: must be finite")));
+    }
+    let d = [e1[0] - e0[0], e1[1] - e0[1], e1[2] - e0[2]];
+    let len = (d[0] * d[0] + d[1] * d[1] + d[2] * d[2]).sqrt();
+    if !(len > 0.0) {
+        return Err(ctx.invalid(
+            ctx.at(&b.ends),
+            format!("bars[{bi}].ends: the two ends of `{}` coincide", b.name),
+        ));
+    }
+    let length = match b.length {
+        Some(l) if (l - len).abs() > 1e-6 * len => {
             return Err(ctx.invalid(
                 ctx.at(&b.ends),
-                format!("bars[{bi}].ends: the two ends of `{}` coincide", b.name),
-            ));
+                format!("bars[{bi}].length = {l} but its ends are {len} apart"),
+            ))
         }
-        let length = match b.length {
-            Some(l) if (l - len).abs() > 1e-6 * len => {
-                return Err(ctx.invalid(
-                    ctx.at(&b.ends),
-                    format!("bars[{bi}].length = {l} but its ends are {len} apart"),
-                ))
-            }
-            Some(l) => l,
-            None => len,
-        };
-        let mass = b.mass.unwrap_or(1.0);
-        let com = b.com.unwrap_or(length / 2.0);
-        let (theta, phi) =
-            super::spatial::angles(glam::DVec3::from_array(e0), glam::DVec3::from_array(e1));
-        let mount = match b.mount.get_ref().as_str() {
-            "pinned" => {
-                home.extend([theta, phi]);
-                Mount::Pinned { pivot: e0 }
-            }
-            "free" => {
-                let c: Vec<f64> = (0..3).map(|k| e0[k] + com * d[k] / len).collect();
-                home.extend([c[0], c[1], c[2], theta, phi]);
-                Mount::Free
-            }
-            other => {
-                return Err(ctx.invalid(
-                    ctx.at(&b.mount),
-                    format!("bars[{bi}].mount: `{other}` is not `pinned` or `free`"),
-                ))
-            }
-        };
-        bars.push(SpatialBar {
-            name: b.name.clone(),
-            mount,
-            length,
-            com,
-            mass,
-            inertia: b.inertia.unwrap_or(mass * length * length / 12.0),
-        });
-    }
-
-    let mut nodes = Vec::new();
-    for (i, nd) in file.nodes.iter().enumerate() {
-        unique.check(ctx, "node", &nd.name)?;
-        if nd.across.is_some() {
+        Some(l) => l,
+        None => len,
+    };
+    let (com, mass, inertia) = inertials(length, b.com, b.mass, b.inertia);
+    let (theta, phi) =
+        super::spatial::angles(glam::DVec3::from_array(e0), glam::DVec3::from_array(e1));
+    let mount = match b.mount.get_ref().as_str() {
+        "pinned" => {
+            home.extend([theta, phi]);
+            Mount::Pinned { pivot: e0 }
+        }
+        "free" => {
+            let c: Vec<f64> = (0..3).map(|k| e0[k] + com * d[k] / len).collect();
+            home.extend([c[0], c[1], c[2], theta, phi]);
+            Mount::Free
+        }
+        other => {
             return Err(ctx.invalid(
-                None,
-                format!(
-                    "nodes[{i}] (`{}`): 3-D nodes sit on a bar's axis; `across` is planar only",
-                    nd.name
-                ),
-            ));
+                ctx.at(&b.mount),
+                format!("bars[{bi}].mount: `{other}` is not `pinned` or `free`"),
+            ))
         }
-        let at = match (&nd.base, &nd.bar) {
-            (Some(p), None) => {
-                let v = p.get_ref();
-                if v.len() != 3 {
-                    return Err(ctx.invalid(
-                        ctx.at(p),
-                        format!(
-                            "nodes[{i}].base: a 3-D node has [x, y, z], got {} numbers",
-                            v.len()
-                        ),
-                    ));
-                }
-                if nd.along.is_some() || nd.along_fraction.is_some() {
-                    return Err(ctx.invalid(
-                        ctx.at(p),
-                        format!(
-                            "nodes[{i}] (`{}`): `along` belongs to nodes on a bar, not base nodes",
-                            nd.name
-                        ),
-                    ));
-                }
-                SpatialNodeAt::Base([v[0], v[1], v[2]])
-            }
-            (None, Some(bar)) => {
-                let b = bars
-                    .iter()
-                    .position(|b| b.name == *bar.get_ref())
-                    .ok_or_else(|| {
-                        let names: Vec<&str> = bars.iter().map(|b| b.name.as_str()).collect();
-                        ctx.invalid(
-                            ctx.at(bar),
-                            format!(
-                                "nodes[{i}].bar: no bar named `{}` (bars: {})",
-                                bar.get_ref(),
-                                names.join(", ")
-                            ),
-                        )
-                    })?;
-                SpatialNodeAt::Bar {
-                    bar: b,
-                    along: along_of(ctx, i, nd, bar)?,
-                }
-            }
-            _ => {
-                return Err(ctx.invalid(
-                    None,
-                    format!(
-                    "nodes[{i}] (`{}`): give exactly one of `base = [x, y, z]` or `bar = \"NAME\"`",
-                    nd.name
-                ),
-                ))
-            }
-        };
+    };
+    Ok(SpatialBar {
+        name: b.name.clone(),
+        mount,
+        length,
+        com,
+        mass,
+        inertia,
+    })
+}
+
+/// The 3-D nodes, in file order.
+fn spatial_nodes(
+    files: &[NodeFile],
+    bars: &[SpatialBar],
+    ctx: &Ctx,
+    unique: &mut Unique,
+) -> Result<Vec<SpatialNode>, NetworkError> {
+    let mut nodes = Vec::new();
+    for (i, nd) in files.iter().enumerate() {
+        unique.check(ctx, "node", &nd.name)?;
         nodes.push(SpatialNode {
             name: nd.name.clone(),
-            at,
+            at: spatial_node_at(ctx, i, nd, bars)?,
         });
     }
+    Ok(nodes)
+}
 
-    let names: Vec<&str> = nodes
-        .iter()
-        .map(|n: &SpatialNode| n.name.as_str())
-        .collect();
+/// Where 3-D node `i` sits: on the base or on the axis of one of `bars`.
+fn spatial_node_at(
+    ctx: &Ctx,
+    i: usize,
+    nd: &NodeFile,
+    bars: &[SpatialBar],
+) -> Result<SpatialNodeAt, NetworkError> {
+    if nd.across.is_some() {
+        return Err(ctx.invalid(
+            None,
+            format!(
+                "nodes[{i}] (`{}`): 3-D nodes sit on a bar's axis; `across` is planar only",
+                nd.name
+            ),
+        ));
+    }
+    match (&nd.base, &nd.bar) {
+        (Some(p), None) => {
+            let v = p.get_ref();
+            if v.len() != 3 {
+                return Err(ctx.invalid(
+                    ctx.at(p),
+                    format!(
+                        "nodes[{i}].base: a 3-D node has [x, y, z], got {} numbers",
+                        v.len()
+                    ),
+                ));
+            }
+            if nd.along.is_some() || nd.along_fraction.is_some() {
+                return Err(ctx.invalid(
+                    ctx.at(p),
+                    format!(
+                        "nodes[{i}] (`{}`): `along` belongs to nodes on a bar, not base nodes",
+                        nd.name
+                    ),
+                ));
+            }
+            Ok(SpatialNodeAt::Base([v[0], v[1], v[2]]))
+        }
+        (None, Some(bar)) => {
+            let b = bars
+                .iter()
+                .position(|b| b.name == *bar.get_ref())
+                .ok_or_else(|| no_bar(ctx, i, bar, bars.iter().map(|b| b.name.as_str())))?;
+            Ok(SpatialNodeAt::Bar {
+                bar: b,
+                along: along_of(ctx, i, nd, bar)?,
+            })
+        }
+        _ => Err(ctx.invalid(
+            None,
+            format!(
+                "nodes[{i}] (`{}`): give exactly one of `base = [x, y, z]` or `bar = \"NAME\"`",
+                nd.name
+            ),
+        )),
+    }
+}
+
+/// The 3-D tendons (straight only), in file order.
+fn spatial_tendons(
+    file: &NetworkFile,
+    nodes: &[SpatialNode],
+    ctx: &Ctx,
+    unique: &mut Unique,
+    default_yield: f64,
+) -> Result<Vec<SpatialTendon>, NetworkError> {
+    let names: Vec<&str> = nodes.iter().map(|n| n.name.as_str()).collect();
     let mut tendons = Vec::new();
     for (i, t) in file.tendons.iter().enumerate() {
         unique.check(ctx, "tendon", &t.name)?;
@@ -601,17 +730,7 @@ fn spatial(
                 format!("tendons[{i}] (`{}`): a 3-D tendon is straight, `from` and `to` (pulley routings are planar)", t.name),
             ));
         };
-        let from = ctx.node(&names, "from", i, a)?;
-        let to = ctx.node(&names, "to", i, b)?;
-        if from == to {
-            return Err(ctx.invalid(
-                ctx.at(b),
-                format!(
-                    "tendons[{i}].to: same node as `from` (`{}`), a zero-length tendon",
-                    b.get_ref()
-                ),
-            ));
-        }
+        let (from, to) = straight_ends(ctx, &names, i, a, b)?;
         tendons.push(SpatialTendon {
             name: t.name.clone(),
             from,
@@ -619,16 +738,7 @@ fn spatial(
             yield_force: ctx.tendon_yield(i, t, default_yield)?,
         });
     }
-    let net = SpatialNetwork {
-        name: file.name.unwrap_or_else(|| default_name.to_string()),
-        bars,
-        nodes,
-        tendons,
-        home: Some(home),
-    };
-    net.validate()
-        .map_err(|m| ctx.invalid(None, m.to_string()))?;
-    Ok(net)
+    Ok(tendons)
 }
 
 /// `along` / `along_fraction` of a node on a bar (exactly one of them).

@@ -56,15 +56,13 @@ pub fn draw_network(
         let g = net.coupling(q).map_err(Infeasible::from)?;
         saturation::evaluate(&g, &net.yields(), tau)
     });
-    let ev = evaluation.as_ref().and_then(|e| e.as_ref().ok());
+    let sketch = Sketch::new(net, q, tau, evaluation.as_ref(), None);
     let res = if svg {
         let root = SVGBackend::new(file, size).into_drawing_area();
-        draw(&root, &root, net, q, tau, evaluation.as_ref(), ev, None)
-            .and_then(|_| root.present().map_err(s))
+        draw(&root, &root, &sketch).and_then(|_| root.present().map_err(s))
     } else {
         let root = BitMapBackend::new(file, size).into_drawing_area();
-        draw(&root, &root, net, q, tau, evaluation.as_ref(), ev, None)
-            .and_then(|_| root.present().map_err(s))
+        draw(&root, &root, &sketch).and_then(|_| root.present().map_err(s))
     };
     res.map_err(err(file))?;
     Ok(Drawn {
@@ -117,12 +115,10 @@ pub fn draw_network_on<DB: DrawingBackend>(
         let g = net.coupling(q).map_err(Infeasible::from)?;
         saturation::evaluate(&g, &net.yields(), tau)
     });
-    let ev = evaluation.as_ref().and_then(|e| e.as_ref().ok());
-    draw(root, area, net, q, tau, evaluation.as_ref(), ev, emphasis).map_err(|message| {
-        PlotError::Draw {
-            path: net.name.clone(),
-            message,
-        }
+    let sketch = Sketch::new(net, q, tau, evaluation.as_ref(), emphasis);
+    draw(root, area, &sketch).map_err(|message| PlotError::Draw {
+        path: net.name.clone(),
+        message,
     })
 }
 
@@ -130,34 +126,106 @@ fn list(v: &[f64], f: impl Fn(f64) -> String) -> String {
     v.iter().map(|x| f(*x)).collect::<Vec<_>>().join(", ")
 }
 
+/// What one drawing of a planar network shows: the network at `q`, the
+/// torque `tau` and its evaluation, the tendon colouring.
+struct Sketch<'a> {
+    net: &'a Network,
+    q: &'a [f64],
+    tau: Option<&'a [f64]>,
+    outcome: Option<&'a Result<Evaluation, Infeasible>>,
+    ev: Option<&'a Evaluation>,
+    emphasis: Option<&'a [bool]>,
+    /// The largest yield force, the top of the tension colour bar (N).
+    fmax: f64,
+    cmap: ColorMap,
+}
+
+impl<'a> Sketch<'a> {
+    fn new(
+        net: &'a Network,
+        q: &'a [f64],
+        tau: Option<&'a [f64]>,
+        outcome: Option<&'a Result<Evaluation, Infeasible>>,
+        emphasis: Option<&'a [bool]>,
+    ) -> Self {
+        Sketch {
+            net,
+            q,
+            tau,
+            outcome,
+            ev: outcome.and_then(|e| e.as_ref().ok()),
+            emphasis,
+            fmax: net.yields().iter().copied().fold(0.0, f64::max),
+            cmap: ColorMap::Viridis,
+        }
+    }
+
+    /// Tendon `j`'s colour (see [`tendon_color`]).
+    fn color(&self, j: usize) -> RGBColor {
+        tendon_color(j, self.ev, self.emphasis, self.fmax, self.cmap)
+    }
+}
+
+/// Tendon labels to draw last: where (m) and what.
+type Labels = Vec<((f64, f64), String)>;
+
 /// Draws into `area`, a part of `root` (the whole backend: absolute pixel
-/// coordinates from the chart refer to its origin).
-#[allow(clippy::too_many_arguments)]
+/// coordinates from the chart refer to its origin): the heading, then the
+/// scene (ground, tendons, bars, nodes, labels), then the colour bar.
 fn draw<DB: DrawingBackend>(
     root: &DrawingArea<DB, Shift>,
     area: &DrawingArea<DB, Shift>,
-    net: &Network,
-    q: &[f64],
-    tau: Option<&[f64]>,
-    outcome: Option<&Result<Evaluation, Infeasible>>,
-    ev: Option<&Evaluation>,
-    emphasis: Option<&[bool]>,
+    sk: &Sketch,
 ) -> Result<(), String> {
     area.fill(&WHITE).map_err(s)?;
     let (w, _) = area.dim_in_pixel();
+    let (top, rest) = area.split_vertically(64);
+    draw_heading(&top, w, sk)?;
+    let cbar_w = if sk.ev.is_some() { 110 } else { 0 };
+    let (scene, cbar) = rest.split_horizontally(w - cbar_w);
+
+    // Geometry.
+    let net = sk.net;
+    let chains = net.bar_endpoints(sk.q);
+    let nodes = net.node_positions(sk.q);
+    let pts = scene_points(net, &chains, &nodes);
+    let (mut chart, per_px, ext) = scene_chart(&scene, &pts, 0.14, "x (m)", "y (m)")?;
+    let px_per_m = 1.0 / per_px;
+
+    draw_grounds(root, &chart, net, &nodes)?;
+    let mut labels = draw_pulleys(&mut chart, sk, &chains)?;
+    labels.extend(draw_straight(&mut chart, sk, &nodes)?);
+    let bar_w = (0.035 * ext * px_per_m).clamp(4.0, 14.0) as u32;
+    draw_bars(root, &mut chart, &chains, bar_w)?;
+    draw_nodes(root, &chart, net, &nodes)?;
+    draw_labels(root, &chart, labels)?;
+
+    if sk.ev.is_some() {
+        let (_, yr) = chart.plotting_area().get_pixel_range();
+        tension_bar(root, &cbar, yr, sk.fmax, sk.cmap)?;
+    }
+    Ok(())
+}
+
+/// The title (network, `q`, `τ`) and the subtitle (the evaluation) in `top`,
+/// `w` pixels wide.
+fn draw_heading<DB: DrawingBackend>(
+    top: &DrawingArea<DB, Shift>,
+    w: u32,
+    sk: &Sketch,
+) -> Result<(), String> {
     let mut title = format!(
         "{}  at  q = ({})",
-        net.name,
-        list(q, |a| format!("{}°", fmt_tick(a.to_degrees())))
+        sk.net.name,
+        list(sk.q, |a| format!("{}°", fmt_tick(a.to_degrees())))
     );
-    if let Some(t) = tau {
+    if let Some(t) = sk.tau {
         title.push_str(&format!("   τ = ({}) N·m", list(t, fmt_tick)));
     }
-    let subtitle = match outcome {
+    let subtitle = match sk.outcome {
         None => "tendons in brown; give --tau to colour them by tension".to_string(),
         Some(o) => outcome_line(o, ", tensions t∞ minimise the saturation"),
     };
-    let (top, rest) = area.split_vertically(64);
     top.draw(&Text::new(
         title,
         (w as i32 / 2, 22),
@@ -177,13 +245,12 @@ fn draw<DB: DrawingBackend>(
             .pos(Pos::new(HPos::Center, VPos::Center)),
     ))
     .map_err(s)?;
-    let cbar_w = if ev.is_some() { 110 } else { 0 };
-    let (scene, cbar) = rest.split_horizontally(w - cbar_w);
+    Ok(())
+}
 
-    // Geometry.
-    let chains = net.bar_endpoints(q);
-    let nodes = net.node_positions(q);
-    let offs = net.chain_offsets();
+/// Every point the scene must hold: the joints, the nodes and the boxes
+/// of the pulley circles (m).
+fn scene_points(net: &Network, chains: &[Vec<[f64; 2]>], nodes: &[[f64; 2]]) -> Vec<(f64, f64)> {
     let mut pts: Vec<[f64; 2]> = chains.iter().flatten().copied().collect();
     pts.extend(nodes.iter().copied());
     for t in &net.tendons {
@@ -195,17 +262,16 @@ fn draw<DB: DrawingBackend>(
             }
         }
     }
-    let pts: Vec<(f64, f64)> = pts.iter().map(|p| (p[0], p[1])).collect();
-    let (mut chart, per_px, ext) = scene_chart(&scene, &pts, 0.14, "x (m)", "y (m)")?;
-    let px_per_m = 1.0 / per_px;
+    pts.iter().map(|p| (p[0], p[1])).collect()
+}
 
-    let fmax = net.yields().iter().copied().fold(0.0, f64::max);
-    let cmap = ColorMap::Viridis;
-    let tendon_color = |j: usize| tendon_color(j, ev, emphasis, fmax, cmap);
-    let label_font = (FONT, 13).into_font().color(&BLACK);
-    let mut labels: Vec<((f64, f64), String)> = Vec::new();
-
-    // Ground: fixed nodes and chain bases.
+/// Ground: a hatched triangle under each chain base and fixed node.
+fn draw_grounds<DB: DrawingBackend>(
+    root: &DrawingArea<DB, Shift>,
+    chart: &SceneChart<DB>,
+    net: &Network,
+    nodes: &[[f64; 2]],
+) -> Result<(), String> {
     let ground = RGBColor(0x60, 0x60, 0x60);
     let mut grounds: Vec<[f64; 2]> = net.chains.iter().map(|c| c.base).collect();
     for (i, nd) in net.nodes.iter().enumerate() {
@@ -237,9 +303,19 @@ fn draw<DB: DrawingBackend>(
             .map_err(s)?;
         }
     }
+    Ok(())
+}
 
-    // Pulley tendons: arcs of their radius around each joint they wrap.
-    for (j, t) in net.tendons.iter().enumerate() {
+/// Pulley tendons: arcs of their radius around each joint they wrap; with
+/// the label of each at its first arc.
+fn draw_pulleys<DB: DrawingBackend>(
+    chart: &mut SceneChart<DB>,
+    sk: &Sketch,
+    chains: &[Vec<[f64; 2]>],
+) -> Result<Labels, String> {
+    let offs = sk.net.chain_offsets();
+    let mut labels = Labels::new();
+    for (j, t) in sk.net.tendons.iter().enumerate() {
         if let TendonKind::Pulley { chain, radii } = &t.kind {
             for (k, r) in radii.iter().enumerate() {
                 if *r == 0.0 {
@@ -248,7 +324,7 @@ fn draw<DB: DrawingBackend>(
                 let c = chains[*chain][k];
                 // A positive radius winds on one side of the joint: draw the
                 // half circle on that side of the bar (left of it for r > 0).
-                let th = q[offs[*chain] + k];
+                let th = sk.q[offs[*chain] + k];
                 let start = th + if *r > 0.0 { 0.0 } else { std::f64::consts::PI };
                 let arc: Vec<(f64, f64)> = (0..=48)
                     .map(|i| {
@@ -260,34 +336,51 @@ fn draw<DB: DrawingBackend>(
                 chart
                     .draw_series(std::iter::once(PathElement::new(
                         arc,
-                        tendon_color(j).stroke_width(4),
+                        sk.color(j).stroke_width(4),
                     )))
                     .map_err(s)?;
                 if radii[..k].iter().all(|r| *r == 0.0) {
-                    labels.push((mid, tendon_label(&t.name, j, ev)));
+                    labels.push((mid, tendon_label(&t.name, j, sk.ev)));
                 }
             }
         }
     }
-    // Straight tendons.
-    for (j, t) in net.tendons.iter().enumerate() {
+    Ok(labels)
+}
+
+/// Straight tendons, each labelled at its middle.
+fn draw_straight<DB: DrawingBackend>(
+    chart: &mut SceneChart<DB>,
+    sk: &Sketch,
+    nodes: &[[f64; 2]],
+) -> Result<Labels, String> {
+    let mut labels = Labels::new();
+    for (j, t) in sk.net.tendons.iter().enumerate() {
         if let TendonKind::Straight { from, to } = t.kind {
             let (a, b) = (nodes[from], nodes[to]);
             chart
                 .draw_series(std::iter::once(PathElement::new(
                     vec![(a[0], a[1]), (b[0], b[1])],
-                    tendon_color(j).stroke_width(3),
+                    sk.color(j).stroke_width(3),
                 )))
                 .map_err(s)?;
             labels.push((
                 ((a[0] + b[0]) / 2.0, (a[1] + b[1]) / 2.0),
-                tendon_label(&t.name, j, ev),
+                tendon_label(&t.name, j, sk.ev),
             ));
         }
     }
-    // Bars and joints.
-    let bar_w = (0.035 * ext * px_per_m).clamp(4.0, 14.0) as u32;
-    for ch in &chains {
+    Ok(labels)
+}
+
+/// Bars `bar_w` pixels wide and their joints.
+fn draw_bars<DB: DrawingBackend>(
+    root: &DrawingArea<DB, Shift>,
+    chart: &mut SceneChart<DB>,
+    chains: &[Vec<[f64; 2]>],
+    bar_w: u32,
+) -> Result<(), String> {
+    for ch in chains {
         let line: Vec<(f64, f64)> = ch.iter().map(|p| (p[0], p[1])).collect();
         chart
             .draw_series(std::iter::once(PathElement::new(
@@ -303,7 +396,16 @@ fn draw<DB: DrawingBackend>(
                 .map_err(s)?;
         }
     }
-    // Nodes.
+    Ok(())
+}
+
+/// Nodes: a dot and the node's name.
+fn draw_nodes<DB: DrawingBackend>(
+    root: &DrawingArea<DB, Shift>,
+    chart: &SceneChart<DB>,
+    net: &Network,
+    nodes: &[[f64; 2]],
+) -> Result<(), String> {
     for (i, p) in nodes.iter().enumerate() {
         let c = chart.backend_coord(&(p[0], p[1]));
         root.draw(&Circle::new(c, 4, BLACK.filled())).map_err(s)?;
@@ -317,6 +419,16 @@ fn draw<DB: DrawingBackend>(
         ))
         .map_err(s)?;
     }
+    Ok(())
+}
+
+/// The tendon labels, each on a white box.
+fn draw_labels<DB: DrawingBackend>(
+    root: &DrawingArea<DB, Shift>,
+    chart: &SceneChart<DB>,
+    labels: Labels,
+) -> Result<(), String> {
+    let label_font = (FONT, 13).into_font().color(&BLACK);
     for (at, text) in labels {
         let c = chart.backend_coord(&at);
         let (tw, th) = root.estimate_text_size(&text, &label_font).map_err(s)?;
@@ -335,11 +447,6 @@ fn draw<DB: DrawingBackend>(
             label_font.clone().pos(Pos::new(HPos::Center, VPos::Center)),
         ))
         .map_err(s)?;
-    }
-
-    if ev.is_some() {
-        let (_, yr) = chart.plotting_area().get_pixel_range();
-        tension_bar(root, &cbar, yr, fmax, cmap)?;
     }
     Ok(())
 }
