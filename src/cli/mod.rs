@@ -45,9 +45,14 @@ pub enum Command {
     Study(run::StudyCommand),
     /// Re-check a finished result against the Clarabel LP (f64), point by point.
     ///
+    /// Besides the values: every chunk against its checksum, the manifest's
+    /// axes against the study, each reduction CSV against the journal and
+    /// against the field it reduces.
+    ///
     /// Exit status: 0 every checked value within tolerance, 1 a value out of
-    /// tolerance or an infeasible-mask disagreement, 2 an error, 3 no
-    /// disagreement but some points the LP could not solve.
+    /// tolerance, an infeasible-mask disagreement or a reduction that differs,
+    /// 2 an error, 3 no disagreement but some points unverified (the LP could
+    /// not solve them, or a field is not checkable).
     Verify(verify::VerifyArgs),
     /// Minimum time along a path under tendon saturation (paper §5, Fig. 7).
     Mintime(mintime::MintimeArgs),

@@ -43,6 +43,7 @@ pub struct RunArgs {
     /// After a complete run, re-check N random points against the Clarabel LP
     /// (as `taut verify --samples N`) and record the result in the manifest's
     /// `verify` section; exit 1 on a disagreement, 3 when points are unverified.
+    /// (Exit 4: the result is complete but a `[[plot]]` or the ranking failed.)
     #[arg(long, value_name = "N", value_parser = clap::value_parser!(u64).range(1..))]
     pub verify: Option<u64>,
 }

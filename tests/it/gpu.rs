@@ -45,7 +45,7 @@ fn gpu_equals_cpu_on_random_planar_networks() {
     let tmp = tempfile::tempdir().unwrap();
     let mut rg = ChaCha8Rng::seed_from_u64(44);
     let (mut worst, mut compared, mut masked, mut host) = (0.0f64, 0u64, 0u64, 0u64);
-    let mut cases = 0;
+    let (mut cases, mut points) = (0, 0u64);
     for n in 1..=4usize {
         for m in n + 1..=12 {
             let net = random_network(&mut rg, n, m);
@@ -69,6 +69,7 @@ fn gpu_equals_cpu_on_random_planar_networks() {
             g.reset_timings();
             let b = fields(&study, &g);
             host += g.timings().cpu_points;
+            points += study.points();
             for (fa, fb) in a.iter().zip(&b) {
                 for (x, y) in fa.iter().zip(fb) {
                     if x.is_nan() || y.is_nan() {
@@ -97,6 +98,12 @@ fn gpu_equals_cpu_on_random_planar_networks() {
         "{cases} random networks: {compared} values compared, {masked} infeasible on both, {host} points handed to the f64 host; largest error {worst:.2e} of max(1, S)"
     );
     assert!(compared > 10_000);
+    // The values must come from the kernel: a kernel that handed every point
+    // to the f64 host path would pass the comparison above.
+    assert!(
+        host * 10 <= points,
+        "{host} of {points} points were evaluated on the host, not by the GPU kernel"
+    );
 }
 
 #[test]
