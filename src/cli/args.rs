@@ -118,3 +118,13 @@ pub fn parse_shard(s: &str) -> Result<(u64, u64), String> {
     }
     Ok((k, n))
 }
+
+/// The default output folder of a command run on `study`: `PREFIX-<study
+/// file stem>` in the current folder.
+pub fn default_out(prefix: &str, study: &std::path::Path) -> std::path::PathBuf {
+    let stem = study
+        .file_stem()
+        .map(|s| s.to_string_lossy().into_owned())
+        .unwrap_or_default();
+    std::path::PathBuf::from(format!("{prefix}-{stem}"))
+}

@@ -26,14 +26,10 @@ pub fn run(args: MintimeArgs) -> Result<ExitCode> {
             bail!("--intervals must be at least 2, got {n}");
         }
     }
-    let out = args.out.clone().unwrap_or_else(|| {
-        let stem = args
-            .study
-            .file_stem()
-            .map(|s| s.to_string_lossy().into_owned())
-            .unwrap_or_default();
-        std::path::PathBuf::from(format!("mintime-{stem}"))
-    });
+    let out = args
+        .out
+        .clone()
+        .unwrap_or_else(|| super::args::default_out("mintime", &args.study));
     let rep = output::run(&st, &out, args.intervals, !args.no_plots)?;
     println!(
         "{}  (network {}, n={}, m={})",

@@ -18,14 +18,10 @@ pub struct SimulateArgs {
 pub fn run(args: SimulateArgs) -> Result<ExitCode> {
     use crate::control::{output, study};
     let st = study::load(&args.study)?;
-    let out = args.out.clone().unwrap_or_else(|| {
-        let stem = args
-            .study
-            .file_stem()
-            .map(|s| s.to_string_lossy().into_owned())
-            .unwrap_or_default();
-        std::path::PathBuf::from(format!("simulate-{stem}"))
-    });
+    let out = args
+        .out
+        .clone()
+        .unwrap_or_else(|| super::args::default_out("simulate", &args.study));
     let rep = output::run(&st, &out, !args.no_plots)?;
     let s = &rep.simulation.summary;
     let net = &st.controller.model.net;

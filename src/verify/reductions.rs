@@ -94,9 +94,9 @@ pub fn check(
                     cells.len()
                 ));
             }
-            for (ci, (row, agg)) in rows.iter().zip(&cells).enumerate() {
+            for (ci, (row, cell)) in rows.iter().zip(&cells).enumerate() {
                 let labels = cell_labels(manifest, &kept, &shape, ci);
-                if let Some(why) = compare_row(row, &labels, &ops, agg, f) {
+                if let Some(why) = compare_row(row, &labels, &ops, cell, f) {
                     rep.disagreements += 1;
                     rep.first_problem.get_or_insert(format!(
                         "row {} ({}): {why}",
@@ -131,15 +131,33 @@ fn first_difference(want: &str, got: &str) -> String {
     "the bytes differ (line endings or a trailing newline)".into()
 }
 
+/// One cell of a reduction recomputed from the stored field.
+struct Cell {
+    agg: Agg,
+    /// Its stored values close enough to the metric's feasibility threshold
+    /// that rounding to float32 may have moved them across it.
+    ambiguous: u64,
+}
+
 /// Per cell of the kept axes (row-major, as the engine numbers them), the
 /// aggregate of the stored values.
-fn fold_field(f: &StoredField, shape: &[usize], kept: &[usize]) -> Vec<Agg> {
+fn fold_field(f: &StoredField, shape: &[usize], kept: &[usize]) -> Vec<Cell> {
     let ncells: usize = kept.iter().map(|&a| shape[a]).product();
-    let mut cells: Vec<Agg> = (0..ncells as u64).map(Agg::new).collect();
+    let mut cells: Vec<Cell> = (0..ncells as u64)
+        .map(|c| Cell {
+            agg: Agg::new(c),
+            ambiguous: 0,
+        })
+        .collect();
+    let threshold = f32_threshold(f);
     let mut idx = vec![0usize; shape.len()];
     for &v in f.values {
-        let cell = kept.iter().fold(0usize, |c, &a| c * shape[a] + idx[a]);
-        cells[cell].push(f.metric, v);
+        let cell = &mut cells[kept.iter().fold(0usize, |c, &a| c * shape[a] + idx[a])];
+        cell.agg.push(f.metric, v);
+        if let Some(t) = threshold {
+            cell.ambiguous +=
+                u64::from((v - t).abs() <= 2.0 * f64::from(f32::EPSILON) * t.abs().max(1e-30));
+        }
         // advance the row-major multi-index
         for a in (0..shape.len()).rev() {
             idx[a] += 1;
@@ -175,9 +193,10 @@ fn compare_row(
     row: &str,
     labels: &[String],
     ops: &[Op],
-    agg: &Agg,
+    cell: &Cell,
     f: &StoredField,
 ) -> Option<String> {
+    let agg = &cell.agg;
     let cols: Vec<&str> = row.split(',').collect();
     if cols.len() != labels.len() + ops.len() + 2 {
         return Some(format!(
@@ -223,7 +242,7 @@ fn compare_row(
             }
             Op::FeasibleFraction => {
                 let want = agg.feasible as f64 / agg.points.max(1) as f64;
-                let slack = ambiguous(f, agg) as f64 / agg.points.max(1) as f64;
+                let slack = cell.ambiguous as f64 / agg.points.max(1) as f64;
                 (want, (v - want).abs() <= slack + 1e-15)
             }
         };
@@ -242,23 +261,16 @@ fn as_stored(v: f64, f32: bool) -> f64 {
     }
 }
 
-/// Stored values (of this cell's field) close enough to the metric's
-/// feasibility threshold that rounding may have moved them across it. An
-/// upper bound is all that is needed: it counts every value of the field.
-fn ambiguous(f: &StoredField, agg: &Agg) -> u64 {
+/// The feasibility threshold of the field's metric when its values are
+/// rounded to float32 (so rounding may move a value across it); `None` for
+/// float64 fields and metrics with no threshold.
+fn f32_threshold(f: &StoredField) -> Option<f64> {
     if !f.f32 {
-        return 0;
+        return None;
     }
-    let near = |v: f64, t: f64| (v - t).abs() <= 2.0 * f64::from(f32::EPSILON) * t.abs().max(1e-30);
-    let threshold = match f.metric.feasible_rule() {
-        FeasibleRule::BelowOne | FeasibleRule::AtLeastOne => 1.0,
-        FeasibleRule::Positive => 0.0,
-        FeasibleRule::Never => return 0,
-    };
-    // Only the cell's own values matter, but the aggregate does not keep
-    // them; its min/max bound them: none is near unless the range reaches it.
-    if agg.numeric == 0 || agg.max < threshold - 1e-6 || agg.min > threshold + 1e-6 {
-        return 0;
+    match f.metric.feasible_rule() {
+        FeasibleRule::BelowOne | FeasibleRule::AtLeastOne => Some(1.0),
+        FeasibleRule::Positive => Some(0.0),
+        FeasibleRule::Never => None,
     }
-    f.values.iter().filter(|v| near(**v, threshold)).count() as u64
 }
