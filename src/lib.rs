@@ -14,6 +14,7 @@
 //! - [`output`]: `.npy` fields written in place, the journal of finished chunks, plan and manifest;
 //! - [`run`]: a study into a result directory — runs, shards, resume, merge, the directory lock;
 //! - [`verify`], [`rank`], [`plot`]: consumers of results — LP re-checks, rankings, figures;
+//! - [`cluster`]: a study as a SLURM job array — scripts, submission, status, recovery;
 //! - [`trajectory`]: minimum time along a path (TOPP-RA on Theorem 2 / Corollary 2);
 //! - [`control`]: feedback simulation with an uncertain plant (paper §6, `taut simulate`);
 //! - [`cli`]: the `taut` command line, one file per subcommand.
@@ -22,6 +23,7 @@
 #![allow(clippy::neg_cmp_op_on_partial_ord)]
 
 pub mod cli;
+pub mod cluster;
 pub mod control;
 pub mod engine;
 pub mod lp;

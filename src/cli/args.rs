@@ -101,10 +101,16 @@ pub fn numbers(what: &str, v: &[String]) -> Result<Vec<f64>> {
         .collect()
 }
 
+/// `--shard K/N`, or `--shard slurm`: K and N from the SLURM array task
+/// this process runs in (`cluster::shard_from_env`).
 pub fn parse_shard(s: &str) -> Result<(u64, u64), String> {
+    if s.trim() == "slurm" {
+        return crate::cluster::shard_from_env(|v| std::env::var(v).ok())
+            .map_err(|e| e.to_string());
+    }
     let (k, n) = s
         .split_once('/')
-        .ok_or_else(|| format!("`{s}`: write K/N, e.g. 2/8"))?;
+        .ok_or_else(|| format!("`{s}`: write K/N, e.g. 2/8, or `slurm` in a SLURM array task"))?;
     let k: u64 = k
         .trim()
         .parse()

@@ -11,6 +11,7 @@ mod mintime;
 mod plot;
 mod run;
 mod simulate;
+mod slurm;
 mod verify;
 
 pub use args::{parse_q, parse_q_spatial, parse_tau, parse_tau_spatial};
@@ -67,6 +68,10 @@ pub enum Command {
     /// Compare two networks on the same grid: side-by-side S∞ maps, their
     /// difference, and a table of which sustains more torque where.
     Compare(compare::CompareArgs),
+    /// Run a study as a SLURM job array: one task per shard, then a merge job
+    /// (`--dependency=afterok`) into --out; `--status DIR` and `--resume DIR`
+    /// follow and recover it.
+    Slurm(slurm::SlurmArgs),
 }
 
 pub fn main() -> ExitCode {
@@ -91,6 +96,7 @@ pub fn run(cli: Cli) -> Result<ExitCode> {
         Command::Plot(args) => args.run(),
         Command::Draw(args) => args.run(),
         Command::Compare(args) => args.run(),
+        Command::Slurm(args) => slurm::run(args),
     }
 }
 

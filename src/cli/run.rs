@@ -26,6 +26,8 @@ pub struct RunArgs {
     #[arg(long, value_enum, default_value = "auto")]
     pub backend: BackendChoice,
     /// Evaluate only shard K of N (1 ≤ K ≤ N); join shards with `taut merge`.
+    /// `--shard slurm`: K and N from the SLURM array task it runs in
+    /// (task id − min + 1 of SLURM_ARRAY_TASK_COUNT).
     #[arg(long, value_parser = parse_shard)]
     pub shard: Option<(u64, u64)>,
     /// Continue a killed or partial run in --out, keeping its finished chunks.

@@ -57,7 +57,6 @@ impl DirLock {
     }
 }
 
-/// Prepares `dir`: creates it, checks it is writable and holds no other result.
 /// The lock file of a result directory.
 pub(super) const LOCK_FILE: &str = ".taut.lock";
 
@@ -67,6 +66,21 @@ pub(super) fn is_scratch(name: &str) -> bool {
     name == LOCK_FILE
         || name == ".taut-write-test"
         || (name.starts_with('.') && name.contains(".tmp"))
+}
+
+/// What `taut slurm` keeps beside the result it merges into its `--out`:
+/// the scripts, logs and job record (`slurm/`, marked by `slurm/job.json`)
+/// and the shard results (`shards/`).
+pub const CLUSTER_DIR: &str = "slurm";
+pub const SHARDS_DIR: &str = "shards";
+/// The file that marks `DIR/slurm/` as `taut slurm`'s.
+pub const CLUSTER_JOB_FILE: &str = "job.json";
+
+/// Whether `name` in `dir` is one of `taut slurm`'s folders beside a result
+/// (only where `dir/slurm/job.json` says the folder is a cluster run's).
+fn is_cluster_side(dir: &Path, name: &str) -> bool {
+    (name == CLUSTER_DIR || name == SHARDS_DIR)
+        && dir.join(CLUSTER_DIR).join(CLUSTER_JOB_FILE).is_file()
 }
 
 /// The plan of the result already in the output directory `dir`, if any;
@@ -85,7 +99,7 @@ pub(super) fn check_out_dir(dir: &Path, plan: &Plan) -> Result<Option<Plan>> {
                 .map_err(RunError::io(IoOp::Read, dir))?
                 .flatten()
                 .map(|e| e.file_name().to_string_lossy().into_owned())
-                .filter(|n| !is_scratch(n))
+                .filter(|n| !is_scratch(n) && !is_cluster_side(dir, n))
                 .collect();
             if other.is_empty() {
                 return Ok(None);

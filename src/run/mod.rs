@@ -31,13 +31,15 @@ mod merge;
 mod status;
 
 use dir::{check_out_dir, prepare_dir, read_plan};
-pub use dir::{journal_path, DirLock};
+pub use dir::{journal_path, DirLock, CLUSTER_DIR, CLUSTER_JOB_FILE, SHARDS_DIR};
 pub use error::{FoldProblem, IoOp, LimitError, RunError};
 pub use finish::{finalize, RunInfo};
 use finish::{reduction_texts, repair_reductions};
 pub use merge::merge;
 use status::chunk_range;
-pub use status::{check_complete, chunk_status, ChunkStatus, Fold};
+pub use status::{
+    check_complete, chunk_status, shard_chunks, shard_progress, ChunkStatus, Fold, ShardProgress,
+};
 
 use crate::engine::{chunks, kept_of, Agg, Backend, BackendError, Chunk, FieldSink};
 use crate::output::fields::{runs, FieldFiles};

@@ -68,6 +68,58 @@ pub fn chunk_status(dir: &Path, plan: &Plan, files: &FieldFiles) -> Result<Chunk
     Ok(status)
 }
 
+/// How far shard `K/N` of a study is in its directory.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct ShardProgress {
+    /// Chunks the shard owns that are finished and intact.
+    pub done: u64,
+    /// Chunks the shard owns (`index mod N = K − 1`).
+    pub owned: u64,
+}
+
+impl ShardProgress {
+    pub fn complete(&self) -> bool {
+        self.done == self.owned
+    }
+}
+
+/// How many of `chunks` chunks shard `K/N` owns (`index mod N = K − 1`).
+pub fn shard_chunks(chunks: u64, k: u64, n: u64) -> u64 {
+    chunks / n + u64::from(k - 1 < chunks % n)
+}
+
+/// The progress of shard `K/N` of `plan` in `dir`: `None` when `dir` holds
+/// no plan yet (the task never started); an error when it holds another
+/// study's, or a journal that is not this plan's.
+pub fn shard_progress(dir: &Path, plan: &Plan, k: u64, n: u64) -> Result<Option<ShardProgress>> {
+    if n == 0 || k == 0 || k > n {
+        return Err(RunError::BadShard { k, n });
+    }
+    let Some(have) = read_plan(dir)? else {
+        return Ok(None);
+    };
+    if !have.same_work(plan) {
+        return Err(RunError::OtherStudy {
+            dir: dir.to_path_buf(),
+            why: have.difference(plan),
+        });
+    }
+    let owned = shard_chunks(plan.chunks, k, n);
+    // The plan is written before the field files are created: a task killed
+    // in between has finished nothing.
+    let files = match FieldFiles::open_read(dir, plan) {
+        Ok(f) => f,
+        Err(_) if !journal_path(dir).exists() => return Ok(Some(ShardProgress { done: 0, owned })),
+        Err(e) => return Err(e.into()),
+    };
+    let done = chunk_status(dir, plan, &files)?
+        .good
+        .iter()
+        .filter(|r| r.index % n == k - 1)
+        .count() as u64;
+    Ok(Some(ShardProgress { done, owned }))
+}
+
 /// Internal flat range of chunk `index`.
 pub(super) fn chunk_range(plan: &Plan, index: u64) -> (u64, u64) {
     let start = index * plan.chunk_points;

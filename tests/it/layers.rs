@@ -17,7 +17,7 @@ const LAYERS: &[&[&str]] = &[
     &["engine"],
     &["output"],
     &["run"],
-    &["verify", "rank", "plot"],
+    &["verify", "rank", "plot", "cluster"],
     &["trajectory"],
     &["control"],
     &["cli"],

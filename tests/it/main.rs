@@ -15,6 +15,7 @@ mod layers;
 mod mintime;
 mod oracle;
 mod plot;
+mod slurm;
 mod small;
 mod spatial;
 mod study;
