@@ -15,6 +15,7 @@
 //! - [`run`]: a study into a result directory — runs, shards, resume, merge, the directory lock;
 //! - [`verify`], [`rank`], [`plot`]: consumers of results — LP re-checks, rankings, figures;
 //! - [`cluster`]: a study as a SLURM job array — scripts, submission, status, recovery;
+//! - [`explore`]: the browser explorer — views of a study as cut-down studies, its HTTP server;
 //! - [`trajectory`]: minimum time along a path (TOPP-RA on Theorem 2 / Corollary 2);
 //! - [`control`]: feedback simulation with an uncertain plant (paper §6, `taut simulate`);
 //! - [`cli`]: the `taut` command line, one file per subcommand.
@@ -26,6 +27,7 @@ pub mod cli;
 pub mod cluster;
 pub mod control;
 pub mod engine;
+pub mod explore;
 pub mod lp;
 pub mod model;
 pub mod numeric;

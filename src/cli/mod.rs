@@ -7,6 +7,7 @@ mod args;
 mod compare;
 mod draw;
 mod eval;
+mod explore;
 mod mintime;
 mod plot;
 mod run;
@@ -72,6 +73,10 @@ pub enum Command {
     /// (`--dependency=afterok`) into --out; `--status DIR` and `--resume DIR`
     /// follow and recover it.
     Slurm(slurm::SlurmArgs),
+    /// Explore a study (or a network) in the browser: maps over two chosen
+    /// axes, sliders for the others, the point under the cursor in detail.
+    /// Prints a URL with a token; serves 127.0.0.1 unless --host says otherwise.
+    Explore(explore::ExploreArgs),
 }
 
 pub fn main() -> ExitCode {
@@ -97,6 +102,7 @@ pub fn run(cli: Cli) -> Result<ExitCode> {
         Command::Draw(args) => args.run(),
         Command::Compare(args) => args.run(),
         Command::Slurm(args) => slurm::run(args),
+        Command::Explore(args) => explore::run(args),
     }
 }
 

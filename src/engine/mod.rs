@@ -361,7 +361,7 @@ impl FieldSink for Collect {
 }
 
 /// Evaluates chunks of a study. CPU (f64, rayon) is the reference.
-pub trait Backend: Sync {
+pub trait Backend: Send + Sync {
     /// A line for the user and the manifest (e.g. `cpu (rayon, 2 threads, f64)`).
     fn describe(&self) -> String;
     /// The short name written in the manifest (`cpu`, `gpu`).

@@ -87,6 +87,7 @@ pub(super) fn axes(
             values: (0..networks.len()).map(|i| i as f64).collect(),
             internal: (0..networks.len()).map(|i| i as f64).collect(),
             class: AxisClass::Network,
+            map: super::ValueMap::Index,
             bind: layout_bind
                 .map(str::to_string)
                 .unwrap_or_else(|| specs.join(", ")),
@@ -153,16 +154,19 @@ fn axis(
             "`transform = \"reciprocal\"` needs non-zero values".into()
         ));
     }
-    let internal: Vec<f64> = values
-        .iter()
-        .map(|v| if reciprocal { scale / v } else { v * scale })
-        .collect();
+    let map = if reciprocal {
+        super::ValueMap::Reciprocal(scale)
+    } else {
+        super::ValueMap::Scale(scale)
+    };
+    let internal: Vec<f64> = values.iter().map(|&v| map.apply(v)).collect();
     crate::numeric::signed_all(format_args!("{at}: internal value"), &internal)
         .map_err(|e| StudyError::number(shown, e))?;
     let (terms, bind, all_tau) = bindings(ai, a, &unit, &internal, networks, shown)?;
     let axis = Axis {
         name: a.name.clone(),
         unit,
+        map,
         internal,
         values,
         class: if all_tau {

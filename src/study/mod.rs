@@ -210,6 +210,31 @@ pub struct Axis {
     pub class: AxisClass,
     /// The binding as written, for the manifest.
     pub bind: String,
+    /// How a value in the axis unit becomes its internal value (a study's
+    /// own mapping; not part of plans and manifests, which store values).
+    #[serde(skip)]
+    pub map: ValueMap,
+}
+
+/// The map from an axis value (its unit) to the internal value: `v · s`
+/// (units: deg → rad), or `s / v` (`transform = "reciprocal"`).
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub enum ValueMap {
+    /// Network and layout axes: the value is the index.
+    #[default]
+    Index,
+    Scale(f64),
+    Reciprocal(f64),
+}
+
+impl ValueMap {
+    pub fn apply(self, v: f64) -> f64 {
+        match self {
+            ValueMap::Index => v,
+            ValueMap::Scale(s) => v * s,
+            ValueMap::Reciprocal(s) => s / v,
+        }
+    }
 }
 
 impl Axis {

@@ -18,6 +18,7 @@ const LAYERS: &[&[&str]] = &[
     &["output"],
     &["run"],
     &["verify", "rank", "plot", "cluster"],
+    &["explore"],
     &["trajectory"],
     &["control"],
     &["cli"],

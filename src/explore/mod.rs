@@ -1,0 +1,386 @@
+//! `taut explore`: a study (or a network) in the browser — the metric map
+//! over two chosen axes, a slider for every other axis, the point under the
+//! cursor in detail. The HTTP side is [`server`]; what it answers is here,
+//! as plain functions a test or a benchmark calls without a socket:
+//!
+//! - [`Explorer::describe`]: the study's axes, metrics and limits (the page's controls);
+//! - [`Explorer::map`]: a [`view::MapRequest`] → the metric over two axes,
+//!   evaluated as a cut-down study by the backend `taut run` uses (the bits
+//!   of `taut run`'s field where the view lies on the study's grid), with
+//!   the level curves of `taut plot`;
+//! - [`Explorer::point`]: one point in detail ([`point::PointInfo`]);
+//! - [`Explorer::export_toml`]: the view as a study `taut run` turns into
+//!   the same map (and its figure).
+
+mod error;
+pub mod point;
+pub mod server;
+pub mod view;
+
+pub use error::ExploreError;
+pub use view::{At, Limits, MapRequest};
+
+use crate::engine::Backend;
+use crate::study::{AxisClass, Study, StudyError};
+use serde::Serialize;
+use std::path::{Path, PathBuf};
+use std::time::Instant;
+
+pub struct Explorer {
+    pub study: Study,
+    /// The study's TOML text (generated for a network).
+    pub text: String,
+    /// The study file's folder (network files are relative to it).
+    pub dir: Option<PathBuf>,
+    /// The study file, if the study came from one.
+    pub source: Option<PathBuf>,
+    pub backend: Box<dyn Backend>,
+    pub pool: rayon::ThreadPool,
+    pub limits: Limits,
+}
+
+#[derive(Serialize)]
+pub struct AxisInfo {
+    pub name: String,
+    pub unit: String,
+    pub label: String,
+    /// `network`, `geometry` or `torque`.
+    pub class: &'static str,
+    pub values: Vec<f64>,
+    /// Network names, for a network axis.
+    pub labels: Option<Vec<String>>,
+}
+
+#[derive(Serialize)]
+pub struct MetricInfo {
+    pub name: String,
+    pub quantity: String,
+    pub scale: f64,
+    pub percent: bool,
+}
+
+#[derive(Serialize)]
+pub struct Description {
+    pub title: String,
+    pub n: usize,
+    pub axes: Vec<AxisInfo>,
+    pub metrics: Vec<MetricInfo>,
+    /// The default view: the first two axes with more than one value.
+    pub x: String,
+    pub y: String,
+    pub backend: String,
+    pub max_points: u64,
+    pub max_side: usize,
+    pub dtype: &'static str,
+}
+
+/// A study for a bare network: its first two coordinates over a full turn
+/// (or, for n = 1, the angle against the torque), zero torque.
+pub fn network_study(spec: &str) -> Result<String, StudyError> {
+    let net =
+        crate::model::file::resolve_any(spec, None).map_err(|source| StudyError::Network {
+            path: spec.to_string(),
+            source,
+        })?;
+    let quoted = toml::Value::String(spec.to_string()).to_string();
+    let mut t = format!(
+        "title = \"{} (taut explore)\"\nnetwork = {quoted}\nmetrics = [\"s_inf\", \"s_ls\", \"margin\"]\n",
+        net.name().replace('"', "'")
+    );
+    let angle = |k: usize, steps: usize| {
+        format!("[[axes]]\nname = \"q{k}\"\nbind = \"q.{k}\"\nrange = [0.0, 360.0]\nsteps = {steps}\nunit = \"deg\"\n")
+    };
+    if net.planar().is_none() {
+        return Err(StudyError::Invalid {
+            path: spec.to_string(),
+            message: "a 3-D network needs a study naming its axes (e.g. studies/plant2-twist.toml)"
+                .into(),
+        });
+    }
+    if net.n() == 1 {
+        t += &angle(0, 181);
+        t += "[[axes]]\nname = \"tau0\"\nbind = \"tau.0\"\nrange = [-20.0, 20.0]\nsteps = 161\nunit = \"Nm\"\n";
+    } else {
+        t += &angle(0, 121);
+        t += &angle(1, 121);
+        for k in 2..net.n() {
+            t += &angle(k, 25);
+        }
+        for k in 0..net.n() {
+            t += &format!("[[axes]]\nname = \"tau{k}\"\nbind = \"tau.{k}\"\nrange = [-10.0, 10.0]\nsteps = 21\nunit = \"Nm\"\n");
+        }
+    }
+    Ok(t)
+}
+
+impl Explorer {
+    /// An explorer of the study `text` (read from `path`, if any).
+    pub fn new(
+        text: String,
+        path: Option<&Path>,
+        backend: Box<dyn Backend>,
+        threads: usize,
+        limits: Limits,
+    ) -> Result<Explorer, StudyError> {
+        let study = Study::parse(&text, path)?;
+        let pool = rayon::ThreadPoolBuilder::new()
+            .num_threads(threads.max(1))
+            .thread_name(|i| format!("taut-explore-{i}"))
+            .build()
+            .expect("a thread pool");
+        Ok(Explorer {
+            study,
+            text,
+            dir: path.and_then(|p| p.parent()).map(Path::to_path_buf),
+            source: path.map(Path::to_path_buf),
+            backend,
+            pool,
+            limits,
+        })
+    }
+
+    pub fn describe(&self) -> Description {
+        let s = &self.study;
+        let axes: Vec<AxisInfo> = s
+            .axes
+            .iter()
+            .map(|a| AxisInfo {
+                name: a.name.clone(),
+                unit: a.unit.clone(),
+                label: crate::plot::schema::AxisView {
+                    name: a.name.clone(),
+                    unit: a.unit.clone(),
+                    values: Vec::new(),
+                    labels: None,
+                }
+                .label(),
+                class: match a.class {
+                    AxisClass::Network => "network",
+                    AxisClass::Geometry => "geometry",
+                    AxisClass::Torque => "torque",
+                },
+                values: a.values.clone(),
+                labels: (a.class == AxisClass::Network)
+                    .then(|| s.networks.iter().map(|n| n.name().to_string()).collect()),
+            })
+            .collect();
+        let mut wide = s
+            .axes
+            .iter()
+            .filter(|a| a.len() > 1 && a.class != AxisClass::Network)
+            .chain(
+                s.axes
+                    .iter()
+                    .filter(|a| a.len() > 1 && a.class == AxisClass::Network),
+            )
+            .chain(s.axes.iter().filter(|a| a.len() <= 1))
+            .map(|a| a.name.clone());
+        let x = wide.next().unwrap_or_default();
+        let y = wide.next().unwrap_or_else(|| x.clone());
+        Description {
+            title: s.title.clone(),
+            n: s.n,
+            axes,
+            metrics: s
+                .metrics
+                .iter()
+                .map(|m| {
+                    let q = crate::plot::schema::Quantity::of(m.name());
+                    MetricInfo {
+                        name: m.name().to_string(),
+                        quantity: q.label(),
+                        scale: q.scale,
+                        percent: q.is_saturation(),
+                    }
+                })
+                .collect(),
+            x,
+            y,
+            backend: self.backend.describe(),
+            max_points: self.limits.max_points,
+            max_side: self.limits.max_side,
+            dtype: match s.dtype {
+                crate::study::Dtype::F32 => "f32",
+                crate::study::Dtype::F64 => "f64",
+            },
+        }
+    }
+
+    /// The view's study, checked against the limits.
+    fn map_slice(
+        &self,
+        req: &MapRequest,
+    ) -> Result<(view::Slice, crate::study::Metric), ExploreError> {
+        let s = &self.study;
+        let xi = view::axis_index(s, &req.x)?;
+        let yi = view::axis_index(s, &req.y)?;
+        if xi == yi {
+            return Err(ExploreError::SameAxis(req.x.clone()));
+        }
+        let metric = view::metric_of(s, req.metric.as_deref())?;
+        let nx = req.nx.unwrap_or(s.axes[xi].len()) as u64;
+        let ny = req.ny.unwrap_or(s.axes[yi].len()) as u64;
+        let points = nx.saturating_mul(ny);
+        if points > self.limits.max_points {
+            return Err(ExploreError::TooLarge {
+                points,
+                max: self.limits.max_points,
+            });
+        }
+        let sl = view::slice(
+            s,
+            [Some((xi, req.nx)), Some((yi, req.ny))],
+            &req.at,
+            &self.limits,
+        )?;
+        Ok((sl, metric))
+    }
+
+    /// The map of `req`; `stale()` is asked between chunks.
+    pub fn map(
+        &self,
+        req: &MapRequest,
+        stale: &(dyn Fn() -> bool + Sync),
+    ) -> Result<view::Map, ExploreError> {
+        let (sl, metric) = self.map_slice(req)?;
+        let t0 = Instant::now();
+        let values = view::evaluate_map(&sl, metric, self.backend.as_ref(), &self.pool, stale)?;
+        let ms = t0.elapsed().as_secs_f64() * 1e3;
+        let head = view::map_head(
+            req,
+            &sl,
+            metric,
+            &values,
+            self.backend.name().to_string(),
+            ms,
+        );
+        Ok(view::Map { head, values })
+    }
+
+    pub fn point(&self, req: &point::PointRequest) -> Result<point::PointInfo, ExploreError> {
+        point::point(&self.study, req, &self.limits)
+    }
+
+    /// The view of `req` as a study file: the map axes at the view's
+    /// resolution, every other axis at its one held value, the fields and a
+    /// `[[plot]]` of the map (`explore.png`); reductions, rankings and the
+    /// study's own plots left out. Network files are named by absolute path.
+    pub fn export_toml(&self, req: &MapRequest) -> Result<String, ExploreError> {
+        let (sl, metric) = self.map_slice(req)?;
+        let mut doc: toml::Table = self
+            .text
+            .parse()
+            .map_err(|e: toml::de::Error| ExploreError::Draw(e.to_string()))?;
+        for key in ["plot", "reduce", "rank"] {
+            doc.remove(key);
+        }
+        let title = format!("{} — explorer view", self.study.title);
+        doc.insert("title".into(), title.into());
+        doc.insert(
+            "fields".into(),
+            toml::Value::Array(vec![metric.name().into()]),
+        );
+        let absolute = |v: &toml::Value| -> toml::Value {
+            match (v.as_str(), &self.dir) {
+                (Some(name), Some(dir)) if dir.join(name).is_file() => dir
+                    .join(name)
+                    .canonicalize()
+                    .map(|p| toml::Value::String(p.display().to_string()))
+                    .unwrap_or_else(|_| v.clone()),
+                _ => v.clone(),
+            }
+        };
+        if let Some(v) = doc.get("network").cloned() {
+            doc.insert("network".into(), absolute(&v));
+        }
+        let mut fix = toml::Table::new();
+        if let (Some(i), Some(list)) = (sl.network, doc.get("networks").cloned()) {
+            // A held network: the study of that one network.
+            if let Some(one) = list.as_array().and_then(|a| a.get(i)) {
+                doc.remove("networks");
+                doc.insert("network".into(), absolute(one));
+            }
+        } else if let Some(list) = doc.get("networks").cloned() {
+            if let Some(a) = list.as_array() {
+                let a: Vec<toml::Value> = a.iter().map(absolute).collect();
+                doc.insert("networks".into(), toml::Value::Array(a));
+            }
+        }
+        if let Some(h) = sl.held.iter().find(|h| h.label.is_some()) {
+            // A layout axis stays whole; the figure picks the held layout.
+            if doc.contains_key("layouts") {
+                fix.insert(h.name.clone(), h.label.clone().unwrap_or_default().into());
+            }
+        }
+        let axes = doc
+            .get_mut("axes")
+            .and_then(|a| a.as_array_mut())
+            .ok_or_else(|| ExploreError::Draw("the study text has no [[axes]]".into()))?;
+        for t in axes.iter_mut().filter_map(|a| a.as_table_mut()) {
+            let name = t
+                .get("name")
+                .and_then(|n| n.as_str())
+                .unwrap_or("")
+                .to_string();
+            let mapped = sl
+                .study
+                .axes
+                .iter()
+                .enumerate()
+                .find(|(i, a)| a.name == name && (Some(*i) == sl.x || Some(*i) == sl.y));
+            if let Some((i, a)) = mapped {
+                if a.len() != self.study.axes[i].len() {
+                    t.remove("values");
+                    t.insert(
+                        "range".into(),
+                        toml::Value::Array(vec![a.values[0].into(), a.values[a.len() - 1].into()]),
+                    );
+                    t.insert("steps".into(), (a.len() as i64).into());
+                }
+            } else if let Some(h) = sl.held.iter().find(|h| h.name == name) {
+                t.remove("range");
+                t.remove("steps");
+                t.insert("values".into(), toml::Value::Array(vec![h.value.into()]));
+            }
+        }
+        let q = crate::plot::schema::Quantity::of(metric.name());
+        let mut plot = toml::Table::new();
+        plot.insert("file".into(), "explore.png".into());
+        plot.insert("x".into(), req.x.clone().into());
+        plot.insert("y".into(), req.y.clone().into());
+        let levels = req.levels.clone().unwrap_or_else(|| {
+            if q.is_saturation() {
+                vec![0.2, 0.6, 1.0]
+            } else {
+                Vec::new()
+            }
+        });
+        if !levels.is_empty() {
+            plot.insert(
+                "levels".into(),
+                toml::Value::Array(levels.iter().map(|l| (l * q.scale).into()).collect()),
+            );
+        }
+        let mut panel = toml::Table::new();
+        panel.insert("metric".into(), metric.name().into());
+        if !fix.is_empty() {
+            panel.insert("fix".into(), toml::Value::Table(fix));
+        }
+        plot.insert(
+            "panels".into(),
+            toml::Value::Array(vec![toml::Value::Table(panel)]),
+        );
+        doc.insert(
+            "plot".into(),
+            toml::Value::Array(vec![toml::Value::Table(plot)]),
+        );
+        let body = toml::to_string(&doc).map_err(|e| ExploreError::Draw(e.to_string()))?;
+        Ok(format!(
+            "# Exported by `taut explore` from {}: `taut run THIS.toml --out DIR` writes\n# the map as DIR/{}.npy (and the figure DIR/explore.png).\n{body}",
+            self.source
+                .as_ref()
+                .map_or("a network".to_string(), |d| d.display().to_string()),
+            metric.name()
+        ))
+    }
+}

@@ -1,0 +1,524 @@
+//! `taut explore` at the HTTP level: every endpoint through the router (no
+//! socket), the maps against `taut run` of the same study, the token, the
+//! limits; and the binary on a real port. The browser test is
+//! `tests/browser/test_explore.py` (Chromium, run by `.ci/run`).
+
+use super::common::{taut, write_file};
+use axum::body::Body;
+use axum::http::{Request, StatusCode};
+use http_body_util::BodyExt;
+use std::path::Path;
+use std::sync::Arc;
+use taut::explore::server::{router, AppState};
+use taut::explore::{Explorer, Limits};
+use tower::ServiceExt;
+
+fn repo(p: &str) -> std::path::PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join(p)
+}
+
+const TOKEN: &str = "0123456789abcdef0123456789abcdef";
+
+/// Fig. 3's two networks on a coarser grid, with a design axis (the yield).
+const STUDY: &str = r#"
+title = "explorer test"
+networks = ["single-link-pulley", "single-link-tensegrity"]
+metrics = ["s_inf", "s_ls", "margin"]
+yield = 100.0
+[[axes]]
+name = "theta"
+bind = "q.0"
+range = [30.0, 150.0]
+steps = 61
+unit = "deg"
+[[axes]]
+name = "tau"
+bind = "tau.0"
+range = [-40.0, 40.0]
+steps = 41
+unit = "Nm"
+[[axes]]
+name = "fy"
+bind = "yield"
+values = [60.0, 100.0, 140.0]
+unit = "N"
+"#;
+
+fn explorer(dir: &Path) -> (Arc<AppState>, std::path::PathBuf) {
+    let path = write_file(dir, "study.toml", STUDY);
+    let text = std::fs::read_to_string(&path).unwrap();
+    let backend = Box::new(taut::engine::cpu::CpuBackend { threads: 2 });
+    let ex = Explorer::new(text, Some(&path), backend, 2, Limits::default()).unwrap();
+    (AppState::new(ex, TOKEN.into()), path)
+}
+
+async fn call(
+    st: &Arc<AppState>,
+    method: &str,
+    uri: &str,
+    body: Option<serde_json::Value>,
+    token: Option<&str>,
+) -> (StatusCode, Vec<u8>) {
+    let mut b = Request::builder().method(method).uri(uri);
+    if let Some(t) = token {
+        b = b.header("x-taut-token", t);
+    }
+    let req = match body {
+        Some(v) => b
+            .header("content-type", "application/json")
+            .body(Body::from(v.to_string()))
+            .unwrap(),
+        None => b.body(Body::empty()).unwrap(),
+    };
+    let r = router(st.clone()).oneshot(req).await.unwrap();
+    let status = r.status();
+    (
+        status,
+        r.into_body().collect().await.unwrap().to_bytes().to_vec(),
+    )
+}
+
+/// The head and values of a `/api/map` body.
+fn decode_map(b: &[u8]) -> (serde_json::Value, Vec<f64>) {
+    let n = u32::from_le_bytes(b[..4].try_into().unwrap()) as usize;
+    let head: serde_json::Value = serde_json::from_slice(&b[4..4 + n]).unwrap();
+    let mut off = 4 + n;
+    off += (8 - off % 8) % 8;
+    let vals = match head["dtype"].as_str().unwrap() {
+        "f32" => b[off..]
+            .chunks_exact(4)
+            .map(|c| f32::from_le_bytes(c.try_into().unwrap()) as f64)
+            .collect(),
+        _ => b[off..]
+            .chunks_exact(8)
+            .map(|c| f64::from_le_bytes(c.try_into().unwrap()))
+            .collect(),
+    };
+    (head, vals)
+}
+
+fn same_bits(a: f64, b: f64) -> bool {
+    (a.is_nan() && b.is_nan()) || a.to_bits() == b.to_bits()
+}
+
+fn rt() -> tokio::runtime::Runtime {
+    tokio::runtime::Builder::new_current_thread()
+        .enable_all()
+        .build()
+        .unwrap()
+}
+
+#[test]
+fn a_map_is_the_slice_of_taut_run_to_the_bit() {
+    let tmp = tempfile::tempdir().unwrap();
+    let (st, path) = explorer(tmp.path());
+    let out = tmp.path().join("run");
+    taut()
+        .arg("run")
+        .arg(&path)
+        .arg("--out")
+        .arg(&out)
+        .args(["--backend", "cpu", "-q"])
+        .assert()
+        .success();
+    let (shape, field) =
+        taut::output::npy::read(&std::fs::read(out.join("s_inf.npy")).unwrap()).unwrap();
+    assert_eq!(shape, [2, 61, 41, 3]);
+    let rt = rt();
+    for (net, fy) in [(0usize, 1usize), (1, 0), (1, 2)] {
+        let body = serde_json::json!({
+            "x": "theta", "y": "tau", "metric": "s_inf",
+            "at": {"network": {"index": net}, "fy": {"index": fy}},
+        });
+        let (status, b) = rt.block_on(call(&st, "POST", "/api/map", Some(body), Some(TOKEN)));
+        assert_eq!(status, StatusCode::OK, "{}", String::from_utf8_lossy(&b));
+        let (head, vals) = decode_map(&b);
+        assert_eq!(
+            (head["nx"].as_u64(), head["ny"].as_u64()),
+            (Some(61), Some(41))
+        );
+        for iy in 0..41 {
+            for ix in 0..61 {
+                let want = field[((net * 61 + ix) * 41 + iy) * 3 + fy];
+                let got = vals[iy * 61 + ix];
+                assert!(
+                    same_bits(want, got),
+                    "network {net}, fy {fy}, ({ix}, {iy}): {got} ≠ {want}"
+                );
+            }
+        }
+        // A held value given by value on the grid is that grid point too.
+        let value = [60.0, 100.0, 140.0][fy];
+        let body = serde_json::json!({
+            "x": "theta", "y": "tau",
+            "at": {"network": {"index": net}, "fy": {"value": value}},
+        });
+        let (_, b2) = rt.block_on(call(&st, "POST", "/api/map", Some(body), Some(TOKEN)));
+        assert_eq!(decode_map(&b2).1.len(), vals.len());
+        assert!(decode_map(&b2)
+            .1
+            .iter()
+            .zip(&vals)
+            .all(|(a, b)| same_bits(*a, *b)));
+    }
+    // The map axes may be any two: fy × theta at a held torque.
+    let body = serde_json::json!({"x": "fy", "y": "theta", "at": {"network": {"index": 1}, "tau": {"index": 30}}});
+    let (status, b) = rt.block_on(call(&st, "POST", "/api/map", Some(body), Some(TOKEN)));
+    assert_eq!(status, StatusCode::OK);
+    let (_, vals) = decode_map(&b);
+    for ix in 0..3 {
+        for iy in 0..61 {
+            let want = field[((61 + iy) * 41 + 30) * 3 + ix];
+            assert!(same_bits(want, vals[iy * 3 + ix]));
+        }
+    }
+}
+
+#[test]
+fn an_exported_view_runs_into_the_same_map() {
+    let tmp = tempfile::tempdir().unwrap();
+    let (st, _) = explorer(tmp.path());
+    let rt = rt();
+    // A finer grid than the study's, a held value between grid points.
+    let view = serde_json::json!({
+        "x": "theta", "y": "tau", "metric": "s_ls", "nx": 50, "ny": 33,
+        "at": {"network": {"index": 1}, "fy": {"value": 87.5}},
+    });
+    let (status, b) = rt.block_on(call(
+        &st,
+        "POST",
+        "/api/map",
+        Some(view.clone()),
+        Some(TOKEN),
+    ));
+    assert_eq!(status, StatusCode::OK, "{}", String::from_utf8_lossy(&b));
+    let (head, vals) = decode_map(&b);
+    assert_eq!(head["held"][1]["value"], 87.5);
+    let (status, toml) = rt.block_on(call(&st, "POST", "/api/export", Some(view), Some(TOKEN)));
+    assert_eq!(status, StatusCode::OK);
+    let exported = write_file(tmp.path(), "view.toml", std::str::from_utf8(&toml).unwrap());
+    let out = tmp.path().join("view");
+    taut()
+        .arg("run")
+        .arg(&exported)
+        .arg("--out")
+        .arg(&out)
+        .args(["--backend", "cpu", "-q"])
+        .assert()
+        .success();
+    let (shape, field) =
+        taut::output::npy::read(&std::fs::read(out.join("s_ls.npy")).unwrap()).unwrap();
+    assert_eq!(shape, [50, 33, 1]);
+    for iy in 0..33 {
+        for ix in 0..50 {
+            assert!(
+                same_bits(field[ix * 33 + iy], vals[iy * 50 + ix]),
+                "({ix}, {iy})"
+            );
+        }
+    }
+    assert!(
+        out.join("explore.png").is_file(),
+        "the export draws the map too"
+    );
+}
+
+#[test]
+fn a_point_is_what_taut_eval_says() {
+    let tmp = tempfile::tempdir().unwrap();
+    let (st, _) = explorer(tmp.path());
+    let body = serde_json::json!({"at": {"network": {"index": 1}, "theta": {"value": 60.0}, "tau": {"value": 10.0}, "fy": {"value": 120.0}}});
+    let (status, b) = rt().block_on(call(&st, "POST", "/api/point", Some(body), Some(TOKEN)));
+    assert_eq!(status, StatusCode::OK, "{}", String::from_utf8_lossy(&b));
+    let p: serde_json::Value = serde_json::from_slice(&b).unwrap();
+    let net = write_file(tmp.path(), "net.toml", p["network_toml"].as_str().unwrap());
+    let o = taut()
+        .arg("eval")
+        .arg(&net)
+        .args(["--q", "60deg", "--tau", "10", "--json"])
+        .output()
+        .unwrap();
+    let e: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    for k in ["s_inf", "s_ls", "margin"] {
+        let (a, b) = (p[k].as_f64().unwrap(), e[k].as_f64().unwrap());
+        assert!((a - b).abs() <= 1e-12, "{k}: explorer {a}, eval {b}");
+    }
+    assert_eq!(
+        p["fy"],
+        serde_json::json!([120.0, 120.0]),
+        "the held yield is applied"
+    );
+    assert_eq!(p["t_inf"], e["t_inf"]);
+    assert!(p["svg"].as_str().unwrap().starts_with("<svg"));
+    let adm = &p["admissible"];
+    let [lo, hi] = [
+        adm["bounds"][0][0].as_f64().unwrap(),
+        adm["bounds"][0][1].as_f64().unwrap(),
+    ];
+    // n = 1: the interval Σ min(0, g f), Σ max(0, g f) of G·[0, f_y].
+    let g: Vec<f64> = e["G"][0]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|v| v.as_f64().unwrap())
+        .collect();
+    let want_lo: f64 = g.iter().map(|x| (x * 120.0).min(0.0)).sum();
+    let want_hi: f64 = g.iter().map(|x| (x * 120.0).max(0.0)).sum();
+    assert!((lo - want_lo).abs() < 1e-12 && (hi - want_hi).abs() < 1e-12);
+}
+
+/// Plant 1 (n = 4): the admissible set's slice through τ is where S∞ = 1.
+#[test]
+fn the_admissible_slice_is_the_unit_level_of_s_inf() {
+    let tmp = tempfile::tempdir().unwrap();
+    let text = std::fs::read_to_string(repo("studies/plant1-workspace.toml")).unwrap();
+    let backend = Box::new(taut::engine::cpu::CpuBackend { threads: 2 });
+    let ex = Explorer::new(
+        text,
+        Some(&repo("studies/plant1-workspace.toml")),
+        backend,
+        2,
+        Limits::default(),
+    )
+    .unwrap();
+    let p = ex
+        .point(&taut::explore::point::PointRequest::default())
+        .unwrap();
+    let a = p.admissible.expect("a feasible point");
+    assert_eq!(a.components.len(), 2);
+    assert!(a.torque_box.is_some(), "plant1-workspace has a torque box");
+    let g = taut::model::file::any_to_toml(
+        &taut::study::Study::parse(&ex.text, None).unwrap().networks[0],
+    )
+    .unwrap();
+    assert!(!g.is_empty());
+    // Every boundary point has S∞ ≈ 1 (within the grid's interpolation).
+    let (gm, fy, tau) = taut::engine::cpu::point_inputs(&ex.study, {
+        // the middle of every axis, as the point request's default
+        let dims: Vec<u64> = ex.study.axes.iter().map(|a| a.len() as u64).collect();
+        let mut flat = 0u64;
+        for d in &dims {
+            flat = flat * d + d / 2;
+        }
+        flat
+    })
+    .unwrap();
+    let prepared = taut::saturation::Prepared::new(&gm, &fy);
+    let n = a.paths.iter().map(|p| p.len()).sum::<usize>();
+    assert!(n > 20, "a closed curve: {n} points");
+    let mut t = tau.clone();
+    for pt in a.paths.iter().flatten() {
+        t[a.components[0]] = pt[0];
+        t[a.components[1]] = pt[1];
+        let s = prepared.s_inf(&t).unwrap();
+        assert!((s - 1.0).abs() < 0.05, "S∞ = {s} on the boundary");
+    }
+    drop(tmp);
+}
+
+#[test]
+fn bad_requests_get_a_4xx_with_a_message() {
+    let tmp = tempfile::tempdir().unwrap();
+    let (st, _) = explorer(tmp.path());
+    let rt = rt();
+    let map = serde_json::json!({"x": "theta", "y": "tau"});
+    // The token, on every path.
+    for uri in ["/", "/api/study"] {
+        let (s, b) = rt.block_on(call(&st, "GET", uri, None, None));
+        assert_eq!(s, StatusCode::UNAUTHORIZED, "{uri}");
+        assert!(String::from_utf8_lossy(&b).contains("token"));
+        let (s, _) = rt.block_on(call(&st, "GET", uri, None, Some("nope")));
+        assert_eq!(s, StatusCode::UNAUTHORIZED);
+    }
+    let (s, _) = rt.block_on(call(&st, "POST", "/api/map", Some(map.clone()), None));
+    assert_eq!(s, StatusCode::UNAUTHORIZED);
+    let (s, b) = rt.block_on(call(&st, "GET", &format!("/?token={TOKEN}"), None, None));
+    assert_eq!(s, StatusCode::OK);
+    let page = String::from_utf8(b).unwrap();
+    assert!(page.contains(TOKEN) && page.contains("<canvas id=\"admissible\""));
+    assert!(
+        !page.contains("src=\"http") && !page.contains("<link") && !page.contains("@import"),
+        "no CDN: the page works offline"
+    );
+    let (s, b) = rt.block_on(call(&st, "GET", "/api/study", None, Some(TOKEN)));
+    assert_eq!(s, StatusCode::OK);
+    let d: serde_json::Value = serde_json::from_slice(&b).unwrap();
+    assert_eq!(
+        (d["x"].as_str(), d["y"].as_str()),
+        (Some("theta"), Some("tau"))
+    );
+    let cases = [
+        (
+            serde_json::json!({"x": "thetta", "y": "tau"}),
+            400,
+            "the axes are network, theta, tau, fy",
+        ),
+        (
+            serde_json::json!({"x": "theta", "y": "theta"}),
+            400,
+            "two different axes",
+        ),
+        (
+            serde_json::json!({"x": "theta", "y": "tau", "nx": 2000, "ny": 2000}),
+            413,
+            "at most 1048576",
+        ),
+        (
+            serde_json::json!({"x": "theta", "y": "tau", "nx": 1}),
+            400,
+            "resolution 1",
+        ),
+        (
+            serde_json::json!({"x": "theta", "y": "tau", "metric": "alpha"}),
+            400,
+            "its metrics are s_inf, s_ls, margin",
+        ),
+        (
+            serde_json::json!({"x": "theta", "y": "tau", "at": {"fy": {"value": 500.0}}}),
+            400,
+            "outside its range",
+        ),
+        (
+            serde_json::json!({"x": "theta", "y": "tau", "at": {"network": {"index": 7}}}),
+            400,
+            "outside 0..2",
+        ),
+        (
+            serde_json::json!({"x": "theta", "y": "tau", "at": {"network": {"value": 1.0}}}),
+            400,
+            "by index",
+        ),
+        (
+            serde_json::json!({"x": "theta", "y": "tau", "at": {"b": {"index": 0}}}),
+            400,
+            "no axis `b`",
+        ),
+        (
+            serde_json::json!({"x": "theta", "y": "tau", "bogus": 1}),
+            422,
+            "unknown field",
+        ),
+        (serde_json::json!({"x": 3}), 422, "invalid type"),
+    ];
+    for (body, code, want) in cases {
+        let (s, b) = rt.block_on(call(
+            &st,
+            "POST",
+            "/api/map",
+            Some(body.clone()),
+            Some(TOKEN),
+        ));
+        let msg = String::from_utf8_lossy(&b);
+        assert_eq!(s.as_u16(), code, "{body}: {msg}");
+        assert!(msg.contains(want), "{body}: `{msg}` lacks `{want}`");
+    }
+    let (s, b) = rt.block_on(call(
+        &st,
+        "POST",
+        "/api/point",
+        Some(serde_json::json!({"at": {"x": {"index": 0}}})),
+        Some(TOKEN),
+    ));
+    assert_eq!(
+        s,
+        StatusCode::BAD_REQUEST,
+        "{}",
+        String::from_utf8_lossy(&b)
+    );
+    // Bodies beyond 64 KiB.
+    let big = serde_json::json!({"x": "theta", "y": "tau", "levels": vec![0.5; 20000]});
+    let (s, _) = rt.block_on(call(&st, "POST", "/api/map", Some(big), Some(TOKEN)));
+    assert_eq!(s, StatusCode::PAYLOAD_TOO_LARGE);
+    let (s, b) = rt.block_on(call(&st, "GET", "/etc/passwd", None, Some(TOKEN)));
+    assert_eq!(s, StatusCode::NOT_FOUND, "{}", String::from_utf8_lossy(&b));
+    // A request superseded by a newer one of its panel is dropped.
+    let ex = &st.explorer;
+    let req: taut::explore::MapRequest = serde_json::from_value(map).unwrap();
+    assert!(matches!(
+        ex.map(&req, &|| true),
+        Err(taut::explore::ExploreError::Stale)
+    ));
+    let (s, _) = rt.block_on(call(
+        &st,
+        "POST",
+        "/api/map",
+        Some(serde_json::json!({"x": "theta", "y": "tau", "seq": 5})),
+        Some(TOKEN),
+    ));
+    assert_eq!(s, StatusCode::OK);
+    let (s, _) = rt.block_on(call(
+        &st,
+        "POST",
+        "/api/map",
+        Some(serde_json::json!({"x": "theta", "y": "tau", "seq": 4})),
+        Some(TOKEN),
+    ));
+    assert_eq!(
+        s,
+        StatusCode::CONFLICT,
+        "an older seq than one already seen"
+    );
+}
+
+/// The binary on a real port: it prints the URL, serves the page with the
+/// token, refuses without it.
+#[test]
+fn the_binary_serves_the_page_on_localhost() {
+    use std::io::{BufRead, Read, Write};
+    let bin = assert_cmd::cargo::cargo_bin("taut");
+    let mut child = std::process::Command::new(bin)
+        .args(["explore", "single-link-tensegrity"])
+        .stdout(std::process::Stdio::piped())
+        .stderr(std::process::Stdio::null())
+        .spawn()
+        .unwrap();
+    struct Kill(std::process::Child);
+    impl Drop for Kill {
+        fn drop(&mut self) {
+            let _ = self.0.kill();
+            let _ = self.0.wait();
+        }
+    }
+    let mut line = String::new();
+    std::io::BufReader::new(child.stdout.take().unwrap())
+        .read_line(&mut line)
+        .unwrap();
+    let _guard = Kill(child);
+    let url = line.trim();
+    let rest = url
+        .strip_prefix("http://127.0.0.1:")
+        .expect("binds 127.0.0.1 by default");
+    let (port, query) = rest.split_once('/').unwrap();
+    let token = query.strip_prefix("?token=").unwrap();
+    assert_eq!(token.len(), 32);
+    let get = |path: &str| {
+        let mut s =
+            std::net::TcpStream::connect(("127.0.0.1", port.parse::<u16>().unwrap())).unwrap();
+        write!(
+            s,
+            "GET {path} HTTP/1.1\r\nHost: localhost\r\nConnection: close\r\n\r\n"
+        )
+        .unwrap();
+        let mut r = String::new();
+        s.read_to_string(&mut r).unwrap();
+        r
+    };
+    let ok = get(&format!("/?token={token}"));
+    assert!(
+        ok.starts_with("HTTP/1.1 200"),
+        "{}",
+        &ok[..ok.len().min(200)]
+    );
+    assert!(ok.contains("taut explore"));
+    let no = get("/");
+    assert!(
+        no.starts_with("HTTP/1.1 401"),
+        "{}",
+        &no[..no.len().min(200)]
+    );
+    let study = get(&format!("/api/study?token={token}"));
+    assert!(
+        study.contains("\"q0\"") && study.contains("\"tau0\""),
+        "a network's default study"
+    );
+}
