@@ -1,5 +1,6 @@
 //! taut's integration tests, one binary: `cargo test --test it`.
 
+mod browser;
 mod chebyshev;
 mod cli_eval;
 mod codesign;

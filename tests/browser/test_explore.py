@@ -1,0 +1,168 @@
+"""`taut explore` in a real browser: Debian's Chromium driven by Playwright
+(the Python package only; the browser is the system's, nothing is
+downloaded). Run by `.ci/run` as `pytest tests/browser`; skips with a notice
+when Chromium or Playwright is missing, unless TAUT_REQUIRE_BROWSER=1.
+
+The test opens the page, waits for the map, checks the canvas is not blank,
+moves a slider with the keyboard and checks the map changed, hovers a point
+and checks the displayed S∞ against `taut eval` at that point (1e-6), and
+saves screenshots (TAUT_SCREENSHOTS, default a temporary folder).
+"""
+
+import json
+import os
+import pathlib
+import shutil
+import subprocess
+import tempfile
+
+import pytest
+
+ROOT = pathlib.Path(__file__).resolve().parents[2]
+CHROMIUM = shutil.which("chromium") or "/usr/bin/chromium"
+STUDY = """
+title = "browser test: the single-link benchmark"
+networks = ["single-link-pulley", "single-link-tensegrity"]
+metrics = ["s_inf", "s_ls", "margin"]
+yield = 100.0
+[[axes]]
+name = "theta"
+bind = "q.0"
+range = [30.0, 150.0]
+steps = 121
+unit = "deg"
+[[axes]]
+name = "tau"
+bind = "tau.0"
+range = [-40.0, 40.0]
+steps = 81
+unit = "Nm"
+[[axes]]
+name = "fy"
+bind = "yield"
+values = [60.0, 100.0, 140.0]
+unit = "N"
+"""
+
+
+def taut_binary():
+    exe = os.environ.get("TAUT_BIN") or str(ROOT / "target" / "release" / "taut")
+    if not os.path.exists(exe):
+        subprocess.run(["cargo", "build", "--release", "--bin", "taut"], cwd=ROOT, check=True)
+    return exe
+
+
+def skip_or_fail(why):
+    if os.environ.get("TAUT_REQUIRE_BROWSER") == "1":
+        pytest.fail(f"TAUT_REQUIRE_BROWSER=1 but {why}")
+    pytest.skip(why)
+
+
+@pytest.fixture()
+def browser():
+    try:
+        from playwright.sync_api import sync_playwright
+    except ImportError:
+        skip_or_fail("the playwright package is not installed (pip install playwright)")
+    if not os.path.exists(CHROMIUM):
+        skip_or_fail("Chromium is not installed (apt-get install chromium)")
+    with sync_playwright() as p:
+        b = p.chromium.launch(executable_path=CHROMIUM, args=["--no-sandbox"])
+        yield b
+        b.close()
+
+
+@pytest.fixture()
+def server(tmp_path):
+    study = tmp_path / "study.toml"
+    study.write_text(STUDY)
+    proc = subprocess.Popen([taut_binary(), "explore", str(study), "--backend", "cpu"],
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    url = proc.stdout.readline().strip()
+    assert url.startswith("http://127.0.0.1:"), url
+    yield url, tmp_path
+    proc.terminate()
+    proc.wait(timeout=10)
+
+
+def shots():
+    d = pathlib.Path(os.environ.get("TAUT_SCREENSHOTS") or tempfile.mkdtemp(prefix="taut-shots-"))
+    d.mkdir(parents=True, exist_ok=True)
+    return d
+
+
+def maps_drawn(page):
+    return int(page.evaluate("document.body.dataset.mapsDrawn"))
+
+
+def wait_more_maps(page, than):
+    page.wait_for_function(f"+document.body.dataset.mapsDrawn > {than}", timeout=20000)
+
+
+CANVAS_STATS = """(id) => {
+  const c = document.getElementById(id), g = c.getContext('2d');
+  const d = g.getImageData(0, 0, c.width, c.height).data;
+  const colours = new Set(); let h = 0;
+  for (let i = 0; i < d.length; i += 4) {
+    colours.add((d[i] << 16) | (d[i + 1] << 8) | d[i + 2]);
+    h = (h * 31 + d[i] + 7 * d[i + 1] + 13 * d[i + 2]) >>> 0;
+  }
+  return {colours: colours.size, hash: h};
+}"""
+
+
+def test_explorer_in_chromium(browser, server):
+    url, tmp = server
+    out = shots()
+    page = browser.new_page(viewport={"width": 1500, "height": 1000})
+    errors = []
+    page.on("pageerror", lambda e: errors.append(str(e)))
+    page.goto(url)
+    wait_more_maps(page, 0)
+    first = page.evaluate(CANVAS_STATS, "map-a")
+    assert first["colours"] > 50, f"the map looks blank: {first}"
+    page.screenshot(path=str(out / "explore-start.png"))
+
+    # Move the yield slider three steps with the keyboard: the map follows.
+    n = maps_drawn(page)
+    slider = page.locator("#slider-fy")
+    slider.focus()
+    for _ in range(3):
+        page.keyboard.press("ArrowRight")
+    wait_more_maps(page, n)
+    page.wait_for_timeout(300)  # the last of the keystrokes' maps
+    moved = page.evaluate(CANVAS_STATS, "map-a")
+    assert moved["hash"] != first["hash"], "moving the fy slider did not change the map"
+    page.screenshot(path=str(out / "explore-slider.png"))
+
+    # Hover a point: S∞ there equals `taut eval` at that point.
+    box = page.locator("#map-a").bounding_box()
+    page.mouse.move(box["x"] + 0.35 * box["width"] * 520 / 584, box["y"] + 0.4 * box["height"])
+    page.wait_for_selector("#p-sinf[data-value]", timeout=20000)
+    cell = page.locator("#p-sinf")
+    shown = float(cell.get_attribute("data-value"))
+    text = cell.inner_text()
+    assert text.endswith("%") and abs(float(text.split()[0]) / 100 - shown) < 1e-6, text
+    q = json.loads(cell.get_attribute("data-q"))
+    tau = json.loads(cell.get_attribute("data-tau"))
+    net = tmp / "point-network.toml"
+    net.write_text(page.locator("#p-network").input_value())
+    ev = subprocess.run([taut_binary(), "eval", str(net), "--q", ",".join(map(repr, q)),
+                         "--tau", ",".join(map(repr, tau)), "--json"],
+                        capture_output=True, text=True, check=True)
+    want = json.loads(ev.stdout)["s_inf"]
+    assert abs(shown - want) <= 1e-6, f"page S∞ {shown}, taut eval {want}"
+    assert page.locator("#drawing svg").count() == 1, "the network drawing is shown"
+    adm = page.evaluate(CANVAS_STATS, "admissible")
+    assert adm["colours"] > 3, "the admissible torque set is drawn"
+    page.screenshot(path=str(out / "explore-hover.png"))
+
+    # Compare the two networks side by side, with their difference.
+    n = maps_drawn(page)
+    page.locator("#compare").check()
+    wait_more_maps(page, n)
+    for id_ in ("map-a", "map-b", "map-c"):
+        assert page.evaluate(CANVAS_STATS, id_)["colours"] > 50, id_
+    page.screenshot(path=str(out / "explore-compare.png"))
+    assert not errors, errors
+    print(f"screenshots in {out}")
