@@ -41,6 +41,11 @@ pub fn run(args: EvalArgs) -> Result<ExitCode> {
     let q = parse_q(&args.q, &net)?;
     let tau = parse_tau(&args.tau, &net)?;
     let fy = net.yields();
+    if args.json {
+        let v = saturation::report::eval_json(&net.clone().into(), &q, &tau);
+        println!("{}", serde_json::to_string_pretty(&v)?);
+        return Ok(ExitCode::SUCCESS);
+    }
     let g = net.coupling(&q).map_err(Infeasible::from);
     let outcome = g.clone().and_then(|g| saturation::evaluate(&g, &fy, &tau));
     let rows: Option<Vec<Vec<f64>>> = g.as_ref().ok().map(|g| {
@@ -48,23 +53,6 @@ pub fn run(args: EvalArgs) -> Result<ExitCode> {
             .map(|i| g.row(i).iter().copied().collect())
             .collect()
     });
-    if args.json {
-        let v = match &outcome {
-            Ok(e) => serde_json::json!({
-                "network": net.name, "q": q, "tau": tau, "fy": fy,
-                "G": rows, "rank": e.rank,
-                "s_inf": e.s_inf, "s_ls": e.s_ls, "t_inf": e.t_inf, "t_ls": e.t_ls,
-                "margin": e.margin, "feasible": e.feasible, "infeasible": null,
-            }),
-            Err(why) => serde_json::json!({
-                "network": net.name, "q": q, "tau": tau, "fy": fy,
-                "G": rows, "s_inf": null, "s_ls": null, "t_inf": null, "t_ls": null,
-                "margin": null, "feasible": false, "infeasible": why.to_string(),
-            }),
-        };
-        println!("{}", serde_json::to_string_pretty(&v)?);
-        return Ok(ExitCode::SUCCESS);
-    }
     println!("network {}  (n={}, m={})", net.name, net.n(), net.m());
     if let Some(rows) = &rows {
         println!("G =");
@@ -119,6 +107,11 @@ fn eval_spatial(
     let n = net.n();
     let q = parse_q_spatial(&args.q, &net)?;
     let tau = parse_tau_spatial(&args.tau, &net)?;
+    if args.json {
+        let v = saturation::report::eval_json(&net.clone().into(), &q, &tau);
+        println!("{}", serde_json::to_string_pretty(&v)?);
+        return Ok(ExitCode::SUCCESS);
+    }
     let fy = net.yields();
     let g = net.coupling(&q).map_err(Infeasible::from);
     let dec = g.as_ref().ok().map(saturation::Decomposition::new);
@@ -126,38 +119,7 @@ fn eval_spatial(
         .as_ref()
         .map(|d| saturation::choose_method(net.m(), d.rank));
     let outcome = g.clone().and_then(|g| saturation::evaluate(&g, &fy, &tau));
-    let method_name = |m: saturation::Method| match m {
-        saturation::Method::Facets => "facets",
-        saturation::Method::Chebyshev => "chebyshev",
-    };
-    if args.json {
-        let rows: Option<Vec<Vec<f64>>> = g.as_ref().ok().map(|g| {
-            (0..g.nrows())
-                .map(|i| g.row(i).iter().copied().collect())
-                .collect()
-        });
-        let mut v = serde_json::json!({
-            "network": net.name, "q": q, "tau": tau, "fy": fy, "G": rows,
-            "rank": dec.as_ref().map(|d| d.rank),
-            "nullspace_dim": dec.as_ref().map(|d| d.null.ncols()),
-            "solver": method.map(method_name),
-        });
-        let extra = match &outcome {
-            Ok(e) => serde_json::json!({
-                "s_inf": e.s_inf, "s_ls": e.s_ls, "t_inf": e.t_inf, "t_ls": e.t_ls,
-                "margin": e.margin, "feasible": e.feasible, "infeasible": null,
-            }),
-            Err(why) => serde_json::json!({
-                "s_inf": null, "s_ls": null, "t_inf": null, "t_ls": null,
-                "margin": null, "feasible": false, "infeasible": why.to_string(),
-            }),
-        };
-        if let (Some(o), Some(x)) = (v.as_object_mut(), extra.as_object()) {
-            o.extend(x.clone());
-        }
-        println!("{}", serde_json::to_string_pretty(&v)?);
-        return Ok(ExitCode::SUCCESS);
-    }
+    let method_name = saturation::report::method_name;
     println!(
         "network {}  (3-D, n={n}, m={}, {} bars)",
         net.name,

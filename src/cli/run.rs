@@ -86,8 +86,9 @@ fn verify_into_manifest(out: &std::path::Path, n: u64, quiet: bool) -> Result<Ex
 pub const EXIT_OUTPUTS_FAILED: u8 = 4;
 
 /// Draws the study's `[[plot]]`s and writes its ranking from the finished
-/// result in `out`.
-fn draw_outputs(
+/// result in `out` (also what the Python module's `taut.run` does after a
+/// complete run).
+pub fn draw_outputs(
     study: &Study,
     out: &std::path::Path,
     m: &crate::output::Manifest,

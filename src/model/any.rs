@@ -139,6 +139,31 @@ impl AnyNetwork {
         }
     }
 
+    /// A name per generalized coordinate, in `q` order: a planar network's
+    /// bar names (absolute bar angles); for a 3-D network `BAR.theta`,
+    /// `BAR.phi` per pinned bar and `BAR.x`, `BAR.y`, `BAR.z`, `BAR.theta`,
+    /// `BAR.phi` per free one.
+    pub fn coordinate_names(&self) -> Vec<String> {
+        match self {
+            AnyNetwork::Planar(n) => n
+                .chains
+                .iter()
+                .flat_map(|c| c.bars.iter().map(|b| b.name.clone()))
+                .collect(),
+            AnyNetwork::Spatial(n) => n
+                .bars
+                .iter()
+                .flat_map(|b| {
+                    let axes: &[&str] = match b.mount {
+                        super::spatial::Mount::Pinned { .. } => &["theta", "phi"],
+                        super::spatial::Mount::Free => &["x", "y", "z", "theta", "phi"],
+                    };
+                    axes.iter().map(move |a| format!("{}.{a}", b.name))
+                })
+                .collect(),
+        }
+    }
+
     pub fn tendon_names(&self) -> Vec<&str> {
         match self {
             AnyNetwork::Planar(n) => n.tendons.iter().map(|t| t.name.as_str()).collect(),

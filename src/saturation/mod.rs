@@ -23,6 +23,7 @@
 pub mod chebyshev;
 pub mod decomp;
 pub mod gauge;
+pub mod report;
 pub mod small;
 
 use crate::model::Degenerate;

@@ -1,0 +1,578 @@
+//! `taut._native`: the Python module's native half, a thin layer over the
+//! taut library. Shapes, dtypes and broadcasting are settled in Python
+//! (`python/taut/__init__.py`); this side checks them again, converts, runs
+//! the library with the GIL released and maps its errors to Python
+//! exceptions (`to_py`).
+
+use numpy::{IntoPyArray, PyArray1, PyArray2, PyReadonlyArray2, PyReadonlyArray3};
+use numpy::PyUntypedArrayMethods;
+use pyo3::create_exception;
+use pyo3::exceptions::{
+    PyFileExistsError, PyFileNotFoundError, PyOSError, PyPermissionError, PyRuntimeError,
+    PyValueError,
+};
+use pyo3::prelude::*;
+use pyo3::types::PyDict;
+use rayon::prelude::*;
+use std::error::Error as StdError;
+use std::path::PathBuf;
+use taut::model::AnyNetwork;
+use taut::saturation::{self, Infeasible, Prepared};
+
+create_exception!(
+    taut,
+    TautError,
+    PyRuntimeError,
+    "An error of the taut library that is neither bad input (ValueError) nor a file system failure (OSError)."
+);
+
+/// The message of `e`: its Display, then each source whose text the
+/// message does not already hold (as `anyhow`'s `{:#}` prints a chain).
+fn message(e: &(dyn StdError + 'static)) -> String {
+    let mut msg = e.to_string();
+    let mut src = e.source();
+    while let Some(s) = src {
+        let t = s.to_string();
+        if !msg.contains(&t) {
+            msg = format!("{msg}: {t}");
+        }
+        src = s.source();
+    }
+    msg
+}
+
+/// Whether `e` is bad input: a study, network, model, number or limit
+/// error, or a shard outside its range.
+fn is_value_error(e: &(dyn StdError + 'static)) -> bool {
+    e.is::<taut::study::StudyError>()
+        || e.is::<taut::model::ModelError>()
+        || e.is::<taut::model::file::NetworkError>()
+        || e.is::<taut::numeric::NumberError>()
+        || e.is::<taut::run::LimitError>()
+        || matches!(
+            e.downcast_ref::<taut::run::RunError>(),
+            Some(taut::run::RunError::BadShard { .. } | taut::run::RunError::Limits(_))
+        )
+}
+
+/// The Python exception for a library error: an `OSError` (by kind) when an
+/// I/O error is in its chain, a `ValueError` for bad input, else
+/// [`TautError`]; the message is [`message`].
+fn py_err(e: &(dyn StdError + 'static)) -> PyErr {
+    let msg = message(e);
+    let mut io = None;
+    let mut value = false;
+    let mut cur: Option<&(dyn StdError + 'static)> = Some(e);
+    while let Some(c) = cur {
+        if let Some(i) = c.downcast_ref::<std::io::Error>() {
+            io.get_or_insert(i.kind());
+        }
+        value |= is_value_error(c);
+        cur = c.source();
+    }
+    use std::io::ErrorKind;
+    match io {
+        Some(ErrorKind::NotFound) => PyFileNotFoundError::new_err(msg),
+        Some(ErrorKind::PermissionDenied) => PyPermissionError::new_err(msg),
+        Some(ErrorKind::AlreadyExists) => PyFileExistsError::new_err(msg),
+        Some(_) => PyOSError::new_err(msg),
+        None if value => PyValueError::new_err(msg),
+        None => TautError::new_err(msg),
+    }
+}
+
+fn to_py<E: StdError + 'static>(e: E) -> PyErr {
+    py_err(&e)
+}
+
+/// [`py_err`] of an `anyhow` chain (the first typed error in it decides).
+fn anyhow_py(e: anyhow::Error) -> PyErr {
+    let msg = format!("{e:#}");
+    let err = e
+        .chain()
+        .map(|c| py_err(c))
+        .find(|p| !Python::with_gil(|py| p.is_instance_of::<TautError>(py)))
+        .unwrap_or_else(|| TautError::new_err(String::new()));
+    Python::with_gil(|py| {
+        let ty = err.get_type(py);
+        PyErr::from_type(ty, msg)
+    })
+}
+
+/// Reason codes of `saturation` (documented in `taut/__init__.py`).
+const OK: i8 = 0;
+const OUT_OF_RANGE: i8 = 1;
+const INVALID_INPUT: i8 = 2;
+const SOLVER_FAILED: i8 = 3;
+const OTHER: i8 = 4;
+
+fn reason_of(why: &Infeasible) -> i8 {
+    match why {
+        Infeasible::OutOfRange { .. } => OUT_OF_RANGE,
+        Infeasible::Numerical(_) => SOLVER_FAILED,
+        Infeasible::InvalidModel(_) => INVALID_INPUT,
+        _ => OTHER,
+    }
+}
+
+/// Points per rayon task.
+const BLOCK: usize = 256;
+
+/// The values of one point into its slots (NaN where there is none).
+#[allow(clippy::too_many_arguments)]
+fn point(
+    g_row_major: &[f64],
+    tau: &[f64],
+    fy: &[f64],
+    n: usize,
+    m: usize,
+    want: (bool, bool, bool),
+    gcol: &mut [f64],
+    out: (&mut f64, &mut f64, &mut [f64], &mut [f64]),
+) -> i8 {
+    let (s_inf, s_ls, t_inf, t_ls) = out;
+    *s_inf = f64::NAN;
+    *s_ls = f64::NAN;
+    let (want_inf, want_ls, tensions) = want;
+    if tensions {
+        t_inf.fill(f64::NAN);
+        t_ls.fill(f64::NAN);
+    }
+    let finite = g_row_major.iter().chain(tau).all(|v| v.is_finite())
+        && fy.iter().all(|f| f.is_finite() && *f > 0.0);
+    if !finite {
+        return INVALID_INPUT;
+    }
+    for i in 0..n {
+        for j in 0..m {
+            gcol[j * n + i] = g_row_major[i * m + j];
+        }
+    }
+    if tensions {
+        let g = nalgebra::DMatrix::from_column_slice(n, m, gcol);
+        return match saturation::evaluate(&g, fy, tau) {
+            Ok(e) => {
+                *s_inf = e.s_inf;
+                *s_ls = e.s_ls;
+                t_inf.copy_from_slice(&e.t_inf);
+                t_ls.copy_from_slice(&e.t_ls);
+                OK
+            }
+            Err(why) => reason_of(&why),
+        };
+    }
+    let p = Prepared::from_col_major(gcol, n, m, fy);
+    if let Err(why) = p.check_range(tau) {
+        return reason_of(&why);
+    }
+    if want_ls {
+        match p.s_ls(tau) {
+            Ok(v) => *s_ls = v,
+            Err(why) => return reason_of(&why),
+        }
+    }
+    if want_inf {
+        match p.s_inf(tau) {
+            Ok(v) => *s_inf = v,
+            Err(why) => {
+                *s_ls = f64::NAN;
+                return reason_of(&why);
+            }
+        }
+    }
+    OK
+}
+
+/// The batch behind `taut.saturation`: `g` (Ng, n, m), `tau` (Nt, n),
+/// `fy` (Nf, m), each leading size 1 or the batch size N; returns a dict of
+/// flat arrays (`s_inf`, `s_ls` of N; `t_inf`, `t_ls` of N·m) and `reason`.
+#[pyfunction]
+#[pyo3(signature = (g, tau, fy, s_inf = true, s_ls = true, tensions = false))]
+fn saturation_batch<'py>(
+    py: Python<'py>,
+    g: PyReadonlyArray3<'py, f64>,
+    tau: PyReadonlyArray2<'py, f64>,
+    fy: PyReadonlyArray2<'py, f64>,
+    s_inf: bool,
+    s_ls: bool,
+    tensions: bool,
+) -> PyResult<Bound<'py, PyDict>> {
+    let [ng, n, m] = <[usize; 3]>::try_from(g.shape()).expect("3-D");
+    let [nt, tn] = <[usize; 2]>::try_from(tau.shape()).expect("2-D");
+    let [nf, fm] = <[usize; 2]>::try_from(fy.shape()).expect("2-D");
+    if n == 0 || m == 0 {
+        return Err(PyValueError::new_err(format!(
+            "G must have shape (..., n, m) with n, m ≥ 1; got (..., {n}, {m})"
+        )));
+    }
+    if tn != n {
+        return Err(PyValueError::new_err(format!(
+            "tau must have shape (..., {n}) for G of shape (..., {n}, {m}); got (..., {tn})"
+        )));
+    }
+    if fm != m {
+        return Err(PyValueError::new_err(format!(
+            "yields must have shape (..., {m}) for G of shape (..., {n}, {m}); got (..., {fm})"
+        )));
+    }
+    let total = ng.max(nt).max(nf);
+    for (what, k) in [("G", ng), ("tau", nt), ("yields", nf)] {
+        if k != 1 && k != total {
+            return Err(PyValueError::new_err(format!(
+                "{what} has {k} points, the batch has {total}: shapes do not broadcast"
+            )));
+        }
+    }
+    let (gs, ts, fs) = (g.as_slice()?, tau.as_slice()?, fy.as_slice()?);
+    let width = if tensions { m } else { 1 };
+    let mut out_inf = vec![f64::NAN; total];
+    let mut out_ls = vec![f64::NAN; total];
+    let mut out_tinf = vec![f64::NAN; total * width];
+    let mut out_tls = vec![f64::NAN; total * width];
+    let mut reason = vec![OK; total];
+    let want = (s_inf, s_ls, tensions);
+    py.allow_threads(|| {
+        out_inf
+            .par_chunks_mut(BLOCK)
+            .zip(out_ls.par_chunks_mut(BLOCK))
+            .zip(out_tinf.par_chunks_mut(BLOCK * width))
+            .zip(out_tls.par_chunks_mut(BLOCK * width))
+            .zip(reason.par_chunks_mut(BLOCK))
+            .enumerate()
+            .for_each(|(b, ((((si, sl), ti), tl), rs))| {
+                let mut gcol = vec![0.0; n * m];
+                for (k, r) in rs.iter_mut().enumerate() {
+                    let p = b * BLOCK + k;
+                    let (ip, it, iff) = (
+                        if ng == 1 { 0 } else { p },
+                        if nt == 1 { 0 } else { p },
+                        if nf == 1 { 0 } else { p },
+                    );
+                    let tw = k * width..(k + 1) * width;
+                    let (ti, tl) = if tensions {
+                        (&mut ti[tw.clone()], &mut tl[tw])
+                    } else {
+                        (&mut [][..], &mut [][..])
+                    };
+                    *r = point(
+                        &gs[ip * n * m..(ip + 1) * n * m],
+                        &ts[it * n..(it + 1) * n],
+                        &fs[iff * m..(iff + 1) * m],
+                        n,
+                        m,
+                        want,
+                        &mut gcol,
+                        (&mut si[k], &mut sl[k], ti, tl),
+                    );
+                }
+            });
+    });
+    let d = PyDict::new(py);
+    if s_inf {
+        d.set_item("s_inf", out_inf.into_pyarray(py))?;
+    }
+    if s_ls {
+        d.set_item("s_ls", out_ls.into_pyarray(py))?;
+    }
+    if tensions {
+        d.set_item("t_inf", out_tinf.into_pyarray(py))?;
+        d.set_item("t_ls", out_tls.into_pyarray(py))?;
+    }
+    d.set_item("reason", reason.into_pyarray(py))?;
+    Ok(d)
+}
+
+/// A tendon network (`taut.network`).
+#[pyclass(module = "taut", name = "Network", frozen)]
+struct Network {
+    net: AnyNetwork,
+}
+
+impl Network {
+    /// `q`, or the network's default configuration, checked.
+    fn config(&self, q: Option<Vec<f64>>) -> PyResult<Vec<f64>> {
+        let q = q.unwrap_or_else(|| self.net.default_q());
+        match &self.net {
+            AnyNetwork::Spatial(s) => s.check_q(&q).map_err(to_py)?,
+            AnyNetwork::Planar(p) => {
+                if q.len() != p.n() {
+                    return Err(to_py(taut::model::ModelError::ConfigurationLength {
+                        network: p.name.clone(),
+                        got: q.len(),
+                        want: p.n(),
+                    }));
+                }
+                taut::numeric::signed_all("configuration", &q).map_err(to_py)?;
+            }
+        }
+        Ok(q)
+    }
+
+    fn torque(&self, tau: Vec<f64>) -> PyResult<Vec<f64>> {
+        if tau.len() != self.net.n() {
+            return Err(PyValueError::new_err(format!(
+                "tau has {} entries, network `{}` has {} generalized forces",
+                tau.len(),
+                self.net.name(),
+                self.net.n()
+            )));
+        }
+        taut::numeric::signed_all("tau", &tau).map_err(to_py)?;
+        Ok(tau)
+    }
+}
+
+#[pymethods]
+impl Network {
+    #[getter]
+    fn name(&self) -> &str {
+        self.net.name()
+    }
+    /// `"planar"` or `"3-D"`.
+    #[getter]
+    fn kind(&self) -> &'static str {
+        self.net.kind()
+    }
+    /// Number of generalized coordinates.
+    #[getter]
+    fn n(&self) -> usize {
+        self.net.n()
+    }
+    /// Number of tendons.
+    #[getter]
+    fn m(&self) -> usize {
+        self.net.m()
+    }
+    #[getter]
+    fn tendons(&self) -> Vec<String> {
+        self.net
+            .tendon_names()
+            .into_iter()
+            .map(String::from)
+            .collect()
+    }
+    #[getter]
+    fn coordinates(&self) -> Vec<String> {
+        self.net.coordinate_names()
+    }
+    #[getter]
+    fn yields<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
+        self.net.yields().into_pyarray(py)
+    }
+    #[getter]
+    fn default_q<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
+        self.net.default_q().into_pyarray(py)
+    }
+    /// A copy with every tendon's yield force set to `fy`.
+    fn with_yield(&self, fy: f64) -> PyResult<Network> {
+        taut::numeric::positive("fy", fy).map_err(to_py)?;
+        let mut net = self.net.clone();
+        net.set_uniform_yield(fy);
+        Ok(Network { net })
+    }
+    #[pyo3(signature = (q = None))]
+    fn coupling<'py>(
+        &self,
+        py: Python<'py>,
+        q: Option<Vec<f64>>,
+    ) -> PyResult<Bound<'py, PyArray2<f64>>> {
+        let q = self.config(q)?;
+        let g = self.net.coupling(&q).map_err(|d| {
+            PyValueError::new_err(format!("G(q) of `{}`: {d}", self.net.name()))
+        })?;
+        let g = nalgebra::DMatrix::<f64>::from(g);
+        let rows: Vec<Vec<f64>> = (0..g.nrows())
+            .map(|i| g.row(i).iter().copied().collect())
+            .collect();
+        PyArray2::from_vec2(py, &rows).map_err(|e| TautError::new_err(e.to_string()))
+    }
+    #[pyo3(signature = (q, tau, fy = None))]
+    fn evaluate_json(&self, q: Option<Vec<f64>>, tau: Vec<f64>, fy: Option<f64>) -> PyResult<String> {
+        let q = self.config(q)?;
+        let tau = self.torque(tau)?;
+        let mut net = self.net.clone();
+        if let Some(fy) = fy {
+            taut::numeric::positive("fy", fy).map_err(to_py)?;
+            net.set_uniform_yield(fy);
+        }
+        let v = saturation::report::eval_json(&net, &q, &tau);
+        serde_json::to_string(&v).map_err(|e| TautError::new_err(e.to_string()))
+    }
+    /// Draws to `path` (`.png` or `.svg`); returns the path written.
+    #[pyo3(signature = (path, q = None, tau = None, width = 900, height = 720))]
+    fn draw(
+        &self,
+        py: Python<'_>,
+        path: PathBuf,
+        q: Option<Vec<f64>>,
+        tau: Option<Vec<f64>>,
+        width: u32,
+        height: u32,
+    ) -> PyResult<PathBuf> {
+        let q = self.config(q)?;
+        let tau = tau.map(|t| self.torque(t)).transpose()?;
+        taut::plot::check_size(width, height).map_err(to_py)?;
+        let d = py
+            .allow_threads(|| match &self.net {
+                AnyNetwork::Planar(n) => taut::plot::draw::draw_network(
+                    n,
+                    &q,
+                    tau.as_deref(),
+                    &path,
+                    (width, height),
+                ),
+                AnyNetwork::Spatial(n) => taut::plot::draw3d::draw_spatial(
+                    n,
+                    &q,
+                    tau.as_deref(),
+                    &path,
+                    (width, height),
+                ),
+            })
+            .map_err(to_py)?;
+        Ok(d.file)
+    }
+    /// The network as TOML text (`taut` reads it back).
+    fn to_toml(&self) -> PyResult<String> {
+        taut::model::file::any_to_toml(&self.net).map_err(to_py)
+    }
+    fn __repr__(&self) -> String {
+        format!(
+            "<taut.Network {:?} ({}, n={}, m={})>",
+            self.net.name(),
+            self.net.kind(),
+            self.net.n(),
+            self.net.m()
+        )
+    }
+}
+
+/// A built-in network by name, or a network TOML file.
+#[pyfunction]
+fn network(spec: &str) -> PyResult<Network> {
+    let net = taut::model::file::resolve_any(spec, None).map_err(to_py)?;
+    Ok(Network { net })
+}
+
+/// The built-in network names.
+#[pyfunction]
+fn builtins() -> Vec<String> {
+    let mut names: Vec<String> = taut::model::builtin::names()
+        .into_iter()
+        .map(String::from)
+        .collect();
+    names.extend(
+        taut::model::spatial::SPATIAL_PLANTS
+            .iter()
+            .map(|(n, _)| n.to_string()),
+    );
+    names
+}
+
+/// `taut run STUDY --out OUT`: returns whether the result is complete (a
+/// shard run leaves it for `merge`).
+#[pyfunction]
+#[pyo3(signature = (study, out, backend = "auto", shard = None, progress = true, resume = false, threads = None, max_points = None))]
+#[allow(clippy::too_many_arguments)]
+fn run(
+    py: Python<'_>,
+    study: PathBuf,
+    out: PathBuf,
+    backend: &str,
+    shard: Option<(u64, u64)>,
+    progress: bool,
+    resume: bool,
+    threads: Option<usize>,
+    max_points: Option<u64>,
+) -> PyResult<bool> {
+    use taut::engine::select::{select_backend, BackendChoice};
+    let choice = match backend {
+        "auto" => BackendChoice::Auto,
+        "cpu" => BackendChoice::Cpu,
+        "gpu" => BackendChoice::Gpu,
+        other => {
+            return Err(PyValueError::new_err(format!(
+                "backend must be \"auto\", \"cpu\" or \"gpu\"; got {other:?}"
+            )))
+        }
+    };
+    if let Some((k, n)) = shard {
+        if !(1..=n).contains(&k) {
+            return Err(to_py(taut::run::RunError::BadShard { k, n }));
+        }
+    }
+    if threads == Some(0) {
+        return Err(PyValueError::new_err("threads must be ≥ 1"));
+    }
+    let quiet = !progress;
+    py.allow_threads(|| -> PyResult<bool> {
+        let study = taut::study::Study::load(&study).map_err(to_py)?;
+        taut::plot::check_study(&study).map_err(|e| {
+            PyValueError::new_err(format!("study {}: {}", study_label(&study), message(&e)))
+        })?;
+        let max_points = max_points.unwrap_or(taut::study::DEFAULT_MAX_POINTS);
+        taut::run::check_limits(&study, max_points).map_err(to_py)?;
+        let threads = threads.unwrap_or_else(rayon::current_num_threads).max(1);
+        let be = select_backend(choice, &study, threads, quiet)
+            .map_err(|e| TautError::new_err(format!("backend gpu: {}", message(&e))))?;
+        let opts = taut::run::RunOptions {
+            out: out.clone(),
+            shard,
+            resume,
+            quiet,
+            max_points,
+            threads: Some(threads),
+        };
+        let s = taut::run::run_study(&study, be.as_ref(), &opts).map_err(to_py)?;
+        let Some(m) = &s.manifest else {
+            return Ok(false);
+        };
+        taut::cli::draw_outputs(&study, &out, m, quiet).map_err(|e| {
+            let e = anyhow_py(e);
+            Python::with_gil(|py| {
+                let msg = format!(
+                    "{}; the numeric result in {} is complete and valid, only the figures or rankings failed",
+                    e.value(py),
+                    out.display()
+                );
+                PyErr::from_type(e.get_type(py), msg)
+            })
+        })?;
+        Ok(true)
+    })
+}
+
+fn study_label(study: &taut::study::Study) -> String {
+    study.title.clone()
+}
+
+/// `taut merge DIRS... --out OUT`.
+#[pyfunction]
+fn merge(py: Python<'_>, dirs: Vec<PathBuf>, out: PathBuf) -> PyResult<()> {
+    if dirs.iter().any(|d| d == &out) {
+        return Err(PyValueError::new_err(
+            "out must differ from the shard directories",
+        ));
+    }
+    py.allow_threads(|| taut::run::merge(&dirs, &out).map(|_| ()).map_err(to_py))
+}
+
+/// The library's version.
+#[pyfunction]
+fn version() -> &'static str {
+    env!("CARGO_PKG_VERSION")
+}
+
+#[pymodule]
+fn _native(m: &Bound<'_, PyModule>) -> PyResult<()> {
+    taut::engine::gpu::quiet_display_probing();
+    m.add("TautError", m.py().get_type::<TautError>())?;
+    m.add_class::<Network>()?;
+    m.add_function(wrap_pyfunction!(saturation_batch, m)?)?;
+    m.add_function(wrap_pyfunction!(network, m)?)?;
+    m.add_function(wrap_pyfunction!(builtins, m)?)?;
+    m.add_function(wrap_pyfunction!(run, m)?)?;
+    m.add_function(wrap_pyfunction!(merge, m)?)?;
+    m.add_function(wrap_pyfunction!(version, m)?)?;
+    Ok(())
+}
