@@ -50,6 +50,10 @@ fn is_value_error(e: &(dyn StdError + 'static)) -> bool {
         || e.is::<taut::numeric::NumberError>()
         || e.is::<taut::run::LimitError>()
         || matches!(
+            e.downcast_ref::<taut::plot::PlotError>(),
+            Some(taut::plot::PlotError::Request(_))
+        )
+        || matches!(
             e.downcast_ref::<taut::run::RunError>(),
             Some(taut::run::RunError::BadShard { .. } | taut::run::RunError::Limits(_))
         )
@@ -282,7 +286,12 @@ fn saturation_batch<'py>(
     Ok(d)
 }
 
-/// A tendon network (`taut.network`).
+/// A tendon network: planar chains of bars or 3-D bars, nodes and tendons
+/// (`taut.network(name_or_path)`; built-in plants and TOML files).
+///
+/// `n` generalized coordinates (`coordinates` names them), `m` tendons
+/// (`tendons`), `coupling(q)` the `n × m` matrix `G(q)` with `τ = G t`,
+/// `draw(q, tau, path=...)` a drawing. Immutable; `with_yield(fy)` copies.
 #[pyclass(module = "taut", name = "Network", frozen)]
 struct Network {
     net: AnyNetwork,
@@ -324,6 +333,7 @@ impl Network {
 
 #[pymethods]
 impl Network {
+    /// The network's name.
     #[getter]
     fn name(&self) -> &str {
         self.net.name()
@@ -343,6 +353,7 @@ impl Network {
     fn m(&self) -> usize {
         self.net.m()
     }
+    /// The tendon names, in column order of `G`.
     #[getter]
     fn tendons(&self) -> Vec<String> {
         self.net
@@ -351,14 +362,21 @@ impl Network {
             .map(String::from)
             .collect()
     }
+    /// A name per generalized coordinate, in `q` order: bar names (absolute
+    /// bar angles, rad) for a planar network; `BAR.theta`, `BAR.phi` per
+    /// pinned bar and `BAR.x`, `BAR.y`, `BAR.z`, `BAR.theta`, `BAR.phi` per
+    /// free bar of a 3-D one.
     #[getter]
     fn coordinates(&self) -> Vec<String> {
         self.net.coordinate_names()
     }
+    /// The yield force of each tendon (N), shape `(m,)`.
     #[getter]
     fn yields<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
         self.net.yields().into_pyarray(py)
     }
+    /// The configuration used when none is given: zeros for a planar
+    /// network, the home pose of a 3-D one. Shape `(n,)`.
     #[getter]
     fn default_q<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
         self.net.default_q().into_pyarray(py)
@@ -370,6 +388,9 @@ impl Network {
         net.set_uniform_yield(fy);
         Ok(Network { net })
     }
+    /// `G(q)`, the `n × m` coupling matrix (`τ = G t`, virtual work), as a
+    /// float64 array; `q` defaults to `default_q`. A zero-length tendon
+    /// raises `ValueError`.
     #[pyo3(signature = (q = None))]
     fn coupling<'py>(
         &self,
@@ -386,6 +407,7 @@ impl Network {
             .collect();
         PyArray2::from_vec2(py, &rows).map_err(|e| TautError::new_err(e.to_string()))
     }
+    /// `taut eval --json` as text (`taut.evaluate` parses it).
     #[pyo3(signature = (q, tau, fy = None))]
     fn evaluate_json(&self, q: Option<Vec<f64>>, tau: Vec<f64>, fy: Option<f64>) -> PyResult<String> {
         let q = self.config(q)?;
@@ -398,17 +420,24 @@ impl Network {
         let v = saturation::report::eval_json(&net, &q, &tau);
         serde_json::to_string(&v).map_err(|e| TautError::new_err(e.to_string()))
     }
-    /// Draws to `path` (`.png` or `.svg`); returns the path written.
-    #[pyo3(signature = (path, q = None, tau = None, width = 900, height = 720))]
+    /// Draws the network at `q` (default: `default_q`) to `path` (`.png` or
+    /// `.svg`), to scale; with `tau`, each tendon coloured by its
+    /// `S∞`-optimal tension. Returns the path written.
+    #[pyo3(signature = (q = None, tau = None, path = None, width = 900, height = 720))]
     fn draw(
         &self,
         py: Python<'_>,
-        path: PathBuf,
         q: Option<Vec<f64>>,
         tau: Option<Vec<f64>>,
+        path: Option<PathBuf>,
         width: u32,
         height: u32,
     ) -> PyResult<PathBuf> {
+        let Some(path) = path else {
+            return Err(PyValueError::new_err(
+                "draw needs path= (a .png or .svg file to write)",
+            ));
+        };
         let q = self.config(q)?;
         let tau = tau.map(|t| self.torque(t)).transpose()?;
         taut::plot::check_size(width, height).map_err(to_py)?;

@@ -76,20 +76,17 @@ def builtins() -> list:
 
 
 def _real_array(x: Any, name: str) -> np.ndarray:
-    """``x`` as a float64 array, or ValueError naming ``name``."""
+    """``x`` as a float64 array (integers and float32 convert), or
+    ValueError naming ``name``."""
     a = np.asarray(x)
-    if a.dtype.kind not in "iuf":
+    if a.dtype.kind in "iuf":
+        return a.astype(np.float64, copy=False)
+    if a.dtype.kind == "O":
         try:
-            a = np.asarray(x, dtype=np.float64)
+            return np.asarray(x, dtype=np.float64)
         except (TypeError, ValueError):
-            raise ValueError(
-                f"{name} must be real numbers (float64 or convertible); got dtype {a.dtype}"
-            ) from None
-        if np.asarray(x).dtype.kind in "cbSUV":
-            raise ValueError(
-                f"{name} must be real numbers (float64 or convertible); got dtype {np.asarray(x).dtype}"
-            )
-    return a.astype(np.float64, copy=False)
+            pass
+    raise ValueError(f"{name} must be real numbers (float64 or convertible); got dtype {a.dtype}")
 
 
 def _flat(a: np.ndarray, batch: Tuple[int, ...], core: Tuple[int, ...]) -> np.ndarray:
