@@ -149,3 +149,25 @@ def test_float32_and_non_contiguous_input(rng):
     a = taut.saturation(G.astype(np.float32), tau, 1.0)
     b = taut.saturation(np.ascontiguousarray(G.astype(np.float32).astype(np.float64)), np.ascontiguousarray(tau), 1.0)
     assert np.array_equal(a["s_inf"], b["s_inf"], equal_nan=True)
+
+
+def test_the_gil_is_released(rng):
+    """Another Python thread runs while a large batch computes."""
+    import threading
+
+    G = rng.normal(size=(300_000, 4, 6))
+    tau = rng.normal(size=(300_000, 4))
+    done = threading.Event()
+    ticks = []
+
+    def work():
+        taut.saturation(G, tau, 1.0)
+        done.set()
+
+    t = threading.Thread(target=work)
+    t.start()
+    while not done.is_set():
+        ticks.append(1)  # only runs while the worker does not hold the GIL
+        done.wait(0.001)
+    t.join()
+    assert len(ticks) > 5
