@@ -4,8 +4,8 @@
 //! the library with the GIL released and maps its errors to Python
 //! exceptions (`to_py`).
 
-use numpy::{IntoPyArray, PyArray1, PyArray2, PyReadonlyArray2, PyReadonlyArray3};
 use numpy::PyUntypedArrayMethods;
+use numpy::{IntoPyArray, PyArray1, PyArray2, PyReadonlyArray2, PyReadonlyArray3};
 use pyo3::create_exception;
 use pyo3::exceptions::{
     PyFileExistsError, PyFileNotFoundError, PyOSError, PyPermissionError, PyRuntimeError,
@@ -94,7 +94,7 @@ fn anyhow_py(e: anyhow::Error) -> PyErr {
     let msg = format!("{e:#}");
     let err = e
         .chain()
-        .map(|c| py_err(c))
+        .map(py_err)
         .find(|p| !Python::with_gil(|py| p.is_instance_of::<TautError>(py)))
         .unwrap_or_else(|| TautError::new_err(String::new()));
     Python::with_gil(|py| {
@@ -398,9 +398,10 @@ impl Network {
         q: Option<Vec<f64>>,
     ) -> PyResult<Bound<'py, PyArray2<f64>>> {
         let q = self.config(q)?;
-        let g = self.net.coupling(&q).map_err(|d| {
-            PyValueError::new_err(format!("G(q) of `{}`: {d}", self.net.name()))
-        })?;
+        let g = self
+            .net
+            .coupling(&q)
+            .map_err(|d| PyValueError::new_err(format!("G(q) of `{}`: {d}", self.net.name())))?;
         let g = nalgebra::DMatrix::<f64>::from(g);
         let rows: Vec<Vec<f64>> = (0..g.nrows())
             .map(|i| g.row(i).iter().copied().collect())
@@ -409,7 +410,12 @@ impl Network {
     }
     /// `taut eval --json` as text (`taut.evaluate` parses it).
     #[pyo3(signature = (q, tau, fy = None))]
-    fn evaluate_json(&self, q: Option<Vec<f64>>, tau: Vec<f64>, fy: Option<f64>) -> PyResult<String> {
+    fn evaluate_json(
+        &self,
+        q: Option<Vec<f64>>,
+        tau: Vec<f64>,
+        fy: Option<f64>,
+    ) -> PyResult<String> {
         let q = self.config(q)?;
         let tau = self.torque(tau)?;
         let mut net = self.net.clone();
@@ -443,20 +449,12 @@ impl Network {
         taut::plot::check_size(width, height).map_err(to_py)?;
         let d = py
             .allow_threads(|| match &self.net {
-                AnyNetwork::Planar(n) => taut::plot::draw::draw_network(
-                    n,
-                    &q,
-                    tau.as_deref(),
-                    &path,
-                    (width, height),
-                ),
-                AnyNetwork::Spatial(n) => taut::plot::draw3d::draw_spatial(
-                    n,
-                    &q,
-                    tau.as_deref(),
-                    &path,
-                    (width, height),
-                ),
+                AnyNetwork::Planar(n) => {
+                    taut::plot::draw::draw_network(n, &q, tau.as_deref(), &path, (width, height))
+                }
+                AnyNetwork::Spatial(n) => {
+                    taut::plot::draw3d::draw_spatial(n, &q, tau.as_deref(), &path, (width, height))
+                }
             })
             .map_err(to_py)?;
         Ok(d.file)
@@ -535,10 +533,10 @@ fn run(
     }
     let quiet = !progress;
     py.allow_threads(|| -> PyResult<bool> {
+        let label = study.display().to_string();
         let study = taut::study::Study::load(&study).map_err(to_py)?;
-        taut::plot::check_study(&study).map_err(|e| {
-            PyValueError::new_err(format!("study {}: {}", study_label(&study), message(&e)))
-        })?;
+        taut::plot::check_study(&study)
+            .map_err(|e| PyValueError::new_err(format!("study {label}: {}", message(&e))))?;
         let max_points = max_points.unwrap_or(taut::study::DEFAULT_MAX_POINTS);
         taut::run::check_limits(&study, max_points).map_err(to_py)?;
         let threads = threads.unwrap_or_else(rayon::current_num_threads).max(1);
@@ -569,10 +567,6 @@ fn run(
         })?;
         Ok(true)
     })
-}
-
-fn study_label(study: &taut::study::Study) -> String {
-    study.title.clone()
 }
 
 /// `taut merge DIRS... --out OUT`.
