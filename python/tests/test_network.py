@@ -69,10 +69,21 @@ def test_evaluate_has_the_eval_json_keys():
     assert np.all(with_fy["fy"] == 50.0)
 
 
-def test_evaluate_infeasible_is_a_state():
-    # single-link-pulley has n = 1, m = 2 and full rank: use a rank-deficient plant state instead
-    d = taut.evaluate("single-link-tensegrity", [np.pi / 2], [1e9])
-    assert d["feasible"] is False or d["s_inf"] > 1
+def test_evaluate_infeasible_is_a_state(tmp_path):
+    # a tendon whose anchor the tip reaches at θ = 0: zero length there
+    f = tmp_path / "touch.toml"
+    f.write_text(taut.network("single-link-tensegrity").to_toml().replace("base = [0.5, 0.0]", "base = [0.8660254037844386, 0.0]"))
+    net = taut.network(f)
+    d = taut.evaluate(net, [0.0], [1.0])
+    assert d["G"] is None and d["s_inf"] is None and d["feasible"] is False
+    assert "t2" in d["infeasible"] or "zero" in d["infeasible"]
+    with pytest.raises(ValueError, match="G\\(q\\) of"):
+        net.coupling([0.0])
+    ok = taut.evaluate(net, [1.0], [1.0])
+    assert ok["infeasible"] is None and ok["G"].shape == (1, 2)
+    # a torque the structure cannot hold still has its S∞ (> 1: saturated)
+    big = taut.evaluate("single-link-tensegrity", [np.pi / 2], [1e3])
+    assert big["feasible"] is False and big["s_inf"] > 1 and big["margin"] < 0
 
 
 @pytest.mark.skipif(taut_binary() is None, reason="no taut binary built in this checkout")

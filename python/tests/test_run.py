@@ -88,6 +88,15 @@ def test_load_equals_np_load_with_manifest_coordinates(study, tmp_path):
     assert np.array_equal(mm["s_ls"].values, fields["s_ls"], equal_nan=True)
 
 
+def test_without_xarray_load_gives_a_dict(study, tmp_path, monkeypatch):
+    out = tmp_path / "out"
+    monkeypatch.setattr(taut, "_has_xarray", lambda: False)
+    d = taut.run(study, out, backend="cpu", progress=False)
+    assert isinstance(d, dict) and d["dims"]["s_inf"] == ("network", "theta", "tau")
+    assert list(d["coords"]["network"]) == ["single-link-pulley", "single-link-tensegrity"]
+    assert d["data_vars"]["s_inf"].shape == (2, 25, 17)
+
+
 def test_shards_merged_equal_unsharded(study, tmp_path):
     whole = tmp_path / "whole"
     taut.run(study, whole, backend="cpu", progress=False)
