@@ -1,7 +1,8 @@
 #!/usr/bin/env bash
 # The Python module's CI: installs the test requirements and the module from
 # this checkout (`pip install ./python`, a release build with maturin), then
-# runs its tests. Called by .ci/run after `cargo test --release`.
+# runs its tests: the Python suite alone (`cargo test --release` runs it too,
+# as tests/it/python.rs, when the module is installed).
 #
 # The extension builds into $CARGO_TARGET_DIR when set, else python/target
 # (its own target dir: python/ is a separate Cargo package, so it never locks

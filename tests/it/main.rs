@@ -16,6 +16,7 @@ mod guards;
 mod layers;
 mod mintime;
 mod oracle;
+mod python;
 mod plot;
 mod slurm;
 mod small;
