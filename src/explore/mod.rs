@@ -75,7 +75,8 @@ pub struct Description {
 }
 
 /// A study for a bare network: its first two coordinates over a full turn
-/// (or, for n = 1, the angle against the torque), zero torque.
+/// around its own configuration (for n = 1, the angle against the torque),
+/// the others and the torques as sliders.
 pub fn network_study(spec: &str) -> Result<String, StudyError> {
     let net =
         crate::model::file::resolve_any(spec, None).map_err(|source| StudyError::Network {
@@ -87,8 +88,17 @@ pub fn network_study(spec: &str) -> Result<String, StudyError> {
         "title = \"{} (taut explore)\"\nnetwork = {quoted}\nmetrics = [\"s_inf\", \"s_ls\", \"margin\"]\n",
         net.name().replace('"', "'")
     );
+    // Every angle over a full turn centred on the network's own
+    // configuration, so the middle of each axis (the default view) is it.
+    let q0 = net.default_q();
     let angle = |k: usize, steps: usize| {
-        format!("[[axes]]\nname = \"q{k}\"\nbind = \"q.{k}\"\nrange = [0.0, 360.0]\nsteps = {steps}\nunit = \"deg\"\n")
+        let c = q0.get(k).copied().unwrap_or(0.0).to_degrees();
+        let c = (c * 1e6).round() / 1e6;
+        format!(
+            "[[axes]]\nname = \"q{k}\"\nbind = \"q.{k}\"\nrange = [{}, {}]\nsteps = {steps}\nunit = \"deg\"\n",
+            c - 180.0,
+            c + 180.0
+        )
     };
     if net.planar().is_none() {
         return Err(StudyError::Invalid {

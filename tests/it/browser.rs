@@ -26,36 +26,14 @@ fn missing() -> Option<String> {
 
 #[test]
 fn explorer_in_chromium() {
-    if let Some(why) = missing() {
-        if std::env::var("TAUT_REQUIRE_BROWSER").as_deref() == Ok("1") {
-            panic!("TAUT_REQUIRE_BROWSER=1 but {why}");
-        }
-        eprintln!("notice: skipping the browser test: {why}");
-        return;
-    }
     let root = Path::new(env!("CARGO_MANIFEST_DIR"));
     let shots = std::env::var("TAUT_SCREENSHOTS")
         .unwrap_or_else(|_| root.join("target/screenshots").display().to_string());
-    let o = Command::new("python3")
-        .args([
-            "-m",
-            "pytest",
-            "-q",
-            "-p",
-            "no:cacheprovider",
-            "tests/browser",
-        ])
-        .current_dir(root)
-        .env("TAUT_BIN", assert_cmd::cargo::cargo_bin("taut"))
-        .env("TAUT_SCREENSHOTS", &shots)
-        .env("TAUT_REQUIRE_BROWSER", "1")
-        .output()
-        .unwrap();
-    let out = format!(
-        "{}{}",
-        String::from_utf8_lossy(&o.stdout),
-        String::from_utf8_lossy(&o.stderr)
-    );
-    assert!(o.status.success(), "pytest tests/browser failed:\n{out}");
-    eprintln!("browser test passed; screenshots in {shots}");
+    let env = [
+        ("TAUT_SCREENSHOTS", shots.clone()),
+        ("TAUT_REQUIRE_BROWSER", "1".to_string()),
+    ];
+    if super::common::pytest("tests/browser", &env, "TAUT_REQUIRE_BROWSER", missing()).is_some() {
+        eprintln!("browser test passed; screenshots in {shots}");
+    }
 }

@@ -123,3 +123,37 @@ pub fn write_file(dir: &std::path::Path, name: &str, text: &str) -> std::path::P
     std::fs::write(&p, text).unwrap();
     p
 }
+
+/// Runs `python3 -m pytest DIR` from the repository root with `TAUT_BIN`
+/// set to the binary under test (and `env`), or skips with a notice when
+/// `missing` says why it cannot run — a failure instead when the variable
+/// `require` is `1` (`.ci/run` sets it). Returns pytest's output.
+pub fn pytest(
+    dir: &str,
+    env: &[(&str, String)],
+    require: &str,
+    missing: Option<String>,
+) -> Option<String> {
+    if let Some(why) = missing {
+        if std::env::var(require).as_deref() == Ok("1") {
+            panic!("{require}=1 but {why}");
+        }
+        eprintln!("notice: skipping pytest {dir}: {why}");
+        return None;
+    }
+    let mut cmd = std::process::Command::new("python3");
+    cmd.args(["-m", "pytest", "-q", "-p", "no:cacheprovider", dir])
+        .current_dir(env!("CARGO_MANIFEST_DIR"))
+        .env("TAUT_BIN", assert_cmd::cargo::cargo_bin("taut"));
+    for (k, v) in env {
+        cmd.env(k, v);
+    }
+    let o = cmd.output().unwrap();
+    let out = format!(
+        "{}{}",
+        String::from_utf8_lossy(&o.stdout),
+        String::from_utf8_lossy(&o.stderr)
+    );
+    assert!(o.status.success(), "pytest {dir} failed:\n{out}");
+    Some(out)
+}
