@@ -6,9 +6,16 @@
 // (by the metric's rule), sum, min, max. Points the saturation kernel handed
 // to the host (STATUS_CPU) are left out here; the host adds them as partials.
 
+// Every `const` has a Rust twin of the same name and value in
+// src/engine/gpu/encode.rs (`WGSL_CONSTANTS`), checked by tests/it/gpu_layout.rs.
 const WG: u32 = 64u;
 const STATUS_OK: u32 = 0u;
 const STATUS_CPU: u32 = 2u;
+// feasibility rules (encode::rule_code of study::FeasibleRule)
+const RULE_BELOW_ONE: u32 = 0u;
+const RULE_POSITIVE: u32 = 1u;
+const RULE_AT_LEAST_ONE: u32 = 2u;
+const RULE_NEVER: u32 = 3u;
 
 struct RunHeader {
     chunk_len: u32,
@@ -44,15 +51,17 @@ var<workgroup> w_sum: array<f32, 64>;
 var<workgroup> w_min: array<f32, 64>;
 var<workgroup> w_max: array<f32, 64>;
 
+// Rust twin: study::FeasibleRule::test.
 fn feasible(v: f32) -> bool {
     switch rh.rule {
-        case 0u: { return v < 1.0; }
-        case 1u: { return v > 0.0; }
-        case 2u: { return v >= 1.0; }
+        case RULE_BELOW_ONE: { return v < 1.0; }
+        case RULE_POSITIVE: { return v > 0.0; }
+        case RULE_AT_LEAST_ONE: { return v >= 1.0; }
         default: { return false; }
     }
 }
 
+// Rust twin: engine::Agg::push_slice per run, engine::cpu::reduce_values.
 @compute @workgroup_size(64)
 fn main(@builtin(workgroup_id) wid: vec3<u32>, @builtin(local_invocation_index) lid: u32) {
     let run = wid.y * rh.groups_x + wid.x;

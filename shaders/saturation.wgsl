@@ -14,6 +14,9 @@
 // layout. Points whose G is rank deficient (or numerically close to it) are not
 // evaluated here: they get STATUS_CPU and the host evaluates them in f64.
 
+// Every `const` below has a Rust twin of the same name and value in
+// src/engine/gpu/encode.rs (`WGSL_CONSTANTS`); tests/it/gpu_layout.rs parses
+// this file and compares them.
 const MAX_N: u32 = 4u;
 const MAX_M: u32 = 16u;
 const MAX_SLOTS: u32 = 128u;
@@ -32,13 +35,18 @@ const M_WORST: u32 = 4u;
 const M_ALPHA: u32 = 5u;
 const M_BOUND: u32 = 6u;
 
-// f32 has no infinity literal in WGSL; the host maps values ≥ BIG to +∞.
+// f32 has no infinity literal in WGSL; the host maps values ≥ BIG to +∞
+// (encode::BIG, read in GpuBackend::eval_chunk_into).
 const BIG: f32 = 3.0e38;
-// Relative tolerances of the f32 rank test (rows of G after Gram–Schmidt) and
-// of a vanishing facet normal; stricter than f32 rounding by ~100×, so a point
-// the GPU keeps is well conditioned.
+// Relative tolerances of the f32 rank test (rows of G after Gram–Schmidt), of
+// a vanishing facet normal and of a near-zero tendon length; stricter than f32
+// rounding by ~1000×, so a point the GPU keeps is well conditioned. They differ
+// on purpose from the f64 reference's (saturation::decomp::RANK_RTOL = 1e-9,
+// model::ZERO_LENGTH_RTOL = 1e-12): a point inside the gap goes to the host,
+// which decides it in f64 (encode::RANK_RTOL, FACET_RTOL, LEN_RTOL).
 const RANK_RTOL: f32 = 1e-4;
 const FACET_RTOL: f32 = 1e-5;
+const LEN_RTOL: f32 = 1e-4;
 
 struct Header {
     chunk_len: u32,
@@ -70,6 +78,7 @@ struct Header {
 @group(0) @binding(4) var<storage, read_write> status: array<u32>;
 @group(0) @binding(5) var<storage, read_write> cpu_list: array<atomic<u32>>;
 
+// Component i of a vec4 (no Rust twin: indexing a Vec).
 fn v4(a: vec4<f32>, i: u32) -> f32 {
     var b = a;
     return b[i];
@@ -84,12 +93,15 @@ var<private> fy: array<f32, 16>;
 var<private> jac_a: array<vec2<f32>, 4>;
 var<private> jac_b: array<vec2<f32>, 4>;
 
+// Slot i, clamped into the array (Rust twin: the fields of model::Network that
+// encode::slots_of packs).
 fn slot_at(i: u32) -> f32 {
     return slots[min(i, MAX_SLOTS - 1u)];
 }
 
 // Position of node `node` of the network whose structure starts at `s`,
 // with its Jacobian in `jac` (one vec2 per coordinate).
+// Rust twin: model::Network::node_kinematics.
 fn node_kinematics(s: u32, node: u32, which: u32) -> vec2<f32> {
     var jac: array<vec2<f32>, 4>;
     for (var k = 0u; k < MAX_N; k++) {
@@ -135,6 +147,7 @@ fn node_kinematics(s: u32, node: u32, which: u32) -> vec2<f32> {
 
 // Builds G and the yields; false when a straight tendon is (close to) zero
 // length: the host then decides in f64 whether it is degenerate.
+// Rust twin: model::Network::coupling_into / tendon_column.
 fn coupling(s: u32, n: u32, m: u32, size: f32) -> bool {
     let nchains = cfg[s];
     let nnodes = cfg[s + 1u];
@@ -150,7 +163,7 @@ fn coupling(s: u32, n: u32, m: u32, size: f32) -> bool {
             let pb = node_kinematics(s, cfg[e + 2u], 1u);
             let d = pa - pb;
             let len = length(d);
-            if (!(len > 1e-4 * size)) {
+            if (!(len > LEN_RTOL * size)) {
                 return false;
             }
             let u = d / len;
@@ -175,17 +188,19 @@ fn coupling(s: u32, n: u32, m: u32, size: f32) -> bool {
     return true;
 }
 
+// Rust twin: none (nalgebra determinants inside saturation::gauge).
 fn det3(a: vec3<f32>, b: vec3<f32>, c: vec3<f32>) -> f32 {
     return dot(a, cross(b, c));
 }
 
-// Column j of Ĝ = G D⁻¹ as a vec4 (unused rows 0).
+// Column j of Ĝ = G D⁻¹ as a vec4 (unused rows 0). Rust twin: saturation::scaled.
 fn ghat(j: u32) -> vec4<f32> {
     let h = 0.5 * fy[j];
     return vec4<f32>(g[j * 4u], g[j * 4u + 1u], g[j * 4u + 2u], g[j * 4u + 3u]) * h;
 }
 
-// Unit normal orthogonal to the n−1 columns idx (generalized cross product).
+// Normal orthogonal to the n−1 columns idx (generalized cross product).
+// Rust twin: saturation::gauge::for_each_normal.
 fn facet_normal(n: u32, i0: u32, i1: u32, i2: u32) -> vec4<f32> {
     if (n == 1u) {
         return vec4<f32>(1.0, 0.0, 0.0, 0.0);
@@ -224,6 +239,7 @@ var<private> seg_alpha: array<f32, SEG>;
 // each normal is computed once and applied to every torque (as the CPU's
 // Prepared::s_inf_line). False when no facet has h > 0 (G rank deficient:
 // the host evaluates the points).
+// Rust twins: saturation::Prepared::s_inf_line (Facets::s_inf), worst_case, alpha.
 fn s_inf_facets(n: u32, m: u32, cnt: u32, gtd: vec4<f32>, want_box: bool) -> bool {
     var ok = false;
     for (var j = 0u; j < cnt; j++) {
@@ -299,6 +315,7 @@ fn s_inf_facets(n: u32, m: u32, cnt: u32, gtd: vec4<f32>, want_box: bool) -> boo
 var<private> qrow: array<f32, 64>;   // qrow[i * 16 + j]
 var<private> lmat: array<f32, 16>;   // lmat[i * 4 + k]
 
+// Rust twin: saturation::decomp::Decomposition (rank and G⁺ by SVD, in f64).
 fn lq(n: u32, m: u32, size: f32) -> bool {
     for (var i = 0u; i < n; i++) {
         var norm0 = 0.0;
@@ -343,6 +360,7 @@ fn lq(n: u32, m: u32, size: f32) -> bool {
 // x = G⁺ v = Qᵀ L⁻¹ v, written into `pinv_out` (length m).
 var<private> pinv_out: array<f32, 16>;
 
+// Rust twin: the G⁺ products of saturation::Prepared (ls_matrix, ls_offset).
 fn pinv_apply(n: u32, m: u32, v: vec4<f32>) {
     var y: array<f32, 4>;
     for (var i = 0u; i < n; i++) {
@@ -362,12 +380,15 @@ fn pinv_apply(n: u32, m: u32, v: vec4<f32>) {
 }
 
 // Hands the point to the host (f64): listed in cpu_list, values not written.
+// Rust twin: the loop over `cpu_points` in GpuBackend::eval_chunk_into
+// (engine::cpu::eval_values).
 fn to_cpu(local: u32) {
     status[local] = STATUS_CPU;
     let at = atomicAdd(&cpu_list[0], 1u);
     atomicStore(&cpu_list[at + 1u], local);
 }
 
+// Rust twins: encode::metric_code (the codes) and encode's `slot_of` (the slot).
 fn write_metric(code: u32, local: u32, v: f32) {
     if ((hdr.metrics & (1u << code)) == 0u) {
         return;
@@ -379,6 +400,7 @@ fn write_metric(code: u32, local: u32, v: f32) {
 
 // Evaluates the points local..local+cnt−1 of one torque line (cnt ≤ SEG),
 // which share their geometry; returns cnt.
+// Rust twin: engine::cpu::for_each_line with its per-line metric loop.
 fn eval_segment(local: u32, end: u32) -> u32 {
     // decode_point: chunk start digits + local offset, carried from the last axis
     var digits: array<u32, 8>;
@@ -528,7 +550,7 @@ fn eval_segment(local: u32, end: u32) -> u32 {
 }
 
 // One invocation covers up to `per_inv` consecutive points, in segments that
-// share their geometry.
+// share their geometry. Rust twin: GpuBackend::eval_range (the dispatch).
 @compute @workgroup_size(64)
 fn main(@builtin(workgroup_id) wid: vec3<u32>, @builtin(local_invocation_index) lid: u32) {
     let inv = (wid.y * hdr.groups_x + wid.x) * WG + lid;

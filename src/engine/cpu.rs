@@ -385,6 +385,7 @@ impl TorqueMap {
 /// line kernels) into line-sized scratch buffers that stay in cache; the
 /// geometry is prepared once per geometry, the torque map once per chunk,
 /// and nothing is allocated per line.
+/// WGSL twin: `eval_segment` in `shaders/saturation.wgsl`.
 pub fn for_each_line(
     study: &Study,
     start: u64,
@@ -524,6 +525,8 @@ pub fn for_each_line(
 
 /// Evaluates internal points `start..end`: one vector per metric of
 /// `study.evaluated()`, NaN where infeasible.
+/// WGSL twin: none; this is where `to_cpu` of `shaders/saturation.wgsl` sends
+/// a point (the host path of the GPU backend).
 pub fn eval_values(study: &Study, start: u64, end: u64) -> Vec<Vec<f64>> {
     let len = (end - start) as usize;
     let mut values: Vec<Vec<f64>> = study
@@ -685,6 +688,7 @@ impl Reducers {
 
 /// Partial aggregates of `metric` over internal points `start..start+values.len()`,
 /// in visit order, walking the same torque lines as [`for_each_line`].
+/// WGSL twin: `shaders/reduce.wgsl`.
 pub fn reduce_values(
     study: &Study,
     r: &crate::study::Reduction,

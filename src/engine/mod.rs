@@ -77,6 +77,7 @@ impl Agg {
     /// eight interleaved partial sums added in a fixed order, then added
     /// (deterministic for a given chunk, which is all resume and shards
     /// need). Branch-free and lane-parallel, so it vectorises.
+    /// WGSL twin: `main` of `shaders/reduce.wgsl` (one run per workgroup, f32).
     pub fn push_slice(&mut self, metric: Metric, vs: &[f64]) {
         // One value (lines one point long: studies without a torque axis)
         // is one `push`: the same bits (its lane sum is `v` exactly).

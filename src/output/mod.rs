@@ -224,4 +224,21 @@ pub struct Manifest {
     /// The LP check of `taut run --verify N` (see [`report`]).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub verify: Option<report::VerifyReport>,
+    /// What the `[rank]` ranking did (`rank::finish`), absent before one.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub ranking: Option<RankingEntry>,
+}
+
+/// The ranking's record in the manifest.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct RankingEntry {
+    pub file: String,
+    /// Rows of the ranking.
+    pub rows: usize,
+    /// Layouts (cells) re-evaluated in f64 on the CPU engine because the
+    /// result came from the f32 GPU kernel and their objective lies within
+    /// the kernel's tolerance of the top `rechecked_top` (`rank::recheck`);
+    /// 0 for a CPU result.
+    pub rechecked_f64: usize,
+    pub rechecked_top: usize,
 }

@@ -50,4 +50,12 @@ pub enum RankError {
     /// A file operation whose error names no path.
     #[error(transparent)]
     File(#[from] std::io::Error),
+    /// The f64 re-check of a GPU ranking failed (`rank::recheck`).
+    #[error("re-checking the ranking in f64: {0}")]
+    Recheck(#[from] crate::engine::BackendError),
+    #[error("{}: {error}", path.display())]
+    Manifest {
+        path: PathBuf,
+        error: String,
+    },
 }

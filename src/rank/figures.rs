@@ -39,6 +39,7 @@ pub fn synthetic_manifest(title: &str, axes: Vec<AxisEntry>, fields: Vec<FieldEn
         wall_seconds: 0.0,
         points_per_second: 0.0,
         verify: None,
+        ranking: None,
     }
 }
 

@@ -25,9 +25,16 @@
 //! first), and finally the cell index (layout order), so ties are broken the
 //! same way on every machine. Metrics are compared to 10 significant digits,
 //! so values equal but for rounding are ties.
+//!
+//! **Backends.** A ranking of a GPU (f32) result re-evaluates in f64, on the
+//! CPU engine, every layout whose objective lies within the kernel's
+//! tolerance of the top `K` (`top`, at least 10), so the published order and
+//! values are the CPU's ([`recheck`]); `manifest.json` records how many
+//! (`ranking.rechecked_f64`).
 
 mod error;
 pub mod figures;
+pub mod recheck;
 
 pub use error::RankError;
 
@@ -162,6 +169,9 @@ pub fn sort_rows(rows: &mut [Row], objective: Objective) {
 pub struct Ranking {
     pub rows: Vec<Row>,
     pub file: PathBuf,
+    /// Rows re-evaluated in f64 ([`recheck`]; 0 unless the result came from
+    /// the GPU backend).
+    pub rechecked_f64: usize,
 }
 
 impl Ranking {
@@ -292,6 +302,12 @@ pub fn write_ranking(study: &Study, spec: &RankSpec, dir: &Path) -> Result<Ranki
         });
     }
     sort_rows(&mut rows, spec.objective);
+    // An f32 result: near-ties of the top K are decided in f64.
+    let rechecked_f64 = if result_backend(dir)?.as_deref() == Some("gpu") {
+        recheck::recheck_f64(study, spec, &mut rows, rayon::current_num_threads())?
+    } else {
+        0
+    };
     let file = dir.join("ranking.csv");
     crate::util::write_atomic(&file, ranking_csv(study, spec, &rows).as_bytes()).map_err(
         |error| RankError::Write {
@@ -299,7 +315,50 @@ pub fn write_ranking(study: &Study, spec: &RankSpec, dir: &Path) -> Result<Ranki
             error,
         },
     )?;
-    Ok(Ranking { rows, file })
+    Ok(Ranking {
+        rows,
+        file,
+        rechecked_f64,
+    })
+}
+
+/// The backend `dir/manifest.json` names (`None` without a manifest).
+fn result_backend(dir: &Path) -> Result<Option<String>> {
+    Ok(read_manifest(dir)?.map(|m| m.backend))
+}
+
+fn read_manifest(dir: &Path) -> Result<Option<crate::output::Manifest>> {
+    let path = dir.join("manifest.json");
+    match std::fs::read_to_string(&path) {
+        Ok(t) => serde_json::from_str(&t)
+            .map(Some)
+            .map_err(|e| RankError::Manifest {
+                path,
+                error: e.to_string(),
+            }),
+        Err(e) if e.kind() == std::io::ErrorKind::NotFound => Ok(None),
+        Err(error) => Err(RankError::Read { path, error }),
+    }
+}
+
+/// Records the ranking in `dir/manifest.json` (`ranking`), if there is one.
+fn record_in_manifest(spec: &RankSpec, dir: &Path, r: &Ranking) -> Result<()> {
+    let Some(mut m) = read_manifest(dir)? else {
+        return Ok(());
+    };
+    m.ranking = Some(crate::output::RankingEntry {
+        file: "ranking.csv".into(),
+        rows: r.rows.len(),
+        rechecked_f64: r.rechecked_f64,
+        rechecked_top: recheck::recheck_k(spec),
+    });
+    let path = dir.join("manifest.json");
+    let text = serde_json::to_string_pretty(&m).map_err(|e| RankError::Manifest {
+        path: path.clone(),
+        error: e.to_string(),
+    })?;
+    crate::util::write_atomic(&path, text.as_bytes())
+        .map_err(|error| RankError::Write { path, error })
 }
 
 /// The tendon names of a network, `+`-joined.
@@ -364,12 +423,20 @@ pub fn ranking_csv(study: &Study, spec: &RankSpec, rows: &[Row]) -> String {
 /// top-k figure and the crossover map; prints the status counts.
 pub fn finish(study: &Study, spec: &RankSpec, dir: &Path, quiet: bool) -> Result<Ranking> {
     let ranking = write_ranking(study, spec, dir)?;
+    record_in_manifest(spec, dir, &ranking)?;
     let what = if spec.design.is_empty() {
         "layouts"
     } else {
         "layout/design cells"
     };
     eprintln!("{}", ranking.summary(what));
+    if ranking.rechecked_f64 > 0 {
+        eprintln!(
+            "ranking: {} layouts near the top {} re-checked in f64 on the CPU (GPU result)",
+            ranking.rechecked_f64,
+            recheck::recheck_k(spec)
+        );
+    }
     if !quiet {
         eprintln!("  {}", ranking.file.display());
     }

@@ -118,6 +118,7 @@ pub fn finalize(
         wall_seconds: wall.elapsed().as_secs_f64(),
         points_per_second: info.evaluated_points as f64 / info.eval_seconds.max(1e-12),
         verify: None,
+        ranking: None,
     };
     write_atomic(
         &dir.join("manifest.json"),

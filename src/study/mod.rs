@@ -108,6 +108,7 @@ pub enum FeasibleRule {
 
 impl FeasibleRule {
     #[inline(always)]
+    /// WGSL twin: `feasible` in `shaders/reduce.wgsl` (codes `encode::rule_code`).
     pub fn test(self, v: f64) -> bool {
         match self {
             FeasibleRule::BelowOne => v < 1.0,

@@ -7,6 +7,7 @@ use rand_chacha::ChaCha8Rng;
 use taut::engine::gpu::GpuBackend;
 use taut::engine::{chunks, cpu, Backend};
 use taut::model::*;
+use taut::saturation::Prepared;
 use taut::study::Study;
 
 fn gpu() -> Option<GpuBackend> {
@@ -36,6 +37,109 @@ fn fields(study: &Study, b: &dyn Backend) -> Vec<Vec<f64>> {
         }
     }
     out
+}
+
+/// Points of `study` that the kernel's documented rules send to the f64
+/// host path, decided here independently in f64 (`saturation.wgsl`:
+/// `to_cpu`; `src/engine/gpu/mod.rs`):
+/// - the model at the point is invalid (a parameter drove a bar length or a
+///   yield to ≤ 0, …): `point_model` fails; the kernel's `usable` test;
+/// - a straight tendon is shorter than `LEN_RTOL` × the network size
+///   (`coupling`);
+/// - `G` is rank deficient: here by the f64 SVD ([`Prepared`]'s rank), in the
+///   kernel by its f32 Gram–Schmidt test `lq` at `RANK_RTOL`;
+/// - no facet with `h > 0` (`s_inf_facets`): only for a `G` without full
+///   rank, so covered by the previous rule (not reproduced separately: the
+///   equality asserted by the tests would fail if it fired alone).
+///
+/// Returns `(host, near)`: the points the rules send to the host, and the
+/// points whose f64 margin to a rule's threshold is within 10× of it, where
+/// f32 rounding may decide either way; the tests assert `near == 0` on their
+/// grids, so the host count they assert is exact.
+pub fn host_points(study: &Study) -> (u64, u64) {
+    use taut::engine::gpu::encode::{LEN_RTOL, RANK_RTOL};
+    use taut::engine::Odometer;
+    use taut::study::AxisClass;
+    let (len_rtol, rank_rtol) = (LEN_RTOL as f64, RANK_RTOL as f64);
+    let user: Vec<usize> = (0..study.axes.len()).collect();
+    // The rules depend on the geometry only: one verdict per geometry.
+    let mut cache: std::collections::HashMap<Vec<u64>, (bool, bool)> = Default::default();
+    let (mut host, mut near) = (0u64, 0u64);
+    for flat in 0..study.points() {
+        let od = Odometer::new(&study.axes, &user, flat);
+        let key: Vec<u64> = (0..study.axes.len())
+            .filter(|&a| study.axes[a].class != AxisClass::Torque)
+            .map(|a| od.axis_index(a))
+            .collect();
+        let (h, nr) = *cache.entry(key).or_insert_with(|| {
+            let (_, model) = cpu::point_model(study, &od);
+            let Ok((AnyNetwork::Planar(net), q)) = model else {
+                return (true, false);
+            };
+            let size = net.size();
+            let mut near = false;
+            let pos = net.node_positions(&q);
+            for t in &net.tendons {
+                if let TendonKind::Straight { from, to } = t.kind {
+                    let r = (pos[from][0] - pos[to][0]).hypot(pos[from][1] - pos[to][1]) / size;
+                    if r <= len_rtol {
+                        return (true, false);
+                    }
+                    near |= r <= 10.0 * len_rtol;
+                }
+            }
+            let Ok(g) = net.coupling(&q) else {
+                return (true, false);
+            };
+            let deficient = Prepared::new(&g, &net.yields()).rank < study.n;
+            // the kernel's test in f64: rows of G by modified Gram–Schmidt,
+            // the smallest of (residual / row norm, row norm / size)
+            let (n, m) = g.shape();
+            let mut rows: Vec<Vec<f64>> = (0..n).map(|i| (0..m).map(|j| g[(i, j)]).collect()).collect();
+            let mut margin = f64::INFINITY;
+            for i in 0..n {
+                let norm0 = rows[i].iter().map(|x| x * x).sum::<f64>().sqrt();
+                for _ in 0..2 {
+                    for k in 0..i {
+                        let d: f64 = (0..m).map(|j| rows[i][j] * rows[k][j]).sum();
+                        for j in 0..m {
+                            rows[i][j] -= d * rows[k][j];
+                        }
+                    }
+                }
+                let nr = rows[i].iter().map(|x| x * x).sum::<f64>().sqrt();
+                margin = margin.min((nr / norm0).min(norm0 / size));
+                if nr > 0.0 {
+                    rows[i].iter_mut().for_each(|x| *x /= nr);
+                }
+            }
+            let margin = if margin.is_nan() { 0.0 } else { margin };
+            if deficient {
+                // f64 rank lost: the kernel must see it below RANK_RTOL
+                (true, near || margin > rank_rtol / 10.0)
+            } else {
+                (false, near || margin <= 10.0 * rank_rtol)
+            }
+        });
+        host += u64::from(h);
+        near += u64::from(nr);
+    }
+    (host, near)
+}
+
+/// Asserts that the kernel handed exactly the points [`host_points`] names
+/// to the host (`cpu_points` of the run just measured).
+fn assert_host_count(what: &str, study: &Study, cpu_points: u64) -> u64 {
+    let (want, near) = host_points(study);
+    assert_eq!(
+        near, 0,
+        "{what}: {near} points lie within 10× of a host rule's threshold; the grid cannot pin the host count"
+    );
+    assert_eq!(
+        cpu_points, want,
+        "{what}: the kernel handed {cpu_points} points to the f64 host, its rules name {want}"
+    );
+    want
 }
 
 #[test]
@@ -68,7 +172,7 @@ fn gpu_equals_cpu_on_random_planar_networks() {
             let a = fields(&study, &cpu_b);
             g.reset_timings();
             let b = fields(&study, &g);
-            host += g.timings().cpu_points;
+            host += assert_host_count(&net.name, &study, g.timings().cpu_points);
             points += study.points();
             for (fa, fb) in a.iter().zip(&b) {
                 for (x, y) in fa.iter().zip(fb) {
@@ -98,8 +202,9 @@ fn gpu_equals_cpu_on_random_planar_networks() {
         "{cases} random networks: {compared} values compared, {masked} infeasible on both, {host} points handed to the f64 host; largest error {worst:.2e} of max(1, S)"
     );
     assert!(compared > 10_000);
-    // The values must come from the kernel: a kernel that handed every point
-    // to the f64 host path would pass the comparison above.
+    // The values must come from the kernel: each case asserted above that
+    // the host path got exactly the points the rules name (a kernel that
+    // handed work to the CPU fails there), and those are few.
     assert!(
         host * 10 <= points,
         "{host} of {points} points were evaluated on the host, not by the GPU kernel"
@@ -114,7 +219,9 @@ fn gpu_worst_case_and_alpha_match_on_plant1() {
         .replace("steps = 21", "steps = 5");
     let study = Study::parse(&text, None).unwrap();
     let a = fields(&study, &cpu::CpuBackend { threads: 1 });
+    g.reset_timings();
     let b = fields(&study, &g);
+    assert_host_count("plant1", &study, g.timings().cpu_points);
     let mut worst = 0.0f64;
     for (fa, fb) in a.iter().zip(&b) {
         for (x, y) in fa.iter().zip(fb) {
@@ -158,7 +265,10 @@ fn fig3_reductions_agree_on_both_backends() {
             .unwrap()
     };
     let mc = run(&cpu::CpuBackend { threads: 2 }, "cpu");
+    g.reset_timings();
     let mg = run(&g, "gpu");
+    assert_eq!(g.timings().points, study.points());
+    assert_host_count("fig. 3", &study, g.timings().cpu_points);
     assert_eq!(mg.backend, "gpu");
     assert!(mg.backend_detail.contains("gpu: "), "{}", mg.backend_detail);
     for (rc, rg) in mc.reductions.iter().zip(&mg.reductions) {
@@ -216,7 +326,8 @@ fn rank_deficient_points_take_the_reference_path() {
         let a = fields(&study, &cpu::CpuBackend { threads: 1 });
         g.reset_timings();
         let b = fields(&study, &g);
-        assert!(g.timings().cpu_points > 0, "no point reached the host path");
+        let host = assert_host_count("rank-deficient study", &study, g.timings().cpu_points);
+        assert!(host > 0, "no point reached the host path");
         let mut nan = 0;
         for (fa, fb) in a.iter().zip(&b) {
             for (x, y) in fa.iter().zip(fb) {

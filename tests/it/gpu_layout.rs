@@ -101,3 +101,83 @@ fn kernels_parse_and_structs_match_the_wgsl_layout() {
         [points, numeric, feasible, _pad, sum, min_v, max_v, _pad2]
     );
 }
+
+/// The `const` declarations of a WGSL module with their values.
+fn wgsl_constants(m: &naga::Module) -> Vec<(String, taut::engine::gpu::encode::WgslValue)> {
+    use taut::engine::gpu::encode::WgslValue;
+    m.constants
+        .iter()
+        .map(|(_, c)| {
+            let name = c.name.clone().expect("named const");
+            let v = match m.global_expressions[c.init] {
+                naga::Expression::Literal(naga::Literal::U32(v)) => WgslValue::U32(v),
+                naga::Expression::Literal(naga::Literal::F32(v)) => WgslValue::F32(v),
+                ref e => panic!("const {name}: not a u32/f32 literal: {e:?}"),
+            };
+            (name, v)
+        })
+        .collect()
+}
+
+/// One source of truth: every constant the shaders declare is listed in
+/// `encode::WGSL_CONSTANTS` with the same value (the Rust code uses those
+/// constants: metric and rule codes, limits, tolerances), and every listed
+/// constant is declared by a shader.
+#[test]
+fn wgsl_constants_equal_their_rust_twins() {
+    use taut::engine::gpu::encode::WGSL_CONSTANTS;
+    let mut seen = std::collections::BTreeSet::new();
+    for (file, src) in [
+        ("saturation.wgsl", SATURATION_WGSL),
+        ("reduce.wgsl", REDUCE_WGSL),
+    ] {
+        let consts = wgsl_constants(&module(src));
+        assert!(!consts.is_empty(), "{file}: no constants parsed");
+        for (name, v) in consts {
+            let rust = WGSL_CONSTANTS
+                .iter()
+                .find(|(n, _)| *n == name)
+                .unwrap_or_else(|| panic!("{file}: const {name} has no Rust twin in encode::WGSL_CONSTANTS"));
+            assert_eq!(rust.1, v, "{file}: const {name} differs from its Rust twin");
+            seen.insert(name);
+        }
+    }
+    for (n, _) in WGSL_CONSTANTS {
+        assert!(seen.contains(*n), "encode::WGSL_CONSTANTS lists {n}, no shader declares it");
+    }
+    // the metric codes the host uses are the constants above
+    use taut::engine::gpu::encode::metric_code;
+    use taut::study::Metric;
+    let codes: std::collections::BTreeSet<u32> = Metric::ALL.iter().map(|m| metric_code(*m)).collect();
+    assert_eq!(codes.len(), Metric::ALL.len(), "metric codes are distinct");
+}
+
+/// Every WGSL function says which Rust function it mirrors (or that it has
+/// none), in the comment just above it.
+#[test]
+fn every_wgsl_function_names_its_rust_twin() {
+    for (file, src) in [
+        ("saturation.wgsl", SATURATION_WGSL),
+        ("reduce.wgsl", REDUCE_WGSL),
+    ] {
+        let lines: Vec<&str> = src.lines().collect();
+        for (i, l) in lines.iter().enumerate() {
+            if !l.starts_with("fn ") {
+                continue;
+            }
+            let mut comment = String::new();
+            for p in lines[..i].iter().rev() {
+                let p = p.trim();
+                if p.starts_with("//") {
+                    comment.push_str(p);
+                } else if !p.starts_with('@') {
+                    break;
+                }
+            }
+            assert!(
+                comment.contains("Rust twin"),
+                "{file}: `{l}` has no `Rust twin:` comment above it"
+            );
+        }
+    }
+}

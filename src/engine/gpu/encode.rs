@@ -15,13 +15,117 @@
 
 use crate::model::params::Param;
 use crate::model::{Along, Network, NodeAt, TendonKind};
-use crate::study::{AxisClass, Metric, Study, Target};
+use crate::study::{AxisClass, FeasibleRule, Metric, Study, Target};
 use bytemuck::{Pod, Zeroable};
 
+// ---------------------------------------------------------------------------
+// Constants shared with the WGSL kernels. Every `const` of
+// `shaders/saturation.wgsl` and `shaders/reduce.wgsl` has its twin here, of
+// the same name and value, listed in [`WGSL_CONSTANTS`];
+// `tests/it/gpu_layout.rs` parses both shaders (naga) and checks that every
+// WGSL constant is listed with the value it has here, and that every listed
+// one is declared by a shader. Change a value on both sides or the test fails.
+// ---------------------------------------------------------------------------
+
+/// Most coordinates the kernel holds (`MAX_N`; `g` is 4 × 16).
 pub const MAX_N: usize = 4;
+/// Most tendons (`MAX_M`).
 pub const MAX_M: usize = 16;
+/// Most numbers of one network (`MAX_SLOTS`, the private `slots` array).
 pub const MAX_SLOTS: usize = 128;
+/// Most axes (`MAX_AXES`: `Header` holds 2 × vec4 digits).
 pub const MAX_AXES: usize = 8;
+/// Workgroup size of both kernels (`WG`, `@workgroup_size(64)`).
+pub const WG: u32 = 64;
+/// Status of a point the kernel evaluated (`STATUS_OK`).
+pub const STATUS_OK: u32 = 0;
+/// Status of a point the kernel handed to the f64 host (`STATUS_CPU`,
+/// written by `to_cpu`, twin of the host loop over `cpu_points` in
+/// [`super::GpuBackend`]'s `eval_chunk_into`).
+pub const STATUS_CPU: u32 = 2;
+/// Metric codes: bit positions of `Header::metrics`, and the output order
+/// (`M_S_INF` … `M_BOUND`); [`metric_code`] maps a [`Metric`] to its code.
+pub const M_S_INF: u32 = 0;
+pub const M_S_LS: u32 = 1;
+pub const M_RATIO: u32 = 2;
+pub const M_MARGIN: u32 = 3;
+pub const M_WORST: u32 = 4;
+pub const M_ALPHA: u32 = 5;
+pub const M_BOUND: u32 = 6;
+/// Feasibility rule codes of `reduce.wgsl` (`RunHeader::rule`); twins of
+/// [`FeasibleRule`]'s variants, mapped by [`rule_code`].
+pub const RULE_BELOW_ONE: u32 = 0;
+pub const RULE_POSITIVE: u32 = 1;
+pub const RULE_AT_LEAST_ONE: u32 = 2;
+pub const RULE_NEVER: u32 = 3;
+/// What the kernels write for +∞ (WGSL has no infinity literal); the host
+/// maps values ≥ `BIG` back to `f64::INFINITY`.
+pub const BIG: f32 = 3.0e38;
+/// Relative tolerance of the kernel's f32 rank test (`lq`: a row of `G` after
+/// Gram–Schmidt below `RANK_RTOL` of its norm, or a row below `RANK_RTOL` of
+/// the network size, hands the point to the host). Differs on purpose from
+/// the f64 reference's [`crate::saturation::decomp::RANK_RTOL`] (1e-9):
+/// f32 rounds at ~6e-8, so the kernel keeps only points at least ~1000× away
+/// from rank deficiency and lets the host decide the others in f64.
+pub const RANK_RTOL: f32 = 1e-4;
+/// Relative size below which a facet normal or its support `h` counts as
+/// vanishing (`s_inf_facets`); twin of the exact-arithmetic test of
+/// [`crate::saturation::gauge`], loosened for f32 for the same reason.
+pub const FACET_RTOL: f32 = 1e-5;
+/// A straight tendon shorter than `LEN_RTOL` × the network size hands the
+/// point to the host (`coupling`), which decides in f64 by
+/// [`crate::model::ZERO_LENGTH_RTOL`] (1e-12) whether it is degenerate: the
+/// f32 unit vector of a tendon that short has no correct digit.
+pub const LEN_RTOL: f32 = 1e-4;
+
+/// A WGSL constant's value, as the test compares them.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum WgslValue {
+    U32(u32),
+    F32(f32),
+}
+
+/// Every constant the shaders declare, with its Rust value (see above).
+/// `SEG` is the pattern [`saturation_source`] replaces.
+pub const WGSL_CONSTANTS: &[(&str, WgslValue)] = {
+    use WgslValue::{F32, U32};
+    &[
+        ("MAX_N", U32(MAX_N as u32)),
+        ("MAX_M", U32(MAX_M as u32)),
+        ("MAX_SLOTS", U32(MAX_SLOTS as u32)),
+        ("MAX_AXES", U32(MAX_AXES as u32)),
+        ("WG", U32(WG)),
+        ("STATUS_OK", U32(STATUS_OK)),
+        ("STATUS_CPU", U32(STATUS_CPU)),
+        ("M_S_INF", U32(M_S_INF)),
+        ("M_S_LS", U32(M_S_LS)),
+        ("M_RATIO", U32(M_RATIO)),
+        ("M_MARGIN", U32(M_MARGIN)),
+        ("M_WORST", U32(M_WORST)),
+        ("M_ALPHA", U32(M_ALPHA)),
+        ("M_BOUND", U32(M_BOUND)),
+        ("RULE_BELOW_ONE", U32(RULE_BELOW_ONE)),
+        ("RULE_POSITIVE", U32(RULE_POSITIVE)),
+        ("RULE_AT_LEAST_ONE", U32(RULE_AT_LEAST_ONE)),
+        ("RULE_NEVER", U32(RULE_NEVER)),
+        ("BIG", F32(BIG)),
+        ("RANK_RTOL", F32(RANK_RTOL)),
+        ("FACET_RTOL", F32(FACET_RTOL)),
+        ("LEN_RTOL", F32(LEN_RTOL)),
+        ("SEG", U32(SEG)),
+    ]
+};
+
+/// The rule code of `reduce.wgsl`'s `feasible` (twin of [`FeasibleRule::test`]).
+pub fn rule_code(r: FeasibleRule) -> u32 {
+    match r {
+        FeasibleRule::BelowOne => RULE_BELOW_ONE,
+        FeasibleRule::Positive => RULE_POSITIVE,
+        FeasibleRule::AtLeastOne => RULE_AT_LEAST_ONE,
+        FeasibleRule::Never => RULE_NEVER,
+    }
+}
+
 /// Points one invocation evaluates along a torque line (`SEG` in the
 /// shader) on a GPU; [`SEG_CPU_ADAPTER`] on a CPU Vulkan driver.
 pub const SEG: u32 = 16;
@@ -95,13 +199,13 @@ pub struct RunAgg {
 /// The metric code of `saturation.wgsl` (bit position in `Header::metrics`).
 pub fn metric_code(m: Metric) -> u32 {
     match m {
-        Metric::SInf => 0,
-        Metric::SLs => 1,
-        Metric::Ratio => 2,
-        Metric::Margin => 3,
-        Metric::WorstCase => 4,
-        Metric::Alpha => 5,
-        Metric::BoundLs => 6,
+        Metric::SInf => M_S_INF,
+        Metric::SLs => M_S_LS,
+        Metric::Ratio => M_RATIO,
+        Metric::Margin => M_MARGIN,
+        Metric::WorstCase => M_WORST,
+        Metric::Alpha => M_ALPHA,
+        Metric::BoundLs => M_BOUND,
     }
 }
 
@@ -125,6 +229,7 @@ struct Slots {
     tendon_radius: Vec<usize>,
 }
 
+/// WGSL twin: `slot_at` and the `slots` array of `shaders/saturation.wgsl`.
 fn slots_of(net: &Network) -> Slots {
     let mut s = Slots {
         values: Vec::new(),

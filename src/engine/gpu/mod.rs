@@ -15,20 +15,25 @@ pub mod encode;
 
 use super::cpu::{eval_values, reduce_values};
 use super::{kept_axes, Agg, Backend, BackendError, Chunk, FieldData, FieldSink, Odometer};
-use crate::study::{FeasibleRule, Study};
+use crate::study::Study;
 use encode::{encode, Encoded, Header, RunAgg, RunHeader};
 use std::sync::Mutex;
 use std::time::Instant;
 use wgpu::util::DeviceExt;
 
+/// How far a value of the f32 kernel may lie from the f64 reference,
+/// relative to max(1, |x|): what `tests/it/gpu.rs` asserts of every value,
+/// and the tolerance `rank::recheck` re-checks near-ties within.
+pub const F32_VALUE_RTOL: f64 = 1e-4;
+
 pub const SATURATION_WGSL: &str = include_str!("../../../shaders/saturation.wgsl");
 pub const REDUCE_WGSL: &str = include_str!("../../../shaders/reduce.wgsl");
-const WG: u64 = 64;
+/// Workgroup size (`WG` of both kernels).
+const WG: u64 = encode::WG as u64;
 /// Runs shorter than this are reduced on the host from read-back values.
 pub const MIN_GPU_RUN: u64 = 64;
 
-/// Values the kernel writes for "+∞" (f32 WGSL has no infinity literal).
-const BIG: f32 = 3.0e38;
+use encode::BIG;
 
 struct Pipelines {
     sat: wgpu::ComputePipeline,
@@ -331,6 +336,7 @@ impl GpuBackend {
     /// the reduction passes and the read-backs — whose buffers must all
     /// live until the submission completes; split, each step would have to
     /// hand every buffer back to the next.
+    /// WGSL twin: `main` of `shaders/saturation.wgsl` (and of `reduce.wgsl`).
     fn eval_range(
         &self,
         study: &Study,
@@ -430,12 +436,7 @@ impl GpuBackend {
                 first_len: first_len.min(len) as u32,
                 nruns: nruns as u32,
                 slot: enc.slot_of[mi],
-                rule: match r.metric.feasible_rule() {
-                    FeasibleRule::BelowOne => 0,
-                    FeasibleRule::Positive => 1,
-                    FeasibleRule::AtLeastOne => 2,
-                    FeasibleRule::Never => 3,
-                },
+                rule: encode::rule_code(r.metric.feasible_rule()),
                 groups_x: rgx as u32,
                 _pad: 0,
             };
