@@ -3,6 +3,9 @@
 //! with a torque box, ranked by α*; the same study on the CPU (f64) and the
 //! GPU (f32, wgpu) in one run, each end to end (`run_study` + `ranking.csv`).
 //! `cargo bench --bench codesign [-- STEPS]` (STEPS per angle, default 64).
+//! The GPU ranking re-checks its near-ties in f64 (`rank::recheck`); the
+//! bench prints how many layouts that took, how long, and whether the top K
+//! (K = max(top, 10)) of both backends agree in order and values.
 
 use std::time::Instant;
 use taut::engine::cpu::CpuBackend;
@@ -37,6 +40,7 @@ fn main() {
         Err(e) => println!("no GPU adapter ({e}); CPU only"),
     }
     let mut tops = Vec::new();
+    let k = taut::rank::recheck::recheck_k(study.rank.as_ref().unwrap());
     for b in &backends {
         let dir = tempfile::tempdir().unwrap();
         let opts = RunOptions {
@@ -50,7 +54,9 @@ fn main() {
         let t = Instant::now();
         let s = run_study(&study, b.as_ref(), &opts).unwrap();
         let spec = study.rank.as_ref().unwrap();
+        let t_rank = Instant::now();
         let r = taut::rank::write_ranking(&study, spec, dir.path()).unwrap();
+        let rank_s = t_rank.elapsed().as_secs_f64();
         let wall = t.elapsed().as_secs_f64();
         println!(
             "{:40} eval {:8.2} s  total {:8.2} s  {:.3e} points/s  ({} ok, {} slack, {} rank-deficient)",
@@ -62,15 +68,27 @@ fn main() {
             r.count(taut::rank::Status::Slack),
             r.count(taut::rank::Status::RankDeficient)
         );
-        tops.push(
-            r.rows[..5]
-                .iter()
-                .map(|r| study.networks[r.network].name().to_string())
-                .collect::<Vec<_>>(),
+        println!(
+            "{:40} ranking {rank_s:.2} s, {} layouts re-checked in f64",
+            "", r.rechecked_f64
         );
+        tops.push(r.rows[..k.min(r.rows.len())].to_vec());
     }
-    println!("top 5 (cpu): {}", tops[0].join(" | "));
+    let names = |rows: &[taut::rank::Row]| {
+        rows.iter()
+            .take(5)
+            .map(|r| study.networks[r.network].name().to_string())
+            .collect::<Vec<_>>()
+            .join(" | ")
+    };
+    println!("top 5 (cpu): {}", names(&tops[0]));
     if let Some(g) = tops.get(1) {
-        println!("top 5 (gpu): {}", g.join(" | "));
+        println!("top 5 (gpu): {}", names(g));
+        let order = tops[0].iter().map(|r| r.cell).eq(g.iter().map(|r| r.cell));
+        println!(
+            "top {k} orders agree: {}; values agree: {}",
+            if order { "yes" } else { "NO" },
+            if tops[0] == *g { "yes" } else { "NO" }
+        );
     }
 }

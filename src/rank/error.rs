@@ -54,8 +54,5 @@ pub enum RankError {
     #[error("re-checking the ranking in f64: {0}")]
     Recheck(#[from] crate::engine::BackendError),
     #[error("{}: {error}", path.display())]
-    Manifest {
-        path: PathBuf,
-        error: String,
-    },
+    Manifest { path: PathBuf, error: String },
 }

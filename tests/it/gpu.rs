@@ -95,7 +95,9 @@ pub fn host_points(study: &Study) -> (u64, u64) {
             // the kernel's test in f64: rows of G by modified Gram–Schmidt,
             // the smallest of (residual / row norm, row norm / size)
             let (n, m) = g.shape();
-            let mut rows: Vec<Vec<f64>> = (0..n).map(|i| (0..m).map(|j| g[(i, j)]).collect()).collect();
+            let mut rows: Vec<Vec<f64>> = (0..n)
+                .map(|i| (0..m).map(|j| g[(i, j)]).collect())
+                .collect();
             let mut margin = f64::INFINITY;
             for i in 0..n {
                 let norm0 = rows[i].iter().map(|x| x * x).sum::<f64>().sqrt();
@@ -394,4 +396,73 @@ fn auto_never_picks_a_software_adapter_and_gpu_still_runs_on_it() {
             assert_eq!(notices.len(), 1, "{err}");
         }
     }
+}
+
+/// Issue #15, Deliver 4: a ranking computed on the GPU publishes the CPU's
+/// top K (order and values, bit for bit in `ranking.csv`), because near-ties
+/// of the f32 result are re-evaluated in f64 (`rank::recheck`). The study is
+/// a reduced copy of `studies/codesign-two-link-layouts.toml`: its 5005
+/// layouts on a 6² grid.
+#[test]
+fn gpu_ranking_publishes_the_cpu_top_k() {
+    let Some(g) = gpu() else { return };
+    let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR"));
+    let full =
+        std::fs::read_to_string(root.join("studies/codesign-two-link-layouts.toml")).unwrap();
+    let text = full.clone();
+    let text = text
+        .replace(
+            "base = \"two-link-arm.toml\"",
+            &format!(
+                "base = {:?}",
+                root.join("studies/two-link-arm.toml").display().to_string()
+            ),
+        )
+        .replace("steps = 16", "steps = 6")
+        .replace("top = 4", "top = 0");
+    let tmp = tempfile::tempdir().unwrap();
+    let path = tmp.path().join("codesign-small.toml");
+    std::fs::write(&path, &text).unwrap();
+    let study = Study::load(&path).unwrap();
+    assert_eq!(study.networks.len(), 5005);
+    let spec = study.rank.clone().unwrap();
+    let k = taut::rank::recheck::recheck_k(&spec);
+    let run = |b: &dyn Backend, dir: &str| {
+        let out = tmp.path().join(dir);
+        let opts = taut::run::RunOptions {
+            out: out.clone(),
+            shard: None,
+            resume: false,
+            quiet: true,
+            max_points: u64::MAX,
+            threads: Some(2),
+        };
+        assert!(taut::run::run_study(&study, b, &opts).unwrap().complete);
+        let r = taut::rank::finish(&study, &spec, &out, true).unwrap();
+        let csv = std::fs::read_to_string(out.join("ranking.csv")).unwrap();
+        let m: serde_json::Value =
+            serde_json::from_str(&std::fs::read_to_string(out.join("manifest.json")).unwrap())
+                .unwrap();
+        (r, csv, m)
+    };
+    let (rc, csv_c, mc) = run(&cpu::CpuBackend { threads: 2 }, "cpu");
+    let (rg, csv_g, mg) = run(&g, "gpu");
+    assert_eq!(mc["ranking"]["rechecked_f64"], 0);
+    assert_eq!(mg["ranking"]["rechecked_top"], k);
+    let n = mg["ranking"]["rechecked_f64"].as_u64().unwrap() as usize;
+    assert_eq!(n, rg.rechecked_f64);
+    assert!(n >= k && n < study.networks.len(), "{n} layouts re-checked");
+    // the published top K: the same rows, the same numbers, in the same order
+    let top = |csv: &str| {
+        csv.lines()
+            .take(k + 1)
+            .map(String::from)
+            .collect::<Vec<_>>()
+    };
+    assert_eq!(top(&csv_g), top(&csv_c));
+    assert_eq!(rg.rows[..k], rc.rows[..k]);
+    eprintln!(
+        "GPU ranking: {n} of {} layouts re-checked in f64; top {k} equals the CPU's",
+        study.networks.len()
+    );
 }

@@ -137,18 +137,24 @@ fn wgsl_constants_equal_their_rust_twins() {
             let rust = WGSL_CONSTANTS
                 .iter()
                 .find(|(n, _)| *n == name)
-                .unwrap_or_else(|| panic!("{file}: const {name} has no Rust twin in encode::WGSL_CONSTANTS"));
+                .unwrap_or_else(|| {
+                    panic!("{file}: const {name} has no Rust twin in encode::WGSL_CONSTANTS")
+                });
             assert_eq!(rust.1, v, "{file}: const {name} differs from its Rust twin");
             seen.insert(name);
         }
     }
     for (n, _) in WGSL_CONSTANTS {
-        assert!(seen.contains(*n), "encode::WGSL_CONSTANTS lists {n}, no shader declares it");
+        assert!(
+            seen.contains(*n),
+            "encode::WGSL_CONSTANTS lists {n}, no shader declares it"
+        );
     }
     // the metric codes the host uses are the constants above
     use taut::engine::gpu::encode::metric_code;
     use taut::study::Metric;
-    let codes: std::collections::BTreeSet<u32> = Metric::ALL.iter().map(|m| metric_code(*m)).collect();
+    let codes: std::collections::BTreeSet<u32> =
+        Metric::ALL.iter().map(|m| metric_code(*m)).collect();
     assert_eq!(codes.len(), Metric::ALL.len(), "metric codes are distinct");
 }
 

@@ -11,13 +11,19 @@ use std::process::Command;
 fn python_module_pytest_suite() {
     let root = Path::new(env!("CARGO_MANIFEST_DIR"));
     let probe = Command::new("python3")
-        .args(["-c", "import taut, numpy, scipy, pytest; print(taut.__file__)"])
+        .args([
+            "-c",
+            "import taut, numpy, scipy, pytest; print(taut.__file__)",
+        ])
         .output();
     let why = match &probe {
         Err(e) => Some(format!("python3: {e}")),
         Ok(o) if !o.status.success() => Some(format!(
             "the module is not installed (pip install ./python; also numpy scipy pytest): {}",
-            String::from_utf8_lossy(&o.stderr).lines().last().unwrap_or("")
+            String::from_utf8_lossy(&o.stderr)
+                .lines()
+                .last()
+                .unwrap_or("")
         )),
         Ok(_) => None,
     };
@@ -29,7 +35,14 @@ fn python_module_pytest_suite() {
         return;
     }
     let o = Command::new("python3")
-        .args(["-m", "pytest", "-q", "-p", "no:cacheprovider", "python/tests"])
+        .args([
+            "-m",
+            "pytest",
+            "-q",
+            "-p",
+            "no:cacheprovider",
+            "python/tests",
+        ])
         .current_dir(root)
         .env("TAUT_BIN", assert_cmd::cargo::cargo_bin("taut"))
         .output()
@@ -42,6 +55,9 @@ fn python_module_pytest_suite() {
     assert!(o.status.success(), "pytest python/tests failed:\n{out}");
     eprintln!(
         "{}",
-        out.lines().rev().find(|l| l.contains("passed")).unwrap_or("")
+        out.lines()
+            .rev()
+            .find(|l| l.contains("passed"))
+            .unwrap_or("")
     );
 }
