@@ -101,11 +101,12 @@ pub fn host_points(study: &Study) -> (u64, u64) {
             let mut margin = f64::INFINITY;
             for i in 0..n {
                 let norm0 = rows[i].iter().map(|x| x * x).sum::<f64>().sqrt();
+                let (done, rest) = rows.split_at_mut(i);
                 for _ in 0..2 {
-                    for k in 0..i {
-                        let d: f64 = (0..m).map(|j| rows[i][j] * rows[k][j]).sum();
-                        for j in 0..m {
-                            rows[i][j] -= d * rows[k][j];
+                    for prev in done.iter() {
+                        let d: f64 = rest[0].iter().zip(prev).map(|(x, p)| x * p).sum();
+                        for (x, p) in rest[0].iter_mut().zip(prev) {
+                            *x -= d * p;
                         }
                     }
                 }
