@@ -7,6 +7,7 @@ use rand_chacha::ChaCha8Rng;
 use taut::engine::gpu::GpuBackend;
 use taut::engine::{chunks, cpu, Backend};
 use taut::model::*;
+use taut::saturation::Prepared;
 use taut::study::Study;
 
 fn gpu() -> Option<GpuBackend> {
@@ -36,6 +37,112 @@ fn fields(study: &Study, b: &dyn Backend) -> Vec<Vec<f64>> {
         }
     }
     out
+}
+
+/// Points of `study` that the kernel's documented rules send to the f64
+/// host path, decided here independently in f64 (`saturation.wgsl`:
+/// `to_cpu`; `src/engine/gpu/mod.rs`):
+/// - the model at the point is invalid (a parameter drove a bar length or a
+///   yield to ≤ 0, …): `point_model` fails; the kernel's `usable` test;
+/// - a straight tendon is shorter than `LEN_RTOL` × the network size
+///   (`coupling`);
+/// - `G` is rank deficient: here by the f64 SVD ([`Prepared`]'s rank), in the
+///   kernel by its f32 Gram–Schmidt test `lq` at `RANK_RTOL`;
+/// - no facet with `h > 0` (`s_inf_facets`): only for a `G` without full
+///   rank, so covered by the previous rule (not reproduced separately: the
+///   equality asserted by the tests would fail if it fired alone).
+///
+/// Returns `(host, near)`: the points the rules send to the host, and the
+/// points whose f64 margin to a rule's threshold is within 10× of it, where
+/// f32 rounding may decide either way; the tests assert `near == 0` on their
+/// grids, so the host count they assert is exact.
+pub fn host_points(study: &Study) -> (u64, u64) {
+    use taut::engine::gpu::encode::{LEN_RTOL, RANK_RTOL};
+    use taut::engine::Odometer;
+    use taut::study::AxisClass;
+    let (len_rtol, rank_rtol) = (LEN_RTOL as f64, RANK_RTOL as f64);
+    let user: Vec<usize> = (0..study.axes.len()).collect();
+    // The rules depend on the geometry only: one verdict per geometry.
+    let mut cache: std::collections::HashMap<Vec<u64>, (bool, bool)> = Default::default();
+    let (mut host, mut near) = (0u64, 0u64);
+    for flat in 0..study.points() {
+        let od = Odometer::new(&study.axes, &user, flat);
+        let key: Vec<u64> = (0..study.axes.len())
+            .filter(|&a| study.axes[a].class != AxisClass::Torque)
+            .map(|a| od.axis_index(a))
+            .collect();
+        let (h, nr) = *cache.entry(key).or_insert_with(|| {
+            let (_, model) = cpu::point_model(study, &od);
+            let Ok((AnyNetwork::Planar(net), q)) = model else {
+                return (true, false);
+            };
+            let size = net.size();
+            let mut near = false;
+            let pos = net.node_positions(&q);
+            for t in &net.tendons {
+                if let TendonKind::Straight { from, to } = t.kind {
+                    let r = (pos[from][0] - pos[to][0]).hypot(pos[from][1] - pos[to][1]) / size;
+                    if r <= len_rtol {
+                        return (true, false);
+                    }
+                    near |= r <= 10.0 * len_rtol;
+                }
+            }
+            let Ok(g) = net.coupling(&q) else {
+                return (true, false);
+            };
+            let deficient = Prepared::new(&g, &net.yields()).rank < study.n;
+            // the kernel's test in f64: rows of G by modified Gram–Schmidt,
+            // the smallest of (residual / row norm, row norm / size)
+            let (n, m) = g.shape();
+            let mut rows: Vec<Vec<f64>> = (0..n)
+                .map(|i| (0..m).map(|j| g[(i, j)]).collect())
+                .collect();
+            let mut margin = f64::INFINITY;
+            for i in 0..n {
+                let norm0 = rows[i].iter().map(|x| x * x).sum::<f64>().sqrt();
+                let (done, rest) = rows.split_at_mut(i);
+                for _ in 0..2 {
+                    for prev in done.iter() {
+                        let d: f64 = rest[0].iter().zip(prev).map(|(x, p)| x * p).sum();
+                        for (x, p) in rest[0].iter_mut().zip(prev) {
+                            *x -= d * p;
+                        }
+                    }
+                }
+                let nr = rows[i].iter().map(|x| x * x).sum::<f64>().sqrt();
+                margin = margin.min((nr / norm0).min(norm0 / size));
+                if nr > 0.0 {
+                    rows[i].iter_mut().for_each(|x| *x /= nr);
+                }
+            }
+            let margin = if margin.is_nan() { 0.0 } else { margin };
+            if deficient {
+                // f64 rank lost: the kernel must see it below RANK_RTOL
+                (true, near || margin > rank_rtol / 10.0)
+            } else {
+                (false, near || margin <= 10.0 * rank_rtol)
+            }
+        });
+        host += u64::from(h);
+        near += u64::from(nr);
+    }
+    (host, near)
+}
+
+/// Asserts that the kernel handed exactly the points [`host_points`] names
+/// to the host (`cpu_points` of the run just measured).
+fn assert_host_count(what: &str, study: &Study, cpu_points: u64) -> u64 {
+    let (want, near) = host_points(study);
+    assert_eq!(
+        near, 0,
+        "{what}: {near} points lie within 10× of a host rule's threshold; the grid cannot pin the host count"
+    );
+    assert_eq!(
+        cpu_points, want,
+        "{what}: the kernel handed {cpu_points} points to the f64 host, its rules name {want}"
+    );
+    want
 }
 
 #[test]
@@ -68,7 +175,7 @@ fn gpu_equals_cpu_on_random_planar_networks() {
             let a = fields(&study, &cpu_b);
             g.reset_timings();
             let b = fields(&study, &g);
-            host += g.timings().cpu_points;
+            host += assert_host_count(&net.name, &study, g.timings().cpu_points);
             points += study.points();
             for (fa, fb) in a.iter().zip(&b) {
                 for (x, y) in fa.iter().zip(fb) {
@@ -98,8 +205,9 @@ fn gpu_equals_cpu_on_random_planar_networks() {
         "{cases} random networks: {compared} values compared, {masked} infeasible on both, {host} points handed to the f64 host; largest error {worst:.2e} of max(1, S)"
     );
     assert!(compared > 10_000);
-    // The values must come from the kernel: a kernel that handed every point
-    // to the f64 host path would pass the comparison above.
+    // The values must come from the kernel: each case asserted above that
+    // the host path got exactly the points the rules name (a kernel that
+    // handed work to the CPU fails there), and those are few.
     assert!(
         host * 10 <= points,
         "{host} of {points} points were evaluated on the host, not by the GPU kernel"
@@ -114,7 +222,9 @@ fn gpu_worst_case_and_alpha_match_on_plant1() {
         .replace("steps = 21", "steps = 5");
     let study = Study::parse(&text, None).unwrap();
     let a = fields(&study, &cpu::CpuBackend { threads: 1 });
+    g.reset_timings();
     let b = fields(&study, &g);
+    assert_host_count("plant1", &study, g.timings().cpu_points);
     let mut worst = 0.0f64;
     for (fa, fb) in a.iter().zip(&b) {
         for (x, y) in fa.iter().zip(fb) {
@@ -158,7 +268,10 @@ fn fig3_reductions_agree_on_both_backends() {
             .unwrap()
     };
     let mc = run(&cpu::CpuBackend { threads: 2 }, "cpu");
+    g.reset_timings();
     let mg = run(&g, "gpu");
+    assert_eq!(g.timings().points, study.points());
+    assert_host_count("fig. 3", &study, g.timings().cpu_points);
     assert_eq!(mg.backend, "gpu");
     assert!(mg.backend_detail.contains("gpu: "), "{}", mg.backend_detail);
     for (rc, rg) in mc.reductions.iter().zip(&mg.reductions) {
@@ -216,7 +329,8 @@ fn rank_deficient_points_take_the_reference_path() {
         let a = fields(&study, &cpu::CpuBackend { threads: 1 });
         g.reset_timings();
         let b = fields(&study, &g);
-        assert!(g.timings().cpu_points > 0, "no point reached the host path");
+        let host = assert_host_count("rank-deficient study", &study, g.timings().cpu_points);
+        assert!(host > 0, "no point reached the host path");
         let mut nan = 0;
         for (fa, fb) in a.iter().zip(&b) {
             for (x, y) in fa.iter().zip(fb) {
@@ -283,4 +397,73 @@ fn auto_never_picks_a_software_adapter_and_gpu_still_runs_on_it() {
             assert_eq!(notices.len(), 1, "{err}");
         }
     }
+}
+
+/// Issue #15, Deliver 4: a ranking computed on the GPU publishes the CPU's
+/// top K (order and values, bit for bit in `ranking.csv`), because near-ties
+/// of the f32 result are re-evaluated in f64 (`rank::recheck`). The study is
+/// a reduced copy of `studies/codesign-two-link-layouts.toml`: its 5005
+/// layouts on a 6² grid.
+#[test]
+fn gpu_ranking_publishes_the_cpu_top_k() {
+    let Some(g) = gpu() else { return };
+    let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR"));
+    let full =
+        std::fs::read_to_string(root.join("studies/codesign-two-link-layouts.toml")).unwrap();
+    let text = full.clone();
+    let text = text
+        .replace(
+            "base = \"two-link-arm.toml\"",
+            &format!(
+                "base = {:?}",
+                root.join("studies/two-link-arm.toml").display().to_string()
+            ),
+        )
+        .replace("steps = 16", "steps = 6")
+        .replace("top = 4", "top = 0");
+    let tmp = tempfile::tempdir().unwrap();
+    let path = tmp.path().join("codesign-small.toml");
+    std::fs::write(&path, &text).unwrap();
+    let study = Study::load(&path).unwrap();
+    assert_eq!(study.networks.len(), 5005);
+    let spec = study.rank.clone().unwrap();
+    let k = taut::rank::recheck::recheck_k(&spec);
+    let run = |b: &dyn Backend, dir: &str| {
+        let out = tmp.path().join(dir);
+        let opts = taut::run::RunOptions {
+            out: out.clone(),
+            shard: None,
+            resume: false,
+            quiet: true,
+            max_points: u64::MAX,
+            threads: Some(2),
+        };
+        assert!(taut::run::run_study(&study, b, &opts).unwrap().complete);
+        let r = taut::rank::finish(&study, &spec, &out, true).unwrap();
+        let csv = std::fs::read_to_string(out.join("ranking.csv")).unwrap();
+        let m: serde_json::Value =
+            serde_json::from_str(&std::fs::read_to_string(out.join("manifest.json")).unwrap())
+                .unwrap();
+        (r, csv, m)
+    };
+    let (rc, csv_c, mc) = run(&cpu::CpuBackend { threads: 2 }, "cpu");
+    let (rg, csv_g, mg) = run(&g, "gpu");
+    assert_eq!(mc["ranking"]["rechecked_f64"], 0);
+    assert_eq!(mg["ranking"]["rechecked_top"], k);
+    let n = mg["ranking"]["rechecked_f64"].as_u64().unwrap() as usize;
+    assert_eq!(n, rg.rechecked_f64);
+    assert!(n >= k && n < study.networks.len(), "{n} layouts re-checked");
+    // the published top K: the same rows, the same numbers, in the same order
+    let top = |csv: &str| {
+        csv.lines()
+            .take(k + 1)
+            .map(String::from)
+            .collect::<Vec<_>>()
+    };
+    assert_eq!(top(&csv_g), top(&csv_c));
+    assert_eq!(rg.rows[..k], rc.rows[..k]);
+    eprintln!(
+        "GPU ranking: {n} of {} layouts re-checked in f64; top {k} equals the CPU's",
+        study.networks.len()
+    );
 }
