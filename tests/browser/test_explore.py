@@ -164,5 +164,19 @@ def test_explorer_in_chromium(browser, server):
     for id_ in ("map-a", "map-b", "map-c"):
         assert page.evaluate(CANVAS_STATS, id_)["colours"] > 50, id_
     page.screenshot(path=str(out / "explore-compare.png"))
+    # Export: an SVG with the raster, the level curves and the texts as
+    # vectors; a study TOML `taut run` reads.
+    with page.expect_download() as d:
+        page.click("#export-svg")
+    svg = pathlib.Path(d.value.path()).read_text()
+    assert svg.startswith("<svg") and svg.count("<image") == 3 and "<path" in svg and "θ (°)" in svg, svg[:300]
+    (out / "explore-export.svg").write_text(svg)
+    view = browser.new_page(viewport={"width": 1800, "height": 460})
+    view.goto((out / "explore-export.svg").as_uri())
+    view.screenshot(path=str(out / "explore-export-svg.png"))
+    with page.expect_download() as d:
+        page.click("#export-toml")
+    toml = pathlib.Path(d.value.path()).read_text()
+    assert "[[axes]]" in toml and 'file = "explore.png"' in toml, toml
     assert not errors, errors
     print(f"screenshots in {out}")
