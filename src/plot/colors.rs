@@ -77,3 +77,25 @@ pub fn infeasible_rgb(px: i64, py: i64) -> [u8; 3] {
         [0xd0, 0xd0, 0xd0]
     }
 }
+
+/// The colours of line series (matplotlib's tab10 order), shared by every
+/// line plot: `taut plot`'s line panels, the minimum-time and the feedback
+/// plots.
+pub const SERIES: [RGBColor; 6] = [
+    RGBColor(0x1f, 0x77, 0xb4),
+    RGBColor(0xd6, 0x27, 0x28),
+    RGBColor(0x2c, 0xa0, 0x2c),
+    RGBColor(0xff, 0x7f, 0x0e),
+    RGBColor(0x94, 0x67, 0xbd),
+    RGBColor(0x8c, 0x56, 0x4b),
+];
+
+/// Dash patterns `(on, off)` px of line series, solid first.
+pub const DASHES: [Option<(i32, i32)>; 4] = [None, Some((10, 5)), Some((3, 4)), Some((12, 4))];
+
+/// Series `k`'s colour and dash: colours cycle through [`SERIES`] and
+/// dashes through [`DASHES`] out of step (6 and 4 entries), so no two of
+/// the first 12 series look the same.
+pub fn series_look(k: usize) -> (RGBColor, Option<(i32, i32)>) {
+    (SERIES[k % SERIES.len()], DASHES[k % DASHES.len()])
+}

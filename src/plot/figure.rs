@@ -7,12 +7,16 @@
 //! ticks carry the levels. A line panel draws each metric along one axis,
 //! infeasible stretches shaded.
 
-use super::colors::{infeasible_rgb, ColorMap};
+use super::colors::{infeasible_rgb, series_look, ColorMap, SERIES};
+use super::layout::{
+    figure_layout, FigureLayout, PanelLayout, Rect, MARGIN, X_LABEL_AREA, Y_LABEL_AREA,
+};
 use super::legend::{draw_series_labels, line_sample, LegendStyle};
 use super::levels::{level_curves, LevelCurve};
 use super::plan::{plan, FigurePlan};
 use super::schema::Quantity;
 use super::slice::{Grid2, ResultSet};
+use super::text::TextBox;
 use super::PlotError;
 use super::{PlotKind, PlotRequest};
 use plotters::coord::types::RangedCoordf64;
@@ -195,6 +199,54 @@ fn s<E: std::fmt::Display>(e: E) -> String {
     e.to_string()
 }
 
+/// The robust range of `values` (display units): the 1st and 99th
+/// percentiles of the finite ones (their minimum and maximum when those
+/// coincide); `None` when none is finite. A figure comparing panels (a
+/// ranking's maps) passes the range over all of them as its `range`.
+pub fn data_range(values: impl IntoIterator<Item = f64>) -> Option<[f64; 2]> {
+    let mut v: Vec<f64> = values.into_iter().filter(|x| x.is_finite()).collect();
+    if v.is_empty() {
+        return None;
+    }
+    v.sort_by(f64::total_cmp);
+    let at = |q: f64| {
+        let u = q * (v.len() - 1) as f64;
+        let i = u.floor() as usize;
+        let j = (i + 1).min(v.len() - 1);
+        v[i] + (u - i as f64) * (v[j] - v[i])
+    };
+    let (lo, hi) = (at(0.01), at(0.99));
+    if hi > lo {
+        Some([lo, hi])
+    } else {
+        Some([v[0], v[v.len() - 1]])
+    }
+}
+
+/// Up to `n` round values inside `[lo, hi]` (level curves where the
+/// requested ones all lie outside the range).
+pub fn levels_inside(lo: f64, hi: f64, n: usize) -> Vec<f64> {
+    if !(hi > lo) || n == 0 {
+        return Vec::new();
+    }
+    let raw = (hi - lo) / (n + 1) as f64;
+    let mag = 10f64.powf(raw.log10().floor());
+    let step = [1.0, 2.0, 2.5, 5.0, 10.0]
+        .iter()
+        .map(|m| m * mag)
+        .find(|s| *s >= raw)
+        .unwrap_or(10.0 * mag);
+    let mut out = Vec::new();
+    let mut x = (lo / step).floor() * step + step;
+    while x < hi && out.len() < n {
+        if x > lo {
+            out.push(if x.abs() < 1e-12 * step { 0.0 } else { x });
+        }
+        x += step;
+    }
+    out
+}
+
 /// Colour range of the maps: shared by every panel of the figure.
 struct Scale {
     cmap: ColorMap,
@@ -203,24 +255,26 @@ struct Scale {
     /// Values beyond the range exist (drawn in the end colours).
     over: bool,
     under: bool,
+    /// The level curves drawn (display units): the plan's, or levels inside
+    /// the range when the plan's all lie outside it (`levels_moved`).
+    levels: Vec<f64>,
+    levels_moved: bool,
+    /// Where 100 % is marked on the colour bar (a saturation, inside the range).
+    mark: Option<f64>,
 }
 
 impl Scale {
     fn of(p: &FigurePlan, data: &[PanelData], levels: &[f64]) -> Scale {
-        let mut lo = f64::INFINITY;
-        let mut hi = f64::NEG_INFINITY;
-        for d in data {
-            if let PanelData::Map { grid, .. } = d {
-                for v in grid.z.iter().filter(|v| v.is_finite()) {
-                    lo = lo.min(*v);
-                    hi = hi.max(*v);
-                }
-            }
+        let values = data.iter().flat_map(|d| match d {
+            PanelData::Map { grid, .. } => grid.z.as_slice(),
+            PanelData::Lines { .. } => &[],
+        });
+        let (mut dlo, mut dhi) = (f64::INFINITY, f64::NEG_INFINITY);
+        for v in values.clone().filter(|v| v.is_finite()) {
+            dlo = dlo.min(*v);
+            dhi = dhi.max(*v);
         }
-        if !lo.is_finite() {
-            (lo, hi) = (0.0, 1.0);
-        }
-        let (dlo, dhi) = (lo, hi);
+        let [mut lo, mut hi] = data_range(values.copied()).unwrap_or([0.0, 1.0]);
         let cmap = if p.kind == PlotKind::Difference {
             let m = lo.abs().max(hi.abs()).max(1e-12);
             (lo, hi) = (-m, m);
@@ -235,31 +289,149 @@ impl Scale {
         };
         if let Some([a, b]) = p.range {
             (lo, hi) = (a * scale, b * scale);
-        } else if p.kind == PlotKind::Heatmap && p.quantity.is_saturation() {
-            // Saturations start at 0; far above the highest level a point is
-            // just "saturated", so the colours resolve up to twice that level.
-            lo = 0.0;
-            if let Some(top) = levels.iter().copied().reduce(f64::max) {
-                if top > 0.0 && hi > 2.0 * top {
-                    hi = 2.0 * top;
-                }
-            }
         }
         if !(hi > lo) {
-            hi = lo + 1.0;
+            let d = lo.abs().max(1.0) * 0.05;
+            (lo, hi) = (lo - d, hi + d);
         }
+        let inside = |l: &f64| *l >= lo && *l <= hi;
+        let (levels, levels_moved) = if !levels.is_empty() && !levels.iter().any(inside) {
+            (levels_inside(lo, hi, 3), true)
+        } else {
+            (levels.to_vec(), false)
+        };
+        let sat = p.kind == PlotKind::Heatmap && p.quantity.is_saturation();
         Scale {
             cmap,
             lo,
             hi,
             over: dhi > hi + 1e-9 * (hi - lo),
             under: dlo < lo - 1e-9 * (hi - lo),
+            levels,
+            levels_moved,
+            mark: (sat && inside(&100.0)).then_some(100.0),
         }
     }
 
     fn rgb(&self, v: f64) -> [u8; 3] {
         self.cmap.rgb((v - self.lo) / (self.hi - self.lo))
     }
+}
+
+/// What a legend entry shows beside its text.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum LegendKind {
+    /// Level curve `k` (its dash).
+    Level(usize),
+    /// The hatched swatch of infeasible points.
+    Infeasible,
+    /// Text only (the levels were moved into the range).
+    Note,
+}
+
+/// The legend entries of a map figure: per entry what it shows and its
+/// wordings, longest first. `asked`: the requested levels when they all lay
+/// outside the colour range and `levels` were chosen inside it instead.
+pub fn legend_entries(
+    p: &FigurePlan,
+    levels: &[f64],
+    any_nan: bool,
+    asked: Option<&[f64]>,
+) -> Vec<(LegendKind, Vec<String>)> {
+    if !p.kind.is_map() {
+        return Vec::new();
+    }
+    let sym = level_symbol(p);
+    let mut e: Vec<(LegendKind, Vec<String>)> = levels
+        .iter()
+        .enumerate()
+        .map(|(k, &l)| {
+            let v = level_text(l, p);
+            (LegendKind::Level(k), vec![format!("{sym} = {v}"), v])
+        })
+        .collect();
+    if let Some(asked) = asked {
+        let list: Vec<String> = asked.iter().map(|l| level_text(*l, p)).collect();
+        e.push((
+            LegendKind::Note,
+            vec![
+                format!("(levels {} lie outside the colour range)", list.join(", ")),
+                "(levels asked for lie outside)".into(),
+                "(levels moved)".into(),
+            ],
+        ));
+    }
+    if any_nan {
+        e.push((
+            LegendKind::Infeasible,
+            vec![
+                "infeasible: τ ∉ range G(q) or a zero-length tendon".into(),
+                "infeasible".into(),
+            ],
+        ));
+    }
+    e
+}
+
+/// The layout of plan `p` on its own canvas, with the legend at its
+/// longest (every level and the infeasible entry): what tests check.
+pub fn plan_layout(p: &FigurePlan) -> FigureLayout {
+    let scale = if p.kind == PlotKind::Ratio {
+        1.0
+    } else {
+        p.quantity.scale
+    };
+    let levels: Vec<f64> = p.levels.iter().map(|l| l * scale).collect();
+    let entries: Vec<Vec<String>> = legend_entries(p, &levels, true, None)
+        .into_iter()
+        .map(|e| e.1)
+        .collect();
+    figure_layout(
+        p,
+        Rect::new(0, 0, p.width as i32, p.height as i32),
+        &entries,
+    )
+}
+
+/// The part of `root` (whose base pixel is its origin) covering `r`.
+pub(crate) fn sub<DB: DrawingBackend>(
+    root: &DrawingArea<DB, Shift>,
+    r: Rect,
+) -> DrawingArea<DB, Shift> {
+    let (bx, by) = root.get_base_pixel();
+    root.clone().shrink(
+        (r.x0 - bx, r.y0 - by),
+        (r.w().max(1) as u32, r.h().max(1) as u32),
+    )
+}
+
+/// Draws the texts of `boxes` (horizontal ones from their left edge,
+/// vertical ones reading upwards about their centre).
+pub(crate) fn draw_boxes<DB: DrawingBackend>(
+    root: &DrawingArea<DB, Shift>,
+    boxes: &[TextBox],
+    bold: bool,
+) -> Result<(), String> {
+    for b in boxes {
+        let f = super::text::font(b.size, bold).color(&BLACK);
+        if b.vertical {
+            root.draw(&Text::new(
+                b.text.clone(),
+                ((b.x0 + b.x1) / 2, (b.y0 + b.y1) / 2),
+                f.transform(FontTransform::Rotate270)
+                    .pos(Pos::new(HPos::Center, VPos::Center)),
+            ))
+            .map_err(s)?;
+        } else {
+            root.draw(&Text::new(
+                b.text.clone(),
+                (b.x0, (b.y0 + b.y1) / 2),
+                f.pos(Pos::new(HPos::Left, VPos::Center)),
+            ))
+            .map_err(s)?;
+        }
+    }
+    Ok(())
 }
 
 /// Draws the figure into `area`, a part of `root` (the whole backend, whose
@@ -272,48 +444,52 @@ fn draw_figure<DB: DrawingBackend>(
     levels: &[f64],
 ) -> Result<(), String> {
     area.fill(&WHITE).map_err(s)?;
-    let (w, h) = area.dim_in_pixel();
-    let title_h = 46.min(h / 6);
-    let legend_h = 44.min(h / 6);
-    let (top, rest) = area.split_vertically(title_h);
-    let (body, legend) = rest.split_vertically(h - title_h - legend_h);
-    top.draw(&Text::new(
-        p.title.clone(),
-        (w as i32 / 2, title_h as i32 / 2 + 4),
-        (FONT, 22)
-            .into_font()
-            .style(FontStyle::Bold)
-            .color(&BLACK)
-            .pos(Pos::new(HPos::Center, VPos::Center)),
-    ))
-    .map_err(s)?;
-    let (rows, cols) = p.grid_shape();
-    let areas = body.split_evenly((rows, cols));
+    let any_nan = data.iter().any(|d| match d {
+        PanelData::Map { grid, .. } => grid.z.iter().any(|v| !v.is_finite()),
+        PanelData::Lines { .. } => false,
+    });
     let scale = Scale::of(p, data, levels);
-    let mut any_nan = false;
+    let asked: Vec<f64> = levels.to_vec();
+    let entries = legend_entries(
+        p,
+        &scale.levels,
+        any_nan,
+        scale.levels_moved.then_some(asked.as_slice()),
+    );
+    let (xr, yr) = area.get_pixel_range();
+    let lay = figure_layout(
+        p,
+        Rect::new(xr.start, yr.start, xr.end, yr.end),
+        &entries.iter().map(|e| e.1.clone()).collect::<Vec<_>>(),
+    );
+    draw_boxes(root, &lay.title_boxes, true)?;
     for (i, d) in data.iter().enumerate() {
-        let area = &areas[i];
+        let pl = &lay.panels[i];
         match d {
             PanelData::Map { grid, curves } => {
-                any_nan |= grid.z.iter().any(|v| !v.is_finite());
+                let curves_own;
+                let curves = if scale.levels_moved {
+                    curves_own = level_curves(grid, &scale.levels);
+                    &curves_own
+                } else {
+                    curves
+                };
                 let panel = MapPanel {
-                    title: &p.panels[i].title,
                     field: &p.panels[i].series[0].field,
                     grid,
                     curves,
                     scale: &scale,
                     plan: p,
-                    levels,
+                    levels: &scale.levels,
                 };
-                draw_map(root, area, &panel)?;
+                draw_map(root, pl, &panel)?;
             }
             PanelData::Lines { series } => {
-                any_nan |= series.iter().any(|(_, v)| v.iter().any(|x| !x.is_finite()));
-                draw_lines(area, &p.panels[i].title, series, p)?;
+                draw_lines(root, pl, series, p)?;
             }
         }
     }
-    draw_legend(root, &legend, p, levels, any_nan)
+    draw_legend(root, &lay.legend, &entries, &scale)
 }
 
 /// Dash pattern of level `k` of `n` (the highest level solid).
@@ -339,8 +515,8 @@ fn level_text(v: f64, p: &FigurePlan) -> String {
 
 /// A map panel to draw, with what every panel of the figure shares.
 struct MapPanel<'a> {
-    title: &'a str,
     /// The field of the panel's first slice (the colour bar caption of a heatmap).
+    #[allow(dead_code)]
     field: &'a str,
     grid: &'a Grid2,
     curves: &'a [LevelCurve],
@@ -352,35 +528,49 @@ struct MapPanel<'a> {
 /// The chart of a panel (a map or a line panel).
 type MapChart<'a, DB> = ChartContext<'a, DB, Cartesian2d<RangedCoordf64, RangedCoordf64>>;
 
-/// A map panel in `area`: the raster, the axes, the level curves and their
-/// labels, a frame, and the colour bar on the right.
+/// The chart of panel layout `pl` over `x` × `y`: margins and label areas
+/// as the layout computed them, the plot area where it said.
+fn panel_chart<'a, DB: DrawingBackend>(
+    area: &'a DrawingArea<DB, Shift>,
+    pl: &PanelLayout,
+    x: std::ops::Range<f64>,
+    y: std::ops::Range<f64>,
+) -> Result<MapChart<'a, DB>, String> {
+    let chart = ChartBuilder::on(area)
+        .margin(MARGIN)
+        .margin_right(pl.margin_right)
+        .x_label_area_size(X_LABEL_AREA)
+        .y_label_area_size(Y_LABEL_AREA)
+        .build_cartesian_2d(x, y)
+        .map_err(s)?;
+    let (xr, yr) = chart.plotting_area().get_pixel_range();
+    debug_assert_eq!(
+        (xr.start, yr.start, xr.end, yr.end),
+        (pl.plot.x0, pl.plot.y0, pl.plot.x1, pl.plot.y1),
+        "the layout's plot area is the chart's"
+    );
+    Ok(chart)
+}
+
+/// A map panel laid out as `pl`: the caption, the raster, the axes and
+/// their captions, the level curves and their labels, a frame, and the
+/// colour bar on the right.
 fn draw_map<DB: DrawingBackend>(
     root: &DrawingArea<DB, Shift>,
-    area: &DrawingArea<DB, Shift>,
+    pl: &PanelLayout,
     m: &MapPanel,
 ) -> Result<(), String> {
-    let (aw, _) = area.dim_in_pixel();
-    let cbar_w = 104.min(aw / 4);
-    let (main, cbar) = area.split_horizontally(aw - cbar_w);
     let grid = m.grid;
     let (x0, x1) = (grid.x.values[0], grid.x.values[grid.nx() - 1]);
     let (y0, y1) = (grid.y.values[0], grid.y.values[grid.ny() - 1]);
-    let mut chart = ChartBuilder::on(&main)
-        .caption(m.title, (FONT, 17))
-        .margin(10)
-        .margin_right(6)
-        .x_label_area_size(50)
-        .y_label_area_size(64)
-        .build_cartesian_2d(x0..x1, y0..y1)
-        .map_err(s)?;
+    draw_boxes(root, &pl.caption_boxes, false)?;
+    let area = sub(root, pl.chart);
+    let mut chart = panel_chart(&area, pl, x0..x1, y0..y1)?;
     draw_raster(root, &chart, m)?;
     let xfmt = |v: &f64| fmt_tick(*v);
     chart
         .configure_mesh()
         .disable_mesh()
-        .x_desc(grid.x.label())
-        .y_desc(grid.y.label())
-        .axis_desc_style((FONT, 16))
         .label_style((FONT, 13))
         .x_labels(7)
         .y_labels(9)
@@ -388,6 +578,8 @@ fn draw_map<DB: DrawingBackend>(
         .y_label_formatter(&xfmt)
         .draw()
         .map_err(s)?;
+    draw_boxes(root, &pl.x_desc_boxes, false)?;
+    draw_boxes(root, &pl.y_desc_boxes, false)?;
     draw_level_curves(&mut chart, m)?;
     label_level_curves(root, &chart, m)?;
     let (xr, yr) = chart.plotting_area().get_pixel_range();
@@ -396,7 +588,11 @@ fn draw_map<DB: DrawingBackend>(
         BLACK.stroke_width(1),
     ))
     .map_err(s)?;
-    draw_colour_bar(root, &cbar, yr, m)
+    if let Some(cb) = pl.cbar {
+        draw_colour_bar(root, &sub(root, cb), yr, m)?;
+        draw_boxes(root, &pl.cbar_caption_boxes, false)?;
+    }
+    Ok(())
 }
 
 /// The raster: pixel centres of the plot area mapped to axis coordinates,
@@ -584,22 +780,20 @@ fn draw_colour_bar<DB: DrawingBackend>(
         .y_label_formatter(&xfmt)
         .draw()
         .map_err(s)?;
-    // The bar's caption, reading upwards beside the tick labels.
-    let (cbx, _) = cbar.get_pixel_range();
-    let caption = match m.plan.kind {
-        PlotKind::Heatmap => Quantity::of(m.field).label(),
-        _ => m.plan.quantity.label(),
-    };
-    root.draw(&Text::new(
-        caption,
-        (cbx.end - 14, (by.start + by.end) / 2),
-        (FONT, 15)
-            .into_font()
-            .transform(FontTransform::Rotate270)
-            .color(&BLACK)
-            .pos(Pos::new(HPos::Center, VPos::Center)),
-    ))
-    .map_err(s)?;
+    if let Some(v) = sc.mark {
+        // 100 %: a white line across the bar and a notch on each side.
+        let y = bar.backend_coord(&(0.0, v)).1;
+        root.draw(&Rectangle::new(
+            [(bx.start - 5, y - 2), (bx.end + 1, y + 2)],
+            WHITE.filled(),
+        ))
+        .map_err(s)?;
+        root.draw(&PathElement::new(
+            vec![(bx.start - 5, y), (bx.end, y)],
+            BLACK.stroke_width(1),
+        ))
+        .map_err(s)?;
+    }
     for &l in m.levels {
         if l >= sc.lo && l <= sc.hi {
             let y = bar.backend_coord(&(0.0, l)).1;
@@ -652,25 +846,21 @@ fn draw_extend<DB: DrawingBackend>(
 fn series_style(field: &str, k: usize) -> (RGBColor, Option<(i32, i32)>, u32) {
     match field {
         "s_inf" => (RGBColor(0, 0, 0), None, 2),
-        "s_ls" => (RGBColor(0x1f, 0x77, 0xb4), Some((10, 5)), 2),
-        "bound_ls" => (RGBColor(0xd6, 0x27, 0x28), Some((4, 4)), 2),
+        "s_ls" => (SERIES[0], Some((10, 5)), 2),
+        "bound_ls" => (SERIES[1], Some((4, 4)), 2),
         _ => {
-            let tab = [
-                RGBColor(0x2c, 0xa0, 0x2c),
-                RGBColor(0x94, 0x67, 0xbd),
-                RGBColor(0xff, 0x7f, 0x0e),
-                RGBColor(0x8c, 0x56, 0x4b),
-            ];
-            (tab[k % tab.len()], None, 2)
+            let (c, d) = series_look(k + 2);
+            (c, d, 2)
         }
     }
 }
 
-/// A line panel in `area`: the axes, grey bands where a point is
-/// infeasible, the 100 % line of a saturation, each series, the legend.
+/// A line panel laid out as `pl`: the caption, the axes, grey bands
+/// where a point is infeasible, the 100 % line of a saturation, each
+/// series, the legend.
 fn draw_lines<DB: DrawingBackend>(
-    area: &DrawingArea<DB, Shift>,
-    title: &str,
+    root: &DrawingArea<DB, Shift>,
+    pl: &PanelLayout,
     series: &[(String, Vec<f64>)],
     p: &FigurePlan,
 ) -> Result<(), String> {
@@ -678,28 +868,22 @@ fn draw_lines<DB: DrawingBackend>(
     let (x0, x1) = (xs[0], xs[xs.len() - 1]);
     let sat = p.quantity.unit == "%";
     let (lo, hi) = line_range(series, p, sat);
-    let mut chart = ChartBuilder::on(area)
-        .caption(title, (FONT, 17))
-        .margin(10)
-        .margin_right(18)
-        .x_label_area_size(50)
-        .y_label_area_size(64)
-        .build_cartesian_2d(x0..x1, lo..hi)
-        .map_err(s)?;
+    draw_boxes(root, &pl.caption_boxes, false)?;
+    let area = sub(root, pl.chart);
+    let mut chart = panel_chart(&area, pl, x0..x1, lo..hi)?;
     let fmt = |v: &f64| fmt_tick(*v);
     chart
         .configure_mesh()
         .max_light_lines(1)
         .light_line_style(RGBColor(240, 240, 240))
         .bold_line_style(RGBColor(215, 215, 215))
-        .x_desc(p.x_label.clone())
-        .y_desc(p.quantity.label())
-        .axis_desc_style((FONT, 16))
         .label_style((FONT, 13))
         .x_label_formatter(&fmt)
         .y_label_formatter(&fmt)
         .draw()
         .map_err(s)?;
+    draw_boxes(root, &pl.x_desc_boxes, false)?;
+    draw_boxes(root, &pl.y_desc_boxes, false)?;
     let any_nan = draw_infeasible_bands(&mut chart, xs, series, (lo, hi))?;
     if sat && hi >= 100.0 {
         let grey = RGBColor(0x80, 0x80, 0x80);
@@ -733,7 +917,7 @@ fn draw_lines<DB: DrawingBackend>(
         position: SeriesLabelPosition::UpperMiddle,
         background: 0.9,
         border: RGBColor(0x90, 0x90, 0x90),
-        font_size: 14,
+        font_size: pl.series_legend_size,
     };
     draw_series_labels(&mut chart, &legend)
 }
@@ -855,87 +1039,30 @@ fn draw_curve<'a, DB: DrawingBackend + 'a>(
     Ok(())
 }
 
+/// The legend row of a map figure, laid out as `lay`.
 fn draw_legend<DB: DrawingBackend>(
     root: &DrawingArea<DB, Shift>,
-    legend: &DrawingArea<DB, Shift>,
-    p: &FigurePlan,
-    levels: &[f64],
-    any_nan: bool,
+    lay: &super::layout::LegendLayout,
+    entries: &[(LegendKind, Vec<String>)],
+    scale: &Scale,
 ) -> Result<(), String> {
-    if !p.kind.is_map() {
-        return Ok(());
-    }
-    let (lx, ly) = legend.get_pixel_range();
-    let cy = (ly.start + ly.end) / 2;
-    let sym = level_symbol(p);
-    let make = |short: bool| -> Vec<(Option<usize>, String)> {
-        let mut e: Vec<(Option<usize>, String)> = levels
-            .iter()
-            .enumerate()
-            .map(|(k, &l)| {
-                let v = level_text(l, p);
-                (Some(k), if short { v } else { format!("{sym} = {v}") })
-            })
-            .collect();
-        if any_nan {
-            e.push((
-                None,
-                if short {
-                    "infeasible".into()
-                } else {
-                    "infeasible: τ ∉ range G(q) or a zero-length tendon".into()
-                },
-            ));
-        }
-        e
-    };
-    // The longest wording that fits the figure's width.
-    let mut chosen = None;
-    for (short, size, gap) in [
-        (false, 14, 28),
-        (false, 12, 16),
-        (true, 12, 14),
-        (true, 11, 8),
-    ] {
-        let entries = make(short);
-        let font = (FONT, size).into_font().color(&BLACK);
-        let widths: Vec<i32> = entries
-            .iter()
-            .map(|(_, t)| {
-                root.estimate_text_size(t, &font)
-                    .map(|(w, _)| w as i32)
-                    .unwrap_or(100)
-            })
-            .collect();
-        let sample_w = if short { 26 } else { 36 };
-        let total: i32 = widths.iter().map(|w| w + sample_w + 8 + gap).sum::<i32>() - gap;
-        let fits = total <= lx.end - lx.start - 10;
-        chosen = Some((entries, font, widths, sample_w, gap, total));
-        if fits {
-            break;
-        }
-    }
-    let Some((entries, font, widths, sample_w, gap, total)) = chosen else {
-        return Ok(());
-    };
-    if entries.is_empty() {
-        return Ok(());
-    }
-    let mut x = lx.start + ((lx.end - lx.start) - total).max(0) / 2;
-    for ((k, text), tw) in entries.iter().zip(widths) {
-        match k {
-            Some(k) => {
+    let n = scale.levels.len();
+    let sample_w = lay.sample_w;
+    for item in &lay.items {
+        let (x, cy) = (item.sample_x, item.cy);
+        match entries[item.entry].0 {
+            LegendKind::Level(k) => {
                 let pts = vec![(x, cy), (x + sample_w, cy)];
                 let style = BLACK.stroke_width(2);
-                match level_dash(*k, levels.len()) {
+                match level_dash(k, n) {
                     None => root.draw(&PathElement::new(pts, style)).map_err(s)?,
                     Some((on, off)) => root
                         .draw(&DashedPathElement::new(pts, on, off, style))
                         .map_err(s)?,
                 }
             }
-            None => {
-                let (w, h) = (sample_w, 16);
+            LegendKind::Infeasible => {
+                let (w, h) = (sample_w, (item.text.y1 - item.text.y0).min(16));
                 let mut buf = Vec::with_capacity((w * h * 3) as usize);
                 for j in 0..h {
                     for i in 0..w {
@@ -956,16 +1083,11 @@ fn draw_legend<DB: DrawingBackend>(
                 ))
                 .map_err(s)?;
             }
+            LegendKind::Note => {}
         }
-        root.draw(&Text::new(
-            text.clone(),
-            (x + sample_w + 8, cy),
-            font.clone().pos(Pos::new(HPos::Left, VPos::Center)),
-        ))
-        .map_err(s)?;
-        x += sample_w + 8 + tw + gap;
     }
-    Ok(())
+    let boxes: Vec<TextBox> = lay.items.iter().map(|i| i.text.clone()).collect();
+    draw_boxes(root, &boxes, false)
 }
 
 fn level_symbol(p: &FigurePlan) -> String {

@@ -19,11 +19,13 @@ pub mod colors;
 pub mod draw;
 pub mod draw3d;
 pub mod figure;
+pub mod layout;
 pub mod legend;
 pub mod levels;
 pub mod plan;
 pub mod schema;
 pub mod slice;
+pub mod text;
 
 pub use crate::study::plot::{Fix, FixValue, Operand, PanelSpec, PlotKind, PlotRequest};
 pub use figure::{render, Rendered};

@@ -34,6 +34,8 @@ pub struct FigurePlan {
     /// Values and label of the x axis (for line plots).
     pub x_values: Vec<f64>,
     pub x_label: String,
+    /// Label of the y axis of a map (empty for line plots).
+    pub y_label: String,
     pub panels: Vec<PanelPlan>,
     pub quantity: Quantity,
     /// Level curves in stored units.
@@ -45,6 +47,15 @@ pub struct FigurePlan {
 }
 
 impl FigurePlan {
+    /// The colour bar caption of map panel `i`: its metric on a heatmap,
+    /// else what the figure shows (a ratio, a difference).
+    pub fn cbar_label(&self, i: usize) -> String {
+        match (self.kind, self.panels.get(i).and_then(|p| p.series.first())) {
+            (PlotKind::Heatmap, Some(s)) => Quantity::of(&s.field).label(),
+            _ => self.quantity.label(),
+        }
+    }
+
     pub fn grid_shape(&self) -> (usize, usize) {
         let n = self.panels.len().max(1);
         let cols = n.min(3);
@@ -90,6 +101,7 @@ pub fn plan(schema: &Schema, req: &PlotRequest) -> Result<FigurePlan, PlotError>
         y: sel.y,
         x_values: schema.axes[x].values.clone(),
         x_label: schema.axes[x].label(),
+        y_label: sel.y.map(|y| schema.axes[y].label()).unwrap_or_default(),
         panels,
         quantity,
         levels,
