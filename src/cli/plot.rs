@@ -103,6 +103,7 @@ impl PlotArgs {
             levels,
             range,
             title: self.title.clone(),
+            value_label: None,
             width: self.width,
             height: self.height,
             file,

@@ -464,13 +464,10 @@ pub(super) type SceneChart<'a, DB> = ChartContext<
     >,
 >;
 
-pub(super) fn scene_chart<'a, DB: DrawingBackend>(
-    scene: &'a DrawingArea<DB, Shift>,
-    pts: &[(f64, f64)],
-    pad: f64,
-    x_desc: &str,
-    y_desc: &str,
-) -> Result<(SceneChart<'a, DB>, f64, f64), String> {
+/// The axis ranges `(x0, x1, y0, y1)` (m) of a scene of `pts` in a
+/// `sw` × `sh` px area: the points' extent padded by `pad` of it, equal
+/// scales, the shorter range widened to the plot area's aspect.
+pub(super) fn scene_frame(pts: &[(f64, f64)], pad: f64, (sw, sh): (u32, u32)) -> [f64; 4] {
     let (mut x0, mut x1, mut y0, mut y1) = pts.iter().fold(
         (
             f64::INFINITY,
@@ -483,12 +480,40 @@ pub(super) fn scene_chart<'a, DB: DrawingBackend>(
     let ext = (x1 - x0).max(y1 - y0).max(1e-3);
     let pad = pad * ext;
     (x0, x1, y0, y1) = (x0 - pad, x1 + pad, y0 - pad, y1 + pad);
-    let (sw, sh) = scene.dim_in_pixel();
     let (pw, ph) = ((sw as f64 - 80.0).max(50.0), (sh as f64 - 70.0).max(50.0));
     let per_px = ((x1 - x0) / pw).max((y1 - y0) / ph);
     let (cx, cy) = ((x0 + x1) / 2.0, (y0 + y1) / 2.0);
-    (x0, x1) = (cx - per_px * pw / 2.0, cx + per_px * pw / 2.0);
-    (y0, y1) = (cy - per_px * ph / 2.0, cy + per_px * ph / 2.0);
+    [
+        cx - per_px * pw / 2.0,
+        cx + per_px * pw / 2.0,
+        cy - per_px * ph / 2.0,
+        cy + per_px * ph / 2.0,
+    ]
+}
+
+pub(super) fn scene_chart<'a, DB: DrawingBackend>(
+    scene: &'a DrawingArea<DB, Shift>,
+    pts: &[(f64, f64)],
+    pad: f64,
+    x_desc: &str,
+    y_desc: &str,
+) -> Result<(SceneChart<'a, DB>, f64, f64), String> {
+    let [x0, x1, y0, y1] = scene_frame(pts, pad, scene.dim_in_pixel());
+    let ext = {
+        let (a, b, c, d) = pts.iter().fold(
+            (
+                f64::INFINITY,
+                f64::NEG_INFINITY,
+                f64::INFINITY,
+                f64::NEG_INFINITY,
+            ),
+            |(a, b, c, d), p| (a.min(p.0), b.max(p.0), c.min(p.1), d.max(p.1)),
+        );
+        (b - a).max(d - c).max(1e-3)
+    };
+    let (sw, sh) = scene.dim_in_pixel();
+    let (pw, ph) = ((sw as f64 - 80.0).max(50.0), (sh as f64 - 70.0).max(50.0));
+    let per_px = ((x1 - x0) / pw).max((y1 - y0) / ph);
     let mut chart = ChartBuilder::on(scene)
         .margin(10)
         .x_label_area_size(40)

@@ -187,7 +187,7 @@ pub fn figure_layout(p: &FigurePlan, area: Rect, legend: &[Vec<String>]) -> Figu
         let y_desc = if is_map {
             p.y.map(|_| p.y_label.clone()).unwrap_or_default()
         } else {
-            p.quantity.label()
+            p.value_label.clone().unwrap_or_else(|| p.quantity.label())
         };
         let cbar_caption = if is_map {
             p.cbar_label(i)

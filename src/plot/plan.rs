@@ -38,6 +38,8 @@ pub struct FigurePlan {
     pub y_label: String,
     pub panels: Vec<PanelPlan>,
     pub quantity: Quantity,
+    /// The request's label of the values (replaces the quantity's label).
+    pub value_label: Option<String>,
     /// Level curves in stored units.
     pub levels: Vec<f64>,
     pub range: Option<[f64; 2]>,
@@ -51,6 +53,7 @@ impl FigurePlan {
     /// else what the figure shows (a ratio, a difference).
     pub fn cbar_label(&self, i: usize) -> String {
         match (self.kind, self.panels.get(i).and_then(|p| p.series.first())) {
+            _ if self.value_label.is_some() => self.value_label.clone().unwrap_or_default(),
             (PlotKind::Heatmap, Some(s)) => Quantity::of(&s.field).label(),
             _ => self.quantity.label(),
         }
@@ -104,6 +107,7 @@ pub fn plan(schema: &Schema, req: &PlotRequest) -> Result<FigurePlan, PlotError>
         y_label: sel.y.map(|y| schema.axes[y].label()).unwrap_or_default(),
         panels,
         quantity,
+        value_label: req.value_label.clone(),
         levels,
         range: req.range.map(|[a, b]| [a / scale, b / scale]),
         width,

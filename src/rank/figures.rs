@@ -2,7 +2,7 @@
 //! workspace beside its saturation map, re-evaluated on the f64 CPU path), and
 //! the crossover map of two layouts over two design axes.
 
-use super::{Objective, RankError, RankSpec, Ranking, Row};
+use super::{RankError, RankSpec, Ranking, Row};
 use crate::engine::Odometer;
 use crate::output::{npy, AxisEntry, FieldEntry, Manifest};
 use crate::plot::{FixValue, PlotRequest, ResultSet};
@@ -191,6 +191,9 @@ pub fn top_k(study: &Study, spec: &RankSpec, ranking: &Ranking, dir: &Path) -> R
         }],
     );
     let rs = ResultSet::with_manifest(&data_dir, manifest);
+    // One colour scale for every row, spanning the data of all of them.
+    let q = crate::plot::Quantity::of(field);
+    let range = crate::plot::figure::data_range(all.iter().map(|v| v * q.scale));
     let drawn: Vec<usize> = ranking.rows[..k].iter().map(|r| r.network).collect();
     let emphasis = layout_emphasis(study, &drawn);
     let file = dir.join(&spec.figure);
@@ -203,6 +206,7 @@ pub fn top_k(study: &Study, spec: &RankSpec, ranking: &Ranking, dir: &Path) -> R
         labels: &labels,
         rs: &rs,
         field,
+        range,
         file: &file,
         x: &x.name,
         y: &y.name,
@@ -232,17 +236,15 @@ pub fn top_k(study: &Study, spec: &RankSpec, ranking: &Ranking, dir: &Path) -> R
 /// every network of the study (a layout's additions to kept base tendons,
 /// say); `None` when no tendon is shared by all, so nothing would stand out.
 fn layout_emphasis(study: &Study, networks: &[usize]) -> Vec<Option<Vec<bool>>> {
-    // the tendon names every network has, found once
-    let mut shared: Vec<&str> = study.networks[0].tendon_names();
-    for n in &study.networks[1..] {
-        let names = n.tendon_names();
-        shared.retain(|t| names.contains(t));
-    }
+    let shared = super::shared_tendons(study);
     networks
         .iter()
         .map(|&ni| {
             let names = study.networks[ni].tendon_names();
-            let flags: Vec<bool> = names.iter().map(|t| !shared.contains(t)).collect();
+            let flags: Vec<bool> = names
+                .iter()
+                .map(|t| !shared.iter().any(|s| s == t))
+                .collect();
             (study.networks.len() > 1 && flags.iter().any(|f| !f)).then_some(flags)
         })
         .collect()
@@ -255,6 +257,8 @@ struct TopK<'a> {
     labels: &'a [String],
     rs: &'a ResultSet,
     field: &'a str,
+    /// The colour range all rows share (display units).
+    range: Option<[f64; 2]>,
     file: &'a Path,
     x: &'a str,
     y: &'a str,
@@ -278,19 +282,32 @@ impl TopK<'_> {
             let mut req = PlotRequest::heatmap(&[self.field], self.file);
             req.x = Some(self.x.into());
             req.y = Some(self.y.into());
-            req.fix = vec![crate::plot::Fix {
-                axis: "layout".into(),
-                value: FixValue::Index(i),
+            let row = &self.ranking.rows[i];
+            req.panels = vec![crate::plot::PanelSpec {
+                a: crate::plot::Operand {
+                    metric: self.field.into(),
+                    fix: vec![crate::plot::Fix {
+                        axis: "layout".into(),
+                        value: FixValue::Index(i),
+                    }],
+                },
+                b: None,
+                label: Some(format!(
+                    "{} over the workspace (one colour scale for all rows)",
+                    crate::plot::Quantity::of(self.field).symbol
+                )),
             }];
+            let tie = match row.tie_size {
+                n if n > 1 => format!(" (a tie of {n})"),
+                _ => String::new(),
+            };
             req.title = Some(format!(
-                "{}: {} = {}",
+                "{}: {} = {}{tie}",
                 self.labels[i],
-                self.spec.objective.name(),
-                crate::plot::figure::fmt_tick(self.ranking.rows[i].objective(self.spec.objective))
+                self.spec.objective.symbol(),
+                crate::plot::figure::fmt_tick(row.objective(self.spec.objective))
             ));
-            if crate::plot::Quantity::of(self.field).is_saturation() {
-                req.range = Some([0.0, 200.0]);
-            }
+            req.range = self.range;
             let p = crate::plot::plan(&self.rs.schema, &req)?;
             crate::plot::figure::render_plan_on(&root, &right, self.rs, &p)?;
         }
@@ -390,15 +407,16 @@ pub fn crossover(
     req.x = Some(xa.name.clone());
     req.y = Some(ya.name.clone());
     req.levels = Some(vec![0.0]);
+    let sym = spec.objective.symbol();
+    let ratio = if spec.objective.maximise() {
+        format!("{sym}[{na}] / {sym}[{nb}]")
+    } else {
+        format!("{sym}[{nb}] / {sym}[{na}]")
+    };
     req.title = Some(format!(
-        "log₂ advantage of {na} over {nb} ({}{}); crossover curve at 0",
-        spec.objective.name(),
-        if spec.objective == Objective::Alpha {
-            " ratio"
-        } else {
-            ""
-        }
+        "Where {na} beats {nb}: log₂({ratio}) > 0; the crossover is the 0 curve"
     ));
+    req.value_label = Some(format!("log₂ of the {sym} ratio"));
     req.width = Some(900);
     req.height = Some(700);
     crate::plot::render(&rs, &req)?;

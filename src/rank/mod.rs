@@ -76,6 +76,12 @@ pub struct Row {
     pub status: Status,
     /// 1 = best.
     pub rank: usize,
+    /// The rank of the first row of this row's tie: rows of the same status
+    /// whose objectives are equal (to [`KEY_DIGITS`] digits) share it; the
+    /// tie-breaks (see the module docs) ordered them.
+    pub tie: usize,
+    /// How many rows share the tie (1: none).
+    pub tie_size: usize,
 }
 
 impl Row {
@@ -155,6 +161,81 @@ pub fn sort_rows(rows: &mut [Row], objective: Objective) {
     for (i, r) in rows.iter_mut().enumerate() {
         r.rank = i + 1;
     }
+    // Ties: runs of equal status and objective.
+    let mut start = 0;
+    for i in 1..=rows.len() {
+        let same = i < rows.len()
+            && rows[i].status == rows[start].status
+            && cmp_key(
+                rows[i].objective(objective),
+                rows[start].objective(objective),
+                false,
+            ) == Ordering::Equal;
+        if !same {
+            for r in &mut rows[start..i] {
+                r.tie = start + 1;
+                r.tie_size = i - start;
+            }
+            start = i;
+        }
+    }
+}
+
+/// The metric columns of `ranking.csv` in the order the ranking compares
+/// them: the objective's own column, then the tie-breaks `alpha_min`,
+/// `worst_case_max`, `s_inf_mean`, `feasible_fraction` (the objective's not
+/// repeated), then the columns that only inform.
+pub fn metric_columns(objective: Objective) -> Vec<&'static str> {
+    let own = objective_column(objective);
+    let mut v = vec![own];
+    v.extend(tie_breaks(objective));
+    for c in ["s_inf_max", "bound_ls_max", "bound_ratio"] {
+        if c != own {
+            v.push(c);
+        }
+    }
+    v
+}
+
+/// The tie-breaks after the objective, in order (its own column left out).
+pub fn tie_breaks(objective: Objective) -> Vec<&'static str> {
+    let own = objective_column(objective);
+    [
+        "alpha_min",
+        "worst_case_max",
+        "s_inf_mean",
+        "feasible_fraction",
+    ]
+    .into_iter()
+    .filter(|c| *c != own)
+    .collect()
+}
+
+/// The column holding an objective's value.
+pub fn objective_column(objective: Objective) -> &'static str {
+    match objective {
+        Objective::Alpha => "alpha_min",
+        Objective::WorstCase => "worst_case_max",
+        Objective::FeasibleFraction => "feasible_fraction",
+        Objective::MeanSInf => "s_inf_mean",
+        Objective::MaxSInf => "s_inf_max",
+    }
+}
+
+impl Row {
+    /// The value of a column of [`metric_columns`].
+    pub fn column(&self, name: &str) -> f64 {
+        match name {
+            "alpha_min" => self.alpha_min,
+            "worst_case_max" => self.worst_case_max,
+            "s_inf_mean" => self.s_inf_mean,
+            "feasible_fraction" => self.feasible_fraction,
+            "s_inf_max" => self.s_inf_max,
+            "bound_ls_max" => self.bound_ls_max,
+            "bound_ratio" => self.bound_ratio(),
+            _ => f64::NAN,
+        }
+    }
 }
 
 /// A ranking read back from a result directory.
@@ -177,6 +258,32 @@ impl Ranking {
             self.count(Status::Ok),
             self.count(Status::Slack),
             self.count(Status::RankDeficient)
+        )
+    }
+
+    /// The winner's line: its name, objective, and the size of the top tie
+    /// (`name` of a row: its layout and design).
+    pub fn winner(&self, objective: Objective, name: impl Fn(&Row) -> String) -> String {
+        let Some(w) = self.rows.first() else {
+            return "winner: none (nothing ranked)".into();
+        };
+        let tie = if w.tie_size > 1 {
+            format!(
+                "; {} rows tie on {} (ranks 1–{}), ordered by the tie-breaks {}",
+                w.tie_size,
+                objective_column(objective),
+                w.tie_size,
+                tie_breaks(objective).join(", ")
+            )
+        } else {
+            "; no tie".into()
+        };
+        format!(
+            "winner: {} ({} = {}, {}){tie}",
+            name(w),
+            objective_column(objective),
+            w.objective(objective),
+            w.status.name()
         )
     }
 }
@@ -289,6 +396,8 @@ pub fn write_ranking(study: &Study, spec: &RankSpec, dir: &Path) -> Result<Ranki
             infeasible,
             status: status_of(infeasible, wc, am),
             rank: 0,
+            tie: 0,
+            tie_size: 0,
         });
     }
     sort_rows(&mut rows, spec.objective);
@@ -307,7 +416,24 @@ pub fn tendon_list(net: &crate::model::AnyNetwork) -> String {
     net.tendon_names().join("+")
 }
 
-/// `ranking.csv`, one row per layout/design in rank order.
+/// The tendons every network of the study has (in the first's order).
+pub fn shared_tendons(study: &Study) -> Vec<String> {
+    let mut shared: Vec<&str> = study.networks[0].tendon_names();
+    for n in &study.networks[1..] {
+        let names = n.tendon_names();
+        shared.retain(|t| names.contains(t));
+    }
+    if study.networks.len() < 2 {
+        return Vec::new();
+    }
+    shared.into_iter().map(String::from).collect()
+}
+
+/// How `ranking.csv` defines α* (also README.md and the studies' comments).
+pub const ALPHA_DEFINITION: &str = "alpha_min: the smallest over the workspace of α*, the largest α such that α·(τ + τ_box) is sustainable (every tendon taut and below yield) for every vertex τ_box of the torque box: α* scales the whole torque, the point's τ and the box (MATH.md §6)";
+
+/// `ranking.csv`, one row per layout/design in rank order, after `#`
+/// comment lines that define the columns, the order and the shared tendons.
 pub fn ranking_csv(study: &Study, spec: &RankSpec, rows: &[Row]) -> String {
     let net_axis = study
         .axes
@@ -315,42 +441,63 @@ pub fn ranking_csv(study: &Study, spec: &RankSpec, rows: &[Row]) -> String {
         .find(|a| a.class == AxisClass::Network)
         .map(|a| a.name.clone())
         .unwrap_or_else(|| "network".into());
-    let mut head = vec!["rank".to_string(), net_axis, "tendons".into()];
+    let shared = shared_tendons(study);
+    let own = |n: &crate::model::AnyNetwork| -> String {
+        n.tendon_names()
+            .into_iter()
+            .filter(|t| !shared.iter().any(|s| s == t))
+            .collect::<Vec<_>>()
+            .join("+")
+    };
+    // The tendons column, unless it would repeat the layout name.
+    let tendons_col = study.networks.iter().any(|n| own(n) != n.name());
+    let metrics = metric_columns(spec.objective);
+    let mut s = String::new();
+    s.push_str(&format!(
+        "# taut ranking: best first by status (ok, slack, rank_deficient), then {} ({}), then the tie-breaks {} (columns in that order), then the cell index; metrics compared to {KEY_DIGITS} significant digits\n",
+        metrics[0],
+        if spec.objective.maximise() { "larger first" } else { "smaller first" },
+        tie_breaks(spec.objective).join(", "),
+    ));
+    s.push_str("# tie: the rank of the first row with the same status and objective; tie_size: how many rows share it\n");
+    s.push_str(&format!("# {ALPHA_DEFINITION}\n"));
+    s.push_str("# feasible_fraction: share of workspace points with S∞ < 1 at the point's own τ; box_infeasible: points where some torque of the box leaves range G (no worst_case value, status rank_deficient)\n");
+    if !shared.is_empty() {
+        s.push_str(&format!(
+            "# every layout has the tendons {}; the tendons column lists the others\n",
+            shared.join("+")
+        ));
+    }
+    let mut head = vec![
+        "rank".to_string(),
+        "tie".into(),
+        "tie_size".into(),
+        net_axis,
+    ];
+    if tendons_col {
+        head.push("tendons".into());
+    }
     head.extend(spec.design.iter().map(|&a| study.axes[a].name.clone()));
-    head.extend(
-        [
-            "status",
-            "objective",
-            "alpha_min",
-            "worst_case_max",
-            "feasible_fraction",
-            "s_inf_mean",
-            "s_inf_max",
-            "bound_ls_max",
-            "bound_ratio",
-            "points",
-            "infeasible",
-        ]
-        .map(String::from),
-    );
-    let mut s = head.join(",");
+    head.push("status".into());
+    head.extend(metrics.iter().map(|m| m.to_string()));
+    head.extend(["points", "box_infeasible"].map(String::from));
+    s.push_str(&head.join(","));
     s.push('\n');
     for r in rows {
         let net = &study.networks[r.network];
-        let mut f = vec![r.rank.to_string(), net.name().to_string(), tendon_list(net)];
+        let mut f = vec![
+            r.rank.to_string(),
+            r.tie.to_string(),
+            r.tie_size.to_string(),
+            net.name().to_string(),
+        ];
+        if tendons_col {
+            f.push(own(net));
+        }
         f.extend(r.design.iter().map(|v| format!("{v}")));
         f.push(r.status.name().into());
-        f.push(format!("{}", r.objective(spec.objective)));
-        for v in [
-            r.alpha_min,
-            r.worst_case_max,
-            r.feasible_fraction,
-            r.s_inf_mean,
-            r.s_inf_max,
-            r.bound_ls_max,
-            r.bound_ratio(),
-        ] {
-            f.push(format!("{v}"));
+        for m in &metrics {
+            f.push(format!("{}", r.column(m)));
         }
         f.push(r.points.to_string());
         f.push(r.infeasible.to_string());
@@ -370,6 +517,16 @@ pub fn finish(study: &Study, spec: &RankSpec, dir: &Path, quiet: bool) -> Result
         "layout/design cells"
     };
     eprintln!("{}", ranking.summary(what));
+    eprintln!(
+        "{}",
+        ranking.winner(spec.objective, |r| {
+            let mut n = study.networks[r.network].name().to_string();
+            for (d, &a) in spec.design.iter().enumerate() {
+                n.push_str(&format!(" {}={}", study.axes[a].name, r.design[d]));
+            }
+            n
+        })
+    );
     if !quiet {
         eprintln!("  {}", ranking.file.display());
     }

@@ -187,6 +187,9 @@ pub struct PlotRequest {
     /// Colour (maps) or value (lines) range in display units.
     pub range: Option<[f64; 2]>,
     pub title: Option<String>,
+    /// What the values are, for the colour bar or value axis (default: the
+    /// metric's symbol and unit, e.g. `S∞ (%)`).
+    pub value_label: Option<String>,
     pub width: Option<u32>,
     pub height: Option<u32>,
     /// Output file, `.png` or `.svg`.
@@ -207,6 +210,7 @@ impl PlotRequest {
             levels: None,
             range: None,
             title: None,
+            value_label: None,
             width: None,
             height: None,
             file: file.into(),
@@ -312,6 +316,7 @@ fn request(p: &PlotFile, i: usize) -> Result<PlotRequest, String> {
         levels: p.levels.clone(),
         range,
         title: p.title.clone(),
+        value_label: None,
         width: p.width,
         height: p.height,
         file: file.into(),

@@ -32,6 +32,17 @@ impl Objective {
         Objective::MaxSInf,
     ];
 
+    /// How figures write the objective.
+    pub fn symbol(self) -> &'static str {
+        match self {
+            Objective::Alpha => "α*",
+            Objective::WorstCase => "max S∞ over T",
+            Objective::FeasibleFraction => "feasible fraction",
+            Objective::MeanSInf => "mean S∞",
+            Objective::MaxSInf => "max S∞",
+        }
+    }
+
     pub fn name(self) -> &'static str {
         match self {
             Objective::Alpha => "alpha",

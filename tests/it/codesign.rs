@@ -237,12 +237,25 @@ fn ranking_equals_brute_force() {
     }
     assert!(ranking.count(Status::Ok) > 0 && ranking.count(Status::Slack) > 0);
     let csv = std::fs::read_to_string(dir.path().join("ranking.csv")).unwrap();
-    assert_eq!(csv.lines().count(), bf.len() + 1);
-    assert!(csv
-        .lines()
-        .next()
-        .unwrap()
-        .starts_with("rank,layout,tendons,status,objective"));
+    let table: Vec<&str> = csv.lines().filter(|l| !l.starts_with('#')).collect();
+    assert_eq!(table.len(), bf.len() + 1);
+    // the tie-break order is the column order; the layout names are the
+    // tendon lists, so there is no tendons column
+    assert!(table[0].starts_with(
+        "rank,tie,tie_size,layout,status,alpha_min,worst_case_max,s_inf_mean,feasible_fraction,"
+    ));
+    // ties declared: rows of equal status and α* share `tie`, and the
+    // summary's counts agree with them
+    let rows: Vec<Vec<&str>> = table[1..].iter().map(|l| l.split(',').collect()).collect();
+    for w in rows.windows(2) {
+        let same = w[0][4] == w[1][4]
+            && taut::rank::key(w[0][5].parse().unwrap())
+                == taut::rank::key(w[1][5].parse().unwrap());
+        assert_eq!(same, w[0][1] == w[1][1], "{:?} / {:?}", w[0], w[1]);
+    }
+    let slack: Vec<&Vec<&str>> = rows.iter().filter(|r| r[4] == "slack").collect();
+    assert_eq!(slack.len(), ranking.count(Status::Slack));
+    assert!(slack.iter().all(|r| r[2] == slack.len().to_string()));
 }
 
 /// Moment arms of the single link's tensegrity (MATH.md §7): G₂ = a[g₁ g₂].

@@ -503,13 +503,16 @@ map = ["twist", "load"]
     let out = run_quiet(&path, &dir);
     assert!(out.join("ranking-top.png").exists());
     let csv = std::fs::read_to_string(out.join("ranking.csv")).unwrap();
+    // `#` lines define the columns; then the header: rank, tie, tie_size,
+    // layout, tendons, status, alpha_min, …
     let rows: Vec<Vec<&str>> = csv
         .lines()
+        .filter(|l| !l.starts_with('#'))
         .skip(1)
         .map(|l| l.split(',').collect())
         .collect();
     assert_eq!(rows.len(), 4);
-    let alphas: Vec<f64> = rows.iter().map(|r| r[5].parse().unwrap()).collect();
+    let alphas: Vec<f64> = rows.iter().map(|r| r[6].parse().unwrap()).collect();
     // best first, compared to 10 significant digits (ties fall through)
     let k = taut::rank::key;
     assert!(alphas.windows(2).all(|w| k(w[0]) >= k(w[1])), "{alphas:?}");
@@ -518,9 +521,9 @@ map = ["twist", "load"]
     // 0.999·α* every vertex of every workspace point's box is feasible
     // (Clarabel), at 1.01·α* some vertex of some point is not.
     for r in &rows {
-        let alpha: f64 = r[5].parse().unwrap();
+        let alpha: f64 = r[6].parse().unwrap();
         assert!(alpha.is_finite() && alpha > 0.0, "{r:?}");
-        let net = s.networks.iter().find(|n| n.name() == r[1]).unwrap();
+        let net = s.networks.iter().find(|n| n.name() == r[3]).unwrap();
         let worst = |scale: f64| -> f64 {
             let mut worst: f64 = 0.0;
             for tw in [-5.0f64, 5.0] {
@@ -550,7 +553,7 @@ map = ["twist", "load"]
         assert!(
             below < 1.0 && above > 1.0,
             "{}: α* {alpha}: S∞ {below} / {above}",
-            r[1]
+            r[3]
         );
     }
 }
