@@ -124,24 +124,16 @@ impl FigureLayout {
     }
 }
 
-/// Fits `text` into `max_w` × `max_h`: the first of 1, 2, 3 lines whose
-/// fitted height fits, else one line at the size the height allows.
+/// Fits `text` into `max_w` × `max_h`: in up to 3 lines, else 2, else 1,
+/// whichever first fits the height (see [`fit`]), else one line at the
+/// size the height allows (nothing when even that is too tall).
 pub fn fit_box(text: &str, max_w: i32, max_h: i32, size: (u32, u32), bold: bool) -> Fitted {
     let (max_w, max_h) = (max_w.max(0) as u32, max_h.max(0) as u32);
-    let mut last_ok = None;
-    for lines in 1..=3 {
+    for lines in (1..=3).rev() {
         let f = fit(text, max_w, size.0, size.1, lines, bold);
-        if f.height() > max_h {
-            break; // more lines need more height
-        }
-        let complete = text.ends_with('…') || !f.lines.iter().any(|l| l.ends_with('…'));
-        if complete {
+        if f.height() <= max_h {
             return f;
         }
-        last_ok = Some(f);
-    }
-    if let Some(f) = last_ok {
-        return f;
     }
     // One line, at most as tall as the room allows.
     let s = (max_h * 5 / 6).min(size.1).max(1);

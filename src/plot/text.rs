@@ -96,13 +96,42 @@ pub fn fit(text: &str, max_w: u32, size: u32, min: u32, max_lines: usize, bold: 
     if text.is_empty() || max_lines == 0 {
         return done(Vec::new(), size);
     }
+    // One line down to three quarters of the size, then two or more lines
+    // (no smaller than that) before one line at a smaller size.
+    let soft = (size * 3 / 4).max(min);
     for s in (min..=size).rev() {
         if measure(text, s, bold).0 <= max_w {
             return done(vec![text.to_string()], s);
         }
+        if s <= soft && max_lines > 1 {
+            let lines = wrap(text, max_w, s, bold);
+            if lines.len() <= max_lines && lines.iter().all(|l| measure(l, s, bold).0 <= max_w) {
+                return done(lines, s);
+            }
+        }
     }
     // Wrap greedily at spaces, at the smallest size.
     let fits = |t: &str| measure(t, min, bold).0 <= max_w;
+    let mut lines = wrap(text, max_w, min, bold);
+    if lines.len() > max_lines {
+        let rest = lines[max_lines - 1..].join(" ");
+        lines.truncate(max_lines - 1);
+        lines.push(rest);
+    }
+    // Shorten what is still too wide.
+    for l in &mut lines {
+        if !fits(l) {
+            *l = ellipsize(l, |t| fits(t));
+        }
+    }
+    lines.retain(|l| !l.is_empty());
+    done(lines, min)
+}
+
+/// `text` broken greedily at spaces into lines of at most `max_w` px at
+/// `size` (a word wider than that makes a line of its own).
+fn wrap(text: &str, max_w: u32, size: u32, bold: bool) -> Vec<String> {
+    let fits = |t: &str| measure(t, size, bold).0 <= max_w;
     let mut lines: Vec<String> = Vec::new();
     let mut cur = String::new();
     for word in text.split(' ') {
@@ -119,19 +148,7 @@ pub fn fit(text: &str, max_w: u32, size: u32, min: u32, max_lines: usize, bold: 
         }
     }
     lines.push(cur);
-    if lines.len() > max_lines {
-        let rest = lines[max_lines - 1..].join(" ");
-        lines.truncate(max_lines - 1);
-        lines.push(rest);
-    }
-    // Shorten what is still too wide.
-    for l in &mut lines {
-        if !fits(l) {
-            *l = ellipsize(l, |t| fits(t));
-        }
-    }
-    lines.retain(|l| !l.is_empty());
-    done(lines, min)
+    lines
 }
 
 /// The longest prefix of `text` followed by "…" that `fits` (empty if none).

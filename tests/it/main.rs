@@ -6,6 +6,7 @@ mod codesign;
 mod common;
 mod control;
 mod errors;
+mod figures;
 mod foundation;
 mod fuzz;
 mod gpu;
