@@ -5,17 +5,12 @@
 use crate::plot::legend::{draw_series_labels, line_sample, LegendStyle};
 use crate::trajectory::plot::{ensure_font, PlotError};
 use plotters::coord::Shift;
+use plotters::element::DashedPathElement;
 use plotters::prelude::*;
 use std::path::Path;
 
-const COLORS: [RGBColor; 6] = [
-    RGBColor(0x1f, 0x77, 0xb4),
-    RGBColor(0xd6, 0x27, 0x28),
-    RGBColor(0x2c, 0xa0, 0x2c),
-    RGBColor(0xff, 0x7f, 0x0e),
-    RGBColor(0x94, 0x67, 0xbd),
-    RGBColor(0x8c, 0x56, 0x4b),
-];
+/// The line-series palette shared with every figure ([`crate::plot::colors::SERIES`]).
+const COLORS: [RGBColor; 6] = crate::plot::colors::SERIES;
 
 /// A curve of a time plot.
 pub struct Series {
@@ -24,7 +19,8 @@ pub struct Series {
     /// Drawn dashed (bounds, thresholds: straight lines only, since plotters'
     /// dashes overshoot on steep jumps).
     pub dashed: bool,
-    /// Drawn thin and half transparent (commanded beside applied values).
+    /// Drawn thin and half transparent with a round marker every few
+    /// samples (commanded beside applied values); the legend shows both.
     pub faint: bool,
     /// Colour index; `None` for grey.
     pub color: Option<usize>,
@@ -103,8 +99,31 @@ fn chart<DB: DrawingBackend>(root: DrawingArea<DB, Shift>, p: &TimePlot) -> Resu
                 .map_err(e)?
         };
         if !s.label.is_empty() {
-            anno.label(s.label.clone())
-                .legend(line_sample(color.stroke_width(2), 20));
+            let anno = anno.label(s.label.clone());
+            if s.faint {
+                anno.legend(move |(x, y)| {
+                    EmptyElement::at((x, y))
+                        + PathElement::new(vec![(0, 0), (20, 0)], color.mix(0.45).stroke_width(1))
+                        + Circle::new((10, 0), 3, color.mix(0.8).stroke_width(1))
+                });
+            } else if s.dashed {
+                anno.legend(move |(x, y)| {
+                    DashedPathElement::new(vec![(x, y), (x + 20, y)], 6, 4, color.stroke_width(2))
+                });
+            } else {
+                anno.legend(line_sample(color.stroke_width(2), 20));
+            }
+        }
+        if s.faint {
+            // markers tell a commanded series from the applied one of its colour
+            let every = (s.points.len() / 24).max(1);
+            c.draw_series(
+                s.points
+                    .iter()
+                    .step_by(every)
+                    .map(|&p| Circle::new(p, 3, color.mix(0.8).stroke_width(1))),
+            )
+            .map_err(e)?;
         }
     }
     draw_series_labels(&mut c, &LegendStyle::upper_right(14))?;

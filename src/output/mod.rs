@@ -194,6 +194,9 @@ pub struct AxisEntry {
     /// For the `network` axis: the network names its values index.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub labels: Option<Vec<String>>,
+    /// The study's display label of the axis (`label = …`), if any.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub label: Option<String>,
 }
 
 /// `manifest.json`: what a result holds and how it was made.

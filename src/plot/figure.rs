@@ -1091,6 +1091,9 @@ fn draw_legend<DB: DrawingBackend>(
 }
 
 fn level_symbol(p: &FigurePlan) -> String {
+    if let Some(l) = &p.value_label {
+        return l.clone();
+    }
     match p.kind {
         PlotKind::Heatmap => {
             let syms: Vec<String> = p

@@ -151,6 +151,8 @@ mod tests {
                 .map(|i| lo + (hi - lo) * i as f64 / (n - 1) as f64)
                 .collect(),
             labels: None,
+            bind: String::new(),
+            display: None,
         }
     }
 

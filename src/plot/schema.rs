@@ -15,6 +15,10 @@ pub struct AxisView {
     pub values: Vec<f64>,
     /// Names of the `network` axis values.
     pub labels: Option<Vec<String>>,
+    /// The binding as written (`q.0`, `tau.1`, a parameter).
+    pub bind: String,
+    /// The study's display label (`label = "a / r"`).
+    pub display: Option<String>,
 }
 
 impl AxisView {
@@ -26,9 +30,35 @@ impl AxisView {
         self.values.is_empty()
     }
 
-    /// `θ (deg)`-style label for a figure axis.
+    /// How figures name the axis: the study's `label`, else from the
+    /// binding (`q.0` → θ₁, `tau.1` → τ₂), else the name in Greek where it
+    /// is one (`theta` → θ).
+    pub fn display_name(&self) -> String {
+        if let Some(l) = &self.display {
+            return l.clone();
+        }
+        let sub = |k: &str| -> Option<String> {
+            let k: usize = k.parse().ok()?;
+            Some(
+                (k + 1)
+                    .to_string()
+                    .chars()
+                    .map(|c| char::from_u32(0x2080 + c.to_digit(10).unwrap_or(0)).unwrap_or(c))
+                    .collect(),
+            )
+        };
+        if let Some(k) = self.bind.strip_prefix("q.").and_then(sub) {
+            return format!("θ{k}");
+        }
+        if let Some(k) = self.bind.strip_prefix("tau.").and_then(sub) {
+            return format!("τ{k}");
+        }
+        pretty_name(&self.name)
+    }
+
+    /// `θ₁ (°)`-style label for a figure axis.
     pub fn label(&self) -> String {
-        let name = pretty_name(&self.name);
+        let name = self.display_name();
         match pretty_unit(&self.unit) {
             "" => name,
             u => format!("{name} ({u})"),
@@ -50,10 +80,11 @@ impl AxisView {
                 .trim_end_matches('.')
                 .to_string()
         };
+        let name = self.display_name();
         match u {
-            "" => format!("{} = {s}", pretty_name(&self.name)),
-            "°" => format!("{} = {s}°", pretty_name(&self.name)),
-            u => format!("{} = {s} {u}", pretty_name(&self.name)),
+            "" => format!("{name} = {s}"),
+            "°" => format!("{name} = {s}°"),
+            u => format!("{name} = {s} {u}"),
         }
     }
 
@@ -195,6 +226,8 @@ impl Schema {
                     unit: a.unit.clone(),
                     values: a.values.clone(),
                     labels: a.labels.clone(),
+                    bind: a.bind.clone(),
+                    display: a.label.clone(),
                 })
                 .collect(),
             fields: m.fields.iter().map(|f| f.name.clone()).collect(),
@@ -214,6 +247,8 @@ impl Schema {
                     values: a.values.clone(),
                     labels: (a.class == crate::study::AxisClass::Network)
                         .then(|| s.networks.iter().map(|n| n.name().to_string()).collect()),
+                    bind: a.bind.clone(),
+                    display: a.label.clone(),
                 })
                 .collect(),
             fields: s.fields.iter().map(|m| m.name().to_string()).collect(),

@@ -49,6 +49,7 @@ fn entry(a: &Axis) -> AxisEntry {
         bind: a.bind.clone(),
         values: a.values.clone(),
         labels: None,
+        label: a.label.clone(),
     }
 }
 
@@ -177,6 +178,7 @@ pub fn top_k(study: &Study, spec: &RankSpec, ranking: &Ranking, dir: &Path) -> R
         bind: String::new(),
         values: (0..k).map(|i| i as f64).collect(),
         labels: Some(labels.clone()),
+        label: None,
     };
     let manifest = synthetic_manifest(
         &study.title,
@@ -417,6 +419,11 @@ pub fn crossover(
         "Where {na} beats {nb}: log₂({ratio}) > 0; the crossover is the 0 curve"
     ));
     req.value_label = Some(format!("log₂ of the {sym} ratio"));
+    req.panels = vec![crate::plot::PanelSpec {
+        a: crate::plot::Operand::of("advantage"),
+        b: None,
+        label: Some(format!("> 0: {na} sustains the larger torque scale")),
+    }];
     req.width = Some(900);
     req.height = Some(700);
     crate::plot::render(&rs, &req)?;

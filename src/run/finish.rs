@@ -104,6 +104,7 @@ pub fn finalize(
                 bind: a.bind.clone(),
                 values: a.values.clone(),
                 labels: (a.class == AxisClass::Network).then(|| plan.networks.clone()),
+                label: a.label.clone(),
             })
             .collect(),
         fields: field_entries,

@@ -87,6 +87,7 @@ pub(super) fn axes(
             values: (0..networks.len()).map(|i| i as f64).collect(),
             internal: (0..networks.len()).map(|i| i as f64).collect(),
             class: AxisClass::Network,
+            label: None,
             bind: layout_bind
                 .map(str::to_string)
                 .unwrap_or_else(|| specs.join(", ")),
@@ -171,6 +172,7 @@ fn axis(
             AxisClass::Geometry
         },
         bind,
+        label: a.label.clone(),
     };
     Ok((axis, terms))
 }

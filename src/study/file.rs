@@ -100,6 +100,8 @@ pub struct AxisFile {
     /// `"reciprocal"`: the bindings receive `1/value` (in the unit), so an
     /// axis of ratios `a/r` can drive `r = a·(1/value)` linearly.
     pub transform: Option<String>,
+    /// How figures name the axis, e.g. `"a / r"` (the CSVs keep `name`).
+    pub label: Option<String>,
 }
 
 #[derive(Debug, Deserialize, Serialize, Clone)]

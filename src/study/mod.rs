@@ -210,6 +210,10 @@ pub struct Axis {
     pub class: AxisClass,
     /// The binding as written, for the manifest.
     pub bind: String,
+    /// How figures name the axis (`label = "a / r"`); by default from the
+    /// binding (`q.0` → θ₁, `tau.0` → τ₁) or the name.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub label: Option<String>,
 }
 
 impl Axis {

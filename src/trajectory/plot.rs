@@ -72,14 +72,8 @@ fn err(file: &Path) -> impl Fn(String) -> PlotError + '_ {
     }
 }
 
-const COLORS: [RGBColor; 6] = [
-    RGBColor(0x1f, 0x77, 0xb4),
-    RGBColor(0xd6, 0x27, 0x28),
-    RGBColor(0x2c, 0xa0, 0x2c),
-    RGBColor(0xff, 0x7f, 0x0e),
-    RGBColor(0x94, 0x67, 0xbd),
-    RGBColor(0x8c, 0x56, 0x4b),
-];
+/// The line-series palette shared with every figure ([`crate::plot::colors::SERIES`]).
+const COLORS: [RGBColor; 6] = crate::plot::colors::SERIES;
 
 /// What the tension plot shows.
 pub struct TensionPlot<'a> {
