@@ -223,28 +223,23 @@ fn draw_heading<DB: DrawingBackend>(
         title.push_str(&format!("   τ = ({}) N·m", list(t, fmt_tick)));
     }
     let subtitle = match sk.outcome {
-        None => "tendons in brown; give --tau to colour them by tension".to_string(),
+        None if sk.emphasis.is_some() => {
+            "no torque given, so no tensions: the layout's own tendons red, the shared ones grey"
+                .to_string()
+        }
+        None => "no torque given, so no tensions: tendons in brown".to_string(),
         Some(o) => outcome_line(o, ", tensions t∞ minimise the saturation"),
     };
-    top.draw(&Text::new(
-        title,
-        (w as i32 / 2, 22),
-        (FONT, 19)
-            .into_font()
-            .style(FontStyle::Bold)
-            .color(&BLACK)
-            .pos(Pos::new(HPos::Center, VPos::Center)),
-    ))
-    .map_err(s)?;
-    top.draw(&Text::new(
-        subtitle,
-        (w as i32 / 2, 48),
-        (FONT, 14)
-            .into_font()
-            .color(&RGBColor(0x40, 0x40, 0x40))
-            .pos(Pos::new(HPos::Center, VPos::Center)),
-    ))
-    .map_err(s)?;
+    // Both measured and fitted to the width (shrunk, then shortened); the
+    // boxes in `top`'s own pixels.
+    use super::text::{boxes_centred, fit, line_height};
+    let cx = w as i32 / 2;
+    let t = fit(&title, w.saturating_sub(12), 19, 9, 1, true);
+    let st = fit(&subtitle, w.saturating_sub(12), 14, 8, 1, false);
+    let tb = boxes_centred(&t, cx, 22 - line_height(t.size) as i32 / 2);
+    let sb = boxes_centred(&st, cx, 48 - line_height(st.size) as i32 / 2);
+    super::figure::draw_boxes(top, &tb, true)?;
+    super::figure::draw_boxes(top, &sb, false)?;
     Ok(())
 }
 
