@@ -7,7 +7,7 @@
 //!
 //! | column | reduction | MATH.md |
 //! |---|---|---|
-//! | `alpha_min` | min of `α*` (the torque box scale every point sustains) | §6 |
+//! | `alpha_min` | min of `α*`: the largest α with α·(τ + τ_box) sustainable for every vertex τ_box of the torque box (it scales the whole torque, [`ALPHA_DEFINITION`]) | §6 |
 //! | `worst_case_max` | max of `max_{τ∈T} S∞` | §6 |
 //! | `feasible_fraction` | share of points with `S∞ < 1` (infeasible = saturated) | §6 |
 //! | `s_inf_mean`, `s_inf_max` | mean and max of `S∞` | §4 |
@@ -24,7 +24,9 @@
 //! `worst_case_max`, `s_inf_mean` (smaller first), `feasible_fraction` (larger
 //! first), and finally the cell index (layout order), so ties are broken the
 //! same way on every machine. Metrics are compared to 10 significant digits,
-//! so values equal but for rounding are ties.
+//! so values equal but for rounding are ties. Rows of equal status and
+//! objective form a tie (`Row::tie`, `Row::tie_size`), and `ranking.csv`
+//! puts its metric columns in this order ([`metric_columns`]).
 
 mod error;
 pub mod figures;
