@@ -35,6 +35,8 @@ pub struct Rendered {
     pub panels: usize,
     /// Grid points without a value over all panels.
     pub infeasible: usize,
+    /// The text boxes drawn (the layout's, in canvas pixels).
+    pub text: Vec<TextBox>,
 }
 
 /// Registers the shipped DejaVu Sans as plotters' `sans-serif` (once).
@@ -159,7 +161,9 @@ pub fn render_plan_on<DB: DrawingBackend>(
 ) -> Result<(), PlotError> {
     ensure_fonts();
     let (data, levels, _) = panel_data(rs, p)?;
-    draw_figure(root, area, p, &data, &levels).map_err(draw_err(&p.file))
+    draw_figure(root, area, p, &data, &levels)
+        .map(|_| ())
+        .map_err(draw_err(&p.file))
 }
 
 /// Draws an already checked plan.
@@ -179,19 +183,20 @@ pub fn render_plan(rs: &ResultSet, p: &FigurePlan) -> Result<Rendered, PlotError
     let res = if svg {
         let root = SVGBackend::new(&p.file, size).into_drawing_area();
         draw_figure(&root, &root, p, &data, &levels)
-            .and_then(|_| root.present().map_err(|e| e.to_string()))
+            .and_then(|t| root.present().map(|_| t).map_err(|e| e.to_string()))
     } else {
         let root = BitMapBackend::new(&p.file, size).into_drawing_area();
         draw_figure(&root, &root, p, &data, &levels)
-            .and_then(|_| root.present().map_err(|e| e.to_string()))
+            .and_then(|t| root.present().map(|_| t).map_err(|e| e.to_string()))
     };
-    res.map_err(draw_err(&p.file))?;
+    let text = res.map_err(draw_err(&p.file))?;
     Ok(Rendered {
         file: p.file.clone(),
         width: p.width,
         height: p.height,
         panels: p.panels.len(),
         infeasible,
+        text,
     })
 }
 
@@ -435,14 +440,15 @@ pub(crate) fn draw_boxes<DB: DrawingBackend>(
 }
 
 /// Draws the figure into `area`, a part of `root` (the whole backend, whose
-/// origin the absolute pixel coordinates of the rasters refer to).
+/// origin the absolute pixel coordinates of the rasters refer to); the text
+/// boxes it drew.
 fn draw_figure<DB: DrawingBackend>(
     root: &DrawingArea<DB, Shift>,
     area: &DrawingArea<DB, Shift>,
     p: &FigurePlan,
     data: &[PanelData],
     levels: &[f64],
-) -> Result<(), String> {
+) -> Result<Vec<TextBox>, String> {
     area.fill(&WHITE).map_err(s)?;
     let any_nan = data.iter().any(|d| match d {
         PanelData::Map { grid, .. } => grid.z.iter().any(|v| !v.is_finite()),
@@ -489,7 +495,8 @@ fn draw_figure<DB: DrawingBackend>(
             }
         }
     }
-    draw_legend(root, &lay.legend, &entries, &scale)
+    draw_legend(root, &lay.legend, &entries, &scale)?;
+    Ok(lay.text_boxes())
 }
 
 /// Dash pattern of level `k` of `n` (the highest level solid).

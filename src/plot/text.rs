@@ -240,7 +240,9 @@ mod tests {
         }
         let f = fit("short", 900, 22, 11, 2, true);
         assert_eq!((f.lines.len(), f.size), (1, 22));
-        let f = fit(t, 700, 22, 11, 2, true);
+        // too wide for one line at 3/4 of the size: two whole lines
+        let f = fit(t, 500, 22, 11, 2, true);
         assert!(f.lines.len() == 2 && !f.lines.iter().any(|l| l.contains('…')));
+        assert!(f.size >= 16, "{f:?}");
     }
 }

@@ -329,6 +329,9 @@ pub struct CrossoverMap {
     pub curve: Vec<(f64, f64, f64)>,
     pub figure: PathBuf,
     pub csv: PathBuf,
+    /// The figure's size and the text boxes drawn on it.
+    pub size: (u32, u32),
+    pub text: Vec<crate::plot::text::TextBox>,
 }
 
 /// Builds, writes and draws the crossover map (`crossover.csv`, the figure).
@@ -426,12 +429,14 @@ pub fn crossover(
     }];
     req.width = Some(900);
     req.height = Some(700);
-    crate::plot::render(&rs, &req)?;
+    let drawn = crate::plot::render(&rs, &req)?;
     Ok(Some(CrossoverMap {
         advantage: adv,
         curve,
         figure: dir.join(&c.figure),
         csv: csv_path,
+        size: (drawn.width, drawn.height),
+        text: drawn.text,
     }))
 }
 

@@ -275,3 +275,52 @@ fn ranking_maps_share_one_scale_and_tell_the_layouts_apart() {
         "only {compared} nodes differ by more than 2 %"
     );
 }
+
+fn run_ranked(study: &Study, out: &Path) -> taut::rank::Ranking {
+    let opts = taut::run::RunOptions {
+        out: out.to_path_buf(),
+        shard: None,
+        resume: false,
+        quiet: true,
+        max_points: u64::MAX,
+        threads: Some(2),
+    };
+    let backend = taut::engine::cpu::CpuBackend { threads: 2 };
+    assert!(
+        taut::run::run_study(study, &backend, &opts)
+            .unwrap()
+            .complete
+    );
+    taut::rank::finish(study, study.rank.as_ref().unwrap(), out, true).unwrap()
+}
+
+#[test]
+fn crossover_maps_keep_their_text_on_the_canvas_and_read_as_maths() {
+    for name in ["codesign-single-link-ratio", "codesign-two-link-ratio"] {
+        let study = Study::load(&root().join(format!("studies/{name}.toml"))).unwrap();
+        let dir = tempfile::tempdir().unwrap();
+        let ranking = run_ranked(&study, dir.path());
+        let spec = study.rank.as_ref().unwrap();
+        let c = taut::rank::figures::crossover(&study, spec, &ranking, dir.path())
+            .unwrap()
+            .unwrap();
+        let (w, h) = c.size;
+        assert!(c.text.len() >= 5, "{name}: {:?}", c.text);
+        for b in &c.text {
+            assert!(
+                b.inside(w, h),
+                "{name}: `{}` leaves the {w}×{h} canvas",
+                b.text
+            );
+        }
+        let texts: Vec<&str> = c.text.iter().map(|b| b.text.as_str()).collect();
+        // the study's display label, and the colour bar says what the values are
+        assert!(texts.contains(&"a / r"), "{name}: {texts:?}");
+        assert!(
+            texts.iter().any(|t| t.starts_with("log₂ of the α* ratio")),
+            "{texts:?}"
+        );
+        // the title is whole (wrapped, not cut)
+        assert!(!texts.iter().any(|t| t.contains('…')), "{texts:?}");
+    }
+}
