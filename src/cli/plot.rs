@@ -41,6 +41,10 @@ pub struct PlotArgs {
     /// Figure title (default: the study's).
     #[arg(long)]
     pub title: Option<String>,
+    /// What the values are, for the colour bar or value axis (default: the
+    /// metric's symbol and unit, e.g. `S∞ (%)`).
+    #[arg(long)]
+    pub label: Option<String>,
     /// Output .png or .svg (default DIR/plot-KIND.png).
     #[arg(long)]
     pub out: Option<PathBuf>,
@@ -103,7 +107,7 @@ impl PlotArgs {
             levels,
             range,
             title: self.title.clone(),
-            value_label: None,
+            value_label: self.label.clone(),
             width: self.width,
             height: self.height,
             file,

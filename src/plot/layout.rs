@@ -240,11 +240,14 @@ pub fn panel_layout(
     };
     let margin_right = if cbar.is_some() { 6 } else { 18 };
     let chart = Rect::new(rect.x0, rect.y0 + caption_h, rect.x1 - cbar_w, rect.y1);
+    // As plotters computes it: where the label areas and margins leave no
+    // room, the plot area collapses onto its right (bottom) edge.
+    let (px1, py1) = (chart.x1 - margin_right, chart.y1 - MARGIN - X_LABEL_AREA);
     let plot = Rect::new(
-        chart.x0 + MARGIN + Y_LABEL_AREA,
-        chart.y0 + MARGIN,
-        chart.x1 - margin_right,
-        chart.y1 - MARGIN - X_LABEL_AREA,
+        (chart.x0 + MARGIN + Y_LABEL_AREA).min(px1),
+        (chart.y0 + MARGIN).min(py1),
+        px1,
+        py1,
     );
     let caption_boxes = boxes_centred(&caption, rect.cx() - cbar_w / 2, rect.y0 + 3);
     let caption_boxes = keep_inside(caption_boxes, rect);

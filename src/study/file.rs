@@ -157,6 +157,9 @@ pub struct PlotFile {
     /// Level curves in display units (percent for saturations).
     pub levels: Option<Vec<f64>>,
     pub range: Option<Vec<f64>>,
+    /// What the values are, for the colour bar or value axis (default: the
+    /// metric's symbol and unit, `S∞ (%)`).
+    pub label: Option<String>,
     pub width: Option<u32>,
     pub height: Option<u32>,
     /// Explicit panels, in order; without them `metrics` × networks.

@@ -316,7 +316,7 @@ fn request(p: &PlotFile, i: usize) -> Result<PlotRequest, String> {
         levels: p.levels.clone(),
         range,
         title: p.title.clone(),
-        value_label: None,
+        value_label: p.label.clone(),
         width: p.width,
         height: p.height,
         file: file.into(),
