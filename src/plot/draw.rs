@@ -424,15 +424,53 @@ fn draw_labels<DB: DrawingBackend>(
     labels: Labels,
 ) -> Result<(), String> {
     let label_font = (FONT, 13).into_font().color(&BLACK);
+    let (xr, yr) = chart.plotting_area().get_pixel_range();
+    // Each label at its anchor, or the nearest of a few shifted places that
+    // overlaps no label placed before it (and stays in the plot area).
+    let mut taken: Vec<[i32; 4]> = Vec::new();
+    let shifts = [
+        (0, 0),
+        (0, -16),
+        (0, 16),
+        (-24, 0),
+        (24, 0),
+        (0, -30),
+        (0, 30),
+        (-40, -14),
+        (40, 14),
+        (-40, 14),
+        (40, -14),
+    ];
     for (at, text) in labels {
-        let c = chart.backend_coord(&at);
+        let a = chart.backend_coord(&at);
         let (tw, th) = root.estimate_text_size(&text, &label_font).map_err(s)?;
         let (tw, th) = (tw as i32, th as i32);
-        root.draw(&Rectangle::new(
+        let rect = |c: (i32, i32)| {
             [
-                (c.0 - tw / 2 - 3, c.1 - th / 2 - 2),
-                (c.0 + tw / 2 + 3, c.1 + th / 2 + 2),
-            ],
+                c.0 - tw / 2 - 3,
+                c.1 - th / 2 - 2,
+                c.0 + tw / 2 + 3,
+                c.1 + th / 2 + 2,
+            ]
+        };
+        let free = |r: &[i32; 4]| {
+            r[0] >= xr.start
+                && r[2] <= xr.end
+                && r[1] >= yr.start
+                && r[3] <= yr.end
+                && taken
+                    .iter()
+                    .all(|t| r[2] <= t[0] || t[2] <= r[0] || r[3] <= t[1] || t[3] <= r[1])
+        };
+        let c = shifts
+            .iter()
+            .map(|(dx, dy)| (a.0 + dx, a.1 + dy))
+            .find(|&c| free(&rect(c)))
+            .unwrap_or(a);
+        let r = rect(c);
+        taken.push(r);
+        root.draw(&Rectangle::new(
+            [(r[0], r[1]), (r[2], r[3])],
             WHITE.mix(0.85).filled(),
         ))
         .map_err(s)?;

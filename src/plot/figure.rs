@@ -481,7 +481,6 @@ fn draw_figure<DB: DrawingBackend>(
                     curves
                 };
                 let panel = MapPanel {
-                    field: &p.panels[i].series[0].field,
                     grid,
                     curves,
                     scale: &scale,
@@ -522,9 +521,6 @@ fn level_text(v: f64, p: &FigurePlan) -> String {
 
 /// A map panel to draw, with what every panel of the figure shares.
 struct MapPanel<'a> {
-    /// The field of the panel's first slice (the colour bar caption of a heatmap).
-    #[allow(dead_code)]
-    field: &'a str,
     grid: &'a Grid2,
     curves: &'a [LevelCurve],
     scale: &'a Scale,
