@@ -223,9 +223,12 @@ fn draw_heading<DB: DrawingBackend>(
         title.push_str(&format!("   τ = ({}) N·m", list(t, fmt_tick)));
     }
     let subtitle = match sk.outcome {
-        None if sk.emphasis.is_some() => {
+        None if sk.emphasis.is_some_and(|e| e.iter().any(|f| *f)) => {
             "no torque given, so no tensions: the layout's own tendons red, the shared ones grey"
                 .to_string()
+        }
+        None if sk.emphasis.is_some() => {
+            "no torque given, so no tensions: every tendon (grey) is in every layout".to_string()
         }
         None => "no torque given, so no tensions: tendons in brown".to_string(),
         Some(o) => outcome_line(o, ", tensions t∞ minimise the saturation"),
