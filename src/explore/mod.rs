@@ -157,13 +157,7 @@ impl Explorer {
             .map(|a| AxisInfo {
                 name: a.name.clone(),
                 unit: a.unit.clone(),
-                label: crate::plot::schema::AxisView {
-                    name: a.name.clone(),
-                    unit: a.unit.clone(),
-                    values: Vec::new(),
-                    labels: None,
-                }
-                .label(),
+                label: view::axis_view(a).label(),
                 class: match a.class {
                     AxisClass::Network => "network",
                     AxisClass::Geometry => "geometry",

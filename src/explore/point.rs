@@ -270,6 +270,8 @@ fn admissible(
             .map(|t| r[0] + (r[1] - r[0]) * t as f64 / (k - 1) as f64)
             .collect(),
         labels: None,
+        bind: String::new(),
+        display: None,
     };
     let (xv, yv) = (axis(ri, "i"), axis(rj, "j"));
     let mut z = Vec::with_capacity(k * k);

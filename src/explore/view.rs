@@ -395,13 +395,20 @@ fn percentile(sorted: &[f64], p: f64) -> Option<f64> {
     Some(sorted[i])
 }
 
-fn axis_out(a: &crate::study::Axis) -> AxisOut {
-    let view = AxisView {
+/// The figure's view of a study axis (its display label included).
+pub fn axis_view(a: &crate::study::Axis) -> AxisView {
+    AxisView {
         name: a.name.clone(),
         unit: a.unit.clone(),
         values: a.values.clone(),
         labels: None,
-    };
+        bind: a.bind.clone(),
+        display: a.label.clone(),
+    }
+}
+
+fn axis_out(a: &crate::study::Axis) -> AxisOut {
+    let view = axis_view(a);
     AxisOut {
         name: a.name.clone(),
         unit: a.unit.clone(),
@@ -434,15 +441,9 @@ pub fn map_head(
             Vec::new()
         }
     });
-    let view = |a: &crate::study::Axis| AxisView {
-        name: a.name.clone(),
-        unit: a.unit.clone(),
-        values: a.values.clone(),
-        labels: None,
-    };
     let grid = Grid2 {
-        x: view(ax),
-        y: view(ay),
+        x: axis_view(ax),
+        y: axis_view(ay),
         z: z.clone(),
     };
     let contours = level_curves(&grid, &levels)

@@ -223,28 +223,26 @@ fn draw_heading<DB: DrawingBackend>(
         title.push_str(&format!("   τ = ({}) N·m", list(t, fmt_tick)));
     }
     let subtitle = match sk.outcome {
-        None => "tendons in brown; give --tau to colour them by tension".to_string(),
+        None if sk.emphasis.is_some_and(|e| e.iter().any(|f| *f)) => {
+            "no torque given, so no tensions: the layout's own tendons red, the shared ones grey"
+                .to_string()
+        }
+        None if sk.emphasis.is_some() => {
+            "no torque given, so no tensions: every tendon (grey) is in every layout".to_string()
+        }
+        None => "no torque given, so no tensions: tendons in brown".to_string(),
         Some(o) => outcome_line(o, ", tensions t∞ minimise the saturation"),
     };
-    top.draw(&Text::new(
-        title,
-        (w as i32 / 2, 22),
-        (FONT, 19)
-            .into_font()
-            .style(FontStyle::Bold)
-            .color(&BLACK)
-            .pos(Pos::new(HPos::Center, VPos::Center)),
-    ))
-    .map_err(s)?;
-    top.draw(&Text::new(
-        subtitle,
-        (w as i32 / 2, 48),
-        (FONT, 14)
-            .into_font()
-            .color(&RGBColor(0x40, 0x40, 0x40))
-            .pos(Pos::new(HPos::Center, VPos::Center)),
-    ))
-    .map_err(s)?;
+    // Both measured and fitted to the width (shrunk, then shortened); the
+    // boxes in `top`'s own pixels.
+    use super::text::{boxes_centred, fit, line_height};
+    let cx = w as i32 / 2;
+    let t = fit(&title, w.saturating_sub(12), 19, 9, 1, true);
+    let st = fit(&subtitle, w.saturating_sub(12), 14, 8, 1, false);
+    let tb = boxes_centred(&t, cx, 22 - line_height(t.size) as i32 / 2);
+    let sb = boxes_centred(&st, cx, 48 - line_height(st.size) as i32 / 2);
+    super::figure::draw_boxes(top, &tb, true)?;
+    super::figure::draw_boxes(top, &sb, false)?;
     Ok(())
 }
 
@@ -429,15 +427,53 @@ fn draw_labels<DB: DrawingBackend>(
     labels: Labels,
 ) -> Result<(), String> {
     let label_font = (FONT, 13).into_font().color(&BLACK);
+    let (xr, yr) = chart.plotting_area().get_pixel_range();
+    // Each label at its anchor, or the nearest of a few shifted places that
+    // overlaps no label placed before it (and stays in the plot area).
+    let mut taken: Vec<[i32; 4]> = Vec::new();
+    let shifts = [
+        (0, 0),
+        (0, -16),
+        (0, 16),
+        (-24, 0),
+        (24, 0),
+        (0, -30),
+        (0, 30),
+        (-40, -14),
+        (40, 14),
+        (-40, 14),
+        (40, -14),
+    ];
     for (at, text) in labels {
-        let c = chart.backend_coord(&at);
+        let a = chart.backend_coord(&at);
         let (tw, th) = root.estimate_text_size(&text, &label_font).map_err(s)?;
         let (tw, th) = (tw as i32, th as i32);
-        root.draw(&Rectangle::new(
+        let rect = |c: (i32, i32)| {
             [
-                (c.0 - tw / 2 - 3, c.1 - th / 2 - 2),
-                (c.0 + tw / 2 + 3, c.1 + th / 2 + 2),
-            ],
+                c.0 - tw / 2 - 3,
+                c.1 - th / 2 - 2,
+                c.0 + tw / 2 + 3,
+                c.1 + th / 2 + 2,
+            ]
+        };
+        let free = |r: &[i32; 4]| {
+            r[0] >= xr.start
+                && r[2] <= xr.end
+                && r[1] >= yr.start
+                && r[3] <= yr.end
+                && taken
+                    .iter()
+                    .all(|t| r[2] <= t[0] || t[2] <= r[0] || r[3] <= t[1] || t[3] <= r[1])
+        };
+        let c = shifts
+            .iter()
+            .map(|(dx, dy)| (a.0 + dx, a.1 + dy))
+            .find(|&c| free(&rect(c)))
+            .unwrap_or(a);
+        let r = rect(c);
+        taken.push(r);
+        root.draw(&Rectangle::new(
+            [(r[0], r[1]), (r[2], r[3])],
             WHITE.mix(0.85).filled(),
         ))
         .map_err(s)?;
@@ -464,13 +500,10 @@ pub(super) type SceneChart<'a, DB> = ChartContext<
     >,
 >;
 
-pub(super) fn scene_chart<'a, DB: DrawingBackend>(
-    scene: &'a DrawingArea<DB, Shift>,
-    pts: &[(f64, f64)],
-    pad: f64,
-    x_desc: &str,
-    y_desc: &str,
-) -> Result<(SceneChart<'a, DB>, f64, f64), String> {
+/// The axis ranges `(x0, x1, y0, y1)` (m) of a scene of `pts` in a
+/// `sw` × `sh` px area: the points' extent padded by `pad` of it, equal
+/// scales, the shorter range widened to the plot area's aspect.
+pub(super) fn scene_frame(pts: &[(f64, f64)], pad: f64, (sw, sh): (u32, u32)) -> [f64; 4] {
     let (mut x0, mut x1, mut y0, mut y1) = pts.iter().fold(
         (
             f64::INFINITY,
@@ -483,12 +516,40 @@ pub(super) fn scene_chart<'a, DB: DrawingBackend>(
     let ext = (x1 - x0).max(y1 - y0).max(1e-3);
     let pad = pad * ext;
     (x0, x1, y0, y1) = (x0 - pad, x1 + pad, y0 - pad, y1 + pad);
-    let (sw, sh) = scene.dim_in_pixel();
     let (pw, ph) = ((sw as f64 - 80.0).max(50.0), (sh as f64 - 70.0).max(50.0));
     let per_px = ((x1 - x0) / pw).max((y1 - y0) / ph);
     let (cx, cy) = ((x0 + x1) / 2.0, (y0 + y1) / 2.0);
-    (x0, x1) = (cx - per_px * pw / 2.0, cx + per_px * pw / 2.0);
-    (y0, y1) = (cy - per_px * ph / 2.0, cy + per_px * ph / 2.0);
+    [
+        cx - per_px * pw / 2.0,
+        cx + per_px * pw / 2.0,
+        cy - per_px * ph / 2.0,
+        cy + per_px * ph / 2.0,
+    ]
+}
+
+pub(super) fn scene_chart<'a, DB: DrawingBackend>(
+    scene: &'a DrawingArea<DB, Shift>,
+    pts: &[(f64, f64)],
+    pad: f64,
+    x_desc: &str,
+    y_desc: &str,
+) -> Result<(SceneChart<'a, DB>, f64, f64), String> {
+    let [x0, x1, y0, y1] = scene_frame(pts, pad, scene.dim_in_pixel());
+    let ext = {
+        let (a, b, c, d) = pts.iter().fold(
+            (
+                f64::INFINITY,
+                f64::NEG_INFINITY,
+                f64::INFINITY,
+                f64::NEG_INFINITY,
+            ),
+            |(a, b, c, d), p| (a.min(p.0), b.max(p.0), c.min(p.1), d.max(p.1)),
+        );
+        (b - a).max(d - c).max(1e-3)
+    };
+    let (sw, sh) = scene.dim_in_pixel();
+    let (pw, ph) = ((sw as f64 - 80.0).max(50.0), (sh as f64 - 70.0).max(50.0));
+    let per_px = ((x1 - x0) / pw).max((y1 - y0) / ph);
     let mut chart = ChartBuilder::on(scene)
         .margin(10)
         .x_label_area_size(40)

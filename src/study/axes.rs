@@ -88,6 +88,7 @@ pub(super) fn axes(
             internal: (0..networks.len()).map(|i| i as f64).collect(),
             class: AxisClass::Network,
             map: super::ValueMap::Index,
+            label: None,
             bind: layout_bind
                 .map(str::to_string)
                 .unwrap_or_else(|| specs.join(", ")),
@@ -175,6 +176,7 @@ fn axis(
             AxisClass::Geometry
         },
         bind,
+        label: a.label.clone(),
     };
     Ok((axis, terms))
 }

@@ -8,6 +8,7 @@ mod common;
 mod control;
 mod errors;
 mod explore;
+mod figures;
 mod foundation;
 mod fuzz;
 mod gpu;

@@ -347,10 +347,22 @@ fn a_study_runs_as_a_job_array_merges_and_recovers_a_cancelled_task() {
     let out = tmp.path().join("dense");
     let (array, merge) = submit(&c, &big, &out);
     let t0 = Instant::now();
+    // A task that runs and has most of its chunks still to do (a task in
+    // its last moments could finish before the signal reaches it, and then
+    // nothing would be cancelled).
     let victim = loop {
-        if let Some((k, _)) = c.states(&array).into_iter().find(|(_, s)| s == "RUNNING") {
-            break k;
+        let st = c.status(&out);
+        let running = st["shards"].as_array().unwrap().iter().find(|s| {
+            s["state"] == "running"
+                && 2 * s["chunks_done"].as_u64().unwrap() < s["chunks"].as_u64().unwrap()
+        });
+        if let Some(s) = running {
+            break s["shard"].as_u64().unwrap().to_string();
         }
+        assert!(
+            shard_states(&st).iter().any(|s| s != "done"),
+            "every task finished before one could be cancelled: {st}"
+        );
         assert!(t0.elapsed() < limit, "no task of {array} started");
         std::thread::sleep(Duration::from_millis(50));
     };
