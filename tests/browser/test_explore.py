@@ -169,7 +169,7 @@ def test_explorer_in_chromium(browser, server):
     with page.expect_download() as d:
         page.click("#export-svg")
     svg = pathlib.Path(d.value.path()).read_text()
-    assert svg.startswith("<svg") and svg.count("<image") == 3 and "<path" in svg and "θ (°)" in svg, svg[:300]
+    assert svg.startswith("<svg") and svg.count("<image") == 3 and "<path" in svg and "θ₁ (°)" in svg, svg[:300]
     (out / "explore-export.svg").write_text(svg)
     view = browser.new_page(viewport={"width": 1800, "height": 460})
     view.goto((out / "explore-export.svg").as_uri())
