@@ -475,7 +475,7 @@ pub fn for_each_line(
                             *o = p.margin(*a);
                         }
                     }
-                    Metric::WorstCase | Metric::Alpha | Metric::BoundLs => {
+                    Metric::WorstCase | Metric::Alpha | Metric::AlphaBox | Metric::BoundLs => {
                         for j in 0..len {
                             for k in 0..study.n {
                                 tau[k] = base[k] + vals[j] * dir[k];
@@ -496,10 +496,12 @@ pub fn for_each_line(
                                     for ((o, t), c) in center.iter_mut().zip(&tau).zip(&b.center) {
                                         *o = t + c;
                                     }
-                                    if *m == Metric::WorstCase {
-                                        p.worst_case(center, &b.half).unwrap_or(f64::NAN)
-                                    } else {
-                                        p.alpha(center, &b.half)
+                                    match m {
+                                        Metric::WorstCase => {
+                                            p.worst_case(center, &b.half).unwrap_or(f64::NAN)
+                                        }
+                                        Metric::AlphaBox => p.alpha_box(center, &b.half),
+                                        _ => p.alpha(center, &b.half),
                                     }
                                 }
                             };

@@ -178,6 +178,11 @@ impl Quantity {
                 unit: "N".into(),
                 scale: 1.0,
             },
+            Ok(Metric::AlphaBox) => Quantity {
+                symbol: "α*box".into(),
+                unit: String::new(),
+                scale: 1.0,
+            },
             Ok(Metric::Alpha) => Quantity {
                 symbol: "α*".into(),
                 unit: String::new(),

@@ -590,6 +590,44 @@ impl Prepared {
         a
     }
 
+    /// The box scale `α*_box = sup{α ≥ 0 : S∞(τ + c + α δ) ≤ 1 ∀ |δᵢ| ≤ hᵢ}`
+    /// (MATH.md §6.3): how far the required box may grow around the
+    /// point's own torque `center = τ + c`, which stays as it is (`α*`
+    /// scales the whole torque). `≥ 1` exactly when `worst_case ≤ 1`.
+    /// With facets, exact: `S∞(center + αδ)` on facet `F` is at most
+    /// `|c̃ᵀcenter − o| + α|c̃|ᵀh`, so `α*_box = min_F (1 − |c̃ᵀcenter − o|) / |c̃|ᵀh`.
+    /// 0 when the point itself saturates (`S∞(center) ≥ 1 −` [`ALPHA_ZERO_TOL`])
+    /// or the box leaves `range(G)`; `+∞` when no facet limits it. With
+    /// [`Method::Chebyshev`], per vertex of `±h` by the regula falsi of
+    /// [`Prepared::alpha`]. No GPU twin: studies with it run on the CPU.
+    pub fn alpha_box(&self, center: &[f64], half: &[f64]) -> f64 {
+        if self.check_box(center, half).is_err() {
+            return 0.0;
+        }
+        if self.nullspace.is_some() {
+            let zero = vec![0.0; self.n];
+            return self
+                .box_vertices(&zero, half)
+                .and_then(|dirs| self.scale_by_vertices(center, dirs))
+                .unwrap_or(f64::NAN);
+        }
+        let f = &self.facets;
+        let mut a = f64::INFINITY;
+        for k in 0..f.count() {
+            let c = f.normal(k);
+            let mid: f64 = c.iter().zip(center).map(|(x, y)| x * y).sum::<f64>() - f.offsets[k];
+            let room = 1.0 - mid.abs();
+            if room <= ALPHA_ZERO_TOL {
+                return 0.0;
+            }
+            let spread: f64 = c.iter().zip(half).map(|(x, h)| x.abs() * h).sum();
+            if spread > 0.0 {
+                a = a.min(room / spread);
+            }
+        }
+        a
+    }
+
     /// The facet part of [`Prepared::worst_case`] for `n = N` (the same
     /// sums over fixed-size rows).
     fn worst_case_n<const N: usize>(&self, center: &[f64; N], half: &[f64; N]) -> f64 {
@@ -735,12 +773,21 @@ impl Prepared {
     }
 
     fn alpha_by_vertices(&self, center: &[f64], half: &[f64]) -> Result<f64, Infeasible> {
+        let zero = vec![0.0; self.n];
+        self.scale_by_vertices(&zero, self.box_vertices(center, half)?)
+    }
+
+    /// `min_v sup{α ≥ 0 : S∞(base + α·v) ≤ 1}` over the directions `v`
+    /// (0 when `S∞(base) ≥ 1 −` [`ALPHA_ZERO_TOL`]): `α*` with `base = 0`
+    /// and the box vertices, the box scale with `base = τ + c` and the
+    /// vertices of `±h`.
+    fn scale_by_vertices(&self, base: &[f64], dirs: Vec<Vec<f64>>) -> Result<f64, Infeasible> {
         let mut best = f64::INFINITY;
         let mut scaled = vec![0.0; self.n];
-        for v in self.box_vertices(center, half)? {
+        for v in dirs {
             let mut s_at = |a: f64| -> Result<f64, Infeasible> {
-                for (o, x) in scaled.iter_mut().zip(&v) {
-                    *o = a * x;
+                for ((o, x), b) in scaled.iter_mut().zip(&v).zip(base) {
+                    *o = b + a * x;
                 }
                 self.s_inf_unchecked(&scaled)
             };

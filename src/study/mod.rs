@@ -39,18 +39,22 @@ pub enum Metric {
     WorstCase,
     /// Sustainable torque scale `α*` of the torque box around the point's torque.
     Alpha,
+    /// Box scale `α*_box`: how far the torque box may grow around the point's
+    /// own (fixed) torque.
+    AlphaBox,
     /// The paper's §4 upper bound `k₁ + k₂‖τ‖∞` on `S₂`.
     BoundLs,
 }
 
 impl Metric {
-    pub const ALL: [Metric; 7] = [
+    pub const ALL: [Metric; 8] = [
         Metric::SInf,
         Metric::SLs,
         Metric::Ratio,
         Metric::Margin,
         Metric::WorstCase,
         Metric::Alpha,
+        Metric::AlphaBox,
         Metric::BoundLs,
     ];
 
@@ -62,6 +66,7 @@ impl Metric {
             Metric::Margin => "margin",
             Metric::WorstCase => "worst_case",
             Metric::Alpha => "alpha",
+            Metric::AlphaBox => "alpha_box",
             Metric::BoundLs => "bound_ls",
         }
     }
@@ -90,7 +95,7 @@ impl Metric {
                 FeasibleRule::BelowOne
             }
             Metric::Margin => FeasibleRule::Positive,
-            Metric::Alpha => FeasibleRule::AtLeastOne,
+            Metric::Alpha | Metric::AlphaBox => FeasibleRule::AtLeastOne,
             Metric::Ratio => FeasibleRule::Never,
         }
     }

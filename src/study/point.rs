@@ -40,7 +40,7 @@ pub(super) fn base_point(
     if torque_box.is_none() {
         if let Some(m) = metrics
             .iter()
-            .find(|m| matches!(m, Metric::WorstCase | Metric::Alpha))
+            .find(|m| matches!(m, Metric::WorstCase | Metric::Alpha | Metric::AlphaBox))
         {
             return Err(bad(format!(
                 "metric `{}` needs a `[torque_box]` with `lo` and `hi` ({n} entries each)",
@@ -140,7 +140,7 @@ pub(super) fn check_box_vertices(
         torque_box,
         metrics
             .iter()
-            .find(|m| matches!(m, Metric::WorstCase | Metric::Alpha)),
+            .find(|m| matches!(m, Metric::WorstCase | Metric::Alpha | Metric::AlphaBox)),
     ) else {
         return Ok(());
     };

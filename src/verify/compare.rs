@@ -73,6 +73,9 @@ pub(super) fn describe(f: &Field, entry: &FieldEntry, nverts: usize) -> FieldRep
         Metric::Alpha => format!(
             "min over the {nverts} torque-box vertices of the LP max α (0 ≤ α G⁺τ_v + G⊥λ ≤ f_y); 0 when S∞_LP(0) ≥ 1 or the box leaves range G"
         ),
+        Metric::AlphaBox => format!(
+            "min over the {nverts} vertices δ_v of ±h of the LP max α (0 ≤ G⁺(τ + c) + α G⁺δ_v + G⊥λ ≤ f_y); 0 when S∞_LP(τ + c) ≥ 1 or the box leaves range G"
+        ),
         Metric::BoundLs => "k₁ + k₂‖τ‖∞ with the QR G⁺ (closed form; not an LP quantity)".into(),
     };
     FieldReport::new(

@@ -231,14 +231,16 @@ pub(super) fn read_fields(
             });
         }
         let not_checkable = match metric {
-            Metric::WorstCase | Metric::Alpha if nverts > MAX_VERTICES => Some(format!(
-                "the torque box has {} vertices, more than {MAX_VERTICES} LPs per point",
-                if nverts == usize::MAX {
-                    "≥ 2³²".to_string()
-                } else {
-                    nverts.to_string()
-                }
-            )),
+            Metric::WorstCase | Metric::Alpha | Metric::AlphaBox if nverts > MAX_VERTICES => {
+                Some(format!(
+                    "the torque box has {} vertices, more than {MAX_VERTICES} LPs per point",
+                    if nverts == usize::MAX {
+                        "≥ 2³²".to_string()
+                    } else {
+                        nverts.to_string()
+                    }
+                ))
+            }
             _ => None,
         };
         fields.push(Field {

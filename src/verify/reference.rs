@@ -86,6 +86,17 @@ fn lp_ref(o: LpOutcome) -> Ref {
 /// scale of the torque `τ_v` some admissible-or-boundary tension produces
 /// (`S∞(ατ_v) ≤ 1` ⇔ `0 ≤ t ≤ f_y`). `+∞` when Clarabel certifies it unbounded.
 fn alpha_lp(p: &DVector<f64>, null: &DMatrix<f64>, fy: &[f64]) -> Result<f64, String> {
+    alpha_lp_from(&DVector::zeros(p.len()), p, null, fy)
+}
+
+/// `max α ≥ 0` with `0 ≤ p₀ + α p + G⊥λ ≤ f_y` for some `λ`: the largest
+/// step along the tensions `p` from `p₀` (the LP of [`alpha_lp`], shifted).
+fn alpha_lp_from(
+    p0: &DVector<f64>,
+    p: &DVector<f64>,
+    null: &DMatrix<f64>,
+    fy: &[f64],
+) -> Result<f64, String> {
     let (m, k) = null.shape();
     let nv = k + 1;
     // Rows of A x + s = b, s ≥ 0, x = (λ, α):
@@ -99,7 +110,8 @@ fn alpha_lp(p: &DVector<f64>, null: &DMatrix<f64>, fy: &[f64]) -> Result<f64, St
         }
         dense[i][k] = -p[i];
         dense[m + i][k] = p[i];
-        rhs[m + i] = fy[i];
+        rhs[i] = p0[i];
+        rhs[m + i] = fy[i] - p0[i];
     }
     dense[2 * m][k] = -1.0;
     let a = CscMatrix::from(&dense);
@@ -192,7 +204,9 @@ pub(super) fn references(study: &Study, flat: u64, wanted: &[Metric]) -> Vec<Ref
                 (Ref::Failed(e), _) | (_, Ref::Failed(e)) => Ref::Failed(e),
                 _ => Ref::Infeasible,
             },
-            Metric::WorstCase | Metric::Alpha if !own_in_range => Ref::Infeasible,
+            Metric::WorstCase | Metric::Alpha | Metric::AlphaBox if !own_in_range => {
+                Ref::Infeasible
+            }
             Metric::WorstCase => {
                 let mut worst = 0.0f64;
                 for v in box_vertices(study, &tau) {
@@ -204,6 +218,7 @@ pub(super) fn references(study: &Study, flat: u64, wanted: &[Metric]) -> Vec<Ref
                 Ref::Value(worst)
             }
             Metric::Alpha => alpha_ref(study, &g, &fy, &tau, &dec),
+            Metric::AlphaBox => alpha_box_ref(study, &g, &fy, &tau, &dec),
         })
         .collect()
 }
@@ -228,6 +243,46 @@ fn alpha_ref(study: &Study, g: &DMatrix<f64>, fy: &[f64], tau: &[f64], dec: &Dec
     for v in verts {
         let p = &dec.pinv * DVector::from_column_slice(&v);
         match alpha_lp(&p, &dec.null, fy) {
+            Ok(av) => a = a.min(av),
+            Err(e) => return Ref::Failed(e),
+        }
+    }
+    Ref::Value(a)
+}
+
+/// `α*_box`: per vertex `δ_v` of `±h`, the LP's largest step from the
+/// point's own torque `τ + c` (its tensions `G⁺(τ + c)`) along `G⁺δ_v`.
+fn alpha_box_ref(
+    study: &Study,
+    g: &DMatrix<f64>,
+    fy: &[f64],
+    tau: &[f64],
+    dec: &Decomposition,
+) -> Ref {
+    let mean_fy = fy.iter().sum::<f64>() / fy.len() as f64;
+    let b = study
+        .torque_box
+        .as_ref()
+        .expect("validated: metric needs a box");
+    let center: Vec<f64> = tau.iter().zip(&b.center).map(|(t, c)| t + c).collect();
+    let verts = box_vertices(study, tau);
+    if verts
+        .iter()
+        .any(|v| !dec.in_range(&DVector::from_column_slice(v), mean_fy))
+    {
+        return Ref::Value(0.0);
+    }
+    match lp_ref(lp::s_inf(g, fy, &center)) {
+        Ref::Value(s) if s >= 1.0 - 1e-9 => return Ref::Value(0.0),
+        Ref::Value(_) => {}
+        other => return other,
+    }
+    let p0 = &dec.pinv * DVector::from_column_slice(&center);
+    let mut a = f64::INFINITY;
+    for v in verts {
+        let delta: Vec<f64> = v.iter().zip(&center).map(|(x, c)| x - c).collect();
+        let p = &dec.pinv * DVector::from_column_slice(&delta);
+        match alpha_lp_from(&p0, &p, &dec.null, fy) {
             Ok(av) => a = a.min(av),
             Err(e) => return Ref::Failed(e),
         }

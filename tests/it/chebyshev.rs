@@ -233,3 +233,55 @@ fn exchange_worst_case_and_alpha_equal_the_facet_closed_forms() {
     // by both methods); 92 of the 300 seeded trials have α* > 0.
     assert!(compared >= 80, "{compared} positive α* compared");
 }
+
+#[test]
+fn box_scale_by_facets_equals_the_exchange_and_reads_the_worst_case() {
+    // α*_box = sup{α : S∞(τ + c + αδ) ≤ 1 ∀ |δ| ≤ h}: the facet closed form
+    // against the exchange's per-vertex regula falsi, and its meaning:
+    // α*_box ≥ 1 exactly when the worst case over the box is ≤ 1, and the
+    // worst case over the box scaled by α*_box is 1.
+    let mut rg = ChaCha8Rng::seed_from_u64(17);
+    let mut positive = 0;
+    for trial in 0..300 {
+        let n = rg.gen_range(2..5);
+        let k = rg.gen_range(1..4);
+        let g = network(&mut rg, Kind::Generic, n, k);
+        let m = g.ncols();
+        let fy: Vec<f64> = (0..m).map(|_| rg.gen_range(50.0..150.0)).collect();
+        let facets = Prepared::with_method(&g, &fy, Method::Facets);
+        let exchange = Prepared::with_method(&g, &fy, Method::Chebyshev);
+        // Points inside the admissible set: a random tension mapped by G.
+        let t: Vec<f64> = fy.iter().map(|f| rg.gen_range(0.1..0.9) * f).collect();
+        let center: Vec<f64> = (0..n)
+            .map(|i| (0..m).map(|j| g[(i, j)] * t[j]).sum())
+            .collect();
+        let mut half = vec![0.0; n];
+        for _ in 0..rg.gen_range(1..4) {
+            half[rg.gen_range(0..n)] = rg.gen_range(0.5..15.0);
+        }
+        let (a, b) = (
+            facets.alpha_box(&center, &half),
+            exchange.alpha_box(&center, &half),
+        );
+        assert!(
+            (a - b).abs() < 1e-8 * a.max(1.0) || (a.is_infinite() && b.is_infinite()),
+            "trial {trial} (n {n}, m {m}): α*_box {a} (facets) vs {b} (exchange)"
+        );
+        let worst = facets.worst_case(&center, &half).unwrap();
+        assert_eq!(
+            a >= 1.0,
+            worst <= 1.0 + 1e-12,
+            "trial {trial}: α*_box {a}, worst case {worst}"
+        );
+        if a.is_finite() && a > 0.0 {
+            let scaled: Vec<f64> = half.iter().map(|h| h * a).collect();
+            let w = facets.worst_case(&center, &scaled).unwrap();
+            assert!(
+                (w - 1.0).abs() < 1e-9,
+                "trial {trial}: worst case at α*_box·h is {w}"
+            );
+            positive += 1;
+        }
+    }
+    assert!(positive >= 200, "{positive} positive box scales compared");
+}

@@ -193,7 +193,9 @@ fn sweep_matches_general_path(text: &str, dir: Option<&std::path::Path>) {
                                 .unwrap_or(f64::NAN),
                             Metric::Alpha => p.alpha(center.as_ref().unwrap(), &b.unwrap().half),
                             Metric::Margin => p.margin(p.s_inf(&tau).unwrap()),
-                            Metric::Ratio => unreachable!("not in these studies"),
+                            Metric::Ratio | Metric::AlphaBox => {
+                                unreachable!("not in these studies")
+                            }
                         }
                     })
                     .collect()

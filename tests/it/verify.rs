@@ -371,3 +371,39 @@ fn gpu_and_cpu_results_of_one_study_verify_within_their_tolerances() {
         assert!(text.contains(tol), "{backend}: {text}");
     }
 }
+
+/// The box scale `alpha_box` against its LP reference (per vertex of ±h,
+/// the largest step from the point's own tensions), next to α*; a study
+/// with it runs on the CPU even with `--backend gpu` (no kernel twin).
+#[test]
+fn the_box_scale_verifies_against_its_lp_reference() {
+    let tmp = tempfile::tempdir().unwrap();
+    let text = STUDY.replacen(r#""alpha", "bound_ls"]"#, r#""alpha", "alpha_box"]"#, 1);
+    assert!(text.contains("alpha_box"));
+    let out = run_study(tmp.path(), &text, &["--backend", "gpu"]);
+    let m: serde_json::Value =
+        serde_json::from_slice(&std::fs::read(out.join("manifest.json")).unwrap()).unwrap();
+    assert_eq!(m["backend"], "cpu", "the GPU kernel has no alpha_box");
+    let (code, json, err) = verify(&out, &["--all", "--json"]);
+    assert_eq!(code, 0, "{json}{err}");
+    let r = report(&json);
+    let f = r["fields"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .find(|f| f["field"] == "alpha_box")
+        .unwrap()
+        .clone();
+    assert_eq!(f["passed"], true, "{f}");
+    assert!(f["compared"].as_u64().unwrap() >= 40, "{f}");
+    // α*_box and α* differ where the point's own torque is not zero.
+    let (_, a) = taut::output::npy::read(&std::fs::read(out.join("alpha.npy")).unwrap()).unwrap();
+    let (_, b) =
+        taut::output::npy::read(&std::fs::read(out.join("alpha_box.npy")).unwrap()).unwrap();
+    let differ = a
+        .iter()
+        .zip(&b)
+        .filter(|(x, y)| x.is_finite() && y.is_finite() && (*x - *y).abs() > 1e-6)
+        .count();
+    assert!(differ > 10, "{differ} points where α* ≠ α*_box");
+}

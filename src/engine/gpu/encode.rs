@@ -206,6 +206,7 @@ pub fn metric_code(m: Metric) -> u32 {
         Metric::WorstCase => M_WORST,
         Metric::Alpha => M_ALPHA,
         Metric::BoundLs => M_BOUND,
+        Metric::AlphaBox => unreachable!("`encode` refuses studies with alpha_box"),
     }
 }
 
@@ -409,6 +410,9 @@ fn encode_network(
 
 /// Packs `study`, or says why the GPU kernel cannot evaluate it.
 pub fn encode(study: &Study) -> Result<Encoded, String> {
+    if study.evaluated().contains(&Metric::AlphaBox) {
+        return Err("the GPU kernel has no `alpha_box` (the box scale)".into());
+    }
     if let Some(net) = study.networks.iter().find(|n| n.planar().is_none()) {
         return Err(format!(
             "network `{}` is 3-D; the GPU kernel models planar chains only",
