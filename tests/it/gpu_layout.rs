@@ -153,9 +153,16 @@ fn wgsl_constants_equal_their_rust_twins() {
     // the metric codes the host uses are the constants above
     use taut::engine::gpu::encode::metric_code;
     use taut::study::Metric;
+    let on_gpu: Vec<Metric> = Metric::ALL
+        .into_iter()
+        .filter(|m| metric_code(*m).is_some())
+        .collect();
     let codes: std::collections::BTreeSet<u32> =
-        Metric::ALL.iter().map(|m| metric_code(*m)).collect();
-    assert_eq!(codes.len(), Metric::ALL.len(), "metric codes are distinct");
+        on_gpu.iter().filter_map(|m| metric_code(*m)).collect();
+    assert_eq!(codes.len(), on_gpu.len(), "metric codes are distinct");
+    // Only the box scale has no kernel twin (studies with it run on the CPU).
+    assert_eq!(on_gpu.len(), Metric::ALL.len() - 1);
+    assert_eq!(metric_code(Metric::AlphaBox), None);
 }
 
 /// Every WGSL function says which Rust function it mirrors (or that it has

@@ -196,9 +196,11 @@ pub struct RunAgg {
     pub _pad2: f32,
 }
 
-/// The metric code of `saturation.wgsl` (bit position in `Header::metrics`).
-pub fn metric_code(m: Metric) -> u32 {
-    match m {
+/// The metric code of `saturation.wgsl` (bit position in `Header::metrics`);
+/// `None` for a metric the kernel does not compute (`alpha_box`: [`encode`]
+/// refuses such studies, which then run on the CPU).
+pub fn metric_code(m: Metric) -> Option<u32> {
+    Some(match m {
         Metric::SInf => M_S_INF,
         Metric::SLs => M_S_LS,
         Metric::Ratio => M_RATIO,
@@ -206,8 +208,8 @@ pub fn metric_code(m: Metric) -> u32 {
         Metric::WorstCase => M_WORST,
         Metric::Alpha => M_ALPHA,
         Metric::BoundLs => M_BOUND,
-        Metric::AlphaBox => unreachable!("`encode` refuses studies with alpha_box"),
-    }
+        Metric::AlphaBox => return None,
+    })
 }
 
 /// A study packed for the GPU.
@@ -410,9 +412,15 @@ fn encode_network(
 
 /// Packs `study`, or says why the GPU kernel cannot evaluate it.
 pub fn encode(study: &Study) -> Result<Encoded, String> {
-    if study.evaluated().contains(&Metric::AlphaBox) {
-        return Err("the GPU kernel has no `alpha_box` (the box scale)".into());
-    }
+    let codes: Vec<u32> = match study
+        .evaluated()
+        .iter()
+        .map(|m| metric_code(*m).ok_or(*m))
+        .collect()
+    {
+        Ok(c) => c,
+        Err(m) => return Err(format!("the GPU kernel has no `{}`", m.name())),
+    };
     if let Some(net) = study.networks.iter().find(|n| n.planar().is_none()) {
         return Err(format!(
             "network `{}` is 3-D; the GPU kernel models planar chains only",
@@ -445,14 +453,10 @@ pub fn encode(study: &Study) -> Result<Encoded, String> {
     }
 
     check_f32_range(study, &data)?;
-    let evaluated = study.evaluated();
-    let mask: u32 = evaluated
+    let mask: u32 = codes.iter().map(|c| 1u32 << c).fold(0, |a, b| a | b);
+    let slot_of = codes
         .iter()
-        .map(|m| 1u32 << metric_code(*m))
-        .fold(0, |a, b| a | b);
-    let slot_of = evaluated
-        .iter()
-        .map(|m| (mask & ((1u32 << metric_code(*m)) - 1)).count_ones())
+        .map(|c| (mask & ((1u32 << c) - 1)).count_ones())
         .collect();
     let mut t = Header {
         naxes: study.axes.len() as u32,
@@ -463,7 +467,7 @@ pub fn encode(study: &Study) -> Result<Encoded, String> {
             .map(|p| p as u32)
             .unwrap_or(u32::MAX),
         metrics: mask,
-        nmetrics: evaluated.len() as u32,
+        nmetrics: codes.len() as u32,
         nnets: study.networks.len() as u32,
         line_torque: u32::from(crate::engine::cpu::line_axis(study).is_some()),
         per_inv: if crate::engine::cpu::line_axis(study).is_some() {
