@@ -43,6 +43,10 @@ pub enum ExploreError {
     Eval(#[from] BackendError),
     #[error("drawing failed: {0}")]
     Draw(String),
+    /// Not the request's fault (the study text no longer parses, an
+    /// evaluation thread panicked).
+    #[error("internal error: {0}")]
+    Internal(String),
 }
 
 impl ExploreError {
@@ -52,7 +56,7 @@ impl ExploreError {
             ExploreError::TooLarge { .. } => 413,
             ExploreError::Stale => 409,
             ExploreError::Busy => 429,
-            ExploreError::Eval(_) | ExploreError::Draw(_) => 500,
+            ExploreError::Eval(_) | ExploreError::Draw(_) | ExploreError::Internal(_) => 500,
             _ => 400,
         }
     }

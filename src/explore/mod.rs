@@ -274,7 +274,7 @@ impl Explorer {
         let mut doc: toml::Table = self
             .text
             .parse()
-            .map_err(|e: toml::de::Error| ExploreError::Draw(e.to_string()))?;
+            .map_err(|e: toml::de::Error| ExploreError::Internal(e.to_string()))?;
         for key in ["plot", "reduce", "rank"] {
             doc.remove(key);
         }
@@ -319,7 +319,7 @@ impl Explorer {
         let axes = doc
             .get_mut("axes")
             .and_then(|a| a.as_array_mut())
-            .ok_or_else(|| ExploreError::Draw("the study text has no [[axes]]".into()))?;
+            .ok_or_else(|| ExploreError::Internal("the study text has no [[axes]]".into()))?;
         for t in axes.iter_mut().filter_map(|a| a.as_table_mut()) {
             let name = t
                 .get("name")
@@ -378,7 +378,7 @@ impl Explorer {
             "plot".into(),
             toml::Value::Array(vec![toml::Value::Table(plot)]),
         );
-        let body = toml::to_string(&doc).map_err(|e| ExploreError::Draw(e.to_string()))?;
+        let body = toml::to_string(&doc).map_err(|e| ExploreError::Internal(e.to_string()))?;
         Ok(format!(
             "# Exported by `taut explore` from {}: `taut run THIS.toml --out DIR` writes\n# the map as DIR/{}.npy (and the figure DIR/explore.png).\n{body}",
             self.source

@@ -5,12 +5,12 @@
 
 use super::view::{slice, At, Held, Limits};
 use super::ExploreError;
-use crate::engine::cpu::{point_inputs, point_model};
+use crate::engine::cpu::{point_model, torque_parts};
 use crate::engine::Odometer;
 use crate::plot::levels::level_curves;
 use crate::plot::schema::AxisView;
 use crate::plot::slice::Grid2;
-use crate::saturation::{self, Prepared};
+use crate::saturation::{self, Infeasible, Prepared};
 use crate::study::{AxisClass, Study};
 use serde::{Deserialize, Serialize};
 use std::collections::BTreeMap;
@@ -85,7 +85,7 @@ pub fn point(
     let s = &sl.study;
     let user: Vec<usize> = (0..s.axes.len()).collect();
     let od = Odometer::new(&s.axes, &user, 0);
-    let (_, model) = point_model(s, &od);
+    let (ni, model) = point_model(s, &od);
     let net_name = s.networks[0].name().to_string();
     let tendons: Vec<String> = s.networks[0]
         .tendon_names()
@@ -116,12 +116,13 @@ pub fn point(
             })
         }
     };
-    let inputs = point_inputs(s, 0);
-    let (tau, fy) = match &inputs {
-        Ok((_, fy, tau)) => (tau.clone(), fy.clone()),
-        Err(_) => (vec![0.0; s.n], net.yields()),
-    };
-    let eval = inputs.and_then(|(g, fy, tau)| saturation::evaluate(&g, &fy, &tau));
+    // What `point_inputs` gives, from the model already built here.
+    let (tau, _) = torque_parts(s, ni, &od, None);
+    let fy = net.yields();
+    let eval = net
+        .coupling(&q)
+        .map_err(Infeasible::from)
+        .and_then(|g| saturation::evaluate(&g, &fy, &tau));
     let size = req.draw.unwrap_or([420, 360]);
     crate::plot::check_size(size[0], size[1]).map_err(|e| ExploreError::Draw(e.to_string()))?;
     let svg = draw_svg(&net, &q, &tau, size)?;

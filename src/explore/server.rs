@@ -162,7 +162,7 @@ async fn evaluate<T: Send + 'static>(
     let st2 = st.clone();
     tokio::task::spawn_blocking(move || f(&st2.explorer))
         .await
-        .map_err(|e| ExploreError::Draw(format!("the evaluation panicked: {e}")))?
+        .map_err(|e| ExploreError::Internal(format!("the evaluation panicked: {e}")))?
 }
 
 /// The map response body: head length, head, padding, values.

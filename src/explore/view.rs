@@ -469,12 +469,11 @@ pub fn map_head(
         infeasible: z.len() - finite.len(),
         contours,
         held: slice.held.clone(),
-        network: slice.network.map(|i| slice_network_name(slice, i)),
+        // A held network is the cut-down study's only one.
+        network: slice
+            .network
+            .map(|_| slice.study.networks[0].name().to_string()),
         backend,
         eval_ms,
     }
-}
-
-fn slice_network_name(slice: &Slice, _full_index: usize) -> String {
-    slice.study.networks[0].name().to_string()
 }

@@ -190,6 +190,27 @@ fn prepared_picks_the_exchange_for_large_networks_and_agrees_with_evaluate() {
     ));
 }
 
+/// A random generic `G` (n = 2..4, nullspace 1..3) with random yields,
+/// prepared by facets and by the exchange.
+fn both_methods(rg: &mut ChaCha8Rng) -> (DMatrix<f64>, Vec<f64>, Prepared, Prepared) {
+    let n = rg.gen_range(2..5);
+    let k = rg.gen_range(1..4);
+    let g = network(rg, Kind::Generic, n, k);
+    let fy: Vec<f64> = (0..g.ncols()).map(|_| rg.gen_range(50.0..150.0)).collect();
+    let facets = Prepared::with_method(&g, &fy, Method::Facets);
+    let exchange = Prepared::with_method(&g, &fy, Method::Chebyshev);
+    (g, fy, facets, exchange)
+}
+
+/// Torque-box half-widths with 1–3 non-zero components.
+fn random_half(rg: &mut ChaCha8Rng, n: usize) -> Vec<f64> {
+    let mut half = vec![0.0; n];
+    for _ in 0..rg.gen_range(1..4) {
+        half[rg.gen_range(0..n)] = rg.gen_range(0.5..15.0);
+    }
+    half
+}
+
 #[test]
 fn exchange_worst_case_and_alpha_equal_the_facet_closed_forms() {
     // The same G through both methods: the facet path has closed forms for
@@ -198,18 +219,10 @@ fn exchange_worst_case_and_alpha_equal_the_facet_closed_forms() {
     let mut rg = ChaCha8Rng::seed_from_u64(9);
     let mut compared = 0;
     for trial in 0..300 {
-        let n = rg.gen_range(2..5);
-        let k = rg.gen_range(1..4);
-        let g = network(&mut rg, Kind::Generic, n, k);
-        let m = g.ncols();
-        let fy: Vec<f64> = (0..m).map(|_| rg.gen_range(50.0..150.0)).collect();
-        let facets = Prepared::with_method(&g, &fy, Method::Facets);
-        let exchange = Prepared::with_method(&g, &fy, Method::Chebyshev);
+        let (g, _, facets, exchange) = both_methods(&mut rg);
+        let (n, m) = g.shape();
         let center: Vec<f64> = (0..n).map(|_| rg.gen_range(-20.0..20.0)).collect();
-        let mut half = vec![0.0; n];
-        for _ in 0..rg.gen_range(1..4) {
-            half[rg.gen_range(0..n)] = rg.gen_range(0.5..15.0);
-        }
+        let half = random_half(&mut rg, n);
         let (wa, wb) = (
             facets.worst_case(&center, &half).unwrap(),
             exchange.worst_case(&center, &half).unwrap(),
@@ -243,22 +256,14 @@ fn box_scale_by_facets_equals_the_exchange_and_reads_the_worst_case() {
     let mut rg = ChaCha8Rng::seed_from_u64(17);
     let mut positive = 0;
     for trial in 0..300 {
-        let n = rg.gen_range(2..5);
-        let k = rg.gen_range(1..4);
-        let g = network(&mut rg, Kind::Generic, n, k);
-        let m = g.ncols();
-        let fy: Vec<f64> = (0..m).map(|_| rg.gen_range(50.0..150.0)).collect();
-        let facets = Prepared::with_method(&g, &fy, Method::Facets);
-        let exchange = Prepared::with_method(&g, &fy, Method::Chebyshev);
+        let (g, fy, facets, exchange) = both_methods(&mut rg);
+        let (n, m) = g.shape();
         // Points inside the admissible set: a random tension mapped by G.
         let t: Vec<f64> = fy.iter().map(|f| rg.gen_range(0.1..0.9) * f).collect();
         let center: Vec<f64> = (0..n)
             .map(|i| (0..m).map(|j| g[(i, j)] * t[j]).sum())
             .collect();
-        let mut half = vec![0.0; n];
-        for _ in 0..rg.gen_range(1..4) {
-            half[rg.gen_range(0..n)] = rg.gen_range(0.5..15.0);
-        }
+        let half = random_half(&mut rg, n);
         let (a, b) = (
             facets.alpha_box(&center, &half),
             exchange.alpha_box(&center, &half),

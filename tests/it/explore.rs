@@ -270,7 +270,6 @@ fn a_point_is_what_taut_eval_says() {
 /// Plant 1 (n = 4): the admissible set's slice through τ is where S∞ = 1.
 #[test]
 fn the_admissible_slice_is_the_unit_level_of_s_inf() {
-    let tmp = tempfile::tempdir().unwrap();
     let text = std::fs::read_to_string(repo("studies/plant1-workspace.toml")).unwrap();
     let backend = Box::new(taut::engine::cpu::CpuBackend { threads: 2 });
     let ex = Explorer::new(
@@ -313,7 +312,6 @@ fn the_admissible_slice_is_the_unit_level_of_s_inf() {
         let s = prepared.s_inf(&t).unwrap();
         assert!((s - 1.0).abs() < 0.05, "S∞ = {s} on the boundary");
     }
-    drop(tmp);
 }
 
 #[test]

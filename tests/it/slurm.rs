@@ -281,6 +281,23 @@ fn assert_same_result(reference: &Path, merged: &Path) {
     assert!(n >= 3, "compared only {n} files");
 }
 
+/// `--status` says every shard done and the result merged, and the merged
+/// result is byte for byte an unsharded `taut run` of `study` (into `reference`).
+fn assert_merged_equals_a_plain_run(c: &Cluster, study: &Path, out: &Path, reference: &Path) {
+    let st = c.status(out);
+    assert_eq!(shard_states(&st), ["done"; 4]);
+    assert_eq!(st["merge"], "merged");
+    taut()
+        .arg("run")
+        .arg(study)
+        .arg("--out")
+        .arg(reference)
+        .arg("-q")
+        .assert()
+        .success();
+    assert_same_result(reference, out);
+}
+
 fn submit(c: &Cluster, study: &Path, out: &Path) -> (String, String) {
     let o = c
         .taut()
@@ -321,19 +338,7 @@ fn a_study_runs_as_a_job_array_merges_and_recovers_a_cancelled_task() {
     assert!(tasks.iter().all(|(_, s)| s == "COMPLETED"), "{tasks:?}");
     let m = c.wait_ended(&merge, limit);
     assert_eq!(m[0].1, "COMPLETED", "merge job: {m:?}");
-    let st = c.status(&out);
-    assert_eq!(shard_states(&st), ["done"; 4]);
-    assert_eq!(st["merge"], "merged");
-    let reference = tmp.path().join("plant1-ref");
-    taut()
-        .arg("run")
-        .arg(&study)
-        .arg("--out")
-        .arg(&reference)
-        .arg("-q")
-        .assert()
-        .success();
-    assert_same_result(&reference, &out);
+    assert_merged_equals_a_plain_run(&c, &study, &out, &tmp.path().join("plant1-ref"));
 
     // 2. A task cancelled while it runs: --status says so, --resume completes
     // the result (the cancelled shard keeps its finished chunks).
@@ -419,19 +424,7 @@ fn a_study_runs_as_a_job_array_merges_and_recovers_a_cancelled_task() {
     let new_merge = again["merge_job"].as_str().unwrap().to_string();
     let m = c.wait_ended(&new_merge, limit);
     assert_eq!(m[0].1, "COMPLETED", "merge job after --resume: {m:?}");
-    let st = c.status(&out);
-    assert_eq!(shard_states(&st), ["done"; 4]);
-    assert_eq!(st["merge"], "merged");
-    let reference = tmp.path().join("dense-ref");
-    taut()
-        .arg("run")
-        .arg(&big)
-        .arg("--out")
-        .arg(&reference)
-        .arg("-q")
-        .assert()
-        .success();
-    assert_same_result(&reference, &out);
+    assert_merged_equals_a_plain_run(&c, &big, &out, &tmp.path().join("dense-ref"));
     // Nothing left to do.
     let o = c
         .taut()
