@@ -274,6 +274,43 @@ pub fn torque_parts(
     (tau, dir)
 }
 
+/// The torque of a geometry's points as `τ_b + Σ_a v_a d_a`: `τ_b` without
+/// any torque axis' contribution (summed in [`torque_parts`]' order), and
+/// one direction `d_a` per torque axis, in internal order (the GPU's
+/// geometry table, [`super::gpu::table`]).
+pub fn geometry_torque(study: &Study, ni: usize, od: &Odometer) -> (Vec<f64>, Vec<Vec<f64>>) {
+    let order = study.internal_order();
+    let torque: Vec<usize> = order
+        .iter()
+        .copied()
+        .filter(|&a| study.axes[a].class == AxisClass::Torque)
+        .collect();
+    let mut tau = study.tau0.clone();
+    let mut dirs = vec![vec![0.0; study.n]; torque.len()];
+    for terms in &study.terms[ni] {
+        for t in terms {
+            if let Target::Tau(k) = t.target {
+                tau[k] = 0.0;
+            }
+        }
+    }
+    for (a, terms) in study.terms[ni].iter().enumerate() {
+        if study.axes[a].class == AxisClass::Network {
+            continue;
+        }
+        let along = torque.iter().position(|&b| b == a);
+        for t in terms {
+            if let Target::Tau(k) = t.target {
+                match along {
+                    Some(p) => dirs[p][k] += t.factor,
+                    None => tau[k] += t.factor * study.axes[a].internal[od.axis_index(a) as usize],
+                }
+            }
+        }
+    }
+    (tau, dirs)
+}
+
 /// A point whose own torque leaves range(G) has no value for any metric.
 fn mask_infeasible(out: &mut [f64], ok: &[bool], all_ok: bool) {
     if !all_ok {
@@ -385,7 +422,7 @@ impl TorqueMap {
 /// line kernels) into line-sized scratch buffers that stay in cache; the
 /// geometry is prepared once per geometry, the torque map once per chunk,
 /// and nothing is allocated per line.
-/// WGSL twin: `eval_segment` in `shaders/saturation.wgsl`.
+/// WGSL twin: `main` of `shaders/points.wgsl` (per point, from the geometry table).
 pub fn for_each_line(
     study: &Study,
     start: u64,
@@ -527,7 +564,7 @@ pub fn for_each_line(
 
 /// Evaluates internal points `start..end`: one vector per metric of
 /// `study.evaluated()`, NaN where infeasible.
-/// WGSL twin: none; this is where `to_cpu` of `shaders/saturation.wgsl` sends
+/// WGSL twin: none; this is where `to_cpu` of `shaders/points.wgsl` sends
 /// a point (the host path of the GPU backend).
 pub fn eval_values(study: &Study, start: u64, end: u64) -> Vec<Vec<f64>> {
     let len = (end - start) as usize;

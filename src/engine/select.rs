@@ -41,6 +41,12 @@ pub fn select_backend(
     // for the 4096² Fig. 3 study on 2 cores).
     match GpuBackend::open_with(choice == BackendChoice::Gpu) {
         Ok(g) => {
+            if let Err(why) = g.fits(study) {
+                if !quiet {
+                    eprintln!("notice: the GPU cannot hold this study's tables ({why}); running on the CPU");
+                }
+                return Ok(cpu());
+            }
             if !quiet {
                 eprintln!("using GPU adapter {}", g.adapter());
             }

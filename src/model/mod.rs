@@ -281,7 +281,7 @@ impl Network {
 
     /// Position of node `i` and its Jacobian `∂p/∂q` (2 × n, column-major as
     /// `jac[k] = [∂x/∂q_k, ∂y/∂q_k]`) at configuration `q`.
-    /// WGSL twin: `node_kinematics` in `shaders/saturation.wgsl` (f32).
+    /// WGSL twin: `node_kinematics` in `shaders/geometry.wgsl` (f32).
     pub fn node_kinematics(&self, q: &[f64], i: usize, jac: &mut [[f64; 2]]) -> [f64; 2] {
         self.node_kinematics_with(|k| q[k].sin_cos(), i, jac)
     }
@@ -367,7 +367,7 @@ impl Network {
     /// [`Network::coupling`] into `g` (n × m, column-major), allocating
     /// nothing for up to 16 coordinates: the sweeps build one `G` per grid
     /// point. `sin`/`cos` of each coordinate are taken once.
-    /// WGSL twin: `coupling` in `shaders/saturation.wgsl` (f32; tendons shorter
+    /// WGSL twin: `coupling` in `shaders/geometry.wgsl` (f32; tendons shorter
     /// than `encode::LEN_RTOL` × size go to the host there).
     pub fn coupling_into(&self, q: &[f64], g: &mut [f64]) -> Result<(), Degenerate> {
         const STACK: usize = 16;
@@ -412,7 +412,7 @@ impl Network {
 
     /// Column `j` of `G` into `col` (n entries), with `trig[k] = sin_cos(q_k)`,
     /// `size` = [`Network::size`] and `ja`, `jb` scratch (n entries each).
-    /// WGSL twin: the per-tendon loop of `coupling` in `shaders/saturation.wgsl`.
+    /// WGSL twin: the per-tendon loop of `coupling` in `shaders/geometry.wgsl`.
     pub(crate) fn tendon_column(
         &self,
         j: usize,

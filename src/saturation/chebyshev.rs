@@ -349,6 +349,69 @@ impl NullspaceForm {
         minimax(&self.a, &self.w(tau))
     }
 
+    /// The same `S∞` as [`NullspaceForm::solve`] as a facet list in torque
+    /// space (MATH.md §5.4): every vertex of the dual polytope
+    /// `{u : Aᵀu = 0, ‖u‖₁ ≤ 1}` lives on `k + 1` rows `S` (a reference of
+    /// §5.2), where `u_S` spans the kernel of `A_Sᵀ` (the generalized cross
+    /// product of the `k` columns of `A_S`, `k × k` cofactors). With
+    /// `w = Wτ − e`, `uᵀw = cᵀτ − o` for `c = W_Sᵀu_S / ‖u_S‖₁`,
+    /// `o = Σ u_S / ‖u_S‖₁`, so `S∞(τ) = max_S |cᵀτ − o|` for `τ` in `range(G)`.
+    /// A subset whose cofactors vanish (`‖u‖₁ ≤ FACET_RTOL · Π‖a_i‖ / min‖a_i‖`)
+    /// is skipped: the vertex it would give is found on another subset.
+    /// `C(m, k+1)` subsets of `k³`-sized work each, against the `r⁴` of the
+    /// primal enumeration: what lets the GPU evaluate Plant 2 from a table.
+    pub fn facets(&self) -> super::Facets {
+        let (m, k) = self.a.shape();
+        let n = self.n;
+        let mut out = super::Facets {
+            n,
+            ..Default::default()
+        };
+        if m <= k {
+            return out; // G = 0: every torque in range is 0, S∞ = 0
+        }
+        let norms: Vec<f64> = (0..m).map(|i| self.a.row(i).norm()).collect();
+        let mut idx: Vec<usize> = (0..=k).collect();
+        let mut minor = vec![0.0; k * k];
+        let mut u = vec![0.0; k + 1];
+        loop {
+            for (p, up) in u.iter_mut().enumerate() {
+                let mut r = 0;
+                for (q, &i) in idx.iter().enumerate() {
+                    if q == p {
+                        continue;
+                    }
+                    for c in 0..k {
+                        minor[r * k + c] = self.a[(i, c)];
+                    }
+                    r += 1;
+                }
+                let sign = if p % 2 == 0 { 1.0 } else { -1.0 };
+                *up = sign * super::gauge::det(&mut minor, k);
+            }
+            let norm1: f64 = u.iter().map(|v| v.abs()).sum();
+            let (prod, least) = idx.iter().fold((1.0, f64::INFINITY), |(p, l), &i| {
+                (p * norms[i], l.min(norms[i]))
+            });
+            let scale = if k == 0 { 1.0 } else { prod / least };
+            if norm1 > super::gauge::FACET_RTOL * scale && scale > 0.0 {
+                for j in 0..n {
+                    let c: f64 = idx
+                        .iter()
+                        .zip(&u)
+                        .map(|(&i, up)| up * self.dpinv[(i, j)])
+                        .sum();
+                    out.normals.push(c / norm1);
+                }
+                out.offsets.push(u.iter().sum::<f64>() / norm1);
+            }
+            if !super::gauge::next_subset(&mut idx, m) {
+                break;
+            }
+        }
+        out
+    }
+
     /// The tensions `t = G⁺τ + G⊥λ`.
     pub fn tensions(&self, tau: &[f64], lambda: &[f64]) -> Vec<f64> {
         let t = &self.pinv * DVector::from_column_slice(tau)
@@ -393,6 +456,35 @@ mod tests {
         let a = DMatrix::from_row_slice(2, 1, &[1.0, f64::NAN]);
         let w = DVector::from_vec(vec![0.0, 1.0]);
         assert_eq!(minimax(&a, &w), Err(ExchangeError::NonFinite));
+    }
+
+    /// The dual facets give the exchange solver's value at every torque
+    /// (random networks with k = 1..4 free directions, n up to 24).
+    #[test]
+    fn dual_facets_equal_the_exchange() {
+        let mut rnd = crate::util::test_rng(23u64);
+        for (n, m) in [(1, 2), (2, 5), (4, 8), (6, 9), (12, 15), (24, 27)] {
+            for _ in 0..4 {
+                let g = DMatrix::from_fn(n, m, |_, _| rnd());
+                let fy: Vec<f64> = (0..m).map(|_| 50.0 + 50.0 * rnd().abs()).collect();
+                let dec = crate::saturation::Decomposition::new(&g);
+                let nf = NullspaceForm::new(&dec, &fy);
+                let f = nf.facets();
+                assert_eq!(
+                    f.count(),
+                    crate::saturation::binomial(m, m - n + 1) as usize
+                );
+                for _ in 0..20 {
+                    let tau: Vec<f64> = (0..n).map(|_| 30.0 * rnd()).collect();
+                    let exact = nf.solve(&tau).unwrap().value;
+                    let by_facets = f.s_inf(&tau);
+                    assert!(
+                        (exact - by_facets).abs() < 1e-9 * (1.0 + exact),
+                        "n {n} m {m}: {exact} vs {by_facets}"
+                    );
+                }
+            }
+        }
     }
 
     #[test]

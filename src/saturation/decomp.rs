@@ -16,7 +16,7 @@ pub const RANGE_RTOL: f64 = 1e-9;
 
 /// The SVD-derived pieces of `G` (n × m) the maths needs.
 #[derive(Clone, Debug)]
-/// WGSL twin: `lq` and `pinv_apply` in `shaders/saturation.wgsl` (Gram–Schmidt
+/// WGSL twin: `lq` and `pinv_apply` in `shaders/geometry.wgsl` (Gram–Schmidt
 /// in f32, rank test `encode::RANK_RTOL`, not this SVD's `RANK_RTOL`).
 pub struct Decomposition {
     pub n: usize,

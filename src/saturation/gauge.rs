@@ -85,8 +85,8 @@ pub fn next_subset(idx: &mut [usize], m: usize) -> bool {
 /// Calls `f(subset, y, h)` for every `(r−1)`-subset of the columns of `a`
 /// (r × m, full row rank) with a non-vanishing normal: `y` is the unit normal
 /// and `h = Σ_j |yᵀa_j|`.
-/// WGSL twin: `facet_normal` and the subset loop of `s_inf_facets` in
-/// `shaders/saturation.wgsl`.
+/// WGSL twin: `facet_normal` and the subset loop of `write_facets` in
+/// `shaders/geometry.wgsl`.
 pub fn for_each_normal(a: &DMatrix<f64>, mut f: impl FnMut(&[usize], &DVector<f64>, f64)) {
     let (r, m) = a.shape();
     if r == 0 {

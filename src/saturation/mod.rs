@@ -115,7 +115,7 @@ pub fn saturation_of(t: &[f64], fy: &[f64]) -> f64 {
 }
 
 /// `Ĝ = G D⁻¹` (column `j` scaled by `f_y,j / 2`).
-/// WGSL twin: `ghat` in `shaders/saturation.wgsl`.
+/// WGSL twin: `ghat` in `shaders/geometry.wgsl`.
 pub fn scaled(g: &DMatrix<f64>, fy: &[f64]) -> DMatrix<f64> {
     let mut gh = g.clone();
     for (j, f) in fy.iter().enumerate() {
@@ -389,7 +389,7 @@ impl Prepared {
     ///
     /// With [`Method::Chebyshev`] each point is one exchange solve, and a
     /// solver failure (never seen in the tests) is written as NaN.
-    /// WGSL twin: `s_inf_facets` in `shaders/saturation.wgsl` (f32).
+    /// WGSL twin: the facet loop of `main` in `shaders/points.wgsl` (f32, from the geometry table).
     pub fn s_inf_line(&self, base: &[f64], dir: &[f64], values: &[f64], out: &mut [f64]) {
         if self.nullspace.is_some() {
             let mut tau = vec![0.0; self.n];
@@ -527,7 +527,7 @@ impl Prepared {
     /// With [`Method::Chebyshev`] there are no facets: the maximum is taken
     /// over the box's vertices (one exchange solve each), up to
     /// 2^[`MAX_BOX_DIMS`] of them, and [`Infeasible::Unsupported`] beyond.
-    /// WGSL twin: the `want_box` branch of `s_inf_facets` in `shaders/saturation.wgsl`.
+    /// WGSL twin: the `want_box` branch of the facet loop in `shaders/points.wgsl`.
     pub fn worst_case(&self, center: &[f64], half: &[f64]) -> Result<f64, Infeasible> {
         self.check_box(center, half)?;
         if self.nullspace.is_some() {
@@ -562,7 +562,7 @@ impl Prepared {
     /// with `S∞(α τ_v) ≤ 1` is found by regula falsi (Illinois) on the convex,
     /// piecewise-linear `α ↦ S∞(ατ_v)` to a relative 1e-13; the result is NaN when the box has more than
     /// 2^[`MAX_BOX_DIMS`] vertices or a solve fails.
-    /// WGSL twin: the `seg_alpha` updates of `s_inf_facets` in `shaders/saturation.wgsl`.
+    /// WGSL twin: the `alpha` updates of the facet loop in `shaders/points.wgsl`.
     pub fn alpha(&self, center: &[f64], half: &[f64]) -> f64 {
         if self.check_box(center, half).is_err() {
             return 0.0;

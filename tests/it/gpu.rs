@@ -40,15 +40,16 @@ fn fields(study: &Study, b: &dyn Backend) -> Vec<Vec<f64>> {
 }
 
 /// Points of `study` that the kernel's documented rules send to the f64
-/// host path, decided here independently in f64 (`saturation.wgsl`:
-/// `to_cpu`; `src/engine/gpu/mod.rs`):
+/// host path, decided here independently in f64 (`geometry.wgsl` flags
+/// the geometry, `points.wgsl`'s `to_cpu` hands its points over;
+/// `src/engine/gpu/mod.rs`):
 /// - the model at the point is invalid (a parameter drove a bar length or a
 ///   yield to ≤ 0, …): `point_model` fails; the kernel's `usable` test;
 /// - a straight tendon is shorter than `LEN_RTOL` × the network size
 ///   (`coupling`);
 /// - `G` is rank deficient: here by the f64 SVD ([`Prepared`]'s rank), in the
 ///   kernel by its f32 Gram–Schmidt test `lq` at `RANK_RTOL`;
-/// - no facet with `h > 0` (`s_inf_facets`): only for a `G` without full
+/// - no facet with `h > 0` (`write_facets`): only for a `G` without full
 ///   rank, so covered by the previous rule (not reproduced separately: the
 ///   equality asserted by the tests would fail if it fired alone).
 ///
@@ -61,6 +62,11 @@ pub fn host_points(study: &Study) -> (u64, u64) {
     use taut::engine::Odometer;
     use taut::study::AxisClass;
     let (len_rtol, rank_rtol) = (LEN_RTOL as f64, RANK_RTOL as f64);
+    // Tables the host computes (3-D, n > 4, m > 16, …) decide in f64 by the
+    // reference's own rank: exactly, no point is near a threshold.
+    let on_device = taut::engine::gpu::encode::encode(study)
+        .map(|e| e.device_pass1.is_ok())
+        .unwrap_or(false);
     let user: Vec<usize> = (0..study.axes.len()).collect();
     // The rules depend on the geometry only: one verdict per geometry.
     let mut cache: std::collections::HashMap<Vec<u64>, (bool, bool)> = Default::default();
@@ -72,6 +78,16 @@ pub fn host_points(study: &Study) -> (u64, u64) {
             .map(|a| od.axis_index(a))
             .collect();
         let (h, nr) = *cache.entry(key).or_insert_with(|| {
+            if !on_device {
+                let (_, model) = cpu::point_model(study, &od);
+                let Ok((net, q)) = model else {
+                    return (true, false);
+                };
+                let Ok(g) = net.coupling(&q) else {
+                    return (true, false);
+                };
+                return (Prepared::new(&g, &net.yields()).rank < study.n, false);
+            }
             let (_, model) = cpu::point_model(study, &od);
             let Ok((AnyNetwork::Planar(net), q)) = model else {
                 return (true, false);
@@ -145,6 +161,51 @@ fn assert_host_count(what: &str, study: &Study, cpu_points: u64) -> u64 {
     want
 }
 
+/// What [`compare`] saw.
+struct Compared {
+    compared: u64,
+    masked: u64,
+    host: u64,
+    worst: f64,
+}
+
+/// Fields of `study` on both backends: masks equal, values within
+/// `1e-4·max(1, |cpu|)`, infinities equal, and the host path given exactly
+/// the points [`host_points`] names.
+fn compare(what: &str, study: &Study, cpu_b: &dyn Backend, g: &GpuBackend) -> Compared {
+    let a = fields(study, cpu_b);
+    g.reset_timings();
+    let b = fields(study, g);
+    let host = assert_host_count(what, study, g.timings().cpu_points);
+    let mut c = Compared {
+        compared: 0,
+        masked: 0,
+        host,
+        worst: 0.0,
+    };
+    for (fa, fb) in a.iter().zip(&b) {
+        for (x, y) in fa.iter().zip(fb) {
+            if x.is_nan() || y.is_nan() {
+                assert!(
+                    x.is_nan() && y.is_nan(),
+                    "{what}: infeasible masks differ: cpu {x} gpu {y}"
+                );
+                c.masked += 1;
+                continue;
+            }
+            if x.is_infinite() || y.is_infinite() {
+                assert_eq!(x, y, "{what}");
+                continue;
+            }
+            let err = (x - y).abs() / x.abs().max(1.0);
+            c.worst = c.worst.max(err);
+            assert!(err <= 1e-4, "{what}: cpu {x} gpu {y}");
+            c.compared += 1;
+        }
+    }
+    c
+}
+
 #[test]
 fn gpu_equals_cpu_on_random_planar_networks() {
     let Some(g) = gpu() else { return };
@@ -172,32 +233,13 @@ fn gpu_equals_cpu_on_random_planar_networks() {
             let scale = rg.gen_range(1.0..40.0);
             text += &format!("[[axes]]\nname = \"t\"\nbind = \"tau.{k}\"\nrange = [{}, {scale}]\nsteps = 9\nunit = \"Nm\"\n", -scale);
             let study = Study::parse(&text, None).unwrap();
-            let a = fields(&study, &cpu_b);
-            g.reset_timings();
-            let b = fields(&study, &g);
-            host += assert_host_count(&net.name, &study, g.timings().cpu_points);
+            let what = format!("{} n={n} m={m}", net.name);
+            let c = compare(&what, &study, &cpu_b, &g);
+            host += c.host;
+            masked += c.masked;
+            compared += c.compared;
+            worst = worst.max(c.worst);
             points += study.points();
-            for (fa, fb) in a.iter().zip(&b) {
-                for (x, y) in fa.iter().zip(fb) {
-                    if x.is_nan() || y.is_nan() {
-                        assert!(
-                            x.is_nan() && y.is_nan(),
-                            "{}: infeasible masks differ: cpu {x} gpu {y}",
-                            net.name
-                        );
-                        masked += 1;
-                        continue;
-                    }
-                    if x.is_infinite() || y.is_infinite() {
-                        assert_eq!(x, y);
-                        continue;
-                    }
-                    let err = (x - y).abs() / x.abs().max(1.0);
-                    worst = worst.max(err);
-                    assert!(err <= 1e-4, "{} n={n} m={m}: cpu {x} gpu {y}", net.name);
-                    compared += 1;
-                }
-            }
             cases += 1;
         }
     }
@@ -219,7 +261,9 @@ fn gpu_worst_case_and_alpha_match_on_plant1() {
     let Some(g) = gpu() else { return };
     let text = std::fs::read_to_string("studies/plant1-workspace.toml")
         .unwrap()
-        .replace("steps = 21", "steps = 5");
+        .replace("steps = 21", "steps = 5")
+        .replace(r#""alpha"]"#, r#""alpha", "alpha_box"]"#);
+    assert_eq!(text.matches("alpha_box").count(), 2, "metrics and fields");
     let study = Study::parse(&text, None).unwrap();
     let a = fields(&study, &cpu::CpuBackend { threads: 1 });
     g.reset_timings();
@@ -236,7 +280,7 @@ fn gpu_worst_case_and_alpha_match_on_plant1() {
             );
         }
     }
-    eprintln!("plant1 worst_case/alpha: largest error {worst:.2e}");
+    eprintln!("plant1 worst_case/alpha/alpha_box: largest error {worst:.2e}");
 }
 
 /// CSV rows as (label columns, numbers).
@@ -466,4 +510,228 @@ fn gpu_ranking_publishes_the_cpu_top_k() {
         "GPU ranking: {n} of {} layouts re-checked in f64; top {k} equals the CPU's",
         study.networks.len()
     );
+}
+
+/// A random 3-D tensegrity-like network: `pinned` bars on spherical pivots
+/// (2 coordinates each), `free` bars (5 each), four ground nodes, one
+/// tendon per coordinate plus `extra` (`m = n + extra`); as a network file.
+fn random_spatial(rg: &mut ChaCha8Rng, pinned: usize, free: usize, extra: usize) -> String {
+    let mut t = String::from("name = \"rand3d\"\nyield = 100.0\n");
+    let mut nodes: Vec<(String, usize)> = Vec::new(); // (name, body; 0 = ground)
+    let p3 = |rg: &mut ChaCha8Rng, z0: f64| {
+        [
+            rg.gen_range(-1.0..1.0),
+            rg.gen_range(-1.0..1.0),
+            z0 + rg.gen_range(0.0..0.3),
+        ]
+    };
+    for k in 0..4 {
+        let g = p3(rg, 0.0);
+        t += &format!(
+            "[[nodes]]\nname = \"g{k}\"\nbase = [{}, {}, 0.0]\n",
+            g[0], g[1]
+        );
+        nodes.push((format!("g{k}"), 0));
+    }
+    let mut dofs = vec![0usize];
+    for b in 0..pinned + free {
+        let (a, e) = (p3(rg, 0.0), p3(rg, 0.8));
+        let mount = if b < pinned { "pinned" } else { "free" };
+        t += &format!(
+            "[[bars]]\nname = \"b{b}\"\nmount = \"{mount}\"\nends = [[{}, {}, {}], [{}, {}, {}]]\n",
+            a[0], a[1], a[2], e[0], e[1], e[2]
+        );
+        dofs.push(if b < pinned { 2 } else { 5 });
+        for (k, f) in [0.0, 0.5, 1.0].iter().enumerate() {
+            if b < pinned && k == 0 {
+                continue; // the pivot does not move
+            }
+            t += &format!("[[nodes]]\nname = \"b{b}n{k}\"\nbar = \"b{b}\"\nalong_fraction = {f}\n");
+            nodes.push((format!("b{b}n{k}"), b + 1));
+        }
+    }
+    // one tendon per coordinate of each body (to the ground or another
+    // body), plus `extra`: m = n + extra, every body held by at least as
+    // many tendons as it has coordinates
+    let bodies = dofs.len();
+    let mut pairs: Vec<(usize, usize)> = Vec::new();
+    for (b, &d) in dofs.iter().enumerate().skip(1) {
+        for _ in 0..d {
+            let other = if bodies > 2 && rg.gen_bool(0.4) {
+                let o = rg.gen_range(1..bodies - 1);
+                if o >= b {
+                    o + 1
+                } else {
+                    o
+                }
+            } else {
+                0
+            };
+            pairs.push((b, other));
+        }
+    }
+    for _ in 0..extra {
+        pairs.push((rg.gen_range(1..bodies), 0));
+    }
+    // distinct node pairs (a repeated tendon is a repeated column of G)
+    let mut used = std::collections::HashSet::new();
+    for (i, (a, b)) in pairs.into_iter().enumerate() {
+        let pick = |rg: &mut ChaCha8Rng, body: usize| {
+            let on: Vec<&String> = nodes.iter().filter(|n| n.1 == body).map(|n| &n.0).collect();
+            on[rg.gen_range(0..on.len())].clone()
+        };
+        let (mut x, mut y) = (pick(rg, a), pick(rg, b));
+        for _ in 0..50 {
+            if !used.contains(&(x.clone(), y.clone())) {
+                break;
+            }
+            (x, y) = (pick(rg, a), pick(rg, b));
+        }
+        used.insert((x.clone(), y.clone()));
+        t += &format!("[[tendons]]\nname = \"t{i}\"\nfrom = \"{x}\"\nto = \"{y}\"\n");
+    }
+    t
+}
+
+/// Every network the CPU evaluates runs on the GPU engine: networks pass 1
+/// cannot model on the device (3-D bars up to n = 24, planar n > 4 or
+/// m > 16) get their table from the host in f64, and pass 2 still
+/// evaluates every full-rank point on the device.
+#[test]
+fn gpu_evaluates_networks_beyond_the_device_pass_from_host_tables() {
+    let Some(g) = gpu() else { return };
+    let cpu_b = cpu::CpuBackend { threads: 1 };
+    let tmp = tempfile::tempdir().unwrap();
+    // (a seed whose random networks all have full rank: every point of them
+    // is the device's)
+    let mut rg = ChaCha8Rng::seed_from_u64(2);
+    let mut studies = Vec::new();
+    let metrics = r#"metrics = ["s_inf", "s_ls", "ratio", "margin", "bound_ls"]"#;
+    for (pinned, free, extra) in [
+        (1, 0, 1),
+        (0, 1, 2),
+        (2, 1, 2),
+        (1, 2, 3),
+        (2, 3, 2),
+        (2, 4, 3),
+    ] {
+        let path = tmp.path().join(format!("s{pinned}{free}{extra}.toml"));
+        std::fs::write(&path, random_spatial(&mut rg, pinned, free, extra)).unwrap();
+        let n = 2 * pinned + 5 * free;
+        let k = rg.gen_range(0..n);
+        studies.push((
+            format!("3-D n={n}"),
+            format!(
+                "network = {:?}\n{metrics}\nchunk_points = 13\n[[axes]]\nname = \"z\"\nbind = \"node.g0.z\"\nvalues = [0.0, 0.07]\n[[axes]]\nname = \"t\"\nbind = \"tau.{k}\"\nrange = [-20.0, 20.0]\nsteps = 7\n",
+                path.display().to_string()
+            ),
+        ));
+    }
+    for (n, m) in [(6, 8), (2, 18), (5, 7)] {
+        let net = random_network(&mut rg, n, m);
+        let path = tmp.path().join(format!("{}.toml", net.name));
+        std::fs::write(&path, taut::model::file::to_toml(&net)).unwrap();
+        studies.push((
+            format!("planar n={n} m={m}"),
+            format!(
+                "network = {:?}\n{metrics}\nchunk_points = 13\n[[axes]]\nname = \"a\"\nbind = \"q.0\"\nrange = [10.0, 40.0]\nsteps = 4\nunit = \"deg\"\n[[axes]]\nname = \"t\"\nbind = \"tau.0\"\nrange = [-20.0, 20.0]\nsteps = 9\n",
+                path.display().to_string()
+            ),
+        ));
+    }
+    let (mut compared, mut points, mut host) = (0u64, 0u64, 0u64);
+    for (what, text) in &studies {
+        let study = Study::parse(text, None).unwrap_or_else(|e| panic!("{what}: {e}"));
+        let enc = taut::engine::gpu::encode::encode(&study).unwrap();
+        assert!(enc.device_pass1.is_err(), "{what}: expected a host table");
+        let c = compare(what, &study, &cpu_b, &g);
+        assert!(
+            g.timings().host_tables > 0,
+            "{what}: no table from the host"
+        );
+        eprintln!(
+            "{what}: {} values within {:.1e}, {} masked, {} host points",
+            c.compared, c.worst, c.masked, c.host
+        );
+        compared += c.compared;
+        host += c.host;
+        points += study.points();
+    }
+    assert!(compared > 1000, "{compared}");
+    assert_eq!(host, 0, "{host} of {points} points on the host");
+}
+
+/// Plant 2 (twist × load, the shipped study on a coarser grid) on the GPU
+/// engine: the exchange solver's geometries become dual-facet tables.
+#[test]
+fn gpu_evaluates_plant2_twist_and_load() {
+    let Some(g) = gpu() else { return };
+    let text = std::fs::read_to_string("studies/plant2-twist.toml")
+        .unwrap()
+        .split("[[plot]]")
+        .next()
+        .unwrap()
+        .replace("steps = 121", "steps = 7")
+        .replace("steps = 161", "steps = 9");
+    let study = Study::parse(
+        &text,
+        Some(std::path::Path::new("studies/plant2-twist.toml")),
+    )
+    .unwrap();
+    let c = compare("plant2", &study, &cpu::CpuBackend { threads: 2 }, &g);
+    assert_eq!(c.host, 0, "every plant2 point of this grid has full rank");
+    assert_eq!(c.compared, 3 * 63);
+    assert!(g.timings().host_tables >= 7);
+    eprintln!(
+        "plant2 twist × load: {} values, largest error {:.2e}",
+        c.compared, c.worst
+    );
+}
+
+/// A table larger than the adapter's storage binding (lowered here with
+/// `TAUT_GPU_MAX_BINDING`) is not attempted: `--backend gpu` says which
+/// limit and runs the study on the CPU; without the cap it runs on the GPU.
+#[test]
+fn a_table_beyond_the_binding_limit_falls_back_to_the_cpu_with_the_limit_named() {
+    if gpu().is_none() {
+        return;
+    }
+    let tmp = tempfile::tempdir().unwrap();
+    let text = std::fs::read_to_string("studies/plant2-twist.toml")
+        .unwrap()
+        .split("[[plot]]")
+        .next()
+        .unwrap()
+        .replace("steps = 121", "steps = 3")
+        .replace("steps = 161", "steps = 5");
+    let study = tmp.path().join("p2.toml");
+    std::fs::write(&study, text).unwrap();
+    let run = |cap: Option<&str>, out: &str| {
+        let mut cmd = assert_cmd::Command::cargo_bin("taut").unwrap();
+        cmd.args(["run", study.to_str().unwrap(), "--backend", "gpu", "--out"])
+            .arg(tmp.path().join(out));
+        if let Some(c) = cap {
+            cmd.env(taut::engine::gpu::MAX_BINDING_VAR, c);
+        }
+        let o = cmd.output().unwrap();
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+        let m: serde_json::Value = serde_json::from_slice(
+            &std::fs::read(tmp.path().join(out).join("manifest.json")).unwrap(),
+        )
+        .unwrap();
+        (
+            m["backend"].as_str().unwrap().to_string(),
+            String::from_utf8_lossy(&o.stderr).to_string(),
+        )
+    };
+    let (backend, err) = run(Some("65536"), "capped");
+    assert_eq!(backend, "cpu", "{err}");
+    assert!(
+        err.contains("max_storage_buffer_binding_size of 65536 bytes")
+            && err.contains(taut::engine::gpu::MAX_BINDING_VAR)
+            && err.contains("running on the CPU"),
+        "{err}"
+    );
+    let (backend, err) = run(None, "free");
+    assert_eq!(backend, "gpu", "{err}");
 }

@@ -2,8 +2,9 @@
 //! every struct that crosses to the GPU has the Rust layout (size and field
 //! offsets) the shader expects.
 
-use taut::engine::gpu::encode::{Header, RunAgg, RunHeader};
-use taut::engine::gpu::{REDUCE_WGSL, SATURATION_WGSL};
+use taut::engine::gpu::encode::{GeoHeader, PointHeader, RunAgg, RunHeader};
+use taut::engine::gpu::table::TableLayout;
+use taut::engine::gpu::{GEOMETRY_WGSL, POINTS_WGSL, REDUCE_WGSL, SHADERS};
 
 fn module(src: &str) -> naga::Module {
     let m =
@@ -48,35 +49,21 @@ macro_rules! check {
 }
 
 #[test]
-fn both_segment_lengths_of_the_kernel_validate() {
-    use taut::engine::gpu::encode::{saturation_source, SEG, SEG_CPU_ADAPTER};
-    for seg in [SEG, SEG_CPU_ADAPTER] {
-        let src = saturation_source(seg);
-        assert!(src.contains(&format!("const SEG: u32 = {seg}u;")));
-        module(&src);
-    }
-}
-
-#[test]
 fn kernels_parse_and_structs_match_the_wgsl_layout() {
-    let sat = module(SATURATION_WGSL);
+    let geo = module(GEOMETRY_WGSL);
     check!(
-        &sat,
-        "Header",
-        Header,
+        &geo,
+        "GeoHeader",
+        GeoHeader,
         [
-            chunk_len,
+            count,
+            ngeo,
             naxes,
             n,
             net_axis,
-            metrics,
-            nmetrics,
             groups_x,
+            metrics,
             nnets,
-            per_inv,
-            line_torque,
-            _pad0,
-            _pad1,
             start_digits,
             dims,
             value_off,
@@ -84,9 +71,25 @@ fn kernels_parse_and_structs_match_the_wgsl_layout() {
             box_center,
             box_half,
             q0,
-            tau0
+            tau0,
+            lay
         ]
     );
+    let pts = module(POINTS_WGSL);
+    check!(
+        &pts,
+        "PointHeader",
+        PointHeader,
+        [chunk_len, groups_x, metrics, nmetrics, r0, t_count, per_inv, _pad0, tdims, toff, lay]
+    );
+    for m in [&geo, &pts] {
+        check!(
+            m,
+            "Layout",
+            TableLayout,
+            [stride, nt, n, m_max, ls_at, facet_at, facet_row, boxed]
+        );
+    }
     let red = module(REDUCE_WGSL);
     check!(
         &red,
@@ -127,10 +130,7 @@ fn wgsl_constants(m: &naga::Module) -> Vec<(String, taut::engine::gpu::encode::W
 fn wgsl_constants_equal_their_rust_twins() {
     use taut::engine::gpu::encode::WGSL_CONSTANTS;
     let mut seen = std::collections::BTreeSet::new();
-    for (file, src) in [
-        ("saturation.wgsl", SATURATION_WGSL),
-        ("reduce.wgsl", REDUCE_WGSL),
-    ] {
+    for (file, src) in SHADERS {
         let consts = wgsl_constants(&module(src));
         assert!(!consts.is_empty(), "{file}: no constants parsed");
         for (name, v) in consts {
@@ -160,19 +160,15 @@ fn wgsl_constants_equal_their_rust_twins() {
     let codes: std::collections::BTreeSet<u32> =
         on_gpu.iter().filter_map(|m| metric_code(*m)).collect();
     assert_eq!(codes.len(), on_gpu.len(), "metric codes are distinct");
-    // Only the box scale has no kernel twin (studies with it run on the CPU).
-    assert_eq!(on_gpu.len(), Metric::ALL.len() - 1);
-    assert_eq!(metric_code(Metric::AlphaBox), None);
+    // Every metric has its kernel twin.
+    assert_eq!(on_gpu.len(), Metric::ALL.len());
 }
 
 /// Every WGSL function says which Rust function it mirrors (or that it has
 /// none), in the comment just above it.
 #[test]
 fn every_wgsl_function_names_its_rust_twin() {
-    for (file, src) in [
-        ("saturation.wgsl", SATURATION_WGSL),
-        ("reduce.wgsl", REDUCE_WGSL),
-    ] {
+    for (file, src) in SHADERS {
         let lines: Vec<&str> = src.lines().collect();
         for (i, l) in lines.iter().enumerate() {
             if !l.starts_with("fn ") {

@@ -150,17 +150,24 @@ fn numbers_beyond_the_guarded_range_are_refused_everywhere() {
 /// The f32 kernel takes a study only when every number it is given fits
 /// its safe range; the CPU engine takes the rest.
 #[test]
-fn the_gpu_kernel_refuses_numbers_beyond_f32s_safe_range() {
+fn the_gpu_engine_keeps_numbers_beyond_f32s_safe_range_off_the_device() {
     let ok = taut::study::Study::parse(SMALL, None).unwrap();
     assert!(taut::engine::gpu::GpuBackend::supports(&ok).is_ok());
-    for (from, to) in [
-        ("[-40.0, 40.0]", "[-4e7, 4e7]"),
-        ("yield = 100.0", "yield = 1e-7"),
-    ] {
-        let study = taut::study::Study::parse(&SMALL.replace(from, to), None).unwrap();
-        let why = taut::engine::gpu::GpuBackend::supports(&study).unwrap_err();
-        assert!(why.contains("f32 kernel"), "{why}");
-    }
+    // A torque beyond the range: pass 2 cannot hold it, the study is refused.
+    let study =
+        taut::study::Study::parse(&SMALL.replace("[-40.0, 40.0]", "[-4e7, 4e7]"), None).unwrap();
+    let why = taut::engine::gpu::GpuBackend::supports(&study).unwrap_err();
+    assert!(why.contains("f32 kernel"), "{why}");
+    // A yield below it: pass 1 is not run on the device (its f32 products
+    // would overflow); the host computes the table in f64, pass 2 still runs.
+    let study =
+        taut::study::Study::parse(&SMALL.replace("yield = 100.0", "yield = 1e-7"), None).unwrap();
+    assert!(taut::engine::gpu::GpuBackend::supports(&study).is_ok());
+    let why = taut::engine::gpu::encode::encode(&study)
+        .unwrap()
+        .device_pass1
+        .unwrap_err();
+    assert!(why.contains("f32 kernel"), "{why}");
     // `auto` then runs it on the CPU, with the reason.
     let tmp = tempfile::tempdir().unwrap();
     let study = write_file(

@@ -363,8 +363,11 @@ fn plant2_study_equals_direct_evaluation_and_clarabel() {
     assert!(infeasible > 0 && infeasible < 70, "{infeasible}");
 }
 
+/// A 3-D network runs on the GPU engine with its geometry table computed
+/// on the host (`tests/it/gpu.rs` compares the values); `auto` on a
+/// software adapter still runs it on the CPU.
 #[test]
-fn gpu_backend_refuses_3d_networks_and_auto_runs_them_on_the_cpu() {
+fn gpu_engine_takes_3d_networks_with_host_tables() {
     let dir = tmp("gpu");
     let study = plant2_study(&dir);
     let o = taut()
@@ -377,15 +380,13 @@ fn gpu_backend_refuses_3d_networks_and_auto_runs_them_on_the_cpu() {
         .output()
         .unwrap();
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
-    let err = String::from_utf8_lossy(&o.stderr);
-    assert!(
-        err.contains("network `plant2` is 3-D; the GPU kernel models planar chains only")
-            && err.contains("running on the CPU"),
-        "{err}"
-    );
     let s = taut::study::Study::load(&study).unwrap();
-    let e = taut::engine::gpu::GpuBackend::supports(&s).unwrap_err();
-    assert!(e.contains("3-D"), "{e}");
+    assert!(taut::engine::gpu::GpuBackend::supports(&s).is_ok());
+    let why = taut::engine::gpu::encode::encode(&s)
+        .unwrap()
+        .device_pass1
+        .unwrap_err();
+    assert!(why.contains("3-D"), "{why}");
 }
 
 #[test]

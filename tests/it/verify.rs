@@ -373,17 +373,14 @@ fn gpu_and_cpu_results_of_one_study_verify_within_their_tolerances() {
 }
 
 /// The box scale `alpha_box` against its LP reference (per vertex of ±h,
-/// the largest step from the point's own tensions), next to α*; a study
-/// with it runs on the CPU even with `--backend gpu` (no kernel twin).
+/// the largest step from the point's own tensions), next to α* (on the
+/// CPU; `tests/it/gpu.rs` holds the kernel's to the CPU's).
 #[test]
 fn the_box_scale_verifies_against_its_lp_reference() {
     let tmp = tempfile::tempdir().unwrap();
     let text = STUDY.replacen(r#""alpha", "bound_ls"]"#, r#""alpha", "alpha_box"]"#, 1);
     assert!(text.contains("alpha_box"));
-    let out = run_study(tmp.path(), &text, &["--backend", "gpu"]);
-    let m: serde_json::Value =
-        serde_json::from_slice(&std::fs::read(out.join("manifest.json")).unwrap()).unwrap();
-    assert_eq!(m["backend"], "cpu", "the GPU kernel has no alpha_box");
+    let out = run_study(tmp.path(), &text, &["--backend", "cpu"]);
     let (code, json, err) = verify(&out, &["--all", "--json"]);
     assert_eq!(code, 0, "{json}{err}");
     let r = report(&json);

@@ -1,6 +1,9 @@
-//! Packs a [`Study`] into the buffers `shaders/saturation.wgsl` reads: the
-//! network as data (`cfg` structure words, `data` numbers), the axis values and
-//! the bindings, and the per-dispatch [`Header`].
+//! Packs a [`Study`] into the buffers the two passes read: the axis values
+//! (`data`, both passes), the network as data (`cfg` structure words, `data`
+//! numbers: `shaders/geometry.wgsl`, pass 1 on the device) and the
+//! per-dispatch headers [`GeoHeader`] and [`PointHeader`]. A study whose
+//! networks pass 1 cannot model on the device still runs pass 2 there, from
+//! a table the host computes ([`super::table`]).
 //!
 //! `cfg` layout:
 //! - per network `i`: `[struct_offset, slot_offset_in_data, slot_count, terms_offset]` at `4i`;
@@ -13,6 +16,8 @@
 //! `data`: axis values (internal units) axis after axis in internal order, then
 //! each network's slots.
 
+use super::table::{points_per_geometry, TableLayout};
+pub use super::table::{FLAG_HOST, T_FLAG, T_FY_MIN, T_HEAD, T_K1, T_K2, T_NF};
 use crate::model::params::Param;
 use crate::model::{Along, Network, NodeAt, TendonKind};
 use crate::study::{AxisClass, FeasibleRule, Metric, Study, Target};
@@ -20,7 +25,7 @@ use bytemuck::{Pod, Zeroable};
 
 // ---------------------------------------------------------------------------
 // Constants shared with the WGSL kernels. Every `const` of
-// `shaders/saturation.wgsl` and `shaders/reduce.wgsl` has its twin here, of
+// `shaders/geometry.wgsl`, `points.wgsl` and `reduce.wgsl` has its twin here, of
 // the same name and value, listed in [`WGSL_CONSTANTS`];
 // `tests/it/gpu_layout.rs` parses both shaders (naga) and checks that every
 // WGSL constant is listed with the value it has here, and that every listed
@@ -33,7 +38,7 @@ pub const MAX_N: usize = 4;
 pub const MAX_M: usize = 16;
 /// Most numbers of one network (`MAX_SLOTS`, the private `slots` array).
 pub const MAX_SLOTS: usize = 128;
-/// Most axes (`MAX_AXES`: `Header` holds 2 × vec4 digits).
+/// Most axes (`MAX_AXES`: the headers hold 2 × vec4 digits).
 pub const MAX_AXES: usize = 8;
 /// Workgroup size of both kernels (`WG`, `@workgroup_size(64)`).
 pub const WG: u32 = 64;
@@ -43,8 +48,8 @@ pub const STATUS_OK: u32 = 0;
 /// written by `to_cpu`, twin of the host loop over `cpu_points` in
 /// [`super::GpuBackend`]'s `eval_chunk_into`).
 pub const STATUS_CPU: u32 = 2;
-/// Metric codes: bit positions of `Header::metrics`, and the output order
-/// (`M_S_INF` … `M_BOUND`); [`metric_code`] maps a [`Metric`] to its code.
+/// Metric codes: bit positions of `PointHeader::metrics`, and the output order
+/// (`M_S_INF` … `M_ALPHA_BOX`); [`metric_code`] maps a [`Metric`] to its code.
 pub const M_S_INF: u32 = 0;
 pub const M_S_LS: u32 = 1;
 pub const M_RATIO: u32 = 2;
@@ -52,6 +57,7 @@ pub const M_MARGIN: u32 = 3;
 pub const M_WORST: u32 = 4;
 pub const M_ALPHA: u32 = 5;
 pub const M_BOUND: u32 = 6;
+pub const M_ALPHA_BOX: u32 = 7;
 /// Feasibility rule codes of `reduce.wgsl` (`RunHeader::rule`); twins of
 /// [`FeasibleRule`]'s variants, mapped by [`rule_code`].
 pub const RULE_BELOW_ONE: u32 = 0;
@@ -85,8 +91,8 @@ pub enum WgslValue {
     F32(f32),
 }
 
-/// Every constant the shaders declare, with its Rust value (see above).
-/// `SEG` is the pattern [`saturation_source`] replaces.
+/// Every constant the shaders declare, with its Rust value (see above; the
+/// table's `T_*` offsets and `FLAG_HOST` live in [`super::table`]).
 pub const WGSL_CONSTANTS: &[(&str, WgslValue)] = {
     use WgslValue::{F32, U32};
     &[
@@ -104,6 +110,14 @@ pub const WGSL_CONSTANTS: &[(&str, WgslValue)] = {
         ("M_WORST", U32(M_WORST)),
         ("M_ALPHA", U32(M_ALPHA)),
         ("M_BOUND", U32(M_BOUND)),
+        ("M_ALPHA_BOX", U32(M_ALPHA_BOX)),
+        ("T_FLAG", U32(T_FLAG)),
+        ("T_NF", U32(T_NF)),
+        ("T_FY_MIN", U32(T_FY_MIN)),
+        ("T_K1", U32(T_K1)),
+        ("T_K2", U32(T_K2)),
+        ("T_HEAD", U32(T_HEAD)),
+        ("FLAG_HOST", F32(FLAG_HOST)),
         ("RULE_BELOW_ONE", U32(RULE_BELOW_ONE)),
         ("RULE_POSITIVE", U32(RULE_POSITIVE)),
         ("RULE_AT_LEAST_ONE", U32(RULE_AT_LEAST_ONE)),
@@ -112,7 +126,6 @@ pub const WGSL_CONSTANTS: &[(&str, WgslValue)] = {
         ("RANK_RTOL", F32(RANK_RTOL)),
         ("FACET_RTOL", F32(FACET_RTOL)),
         ("LEN_RTOL", F32(LEN_RTOL)),
-        ("SEG", U32(SEG)),
     ]
 };
 
@@ -126,38 +139,26 @@ pub fn rule_code(r: FeasibleRule) -> u32 {
     }
 }
 
-/// Points one invocation evaluates along a torque line (`SEG` in the
-/// shader) on a GPU; [`SEG_CPU_ADAPTER`] on a CPU Vulkan driver.
-pub const SEG: u32 = 16;
-/// `SEG` on CPU adapters (lavapipe): each invocation rebuilds `G` and its
-/// facets, which there costs more than the points; 64 doubles the Fig. 3
-/// dispatch rate on lavapipe (`cargo bench --bench gpu`).
-pub const SEG_CPU_ADAPTER: u32 = 64;
+/// Points one invocation of `points.wgsl` evaluates (`PointHeader::per_inv`,
+/// WG apart) on a GPU, and on a CPU adapter: lavapipe pays a fixed cost per
+/// workgroup that a near-empty pass 2 measures at ~40 ns per point with one
+/// point per invocation (`cargo bench --bench gpu`); 64 blocks per workgroup
+/// amortise it.
+pub const PTS_PER_INV: u32 = 4;
+pub const PTS_PER_INV_CPU_ADAPTER: u32 = 64;
 
-/// The shader source with `SEG = seg`.
-pub fn saturation_source(seg: u32) -> String {
-    const LINE: &str = "const SEG: u32 = 16u;";
-    let src = super::SATURATION_WGSL;
-    assert!(src.contains(LINE), "saturation.wgsl declares `{LINE}`");
-    src.replacen(LINE, &format!("const SEG: u32 = {seg}u;"), 1)
-}
-
-/// The uniform of `saturation.wgsl` (`struct Header`), 240 bytes.
+/// The uniform of `geometry.wgsl` (`struct GeoHeader`), pass 1 on the device.
 #[repr(C)]
 #[derive(Clone, Copy, Debug, Default, Pod, Zeroable)]
-pub struct Header {
-    pub chunk_len: u32,
+pub struct GeoHeader {
+    pub count: u32,
+    pub ngeo: u32,
     pub naxes: u32,
     pub n: u32,
     pub net_axis: u32,
-    pub metrics: u32,
-    pub nmetrics: u32,
     pub groups_x: u32,
+    pub metrics: u32,
     pub nnets: u32,
-    pub per_inv: u32,
-    pub line_torque: u32,
-    pub _pad0: u32,
-    pub _pad1: u32,
     pub start_digits: [[u32; 4]; 2],
     pub dims: [[u32; 4]; 2],
     pub value_off: [[u32; 4]; 2],
@@ -166,6 +167,24 @@ pub struct Header {
     pub box_half: [f32; 4],
     pub q0: [f32; 4],
     pub tau0: [f32; 4],
+    pub lay: TableLayout,
+}
+
+/// The uniform of `points.wgsl` (`struct PointHeader`), pass 2.
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Default, Pod, Zeroable)]
+pub struct PointHeader {
+    pub chunk_len: u32,
+    pub groups_x: u32,
+    pub metrics: u32,
+    pub nmetrics: u32,
+    pub r0: u32,
+    pub t_count: u32,
+    pub per_inv: u32,
+    pub _pad0: u32,
+    pub tdims: [[u32; 4]; 2],
+    pub toff: [[u32; 4]; 2],
+    pub lay: TableLayout,
 }
 
 /// The uniform of `reduce.wgsl` (`struct RunHeader`), 32 bytes.
@@ -196,9 +215,9 @@ pub struct RunAgg {
     pub _pad2: f32,
 }
 
-/// The metric code of `saturation.wgsl` (bit position in `Header::metrics`);
-/// `None` for a metric the kernel does not compute (`alpha_box`: [`encode`]
-/// refuses such studies, which then run on the CPU).
+/// The metric code of `points.wgsl` (bit position in `PointHeader::metrics`);
+/// `None` for a metric the kernel does not compute ([`encode`] refuses such
+/// studies, which then run on the CPU; every metric has one today).
 pub fn metric_code(m: Metric) -> Option<u32> {
     Some(match m {
         Metric::SInf => M_S_INF,
@@ -208,17 +227,25 @@ pub fn metric_code(m: Metric) -> Option<u32> {
         Metric::WorstCase => M_WORST,
         Metric::Alpha => M_ALPHA,
         Metric::BoundLs => M_BOUND,
-        Metric::AlphaBox => return None,
+        Metric::AlphaBox => M_ALPHA_BOX,
     })
 }
 
 /// A study packed for the GPU.
 #[derive(Clone, Debug)]
 pub struct Encoded {
+    /// Network structure for pass 1 on the device (empty when the host computes the table).
     pub cfg: Vec<u32>,
+    /// Axis values (internal order), then, for pass 1 on the device, each network's slots.
     pub data: Vec<f32>,
     /// Header fields that do not change per dispatch.
-    pub template: Header,
+    pub geo: GeoHeader,
+    pub pts: PointHeader,
+    pub layout: TableLayout,
+    /// Points per geometry (`T`).
+    pub t_count: u64,
+    /// `Ok` when pass 1 runs on the device; else why the host computes the table.
+    pub device_pass1: Result<(), String>,
     /// Output slot of each metric of `study.evaluated()`.
     pub slot_of: Vec<u32>,
 }
@@ -232,7 +259,7 @@ struct Slots {
     tendon_radius: Vec<usize>,
 }
 
-/// WGSL twin: `slot_at` and the `slots` array of `shaders/saturation.wgsl`.
+/// WGSL twin: `slot_at` and the `slots` array of `shaders/geometry.wgsl`.
 fn slots_of(net: &Network) -> Slots {
     let mut s = Slots {
         values: Vec::new(),
@@ -314,7 +341,7 @@ fn encode_network(
 ) -> Result<(), String> {
     if net.m() > MAX_M {
         return Err(format!(
-            "network `{}` has m = {} tendons (the GPU kernel handles m ≤ {MAX_M})",
+            "network `{}` has m = {} tendons (pass 1 on the device handles m ≤ {MAX_M})",
             net.name,
             net.m()
         ));
@@ -322,7 +349,7 @@ fn encode_network(
     let s = slots_of(net);
     if s.values.len() > MAX_SLOTS {
         return Err(format!(
-            "network `{}` has {} numbers (the GPU kernel holds ≤ {MAX_SLOTS})",
+            "network `{}` has {} numbers (pass 1 on the device holds ≤ {MAX_SLOTS})",
             net.name,
             s.values.len()
         ));
@@ -379,7 +406,7 @@ fn encode_network(
                 Target::TurnZ(_) => unreachable!("3-D networks are refused above"),
                 Target::Param(p) => {
                     let slots = param_slots(net, &s, p).ok_or_else(|| {
-                        format!("parameter {p:?} is not modelled by the GPU kernel")
+                        format!("parameter {p:?} is not modelled by pass 1 on the device")
                     })?;
                     for &(k, _) in &slots {
                         // Two different parameters on one number: the CPU applies
@@ -410,7 +437,7 @@ fn encode_network(
     Ok(())
 }
 
-/// Packs `study`, or says why the GPU kernel cannot evaluate it.
+/// Packs `study`, or says why the GPU engine cannot evaluate it.
 pub fn encode(study: &Study) -> Result<Encoded, String> {
     let codes: Vec<u32> = match study
         .evaluated()
@@ -421,44 +448,51 @@ pub fn encode(study: &Study) -> Result<Encoded, String> {
         Ok(c) => c,
         Err(m) => return Err(format!("the GPU kernel has no `{}`", m.name())),
     };
-    if let Some(net) = study.networks.iter().find(|n| n.planar().is_none()) {
-        return Err(format!(
-            "network `{}` is 3-D; the GPU kernel models planar chains only",
-            net.name()
-        ));
-    }
-    let n = study.n;
-    if n > MAX_N {
-        return Err(format!(
-            "n = {n} coordinates (the GPU kernel handles n ≤ {MAX_N})"
-        ));
-    }
     if study.axes.len() > MAX_AXES {
         return Err(format!(
             "{} axes (the GPU kernel handles ≤ {MAX_AXES})",
             study.axes.len()
         ));
     }
+    let layout = TableLayout::of(study)?;
+    let t_count = points_per_geometry(study);
+    if t_count > (u32::MAX / 2) as u64 {
+        return Err(format!(
+            "{t_count} points per geometry (the GPU kernel handles < 2³¹)"
+        ));
+    }
     let order = study.internal_order();
-    let mut cfg: Vec<u32> = vec![0; 4 * study.networks.len()];
+    let ngeo = order.len() - layout.nt as usize;
     let mut data: Vec<f32> = Vec::new();
-    let mut value_off = [0u32; 8];
+    let mut value_off = [0u32; MAX_AXES];
     for (k, &a) in order.iter().enumerate() {
         value_off[k] = data.len() as u32;
-        data.extend(study.axes[a].internal.iter().map(|v| *v as f32));
+        let values = &study.axes[a].internal;
+        if k >= ngeo {
+            if let Some(v) = values.iter().find(|v| v.abs() > F32_MAX_INPUT) {
+                return Err(format!(
+                    "axis `{}`: value {v:e} is beyond the f32 kernel's safe range (|x| ≤ {F32_MAX_INPUT:e})",
+                    study.axes[a].name
+                ));
+            }
+        }
+        data.extend(values.iter().map(|v| *v as f32));
     }
-    for (ni, net) in study.networks.iter().enumerate() {
-        let net = net.planar().expect("3-D networks are refused above");
-        encode_network(study, ni, net, &mut cfg, &mut data)?;
+    let mut cfg: Vec<u32> = vec![0; 4 * study.networks.len()];
+    let axis_words = data.len();
+    let device_pass1 = encode_networks(study, &mut cfg, &mut data);
+    if device_pass1.is_err() {
+        cfg.clear();
+        data.truncate(axis_words);
     }
-
-    check_f32_range(study, &data)?;
     let mask: u32 = codes.iter().map(|c| 1u32 << c).fold(0, |a, b| a | b);
     let slot_of = codes
         .iter()
         .map(|c| (mask & ((1u32 << c) - 1)).count_ones())
         .collect();
-    let mut t = Header {
+    let n = study.n;
+    let mut geo = GeoHeader {
+        ngeo: ngeo as u32,
         naxes: study.axes.len() as u32,
         n: n as u32,
         net_axis: order
@@ -467,35 +501,71 @@ pub fn encode(study: &Study) -> Result<Encoded, String> {
             .map(|p| p as u32)
             .unwrap_or(u32::MAX),
         metrics: mask,
-        nmetrics: codes.len() as u32,
         nnets: study.networks.len() as u32,
-        line_torque: u32::from(crate::engine::cpu::line_axis(study).is_some()),
-        per_inv: if crate::engine::cpu::line_axis(study).is_some() {
-            SEG
-        } else {
-            1
-        },
+        lay: layout,
+        ..Default::default()
+    };
+    let mut pts = PointHeader {
+        metrics: mask,
+        nmetrics: codes.len() as u32,
+        t_count: t_count as u32,
+        per_inv: PTS_PER_INV,
+        lay: layout,
         ..Default::default()
     };
     for (k, &a) in order.iter().enumerate() {
-        t.dims[k / 4][k % 4] = study.axes[a].len() as u32;
-        t.value_off[k / 4][k % 4] = value_off[k];
-        t.axis_pos[a / 4][a % 4] = k as u32;
+        geo.dims[k / 4][k % 4] = study.axes[a].len() as u32;
+        geo.value_off[k / 4][k % 4] = value_off[k];
+        geo.axis_pos[a / 4][a % 4] = k as u32;
+        if k >= ngeo {
+            let t = k - ngeo;
+            pts.tdims[t / 4][t % 4] = study.axes[a].len() as u32;
+            pts.toff[t / 4][t % 4] = value_off[k];
+        }
     }
-    for k in 0..n {
-        t.q0[k] = study.q0[k] as f32;
-        t.tau0[k] = study.tau0[k] as f32;
-        if let Some(b) = &study.torque_box {
-            t.box_center[k] = b.center[k] as f32;
-            t.box_half[k] = b.half[k] as f32;
+    if device_pass1.is_ok() {
+        for k in 0..n {
+            geo.q0[k] = study.q0[k] as f32;
+            geo.tau0[k] = study.tau0[k] as f32;
+            if let Some(b) = &study.torque_box {
+                geo.box_center[k] = b.center[k] as f32;
+                geo.box_half[k] = b.half[k] as f32;
+            }
         }
     }
     Ok(Encoded {
         cfg,
         data,
-        template: t,
+        geo,
+        pts,
+        layout,
+        t_count,
+        device_pass1,
         slot_of,
     })
+}
+
+/// The networks as data for pass 1 on the device (`cfg`, and their slots
+/// appended to `data`), or why the device cannot model them (the host then
+/// computes the table in f64).
+fn encode_networks(study: &Study, cfg: &mut Vec<u32>, data: &mut Vec<f32>) -> Result<(), String> {
+    if let Some(net) = study.networks.iter().find(|n| n.planar().is_none()) {
+        return Err(format!(
+            "network `{}` is 3-D; pass 1 on the device models planar chains only",
+            net.name()
+        ));
+    }
+    let n = study.n;
+    if n > MAX_N {
+        return Err(format!(
+            "n = {n} coordinates (pass 1 on the device handles n ≤ {MAX_N})"
+        ));
+    }
+    for (ni, net) in study.networks.iter().enumerate() {
+        let net = net.planar().expect("3-D networks are refused above");
+        encode_network(study, ni, net, cfg, data)?;
+    }
+    check_f32_range(study, data)
 }
 
 /// Largest magnitude of a number the f32 kernel is given. Within it the

@@ -1,22 +1,33 @@
-//! The GPU backend: `shaders/saturation.wgsl` evaluates every point of a
-//! chunk in f32 through wgpu 30, `shaders/reduce.wgsl` reduces runs of points
-//! that share a reduction cell, so a study with reductions reads back
-//! aggregates, not points.
+//! The GPU backend, in f32 through wgpu 30, two passes per dispatch
+//! (MATH.md §4.4):
+//! 1. **geometry**: once per geometry (grid point of the non-torque axes)
+//!    `G`, its rank test, the facets and the least-squares map, as one record
+//!    of the geometry table ([`table`]): on the device by
+//!    `shaders/geometry.wgsl` for the planar networks it models, else on the
+//!    host in f64 ([`table::cpu_records`]) and uploaded;
+//! 2. **points**: `shaders/points.wgsl`, per point, the torque-dependent part
+//!    only: a multiply-add and a max per facet row and tendon row.
 //!
-//! Points the kernel does not trust in f32 (G rank deficient or close to it, a
-//! tendon near zero length, a model a parameter made invalid) are listed by
-//! the kernel and evaluated here by the f64 CPU path ([`super::cpu::eval_values`]),
-//! so infeasible points and rank decisions are always the reference's.
+//! `shaders/reduce.wgsl` then reduces runs of points that share a reduction
+//! cell, so a study with reductions reads back aggregates, not points.
+//!
+//! Points the kernel does not trust in f32 (their geometry's `G` rank
+//! deficient or close to it, a tendon near zero length, a model a parameter
+//! made invalid) are listed by pass 2 and evaluated here by the f64 CPU path
+//! ([`super::cpu::eval_values`]), so infeasible points and rank decisions are
+//! always the reference's.
 //!
 //! Chunks are split into dispatches that respect the adapter's limits
-//! (storage binding size, workgroups per dimension: 2-D dispatch).
+//! (storage binding size for the values and the table, workgroups per
+//! dimension: 2-D dispatch).
 
 pub mod encode;
+pub mod table;
 
 use super::cpu::{eval_values, reduce_values};
 use super::{kept_axes, Agg, Backend, BackendError, Chunk, FieldData, FieldSink, Odometer};
 use crate::study::Study;
-use encode::{encode, Encoded, Header, RunAgg, RunHeader};
+use encode::{encode, Encoded, RunAgg, RunHeader};
 use std::sync::Mutex;
 use std::time::Instant;
 use wgpu::util::DeviceExt;
@@ -26,9 +37,19 @@ use wgpu::util::DeviceExt;
 /// and the tolerance `rank::recheck` re-checks near-ties within.
 pub const F32_VALUE_RTOL: f64 = 1e-4;
 
-pub const SATURATION_WGSL: &str = include_str!("../../../shaders/saturation.wgsl");
+pub const GEOMETRY_WGSL: &str = include_str!("../../../shaders/geometry.wgsl");
+pub const POINTS_WGSL: &str = include_str!("../../../shaders/points.wgsl");
 pub const REDUCE_WGSL: &str = include_str!("../../../shaders/reduce.wgsl");
-/// Workgroup size (`WG` of both kernels).
+/// Every shader, by file name (the layout and constant tests walk them).
+pub const SHADERS: [(&str, &str); 3] = [
+    ("geometry.wgsl", GEOMETRY_WGSL),
+    ("points.wgsl", POINTS_WGSL),
+    ("reduce.wgsl", REDUCE_WGSL),
+];
+/// The variable that caps the storage binding size the GPU engine uses
+/// (bytes), below the adapter's own limit.
+pub const MAX_BINDING_VAR: &str = "TAUT_GPU_MAX_BINDING";
+/// Workgroup size (`WG` of the kernels).
 const WG: u64 = encode::WG as u64;
 /// Runs shorter than this are reduced on the host from read-back values.
 pub const MIN_GPU_RUN: u64 = 64;
@@ -36,8 +57,10 @@ pub const MIN_GPU_RUN: u64 = 64;
 use encode::BIG;
 
 struct Pipelines {
-    sat: wgpu::ComputePipeline,
-    sat_layout: wgpu::BindGroupLayout,
+    geo: wgpu::ComputePipeline,
+    geo_layout: wgpu::BindGroupLayout,
+    pts: wgpu::ComputePipeline,
+    pts_layout: wgpu::BindGroupLayout,
     red: wgpu::ComputePipeline,
     red_layout: wgpu::BindGroupLayout,
 }
@@ -53,11 +76,17 @@ struct StudyBuffers {
 /// Time spent, for the benchmark: kernels vs uploads and readbacks.
 #[derive(Clone, Copy, Debug, Default)]
 pub struct Timings {
+    /// Both passes and the reductions, on the device.
     pub dispatch_seconds: f64,
     pub transfer_seconds: f64,
+    /// Host path (points handed back) and assembling the results.
     pub host_seconds: f64,
+    /// Pass 1 on the host, for studies the device cannot model.
+    pub table_seconds: f64,
     pub points: u64,
     pub cpu_points: u64,
+    /// Geometries whose table the host computed.
+    pub host_tables: u64,
 }
 
 /// Why no GPU backend was opened.
@@ -93,8 +122,6 @@ pub struct GpuBackend {
     pipes: Pipelines,
     state: Mutex<Option<StudyBuffers>>,
     timings: Mutex<Timings>,
-    /// Points per invocation along a torque line, as compiled into the kernel.
-    seg: u32,
 }
 
 /// Storage/uniform binding-layout entry for binding `i`.
@@ -148,8 +175,19 @@ fn pipeline(
     (p, bgl)
 }
 
-/// The binding kinds of `saturation.wgsl` and `reduce.wgsl`, in binding order.
-pub fn saturation_bindings() -> Vec<wgpu::BufferBindingType> {
+/// The binding kinds of `geometry.wgsl`, `points.wgsl` and `reduce.wgsl`,
+/// in binding order.
+pub fn geometry_bindings() -> Vec<wgpu::BufferBindingType> {
+    use wgpu::BufferBindingType as B;
+    vec![
+        B::Uniform,
+        B::Storage { read_only: true },
+        B::Storage { read_only: true },
+        B::Storage { read_only: false },
+    ]
+}
+
+pub fn points_bindings() -> Vec<wgpu::BufferBindingType> {
     use wgpu::BufferBindingType as B;
     vec![
         B::Uniform,
@@ -197,6 +235,13 @@ impl GpuBackend {
         };
         let info = adapter.get_info();
         let limits = adapter.limits();
+        let mut used = limits.clone();
+        if let Some(cap) = std::env::var(MAX_BINDING_VAR)
+            .ok()
+            .and_then(|v| v.trim().parse::<u64>().ok())
+        {
+            used.max_storage_buffer_binding_size = used.max_storage_buffer_binding_size.min(cap);
+        }
         let (device, queue) = pollster::block_on(adapter.request_device(&wgpu::DeviceDescriptor {
             label: Some("taut"),
             required_limits: limits.clone(),
@@ -204,17 +249,8 @@ impl GpuBackend {
         }))
         .map_err(|e| OpenError::Device(format!("cannot open a device on {}: {e}", info.name)))?;
         let scope = device.push_error_scope(wgpu::ErrorFilter::Validation);
-        let seg = if info.device_type == wgpu::DeviceType::Cpu {
-            encode::SEG_CPU_ADAPTER
-        } else {
-            encode::SEG
-        };
-        let (sat, sat_layout) = pipeline(
-            &device,
-            "saturation",
-            &encode::saturation_source(seg),
-            &saturation_bindings(),
-        );
+        let (geo, geo_layout) = pipeline(&device, "geometry", GEOMETRY_WGSL, &geometry_bindings());
+        let (pts, pts_layout) = pipeline(&device, "points", POINTS_WGSL, &points_bindings());
         let (red, red_layout) = pipeline(&device, "reduce", REDUCE_WGSL, &reduce_bindings());
         if let Some(e) = pollster::block_on(scope.pop()) {
             return Err(OpenError::Device(format!(
@@ -226,16 +262,17 @@ impl GpuBackend {
             device,
             queue,
             info,
-            limits,
+            limits: used,
             pipes: Pipelines {
-                sat,
-                sat_layout,
+                geo,
+                geo_layout,
+                pts,
+                pts_layout,
                 red,
                 red_layout,
             },
             state: Mutex::new(None),
             timings: Mutex::new(Timings::default()),
-            seg,
         })
     }
 
@@ -257,9 +294,38 @@ impl GpuBackend {
         )
     }
 
-    /// Whether the kernel can evaluate `study` (else: why not).
+    /// Whether the kernels can evaluate `study` at all (else: why not); see
+    /// [`GpuBackend::fits`] for this adapter's limits.
     pub fn supports(study: &Study) -> Result<(), String> {
         encode(study).map(|_| ())
+    }
+
+    /// Whether `study`'s geometry table fits this adapter's storage binding
+    /// (a few geometries per dispatch); else which limit it exceeds.
+    pub fn fits(&self, study: &Study) -> Result<(), String> {
+        let lay = table::TableLayout::of(study)?;
+        let binding = self.binding_limit();
+        if 3 * lay.bytes() > binding {
+            return Err(format!(
+                "a geometry's table takes {} bytes ({} facet rows of {} words); three of them exceed the adapter's max_storage_buffer_binding_size of {binding} bytes{}",
+                lay.bytes(),
+                (lay.stride - lay.facet_at) / lay.facet_row.max(1),
+                lay.facet_row,
+                if std::env::var_os(MAX_BINDING_VAR).is_some() {
+                    format!(" (capped by {MAX_BINDING_VAR})")
+                } else {
+                    String::new()
+                }
+            ));
+        }
+        Ok(())
+    }
+
+    /// Largest storage binding the engine uses (bytes).
+    fn binding_limit(&self) -> u64 {
+        self.limits
+            .max_storage_buffer_binding_size
+            .min(self.limits.max_buffer_size)
     }
 
     pub fn timings(&self) -> Timings {
@@ -270,15 +336,16 @@ impl GpuBackend {
         *self.timings.lock().expect("timings") = Timings::default();
     }
 
-    /// Most points one dispatch may cover, from the adapter's limits.
-    fn max_dispatch_points(&self, nmetrics: u64) -> u64 {
-        let binding = self
-            .limits
-            .max_storage_buffer_binding_size
-            .min(self.limits.max_buffer_size);
-        let by_binding = binding / (4 * nmetrics.max(1));
+    /// Most points one dispatch may cover, from the adapter's limits: the
+    /// values, and the table of the geometries they touch (at most
+    /// `len / T + 2`), must each fit one storage binding.
+    fn max_dispatch_points(&self, enc: &Encoded, nmetrics: u64) -> u64 {
+        let binding = self.binding_limit();
+        let by_values = binding / (4 * nmetrics.max(1));
+        let geometries = (binding / enc.layout.bytes()).saturating_sub(2).max(1);
+        let by_table = geometries.saturating_mul(enc.t_count);
         let by_groups = self.limits.max_compute_workgroups_per_dimension as u64 * WG * 1024;
-        by_binding.min(by_groups).clamp(WG, 1 << 22)
+        by_values.min(by_table).min(by_groups).clamp(1, 1 << 22)
     }
 
     fn storage(&self, label: &str, size: u64, usage: wgpu::BufferUsages) -> wgpu::Buffer {
@@ -331,12 +398,12 @@ impl GpuBackend {
 
     /// Evaluates internal points `start..end` in one submission.
     ///
-    /// One function on purpose (about 190 lines): it records a single
-    /// command encoder — the header, bind groups, the saturation dispatch,
+    /// One function on purpose (about 230 lines): it records a single
+    /// command encoder — the headers, the table, bind groups, both passes,
     /// the reduction passes and the read-backs — whose buffers must all
     /// live until the submission completes; split, each step would have to
     /// hand every buffer back to the next.
-    /// WGSL twin: `main` of `shaders/saturation.wgsl` (and of `reduce.wgsl`).
+    /// WGSL twin: `main` of `shaders/geometry.wgsl`, `points.wgsl` and `reduce.wgsl`.
     fn eval_range(
         &self,
         study: &Study,
@@ -346,29 +413,72 @@ impl GpuBackend {
     ) -> Result<SubResult, BackendError> {
         let len = end - start;
         let enc = &sb.enc;
-        let nmetrics = enc.template.nmetrics as u64;
+        let nmetrics = enc.pts.nmetrics as u64;
         let order = study.internal_order();
-        let od = Odometer::new(&study.axes, &order, start);
-        let groups = len.div_ceil(enc.template.per_inv as u64).div_ceil(WG);
-        let gx = groups
-            .min(self.limits.max_compute_workgroups_per_dimension as u64)
-            .max(1);
-        let gy = groups.div_ceil(gx);
-        let mut hdr: Header = enc.template;
+        let max_groups = self.limits.max_compute_workgroups_per_dimension as u64;
+        // 2-D dispatch of `items` invocations: (groups along x, along y)
+        let grid = |items: u64| {
+            let groups = items.div_ceil(WG);
+            let gx = groups.min(max_groups).max(1);
+            (gx, groups.div_ceil(gx))
+        };
+        // the geometries this range touches, and its first point's offset in the first
+        let t = enc.t_count;
+        let (g_first, g_last) = (start / t, (end - 1) / t);
+        let geometries = g_last - g_first + 1;
+        let table_bytes = geometries * enc.layout.bytes();
+        use wgpu::BufferUsages as U;
+        let t_up = Instant::now();
+        let mut host_table = 0.0;
+        let (table, geo_pass) = match &enc.device_pass1 {
+            Ok(()) => {
+                let od = Odometer::new(&study.axes, &order, g_first * t);
+                let mut h = enc.geo;
+                h.count = geometries as u32;
+                let (gx, gy) = grid(geometries);
+                h.groups_x = gx as u32;
+                for (k, &d) in od.idx.iter().enumerate() {
+                    h.start_digits[k / 4][k % 4] = d as u32;
+                }
+                let table = self.storage("table", table_bytes, U::STORAGE);
+                let header = self
+                    .device
+                    .create_buffer_init(&wgpu::util::BufferInitDescriptor {
+                        label: Some("geometry header"),
+                        contents: bytemuck::bytes_of(&h),
+                        usage: U::UNIFORM,
+                    });
+                (table, Some((header, gx, gy)))
+            }
+            Err(_) => {
+                let t_host = Instant::now();
+                let records = table::cpu_records(study, &enc.layout, g_first, geometries);
+                host_table = t_host.elapsed().as_secs_f64();
+                let table = self
+                    .device
+                    .create_buffer_init(&wgpu::util::BufferInitDescriptor {
+                        label: Some("table"),
+                        contents: bytemuck::cast_slice(&records),
+                        usage: U::STORAGE,
+                    });
+                (table, None)
+            }
+        };
+        let mut hdr = enc.pts;
+        if self.info.device_type == wgpu::DeviceType::Cpu {
+            hdr.per_inv = encode::PTS_PER_INV_CPU_ADAPTER;
+        }
+        let (gx, gy) = grid(len.div_ceil(hdr.per_inv as u64));
         hdr.chunk_len = len as u32;
         hdr.groups_x = gx as u32;
-        for (k, &d) in od.idx.iter().enumerate() {
-            hdr.start_digits[k / 4][k % 4] = d as u32;
-        }
-        let t_up = Instant::now();
+        hdr.r0 = (start - g_first * t) as u32;
         let header = self
             .device
             .create_buffer_init(&wgpu::util::BufferInitDescriptor {
-                label: Some("header"),
+                label: Some("points header"),
                 contents: bytemuck::bytes_of(&hdr),
-                usage: wgpu::BufferUsages::UNIFORM,
+                usage: U::UNIFORM,
             });
-        use wgpu::BufferUsages as U;
         let out = self.storage("values", 4 * nmetrics * len, U::STORAGE | U::COPY_SRC);
         let status = self.storage("status", 4 * len, U::STORAGE | U::COPY_SRC);
         let list = self
@@ -378,7 +488,7 @@ impl GpuBackend {
                 contents: bytemuck::cast_slice(&vec![0u32; len as usize + 1]),
                 usage: U::STORAGE | U::COPY_SRC,
             });
-        let mut upload = t_up.elapsed().as_secs_f64();
+        let mut upload = t_up.elapsed().as_secs_f64() - host_table;
 
         let scope = self.device.push_error_scope(wgpu::ErrorFilter::Validation);
         let oom = self.device.push_error_scope(wgpu::ErrorFilter::OutOfMemory);
@@ -397,9 +507,16 @@ impl GpuBackend {
                 entries: &entries,
             })
         };
-        let sat_bg = bind(
-            &self.pipes.sat_layout,
-            &[&header, &sb.cfg, &sb.data, &out, &status, &list],
+        let geo_bg = geo_pass.as_ref().map(|(h, gx, gy)| {
+            (
+                bind(&self.pipes.geo_layout, &[h, &sb.cfg, &sb.data, &table]),
+                *gx,
+                *gy,
+            )
+        });
+        let pts_bg = bind(
+            &self.pipes.pts_layout,
+            &[&header, &table, &sb.data, &out, &status, &list],
         );
         let evaluated = study.evaluated();
         // GPU reductions: runs of the trailing internal axes that the reduction covers.
@@ -456,8 +573,13 @@ impl GpuBackend {
         let mut encoder = self.device.create_command_encoder(&Default::default());
         {
             let mut pass = encoder.begin_compute_pass(&Default::default());
-            pass.set_pipeline(&self.pipes.sat);
-            pass.set_bind_group(0, &sat_bg, &[]);
+            if let Some((bg, gx, gy)) = &geo_bg {
+                pass.set_pipeline(&self.pipes.geo);
+                pass.set_bind_group(0, bg, &[]);
+                pass.dispatch_workgroups(*gx as u32, *gy as u32, 1);
+            }
+            pass.set_pipeline(&self.pipes.pts);
+            pass.set_bind_group(0, &pts_bg, &[]);
             pass.dispatch_workgroups(gx as u32, gy as u32, 1);
             for (nruns, rgx, _, _, bg) in gpu_runs.iter().flatten() {
                 pass.set_pipeline(&self.pipes.red);
@@ -523,6 +645,8 @@ impl GpuBackend {
             first_lens: gpu_runs.iter().map(|g| g.as_ref().map(|g| g.2)).collect(),
             dispatch,
             transfer: upload,
+            host_table,
+            host_tables: if geo_pass.is_none() { geometries } else { 0 },
         })
     }
 }
@@ -539,6 +663,8 @@ struct SubResult {
     first_lens: Vec<Option<u64>>,
     dispatch: f64,
     transfer: f64,
+    host_table: f64,
+    host_tables: u64,
 }
 
 impl Backend for GpuBackend {
@@ -561,10 +687,8 @@ impl Backend for GpuBackend {
             .lock()
             .map_err(|_| BackendError::Device("GPU state poisoned".into()))?;
         if state.as_ref().is_none_or(|s| s.hash != study.hash) {
-            let mut enc = encode(study).map_err(BackendError::Device)?;
-            if enc.template.per_inv > 1 {
-                enc.template.per_inv = self.seg;
-            }
+            let enc = encode(study).map_err(BackendError::Device)?;
+            self.fits(study).map_err(BackendError::Device)?;
             let mk = |label: &str, bytes: &[u8]| {
                 self.device
                     .create_buffer_init(&wgpu::util::BufferInitDescriptor {
@@ -585,7 +709,7 @@ impl Backend for GpuBackend {
         let sb = state.as_ref().expect("set above");
         let evaluated = study.evaluated();
         let nmetrics = evaluated.len() as u64;
-        let step = self.max_dispatch_points(nmetrics);
+        let step = self.max_dispatch_points(&sb.enc, nmetrics);
         let mut fields: Vec<FieldData> = study
             .fields
             .iter()
@@ -677,6 +801,8 @@ impl Backend for GpuBackend {
             t.dispatch_seconds += sub.dispatch;
             t.transfer_seconds += sub.transfer;
             t.host_seconds += t_host.elapsed().as_secs_f64();
+            t.table_seconds += sub.host_table;
+            t.host_tables += sub.host_tables;
             t.points += sub.len;
             t.cpu_points += sub.cpu_points.len() as u64;
             s = e;

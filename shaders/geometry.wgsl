@@ -1,18 +1,23 @@
-// Saturation of planar tendon networks at every grid point of a chunk, in f32.
+// Pass 1 of the GPU engine: one invocation per geometry (a grid point of
+// the non-torque axes) builds G of a planar network in f32, tests its rank,
+// enumerates the facets of MATH.md §4 and writes the geometry's record of the
+// table that pass 2 (points.wgsl) reads for every torque of it. The record's
+// layout is src/engine/gpu/table.rs (`TableLayout`, the `T_*` offsets).
 //
 // Mirrors, step for step, the f64 reference in Rust:
-//   decode_point      ↔ engine::Odometer (chunk start digits + local offset)
-//   apply bindings    ↔ engine::cpu::point_model / torque_parts (bound slots start from 0)
+//   decode (start digits + geometry offset) ↔ engine::Odometer
+//   apply bindings    ↔ engine::cpu::point_model / geometry_torque (bound slots start from 0)
 //   node_kinematics   ↔ model::Network::node_kinematics
 //   coupling          ↔ model::Network::coupling (virtual work, pulley columns r_k − r_{k+1})
-//   s_inf_facets      ↔ saturation::gauge::for_each_normal + Facets::s_inf (MATH.md §4)
-//   least_squares     ↔ saturation::Prepared::s_ls (t₂ = t_d + G⁺(τ − G t_d))
-//   worst_case/alpha  ↔ saturation::Prepared::worst_case / alpha (MATH.md §6)
+//   write_facets      ↔ saturation::gauge::for_each_normal + enumerate_facets
+//   write_ls          ↔ saturation::Prepared's ls_offset, ls_matrix
+//   main              ↔ engine::gpu::table::cpu_records (the host's pass 1)
 //
 // The network is data: `cfg` (u32) holds its structure, `data` (f32) its
-// numbers ("slots") and the axis values; see src/engine/gpu/encode.rs for the
-// layout. Points whose G is rank deficient (or numerically close to it) are not
-// evaluated here: they get STATUS_CPU and the host evaluates them in f64.
+// numbers ("slots") and the axis values; see src/engine/gpu/encode.rs. A
+// geometry whose G is rank deficient (or numerically close to it), has a
+// (nearly) zero-length tendon or an invalid parameter gets FLAG_HOST: the
+// host evaluates its points in f64.
 
 // Every `const` below has a Rust twin of the same name and value in
 // src/engine/gpu/encode.rs (`WGSL_CONSTANTS`); tests/it/gpu_layout.rs parses
@@ -23,45 +28,48 @@ const MAX_SLOTS: u32 = 128u;
 const MAX_AXES: u32 = 8u;
 const WG: u32 = 64u;
 
-const STATUS_OK: u32 = 0u;
-const STATUS_CPU: u32 = 2u;
+// record head (table::T_*)
+const T_FLAG: u32 = 0u;
+const T_NF: u32 = 1u;
+const T_FY_MIN: u32 = 2u;
+const T_K1: u32 = 3u;
+const T_K2: u32 = 4u;
+const T_HEAD: u32 = 8u;
+const FLAG_HOST: f32 = 1.0;
 
-// metric codes = bit positions of Header.metrics, also the output order
-const M_S_INF: u32 = 0u;
-const M_S_LS: u32 = 1u;
-const M_RATIO: u32 = 2u;
-const M_MARGIN: u32 = 3u;
-const M_WORST: u32 = 4u;
-const M_ALPHA: u32 = 5u;
-const M_BOUND: u32 = 6u;
 
-// f32 has no infinity literal in WGSL; the host maps values ≥ BIG to +∞
-// (encode::BIG, read in GpuBackend::eval_chunk_into).
-const BIG: f32 = 3.0e38;
 // Relative tolerances of the f32 rank test (rows of G after Gram–Schmidt), of
 // a vanishing facet normal and of a near-zero tendon length; stricter than f32
-// rounding by ~1000×, so a point the GPU keeps is well conditioned. They differ
-// on purpose from the f64 reference's (saturation::decomp::RANK_RTOL = 1e-9,
-// model::ZERO_LENGTH_RTOL = 1e-12): a point inside the gap goes to the host,
-// which decides it in f64 (encode::RANK_RTOL, FACET_RTOL, LEN_RTOL).
+// rounding by ~1000×, so a geometry the GPU keeps is well conditioned. They
+// differ on purpose from the f64 reference's (saturation::decomp::RANK_RTOL =
+// 1e-9, model::ZERO_LENGTH_RTOL = 1e-12): a geometry inside the gap goes to
+// the host, which decides it in f64 (encode::RANK_RTOL, FACET_RTOL, LEN_RTOL).
 const RANK_RTOL: f32 = 1e-4;
 const FACET_RTOL: f32 = 1e-5;
 const LEN_RTOL: f32 = 1e-4;
 
-struct Header {
-    chunk_len: u32,
+// Where each part of a record lives (Rust twin: table::TableLayout).
+struct Layout {
+    stride: u32,
+    nt: u32,
+    n: u32,
+    m_max: u32,
+    ls_at: u32,
+    facet_at: u32,
+    facet_row: u32,
+    boxed: u32,
+}
+
+struct GeoHeader {
+    count: u32,             // geometries of this dispatch
+    ngeo: u32,              // geometry axes: internal positions 0..ngeo
     naxes: u32,
     n: u32,
     net_axis: u32,          // internal position of the network axis, 0xffffffff if none
-    metrics: u32,           // bit mask of metric codes to write
-    nmetrics: u32,
     groups_x: u32,          // workgroups along x of the 2-D dispatch
+    metrics: u32,           // bit mask of metric codes
     nnets: u32,
-    per_inv: u32,           // points per invocation (SEG along a torque line, else 1)
-    line_torque: u32,       // 1 when the last internal axis is a torque axis
-    _pad0: u32,
-    _pad1: u32,
-    start_digits: array<vec4<u32>, 2>,  // chunk start, per internal axis
+    start_digits: array<vec4<u32>, 2>,  // digits of the first geometry, per internal axis
     dims: array<vec4<u32>, 2>,          // axis lengths, internal order
     value_off: array<vec4<u32>, 2>,     // offset of each axis' values in `data`
     axis_pos: array<vec4<u32>, 2>,      // internal position of each user axis
@@ -69,14 +77,13 @@ struct Header {
     box_half: vec4<f32>,
     q0: vec4<f32>,
     tau0: vec4<f32>,
+    lay: Layout,
 }
 
-@group(0) @binding(0) var<uniform> hdr: Header;
+@group(0) @binding(0) var<uniform> hdr: GeoHeader;
 @group(0) @binding(1) var<storage, read> cfg: array<u32>;
 @group(0) @binding(2) var<storage, read> data: array<f32>;
-@group(0) @binding(3) var<storage, read_write> out: array<f32>;
-@group(0) @binding(4) var<storage, read_write> status: array<u32>;
-@group(0) @binding(5) var<storage, read_write> cpu_list: array<atomic<u32>>;
+@group(0) @binding(3) var<storage, read_write> table: array<f32>;
 
 // Component i of a vec4 (no Rust twin: indexing a Vec).
 fn v4(a: vec4<f32>, i: u32) -> f32 {
@@ -87,7 +94,9 @@ fn v4(a: vec4<f32>, i: u32) -> f32 {
 // Per-invocation state.
 var<private> slots: array<f32, 128>;
 var<private> q: array<f32, 4>;
-var<private> tau: array<f32, 4>;
+// sin and cos of each coordinate, once per geometry (every bar angle is a coordinate)
+var<private> sin_q: array<f32, 4>;
+var<private> cos_q: array<f32, 4>;
 var<private> g: array<f32, 64>;     // G, column-major: g[j * 4 + k] = G[k, j]
 var<private> fy: array<f32, 16>;
 var<private> jac_a: array<vec2<f32>, 4>;
@@ -123,8 +132,7 @@ fn node_kinematics(s: u32, node: u32, which: u32) -> vec2<f32> {
         p = vec2<f32>(slot_at(base_slot), slot_at(base_slot + 1u));
         for (var k = 0u; k < bar; k++) {
             let len = slot_at(base_slot + 2u + k);
-            let th = q[off + k];
-            let sc = vec2<f32>(sin(th), cos(th));
+            let sc = vec2<f32>(sin_q[off + k], cos_q[off + k]);
             p += len * vec2<f32>(sc.y, sc.x);
             jac[off + k] = len * vec2<f32>(-sc.x, sc.y);
         }
@@ -133,9 +141,8 @@ fn node_kinematics(s: u32, node: u32, which: u32) -> vec2<f32> {
             x = x * slot_at(base_slot + 2u + bar);
         }
         let y = slot_at(cfg[e + 5u]);
-        let th = q[off + bar];
-        let sn = sin(th);
-        let cs = cos(th);
+        let sn = sin_q[off + bar];
+        let cs = cos_q[off + bar];
         p += vec2<f32>(x * cs - y * sn, x * sn + y * cs);
         jac[off + bar] = vec2<f32>(-x * sn - y * cs, x * cs - y * sn);
     }
@@ -224,91 +231,6 @@ fn facet_normal(n: u32, i0: u32, i1: u32, i2: u32) -> vec4<f32> {
     );
 }
 
-// Per-point results of a segment (points along the torque line share G).
-// The host sets SEG per adapter when it compiles the kernel (GpuBackend::open:
-// 16 on GPUs, 64 on CPU adapters such as lavapipe, where the per-invocation
-// geometry dominates); the line below is the pattern it replaces.
-const SEG: u32 = 16u;
-var<private> seg_tau: array<vec4<f32>, SEG>;
-var<private> seg_s: array<f32, SEG>;
-var<private> seg_worst: array<f32, SEG>;
-var<private> seg_alpha: array<f32, SEG>;
-
-// S∞ = max_F |cᵀb| / h_F over the facet normals, with the box metrics from
-// the same normals (MATH.md §4, §6), for the `cnt` torques of the segment:
-// each normal is computed once and applied to every torque (as the CPU's
-// Prepared::s_inf_line). False when no facet has h > 0 (G rank deficient:
-// the host evaluates the points).
-// Rust twins: saturation::Prepared::s_inf_line (Facets::s_inf), worst_case, alpha.
-fn s_inf_facets(n: u32, m: u32, cnt: u32, gtd: vec4<f32>, want_box: bool) -> bool {
-    var ok = false;
-    for (var j = 0u; j < cnt; j++) {
-        seg_s[j] = 0.0;
-        seg_worst[j] = 0.0;
-        seg_alpha[j] = BIG;
-    }
-    let k = n - 1u;
-    var idx = vec3<u32>(0u, 1u, 2u);
-    var col_norm: array<f32, 16>;
-    var total = 0.0;
-    for (var j = 0u; j < m; j++) {
-        col_norm[j] = length(ghat(j));
-        total += col_norm[j];
-    }
-    loop {
-        var scale = 1.0;
-        if (k >= 1u) { scale *= col_norm[idx.x]; }
-        if (k >= 2u) { scale *= col_norm[idx.y]; }
-        if (k >= 3u) { scale *= col_norm[idx.z]; }
-        let y = facet_normal(n, idx.x, idx.y, idx.z);
-        let ny = length(y);
-        if (ny > FACET_RTOL * scale && scale > 0.0) {
-            let c = y / ny;
-            var h = 0.0;
-            for (var j = 0u; j < m; j++) {
-                h += abs(dot(c, ghat(j)));
-            }
-            if (h > FACET_RTOL * total) {
-                ok = true;
-                let ct = c / h;
-                let o = dot(ct, gtd);
-                let spread = dot(abs(ct), hdr.box_half);
-                for (var j = 0u; j < cnt; j++) {
-                    // b = τ − G t_d
-                    seg_s[j] = max(seg_s[j], abs(dot(ct, seg_tau[j]) - o));
-                    if (want_box) {
-                        let mid = dot(ct, seg_tau[j] + hdr.box_center);
-                        seg_worst[j] = max(seg_worst[j], abs(mid - o) + spread);
-                        if (abs(o) >= 1.0) {
-                            seg_alpha[j] = 0.0;
-                        } else {
-                            let wp = mid + spread;
-                            let wm = mid - spread;
-                            if (wp > 0.0) { seg_alpha[j] = min(seg_alpha[j], (1.0 + o) / wp); }
-                            if (wm < 0.0) { seg_alpha[j] = min(seg_alpha[j], (1.0 - o) / -wm); }
-                        }
-                    }
-                }
-            }
-        }
-        // next (n−1)-subset of 0..m in lexicographic order (saturation::gauge::next_subset)
-        if (k == 0u) { break; }
-        if (k == 1u) {
-            if (idx.x + 1u < m) { idx.x += 1u; } else { break; }
-        } else if (k == 2u) {
-            if (idx.y + 1u < m) { idx.y += 1u; }
-            else if (idx.x + 2u < m) { idx.x += 1u; idx.y = idx.x + 1u; }
-            else { break; }
-        } else {
-            if (idx.z + 1u < m) { idx.z += 1u; }
-            else if (idx.y + 2u < m) { idx.y += 1u; idx.z = idx.y + 1u; }
-            else if (idx.x + 3u < m) { idx.x += 1u; idx.y = idx.x + 1u; idx.z = idx.x + 2u; }
-            else { break; }
-        }
-    }
-    return ok;
-}
-
 // Rows of G orthonormalised by modified Gram–Schmidt, twice (G = L Q):
 // q_rows[i] (length m) and L lower-triangular. False when a row falls below
 // RANK_RTOL of its norm, or of the network size (G not of full row rank).
@@ -379,43 +301,130 @@ fn pinv_apply(n: u32, m: u32, v: vec4<f32>) {
     }
 }
 
-// Hands the point to the host (f64): listed in cpu_list, values not written.
-// Rust twin: the loop over `cpu_points` in GpuBackend::eval_chunk_into
-// (engine::cpu::eval_values).
-fn to_cpu(local: u32) {
-    status[local] = STATUS_CPU;
-    let at = atomicAdd(&cpu_list[0], 1u);
-    atomicStore(&cpu_list[at + 1u], local);
+
+// Torque of the geometry (τ_b) and the direction of each torque axis
+// (Rust twin: engine::cpu::geometry_torque).
+var<private> tau_b: vec4<f32>;
+var<private> dirs: array<vec4<f32>, 8>;
+
+// Writes the facet rows at `rec` and returns their number (0: no facet has
+// h > 0, G rank deficient: the host evaluates the geometry). Each row:
+// A = c̃ᵀτ_b − o, D_a = c̃ᵀd_a, and with a box C = c̃ᵀc_box, O = o, W = |c̃|ᵀh_box.
+// Rust twin: saturation::gauge::for_each_normal + enumerate_facets, and
+// table::fill's facet rows.
+fn write_facets(rec: u32, n: u32, m: u32, gtd: vec4<f32>) -> u32 {
+    let k = n - 1u;
+    var idx = vec3<u32>(0u, 1u, 2u);
+    var col_norm: array<f32, 16>;
+    var total = 0.0;
+    for (var j = 0u; j < m; j++) {
+        col_norm[j] = length(ghat(j));
+        total += col_norm[j];
+    }
+    let nt = hdr.lay.nt;
+    var nf = 0u;
+    loop {
+        var scale = 1.0;
+        if (k >= 1u) { scale *= col_norm[idx.x]; }
+        if (k >= 2u) { scale *= col_norm[idx.y]; }
+        if (k >= 3u) { scale *= col_norm[idx.z]; }
+        let y = facet_normal(n, idx.x, idx.y, idx.z);
+        let ny = length(y);
+        if (ny > FACET_RTOL * scale && scale > 0.0) {
+            let c = y / ny;
+            var h = 0.0;
+            for (var j = 0u; j < m; j++) {
+                h += abs(dot(c, ghat(j)));
+            }
+            if (h > FACET_RTOL * total) {
+                let ct = c / h;
+                let o = dot(ct, gtd);
+                let row = rec + hdr.lay.facet_at + nf * hdr.lay.facet_row;
+                table[row] = dot(ct, tau_b) - o;
+                for (var a = 0u; a < nt; a++) {
+                    table[row + 1u + a] = dot(ct, dirs[a]);
+                }
+                if (hdr.lay.boxed == 1u) {
+                    table[row + 1u + nt] = dot(ct, hdr.box_center);
+                    table[row + 2u + nt] = o;
+                    table[row + 3u + nt] = dot(abs(ct), hdr.box_half);
+                }
+                nf += 1u;
+            }
+        }
+        // next (n−1)-subset of 0..m in lexicographic order (saturation::gauge::next_subset)
+        if (k == 0u) { break; }
+        if (k == 1u) {
+            if (idx.x + 1u < m) { idx.x += 1u; } else { break; }
+        } else if (k == 2u) {
+            if (idx.y + 1u < m) { idx.y += 1u; }
+            else if (idx.x + 2u < m) { idx.x += 1u; idx.y = idx.x + 1u; }
+            else { break; }
+        } else {
+            if (idx.z + 1u < m) { idx.z += 1u; }
+            else if (idx.y + 2u < m) { idx.y += 1u; idx.z = idx.y + 1u; }
+            else if (idx.x + 3u < m) { idx.x += 1u; idx.y = idx.x + 1u; idx.z = idx.x + 2u; }
+            else { break; }
+        }
+    }
+    return nf;
 }
 
-// Rust twins: encode::metric_code (the codes) and encode's `slot_of` (the slot).
-fn write_metric(code: u32, local: u32, v: f32) {
-    if ((hdr.metrics & (1u << code)) == 0u) {
+// The least-squares rows (D t₂ − e = D G⁺ (τ − G t_d), affine in the torque
+// axes' values) and the §4 bound constants k₁ = ‖D G⁺ G t_d‖∞, k₂ = ‖D G⁺‖∞.
+// Rust twin: the ls_offset / ls_matrix of saturation::Prepared, table::fill's rows.
+fn write_ls(rec: u32, n: u32, m: u32, gtd: vec4<f32>) {
+    let nt = hdr.lay.nt;
+    // column k of D G⁺ is D G⁺ e_k; rows of D G⁺ applied to τ_b − G t_d and d_a
+    var dp: array<vec4<f32>, 16>;   // dp[j] = row j of D G⁺ (n entries)
+    for (var k = 0u; k < n; k++) {
+        var e = vec4<f32>(0.0);
+        e[k] = 1.0;
+        pinv_apply(n, m, e);
+        for (var j = 0u; j < m; j++) {
+            dp[j][k] = 2.0 * pinv_out[j] / fy[j];
+        }
+    }
+    var k1 = 0.0;
+    var k2 = 0.0;
+    for (var j = 0u; j < m; j++) {
+        let row = rec + hdr.lay.ls_at + j * (1u + nt);
+        let off = -dot(dp[j], gtd);
+        table[row] = off + dot(dp[j], tau_b);
+        for (var a = 0u; a < nt; a++) {
+            table[row + 1u + a] = dot(dp[j], dirs[a]);
+        }
+        k1 = max(k1, abs(off));
+        k2 = max(k2, dot(abs(dp[j]), vec4<f32>(1.0)));
+    }
+    table[rec + T_K1] = k1;
+    table[rec + T_K2] = k2;
+}
+
+// Marks the geometry for the host (f64). Rust twin: table::record's `host`.
+fn to_host(rec: u32) {
+    table[rec + T_FLAG] = FLAG_HOST;
+    table[rec + T_NF] = 0.0;
+}
+
+// One invocation per geometry. Rust twin: engine::gpu::table::cpu_records
+// (the same record, computed on the host in f64).
+@compute @workgroup_size(64)
+fn main(@builtin(workgroup_id) wid: vec3<u32>, @builtin(local_invocation_index) lid: u32) {
+    let gi = (wid.y * hdr.groups_x + wid.x) * WG + lid;
+    if (gi >= hdr.count) {
         return;
     }
-    // output slot = number of enabled codes below `code`
-    let below = countOneBits(hdr.metrics & ((1u << code) - 1u));
-    out[below * hdr.chunk_len + local] = v;
-}
-
-// Evaluates the points local..local+cnt−1 of one torque line (cnt ≤ SEG),
-// which share their geometry; returns cnt.
-// Rust twin: engine::cpu::for_each_line with its per-line metric loop.
-fn eval_segment(local: u32, end: u32) -> u32 {
-    // decode_point: chunk start digits + local offset, carried from the last axis
+    let rec = gi * hdr.lay.stride;
+    // digits of the geometry: start digits + gi, carried from the last geometry axis
     var digits: array<u32, 8>;
-    var carry = local;
-    for (var kk = 0u; kk < hdr.naxes; kk++) {
-        let k = hdr.naxes - 1u - kk;
+    var carry = gi;
+    for (var kk = 0u; kk < hdr.ngeo; kk++) {
+        let k = hdr.ngeo - 1u - kk;
         let v = hdr.start_digits[k / 4u][k % 4u] + carry;
         let d = hdr.dims[k / 4u][k % 4u];
         digits[k] = v % d;
         carry = v / d;
-    }
-    let last = hdr.naxes - 1u;
-    var cnt = 1u;
-    if (hdr.line_torque == 1u) {
-        cnt = min(end - local, hdr.dims[last / 4u][last % 4u] - digits[last]);
     }
     var net = 0u;
     if (hdr.net_axis != 0xffffffffu) {
@@ -431,22 +440,28 @@ fn eval_segment(local: u32, end: u32) -> u32 {
     for (var i = 0u; i < nslots; i++) {
         slots[i] = data[slot_off + i];
     }
+    var tau: array<f32, 4>;
     for (var k = 0u; k < MAX_N; k++) {
         q[k] = v4(hdr.q0, k);
         tau[k] = v4(hdr.tau0, k);
     }
-    // Bindings: every bound target starts from 0, then each term adds factor·value.
-    // terms layout per user axis: count, then (kind, index, factor bits) triples.
-    // `dir` collects the torque direction of the line axis (the last internal one).
-    var dir = vec4<f32>(0.0);
+    for (var a = 0u; a < 8u; a++) {
+        dirs[a] = vec4<f32>(0.0);
+    }
+    // Bindings: every bound target starts from 0, then each term of a
+    // geometry axis adds factor·value; a torque axis' terms add their
+    // factors to its direction. Terms layout per user axis: count, then
+    // (kind, index, factor bits) triples.
     for (var sweep = 0u; sweep < 2u; sweep++) {
         var t = terms;
         for (var a = 0u; a < hdr.naxes; a++) {
             let cnt_a = cfg[t];
             t += 1u;
-            // this user axis' internal position and value
             let pos = hdr.axis_pos[a / 4u][a % 4u];
-            let val = data[hdr.value_off[pos / 4u][pos % 4u] + digits[pos]];
+            var val = 0.0;
+            if (pos < hdr.ngeo) {
+                val = data[hdr.value_off[pos / 4u][pos % 4u] + digits[pos]];
+            }
             for (var c = 0u; c < cnt_a; c++) {
                 let kind = cfg[t];
                 let index = cfg[t + 1u];
@@ -456,16 +471,20 @@ fn eval_segment(local: u32, end: u32) -> u32 {
                     if (kind == 0u) { q[index] = 0.0; }
                     else if (kind == 1u) { tau[index] = 0.0; }
                     else { slots[min(index, MAX_SLOTS - 1u)] = 0.0; }
+                } else if (pos >= hdr.ngeo) {
+                    if (kind == 1u) { dirs[pos - hdr.ngeo][index] += f; }
                 } else {
                     if (kind == 0u) { q[index] += f * val; }
-                    else if (kind == 1u) {
-                        tau[index] += f * val;
-                        if (pos == last) { dir[index] += f; }
-                    }
+                    else if (kind == 1u) { tau[index] += f * val; }
                     else { slots[min(index, MAX_SLOTS - 1u)] += f * val; }
                 }
             }
         }
+    }
+    tau_b = vec4<f32>(tau[0], tau[1], tau[2], tau[3]);
+    for (var k = 0u; k < MAX_N; k++) {
+        sin_q[k] = sin(q[k]);
+        cos_q[k] = cos(q[k]);
     }
     var usable = coupling(s, n, m, size);
     for (var j = 0u; j < m; j++) {
@@ -479,89 +498,30 @@ fn eval_segment(local: u32, end: u32) -> u32 {
         }
     }
     if (!usable || !lq(n, m, size)) {
-        for (var j = 0u; j < cnt; j++) { to_cpu(local + j); }
-        return cnt;
-    }
-    // the segment's torques: τ_j = τ + (v_j − v_0)·dir along the line axis
-    let tau0_v = vec4<f32>(tau[0], tau[1], tau[2], tau[3]);
-    let voff = hdr.value_off[last / 4u][last % 4u] + digits[last];
-    let v0 = data[voff];
-    for (var j = 0u; j < cnt; j++) {
-        seg_tau[j] = tau0_v + (data[voff + j] - v0) * dir;
+        to_host(rec);
+        return;
     }
     var gtd = vec4<f32>(0.0);
     for (var j = 0u; j < m; j++) {
         gtd += ghat(j);
     }
-    let want_box = (hdr.metrics & ((1u << M_WORST) | (1u << M_ALPHA))) != 0u;
-    if (!s_inf_facets(n, m, cnt, gtd, want_box)) {
-        for (var j = 0u; j < cnt; j++) { to_cpu(local + j); }
-        return cnt;
+    let nf = write_facets(rec, n, m, gtd);
+    if (nf == 0u) {
+        to_host(rec);
+        return;
     }
-    var fy_min = BIG;
+    var fy_min = 3.0e38;
     for (var j = 0u; j < m; j++) {
         fy_min = min(fy_min, fy[j]);
     }
-    // §4 bound constants: k₁ = ‖D G⁺ G t_d‖∞, k₂ = ‖D G⁺‖∞ (row sums of |D G⁺|)
-    var k1 = 0.0;
-    var k2 = 0.0;
-    if ((hdr.metrics & (1u << M_BOUND)) != 0u) {
-        pinv_apply(n, m, gtd);
-        for (var j = 0u; j < m; j++) {
-            k1 = max(k1, abs(2.0 * pinv_out[j] / fy[j]));
+    table[rec + T_FLAG] = 0.0;
+    table[rec + T_NF] = f32(nf);
+    table[rec + T_FY_MIN] = fy_min;
+    for (var k = 0u; k < n; k++) {
+        table[rec + T_HEAD + k] = tau_b[k];
+        for (var a = 0u; a < hdr.lay.nt; a++) {
+            table[rec + T_HEAD + n * (1u + a) + k] = dirs[a][k];
         }
-        var rows: array<f32, 16>;
-        for (var j = 0u; j < m; j++) { rows[j] = 0.0; }
-        for (var i = 0u; i < n; i++) {
-            var e = vec4<f32>(0.0);
-            e[i] = 1.0;
-            pinv_apply(n, m, e);
-            for (var j = 0u; j < m; j++) {
-                rows[j] += abs(2.0 * pinv_out[j] / fy[j]);
-            }
-        }
-        for (var j = 0u; j < m; j++) { k2 = max(k2, rows[j]); }
     }
-    for (var p = 0u; p < cnt; p++) {
-        let at = local + p;
-        // least squares: D t₂ − e = D G⁺ b (D t_d = e)
-        pinv_apply(n, m, seg_tau[p] - gtd);
-        var s_ls = 0.0;
-        for (var j = 0u; j < m; j++) {
-            s_ls = max(s_ls, abs(2.0 * pinv_out[j] / fy[j]));
-        }
-        let s_inf = seg_s[p];
-        status[at] = STATUS_OK;
-        write_metric(M_S_INF, at, s_inf);
-        write_metric(M_S_LS, at, s_ls);
-        if (s_inf == 0.0) {
-            if (s_ls == 0.0) { write_metric(M_RATIO, at, 1.0); } else { write_metric(M_RATIO, at, BIG); }
-        } else {
-            write_metric(M_RATIO, at, s_ls / s_inf);
-        }
-        write_metric(M_MARGIN, at, (1.0 - s_inf) * fy_min * 0.5);
-        write_metric(M_WORST, at, seg_worst[p]);
-        write_metric(M_ALPHA, at, seg_alpha[p]);
-        let tv = seg_tau[p];
-        let tinf = max(max(abs(tv.x), abs(tv.y)), max(abs(tv.z), abs(tv.w)));
-        write_metric(M_BOUND, at, k1 + k2 * tinf);
-    }
-    return cnt;
-}
-
-// One invocation covers up to `per_inv` consecutive points, in segments that
-// share their geometry. Rust twin: GpuBackend::eval_range (the dispatch).
-@compute @workgroup_size(64)
-fn main(@builtin(workgroup_id) wid: vec3<u32>, @builtin(local_invocation_index) lid: u32) {
-    let inv = (wid.y * hdr.groups_x + wid.x) * WG + lid;
-    let first = inv * hdr.per_inv;
-    if (first >= hdr.chunk_len) {
-        return;
-    }
-    let end = min(first + hdr.per_inv, hdr.chunk_len);
-    var p = first;
-    loop {
-        if (p >= end) { break; }
-        p += eval_segment(p, end);
-    }
+    write_ls(rec, n, m, gtd);
 }

@@ -1,0 +1,217 @@
+// Pass 2 of the GPU engine: one invocation per grid point reads its
+// geometry's record of the table pass 1 wrote (geometry.wgsl on the device,
+// engine::gpu::table::cpu_records on the host) and evaluates the point's
+// torque: every quantity is affine in the torque axes' values v_a, so a
+// facet costs one multiply-add per torque axis and a max (MATH.md §4.4).
+// The record layout is src/engine/gpu/table.rs.
+//
+// Mirrors the f64 reference in Rust:
+//   decode (r0 + local → geometry, torque digits) ↔ engine::Odometer
+//   the facet loop   ↔ saturation::Prepared::s_inf_line, worst_case, alpha
+//   the ls loop      ↔ saturation::Prepared::s_ls_line
+//   write_metric     ↔ encode::metric_code / `slot_of`
+//
+// A geometry flagged FLAG_HOST hands its points to the host (STATUS_CPU).
+
+// Every `const` below has a Rust twin of the same name and value in
+// src/engine/gpu/encode.rs (`WGSL_CONSTANTS`); tests/it/gpu_layout.rs parses
+// this file and compares them.
+const WG: u32 = 64u;
+const STATUS_OK: u32 = 0u;
+const STATUS_CPU: u32 = 2u;
+
+// metric codes = bit positions of PointHeader.metrics, also the output order
+const M_S_INF: u32 = 0u;
+const M_S_LS: u32 = 1u;
+const M_RATIO: u32 = 2u;
+const M_MARGIN: u32 = 3u;
+const M_WORST: u32 = 4u;
+const M_ALPHA: u32 = 5u;
+const M_BOUND: u32 = 6u;
+const M_ALPHA_BOX: u32 = 7u;
+
+// record head (table::T_*)
+const T_FLAG: u32 = 0u;
+const T_NF: u32 = 1u;
+const T_FY_MIN: u32 = 2u;
+const T_K1: u32 = 3u;
+const T_K2: u32 = 4u;
+const T_HEAD: u32 = 8u;
+
+// f32 has no infinity literal in WGSL; the host maps values ≥ BIG to +∞
+// (encode::BIG, read in GpuBackend::eval_chunk_into).
+const BIG: f32 = 3.0e38;
+
+// Rust twin: table::TableLayout.
+struct Layout {
+    stride: u32,
+    nt: u32,
+    n: u32,
+    m_max: u32,
+    ls_at: u32,
+    facet_at: u32,
+    facet_row: u32,
+    boxed: u32,
+}
+
+struct PointHeader {
+    chunk_len: u32,
+    groups_x: u32,          // workgroups along x of the 2-D dispatch
+    metrics: u32,           // bit mask of metric codes to write
+    nmetrics: u32,
+    r0: u32,                // first point's offset in its geometry (start mod T)
+    t_count: u32,           // points per geometry, T
+    per_inv: u32,           // points per invocation, WG apart
+    _pad0: u32,
+    tdims: array<vec4<u32>, 2>,   // torque axes' lengths, internal order
+    toff: array<vec4<u32>, 2>,    // offset of each torque axis' values in `data`
+    lay: Layout,
+}
+
+@group(0) @binding(0) var<uniform> hdr: PointHeader;
+@group(0) @binding(1) var<storage, read> table: array<f32>;
+@group(0) @binding(2) var<storage, read> data: array<f32>;
+@group(0) @binding(3) var<storage, read_write> out: array<f32>;
+@group(0) @binding(4) var<storage, read_write> status: array<u32>;
+@group(0) @binding(5) var<storage, read_write> cpu_list: array<atomic<u32>>;
+
+// Hands the point to the host (f64): listed in cpu_list, values not written.
+// Rust twin: the loop over `cpu_points` in GpuBackend::eval_chunk_into
+// (engine::cpu::eval_values).
+fn to_cpu(local: u32) {
+    status[local] = STATUS_CPU;
+    let at = atomicAdd(&cpu_list[0], 1u);
+    atomicStore(&cpu_list[at + 1u], local);
+}
+
+// Rust twins: encode::metric_code (the codes) and encode's `slot_of` (the slot).
+fn write_metric(code: u32, local: u32, v: f32) {
+    if ((hdr.metrics & (1u << code)) == 0u) {
+        return;
+    }
+    // output slot = number of enabled codes below `code`
+    let below = countOneBits(hdr.metrics & ((1u << code) - 1u));
+    out[below * hdr.chunk_len + local] = v;
+}
+
+// One point. Rust twin: engine::cpu::for_each_line with its per-line
+// metric loop.
+fn eval_point(p: u32) {
+    let r = hdr.r0 + p;
+    let gl = r / hdr.t_count;
+    var rt = r - gl * hdr.t_count;
+    let nt = hdr.lay.nt;
+    // the torque axes' values, the last axis fastest
+    var v: array<f32, 8>;
+    for (var kk = 0u; kk < nt; kk++) {
+        let k = nt - 1u - kk;
+        let d = hdr.tdims[k / 4u][k % 4u];
+        v[k] = data[hdr.toff[k / 4u][k % 4u] + rt % d];
+        rt = rt / d;
+    }
+    let rec = gl * hdr.lay.stride;
+    if (table[rec + T_FLAG] != 0.0) {
+        to_cpu(p);
+        return;
+    }
+    status[p] = STATUS_OK;
+    let metrics = hdr.metrics;
+    let want_box = (metrics & ((1u << M_WORST) | (1u << M_ALPHA) | (1u << M_ALPHA_BOX))) != 0u;
+    // S∞ = max_F |A + Σ v_a D_a|, and the box metrics from the same rows
+    let nf = u32(table[rec + T_NF]);
+    var s_inf = 0.0;
+    var worst = 0.0;
+    var alpha = BIG;
+    var alpha_box = BIG;
+    var zero_saturates = false;
+    var box_saturates = false;
+    let frow = hdr.lay.facet_row;
+    var row = rec + hdr.lay.facet_at;
+    for (var f = 0u; f < nf; f++) {
+        var x = table[row];
+        for (var a = 0u; a < nt; a++) {
+            x += v[a] * table[row + 1u + a];
+        }
+        s_inf = max(s_inf, abs(x));
+        if (want_box) {
+            let c = table[row + 1u + nt];
+            let o = table[row + 2u + nt];
+            let w = table[row + 3u + nt];
+            // c̃ᵀ(τ + c_box) − o and its spread |c̃|ᵀh over the box
+            let mid_o = x + c;
+            worst = max(worst, abs(mid_o) + w);
+            // α*: facet bounds on the scale of the whole box (Prepared::alpha)
+            if (abs(o) >= 1.0) {
+                zero_saturates = true;
+            } else {
+                let mid = mid_o + o;
+                let wp = mid + w;
+                let wm = mid - w;
+                if (wp > 0.0) { alpha = min(alpha, (1.0 + o) / wp); }
+                if (wm < 0.0) { alpha = min(alpha, (1.0 - o) / -wm); }
+            }
+            // α*_box: the box grows around the point's torque (Prepared::alpha_box)
+            let room = 1.0 - abs(mid_o);
+            if (room <= 0.0) {
+                box_saturates = true;
+            } else if (w > 0.0) {
+                alpha_box = min(alpha_box, room / w);
+            }
+        }
+        row += frow;
+    }
+    if (zero_saturates) { alpha = 0.0; }
+    if (box_saturates) { alpha_box = 0.0; }
+    // S₂ = max_i |a_i + Σ v_a b_ia|
+    var s_ls = 0.0;
+    if ((metrics & ((1u << M_S_LS) | (1u << M_RATIO))) != 0u) {
+        var lrow = rec + hdr.lay.ls_at;
+        for (var i = 0u; i < hdr.lay.m_max; i++) {
+            var x = table[lrow];
+            for (var a = 0u; a < nt; a++) {
+                x += v[a] * table[lrow + 1u + a];
+            }
+            s_ls = max(s_ls, abs(x));
+            lrow += 1u + nt;
+        }
+    }
+    write_metric(M_S_INF, p, s_inf);
+    write_metric(M_S_LS, p, s_ls);
+    if (s_inf == 0.0) {
+        if (s_ls == 0.0) { write_metric(M_RATIO, p, 1.0); } else { write_metric(M_RATIO, p, BIG); }
+    } else {
+        write_metric(M_RATIO, p, s_ls / s_inf);
+    }
+    write_metric(M_MARGIN, p, (1.0 - s_inf) * table[rec + T_FY_MIN] * 0.5);
+    write_metric(M_WORST, p, worst);
+    write_metric(M_ALPHA, p, alpha);
+    write_metric(M_ALPHA_BOX, p, alpha_box);
+    if ((metrics & (1u << M_BOUND)) != 0u) {
+        // ‖τ‖∞ of τ = τ_b + Σ v_a d_a (the record's head)
+        let n = hdr.lay.n;
+        var tinf = 0.0;
+        for (var k = 0u; k < n; k++) {
+            var t = table[rec + T_HEAD + k];
+            for (var a = 0u; a < nt; a++) {
+                t += v[a] * table[rec + T_HEAD + n * (1u + a) + k];
+            }
+            tinf = max(tinf, abs(t));
+        }
+        write_metric(M_BOUND, p, table[rec + T_K1] + table[rec + T_K2] * tinf);
+    }
+}
+
+// Each workgroup covers `per_inv` blocks of WG consecutive points (CPU
+// adapters such as lavapipe pay a fixed cost per workgroup: encode's
+// PTS_PER_INV_CPU_ADAPTER). Rust twin: GpuBackend::eval_range (the dispatch).
+@compute @workgroup_size(64)
+fn main(@builtin(workgroup_id) wid: vec3<u32>, @builtin(local_invocation_index) lid: u32) {
+    let first = (wid.y * hdr.groups_x + wid.x) * hdr.per_inv * WG;
+    for (var it = 0u; it < hdr.per_inv; it++) {
+        let p = first + it * WG + lid;
+        if (p >= hdr.chunk_len) {
+            break;
+        }
+        eval_point(p);
+    }
+}
