@@ -1,6 +1,7 @@
 //! GPU vs CPU on the same studies in one process: points/s of the Fig. 3
-//! study and of the Plant 1 workspace study, the GPU time split into kernel
-//! dispatch and upload+readback. `cargo bench --bench gpu [-- STEPS]`
+//! study, of the Plant 1 workspace study and of the Plant 2 twist study
+//! (tables from the host), the GPU time split into kernel dispatch,
+//! upload+readback and the host's tables. `cargo bench --bench gpu [-- STEPS]`
 //! (STEPS overrides the Fig. 3 grid, default 1024²).
 
 use rayon::prelude::*;
@@ -36,6 +37,8 @@ fn main() {
         }
     };
     println!("adapter: {}", gpu.adapter());
+    // passes and reductions timed apart (one more wait per dispatch)
+    gpu.split_timings(true);
     let studies = [
         (
             "fig3",
@@ -65,6 +68,8 @@ fn main() {
             "plant1 workspace",
             load("studies/plant1-workspace.toml", &[]),
         ),
+        // 3-D (n = 21, m = 24): the host computes the dual-facet tables
+        ("plant2 twist", load("studies/plant2-twist.toml", &[])),
     ];
     let cpu_backend = cpu::CpuBackend {
         threads: rayon::current_num_threads(),
@@ -87,14 +92,19 @@ fn main() {
         let gpu_s = t.elapsed().as_secs_f64();
         let tm = gpu.timings();
         println!(
-            "{name:22} {points:>10.0} points  cpu {:>10.3e}/s  gpu {:>10.3e}/s (total)  dispatch {:>10.3e}/s  upload+readback {:.3} s  host {:.3} s  ({} points on the host)  gpu÷cpu {:.2}",
+            "{name:22} {points:>10.0} points  cpu {:>10.3e}/s  gpu {:>10.3e}/s (total)  dispatch {:>10.3e}/s  (passes {:.3} s, reductions {:.3} s)  upload+readback {:.3} s  host {:.3} s  host tables {:.3} s ({} geometries)  ({} points on the host)  gpu÷cpu {:.2}  dispatch÷cpu {:.2}",
             points / cpu_s,
             points / gpu_s,
             points / tm.dispatch_seconds,
+            tm.pass_seconds,
+            tm.reduce_seconds,
             tm.transfer_seconds,
             tm.host_seconds,
+            tm.table_seconds,
+            tm.host_tables,
             tm.cpu_points,
-            cpu_s / gpu_s
+            cpu_s / gpu_s,
+            cpu_s / tm.dispatch_seconds
         );
     }
 }

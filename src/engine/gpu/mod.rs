@@ -78,6 +78,10 @@ struct StudyBuffers {
 pub struct Timings {
     /// Both passes and the reductions, on the device.
     pub dispatch_seconds: f64,
+    /// Of which the two passes, and the reductions: measured apart only
+    /// with [`GpuBackend::split_timings`] (one more wait per dispatch).
+    pub pass_seconds: f64,
+    pub reduce_seconds: f64,
     pub transfer_seconds: f64,
     /// Host path (points handed back) and assembling the results.
     pub host_seconds: f64,
@@ -122,6 +126,7 @@ pub struct GpuBackend {
     pipes: Pipelines,
     state: Mutex<Option<StudyBuffers>>,
     timings: Mutex<Timings>,
+    split: std::sync::atomic::AtomicBool,
 }
 
 /// Storage/uniform binding-layout entry for binding `i`.
@@ -273,6 +278,7 @@ impl GpuBackend {
             },
             state: Mutex::new(None),
             timings: Mutex::new(Timings::default()),
+            split: std::sync::atomic::AtomicBool::new(false),
         })
     }
 
@@ -330,6 +336,12 @@ impl GpuBackend {
 
     pub fn timings(&self) -> Timings {
         *self.timings.lock().expect("timings")
+    }
+
+    /// Submits the passes and the reductions apart and times them apart
+    /// (for the benchmark; costs one more wait per dispatch).
+    pub fn split_timings(&self, on: bool) {
+        self.split.store(on, std::sync::atomic::Ordering::Relaxed);
     }
 
     pub fn reset_timings(&self) {
@@ -581,6 +593,21 @@ impl GpuBackend {
             pass.set_pipeline(&self.pipes.pts);
             pass.set_bind_group(0, &pts_bg, &[]);
             pass.dispatch_workgroups(gx as u32, gy as u32, 1);
+        }
+        let mut pass_seconds = 0.0;
+        if self.split.load(std::sync::atomic::Ordering::Relaxed) {
+            self.queue.submit([encoder.finish()]);
+            self.device
+                .poll(wgpu::PollType::Wait {
+                    submission_index: None,
+                    timeout: None,
+                })
+                .map_err(|e| BackendError::Device(format!("device lost or timed out: {e}")))?;
+            pass_seconds = t_disp.elapsed().as_secs_f64();
+            encoder = self.device.create_command_encoder(&Default::default());
+        }
+        {
+            let mut pass = encoder.begin_compute_pass(&Default::default());
             for (nruns, rgx, _, _, bg) in gpu_runs.iter().flatten() {
                 pass.set_pipeline(&self.pipes.red);
                 pass.set_bind_group(0, bg, &[]);
@@ -644,6 +671,7 @@ impl GpuBackend {
             runs,
             first_lens: gpu_runs.iter().map(|g| g.as_ref().map(|g| g.2)).collect(),
             dispatch,
+            pass_seconds,
             transfer: upload,
             host_table,
             host_tables: if geo_pass.is_none() { geometries } else { 0 },
@@ -662,6 +690,7 @@ struct SubResult {
     runs: Vec<Option<Vec<RunAgg>>>,
     first_lens: Vec<Option<u64>>,
     dispatch: f64,
+    pass_seconds: f64,
     transfer: f64,
     host_table: f64,
     host_tables: u64,
@@ -799,6 +828,8 @@ impl Backend for GpuBackend {
             }
             let mut t = self.timings.lock().expect("timings");
             t.dispatch_seconds += sub.dispatch;
+            t.pass_seconds += sub.pass_seconds;
+            t.reduce_seconds += sub.dispatch - sub.pass_seconds;
             t.transfer_seconds += sub.transfer;
             t.host_seconds += t_host.elapsed().as_secs_f64();
             t.table_seconds += sub.host_table;
