@@ -735,3 +735,15 @@ fn a_table_beyond_the_binding_limit_falls_back_to_the_cpu_with_the_limit_named()
     let (backend, err) = run(None, "free");
     assert_eq!(backend, "gpu", "{err}");
 }
+
+/// A study whose dual-facet tables would cost the host far more than the
+/// CPU engine's exchange solver (one point per geometry, `k` up to 5) is
+/// declined with the reason; Plant 2 twist × load (161 torques per
+/// geometry) is taken. No adapter needed: the decision is the study's.
+#[test]
+fn host_tables_that_cost_more_than_the_cpu_engine_are_declined() {
+    let load = |p: &str| Study::load(std::path::Path::new(p)).unwrap();
+    let why = GpuBackend::supports(&load("studies/plant2-tendon-sets.toml")).unwrap_err();
+    assert!(why.contains("would cost the host"), "{why}");
+    assert!(GpuBackend::supports(&load("studies/plant2-twist.toml")).is_ok());
+}

@@ -482,6 +482,9 @@ pub fn encode(study: &Study) -> Result<Encoded, String> {
     let axis_words = data.len();
     let device_pass1 = encode_networks(study, &mut cfg, &mut data);
     if device_pass1.is_err() {
+        if let Some(why) = super::table::host_table_too_costly(study) {
+            return Err(why);
+        }
         cfg.clear();
         data.truncate(axis_words);
     }

@@ -130,6 +130,45 @@ impl TableLayout {
     }
 }
 
+/// How much more the host may spend per point building dual-facet tables
+/// than the CPU engine's exchange solver would spend evaluating the point
+/// (the flop estimates of [`host_table_too_costly`]). Measured on 2 cores:
+/// Plant 2 twist × load (`k = 3`, 161 torques per geometry) estimates 1.8×
+/// and its tables take as long as the CPU engine's whole run (0.28 s against
+/// 0.13–0.21 s; the device then adds little), while the ranking of extra
+/// tendons (`k` up to 5, one point per geometry) estimates ~8000× and took
+/// 87 s against 1 s.
+pub const MAX_TABLE_COST_RATIO: f64 = 10.0;
+
+/// `Some(why)` when the host would spend far more building the geometry
+/// tables of `study`'s exchange-solver networks (dual facets, MATH.md §5.4:
+/// `C(m, k+1)` subsets of `k + 1` cofactors of size `k` and an `n`-vector
+/// each) than the CPU engine evaluating its points (a few tens of exchange
+/// steps of `(m + k)(k + 1)` each: `10 (m + k)(k + 1)²` flops), by more than
+/// [`MAX_TABLE_COST_RATIO`]: the GPU engine declines it.
+pub fn host_table_too_costly(study: &Study) -> Option<String> {
+    let t = points_per_geometry(study) as f64;
+    let n = study.n;
+    study.networks.iter().find_map(|net| {
+        let m = net.m();
+        if m <= n || crate::saturation::choose_method(m, n) != crate::saturation::Method::Chebyshev {
+            return None;
+        }
+        let k = (m - n) as f64;
+        let table = binomial(m, m - n + 1) * (k + 1.0) * (k.powi(3) / 3.0 + n as f64);
+        let exchange = 10.0 * (m as f64 + k) * (k + 1.0).powi(2);
+        let ratio = table / t / exchange;
+        (ratio > MAX_TABLE_COST_RATIO).then(|| {
+            format!(
+                "network `{}`: its geometry tables (C({m}, {}) dual facets each, {} points per geometry) would cost the host ~{ratio:.0}× the CPU engine's own evaluation",
+                net.name(),
+                m - n + 1,
+                t
+            )
+        })
+    })
+}
+
 /// Points per geometry: the product of the torque axes' lengths.
 pub fn points_per_geometry(study: &Study) -> u64 {
     study
