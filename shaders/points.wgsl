@@ -61,8 +61,8 @@ struct PointHeader {
     nmetrics: u32,
     r0: u32,                // first point's offset in its geometry (start mod T)
     t_count: u32,           // points per geometry, T
-    per_inv: u32,           // points per invocation, WG apart
     _pad0: u32,
+    _pad1: u32,
     tdims: array<vec4<u32>, 2>,   // torque axes' lengths, internal order
     toff: array<vec4<u32>, 2>,    // offset of each torque axis' values in `data`
     lay: Layout,
@@ -201,17 +201,16 @@ fn eval_point(p: u32) {
     }
 }
 
-// Each workgroup covers `per_inv` blocks of WG consecutive points (CPU
-// adapters such as lavapipe pay a fixed cost per workgroup: encode's
-// PTS_PER_INV_CPU_ADAPTER). Rust twin: GpuBackend::eval_range (the dispatch).
+// One invocation per point. Rust twin: GpuBackend::eval_range (the dispatch).
+// (Several points per invocation, WG apart, amortise lavapipe's cost per
+// workgroup, but there a point's results come out wrong once an
+// invocation's loops run ~3·10⁴ iterations in all — Plant 2's 10 626 facet
+// rows, three points — so each invocation takes one point.)
 @compute @workgroup_size(64)
 fn main(@builtin(workgroup_id) wid: vec3<u32>, @builtin(local_invocation_index) lid: u32) {
-    let first = (wid.y * hdr.groups_x + wid.x) * hdr.per_inv * WG;
-    for (var it = 0u; it < hdr.per_inv; it++) {
-        let p = first + it * WG + lid;
-        if (p >= hdr.chunk_len) {
-            break;
-        }
-        eval_point(p);
+    let p = (wid.y * hdr.groups_x + wid.x) * WG + lid;
+    if (p >= hdr.chunk_len) {
+        return;
     }
+    eval_point(p);
 }

@@ -596,7 +596,9 @@ fn random_spatial(rg: &mut ChaCha8Rng, pinned: usize, free: usize, extra: usize)
 /// Every network the CPU evaluates runs on the GPU engine: networks pass 1
 /// cannot model on the device (3-D bars up to n = 24, planar n > 4 or
 /// m > 16) get their table from the host in f64, and pass 2 still
-/// evaluates every full-rank point on the device.
+/// evaluates every full-rank point on the device (200 torques per 3-D
+/// geometry: with few, the dual facets would cost the host more than the
+/// CPU engine, and the engine declines the study).
 #[test]
 fn gpu_evaluates_networks_beyond_the_device_pass_from_host_tables() {
     let Some(g) = gpu() else { return };
@@ -622,7 +624,7 @@ fn gpu_evaluates_networks_beyond_the_device_pass_from_host_tables() {
         studies.push((
             format!("3-D n={n}"),
             format!(
-                "network = {:?}\n{metrics}\nchunk_points = 13\n[[axes]]\nname = \"z\"\nbind = \"node.g0.z\"\nvalues = [0.0, 0.07]\n[[axes]]\nname = \"t\"\nbind = \"tau.{k}\"\nrange = [-20.0, 20.0]\nsteps = 7\n",
+                "network = {:?}\n{metrics}\nchunk_points = 13\n[[axes]]\nname = \"z\"\nbind = \"node.g0.z\"\nvalues = [0.0, 0.07]\n[[axes]]\nname = \"t\"\nbind = \"tau.{k}\"\nrange = [-20.0, 20.0]\nsteps = 200\n",
                 path.display().to_string()
             ),
         ));
@@ -657,11 +659,11 @@ fn gpu_evaluates_networks_beyond_the_device_pass_from_host_tables() {
         host += c.host;
         points += study.points();
     }
-    assert!(compared > 1000, "{compared}");
+    assert!(compared > 10_000, "{compared}");
     assert_eq!(host, 0, "{host} of {points} points on the host");
 }
 
-/// Plant 2 (twist × load, the shipped study on a coarser grid) on the GPU
+/// Plant 2 (twist × load, the shipped study with 7 twists) on the GPU
 /// engine: the exchange solver's geometries become dual-facet tables.
 #[test]
 fn gpu_evaluates_plant2_twist_and_load() {
@@ -671,8 +673,7 @@ fn gpu_evaluates_plant2_twist_and_load() {
         .split("[[plot]]")
         .next()
         .unwrap()
-        .replace("steps = 121", "steps = 7")
-        .replace("steps = 161", "steps = 9");
+        .replace("steps = 121", "steps = 7");
     let study = Study::parse(
         &text,
         Some(std::path::Path::new("studies/plant2-twist.toml")),
@@ -680,7 +681,7 @@ fn gpu_evaluates_plant2_twist_and_load() {
     .unwrap();
     let c = compare("plant2", &study, &cpu::CpuBackend { threads: 2 }, &g);
     assert_eq!(c.host, 0, "every plant2 point of this grid has full rank");
-    assert_eq!(c.compared, 3 * 63);
+    assert_eq!(c.compared, 3 * 7 * 161);
     assert!(g.timings().host_tables >= 7);
     eprintln!(
         "plant2 twist × load: {} values, largest error {:.2e}",
@@ -702,8 +703,7 @@ fn a_table_beyond_the_binding_limit_falls_back_to_the_cpu_with_the_limit_named()
         .split("[[plot]]")
         .next()
         .unwrap()
-        .replace("steps = 121", "steps = 3")
-        .replace("steps = 161", "steps = 5");
+        .replace("steps = 121", "steps = 3");
     let study = tmp.path().join("p2.toml");
     std::fs::write(&study, text).unwrap();
     let run = |cap: Option<&str>, out: &str| {

@@ -80,7 +80,7 @@ fn kernels_parse_and_structs_match_the_wgsl_layout() {
         &pts,
         "PointHeader",
         PointHeader,
-        [chunk_len, groups_x, metrics, nmetrics, r0, t_count, per_inv, _pad0, tdims, toff, lay]
+        [chunk_len, groups_x, metrics, nmetrics, r0, t_count, _pad0, _pad1, tdims, toff, lay]
     );
     for m in [&geo, &pts] {
         check!(

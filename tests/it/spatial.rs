@@ -380,7 +380,11 @@ fn gpu_engine_takes_3d_networks_with_host_tables() {
         .output()
         .unwrap();
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
-    let s = taut::study::Study::load(&study).unwrap();
+    // enough torques per geometry for the dual-facet tables to pay
+    let text = std::fs::read_to_string(&study)
+        .unwrap()
+        .replace("steps = 7", "steps = 161");
+    let s = taut::study::Study::parse(&text, None).unwrap();
     assert!(taut::engine::gpu::GpuBackend::supports(&s).is_ok());
     let why = taut::engine::gpu::encode::encode(&s)
         .unwrap()

@@ -139,14 +139,6 @@ pub fn rule_code(r: FeasibleRule) -> u32 {
     }
 }
 
-/// Points one invocation of `points.wgsl` evaluates (`PointHeader::per_inv`,
-/// WG apart) on a GPU, and on a CPU adapter: lavapipe pays a fixed cost per
-/// workgroup that a near-empty pass 2 measures at ~40 ns per point with one
-/// point per invocation (`cargo bench --bench gpu`); 64 blocks per workgroup
-/// amortise it.
-pub const PTS_PER_INV: u32 = 4;
-pub const PTS_PER_INV_CPU_ADAPTER: u32 = 64;
-
 /// The uniform of `geometry.wgsl` (`struct GeoHeader`), pass 1 on the device.
 #[repr(C)]
 #[derive(Clone, Copy, Debug, Default, Pod, Zeroable)]
@@ -180,8 +172,8 @@ pub struct PointHeader {
     pub nmetrics: u32,
     pub r0: u32,
     pub t_count: u32,
-    pub per_inv: u32,
     pub _pad0: u32,
+    pub _pad1: u32,
     pub tdims: [[u32; 4]; 2],
     pub toff: [[u32; 4]; 2],
     pub lay: TableLayout,
@@ -512,7 +504,6 @@ pub fn encode(study: &Study) -> Result<Encoded, String> {
         metrics: mask,
         nmetrics: codes.len() as u32,
         t_count: t_count as u32,
-        per_inv: PTS_PER_INV,
         lay: layout,
         ..Default::default()
     };

@@ -477,10 +477,7 @@ impl GpuBackend {
             }
         };
         let mut hdr = enc.pts;
-        if self.info.device_type == wgpu::DeviceType::Cpu {
-            hdr.per_inv = encode::PTS_PER_INV_CPU_ADAPTER;
-        }
-        let (gx, gy) = grid(len.div_ceil(hdr.per_inv as u64));
+        let (gx, gy) = grid(len);
         hdr.chunk_len = len as u32;
         hdr.groups_x = gx as u32;
         hdr.r0 = (start - g_first * t) as u32;
