@@ -61,8 +61,8 @@ struct PointHeader {
     nmetrics: u32,
     r0: u32,                // first point's offset in its geometry (start mod T)
     t_count: u32,           // points per geometry, T
+    by_geometry: u32,       // 1: dispatch row y is geometry y (see `main`)
     _pad0: u32,
-    _pad1: u32,
     tdims: array<vec4<u32>, 2>,   // torque axes' lengths, internal order
     toff: array<vec4<u32>, 2>,    // offset of each torque axis' values in `data`
     lay: Layout,
@@ -94,12 +94,11 @@ fn write_metric(code: u32, local: u32, v: f32) {
     out[below * hdr.chunk_len + local] = v;
 }
 
-// One point. Rust twin: engine::cpu::for_each_line with its per-line
+// Point `p` of the dispatch, point `rt0` of geometry `gl` (counted from the
+// dispatch's first). Rust twin: engine::cpu::for_each_line with its per-line
 // metric loop.
-fn eval_point(p: u32) {
-    let r = hdr.r0 + p;
-    let gl = r / hdr.t_count;
-    var rt = r - gl * hdr.t_count;
+fn eval_point(p: u32, gl: u32, rt0: u32) {
+    var rt = rt0;
     let nt = hdr.lay.nt;
     // the torque axes' values, the last axis fastest
     var v: array<f32, 8>;
@@ -201,16 +200,34 @@ fn eval_point(p: u32) {
     }
 }
 
-// One invocation per point. Rust twin: GpuBackend::eval_range (the dispatch).
+// One invocation per point. With `by_geometry` (at least WG points per
+// geometry) row `y` of the dispatch is geometry `y` and its workgroups walk
+// that geometry's points, so the geometry — and every table address — is
+// the same for the whole workgroup: read once per workgroup rather than per
+// invocation (lavapipe turns such loads into one scalar load; GPUs
+// broadcast them), and no division is needed. Else the points are numbered
+// straight through. Rust twin: GpuBackend::eval_range (the dispatch).
 // (Several points per invocation, WG apart, amortise lavapipe's cost per
-// workgroup, but there a point's results come out wrong once an
-// invocation's loops run ~3·10⁴ iterations in all — Plant 2's 10 626 facet
+// workgroup, but there a point's results came out wrong once an
+// invocation's loops ran ~3·10⁴ iterations in all — Plant 2's 10 626 facet
 // rows, three points — so each invocation takes one point.)
 @compute @workgroup_size(64)
 fn main(@builtin(workgroup_id) wid: vec3<u32>, @builtin(local_invocation_index) lid: u32) {
+    if (hdr.by_geometry == 1u) {
+        let gl = wid.y;
+        let rt = wid.x * WG + lid;
+        let q = gl * hdr.t_count + rt;
+        if (rt >= hdr.t_count || q < hdr.r0 || q - hdr.r0 >= hdr.chunk_len) {
+            return;
+        }
+        eval_point(q - hdr.r0, gl, rt);
+        return;
+    }
     let p = (wid.y * hdr.groups_x + wid.x) * WG + lid;
     if (p >= hdr.chunk_len) {
         return;
     }
-    eval_point(p);
+    let r = hdr.r0 + p;
+    let gl = r / hdr.t_count;
+    eval_point(p, gl, r - gl * hdr.t_count);
 }

@@ -80,7 +80,19 @@ fn kernels_parse_and_structs_match_the_wgsl_layout() {
         &pts,
         "PointHeader",
         PointHeader,
-        [chunk_len, groups_x, metrics, nmetrics, r0, t_count, _pad0, _pad1, tdims, toff, lay]
+        [
+            chunk_len,
+            groups_x,
+            metrics,
+            nmetrics,
+            r0,
+            t_count,
+            by_geometry,
+            _pad0,
+            tdims,
+            toff,
+            lay
+        ]
     );
     for m in [&geo, &pts] {
         check!(

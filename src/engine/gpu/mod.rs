@@ -477,7 +477,14 @@ impl GpuBackend {
             }
         };
         let mut hdr = enc.pts;
-        let (gx, gy) = grid(len);
+        // rows of geometries when each has at least a workgroup of points
+        // (and they fit one dispatch dimension), else straight through
+        let (gx, gy) = if t >= WG && geometries <= max_groups {
+            hdr.by_geometry = 1;
+            (t.div_ceil(WG), geometries)
+        } else {
+            grid(len)
+        };
         hdr.chunk_len = len as u32;
         hdr.groups_x = gx as u32;
         hdr.r0 = (start - g_first * t) as u32;
