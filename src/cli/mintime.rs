@@ -68,6 +68,30 @@ pub fn run(args: MintimeArgs) -> Result<ExitCode> {
             }
             Err(e) => println!("{:12} {e}", m.method.name()),
         }
+        match (&m.smooth, &m.outcome) {
+            (Some(Ok((sm, r))), Ok((sol, _))) => println!(
+                "{:12}   smooth (|ṫ| ≤ R): T = {:.6} s = {:.4} × bang-bang ({} intervals, {} convex solves, |ṫ|/R ≤ {:.6}); replay tip error ≤ {:.3e} m",
+                "",
+                sm.total_time,
+                sm.total_time / sol.total_time,
+                sm.grid.len() - 1,
+                sm.iterations,
+                sm.rate_ratio_max,
+                r.tip_error_max
+            ),
+            (Some(Err(e)), _) => println!("{:12}   smooth: {e}", ""),
+            _ => {}
+        }
+    }
+    for (method, row) in &rep.rate_sweep {
+        let cells: Vec<String> = row
+            .iter()
+            .map(|(r, t)| match t {
+                Ok(t) => format!("R = {r}: {t:.6} s"),
+                Err(_) => format!("R = {r}: infeasible"),
+            })
+            .collect();
+        println!("T(R) {:12} {}", method.name(), cells.join(", "));
     }
     if !rep.ranking.is_empty() {
         let ok = rep.ranking.iter().filter(|(_, t)| t.is_ok()).count();

@@ -241,6 +241,13 @@ pub fn parse(src: &str, origin: &FsPath) -> Result<SimStudy, StudyError> {
     // The model network, its bounds and gravity; the reference.
     let (net, bounds, gravity, reference, label) = model_and_reference(&file, base_dir, &p)?;
     let gravity = mt::check_gravity(file.gravity.unwrap_or(gravity)).map_err(&invalid)?;
+    if let Some(t) = &file.tension {
+        if t.rate.is_some() || t.smooth_intervals.is_some() {
+            return Err(invalid(
+                "[tension]: `rate` and `smooth_intervals` are `taut mintime` keys (the feedback simulation has no tension-rate limit)".into(),
+            ));
+        }
+    }
     let bounds = mt::tension_bounds(bounds, file.tension.as_ref(), &net).map_err(&invalid)?;
 
     let gains = controller_gains(&file.controller, &net, &p)?;

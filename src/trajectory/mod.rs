@@ -35,6 +35,7 @@ pub mod output;
 pub mod path;
 pub mod plot;
 pub mod replay;
+pub mod smooth;
 pub mod study;
 pub mod topp;
 

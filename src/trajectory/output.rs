@@ -4,13 +4,19 @@
 //! - `M-mvc.csv`: `s, mvc, sdot, k_lo, k_hi` (speeds, `k` the controllable set's bounds);
 //! - `M-switches.csv`: the switching points;
 //! - `M-tensions.png|svg` (Fig. 7a) and `M-phase.png|svg` (Fig. 7b);
+//! - with `[tension] rate`: `M-smooth.csv`, the smooth motion at its dense
+//!   samples (`time, s, sdot, sddot, sdddot, tension…, tension_rate…`),
+//!   drawn beside the bang-bang one in both figures;
 //!
-//! and `summary.json`; with a sweep, `ranking.csv` (designs fastest first,
-//! infeasible ones last with the reason).
+//! and `summary.json` (with `T_smooth / T_bang`); with a sweep,
+//! `ranking.csv` (designs fastest first, infeasible ones last with the
+//! reason); with a `tension.rate` sweep, `rate-sweep.csv` and
+//! `rate-sweep.png|svg`, the price of smoothness `T(R)`.
 
 use super::metric;
 use super::plot::{self, TensionPlot};
-use super::replay::{replay, Replay};
+use super::replay::{replay, replay_smooth, Replay};
+use super::smooth::{self, SmoothConfig, SmoothSolution};
 use super::study::MinTimeStudy;
 use super::{solve, Config, Method, MinTimeError, Solution};
 use crate::util::write_atomic;
@@ -25,6 +31,8 @@ pub const REPLAY_SUBSTEPS: usize = 8;
 pub struct MethodReport {
     pub method: Method,
     pub outcome: Result<(Solution, Replay), MinTimeError>,
+    /// The smooth motion under the rate limits and its replay, when asked for.
+    pub smooth: Option<Result<(SmoothSolution, Replay), MinTimeError>>,
 }
 
 /// Why a study could not be run to the end.
@@ -44,6 +52,8 @@ pub struct Report {
     pub plot_warnings: Vec<String>,
     /// `(values, time or why not)` per design, fastest first, when the study sweeps.
     pub ranking: Vec<(Vec<f64>, Result<f64, MinTimeError>)>,
+    /// `(method, [(R, T_smooth or why not)])` of a `tension.rate` sweep.
+    pub rate_sweep: Vec<(Method, Vec<(f64, Result<f64, MinTimeError>)>)>,
 }
 
 fn csv_float(v: f64) -> String {
@@ -90,6 +100,56 @@ fn trajectory_csv(study: &MinTimeStudy, sol: &Solution) -> String {
     }
     s
 }
+
+fn smooth_csv(study: &MinTimeStudy, sm: &SmoothSolution) -> String {
+    let mut s = String::from("time,s,sdot,sddot,sdddot");
+    for t in &study.net.tendons {
+        let _ = write!(s, ",tension_{}", t.name);
+    }
+    for t in &study.net.tendons {
+        let _ = write!(s, ",tension_rate_{}", t.name);
+    }
+    s.push('\n');
+    for i in 0..sm.s.len() {
+        let mut row = vec![
+            csv_float(sm.time[i]),
+            csv_float(sm.s[i]),
+            csv_float(sm.sdot[i]),
+            csv_float(sm.sddot[i]),
+            csv_float(sm.sdddot[i]),
+        ];
+        row.extend(sm.tensions[i].iter().map(|v| csv_float(*v)));
+        row.extend(sm.rates[i].iter().map(|v| csv_float(*v)));
+        s.push_str(&row.join(","));
+        s.push('\n');
+    }
+    s
+}
+
+fn replay_json(rep: &Replay, substeps: usize) -> serde_json::Value {
+    serde_json::json!({
+        "tip_error_max": rep.tip_error_max,
+        "tip_error_end": rep.tip_error_end,
+        "q_error_max": rep.q_error_max,
+        "path_length": rep.path_length,
+        "tension_excess": rep.tension_excess,
+        "substeps": substeps,
+    })
+}
+
+/// The smooth solve's settings for `method` in `study`.
+pub fn smooth_config(study: &MinTimeStudy, method: Method) -> SmoothConfig {
+    SmoothConfig {
+        method,
+        intervals: study.smooth_intervals,
+        start_speed: study.config.start_speed,
+        end_speed: study.config.end_speed,
+        ..SmoothConfig::default()
+    }
+}
+
+/// RK4 steps between two dense samples in the smooth motion's replay.
+pub const SMOOTH_REPLAY_SUBSTEPS: usize = 2;
 
 fn mvc_csv(sol: &Solution) -> String {
     let mut s = String::from("s,mvc,sdot,k_lo,k_hi\n");
@@ -148,12 +208,30 @@ pub fn run(
         intervals: intervals.unwrap_or(study.config.intervals),
         ..study.config
     };
+    let mut ls_smooth: Option<SmoothSolution> = None;
     for &method in &study.methods {
         let cfg = Config { method, ..base_cfg };
         let outcome = solve(&problem, &cfg).and_then(|sol| {
             let r = replay(&problem, &sol, REPLAY_SUBSTEPS)?;
             Ok((sol, r))
         });
+        // λ free starts from the least-squares motion (a feasible λ-free
+        // motion with μ = t_mid), so it is never slower.
+        let smooth = study.rate.as_ref().map(|rate| {
+            let warm = match method {
+                Method::LambdaFree => ls_smooth.as_ref().map(|s| s.as_lambda_free(&problem)),
+                Method::Lambda2 => None,
+            };
+            smooth::solve(&problem, &smooth_config(study, method), rate, warm.as_ref()).and_then(
+                |sm| {
+                    let r = replay_smooth(&problem, &sm, SMOOTH_REPLAY_SUBSTEPS)?;
+                    Ok((sm, r))
+                },
+            )
+        });
+        if let (Method::Lambda2, Some(Ok((sm, _)))) = (method, &smooth) {
+            ls_smooth = Some(sm.clone());
+        }
         let key = method.name();
         match &outcome {
             Ok((sol, rep)) => {
@@ -168,24 +246,44 @@ pub fn run(
                     switches_csv(sol),
                     &mut files,
                 )?;
-                summary.insert(
-                    key.into(),
-                    serde_json::json!({
-                        "total_time": sol.total_time,
-                        "intervals": sol.s.len() - 1,
-                        "switches": sol.switches,
-                        "replay": {
-                            "tip_error_max": rep.tip_error_max,
-                            "tip_error_end": rep.tip_error_end,
-                            "q_error_max": rep.q_error_max,
-                            "path_length": rep.path_length,
-                            "tension_excess": rep.tension_excess,
-                            "substeps": REPLAY_SUBSTEPS,
-                        },
-                    }),
-                );
+                let mut entry = serde_json::json!({
+                    "total_time": sol.total_time,
+                    "intervals": sol.s.len() - 1,
+                    "switches": sol.switches,
+                    "replay": replay_json(rep, REPLAY_SUBSTEPS),
+                });
+                match &smooth {
+                    Some(Ok((sm, srep))) => {
+                        write(
+                            out.join(format!("{key}-smooth.csv")),
+                            smooth_csv(study, sm),
+                            &mut files,
+                        )?;
+                        entry["smooth"] = serde_json::json!({
+                            "total_time": sm.total_time,
+                            "T_smooth_over_T_bang": sm.total_time / sol.total_time,
+                            "rate": sm.rate,
+                            "intervals": sm.grid.len() - 1,
+                            "samples": sm.s.len(),
+                            "iterations": sm.iterations,
+                            "last_improvement": sm.last_improvement,
+                            "rate_ratio_max": sm.rate_ratio_max,
+                            "tension_excess": sm.tension_excess,
+                            "replay": replay_json(srep, SMOOTH_REPLAY_SUBSTEPS),
+                        });
+                    }
+                    Some(Err(e)) => {
+                        entry["smooth"] = serde_json::json!({ "infeasible": e.to_string() });
+                    }
+                    None => {}
+                }
+                summary.insert(key.into(), entry);
                 if plots {
-                    if let Err(e) = method_plots(study, sol, method, out, &mut files) {
+                    let sm = smooth
+                        .as_ref()
+                        .and_then(|r| r.as_ref().ok())
+                        .map(|(s, _)| s);
+                    if let Err(e) = method_plots(study, sol, sm, method, out, &mut files) {
                         plot_warnings.push(e);
                     }
                 }
@@ -197,8 +295,25 @@ pub fn run(
                 );
             }
         }
-        methods.push(MethodReport { method, outcome });
+        methods.push(MethodReport {
+            method,
+            outcome,
+            smooth,
+        });
     }
+    let rate_sweep = if study.rate_sweep.is_empty() {
+        Vec::new()
+    } else {
+        write_rate_sweep(
+            study,
+            &problem,
+            &methods,
+            out,
+            plots,
+            &mut files,
+            &mut plot_warnings,
+        )?
+    };
     let ranking = if study.sweep.is_empty() {
         Vec::new()
     } else {
@@ -216,7 +331,112 @@ pub fn run(
         files,
         plot_warnings,
         ranking,
+        rate_sweep,
     })
+}
+
+/// The price of smoothness: the smooth time at every rate of the sweep, per
+/// method, ascending in `R`, each solve warm-started from the one before (a
+/// feasible motion for the higher limit), so `T(R)` never increases.
+#[allow(clippy::type_complexity)]
+fn write_rate_sweep(
+    study: &MinTimeStudy,
+    problem: &super::Problem,
+    methods: &[MethodReport],
+    out: &Path,
+    plots: bool,
+    files: &mut Vec<PathBuf>,
+    plot_warnings: &mut Vec<String>,
+) -> Result<Vec<(Method, Vec<(f64, Result<f64, MinTimeError>)>)>, RunError> {
+    let m = study.net.m();
+    let mut all = Vec::new();
+    let mut ls_chain: Vec<Option<SmoothSolution>> = vec![None; study.rate_sweep.len()];
+    for &method in &study.methods {
+        let cfg = smooth_config(study, method);
+        let mut prev: Option<SmoothSolution> = None;
+        let mut row = Vec::new();
+        for (k, &r) in study.rate_sweep.iter().enumerate() {
+            let ls_warm = match method {
+                Method::LambdaFree => ls_chain[k].as_ref().map(|s| s.as_lambda_free(problem)),
+                Method::Lambda2 => None,
+            };
+            // the better of the two feasible starts
+            let warm = match (prev.as_ref(), ls_warm) {
+                (Some(p), Some(l)) => Some(if l.total_time < p.total_time {
+                    l
+                } else {
+                    p.clone()
+                }),
+                (Some(p), None) => Some(p.clone()),
+                (None, l) => l,
+            };
+            let res = smooth::solve(problem, &cfg, &vec![r; m], warm.as_ref());
+            if let Ok(sm) = &res {
+                if method == Method::Lambda2 {
+                    ls_chain[k] = Some(sm.clone());
+                }
+                prev = Some(sm.clone());
+            }
+            row.push((r, res.map(|s| s.total_time)));
+        }
+        all.push((method, row));
+    }
+    let mut csv = String::from("rate");
+    for (method, _) in &all {
+        let _ = write!(csv, ",time_smooth_{}", method.name());
+    }
+    for r in methods {
+        let _ = write!(csv, ",time_bang_{}", r.method.name());
+    }
+    csv.push('\n');
+    let bang: Vec<Option<f64>> = methods
+        .iter()
+        .map(|r| r.outcome.as_ref().ok().map(|(s, _)| s.total_time))
+        .collect();
+    for (k, &r) in study.rate_sweep.iter().enumerate() {
+        let mut line = vec![format!("{r}")];
+        for (_, row) in &all {
+            line.push(match &row[k].1 {
+                Ok(t) => csv_float(*t),
+                Err(_) => String::new(),
+            });
+        }
+        for b in &bang {
+            line.push(b.map(csv_float).unwrap_or_default());
+        }
+        csv.push_str(&line.join(","));
+        csv.push('\n');
+    }
+    write(out.join("rate-sweep.csv"), csv, files)?;
+    if plots {
+        let curves: Vec<plot::PriceCurve> = all
+            .iter()
+            .zip(&bang)
+            .filter_map(|((method, row), b)| {
+                let points: Vec<(f64, f64)> = row
+                    .iter()
+                    .filter_map(|(r, t)| t.as_ref().ok().map(|t| (*r, *t)))
+                    .collect();
+                (!points.is_empty()).then(|| plot::PriceCurve {
+                    label: method.name().to_string(),
+                    points,
+                    bang: b.unwrap_or(f64::NAN),
+                })
+            })
+            .collect();
+        if !curves.is_empty() {
+            let stem = out.join("rate-sweep");
+            let title = format!("{}: price of smoothness T(R)", study.title);
+            match plot::price_of_smoothness(&stem, &curves, &title) {
+                Ok(()) => {
+                    files.push(stem.with_extension("png"));
+                    files.push(stem.with_extension("svg"));
+                }
+                Err(e) => plot_warnings.push(e.to_string()),
+            }
+        }
+    }
+    Ok(all)
 }
 
 /// The tension and phase-plane figures of one method's solution (their
@@ -224,6 +444,7 @@ pub fn run(
 fn method_plots(
     study: &MinTimeStudy,
     sol: &Solution,
+    smooth: Option<&SmoothSolution>,
     method: Method,
     out: &Path,
     files: &mut Vec<PathBuf>,
@@ -233,10 +454,16 @@ fn method_plots(
         Method::Lambda2 => "Corollary 2 (λ₂)",
         Method::LambdaFree => "Theorem 2 (λ free)",
     };
-    let ta = format!(
-        "{}: tensions, {label}, T = {:.4} s",
-        study.title, sol.total_time
-    );
+    let ta = match smooth {
+        None => format!(
+            "{}: tensions, {label}, T = {:.4} s",
+            study.title, sol.total_time
+        ),
+        Some(sm) => format!(
+            "{}: tensions, {label}, T = {:.4} s, smooth {:.4} s",
+            study.title, sol.total_time, sm.total_time
+        ),
+    };
     let tp = TensionPlot {
         title: &ta,
         names: &names,
@@ -247,8 +474,8 @@ fn method_plots(
     let tb = format!("{}: phase plane, {label}", study.title);
     let stem_a = out.join(format!("{}-tensions", method.name()));
     let stem_b = out.join(format!("{}-phase", method.name()));
-    plot::tensions(&stem_a, sol, &tp)
-        .and_then(|_| plot::phase_plane(&stem_b, sol, &tb))
+    plot::tensions(&stem_a, sol, smooth, &tp)
+        .and_then(|_| plot::phase_plane(&stem_b, sol, smooth, &tb))
         .map_err(|e| e.to_string())?;
     for st in [stem_a, stem_b] {
         files.push(st.with_extension("png"));

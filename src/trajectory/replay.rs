@@ -7,8 +7,11 @@
 //! tensions, so it stays inside the bounds (a box) at every instant. Away from
 //! switching points it is an `O(Δ²)` interpolation of what the plan asks for;
 //! at a switching point (where `u` jumps) the step that crosses it blends the
-//! two phases, an `O(Δ)` error on one step.
+//! two phases, an `O(Δ)` error on one step. The smooth motion
+//! ([`super::smooth`]) is replayed the same way between its dense samples,
+//! with no such step: its tensions are continuous.
 
+use super::smooth::SmoothSolution;
 use super::{MinTimeError, Problem, Solution};
 use crate::model::dynamics::rk4_step;
 use nalgebra::DVector;
@@ -41,12 +44,48 @@ fn tips(problem: &Problem, q: &[f64]) -> Vec<[f64; 2]> {
 
 /// Replays `sol` with `substeps` RK4 steps per grid step.
 pub fn replay(problem: &Problem, sol: &Solution, substeps: usize) -> Result<Replay, MinTimeError> {
+    let plan = Plan {
+        s: &sol.s,
+        time: &sol.time,
+        q: &sol.q,
+        qdot0: &sol.qdot[0],
+        tensions: &sol.tensions,
+    };
+    replay_plan(problem, &plan, substeps)
+}
+
+/// Replays the smooth motion with `substeps` RK4 steps between dense samples.
+pub fn replay_smooth(
+    problem: &Problem,
+    sol: &SmoothSolution,
+    substeps: usize,
+) -> Result<Replay, MinTimeError> {
+    let plan = Plan {
+        s: &sol.s,
+        time: &sol.time,
+        q: &sol.q,
+        qdot0: &sol.qdot[0],
+        tensions: &sol.tensions,
+    };
+    replay_plan(problem, &plan, substeps)
+}
+
+/// A planned motion at its samples.
+struct Plan<'a> {
+    s: &'a [f64],
+    time: &'a [f64],
+    q: &'a [Vec<f64>],
+    qdot0: &'a [f64],
+    tensions: &'a [Vec<f64>],
+}
+
+fn replay_plan(problem: &Problem, sol: &Plan, substeps: usize) -> Result<Replay, MinTimeError> {
     let n = sol.s.len() - 1;
     let mut q = sol.q[0].clone();
-    let mut qd = sol.qdot[0].clone();
+    let mut qd = sol.qdot0.to_vec();
     let (mut tip_err, mut q_err, mut excess) = (0.0f64, 0.0f64, 0.0f64);
     let b = &problem.bounds;
-    for t in &sol.tensions {
+    for t in sol.tensions {
         for (j, v) in t.iter().enumerate() {
             excess = excess.max(b.min[j] - v).max(v - b.max[j]);
         }

@@ -14,6 +14,8 @@
 //! [tension]                       # default: 0 ≤ t ≤ the network's yields
 //! min = 5.0                       # N; one number for every tendon, or a list
 //! max = 95.0
+//! rate = 2000.0                   # N/s, |ṫ| ≤ rate: adds the smooth solve (one number or a list)
+//! smooth_intervals = 100          # grid of the smooth solve (default 100)
 //!
 //! [path]
 //! kind = "paper-cubic"            # x = k (s − s0)³ + x0, y = s + c, s ∈ s_range
@@ -26,6 +28,10 @@
 //! [[sweep]]                       # optional co-design sweep: every combination is a design
 //! param = "tendon.t1.radius"      # a model parameter (see `model::params`)
 //! values = [0.08, 0.1, 0.12]
+//!
+//! [[sweep]]                       # the price of smoothness: T(R) over rate limits (needs `rate`)
+//! param = "tension.rate"          # N/s, one limit for every tendon
+//! values = [500.0, 1000.0, 2000.0, 5000.0]
 //! ```
 
 use super::path::{TipCurve, FIG7_CURVE};
@@ -75,6 +81,10 @@ pub enum PerTendon {
 pub struct TensionFile {
     pub min: Option<PerTendon>,
     pub max: Option<PerTendon>,
+    /// `|ṫ| ≤ rate` (N/s): `taut mintime` only.
+    pub rate: Option<PerTendon>,
+    /// Grid intervals of the smooth solve: `taut mintime` only.
+    pub smooth_intervals: Option<usize>,
 }
 
 #[derive(Debug, Deserialize, Clone, Copy, PartialEq)]
@@ -176,7 +186,26 @@ pub struct MinTimeStudy {
     pub plot_tendons: Vec<usize>,
     /// `(name, parameter, values)` of each sweep axis.
     pub sweep: Vec<(String, Param, Vec<f64>)>,
+    /// Tension-rate limits (N/s) per tendon: the smooth solve, when given.
+    pub rate: Option<Vec<f64>>,
+    /// Grid intervals of the smooth solve.
+    pub smooth_intervals: usize,
+    /// Rate limits (N/s, ascending) of a `tension.rate` sweep.
+    pub rate_sweep: Vec<f64>,
     pub origin: PathBuf,
+}
+
+/// The sweep axis that is the rate limit, not a model parameter.
+pub const RATE_AXIS: &str = "tension.rate";
+
+/// Checks rate limits are finite and positive.
+pub(crate) fn check_rates(rates: &[f64], what: &str) -> Result<(), String> {
+    match rates.iter().find(|r| !(r.is_finite() && **r > 0.0)) {
+        Some(r) => Err(format!(
+            "{what}: tension-rate limits must be finite and > 0 N/s, got {r}"
+        )),
+        None => Ok(()),
+    }
 }
 
 pub fn load(path: &FsPath) -> Result<MinTimeStudy, StudyError> {
@@ -296,8 +325,42 @@ pub fn parse(src: &str, origin: &FsPath) -> Result<MinTimeStudy, StudyError> {
         }
     }
     let plot_tendons = resolve_plot_tendons(&net, file.plot_tendons.as_deref()).map_err(invalid)?;
+    let rate = match file.tension.as_ref().and_then(|t| t.rate.as_ref()) {
+        Some(v) => {
+            let r = per_tendon(v, "tension.rate", &net).map_err(invalid)?;
+            check_rates(&r, "tension.rate").map_err(invalid)?;
+            Some(r)
+        }
+        None => None,
+    };
+    let smooth_intervals = file
+        .tension
+        .as_ref()
+        .and_then(|t| t.smooth_intervals)
+        .unwrap_or(100);
+    if !(2..=100_000).contains(&smooth_intervals) {
+        return Err(invalid(format!(
+            "tension.smooth_intervals must be in 2..=100000, got {smooth_intervals}"
+        )));
+    }
     let mut sweep = Vec::new();
+    let mut rate_sweep = Vec::new();
     for ax in &file.sweep {
+        if ax.param == RATE_AXIS {
+            if rate.is_none() {
+                return Err(invalid(format!(
+                    "[[sweep]] `{RATE_AXIS}` needs `[tension] rate` (the limit the single run uses)"
+                )));
+            }
+            if ax.values.is_empty() {
+                return Err(invalid(format!("[[sweep]] `{RATE_AXIS}`: no values")));
+            }
+            check_rates(&ax.values, "[[sweep]] `tension.rate`").map_err(invalid)?;
+            rate_sweep = ax.values.clone();
+            rate_sweep.sort_by(f64::total_cmp);
+            rate_sweep.dedup();
+            continue;
+        }
         let prm =
             Param::resolve(&net, &ax.param).map_err(|e| invalid(format!("[[sweep]]: {e}")))?;
         if ax.values.is_empty() || !ax.values.iter().all(|v| v.is_finite()) {
@@ -320,6 +383,9 @@ pub fn parse(src: &str, origin: &FsPath) -> Result<MinTimeStudy, StudyError> {
         path: file.path,
         plot_tendons,
         sweep,
+        rate,
+        smooth_intervals,
+        rate_sweep,
         origin: origin.to_path_buf(),
     };
     // Build the base problem now so path errors name the study.

@@ -594,3 +594,46 @@ fn cli_mintime_rejects_unknown_fields_and_unreachable_paths() {
         "{err}"
     );
 }
+
+// ---- smooth minimum time under tension-rate limits (issue #21) ----
+
+use taut::trajectory::replay::replay_smooth;
+use taut::trajectory::smooth::{self, SmoothConfig, SmoothSolution};
+
+fn smooth_cfg(method: Method, intervals: usize) -> SmoothConfig {
+    SmoothConfig {
+        method,
+        intervals,
+        ..SmoothConfig::default()
+    }
+}
+
+fn smooth_at(p: &Problem, method: Method, n: usize, rate: f64) -> SmoothSolution {
+    let r = vec![rate; p.net.m()];
+    smooth::solve(p, &smooth_cfg(method, n), &r, None)
+        .unwrap_or_else(|e| panic!("{method:?} N={n} R={rate}: {e}"))
+}
+
+#[test]
+fn smooth_explore() {
+    let p = fig7();
+    let tb = solve(&p, &cfg(Method::Lambda2, 1000)).unwrap().total_time;
+    let tb100 = solve(&p, &cfg(Method::Lambda2, 100)).unwrap().total_time;
+    eprintln!("bang N=1000 {tb}, N=100 {tb100}");
+    for rate in [1e7, 1e4, 3000.0, 1000.0, 300.0] {
+        let t0 = std::time::Instant::now();
+        let s = smooth_at(&p, Method::Lambda2, 100, rate);
+        eprintln!(
+            "R={rate}: T={} ratio {} iters {} last {} rmax {} excess {} in {:?}",
+            s.total_time,
+            s.total_time / tb,
+            s.iterations,
+            s.last_improvement,
+            s.rate_ratio_max,
+            s.tension_excess,
+            t0.elapsed()
+        );
+        let r = replay_smooth(&p, &s, 4).unwrap();
+        eprintln!("   replay {r:?}");
+    }
+}
