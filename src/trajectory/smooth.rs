@@ -764,7 +764,10 @@ fn evaluate(
     let tmax = bounds.max.iter().copied().fold(1.0, f64::max);
     Iterate {
         z: z.to_vec(),
-        time: time_of(kinds, d, &x_sample).last().copied().unwrap_or(0.0),
+        time: time_of(kinds, d, &x_sample, Some((lay, z)))
+            .last()
+            .copied()
+            .unwrap_or(0.0),
         feasible: ratio <= 1.0 + 1e-7 && excess <= 1e-7 * tmax,
         x_sample,
         rate_ratio_max: ratio,
@@ -772,15 +775,39 @@ fn evaluate(
 }
 
 /// Times at the samples (per interval, `SAMPLES + 1` samples with shared
-/// ends) by the objective's quadrature.
-fn time_of(kinds: &[Kind], d: &[f64], x: &[f64]) -> Vec<f64> {
+/// ends): `2h/(√x_k + √x_{k+1})` (exact for `x` linear in `s`); on a
+/// rest interval, with the variables `z`, exact differences of
+/// `∫₀^σ dσ/√(ασ^{4/3} + βσ²)` ([`rest_time`]); without `z` (the objective's
+/// form) `3h/√x` on the sub-interval at the rest end.
+fn time_of(kinds: &[Kind], d: &[f64], x: &[f64], z: Option<(&Layout, &[f64])>) -> Vec<f64> {
     let k1 = SAMPLES + 1;
     let mut t = vec![0.0];
     for (i, kind) in kinds.iter().enumerate() {
         let h = d[i] / SAMPLES as f64;
+        // time from the rest end to σ on a rest interval
+        let from_rest = |k: usize, sg: f64, sigma: f64| -> Option<f64> {
+            let (lay, z) = z?;
+            if sigma <= 0.0 {
+                return Some(0.0);
+            }
+            let (al, be) = rest_coefficients(d[i], sg);
+            let (xk, uk) = (z[lay.x(k)], z[lay.u(k)]);
+            rest_time(al[0] * xk + al[1] * uk, be[0] * xk + be[1] * uk, sigma)
+        };
         for j in 0..SAMPLES {
             let (a, b) = (x[i * k1 + j].sqrt(), x[i * k1 + j + 1].sqrt());
+            let (ta, tb) = (h * j as f64, h * (j + 1) as f64);
+            let exact = match kind {
+                Kind::RestStart => from_rest(i + 1, 1.0, tb)
+                    .zip(from_rest(i + 1, 1.0, ta))
+                    .map(|(p, q)| p - q),
+                Kind::RestEnd => from_rest(i, -1.0, d[i] - ta)
+                    .zip(from_rest(i, -1.0, d[i] - tb))
+                    .map(|(p, q)| p - q),
+                Kind::Regular => None,
+            };
             let dt = match kind {
+                _ if exact.is_some() => exact.unwrap_or_default(),
                 Kind::RestStart if j == 0 => 3.0 * h / b,
                 Kind::RestEnd if j == SAMPLES - 1 => 3.0 * h / a,
                 _ => 2.0 * h / (a + b),
@@ -789,6 +816,23 @@ fn time_of(kinds: &[Kind], d: &[f64], x: &[f64]) -> Vec<f64> {
         }
     }
     t
+}
+
+/// `∫₀ʰ dσ/√(ασ^{4/3} + βσ²)`: with `σ = r³`, `∫₀^{h^{1/3}} 3 dr/√(α + βr²)`,
+/// in closed form; `None` unless `α > 0` and the integrand stays finite.
+pub fn rest_time(alpha: f64, beta: f64, h: f64) -> Option<f64> {
+    let c = h.cbrt();
+    if !(alpha > 0.0) || alpha + beta * c * c <= 0.0 {
+        return None;
+    }
+    let k = (beta.abs() / alpha).sqrt() * c;
+    Some(if beta > 0.0 {
+        3.0 / beta.sqrt() * k.asinh()
+    } else if beta < 0.0 {
+        3.0 / (-beta).sqrt() * k.asin()
+    } else {
+        3.0 * c / alpha.sqrt()
+    })
 }
 
 /// The convex problem restricted at `x̄` (per sample); `None` when
@@ -995,7 +1039,7 @@ fn solve_restricted(
     let t_ref: f64;
     {
         // objective scale: the time of x̄
-        let tx = time_of(kinds, d, xbar);
+        let tx = time_of(kinds, d, xbar, None);
         t_ref = tx.last().copied().unwrap_or(1.0).max(1e-9);
     }
     for (i, kind) in kinds.iter().enumerate() {
@@ -1042,6 +1086,7 @@ fn solve_restricted(
             kinds,
             d,
             &xbar.iter().map(|v| v.max(floor)).collect::<Vec<_>>(),
+            None,
         );
         t.windows(2).map(|w| w[1] - w[0]).collect::<Vec<_>>()
     };
@@ -1118,7 +1163,7 @@ fn finish(
     let n = lay.n;
     let d: Vec<f64> = s_grid.windows(2).map(|w| w[1] - w[0]).collect();
     let z = &it.z;
-    let times = time_of(kinds, &d, &it.x_sample);
+    let times = time_of(kinds, &d, &it.x_sample, Some((lay, z)));
     let k1 = SAMPLES + 1;
     let mut out = SmoothSolution {
         method: cfg.method,
@@ -1253,6 +1298,29 @@ mod tests {
                 }
             }
         }
+    }
+
+    /// The rest-end time in closed form against a fine midpoint sum (in
+    /// `r = σ^{1/3}`, where the integrand is smooth).
+    #[test]
+    fn rest_time_matches_quadrature() {
+        for &(a, b, h) in &[
+            (3.0f64, 2.0f64, 0.01f64),
+            (3.0, -50.0, 0.01),
+            (1.0, 0.0, 0.2),
+        ] {
+            let c: f64 = h.cbrt();
+            let k = 200_000;
+            let q: f64 = (0..k)
+                .map(|i| {
+                    let r = (i as f64 + 0.5) * c / k as f64;
+                    3.0 / (a + b * r * r).sqrt() * c / k as f64
+                })
+                .sum();
+            let t = rest_time(a, b, h).unwrap();
+            assert!((t - q).abs() < 1e-9 * q, "{t} vs {q}");
+        }
+        assert!(rest_time(0.0, 1.0, 0.1).is_none());
     }
 
     #[test]

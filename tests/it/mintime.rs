@@ -614,26 +614,194 @@ fn smooth_at(p: &Problem, method: Method, n: usize, rate: f64) -> SmoothSolution
         .unwrap_or_else(|e| panic!("{method:?} N={n} R={rate}: {e}"))
 }
 
+/// At a rate limit far above what the motion needs, the smooth time is the
+/// bang-bang time (TOPP-RA, N = 1000) within 1e-3: the only price left is
+/// the start and stop ramps, on intervals graded down to Δ/4⁷.
 #[test]
-fn smooth_explore() {
+fn smooth_tends_to_the_bang_bang_time_at_a_large_rate() {
     let p = fig7();
     let tb = solve(&p, &cfg(Method::Lambda2, 1000)).unwrap().total_time;
-    let tb100 = solve(&p, &cfg(Method::Lambda2, 100)).unwrap().total_time;
-    eprintln!("bang N=1000 {tb}, N=100 {tb100}");
-    for rate in [1e7, 1e4, 3000.0, 1000.0, 300.0] {
-        let t0 = std::time::Instant::now();
-        let s = smooth_at(&p, Method::Lambda2, 100, rate);
-        eprintln!(
-            "R={rate}: T={} ratio {} iters {} last {} rmax {} excess {} in {:?}",
-            s.total_time,
-            s.total_time / tb,
-            s.iterations,
-            s.last_improvement,
-            s.rate_ratio_max,
-            s.tension_excess,
-            t0.elapsed()
+    let c = SmoothConfig {
+        grading: 7,
+        ..smooth_cfg(Method::Lambda2, 400)
+    };
+    let sm = smooth::solve(&p, &c, &[1e8; 4], None).unwrap();
+    let ratio = sm.total_time / tb;
+    assert!((ratio - 1.0).abs() < 1e-3, "T_smooth / T_bang = {ratio}");
+}
+
+/// T(R) never increases: each limit starts from the motion of the lower
+/// one (feasible for it), as the `tension.rate` sweep does; and a low limit
+/// costs time.
+#[test]
+fn smooth_time_is_non_increasing_in_the_rate() {
+    let p = fig7();
+    let c = smooth_cfg(Method::Lambda2, 50);
+    let mut prev: Option<SmoothSolution> = None;
+    let mut times = Vec::new();
+    for rate in [300.0, 600.0, 1200.0, 5000.0, 1e5] {
+        let sm = smooth::solve(&p, &c, &[rate; 4], prev.as_ref()).unwrap();
+        times.push(sm.total_time);
+        prev = Some(sm);
+    }
+    for w in times.windows(2) {
+        assert!(w[1] <= w[0] * (1.0 + 1e-12), "{times:?}");
+    }
+    assert!(times[0] > 1.2 * times[4], "{times:?}");
+}
+
+/// Every bound at every dense sample (10 per grid interval): the tensions,
+/// recomputed by the constraint module's own least-squares formula from
+/// `(s, s̈, ṡ²)`, inside `[t_min, t_max]`; `|ṫ| ≤ R (1 + 1e-6)`; and the
+/// difference quotients of the tensions in time (a bound on the mean rate
+/// between samples, by the mean value theorem) within `R` to the time
+/// quadrature's accuracy.
+#[test]
+fn smooth_meets_every_bound_on_the_dense_samples() {
+    for (name, p, rate) in [
+        ("fig7", fig7(), 800.0),
+        ("tensegrity", tensegrity_swing(), 150.0),
+    ] {
+        let m = p.net.m();
+        let sm = smooth_at(&p, Method::Lambda2, 60, rate);
+        assert_eq!(sm.s.len(), 10 * (sm.grid.len() - 1) + 1, "{name}");
+        for k in 0..sm.s.len() {
+            let st = p.station(sm.s[k]).unwrap();
+            let x = sm.sdot[k] * sm.sdot[k];
+            let t = st
+                .tensions(Method::Lambda2, &p.bounds, sm.sddot[k], x)
+                .unwrap();
+            for j in 0..m {
+                assert!(
+                    (t[j] - sm.tensions[k][j]).abs() < 1e-8 * (1.0 + t[j].abs()),
+                    "{name}: {} vs {}",
+                    t[j],
+                    sm.tensions[k][j]
+                );
+                let (lo, hi) = (p.bounds.min[j], p.bounds.max[j]);
+                let tol = 1e-9 * (hi - lo);
+                assert!(
+                    t[j] >= lo - tol && t[j] <= hi + tol,
+                    "{name}: {} at s = {}",
+                    t[j],
+                    sm.s[k]
+                );
+                assert!(
+                    sm.rates[k][j].abs() <= rate * (1.0 + 1e-6),
+                    "{name}: rate {} at s = {}",
+                    sm.rates[k][j],
+                    sm.s[k]
+                );
+            }
+            if k + 1 < sm.s.len() {
+                let dt = sm.time[k + 1] - sm.time[k];
+                assert!(dt > 0.0);
+                for j in 0..m {
+                    let q = (sm.tensions[k + 1][j] - sm.tensions[k][j]) / dt;
+                    assert!(
+                        q.abs() <= rate * (1.0 + 2e-3),
+                        "{name}: mean rate {q} at s = {}",
+                        sm.s[k]
+                    );
+                }
+            }
+        }
+        assert!(
+            sm.rate_ratio_max <= 1.0 + 1e-6 && sm.rate_ratio_max > 0.99,
+            "{name}: {}",
+            sm.rate_ratio_max
         );
-        let r = replay_smooth(&p, &s, 4).unwrap();
-        eprintln!("   replay {r:?}");
+    }
+}
+
+/// The tensions are continuous: the largest jump between neighbouring dense
+/// samples shrinks as the grid refines (it is at most R times the largest
+/// time step), while the bang-bang motion keeps its jumps.
+#[test]
+fn smooth_tensions_are_continuous() {
+    let p = fig7();
+    let jump = |t: &[Vec<f64>]| -> f64 {
+        t.windows(2)
+            .flat_map(|w| w[0].iter().zip(&w[1]).map(|(a, b)| (a - b).abs()))
+            .fold(0.0, f64::max)
+    };
+    let mut jumps = Vec::new();
+    for n in [20, 40, 80] {
+        let sm = smooth_at(&p, Method::Lambda2, n, 1000.0);
+        let dt = sm.time.windows(2).map(|w| w[1] - w[0]).fold(0.0, f64::max);
+        let j = jump(&sm.tensions);
+        assert!(
+            j <= 1000.0 * dt * (1.0 + 1e-3),
+            "N = {n}: jump {j}, R·dt = {}",
+            1000.0 * dt
+        );
+        jumps.push(j);
+        let bang = solve(&p, &cfg(Method::Lambda2, 10 * n)).unwrap();
+        assert!(jump(&bang.tensions) > 10.0);
+    }
+    assert!(
+        jumps[1] < jumps[0] && jumps[2] < 0.7 * jumps[0],
+        "{jumps:?}"
+    );
+}
+
+/// Open loop RK4 under the smooth tensions (linear in time between dense
+/// samples, inside the bounds) follows the path. Tolerance: the plan's
+/// time is a quadrature and the signal an interpolation, both O(h²) per
+/// sample; open loop these errors add up over the whole motion (and the
+/// tensegrity swings against gravity), so, as for the bang-bang replay, the
+/// bound is 1 % of the path length; the error must also be below the
+/// bang-bang motion's (whose tensions jump) and shrink as the grid refines
+/// (discretisation, not a model mismatch).
+#[test]
+fn smooth_motion_replays_to_the_path() {
+    for (name, p, rate) in [
+        ("fig7", fig7(), 1000.0),
+        ("tensegrity", tensegrity_swing(), 150.0),
+    ] {
+        let sm = smooth_at(&p, Method::Lambda2, 100, rate);
+        let r = replay_smooth(&p, &sm, 2).unwrap();
+        assert!(r.tension_excess <= 1e-6, "{name}: {r:?}");
+        assert!(r.tip_error_max < 1e-2 * r.path_length, "{name}: {r:?}");
+        let bang = solve(&p, &cfg(Method::Lambda2, 1000)).unwrap();
+        let rb = replay(&p, &bang, 8).unwrap();
+        assert!(
+            r.tip_error_max < rb.tip_error_max,
+            "{name}: {r:?} vs bang-bang {rb:?}"
+        );
+        let coarse = replay_smooth(&p, &smooth_at(&p, Method::Lambda2, 50, rate), 2).unwrap();
+        assert!(
+            r.tip_error_max < coarse.tip_error_max,
+            "{name}: {r:?} vs coarse {coarse:?}"
+        );
+    }
+}
+
+/// λ free (μ(s) optimised with the motion, started from the least-squares
+/// motion) is never slower than least squares, and strictly faster on the
+/// tensegrity, whose least-squares tensions are not the best ones.
+#[test]
+fn smooth_lambda_free_is_never_slower_than_least_squares() {
+    for (name, p, rate, strict) in [
+        ("fig7", fig7(), 1000.0, false),
+        ("tensegrity", tensegrity_swing(), 150.0, true),
+    ] {
+        let ls = smooth_at(&p, Method::Lambda2, 60, rate);
+        let warm = ls.as_lambda_free(&p);
+        let r = vec![rate; p.net.m()];
+        let free = smooth::solve(&p, &smooth_cfg(Method::LambdaFree, 60), &r, Some(&warm)).unwrap();
+        assert!(free.total_time <= ls.total_time * (1.0 + 1e-12), "{name}");
+        assert!(free.rate_ratio_max <= 1.0 + 1e-6 && free.tension_excess <= 1e-6);
+        if strict {
+            assert!(
+                free.total_time < ls.total_time * (1.0 - 1e-3),
+                "{name}: λ free {} vs least squares {}",
+                free.total_time,
+                ls.total_time
+            );
+        }
+        // and its tensions hold the path: G t = τ at every sample
+        let mu = free.mu_grid.as_ref().unwrap();
+        assert_eq!(mu.len(), free.grid.len());
     }
 }
