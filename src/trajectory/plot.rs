@@ -103,18 +103,16 @@ fn tension_chart<DB: DrawingBackend>(
         .min(0.0);
     let hi = p.which.iter().map(|&j| p.max[j]).fold(0.0, f64::max);
     let pad = 0.05 * (hi - lo);
+    let t_end = sol
+        .total_time
+        .max(smooth.map_or(0.0, |sm| sm.total_time))
+        .max(1e-12);
     let mut chart = ChartBuilder::on(&root)
         .caption(p.title, ("sans-serif", 22))
         .margin(15)
         .x_label_area_size(45)
         .y_label_area_size(60)
-        .build_cartesian_2d(
-            0.0..sol
-                .total_time
-                .max(smooth.map_or(0.0, |sm| sm.total_time))
-                .max(1e-12),
-            (lo - pad)..(hi + pad),
-        )
+        .build_cartesian_2d(0.0..t_end, (lo - pad)..(hi + pad))
         .map_err(e)?;
     chart
         .configure_mesh()
@@ -159,7 +157,7 @@ fn tension_chart<DB: DrawingBackend>(
         for bound in [p.min[j], p.max[j]] {
             chart
                 .draw_series(DashedLineSeries::new(
-                    vec![(0.0, bound), (sol.total_time, bound)],
+                    vec![(0.0, bound), (t_end, bound)],
                     6,
                     4,
                     BLACK.mix(0.5).stroke_width(1),

@@ -76,7 +76,7 @@ pub const SAMPLES: usize = 10;
 pub const DIFF_STEP: f64 = 1e-5;
 /// Relative margin kept from every bound, so the solver's tolerance never
 /// turns into a violation.
-pub const MARGIN: f64 = 1e-7;
+pub const MARGIN: f64 = 1e-6;
 
 /// The coefficients of `t = a_u u + a_x x + a_0 + N μ` at one `s`, and the
 /// range rows `P τ = 0` when `rank G < n` (MATH.md §8.1).
@@ -1122,7 +1122,7 @@ fn solve_restricted(
     ];
     cones.extend((0..socs).map(|_| SupportedConeT::SecondOrderConeT(3)));
     let settings = DefaultSettingsBuilder::default()
-        .verbose(std::env::var("SMOOTH_VERBOSE").is_ok())
+        .verbose(false)
         .tol_gap_abs(1e-9)
         .tol_gap_rel(1e-9)
         .tol_feas(1e-9)
