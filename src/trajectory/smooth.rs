@@ -445,7 +445,33 @@ fn smooth_grid(problem: &Problem, cfg: &SmoothConfig) -> Vec<f64> {
 
 /// Solves the smooth problem (module docs); `warm` is a feasible motion of
 /// the same problem and grid to start from (a lower rate's solution).
+/// Without one, a continuation: the limits `R/8, R/4, R/2` first, each
+/// starting from the one before, then `R` from the last of them that
+/// succeeded (a cold start at `R` itself can settle on a slower fixed
+/// point; the lower limits' motions grow into the faster one).
 pub fn solve(
+    problem: &Problem,
+    cfg: &SmoothConfig,
+    rate: &[f64],
+    warm: Option<&SmoothSolution>,
+) -> Result<SmoothSolution, MinTimeError> {
+    if warm.is_some() {
+        return solve_from(problem, cfg, rate, warm);
+    }
+    let mut start: Option<SmoothSolution> = None;
+    for f in CONTINUATION {
+        let r: Vec<f64> = rate.iter().map(|v| v * f).collect();
+        if let Ok(s) = solve_from(problem, cfg, &r, start.as_ref()) {
+            start = Some(s);
+        }
+    }
+    solve_from(problem, cfg, rate, start.as_ref())
+}
+
+/// The fractions of `R` a cold solve passes through first.
+pub const CONTINUATION: [f64; 3] = [0.125, 0.25, 0.5];
+
+fn solve_from(
     problem: &Problem,
     cfg: &SmoothConfig,
     rate: &[f64],

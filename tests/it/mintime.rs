@@ -805,3 +805,93 @@ fn smooth_lambda_free_is_never_slower_than_least_squares() {
         assert_eq!(mu.len(), free.grid.len());
     }
 }
+
+#[test]
+fn cli_mintime_writes_the_smooth_motion_and_the_price_of_smoothness() {
+    let dir = tempfile::tempdir().unwrap();
+    let study = dir.path().join("s.toml");
+    std::fs::write(
+        &study,
+        "network = \"two-link-pulley\"\nmethod = \"both\"\nintervals = 300\n\
+         [tension]\nmin = 5.0\nmax = 95.0\nrate = 1000.0\nsmooth_intervals = 30\n\
+         [path]\nkind = \"paper-cubic\"\nc = 0.25\n\
+         [[sweep]]\nparam = \"tension.rate\"\nvalues = [4000.0, 500.0, 1000.0]\n",
+    )
+    .unwrap();
+    let out = taut()
+        .args(["mintime"])
+        .arg(&study)
+        .arg("--out")
+        .arg(dir.path())
+        .output()
+        .unwrap();
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    assert!(
+        out.status.success(),
+        "{stdout}\n{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    assert!(
+        stdout.contains("smooth (|ṫ| ≤ R)") && stdout.contains("T(R)"),
+        "{stdout}"
+    );
+    let summary: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(dir.path().join("summary.json")).unwrap())
+            .unwrap();
+    for method in ["lambda2", "lambda-free"] {
+        let (head, rows) = read_csv(&dir.path().join(format!("{method}-smooth.csv")));
+        assert_eq!(&head[..5], ["time", "s", "sdot", "sddot", "sdddot"]);
+        assert!(head.contains(&"tension_rate_t4".to_string()), "{head:?}");
+        let sm = &summary[method]["smooth"];
+        let intervals = sm["intervals"].as_u64().unwrap() as usize;
+        assert_eq!(rows.len(), 10 * intervals + 1);
+        let ratio = sm["T_smooth_over_T_bang"].as_f64().unwrap();
+        let (ts, tb) = (
+            sm["total_time"].as_f64().unwrap(),
+            summary[method]["total_time"].as_f64().unwrap(),
+        );
+        assert!((ratio - ts / tb).abs() < 1e-12 && ratio > 1.0, "{ratio}");
+        for r in &rows {
+            for c in 5 + 4..5 + 8 {
+                let v: f64 = r[c].parse().unwrap();
+                assert!(v.abs() <= 1000.0 * (1.0 + 1e-6), "rate {v}");
+            }
+        }
+    }
+    let (head, rows) = read_csv(&dir.path().join("rate-sweep.csv"));
+    assert_eq!(head[0], "rate");
+    let rates: Vec<f64> = rows.iter().map(|r| r[0].parse().unwrap()).collect();
+    assert_eq!(rates, [500.0, 1000.0, 4000.0]);
+    for c in [1, 2] {
+        let t: Vec<f64> = rows.iter().map(|r| r[c].parse().unwrap()).collect();
+        assert!(t[0] >= t[1] && t[1] >= t[2], "{t:?}");
+    }
+    // the run at the study's own rate is the sweep's point at that rate
+    let t1000: f64 = rows[1][1].parse().unwrap();
+    let ts = summary["lambda2"]["smooth"]["total_time"].as_f64().unwrap();
+    assert!((t1000 - ts).abs() <= 1e-9 * ts, "{t1000} vs {ts}");
+}
+
+#[test]
+fn cli_mintime_rejects_bad_rates() {
+    let dir = tempfile::tempdir().unwrap();
+    let study = dir.path().join("s.toml");
+    let base = "network = \"two-link-pulley\"\n[path]\nkind = \"paper-cubic\"\nc = 0.25\n";
+    for (tension, sweep, expect) in [
+        ("rate = 0.0", "", "> 0 N/s"),
+        ("rate = -5.0", "", "> 0 N/s"),
+        ("rate = [100.0, 100.0]", "", "tension.rate lists 2 values"),
+        (
+            "",
+            "[[sweep]]\nparam = \"tension.rate\"\nvalues = [100.0]\n",
+            "needs `[tension] rate`",
+        ),
+        ("rate = 100.0\nsmooth_intervals = 1", "", "smooth_intervals"),
+    ] {
+        std::fs::write(&study, format!("{base}[tension]\n{tension}\n{sweep}")).unwrap();
+        let out = taut().args(["mintime"]).arg(&study).output().unwrap();
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert_eq!(out.status.code(), Some(2), "{tension}: {err}");
+        assert!(err.contains(expect), "{tension}: {err}");
+    }
+}
