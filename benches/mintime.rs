@@ -51,7 +51,10 @@ fn show(what: &str, (lo, med, hi): (f64, f64, f64)) {
 /// The whole command's cost apart, on `studies/paper-fig7.toml` at N = 1000
 /// (both methods, as the study asks), and the smooth solve.
 fn command_costs() {
-    let path = std::path::Path::new(concat!(env!("CARGO_MANIFEST_DIR"), "/studies/paper-fig7.toml"));
+    let path = std::path::Path::new(concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/studies/paper-fig7.toml"
+    ));
     let st = study::load(path).unwrap();
     let p = st.problem(&st.net).unwrap();
     let dir = std::env::temp_dir().join(format!("taut-bench-mintime-{}", std::process::id()));
@@ -80,7 +83,23 @@ fn command_costs() {
             black_box(replay(&p, s, output::REPLAY_SUBSTEPS).unwrap());
         }
     });
-    show("taut mintime paper-fig7 N = 1000 (no plots), whole run", whole);
+    for k in [1, 2, 4, 8] {
+        let r = replay(&p, &sols[0], k).unwrap();
+        let t = spread_ms(reps, || {
+            black_box(replay(&p, &sols[0], k).unwrap());
+        });
+        show(
+            &format!(
+                "replay lambda2 {k} RK4 steps per grid step (tip error {:.3e} m)",
+                r.tip_error_max
+            ),
+            t,
+        );
+    }
+    show(
+        "taut mintime paper-fig7 N = 1000 (no plots), whole run",
+        whole,
+    );
     show("  of which: solve (both methods)", solve_t);
     show("  of which: replay (both methods)", replay_t);
     println!(

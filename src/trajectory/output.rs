@@ -23,8 +23,12 @@ use crate::util::write_atomic;
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 
-/// RK4 steps per grid step in the verification replay.
-pub const REPLAY_SUBSTEPS: usize = 8;
+/// RK4 steps per grid step in the verification replay. One: the RK4 error
+/// (O(h⁴) on steps of about a millisecond) is far below the plan's own
+/// discretisation error the replay measures (on Fig. 7 at N = 1000 the tip
+/// error is 1.732e-3 m with 1, 2, 4 or 8 steps; `benches/mintime.rs` prints
+/// it), and 8 steps made the replay several times the solve's cost.
+pub const REPLAY_SUBSTEPS: usize = 1;
 
 /// What one method gave.
 #[derive(Debug)]

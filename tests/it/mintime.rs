@@ -895,3 +895,16 @@ fn cli_mintime_rejects_bad_rates() {
         assert!(err.contains(expect), "{tension}: {err}");
     }
 }
+
+/// One RK4 step per grid step (the command's replay) measures the same
+/// tracking error as eight: the integration error is far below the plan's.
+#[test]
+fn one_rk4_step_per_grid_step_measures_the_same_tracking_error() {
+    for (name, p) in [("fig7", fig7()), ("tensegrity", tensegrity_swing())] {
+        let sol = solve(&p, &cfg(Method::Lambda2, 1000)).unwrap();
+        let one = replay(&p, &sol, taut::trajectory::output::REPLAY_SUBSTEPS).unwrap();
+        let eight = replay(&p, &sol, 8).unwrap();
+        let rel = (one.tip_error_max - eight.tip_error_max).abs() / eight.tip_error_max;
+        assert!(rel < 1e-2, "{name}: {one:?} vs {eight:?}");
+    }
+}
