@@ -57,8 +57,11 @@ pub struct Report {
     /// `(values, time or why not)` per design, fastest first, when the study sweeps.
     pub ranking: Vec<(Vec<f64>, Result<f64, MinTimeError>)>,
     /// `(method, [(R, T_smooth or why not)])` of a `tension.rate` sweep.
-    pub rate_sweep: Vec<(Method, Vec<(f64, Result<f64, MinTimeError>)>)>,
+    pub rate_sweep: RateSweep,
 }
+
+/// `(method, [(R, T_smooth or why not)])` per method of a `tension.rate` sweep.
+pub type RateSweep = Vec<(Method, Vec<(f64, Result<f64, MinTimeError>)>)>;
 
 fn csv_float(v: f64) -> String {
     format!("{v:.9e}")
@@ -342,7 +345,6 @@ pub fn run(
 /// The price of smoothness: the smooth time at every rate of the sweep, per
 /// method, ascending in `R`, each solve warm-started from the one before (a
 /// feasible motion for the higher limit), so `T(R)` never increases.
-#[allow(clippy::type_complexity)]
 fn write_rate_sweep(
     study: &MinTimeStudy,
     problem: &super::Problem,
@@ -351,7 +353,7 @@ fn write_rate_sweep(
     plots: bool,
     files: &mut Vec<PathBuf>,
     plot_warnings: &mut Vec<String>,
-) -> Result<Vec<(Method, Vec<(f64, Result<f64, MinTimeError>)>)>, RunError> {
+) -> Result<RateSweep, RunError> {
     let m = study.net.m();
     let mut all = Vec::new();
     let mut ls_chain: Vec<Option<SmoothSolution>> = vec![None; study.rate_sweep.len()];

@@ -111,7 +111,7 @@ impl Law {
         v
     }
 
-    fn from_flat(&self, v: &[f64]) -> Slope {
+    fn slope_from(&self, v: &[f64]) -> Slope {
         let m = self.a_u.len();
         Slope {
             a_u: v[..m].to_vec(),
@@ -210,7 +210,7 @@ pub fn law_and_slope(
             .map(|k| sg * (-3.0 * f0[k] + 4.0 * f1[k] - f2[k]) / (2.0 * h))
             .collect()
     };
-    let slope = here.from_flat(&d);
+    let slope = here.slope_from(&d);
     Ok((here, slope))
 }
 
@@ -690,15 +690,11 @@ struct Iterate {
     feasible: bool,
 }
 
-/// `x`, `u`, `u'`, `μ`, `μ'` of sample `k` for the variables `z`.
-#[allow(clippy::type_complexity)]
-fn sample_state(
-    lay: &Layout,
-    kinds: &[Kind],
-    d: &[f64],
-    sm: &Sample,
-    z: &[f64],
-) -> (f64, f64, Option<f64>, Option<(Vec<f64>, Vec<f64>)>) {
+/// `x`, `u`, `u'` (None at a rest end), `(μ, μ')` (λ free) at one sample.
+type State = (f64, f64, Option<f64>, Option<(Vec<f64>, Vec<f64>)>);
+
+/// The [`State`] of sample `sm` for the variables `z`.
+fn sample_state(lay: &Layout, kinds: &[Kind], d: &[f64], sm: &Sample, z: &[f64]) -> State {
     let (x, u, up) = profile(lay, kinds, d, sm.interval, sm.tau);
     let mu = lay.free.then(|| {
         let i = sm.interval;
@@ -721,7 +717,7 @@ fn sample_rate(
     sm: &Sample,
     z: &[f64],
     lay: &Layout,
-    state: &(f64, f64, Option<f64>, Option<(Vec<f64>, Vec<f64>)>),
+    state: &State,
 ) -> (Vec<f64>, f64) {
     let (x, u, up, mu) = state;
     let sdot = x.sqrt();
@@ -863,7 +859,7 @@ pub fn rest_time(alpha: f64, beta: f64, h: f64) -> Option<f64> {
 
 /// The convex problem restricted at `x̄` (per sample); `None` when
 /// infeasible or the solver fails.
-#[allow(clippy::too_many_arguments)]
+#[allow(clippy::too_many_arguments, clippy::needless_range_loop)]
 fn solve_restricted(
     lay: &Layout,
     kinds: &[Kind],

@@ -657,6 +657,7 @@ fn smooth_time_is_non_increasing_in_the_rate() {
 /// between samples, by the mean value theorem) within `R` to the time
 /// quadrature's accuracy.
 #[test]
+#[allow(clippy::needless_range_loop)]
 fn smooth_meets_every_bound_on_the_dense_samples() {
     for (name, p, rate) in [
         ("fig7", fig7(), 800.0),
@@ -852,8 +853,8 @@ fn cli_mintime_writes_the_smooth_motion_and_the_price_of_smoothness() {
         );
         assert!((ratio - ts / tb).abs() < 1e-12 && ratio > 1.0, "{ratio}");
         for r in &rows {
-            for c in 5 + 4..5 + 8 {
-                let v: f64 = r[c].parse().unwrap();
+            for c in &r[5 + 4..5 + 8] {
+                let v: f64 = c.parse().unwrap();
                 assert!(v.abs() <= 1000.0 * (1.0 + 1e-6), "rate {v}");
             }
         }
