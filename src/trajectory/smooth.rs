@@ -686,7 +686,9 @@ struct Iterate {
     x_sample: Vec<f64>,
     time: f64,
     rate_ratio_max: f64,
-    /// Within every bound (to 1e-7).
+    /// Within every bound: `|ṫ| ≤ R (1 + 5·10⁻⁷)` (half the promised 10⁻⁶:
+    /// the convex solver's reduced accuracy can eat the 10⁻⁶ margin) and
+    /// tensions to `10⁻⁷ t_max`.
     feasible: bool,
 }
 
@@ -790,7 +792,7 @@ fn evaluate(
             .last()
             .copied()
             .unwrap_or(0.0),
-        feasible: ratio <= 1.0 + 1e-7 && excess <= 1e-7 * tmax,
+        feasible: ratio <= 1.0 + 5e-7 && excess <= 1e-7 * tmax,
         x_sample,
         rate_ratio_max: ratio,
     }

@@ -909,3 +909,45 @@ fn one_rk4_step_per_grid_step_measures_the_same_tracking_error() {
         assert!(rel < 1e-2, "{name}: {one:?} vs {eight:?}");
     }
 }
+
+/// The shipped Plant 1 and two-link tensegrity studies: the bang-bang
+/// motions replay open loop to within 1 % of the path length (as in the
+/// replay test), the smooth ones within 3 %: the tensegrity's least-squares
+/// smooth motion drifts by 2.4 % at its 80 intervals, an error of the plan's
+/// time quadrature that falls with the grid (first order: 7.8e-3 m at 80,
+/// 3.2e-3 m at 200 intervals); λ free is never slower than least squares,
+/// and on the tensegrity strictly faster, bang-bang and smooth.
+#[test]
+fn plant1_and_tensegrity_studies_replay_and_lambda_free_is_faster() {
+    use taut::trajectory::{output, study};
+    for (file, strict) in [
+        ("plant1-mintime.toml", false),
+        ("two-link-tensegrity-mintime.toml", true),
+    ] {
+        let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
+            .join("studies")
+            .join(file);
+        let st = study::load(&path).unwrap();
+        let dir = tempfile::tempdir().unwrap();
+        let rep = output::run(&st, dir.path(), None, false).unwrap();
+        let mut bang = Vec::new();
+        let mut smooth_t = Vec::new();
+        for m in &rep.methods {
+            let (sol, r) = m.outcome.as_ref().unwrap();
+            assert!(r.tip_error_max < 1e-2 * r.path_length, "{file}: {r:?}");
+            let (sm, sr) = m.smooth.as_ref().unwrap().as_ref().unwrap();
+            assert!(sr.tip_error_max < 3e-2 * sr.path_length, "{file}: {sr:?}");
+            assert!(sm.rate_ratio_max <= 1.0 + 1e-6);
+            bang.push((m.method, sol.total_time));
+            smooth_t.push((m.method, sm.total_time));
+        }
+        for v in [&bang, &smooth_t] {
+            let get = |w: Method| v.iter().find(|(m, _)| *m == w).unwrap().1;
+            let (ls, free) = (get(Method::Lambda2), get(Method::LambdaFree));
+            assert!(free <= ls * (1.0 + 1e-9), "{file}: {v:?}");
+            if strict {
+                assert!(free < ls * (1.0 - 1e-2), "{file}: {v:?}");
+            }
+        }
+    }
+}
