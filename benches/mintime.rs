@@ -103,7 +103,7 @@ fn command_costs() {
     show("  of which: solve (both methods)", solve_t);
     show("  of which: replay (both methods)", replay_t);
     println!(
-        "  fixed cost (parse, set-up, files) ≈ {:.3} ms; whole / solve = {:.2} (median), {:.2}–{:.2} (min/max pairs)",
+        "  fixed cost (parse, set-up, files) ≈ {:.3} ms; whole / solve = {:.2} (medians), {:.2} (minima), {:.2} (maxima)",
         whole.1 - solve_t.1 - replay_t.1,
         whole.1 / solve_t.1,
         whole.0 / solve_t.0,

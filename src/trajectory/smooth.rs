@@ -296,7 +296,8 @@ pub struct SmoothSolution {
     pub q: Vec<Vec<f64>>,
     pub qdot: Vec<Vec<f64>>,
     pub total_time: f64,
-    /// Convex problems solved.
+    /// Convex problems solved at the final limit (a cold solve's
+    /// continuation stages at `R/8, R/4, R/2` not counted).
     pub iterations: usize,
     /// Largest `|ṫ_r|/R_r` over every sample, both sides of every grid point.
     pub rate_ratio_max: f64,
