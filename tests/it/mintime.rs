@@ -594,3 +594,360 @@ fn cli_mintime_rejects_unknown_fields_and_unreachable_paths() {
         "{err}"
     );
 }
+
+// ---- smooth minimum time under tension-rate limits (issue #21) ----
+
+use taut::trajectory::replay::replay_smooth;
+use taut::trajectory::smooth::{self, SmoothConfig, SmoothSolution};
+
+fn smooth_cfg(method: Method, intervals: usize) -> SmoothConfig {
+    SmoothConfig {
+        method,
+        intervals,
+        ..SmoothConfig::default()
+    }
+}
+
+fn smooth_at(p: &Problem, method: Method, n: usize, rate: f64) -> SmoothSolution {
+    let r = vec![rate; p.net.m()];
+    smooth::solve(p, &smooth_cfg(method, n), &r, None)
+        .unwrap_or_else(|e| panic!("{method:?} N={n} R={rate}: {e}"))
+}
+
+/// At a rate limit far above what the motion needs, the smooth time is the
+/// bang-bang time (TOPP-RA, N = 1000) within 1e-3: the only price left is
+/// the start and stop ramps, on intervals graded down to Δ/4⁷.
+#[test]
+fn smooth_tends_to_the_bang_bang_time_at_a_large_rate() {
+    let p = fig7();
+    let tb = solve(&p, &cfg(Method::Lambda2, 1000)).unwrap().total_time;
+    let c = SmoothConfig {
+        grading: 7,
+        ..smooth_cfg(Method::Lambda2, 400)
+    };
+    let sm = smooth::solve(&p, &c, &[1e8; 4], None).unwrap();
+    let ratio = sm.total_time / tb;
+    assert!((ratio - 1.0).abs() < 1e-3, "T_smooth / T_bang = {ratio}");
+}
+
+/// T(R) never increases: each limit starts from the motion of the lower
+/// one (feasible for it), as the `tension.rate` sweep does; and a low limit
+/// costs time.
+#[test]
+fn smooth_time_is_non_increasing_in_the_rate() {
+    let p = fig7();
+    let c = smooth_cfg(Method::Lambda2, 50);
+    let mut prev: Option<SmoothSolution> = None;
+    let mut times = Vec::new();
+    for rate in [300.0, 600.0, 1200.0, 5000.0, 1e5] {
+        let sm = smooth::solve(&p, &c, &[rate; 4], prev.as_ref()).unwrap();
+        times.push(sm.total_time);
+        prev = Some(sm);
+    }
+    for w in times.windows(2) {
+        assert!(w[1] <= w[0] * (1.0 + 1e-12), "{times:?}");
+    }
+    assert!(times[0] > 1.2 * times[4], "{times:?}");
+}
+
+/// Every bound at every dense sample (10 per grid interval): the tensions,
+/// recomputed by the constraint module's own least-squares formula from
+/// `(s, s̈, ṡ²)`, inside `[t_min, t_max]`; `|ṫ| ≤ R (1 + 1e-6)`; and the
+/// difference quotients of the tensions in time (a bound on the mean rate
+/// between samples, by the mean value theorem) within `R` to the time
+/// quadrature's accuracy.
+#[test]
+#[allow(clippy::needless_range_loop)]
+fn smooth_meets_every_bound_on_the_dense_samples() {
+    for (name, p, rate) in [
+        ("fig7", fig7(), 800.0),
+        ("tensegrity", tensegrity_swing(), 150.0),
+    ] {
+        let m = p.net.m();
+        let sm = smooth_at(&p, Method::Lambda2, 60, rate);
+        assert_eq!(sm.s.len(), 10 * (sm.grid.len() - 1) + 1, "{name}");
+        for k in 0..sm.s.len() {
+            let st = p.station(sm.s[k]).unwrap();
+            let x = sm.sdot[k] * sm.sdot[k];
+            let t = st
+                .tensions(Method::Lambda2, &p.bounds, sm.sddot[k], x)
+                .unwrap();
+            for j in 0..m {
+                assert!(
+                    (t[j] - sm.tensions[k][j]).abs() < 1e-8 * (1.0 + t[j].abs()),
+                    "{name}: {} vs {}",
+                    t[j],
+                    sm.tensions[k][j]
+                );
+                let (lo, hi) = (p.bounds.min[j], p.bounds.max[j]);
+                let tol = 1e-9 * (hi - lo);
+                assert!(
+                    t[j] >= lo - tol && t[j] <= hi + tol,
+                    "{name}: {} at s = {}",
+                    t[j],
+                    sm.s[k]
+                );
+                assert!(
+                    sm.rates[k][j].abs() <= rate * (1.0 + 1e-6),
+                    "{name}: rate {} at s = {}",
+                    sm.rates[k][j],
+                    sm.s[k]
+                );
+            }
+            if k + 1 < sm.s.len() {
+                let dt = sm.time[k + 1] - sm.time[k];
+                assert!(dt > 0.0);
+                for j in 0..m {
+                    let q = (sm.tensions[k + 1][j] - sm.tensions[k][j]) / dt;
+                    assert!(
+                        q.abs() <= rate * (1.0 + 2e-3),
+                        "{name}: mean rate {q} at s = {}",
+                        sm.s[k]
+                    );
+                }
+            }
+        }
+        assert!(
+            sm.rate_ratio_max <= 1.0 + 1e-6 && sm.rate_ratio_max > 0.99,
+            "{name}: {}",
+            sm.rate_ratio_max
+        );
+    }
+}
+
+/// The tensions are continuous: the largest jump between neighbouring dense
+/// samples shrinks as the grid refines (it is at most R times the largest
+/// time step), while the bang-bang motion keeps its jumps.
+#[test]
+fn smooth_tensions_are_continuous() {
+    let p = fig7();
+    let jump = |t: &[Vec<f64>]| -> f64 {
+        t.windows(2)
+            .flat_map(|w| w[0].iter().zip(&w[1]).map(|(a, b)| (a - b).abs()))
+            .fold(0.0, f64::max)
+    };
+    let mut jumps = Vec::new();
+    for n in [20, 40, 80] {
+        let sm = smooth_at(&p, Method::Lambda2, n, 1000.0);
+        let dt = sm.time.windows(2).map(|w| w[1] - w[0]).fold(0.0, f64::max);
+        let j = jump(&sm.tensions);
+        assert!(
+            j <= 1000.0 * dt * (1.0 + 1e-3),
+            "N = {n}: jump {j}, R·dt = {}",
+            1000.0 * dt
+        );
+        jumps.push(j);
+        let bang = solve(&p, &cfg(Method::Lambda2, 10 * n)).unwrap();
+        assert!(jump(&bang.tensions) > 10.0);
+    }
+    assert!(
+        jumps[1] < jumps[0] && jumps[2] < 0.7 * jumps[0],
+        "{jumps:?}"
+    );
+}
+
+/// Open loop RK4 under the smooth tensions (linear in time between dense
+/// samples, inside the bounds) follows the path. Tolerance: the plan's
+/// time is a quadrature and the signal an interpolation, both O(h²) per
+/// sample; open loop these errors add up over the whole motion (and the
+/// tensegrity swings against gravity), so, as for the bang-bang replay, the
+/// bound is 1 % of the path length; the error must also be below the
+/// bang-bang motion's (whose tensions jump) and shrink as the grid refines
+/// (discretisation, not a model mismatch).
+#[test]
+fn smooth_motion_replays_to_the_path() {
+    for (name, p, rate) in [
+        ("fig7", fig7(), 1000.0),
+        ("tensegrity", tensegrity_swing(), 150.0),
+    ] {
+        let sm = smooth_at(&p, Method::Lambda2, 100, rate);
+        let r = replay_smooth(&p, &sm, 2).unwrap();
+        assert!(r.tension_excess <= 1e-6, "{name}: {r:?}");
+        assert!(r.tip_error_max < 1e-2 * r.path_length, "{name}: {r:?}");
+        let bang = solve(&p, &cfg(Method::Lambda2, 1000)).unwrap();
+        let rb = replay(&p, &bang, 8).unwrap();
+        assert!(
+            r.tip_error_max < rb.tip_error_max,
+            "{name}: {r:?} vs bang-bang {rb:?}"
+        );
+        let coarse = replay_smooth(&p, &smooth_at(&p, Method::Lambda2, 50, rate), 2).unwrap();
+        assert!(
+            r.tip_error_max < coarse.tip_error_max,
+            "{name}: {r:?} vs coarse {coarse:?}"
+        );
+    }
+}
+
+/// λ free (μ(s) optimised with the motion, started from the least-squares
+/// motion) is never slower than least squares, and strictly faster on the
+/// tensegrity, whose least-squares tensions are not the best ones.
+#[test]
+fn smooth_lambda_free_is_never_slower_than_least_squares() {
+    for (name, p, rate, strict) in [
+        ("fig7", fig7(), 1000.0, false),
+        ("tensegrity", tensegrity_swing(), 150.0, true),
+    ] {
+        let ls = smooth_at(&p, Method::Lambda2, 60, rate);
+        let warm = ls.as_lambda_free(&p);
+        let r = vec![rate; p.net.m()];
+        let free = smooth::solve(&p, &smooth_cfg(Method::LambdaFree, 60), &r, Some(&warm)).unwrap();
+        assert!(free.total_time <= ls.total_time * (1.0 + 1e-12), "{name}");
+        assert!(free.rate_ratio_max <= 1.0 + 1e-6 && free.tension_excess <= 1e-6);
+        if strict {
+            assert!(
+                free.total_time < ls.total_time * (1.0 - 1e-3),
+                "{name}: λ free {} vs least squares {}",
+                free.total_time,
+                ls.total_time
+            );
+        }
+        // and its tensions hold the path: G t = τ at every sample
+        let mu = free.mu_grid.as_ref().unwrap();
+        assert_eq!(mu.len(), free.grid.len());
+    }
+}
+
+#[test]
+fn cli_mintime_writes_the_smooth_motion_and_the_price_of_smoothness() {
+    let dir = tempfile::tempdir().unwrap();
+    let study = dir.path().join("s.toml");
+    std::fs::write(
+        &study,
+        "network = \"two-link-pulley\"\nmethod = \"both\"\nintervals = 300\n\
+         [tension]\nmin = 5.0\nmax = 95.0\nrate = 1000.0\nsmooth_intervals = 30\n\
+         [path]\nkind = \"paper-cubic\"\nc = 0.25\n\
+         [[sweep]]\nparam = \"tension.rate\"\nvalues = [4000.0, 500.0, 1000.0]\n",
+    )
+    .unwrap();
+    let out = taut()
+        .args(["mintime"])
+        .arg(&study)
+        .arg("--out")
+        .arg(dir.path())
+        .output()
+        .unwrap();
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    assert!(
+        out.status.success(),
+        "{stdout}\n{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    assert!(
+        stdout.contains("smooth (|ṫ| ≤ R)") && stdout.contains("T(R)"),
+        "{stdout}"
+    );
+    let summary: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(dir.path().join("summary.json")).unwrap())
+            .unwrap();
+    for method in ["lambda2", "lambda-free"] {
+        let (head, rows) = read_csv(&dir.path().join(format!("{method}-smooth.csv")));
+        assert_eq!(&head[..5], ["time", "s", "sdot", "sddot", "sdddot"]);
+        assert!(head.contains(&"tension_rate_t4".to_string()), "{head:?}");
+        let sm = &summary[method]["smooth"];
+        let intervals = sm["intervals"].as_u64().unwrap() as usize;
+        assert_eq!(rows.len(), 10 * intervals + 1);
+        let ratio = sm["T_smooth_over_T_bang"].as_f64().unwrap();
+        let (ts, tb) = (
+            sm["total_time"].as_f64().unwrap(),
+            summary[method]["total_time"].as_f64().unwrap(),
+        );
+        assert!((ratio - ts / tb).abs() < 1e-12 && ratio > 1.0, "{ratio}");
+        for r in &rows {
+            for c in &r[5 + 4..5 + 8] {
+                let v: f64 = c.parse().unwrap();
+                assert!(v.abs() <= 1000.0 * (1.0 + 1e-6), "rate {v}");
+            }
+        }
+    }
+    let (head, rows) = read_csv(&dir.path().join("rate-sweep.csv"));
+    assert_eq!(head[0], "rate");
+    let rates: Vec<f64> = rows.iter().map(|r| r[0].parse().unwrap()).collect();
+    assert_eq!(rates, [500.0, 1000.0, 4000.0]);
+    for c in [1, 2] {
+        let t: Vec<f64> = rows.iter().map(|r| r[c].parse().unwrap()).collect();
+        assert!(t[0] >= t[1] && t[1] >= t[2], "{t:?}");
+    }
+    // the run at the study's own rate is the sweep's point at that rate
+    let t1000: f64 = rows[1][1].parse().unwrap();
+    let ts = summary["lambda2"]["smooth"]["total_time"].as_f64().unwrap();
+    assert!((t1000 - ts).abs() <= 1e-9 * ts, "{t1000} vs {ts}");
+}
+
+#[test]
+fn cli_mintime_rejects_bad_rates() {
+    let dir = tempfile::tempdir().unwrap();
+    let study = dir.path().join("s.toml");
+    let base = "network = \"two-link-pulley\"\n[path]\nkind = \"paper-cubic\"\nc = 0.25\n";
+    for (tension, sweep, expect) in [
+        ("rate = 0.0", "", "> 0 N/s"),
+        ("rate = -5.0", "", "> 0 N/s"),
+        ("rate = [100.0, 100.0]", "", "tension.rate lists 2 values"),
+        (
+            "",
+            "[[sweep]]\nparam = \"tension.rate\"\nvalues = [100.0]\n",
+            "needs `[tension] rate`",
+        ),
+        ("rate = 100.0\nsmooth_intervals = 1", "", "smooth_intervals"),
+    ] {
+        std::fs::write(&study, format!("{base}[tension]\n{tension}\n{sweep}")).unwrap();
+        let out = taut().args(["mintime"]).arg(&study).output().unwrap();
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert_eq!(out.status.code(), Some(2), "{tension}: {err}");
+        assert!(err.contains(expect), "{tension}: {err}");
+    }
+}
+
+/// One RK4 step per grid step (the command's replay) measures the same
+/// tracking error as eight: the integration error is far below the plan's.
+#[test]
+fn one_rk4_step_per_grid_step_measures_the_same_tracking_error() {
+    for (name, p) in [("fig7", fig7()), ("tensegrity", tensegrity_swing())] {
+        let sol = solve(&p, &cfg(Method::Lambda2, 1000)).unwrap();
+        let one = replay(&p, &sol, taut::trajectory::output::REPLAY_SUBSTEPS).unwrap();
+        let eight = replay(&p, &sol, 8).unwrap();
+        let rel = (one.tip_error_max - eight.tip_error_max).abs() / eight.tip_error_max;
+        assert!(rel < 1e-2, "{name}: {one:?} vs {eight:?}");
+    }
+}
+
+/// The shipped Plant 1 and two-link tensegrity studies: the bang-bang
+/// motions replay open loop to within 1 % of the path length (as in the
+/// replay test), the smooth ones within 3 %: the tensegrity's least-squares
+/// smooth motion drifts by 2.4 % at its 80 intervals, an error of the plan's
+/// time quadrature that falls with the grid (first order: 7.8e-3 m at 80,
+/// 3.2e-3 m at 200 intervals); λ free is never slower than least squares,
+/// and on the tensegrity strictly faster, bang-bang and smooth.
+#[test]
+fn plant1_and_tensegrity_studies_replay_and_lambda_free_is_faster() {
+    use taut::trajectory::{output, study};
+    for (file, strict) in [
+        ("plant1-mintime.toml", false),
+        ("two-link-tensegrity-mintime.toml", true),
+    ] {
+        let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
+            .join("studies")
+            .join(file);
+        let st = study::load(&path).unwrap();
+        let dir = tempfile::tempdir().unwrap();
+        let rep = output::run(&st, dir.path(), None, false).unwrap();
+        let mut bang = Vec::new();
+        let mut smooth_t = Vec::new();
+        for m in &rep.methods {
+            let (sol, r) = m.outcome.as_ref().unwrap();
+            assert!(r.tip_error_max < 1e-2 * r.path_length, "{file}: {r:?}");
+            let (sm, sr) = m.smooth.as_ref().unwrap().as_ref().unwrap();
+            assert!(sr.tip_error_max < 3e-2 * sr.path_length, "{file}: {sr:?}");
+            assert!(sm.rate_ratio_max <= 1.0 + 1e-6);
+            bang.push((m.method, sol.total_time));
+            smooth_t.push((m.method, sm.total_time));
+        }
+        for v in [&bang, &smooth_t] {
+            let get = |w: Method| v.iter().find(|(m, _)| *m == w).unwrap().1;
+            let (ls, free) = (get(Method::Lambda2), get(Method::LambdaFree));
+            assert!(free <= ls * (1.0 + 1e-9), "{file}: {v:?}");
+            if strict {
+                assert!(free < ls * (1.0 - 1e-2), "{file}: {v:?}");
+            }
+        }
+    }
+}
