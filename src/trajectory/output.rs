@@ -19,7 +19,7 @@ use super::replay::{replay, replay_smooth, Replay};
 use super::smooth::{self, SmoothConfig, SmoothSolution};
 use super::study::MinTimeStudy;
 use super::{solve, Config, Method, MinTimeError, Solution};
-use crate::util::write_atomic;
+use crate::util::{sync_files, write_unsynced};
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 
@@ -64,11 +64,13 @@ pub struct Report {
 pub type RateSweep = Vec<(Method, Vec<(f64, Result<f64, MinTimeError>)>)>;
 
 fn csv_float(v: f64) -> String {
-    format!("{v:.9e}")
+    format!("{v:e}")
 }
 
+/// Writes one result file whole (renamed into place); [`run`] syncs them
+/// all together at the end.
 fn write(path: PathBuf, text: String, files: &mut Vec<PathBuf>) -> std::io::Result<()> {
-    write_atomic(&path, text.as_bytes())?;
+    write_unsynced(&path, text.as_bytes())?;
     files.push(path);
     Ok(())
 }
@@ -333,6 +335,8 @@ pub fn run(
             + "\n",
         &mut files,
     )?;
+    // every file on disk before the command says it is written
+    sync_files(&files)?;
     Ok(Report {
         methods,
         files,
