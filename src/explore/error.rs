@@ -41,6 +41,9 @@ pub enum ExploreError {
     Busy,
     #[error("evaluation failed: {0}")]
     Eval(#[from] BackendError),
+    /// The requested drawing size is outside what `taut` draws.
+    #[error("draw: {0}")]
+    BadSize(String),
     #[error("drawing failed: {0}")]
     Draw(String),
     /// Not the request's fault (the study text no longer parses, an

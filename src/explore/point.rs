@@ -124,7 +124,7 @@ pub fn point(
         .map_err(Infeasible::from)
         .and_then(|g| saturation::evaluate(&g, &fy, &tau));
     let size = req.draw.unwrap_or([420, 360]);
-    crate::plot::check_size(size[0], size[1]).map_err(|e| ExploreError::Draw(e.to_string()))?;
+    crate::plot::check_size(size[0], size[1]).map_err(|e| ExploreError::BadSize(e.to_string()))?;
     let svg = draw_svg(&net, &q, &tau, size)?;
     let admissible = match &eval {
         Ok(e) => Some(admissible(study, s, &e.g, &fy, &tau, req.plane)?),

@@ -423,6 +423,17 @@ fn bad_requests_get_a_4xx_with_a_message() {
         "{}",
         String::from_utf8_lossy(&b)
     );
+    // A drawing size beyond the picture cap is the request's fault: 400, with the reason.
+    let (s, b) = rt.block_on(call(
+        &st,
+        "POST",
+        "/api/point",
+        Some(serde_json::json!({"at": {}, "draw": [100000, 10]})),
+        Some(TOKEN),
+    ));
+    let msg = String::from_utf8_lossy(&b);
+    assert_eq!(s, StatusCode::BAD_REQUEST, "{msg}");
+    assert!(msg.contains("draw"), "{msg}");
     // Bodies beyond 64 KiB.
     let big = serde_json::json!({"x": "theta", "y": "tau", "levels": vec![0.5; 20000]});
     let (s, _) = rt.block_on(call(&st, "POST", "/api/map", Some(big), Some(TOKEN)));
