@@ -246,47 +246,35 @@ pub fn torque_parts(
     od: &Odometer,
     skip: Option<usize>,
 ) -> (Vec<f64>, Vec<f64>) {
-    let n = study.n;
-    let mut tau = study.tau0.clone();
-    let mut dir = vec![0.0; n];
-    // Components bound by any axis start from 0 instead of `tau0`.
-    for terms in &study.terms[ni] {
-        for t in terms {
-            if let Target::Tau(k) = t.target {
-                tau[k] = 0.0;
-            }
-        }
-    }
-    for (a, terms) in study.terms[ni].iter().enumerate() {
-        if study.axes[a].class == AxisClass::Network {
-            continue;
-        }
-        for t in terms {
-            if let Target::Tau(k) = t.target {
-                if Some(a) == skip {
-                    dir[k] += t.factor;
-                } else {
-                    tau[k] += t.factor * study.axes[a].internal[od.axis_index(a) as usize];
-                }
-            }
-        }
-    }
-    (tau, dir)
+    let along: Vec<usize> = skip.into_iter().collect();
+    let (tau, mut dirs) = torque_split(study, ni, od, &along);
+    (tau, dirs.pop().unwrap_or_else(|| vec![0.0; study.n]))
 }
 
 /// The torque of a geometry's points as `τ_b + Σ_a v_a d_a`: `τ_b` without
-/// any torque axis' contribution (summed in [`torque_parts`]' order), and
-/// one direction `d_a` per torque axis, in internal order (the GPU's
-/// geometry table, [`super::gpu::table`]).
+/// any torque axis' contribution, and one direction `d_a` per torque axis,
+/// in internal order (the GPU's geometry table, [`super::gpu::table`]).
 pub fn geometry_torque(study: &Study, ni: usize, od: &Odometer) -> (Vec<f64>, Vec<Vec<f64>>) {
-    let order = study.internal_order();
-    let torque: Vec<usize> = order
-        .iter()
-        .copied()
+    let torque: Vec<usize> = study
+        .internal_order()
+        .into_iter()
         .filter(|&a| study.axes[a].class == AxisClass::Torque)
         .collect();
+    torque_split(study, ni, od, &torque)
+}
+
+/// The torque at the odometer's point without the contributions of the
+/// axes `along`, and the direction each of them moves it in (in the order
+/// given). Components bound by any axis start from 0 instead of `tau0`; the
+/// others are summed in user axis order, then term order.
+fn torque_split(
+    study: &Study,
+    ni: usize,
+    od: &Odometer,
+    along: &[usize],
+) -> (Vec<f64>, Vec<Vec<f64>>) {
     let mut tau = study.tau0.clone();
-    let mut dirs = vec![vec![0.0; study.n]; torque.len()];
+    let mut dirs = vec![vec![0.0; study.n]; along.len()];
     for terms in &study.terms[ni] {
         for t in terms {
             if let Target::Tau(k) = t.target {
@@ -298,10 +286,10 @@ pub fn geometry_torque(study: &Study, ni: usize, od: &Odometer) -> (Vec<f64>, Ve
         if study.axes[a].class == AxisClass::Network {
             continue;
         }
-        let along = torque.iter().position(|&b| b == a);
+        let on = along.iter().position(|&b| b == a);
         for t in terms {
             if let Target::Tau(k) = t.target {
-                match along {
+                match on {
                     Some(p) => dirs[p][k] += t.factor,
                     None => tau[k] += t.factor * study.axes[a].internal[od.axis_index(a) as usize],
                 }

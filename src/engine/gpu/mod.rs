@@ -180,38 +180,16 @@ fn pipeline(
     (p, bgl)
 }
 
-/// The binding kinds of `geometry.wgsl`, `points.wgsl` and `reduce.wgsl`,
-/// in binding order.
-pub fn geometry_bindings() -> Vec<wgpu::BufferBindingType> {
+/// The binding kinds of a kernel, in binding order: the uniform header
+/// (binding 0), then `read` read-only storage buffers, then `write` writable
+/// ones — the shape of all three shaders (`geometry.wgsl`: 2, 1;
+/// `points.wgsl`: 2, 3; `reduce.wgsl`: 2, 1).
+fn bindings(read: usize, write: usize) -> Vec<wgpu::BufferBindingType> {
     use wgpu::BufferBindingType as B;
-    vec![
-        B::Uniform,
-        B::Storage { read_only: true },
-        B::Storage { read_only: true },
-        B::Storage { read_only: false },
-    ]
-}
-
-pub fn points_bindings() -> Vec<wgpu::BufferBindingType> {
-    use wgpu::BufferBindingType as B;
-    vec![
-        B::Uniform,
-        B::Storage { read_only: true },
-        B::Storage { read_only: true },
-        B::Storage { read_only: false },
-        B::Storage { read_only: false },
-        B::Storage { read_only: false },
-    ]
-}
-
-pub fn reduce_bindings() -> Vec<wgpu::BufferBindingType> {
-    use wgpu::BufferBindingType as B;
-    vec![
-        B::Uniform,
-        B::Storage { read_only: true },
-        B::Storage { read_only: true },
-        B::Storage { read_only: false },
-    ]
+    std::iter::once(B::Uniform)
+        .chain(std::iter::repeat_n(B::Storage { read_only: true }, read))
+        .chain(std::iter::repeat_n(B::Storage { read_only: false }, write))
+        .collect()
 }
 
 impl GpuBackend {
@@ -254,9 +232,9 @@ impl GpuBackend {
         }))
         .map_err(|e| OpenError::Device(format!("cannot open a device on {}: {e}", info.name)))?;
         let scope = device.push_error_scope(wgpu::ErrorFilter::Validation);
-        let (geo, geo_layout) = pipeline(&device, "geometry", GEOMETRY_WGSL, &geometry_bindings());
-        let (pts, pts_layout) = pipeline(&device, "points", POINTS_WGSL, &points_bindings());
-        let (red, red_layout) = pipeline(&device, "reduce", REDUCE_WGSL, &reduce_bindings());
+        let (geo, geo_layout) = pipeline(&device, "geometry", GEOMETRY_WGSL, &bindings(2, 1));
+        let (pts, pts_layout) = pipeline(&device, "points", POINTS_WGSL, &bindings(2, 3));
+        let (red, red_layout) = pipeline(&device, "reduce", REDUCE_WGSL, &bindings(2, 1));
         if let Some(e) = pollster::block_on(scope.pop()) {
             return Err(OpenError::Device(format!(
                 "the kernels do not compile on {}: {e}",
