@@ -363,18 +363,24 @@ impl GpuBackend {
         staging
     }
 
+    /// Waits until the device has done everything submitted.
+    fn wait(&self) -> Result<(), BackendError> {
+        self.device
+            .poll(wgpu::PollType::Wait {
+                submission_index: None,
+                timeout: None,
+            })
+            .map(|_| ())
+            .map_err(|e| BackendError::Device(format!("device lost or timed out: {e}")))
+    }
+
     fn map(&self, b: &wgpu::Buffer, size: u64) -> Result<Vec<u8>, BackendError> {
         let slice = b.slice(..size.max(16));
         let (tx, rx) = std::sync::mpsc::channel();
         slice.map_async(wgpu::MapMode::Read, move |r| {
             let _ = tx.send(r);
         });
-        self.device
-            .poll(wgpu::PollType::Wait {
-                submission_index: None,
-                timeout: None,
-            })
-            .map_err(|e| BackendError::Device(format!("device poll failed: {e}")))?;
+        self.wait()?;
         rx.recv()
             .map_err(|_| BackendError::Device("readback callback lost".into()))?
             .map_err(|e| BackendError::Device(format!("readback failed: {e}")))?;
@@ -516,14 +522,7 @@ impl GpuBackend {
         // GPU reductions: runs of the trailing internal axes that the reduction covers.
         let mut gpu_runs: Vec<Option<GpuRun>> = Vec::new();
         for r in &study.reductions {
-            let mut run_len = 1u64;
-            for &a in order.iter().rev() {
-                if r.over.contains(&a) {
-                    run_len *= study.axes[a].len() as u64;
-                } else {
-                    break;
-                }
-            }
+            let run_len = run_len(study, &order, r);
             if run_len < MIN_GPU_RUN {
                 gpu_runs.push(None);
                 continue;
@@ -579,12 +578,7 @@ impl GpuBackend {
         let mut pass_seconds = 0.0;
         if self.split.load(std::sync::atomic::Ordering::Relaxed) {
             self.queue.submit([encoder.finish()]);
-            self.device
-                .poll(wgpu::PollType::Wait {
-                    submission_index: None,
-                    timeout: None,
-                })
-                .map_err(|e| BackendError::Device(format!("device lost or timed out: {e}")))?;
+            self.wait()?;
             pass_seconds = t_disp.elapsed().as_secs_f64();
             encoder = self.device.create_command_encoder(&Default::default());
         }
@@ -597,12 +591,7 @@ impl GpuBackend {
             }
         }
         self.queue.submit([encoder.finish()]);
-        self.device
-            .poll(wgpu::PollType::Wait {
-                submission_index: None,
-                timeout: None,
-            })
-            .map_err(|e| BackendError::Device(format!("device lost or timed out: {e}")))?;
+        self.wait()?;
         let dispatch = t_disp.elapsed().as_secs_f64();
         if let Some(e) = pollster::block_on(oom.pop()) {
             return Err(BackendError::Device(format!("out of GPU memory: {e}")));
@@ -659,6 +648,17 @@ impl GpuBackend {
             host_tables: if geo_pass.is_none() { geometries } else { 0 },
         })
     }
+}
+
+/// Points of the longest run of trailing internal axes that reduction `r`
+/// covers: consecutive points that fall in one reduction cell.
+fn run_len(study: &Study, order: &[usize], r: &crate::study::Reduction) -> u64 {
+    order
+        .iter()
+        .rev()
+        .take_while(|a| r.over.contains(a))
+        .map(|&a| study.axes[a].len() as u64)
+        .product()
 }
 
 /// One reduction's run dispatch: runs, workgroups along x, length of run 0, aggregate buffer, bindings.
@@ -761,17 +761,7 @@ impl Backend for GpuBackend {
                 let kept = kept_axes(study, &r.over);
                 match (&sub.runs[ri], sub.first_lens[ri]) {
                     (Some(runs), Some(first_len)) => {
-                        let run_len = {
-                            let mut l = 1u64;
-                            for &a in order.iter().rev() {
-                                if r.over.contains(&a) {
-                                    l *= study.axes[a].len() as u64;
-                                } else {
-                                    break;
-                                }
-                            }
-                            l
-                        };
+                        let run_len = run_len(study, &order, r);
                         for (k, ra) in runs.iter().enumerate() {
                             let lo = if k == 0 {
                                 0

@@ -184,18 +184,20 @@ pub fn points_per_geometry(study: &Study) -> u64 {
 /// WGSL twin: `main` of `shaders/geometry.wgsl` (the device's pass 1).
 pub fn cpu_records(study: &Study, lay: &TableLayout, first: u64, count: u64) -> Vec<f32> {
     let stride = lay.stride as usize;
+    let order = study.internal_order();
+    let t = points_per_geometry(study);
     let mut out = vec![0.0f32; stride * count as usize];
-    out.par_chunks_mut(stride)
-        .enumerate()
-        .for_each(|(k, rec)| record(study, lay, first + k as u64, rec));
+    out.par_chunks_mut(stride).enumerate().for_each(|(k, rec)| {
+        let od = Odometer::new(&study.axes, &order, (first + k as u64) * t);
+        record(study, lay, &od, rec)
+    });
     out
 }
 
-/// One geometry's record into `rec` (zeros on entry).
-fn record(study: &Study, lay: &TableLayout, g: u64, rec: &mut [f32]) {
-    let order = study.internal_order();
-    let od = Odometer::new(&study.axes, &order, g * points_per_geometry(study));
-    let (ni, prepared) = prepare_point(study, &od);
+/// The record of the geometry whose first point `od` stands at, into `rec`
+/// (zeros on entry).
+fn record(study: &Study, lay: &TableLayout, od: &Odometer, rec: &mut [f32]) {
+    let (ni, prepared) = prepare_point(study, od);
     let host = |rec: &mut [f32]| {
         rec.iter_mut().for_each(|v| *v = 0.0);
         rec[T_FLAG as usize] = FLAG_HOST;
@@ -205,7 +207,7 @@ fn record(study: &Study, lay: &TableLayout, g: u64, rec: &mut [f32]) {
         // rank deficient, degenerate or an invalid model: decided in f64 by the host path
         _ => return host(rec),
     };
-    let (tau_b, dirs) = geometry_torque(study, ni, &od);
+    let (tau_b, dirs) = geometry_torque(study, ni, od);
     let dual;
     let facets: &Facets = match &p.nullspace {
         Some(nf) => {
