@@ -103,7 +103,10 @@ fn command_costs() {
     show("  of which: solve (both methods)", solve_t);
     show("  of which: replay (both methods)", replay_t);
     println!(
-        "  fixed cost (parse, set-up, files) ≈ {:.3} ms; whole / solve = {:.2} (medians), {:.2} (minima), {:.2} (maxima)",
+        "  the command solves and replays the methods on parallel cores, so it can take less than solve + replay in a row"
+    );
+    println!(
+        "  whole − solve − replay = {:.3} ms; whole / solve = {:.2} (medians), {:.2} (minima), {:.2} (maxima)",
         whole.1 - solve_t.1 - replay_t.1,
         whole.1 / solve_t.1,
         whole.0 / solve_t.0,

@@ -71,6 +71,22 @@ pub fn write_unsynced(path: &Path, bytes: &[u8]) -> std::io::Result<()> {
     write_renamed(path, bytes, false)
 }
 
+/// Appends `v` to `out` in its shortest round-trip form (`ryu`): parsing it
+/// gives the same `f64` back, and no `String` is made per number (what
+/// `format!("{v:e}")` costs in a CSV of a hundred thousand numbers).
+/// Non-finite values are `NaN`, `inf`, `-inf`.
+pub fn push_float(out: &mut String, v: f64) {
+    out.push_str(ryu::Buffer::new().format(v));
+}
+
+/// Appends `,v` for every `v` of `values` ([`push_float`]).
+pub fn push_floats(out: &mut String, values: impl IntoIterator<Item = f64>) {
+    for v in values {
+        out.push(',');
+        push_float(out, v);
+    }
+}
+
 /// Syncs every file of `paths` (and the directories holding them) to disk,
 /// all at once (one thread each): a journalling file system commits them
 /// together, in about the time of one sync.

@@ -19,7 +19,8 @@ use super::replay::{replay, replay_smooth, Replay};
 use super::smooth::{self, SmoothConfig, SmoothSolution};
 use super::study::MinTimeStudy;
 use super::{solve, Config, Method, MinTimeError, Solution};
-use crate::util::{sync_files, write_unsynced};
+use crate::util::{push_float, push_floats, sync_files, write_unsynced};
+use rayon::prelude::*;
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 
@@ -64,7 +65,9 @@ pub struct Report {
 pub type RateSweep = Vec<(Method, Vec<(f64, Result<f64, MinTimeError>)>)>;
 
 fn csv_float(v: f64) -> String {
-    format!("{v:e}")
+    let mut s = String::new();
+    push_float(&mut s, v);
+    s
 }
 
 /// Writes one result file whole (renamed into place); [`run`] syncs them
@@ -94,17 +97,13 @@ fn trajectory_csv(study: &MinTimeStudy, sol: &Solution) -> String {
     s.push('\n');
     for i in 0..sol.s.len() {
         let phase = sol.phase.get(i).map(|p| p.name()).unwrap_or("end");
-        let mut row = vec![
-            csv_float(sol.time[i]),
-            csv_float(sol.s[i]),
-            csv_float(sol.sdot[i]),
-            csv_float(sol.u[i]),
-            phase.to_string(),
-        ];
-        row.extend(sol.q[i].iter().map(|v| csv_float(*v)));
-        row.extend(sol.qdot[i].iter().map(|v| csv_float(*v)));
-        row.extend(sol.tensions[i].iter().map(|v| csv_float(*v)));
-        s.push_str(&row.join(","));
+        push_float(&mut s, sol.time[i]);
+        push_floats(&mut s, [sol.s[i], sol.sdot[i], sol.u[i]]);
+        s.push(',');
+        s.push_str(phase);
+        push_floats(&mut s, sol.q[i].iter().copied());
+        push_floats(&mut s, sol.qdot[i].iter().copied());
+        push_floats(&mut s, sol.tensions[i].iter().copied());
         s.push('\n');
     }
     s
@@ -120,16 +119,14 @@ fn smooth_csv(study: &MinTimeStudy, sm: &SmoothSolution) -> String {
     }
     s.push('\n');
     for i in 0..sm.s.len() {
-        let mut row = vec![
-            csv_float(sm.time[i]),
-            csv_float(sm.s[i]),
-            csv_float(sm.sdot[i]),
-            csv_float(sm.sddot[i]),
-            csv_float(sm.sdddot[i]),
-        ];
-        row.extend(sm.tensions[i].iter().map(|v| csv_float(*v)));
-        row.extend(sm.rates[i].iter().map(|v| csv_float(*v)));
-        s.push_str(&row.join(","));
+        push_float(&mut s, sm.time[i]);
+        push_floats(
+            &mut s,
+            [sm.s[i], sm.sdot[i], sm.sddot[i], sm.sdddot[i]]
+                .into_iter()
+                .chain(sm.tensions[i].iter().copied())
+                .chain(sm.rates[i].iter().copied()),
+        );
         s.push('\n');
     }
     s
@@ -164,15 +161,12 @@ fn mvc_csv(sol: &Solution) -> String {
     let mut s = String::from("s,mvc,sdot,k_lo,k_hi\n");
     for i in 0..sol.s.len() {
         let k = sol.controllable[i];
-        let _ = writeln!(
-            s,
-            "{},{},{},{},{}",
-            csv_float(sol.s[i]),
-            csv_float(sol.mvc[i]),
-            csv_float(sol.sdot[i]),
-            csv_float(k.lo.sqrt()),
-            csv_float(k.hi.sqrt())
+        push_float(&mut s, sol.s[i]);
+        push_floats(
+            &mut s,
+            [sol.mvc[i], sol.sdot[i], k.lo.sqrt(), k.hi.sqrt()],
         );
+        s.push('\n');
     }
     s
 }
@@ -217,13 +211,22 @@ pub fn run(
         intervals: intervals.unwrap_or(study.config.intervals),
         ..study.config
     };
+    // The methods' bang-bang solves and replays are independent: one core each.
+    let mut outcomes = study
+        .methods
+        .par_iter()
+        .map(|&method| {
+            let cfg = Config { method, ..base_cfg };
+            solve(&problem, &cfg).and_then(|sol| {
+                let r = replay(&problem, &sol, REPLAY_SUBSTEPS)?;
+                Ok((sol, r))
+            })
+        })
+        .collect::<Vec<_>>()
+        .into_iter();
     let mut ls_smooth: Option<SmoothSolution> = None;
     for &method in &study.methods {
-        let cfg = Config { method, ..base_cfg };
-        let outcome = solve(&problem, &cfg).and_then(|sol| {
-            let r = replay(&problem, &sol, REPLAY_SUBSTEPS)?;
-            Ok((sol, r))
-        });
+        let outcome = outcomes.next().expect("one outcome per method");
         // λ free starts from the least-squares motion (a feasible λ-free
         // motion with μ = t_mid), so it is never slower.
         let smooth = study.rate.as_ref().map(|rate| {
