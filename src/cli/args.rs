@@ -2,7 +2,7 @@
 //! number lists, shards.
 
 use crate::model::Network;
-use anyhow::{bail, Context, Result};
+use anyhow::{bail, Result};
 
 /// Parses `--q` for a network with `n` coordinates.
 pub fn parse_q(s: &str, net: &Network) -> Result<Vec<f64>> {
@@ -44,25 +44,10 @@ pub fn parse_tau_n(s: &str, n: usize, name: &str, allow_zero: bool) -> Result<Ve
 /// the study binding `turn_z.BAR` does: plant2's upper stage), or its `n`
 /// coordinates.
 pub fn parse_q_spatial(s: &str, net: &crate::model::spatial::SpatialNetwork) -> Result<Vec<f64>> {
-    let qs = s.trim();
-    let home = || {
-        net.home
-            .clone()
-            .with_context(|| format!("--q: network `{}` has no home configuration", net.name))
-    };
-    let q = if qs == "home" {
-        home()?
-    } else if let Some(a) = qs.strip_prefix("twist:") {
-        let angle = crate::util::parse_angle(a).map_err(anyhow::Error::msg)?;
-        let mut q = home()?;
-        for b in 0..net.bars.len() {
-            if net.bars[b].mount == crate::model::spatial::Mount::Free {
-                net.turn_z(&mut q, b, angle);
-            }
-        }
-        q
-    } else {
-        crate::util::parse_list(qs, crate::util::parse_angle).map_err(anyhow::Error::msg)?
+    let q = match net.pose(s) {
+        Some(q) => q.map_err(|e| anyhow::anyhow!("--q: {e}"))?,
+        None => crate::util::parse_list(s.trim(), crate::util::parse_angle)
+            .map_err(anyhow::Error::msg)?,
     };
     net.check_q(&q)
         .map_err(|e| anyhow::anyhow!("--q: {e} (or pass `home`)"))?;

@@ -111,22 +111,20 @@ fn side(v: &[f64], feasible: impl Fn(f64) -> bool) -> Side {
 impl CompareArgs {
     pub fn run(self) -> Result<ExitCode> {
         crate::numeric::positive("--fy", self.fy)?;
-        let na = crate::model::file::resolve_network(&self.a, None)?;
-        let nb = crate::model::file::resolve_network(&self.b, None)?;
-        if na.name == nb.name {
-            bail!(
-                "both networks are called `{}`; give one of them another `name`",
-                na.name
-            );
+        let na = crate::model::file::resolve_any(&self.a, None)?;
+        let nb = crate::model::file::resolve_any(&self.b, None)?;
+        let (na, nb) = (na.name(), nb.name());
+        if na == nb {
+            bail!("both networks are called `{na}`; give one of them another `name`");
         }
-        let text = self.study_text(&na.name, &nb.name)?;
+        let text = self.study_text(na, nb)?;
         let study = Study::parse(&text, None)?;
         let rs = self.run_study(&study, &text)?;
-        let (r1, r2) = self.draw_maps(&rs, &study, &na.name, &nb.name)?;
+        let (r1, r2) = self.draw_maps(&rs, &study, na, nb)?;
         let rows = self.summary_rows(&rs)?;
         let w = rows.iter().map(|r| r.0.chars().count()).max().unwrap_or(0);
-        println!("{:w$}  {:>24}  {:>24}", "", na.name, nb.name);
-        let mut csv = format!("quantity,{},{}\n", na.name, nb.name);
+        println!("{:w$}  {:>24}  {:>24}", "", na, nb);
+        let mut csv = format!("quantity,{na},{nb}\n");
         for (k, a, b) in &rows {
             let pad = w - k.chars().count();
             println!("{k}{:pad$}  {a:>24}  {b:>24}", "");

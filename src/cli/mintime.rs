@@ -34,7 +34,7 @@ pub fn run(args: MintimeArgs) -> Result<ExitCode> {
     println!(
         "{}  (network {}, n={}, m={})",
         st.title,
-        st.net.name,
+        st.net.name(),
         st.net.n(),
         st.net.m()
     );

@@ -28,7 +28,7 @@ pub fn run(args: SimulateArgs) -> Result<ExitCode> {
     println!(
         "{}  (network {}, n={}, m={})",
         st.title,
-        net.name,
+        net.name(),
         net.n(),
         net.m()
     );

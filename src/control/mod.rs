@@ -41,8 +41,7 @@ pub mod reference;
 pub mod sim;
 pub mod study;
 
-use crate::model::dynamics::Dynamics;
-use crate::model::Network;
+use crate::model::{AnyDynamics, AnyNetwork};
 use crate::saturation::{self, Decomposition};
 use crate::trajectory::TensionBounds;
 use nalgebra::{DMatrix, DVector};
@@ -138,19 +137,26 @@ impl Gains {
 /// What the controller believes: the nominal robot and the tension bounds.
 #[derive(Clone, Debug)]
 pub struct Model {
-    pub net: Network,
-    pub dynamics: Dynamics,
+    pub net: AnyNetwork,
+    pub dynamics: AnyDynamics,
     pub bounds: TensionBounds,
 }
 
 impl Model {
-    pub fn new(net: Network, gravity: [f64; 2], bounds: TensionBounds) -> Self {
-        let dynamics = Dynamics::new(&net, gravity);
-        Model {
+    /// `net` (planar or 3-D) in the gravity field `gravity` (m/s²: two
+    /// components for a planar network, three for a 3-D one).
+    pub fn new(
+        net: impl Into<AnyNetwork>,
+        gravity: impl AsRef<[f64]>,
+        bounds: TensionBounds,
+    ) -> Result<Self, crate::model::ModelError> {
+        let net = net.into();
+        let dynamics = AnyDynamics::new(&net, gravity.as_ref())?;
+        Ok(Model {
             net,
             dynamics,
             bounds,
-        }
+        })
     }
 }
 
@@ -248,8 +254,8 @@ impl Disturbance {
 /// The true robot.
 #[derive(Clone, Debug)]
 pub struct Plant {
-    pub net: Network,
-    pub dynamics: Dynamics,
+    pub net: AnyNetwork,
+    pub dynamics: AnyDynamics,
     /// `1 + ε_j`: column `j` of the true `G` is the true network's times this.
     pub tendon_scale: Vec<f64>,
     pub disturbance: Disturbance,
@@ -257,18 +263,19 @@ pub struct Plant {
 
 impl Plant {
     pub fn new(
-        net: Network,
-        gravity: [f64; 2],
+        net: impl Into<AnyNetwork>,
+        gravity: impl AsRef<[f64]>,
         tendon_scale: Vec<f64>,
         disturbance: Disturbance,
-    ) -> Self {
-        let dynamics = Dynamics::new(&net, gravity);
-        Plant {
+    ) -> Result<Self, crate::model::ModelError> {
+        let net = net.into();
+        let dynamics = AnyDynamics::new(&net, gravity.as_ref())?;
+        Ok(Plant {
             net,
             dynamics,
             tendon_scale,
             disturbance,
-        }
+        })
     }
 
     /// The model itself, with no disturbance: a perfect plant.
@@ -293,7 +300,7 @@ impl Plant {
 
 /// `Y(·) = M(Λż − q̈_d) + V(q, q̇)(Λz − q̇_d) − g` of a dynamics model.
 pub fn regressor(
-    dynamics: &Dynamics,
+    dynamics: &AnyDynamics,
     lambda: &[f64],
     q: &[f64],
     qd: &[f64],

@@ -8,9 +8,9 @@
 
 use super::plot::{self, Series, TimePlot};
 use super::sim::{simulate, Sample, SimError, Simulation, Summary};
-use super::study::{coordinate_names, SimStudy};
+use super::study::SimStudy;
 use super::Robust;
-use crate::util::write_atomic;
+use crate::util::{push_float, push_floats, write_atomic};
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 
@@ -30,7 +30,9 @@ pub struct Report {
 }
 
 fn f(v: f64) -> String {
-    format!("{v:.9e}")
+    let mut s = String::new();
+    push_float(&mut s, v);
+    s
 }
 
 fn write(path: PathBuf, text: String, files: &mut Vec<PathBuf>) -> std::io::Result<()> {
@@ -42,7 +44,7 @@ fn write(path: PathBuf, text: String, files: &mut Vec<PathBuf>) -> std::io::Resu
 /// `simulation.csv` (module docs).
 pub fn samples_csv(study: &SimStudy, sim: &Simulation) -> String {
     let net = &study.controller.model.net;
-    let coords = coordinate_names(net);
+    let coords = net.coordinate_names();
     let mut s = String::from("time");
     for pre in ["q", "q_ref", "z", "r", "tau"] {
         for c in &coords {
@@ -50,37 +52,37 @@ pub fn samples_csv(study: &SimStudy, sim: &Simulation) -> String {
         }
     }
     for pre in ["tension_cmd", "tension"] {
-        for t in &net.tendons {
-            let _ = write!(s, ",{pre}_{}", t.name);
+        for t in net.tendon_names() {
+            let _ = write!(s, ",{pre}_{t}");
         }
     }
     s.push_str(",clipped,s_cmd,dt_norm,e_norm,kd_required,clip_torque\n");
     for x in &sim.samples {
-        let mut row = vec![f(x.time)];
+        push_float(&mut s, x.time);
         for v in [&x.q, &x.q_ref, &x.z, &x.r, &x.tau, &x.t_cmd, &x.t_applied] {
-            row.extend(v.iter().map(|v| f(*v)));
+            push_floats(&mut s, v.iter().copied());
         }
-        row.push(x.clipped.iter().filter(|c| **c).count().to_string());
-        row.push(f(x.s_cmd));
-        row.push(f(x.dt_norm()));
-        row.push(f(x.e_norm));
-        row.push(f(x.kd_required()));
-        row.push(f(x.clip_torque));
-        s.push_str(&row.join(","));
+        let _ = write!(s, ",{}", x.clipped.iter().filter(|c| **c).count());
+        push_floats(
+            &mut s,
+            [
+                x.s_cmd,
+                x.dt_norm(),
+                x.e_norm,
+                x.kd_required(),
+                x.clip_torque,
+            ],
+        );
         s.push('\n');
     }
     s
 }
 
 fn events_csv(study: &SimStudy, sum: &Summary) -> String {
-    let net = &study.controller.model.net;
+    let all = study.controller.model.net.tendon_names();
     let mut s = String::from("start,end,duration,tendons,s_max\n");
     for e in &sum.events {
-        let names: Vec<&str> = e
-            .tendons
-            .iter()
-            .map(|&j| net.tendons[j].name.as_str())
-            .collect();
+        let names: Vec<&str> = e.tendons.iter().map(|&j| all[j]).collect();
         let _ = writeln!(
             s,
             "{},{},{},{},{}",
@@ -158,14 +160,19 @@ fn plots(study: &SimStudy, sim: &Simulation, out: &Path) -> Result<Vec<PathBuf>,
 /// `tracking-error`: z = q − q_d per coordinate.
 fn tracking_error_figure(fr: &Frame) -> Figure {
     let (study, sum, pts) = (fr.study, fr.sum, &fr.pts);
-    let coords = coordinate_names(&study.controller.model.net);
+    let net = &study.controller.model.net;
+    let coords = net.coordinate_names();
     let title = format!(
         "{}: tracking error z = q − q_d (max {:.3e} rad, end {:.3e} rad)",
         study.title, sum.z_max, sum.z_end
     );
     Figure {
         title,
-        y_label: "z (rad)",
+        y_label: if net.spatial().is_some() {
+            "z (rad; m for a free bar's x, y, z)"
+        } else {
+            "z (rad)"
+        },
         series: coords
             .iter()
             .enumerate()
@@ -184,11 +191,11 @@ fn tracking_error_figure(fr: &Frame) -> Figure {
 /// their bounds dashed.
 fn tensions_figure(fr: &Frame) -> Figure {
     let (study, sum, pts) = (fr.study, fr.sum, &fr.pts);
-    let net = &study.controller.model.net;
+    let names = study.controller.model.net.tendon_names();
     let b = &study.controller.model.bounds;
     let mut series = Vec::new();
     for (c, &j) in study.plot_tendons.iter().enumerate() {
-        let name = &net.tendons[j].name;
+        let name = names[j];
         series.push(Series {
             label: format!("{name} applied"),
             points: pts.iter().map(|s| (s.time, s.t_applied[j])).collect(),
@@ -323,7 +330,7 @@ pub fn run(study: &SimStudy, out: &Path, draw: bool) -> Result<Report, RunError>
     let b = &study.controller.model.bounds;
     let summary = serde_json::json!({
         "title": study.title,
-        "network": study.controller.model.net.name,
+        "network": study.controller.model.net.name(),
         "reference": study.reference_label,
         "controller": {
             "lambda": g.lambda, "k_r": g.k_r, "k_d": g.k_d,

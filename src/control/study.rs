@@ -4,7 +4,7 @@
 //! ```toml
 //! title = "Feedback along Fig. 7"
 //! # network = "two-link-pulley"   # the model; not with a mintime reference (it has its own)
-//! # gravity = [0.0, 0.0]          # m/s²; default: the mintime study's, else 0
+//! # gravity = [0.0, 0.0]          # m/s² ([x, y, z] for a 3-D network); default: the mintime study's, else 0
 //! plot_tendons = ["t1", "t3"]     # default: all
 //!
 //! [tension]                       # default: the mintime study's bounds, else 0 ≤ t ≤ yield
@@ -18,6 +18,7 @@
 //! time_scale = 1.0                # < 1 plays the plan faster than minimum time
 //! # intervals = 1000              # override the mintime study's grid
 //! # kind = "joint-spline", waypoints = [[q1, q2], ...], unit = "deg", duration = 1.5
+//! #   (waypoints as in `taut mintime`: coordinates, or poses of a 3-D network)
 //! # kind = "sine", center = [...], amplitude = [...], unit = "deg", frequency = 1.0, duration = 2.0
 //!
 //! [controller]
@@ -29,7 +30,7 @@
 //! tensions = "min-max"            # λ rule: "min-max" (S∞-optimal) or "least-squares"
 //!
 //! [plant]                         # the true robot; default: the model
-//! mass_scale = 1.1                # every bar, or one per bar (mass and inertia)
+//! mass_scale = 1.1                # every bar, or one per bar (mass and inertia; a 3-D network's bars in file order)
 //! length_scale = 1.0              # every bar, or one per bar (length, com; inertia ∝ a²)
 //! tendon_scale = [1.05, 0.95, 1.0, 1.0]  # column j of G times this (tendon gain errors)
 //! params = { "tendon.t1.radius" = 0.105 } # any model parameter, set on the plant
@@ -54,7 +55,7 @@ use super::reference::Reference;
 use super::sim::{Integrator, SimConfig};
 use super::{Controller, Disturbance, Gains, Model, Plant, Robust, TensionRule};
 use crate::model::params::Param;
-use crate::model::Network;
+use crate::model::AnyNetwork;
 use crate::trajectory::study::{self as mt, AngleUnit, PerTendon, TensionFile};
 use crate::trajectory::{solve, Config, Method, Path, TensionBounds};
 use serde::Deserialize;
@@ -66,7 +67,7 @@ use std::path::{Path as FsPath, PathBuf};
 pub struct StudyFile {
     pub title: Option<String>,
     pub network: Option<String>,
-    pub gravity: Option<[f64; 2]>,
+    pub gravity: Option<Vec<f64>>,
     pub plot_tendons: Option<Vec<String>>,
     pub tension: Option<TensionFile>,
     pub reference: ReferenceFile,
@@ -95,7 +96,7 @@ pub enum ReferenceFile {
         intervals: Option<usize>,
     },
     JointSpline {
-        waypoints: Vec<Vec<f64>>,
+        waypoints: Vec<mt::Waypoint>,
         #[serde(default)]
         unit: AngleUnit,
         duration: f64,
@@ -136,7 +137,7 @@ pub struct PlantFile {
     pub tendon_scale: Option<PerTendon>,
     #[serde(default)]
     pub params: BTreeMap<String, f64>,
-    pub gravity: Option<[f64; 2]>,
+    pub gravity: Option<Vec<f64>>,
 }
 
 #[derive(Debug, Deserialize)]
@@ -214,24 +215,45 @@ fn invalid_at(path: &str) -> impl Fn(String) -> StudyError + '_ {
     }
 }
 
-/// One value per coordinate (bar) of `net`: `v` repeated, or `v` itself if it
+/// One value per coordinate of `net`: `v` repeated, or `v` itself if it
 /// has one per coordinate; `what` names the key.
-fn per_coord(v: &PerCoord, what: &str, net: &Network, p: &str) -> Result<Vec<f64>, StudyError> {
-    let n = net.n();
+fn per_coord(v: &PerCoord, what: &str, net: &AnyNetwork, p: &str) -> Result<Vec<f64>, StudyError> {
+    per_item(v, what, net.n(), "coordinates", net.name(), p)
+}
+
+/// One value per bar of `net` (its coordinates for a planar network).
+fn per_bar(v: &PerCoord, what: &str, net: &AnyNetwork, p: &str) -> Result<Vec<f64>, StudyError> {
+    per_item(v, what, net.bar_count(), "bars", net.name(), p)
+}
+
+/// `v` repeated `count` times, or `v` itself if it lists `count` values.
+fn per_item(
+    v: &PerCoord,
+    what: &str,
+    count: usize,
+    items: &str,
+    network: &str,
+    p: &str,
+) -> Result<Vec<f64>, StudyError> {
     match v {
-        PerCoord::One(x) => Ok(vec![*x; n]),
-        PerCoord::Each(xs) if xs.len() == n => Ok(xs.clone()),
+        PerCoord::One(x) => Ok(vec![*x; count]),
+        PerCoord::Each(xs) if xs.len() == count => Ok(xs.clone()),
         PerCoord::Each(xs) => Err(invalid_at(p)(format!(
-            "{what} lists {} values, network `{}` has {n} coordinates (bars)",
+            "{what} lists {} values, network `{network}` has {count} {items}",
             xs.len(),
-            net.name
         ))),
     }
 }
 
 /// What the reference step gives: the model network, its tension bounds and
 /// gravity (before `[tension]` and `gravity` apply), the reference and its label.
-type ModelAndReference = (Network, TensionBounds, [f64; 2], Reference, String);
+type ModelAndReference = (
+    AnyNetwork,
+    TensionBounds,
+    Option<Vec<f64>>,
+    Reference,
+    String,
+);
 
 pub fn parse(src: &str, origin: &FsPath) -> Result<SimStudy, StudyError> {
     let p = origin.display().to_string();
@@ -240,7 +262,8 @@ pub fn parse(src: &str, origin: &FsPath) -> Result<SimStudy, StudyError> {
 
     // The model network, its bounds and gravity; the reference.
     let (net, bounds, gravity, reference, label) = model_and_reference(&file, base_dir, &p)?;
-    let gravity = mt::check_gravity(file.gravity.unwrap_or(gravity)).map_err(&invalid)?;
+    let gravity = mt::check_gravity(file.gravity.as_deref().or(gravity.as_deref()), &net)
+        .map_err(&invalid)?;
     if let Some(t) = &file.tension {
         if t.rate.is_some() || t.smooth_intervals.is_some() {
             return Err(invalid(
@@ -251,8 +274,8 @@ pub fn parse(src: &str, origin: &FsPath) -> Result<SimStudy, StudyError> {
     let bounds = mt::tension_bounds(bounds, file.tension.as_ref(), &net).map_err(&invalid)?;
 
     let gains = controller_gains(&file.controller, &net, &p)?;
-    let model = Model::new(net.clone(), gravity, bounds);
-    let plant = plant(&file.plant, file.disturbance.as_ref(), &net, gravity, &p)?;
+    let model = Model::new(net.clone(), &gravity, bounds).map_err(|e| invalid(e.to_string()))?;
+    let plant = plant(&file.plant, file.disturbance.as_ref(), &net, &gravity, &p)?;
     let config = sim_config(&file.simulation, net.n(), &p)?;
     let plot_tendons =
         crate::trajectory::study::resolve_plot_tendons(&net, file.plot_tendons.as_deref())
@@ -260,7 +283,7 @@ pub fn parse(src: &str, origin: &FsPath) -> Result<SimStudy, StudyError> {
     Ok(SimStudy {
         title: file
             .title
-            .unwrap_or_else(|| format!("feedback simulation of {}", net.name)),
+            .unwrap_or_else(|| format!("feedback simulation of {}", net.name())),
         controller: Controller { model, gains },
         plant,
         reference,
@@ -342,7 +365,13 @@ fn mintime_reference(
         solution: Box::new(sol),
         time_scale: scale,
     };
-    Ok((ms.net.clone(), ms.bounds.clone(), ms.gravity, r, label))
+    Ok((
+        ms.net.clone(),
+        ms.bounds.clone(),
+        Some(ms.gravity),
+        r,
+        label,
+    ))
 }
 
 /// A joint-spline or sine reference on the network `network` (required),
@@ -371,12 +400,9 @@ fn network_reference(
                     "reference.duration must be > 0, got {duration}"
                 )));
             }
-            let f = unit_factor(*unit);
-            let w: Vec<Vec<f64>> = waypoints
-                .iter()
-                .map(|q| q.iter().map(|v| v * f).collect())
-                .collect();
-            let path = Path::joint(&net, &w).map_err(|e| invalid(format!("[reference]: {e}")))?;
+            let path = mt::waypoints(&net, waypoints, *unit)
+                .and_then(|w| Path::joint(n, &w))
+                .map_err(|e| invalid(format!("[reference]: {e}")))?;
             (
                 Reference::Timed {
                     path,
@@ -398,7 +424,7 @@ fn network_reference(
             if center.len() != n || amplitude.len() != n {
                 return Err(invalid(format!(
                     "reference.center and reference.amplitude need {n} values each (network `{}`)",
-                    net.name
+                    net.name()
                 )));
             }
             let ok = frequency.is_finite()
@@ -413,10 +439,17 @@ fn network_reference(
                 ));
             }
             let f = unit_factor(*unit);
+            // `unit` scales angles only (not a free 3-D bar's x, y, z in m)
+            let scale = |v: &[f64]| -> Vec<f64> {
+                v.iter()
+                    .enumerate()
+                    .map(|(k, x)| if net.is_angle(k) { x * f } else { *x })
+                    .collect()
+            };
             (
                 Reference::Sine {
-                    center: center.iter().map(|v| v * f).collect(),
-                    amplitude: amplitude.iter().map(|v| v * f).collect(),
+                    center: scale(center),
+                    amplitude: scale(amplitude),
                     frequency: *frequency,
                     duration: *duration,
                 },
@@ -425,11 +458,11 @@ fn network_reference(
         }
         ReferenceFile::Mintime { .. } => unreachable!("handled above"),
     };
-    Ok((net, bounds, [0.0, 0.0], r, label))
+    Ok((net, bounds, None, r, label))
 }
 
 /// `[controller]`: the gains, checked against the `n` coordinates of `net`.
-fn controller_gains(c: &ControllerFile, net: &Network, p: &str) -> Result<Gains, StudyError> {
+fn controller_gains(c: &ControllerFile, net: &AnyNetwork, p: &str) -> Result<Gains, StudyError> {
     let invalid = invalid_at(p);
     let robust = match (c.robust.unwrap_or(RobustChoice::Sign), c.boundary_layer) {
         (RobustChoice::Sign, None) => Robust::Sign,
@@ -463,49 +496,41 @@ fn controller_gains(c: &ControllerFile, net: &Network, p: &str) -> Result<Gains,
 fn plant(
     pf: &PlantFile,
     disturbance: Option<&DisturbanceFile>,
-    net: &Network,
-    gravity: [f64; 2],
+    net: &AnyNetwork,
+    gravity: &[f64],
     p: &str,
 ) -> Result<Plant, StudyError> {
     let invalid = invalid_at(p);
     let mut true_net = net.clone();
-    let bar_index: Vec<(usize, usize)> = true_net
-        .chains
-        .iter()
-        .enumerate()
-        .flat_map(|(ci, ch)| (0..ch.bars.len()).map(move |bi| (ci, bi)))
-        .collect();
     let positive = |v: &[f64], what: &str| -> Result<(), StudyError> {
         match v.iter().find(|x| !(x.is_finite() && **x > 0.0)) {
             Some(x) => Err(invalid(format!("plant.{what} must be > 0, got {x}"))),
             None => Ok(()),
         }
     };
-    if let Some(v) = &pf.mass_scale {
-        let s = per_coord(v, "plant.mass_scale", net, p)?;
-        positive(&s, "mass_scale")?;
-        for (k, &(ci, bi)) in bar_index.iter().enumerate() {
-            let b = &mut true_net.chains[ci].bars[bi];
-            b.mass *= s[k];
-            b.inertia *= s[k];
+    let bars = net.bar_count();
+    let scales = |v: &Option<PerCoord>, what: &str| -> Result<Vec<f64>, StudyError> {
+        match v {
+            Some(v) => {
+                let s = per_bar(v, &format!("plant.{what}"), net, p)?;
+                positive(&s, what)?;
+                Ok(s)
+            }
+            None => Ok(vec![1.0; bars]),
         }
-    }
-    if let Some(v) = &pf.length_scale {
-        let s = per_coord(v, "plant.length_scale", net, p)?;
-        positive(&s, "length_scale")?;
-        for (k, &(ci, bi)) in bar_index.iter().enumerate() {
-            let b = &mut true_net.chains[ci].bars[bi];
-            b.length *= s[k];
-            b.com *= s[k];
-            b.inertia *= s[k] * s[k];
-        }
+    };
+    let mass = scales(&pf.mass_scale, "mass_scale")?;
+    let length = scales(&pf.length_scale, "length_scale")?;
+    for k in 0..bars {
+        true_net.scale_bar(k, mass[k], length[k]);
     }
     for (name, v) in &pf.params {
-        let prm = Param::resolve(&true_net, name).map_err(|e| invalid(format!("[plant]: {e}")))?;
+        let prm =
+            Param::resolve_any(&true_net, name).map_err(|e| invalid(format!("[plant]: {e}")))?;
         if !v.is_finite() {
             return Err(invalid(format!("plant.params.{name} must be finite")));
         }
-        prm.apply(&mut true_net, *v);
+        prm.apply_any(&mut true_net, *v);
     }
     true_net
         .validate()
@@ -518,23 +543,16 @@ fn plant(
         }
         None => vec![1.0; net.m()],
     };
-    let plant_gravity = pf.gravity.unwrap_or(gravity);
-    if !plant_gravity.iter().all(|g| g.is_finite()) {
-        return Err(invalid("plant.gravity must be finite".into()));
-    }
+    let plant_gravity = pf.gravity.as_deref().unwrap_or(gravity);
     let disturbance = disturbance_of(disturbance, net, p)?;
-    Ok(Plant::new(
-        true_net,
-        plant_gravity,
-        tendon_scale,
-        disturbance,
-    ))
+    Plant::new(true_net, plant_gravity, tendon_scale, disturbance)
+        .map_err(|e| invalid(format!("plant.{e}")))
 }
 
 /// `[disturbance]` (default none), checked against the coordinates of `net`.
 fn disturbance_of(
     file: Option<&DisturbanceFile>,
-    net: &Network,
+    net: &AnyNetwork,
     p: &str,
 ) -> Result<Disturbance, StudyError> {
     let n = net.n();
@@ -635,12 +653,4 @@ fn sim_config(sf: &SimulationFile, n: usize, p: &str) -> Result<SimConfig, Study
         _ => {}
     }
     Ok(config)
-}
-
-/// The bar names of a network in coordinate order.
-pub fn coordinate_names(net: &Network) -> Vec<String> {
-    net.chains
-        .iter()
-        .flat_map(|c| c.bars.iter().map(|b| b.name.clone()))
-        .collect()
 }

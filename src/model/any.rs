@@ -2,13 +2,17 @@
 //! ([`SpatialNetwork`]). Studies, the engine, rankings and `taut eval` take
 //! an [`AnyNetwork`]; what they ask of it is the same for both kinds — `n`,
 //! `m`, the yields, `G(q)` and the default configuration — so every metric
-//! and reduction runs unchanged on a tensegrity tower. Commands whose
-//! maths is planar only (the GPU kernel, `mintime`, `simulate`, `compare`)
-//! take the [`AnyNetwork::planar`] side and say so otherwise.
+//! and reduction runs unchanged on a tensegrity tower. [`AnyDynamics`] is
+//! the same for the equations of motion (MATH.md §7.6): minimum time,
+//! replays and feedback simulations run on both kinds. What is planar by its
+//! maths (a tip path's inverse kinematics, the network drawings) takes the
+//! [`AnyNetwork::planar`] side and says so otherwise.
 
-use super::spatial::SpatialNetwork;
+use super::dynamics::{rk4_second_order, Dynamics, ForceLaw};
+use super::spatial::{SpatialDynamics, SpatialNetwork};
 use super::{Degenerate, ModelError, Network};
-use nalgebra::DMatrix;
+use glam::DVec3;
+use nalgebra::{DMatrix, DVector};
 
 #[derive(Clone, Debug, PartialEq)]
 pub enum AnyNetwork {
@@ -183,5 +187,199 @@ impl AnyNetwork {
             AnyNetwork::Planar(n) => n.nodes.iter().map(|t| t.name.as_str()).collect(),
             AnyNetwork::Spatial(n) => n.nodes.iter().map(|t| t.name.as_str()).collect(),
         }
+    }
+}
+
+impl AnyNetwork {
+    /// The number of bars (a planar network's bars are its coordinates; a
+    /// 3-D bar has 2 or 5).
+    pub fn bar_count(&self) -> usize {
+        match self {
+            AnyNetwork::Planar(n) => n.n(),
+            AnyNetwork::Spatial(n) => n.bars.len(),
+        }
+    }
+
+    /// Scales bar `k` (in [`AnyNetwork::coordinate_names`]' bar order): its
+    /// mass and inertia by `mass`, its length and centre of mass by `length`
+    /// (and the inertia by `length²`). Nodes keep their `along` values.
+    pub fn scale_bar(&mut self, k: usize, mass: f64, length: f64) {
+        let (m, i, l, c) = match self {
+            AnyNetwork::Planar(n) => {
+                let b = n
+                    .chains
+                    .iter_mut()
+                    .flat_map(|c| c.bars.iter_mut())
+                    .nth(k)
+                    .expect("bar index in range");
+                (&mut b.mass, &mut b.inertia, &mut b.length, &mut b.com)
+            }
+            AnyNetwork::Spatial(n) => {
+                let b = &mut n.bars[k];
+                (&mut b.mass, &mut b.inertia, &mut b.length, &mut b.com)
+            }
+        };
+        *m *= mass;
+        *i *= mass * length * length;
+        *l *= length;
+        *c *= length;
+    }
+
+    /// Whether coordinate `k` is an angle (rad): every planar coordinate, a
+    /// 3-D bar's `theta` and `phi` (not a free bar's `x`, `y`, `z`, in m).
+    pub fn is_angle(&self, k: usize) -> bool {
+        match self {
+            AnyNetwork::Planar(_) => true,
+            AnyNetwork::Spatial(n) => {
+                let b = n.bar_of_coordinate(k).expect("coordinate index in range");
+                let local = k - n.offsets()[b];
+                match n.bars[b].mount {
+                    super::spatial::Mount::Pinned { .. } => true,
+                    super::spatial::Mount::Free => local >= 3,
+                }
+            }
+        }
+    }
+
+    /// The points a motion's tracking error is measured at: the tip of
+    /// every planar chain (in the plane `z = 0`), both ends of every 3-D bar.
+    pub fn tracking_points(&self, q: &[f64]) -> Vec<DVec3> {
+        match self {
+            AnyNetwork::Planar(n) => n
+                .bar_endpoints(q)
+                .iter()
+                .filter_map(|c| c.last().map(|p| DVec3::new(p[0], p[1], 0.0)))
+                .collect(),
+            AnyNetwork::Spatial(n) => n.bar_endpoints(q).into_iter().flatten().collect(),
+        }
+    }
+
+    /// The dimension of the space the network moves in (2 or 3): how many
+    /// components its gravity vector has.
+    pub fn space_dim(&self) -> usize {
+        match self {
+            AnyNetwork::Planar(_) => 2,
+            AnyNetwork::Spatial(_) => 3,
+        }
+    }
+}
+
+/// The equations of motion `M(q) q̈ + V(q, q̇) q̇ + g(q) = τ` of either kind
+/// of network (MATH.md §7.6): [`Dynamics`] for planar chains,
+/// [`SpatialDynamics`] for 3-D bars.
+#[derive(Clone, Debug)]
+pub enum AnyDynamics {
+    Planar(Dynamics),
+    Spatial(SpatialDynamics),
+}
+
+impl AnyDynamics {
+    /// The dynamics of `net` in the uniform gravity field `gravity` (m/s²):
+    /// two components in the plane of a planar network, three for a 3-D one.
+    pub fn new(net: &AnyNetwork, gravity: &[f64]) -> Result<Self, ModelError> {
+        let want = net.space_dim();
+        if gravity.len() != want {
+            return Err(ModelError::GravityLength {
+                kind: net.kind(),
+                got: gravity.len(),
+                want,
+            });
+        }
+        if !gravity.iter().all(|g| g.is_finite()) {
+            return Err(ModelError::GravityNotFinite(gravity.to_vec()));
+        }
+        Ok(match net {
+            AnyNetwork::Planar(n) => {
+                AnyDynamics::Planar(Dynamics::new(n, [gravity[0], gravity[1]]))
+            }
+            AnyNetwork::Spatial(n) => AnyDynamics::Spatial(SpatialDynamics::new(
+                n,
+                [gravity[0], gravity[1], gravity[2]],
+            )),
+        })
+    }
+
+    pub fn n(&self) -> usize {
+        match self {
+            AnyDynamics::Planar(d) => d.n,
+            AnyDynamics::Spatial(d) => d.n,
+        }
+    }
+
+    /// The gravity vector (2 or 3 components).
+    pub fn gravity(&self) -> Vec<f64> {
+        match self {
+            AnyDynamics::Planar(d) => d.gravity.to_vec(),
+            AnyDynamics::Spatial(d) => d.gravity.to_vec(),
+        }
+    }
+
+    pub fn mass_matrix(&self, q: &[f64]) -> DMatrix<f64> {
+        match self {
+            AnyDynamics::Planar(d) => d.mass_matrix(q),
+            AnyDynamics::Spatial(d) => d.mass_matrix(q),
+        }
+    }
+
+    /// `V(q, q̇)`.
+    pub fn coriolis(&self, q: &[f64], qd: &[f64]) -> DMatrix<f64> {
+        match self {
+            AnyDynamics::Planar(d) => d.coriolis(q, qd),
+            AnyDynamics::Spatial(d) => d.coriolis(q, qd),
+        }
+    }
+
+    /// `V(q, q̇) q̇`.
+    pub fn coriolis_times(&self, q: &[f64], qd: &[f64]) -> DVector<f64> {
+        match self {
+            AnyDynamics::Planar(d) => d.coriolis_times(q, qd),
+            AnyDynamics::Spatial(d) => d.coriolis(q, qd) * DVector::from_column_slice(qd),
+        }
+    }
+
+    /// `g(q)`.
+    pub fn gravity_torque(&self, q: &[f64]) -> DVector<f64> {
+        match self {
+            AnyDynamics::Planar(d) => d.gravity_torque(q),
+            AnyDynamics::Spatial(d) => d.gravity_torque(q),
+        }
+    }
+
+    pub fn kinetic_energy(&self, q: &[f64], qd: &[f64]) -> f64 {
+        match self {
+            AnyDynamics::Planar(d) => d.kinetic_energy(q, qd),
+            AnyDynamics::Spatial(d) => d.kinetic_energy(q, qd),
+        }
+    }
+
+    pub fn potential_energy(&self, q: &[f64]) -> f64 {
+        match self {
+            AnyDynamics::Planar(d) => d.potential_energy(q),
+            AnyDynamics::Spatial(d) => d.potential_energy(q),
+        }
+    }
+
+    /// Forward dynamics `q̈ = M⁻¹(τ − V q̇ − g)`; `None` when `M` is singular.
+    pub fn acceleration(&self, q: &[f64], qd: &[f64], tau: &[f64]) -> Option<DVector<f64>> {
+        match self {
+            AnyDynamics::Planar(d) => d.acceleration(q, qd, tau),
+            AnyDynamics::Spatial(d) => d.acceleration(q, qd, tau),
+        }
+    }
+
+    /// One classical RK4 step of `M q̈ + V q̇ + g = τ(t, q, q̇)` from time `t`
+    /// over `h`; `None` when `M` is singular along the step.
+    pub fn rk4_step(
+        &self,
+        t: f64,
+        q: &[f64],
+        qd: &[f64],
+        h: f64,
+        tau: &ForceLaw,
+    ) -> Option<(Vec<f64>, Vec<f64>)> {
+        rk4_second_order(t, q, qd, h, |t, q, qd| {
+            self.acceleration(q, qd, &tau(t, q, qd))
+                .map(|a| a.iter().copied().collect())
+        })
     }
 }

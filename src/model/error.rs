@@ -33,6 +33,16 @@ pub enum ModelError {
     /// A 3-D network given to `what`, which takes planar networks only.
     #[error("`{network}` is a 3-D network; {what} takes planar networks only")]
     NotPlanar { network: String, what: String },
+    /// A gravity vector with the wrong number of components for the network.
+    #[error("gravity has {got} components; a {kind} network takes {want} (m/s²)")]
+    GravityLength {
+        kind: &'static str,
+        got: usize,
+        want: usize,
+    },
+    /// A gravity vector with a non-finite component.
+    #[error("gravity must be finite, got {0:?}")]
+    GravityNotFinite(Vec<f64>),
     /// A 3-D network without a home pose, which writing it as TOML needs.
     #[error("`{0}` has no home pose to write its bars' ends from")]
     NoHomePose(String),

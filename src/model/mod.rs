@@ -482,5 +482,5 @@ pub mod any;
 pub mod columns;
 pub mod params;
 
-pub use any::AnyNetwork;
+pub use any::{AnyDynamics, AnyNetwork};
 pub mod spatial;

@@ -47,6 +47,16 @@ pub enum Param {
 
 const XYZ: [&str; 3] = ["x", "y", "z"];
 
+/// The error for `path`, naming nothing in `network`, with the nearest of `names`.
+fn unknown(path: &str, network: &str, names: Vec<String>) -> ModelError {
+    ModelError::UnknownParameter {
+        path: path.to_string(),
+        network: network.to_string(),
+        suggestion: crate::util::nearest(path, names.iter().map(String::as_str))
+            .map(|s| s.to_string()),
+    }
+}
+
 impl Param {
     /// Every parameter path of `net`, in a stable order.
     pub fn all_names(net: &Network) -> Vec<String> {
@@ -78,15 +88,7 @@ impl Param {
 
     /// Resolves a path against `net`; the error lists the nearest valid name.
     pub fn resolve(net: &Network, path: &str) -> Result<Param, ModelError> {
-        Self::try_resolve(net, path).ok_or_else(|| {
-            let names = Self::all_names(net);
-            ModelError::UnknownParameter {
-                path: path.to_string(),
-                network: net.name.clone(),
-                suggestion: crate::util::nearest(path, names.iter().map(String::as_str))
-                    .map(|s| s.to_string()),
-            }
-        })
+        Self::try_resolve(net, path).ok_or_else(|| unknown(path, &net.name, Self::all_names(net)))
     }
 
     /// Resolves a path, `None` when it names nothing in `net`.
@@ -276,6 +278,12 @@ impl Param {
             AnyNetwork::Planar(n) => Self::all_names(n),
             AnyNetwork::Spatial(n) => Self::all_names_spatial(n),
         }
+    }
+
+    /// [`Param::resolve`] for either kind of network.
+    pub fn resolve_any(net: &AnyNetwork, path: &str) -> Result<Param, ModelError> {
+        Self::try_resolve_any(net, path)
+            .ok_or_else(|| unknown(path, net.name(), Self::all_names_any(net)))
     }
 
     pub fn try_resolve_any(net: &AnyNetwork, path: &str) -> Option<Param> {

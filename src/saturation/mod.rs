@@ -303,6 +303,18 @@ impl Prepared {
         }
     }
 
+    /// The facet list of the torque zonotope in the form `S∞(τ) =
+    /// max_F |c_Fᵀτ − o_F|` on `τ ∈ range(G)`: the primal facets (MATH.md
+    /// §4.1) when the facets are this geometry's solver, else the dual facets
+    /// of the nullspace form (§5.4), which cost `C(m, k+1)` small cofactors
+    /// where the primal ones would cost `C(m, r−1)` of size `r − 1`.
+    pub fn torque_facets(&self) -> std::borrow::Cow<'_, Facets> {
+        match &self.nullspace {
+            Some(nf) => std::borrow::Cow::Owned(nf.facets()),
+            None => std::borrow::Cow::Borrowed(&self.facets),
+        }
+    }
+
     /// Distance of `tau` from `range(G)` (0 when `G` has full row rank).
     pub fn range_residual(&self, tau: &[f64]) -> f64 {
         if self.perp.is_empty() {

@@ -20,8 +20,7 @@
 //!
 //! Each row `(a, b, c)` means `a u + b x ≤ c`.
 
-use crate::model::dynamics::Dynamics;
-use crate::model::Network;
+use crate::model::{AnyDynamics, AnyNetwork};
 use crate::saturation::{self, Prepared};
 use crate::trajectory::path::{Path, PathPoint};
 use crate::trajectory::MinTimeError;
@@ -55,7 +54,7 @@ pub struct TensionBounds {
 
 impl TensionBounds {
     /// The paper's `0 ≤ t ≤ f_y` with the network's yields.
-    pub fn from_yields(net: &Network) -> Self {
+    pub fn from_yields(net: &AnyNetwork) -> Self {
         TensionBounds {
             min: vec![0.0; net.m()],
             max: net.yields(),
@@ -121,17 +120,22 @@ pub struct Station {
     /// `g(s) − G t_min` (the shifted torque offset).
     pub g: Vec<f64>,
     pub coupling: DMatrix<f64>,
-    /// Saturation maths on the shifted yields.
+    /// Saturation maths on the shifted yields (the solver [`Prepared::new`]
+    /// picks: facets for the planar plants, the nullspace form for Plant 2).
     pub prepared: Prepared,
+    /// The method's rows `a u + b x ≤ c` (module docs), only those that bound
+    /// `Ω` for `0 ≤ x ≤` [`X_CAP`](super::X_CAP) ([`super::topp::prune`]).
+    pub rows: Vec<[f64; 3]>,
 }
 
 impl Station {
     pub fn new(
-        net: &Network,
-        dynamics: &Dynamics,
+        net: &AnyNetwork,
+        dynamics: &AnyDynamics,
         path: &Path,
         bounds: &TensionBounds,
         s: f64,
+        method: Method,
     ) -> Result<Station, MinTimeError> {
         let point = path.eval(s)?;
         let coupling = net
@@ -143,12 +147,8 @@ impl Station {
         let m = &mass * &dq;
         let c = &mass * &ddq + dynamics.coriolis_times(&point.q, &point.dq);
         let g = dynamics.gravity_torque(&point.q) - bounds.torque_offset(&coupling);
-        let prepared = Prepared::with_method(
-            &coupling,
-            &bounds.shifted_yields(),
-            saturation::Method::Facets,
-        );
-        Ok(Station {
+        let prepared = Prepared::new(&coupling, &bounds.shifted_yields());
+        let mut st = Station {
             s,
             point,
             m: m.iter().copied().collect(),
@@ -156,7 +156,10 @@ impl Station {
             g: g.iter().copied().collect(),
             coupling,
             prepared,
-        })
+            rows: Vec::new(),
+        };
+        st.rows = super::topp::prune(&st.all_rows(method), 0.0, super::X_CAP);
+        Ok(st)
     }
 
     /// `τ'(u, x) = m u + c x + g`.
@@ -166,8 +169,9 @@ impl Station {
             .collect()
     }
 
-    /// The rows `a u + b x ≤ c` of the method's constraint (module docs).
-    pub fn rows(&self, method: Method) -> Vec<[f64; 3]> {
+    /// Every row `a u + b x ≤ c` of the method's constraint (module docs),
+    /// redundant ones included.
+    pub fn all_rows(&self, method: Method) -> Vec<[f64; 3]> {
         let n = self.m.len();
         let dot = |w: &[f64], v: &[f64]| -> f64 { w.iter().zip(v).map(|(a, b)| a * b).sum() };
         let mut rows = Vec::new();
@@ -180,9 +184,10 @@ impl Station {
         let p = &self.prepared;
         match method {
             Method::LambdaFree => {
-                for f in 0..p.facets.count() {
-                    let o = p.facets.offsets[f];
-                    band(p.facets.normal(f), o - 1.0, o + 1.0);
+                let facets = p.torque_facets();
+                for f in 0..facets.count() {
+                    let o = facets.offsets[f];
+                    band(facets.normal(f), o - 1.0, o + 1.0);
                 }
             }
             Method::Lambda2 => {

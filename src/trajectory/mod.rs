@@ -39,8 +39,7 @@ pub mod smooth;
 pub mod study;
 pub mod topp;
 
-use crate::model::dynamics::Dynamics;
-use crate::model::{Degenerate, Network};
+use crate::model::{AnyDynamics, AnyNetwork, Degenerate};
 pub use constraints::{Method, Station, TensionBounds};
 pub use path::{Path, PathError, FIG7_CURVE};
 use topp::Interval;
@@ -74,31 +73,64 @@ pub enum MinTimeError {
 /// A robot, a path and its tension bounds.
 #[derive(Clone, Debug)]
 pub struct Problem {
-    pub net: Network,
-    pub dynamics: Dynamics,
+    pub net: AnyNetwork,
+    pub dynamics: AnyDynamics,
     pub path: Path,
     pub bounds: TensionBounds,
+    /// [`Path::tracking_length`], computed the first time a replay asks.
+    path_length: std::sync::OnceLock<f64>,
 }
 
 impl Problem {
+    /// `net` (planar or 3-D) in the gravity field `gravity` (m/s²: two
+    /// components in the plane of a planar network, three for a 3-D one).
     pub fn new(
-        net: Network,
-        gravity: [f64; 2],
+        net: impl Into<AnyNetwork>,
+        gravity: impl AsRef<[f64]>,
         path: Path,
         bounds: TensionBounds,
     ) -> Result<Self, MinTimeError> {
+        let net = net.into();
         bounds.validate(net.m()).map_err(MinTimeError::Invalid)?;
-        let dynamics = Dynamics::new(&net, gravity);
+        if path.dim() != net.n() {
+            return Err(MinTimeError::Invalid(format!(
+                "the path has {} coordinates, network `{}` has {}",
+                path.dim(),
+                net.name(),
+                net.n()
+            )));
+        }
+        let dynamics = AnyDynamics::new(&net, gravity.as_ref())
+            .map_err(|e| MinTimeError::Invalid(e.to_string()))?;
         Ok(Problem {
             net,
             dynamics,
             path,
             bounds,
+            path_length: std::sync::OnceLock::new(),
         })
     }
 
-    pub fn station(&self, s: f64) -> Result<Station, MinTimeError> {
-        Station::new(&self.net, &self.dynamics, &self.path, &self.bounds, s)
+    pub fn station(&self, s: f64, method: Method) -> Result<Station, MinTimeError> {
+        Station::new(
+            &self.net,
+            &self.dynamics,
+            &self.path,
+            &self.bounds,
+            s,
+            method,
+        )
+    }
+
+    /// The length of the path traced by the network's tracking points
+    /// ([`AnyNetwork::tracking_points`]), the scale tracking errors are
+    /// compared with; computed once per problem.
+    pub fn path_length(&self) -> Result<f64, MinTimeError> {
+        if let Some(l) = self.path_length.get() {
+            return Ok(*l);
+        }
+        let l = self.path.tracking_length(&self.net)?;
+        Ok(*self.path_length.get_or_init(|| l))
     }
 }
 
@@ -242,12 +274,12 @@ pub fn solve(problem: &Problem, cfg: &Config) -> Result<Solution, MinTimeError> 
     let n = s.len() - 1;
     let stations: Vec<Station> = s
         .iter()
-        .map(|&si| problem.station(si))
+        .map(|&si| problem.station(si, cfg.method))
         .collect::<Result<_, _>>()?;
     let omega: Vec<Vec<[f64; 3]>> = stations
         .iter()
         .map(|st| {
-            let mut rows = st.rows(cfg.method);
+            let mut rows = st.rows.clone();
             if stops.contains(&st.s) {
                 rows.push([0.0, 1.0, 0.0]); // at rest at a stop
             }

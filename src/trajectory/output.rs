@@ -79,20 +79,15 @@ fn write(path: PathBuf, text: String, files: &mut Vec<PathBuf>) -> std::io::Resu
 }
 
 fn trajectory_csv(study: &MinTimeStudy, sol: &Solution) -> String {
-    let net = &study.net;
     let mut s = String::from("time,s,sdot,sddot,phase");
-    for c in &net.chains {
-        for b in &c.bars {
-            let _ = write!(s, ",q_{}", b.name);
+    let coords = study.net.coordinate_names();
+    for pre in ["q", "qdot"] {
+        for c in &coords {
+            let _ = write!(s, ",{pre}_{c}");
         }
     }
-    for c in &net.chains {
-        for b in &c.bars {
-            let _ = write!(s, ",qdot_{}", b.name);
-        }
-    }
-    for t in &net.tendons {
-        let _ = write!(s, ",tension_{}", t.name);
+    for t in study.net.tendon_names() {
+        let _ = write!(s, ",tension_{t}");
     }
     s.push('\n');
     for i in 0..sol.s.len() {
@@ -111,11 +106,10 @@ fn trajectory_csv(study: &MinTimeStudy, sol: &Solution) -> String {
 
 fn smooth_csv(study: &MinTimeStudy, sm: &SmoothSolution) -> String {
     let mut s = String::from("time,s,sdot,sddot,sdddot");
-    for t in &study.net.tendons {
-        let _ = write!(s, ",tension_{}", t.name);
-    }
-    for t in &study.net.tendons {
-        let _ = write!(s, ",tension_rate_{}", t.name);
+    for pre in ["tension", "tension_rate"] {
+        for t in study.net.tendon_names() {
+            let _ = write!(s, ",{pre}_{t}");
+        }
     }
     s.push('\n');
     for i in 0..sm.s.len() {
@@ -162,10 +156,7 @@ fn mvc_csv(sol: &Solution) -> String {
     for i in 0..sol.s.len() {
         let k = sol.controllable[i];
         push_float(&mut s, sol.s[i]);
-        push_floats(
-            &mut s,
-            [sol.mvc[i], sol.sdot[i], k.lo.sqrt(), k.hi.sqrt()],
-        );
+        push_floats(&mut s, [sol.mvc[i], sol.sdot[i], k.lo.sqrt(), k.hi.sqrt()]);
         s.push('\n');
     }
     s
@@ -203,7 +194,7 @@ pub fn run(
     let mut methods = Vec::new();
     let mut summary = serde_json::Map::new();
     summary.insert("title".into(), study.title.clone().into());
-    summary.insert("network".into(), study.net.name.clone().into());
+    summary.insert("network".into(), study.net.name().into());
     summary.insert("tension_min".into(), serde_json::json!(study.bounds.min));
     summary.insert("tension_max".into(), serde_json::json!(study.bounds.max));
     summary.insert("gravity".into(), serde_json::json!(study.gravity));
@@ -462,7 +453,12 @@ fn method_plots(
     out: &Path,
     files: &mut Vec<PathBuf>,
 ) -> Result<(), String> {
-    let names: Vec<String> = study.net.tendons.iter().map(|t| t.name.clone()).collect();
+    let names: Vec<String> = study
+        .net
+        .tendon_names()
+        .into_iter()
+        .map(String::from)
+        .collect();
     let label = match method {
         Method::Lambda2 => "Corollary 2 (λ₂)",
         Method::LambdaFree => "Theorem 2 (λ free)",

@@ -23,7 +23,7 @@
 //! **Joint paths**: a natural cubic spline through waypoints `q_j` at
 //! `s_j = j/(K − 1)` (two waypoints give a straight line).
 
-use crate::model::Network;
+use crate::model::{AnyNetwork, Network};
 use nalgebra::{DMatrix, DVector, Matrix2, Vector2};
 use std::f64::consts::PI;
 
@@ -514,9 +514,9 @@ impl Path {
         Ok(Path::Tip(Box::new(tp)))
     }
 
-    /// A joint path through `waypoints` (each `n` angles, rad).
-    pub fn joint(net: &Network, waypoints: &[Vec<f64>]) -> Result<Path, PathError> {
-        let n = net.n();
+    /// A joint path through `waypoints` (each `n` coordinates: angles in
+    /// rad, a free 3-D bar's position in m).
+    pub fn joint(n: usize, waypoints: &[Vec<f64>]) -> Result<Path, PathError> {
         if waypoints.len() < 2 {
             return Err(PathError::Invalid(
                 "a joint path needs at least two waypoints".into(),
@@ -524,9 +524,13 @@ impl Path {
         }
         if let Some(w) = waypoints.iter().find(|w| w.len() != n) {
             return Err(PathError::Invalid(format!(
-                "a waypoint has {} angles, network `{}` has {n}",
+                "a waypoint has {} coordinates, the network has {n}",
                 w.len(),
-                net.name
+            )));
+        }
+        if let Some(v) = waypoints.iter().flatten().find(|v| !v.is_finite()) {
+            return Err(PathError::Invalid(format!(
+                "a waypoint coordinate is not finite: {v}"
             )));
         }
         let k = waypoints.len();
@@ -536,6 +540,14 @@ impl Path {
             .collect::<Result<_, _>>()
             .map_err(PathError::Invalid)?;
         Ok(Path::Joint(JointPath { splines }))
+    }
+
+    /// The number of coordinates `q(s)` has.
+    pub fn dim(&self) -> usize {
+        match self {
+            Path::Tip(t) => t.lengths.len(),
+            Path::Joint(j) => j.splines.len(),
+        }
     }
 
     pub fn domain(&self) -> (f64, f64) {
@@ -566,28 +578,26 @@ impl Path {
         }
     }
 
-    /// Length of the tip's trace of every chain (m), by 2048 chords: the scale
-    /// tracking errors are compared with.
-    pub fn tip_length(&self, net: &Network) -> Result<f64, PathError> {
+    /// Length of the trace of every tracking point of `net` (m; the chain
+    /// tips of a planar network, the bar ends of a 3-D one:
+    /// [`AnyNetwork::tracking_points`]), by 2048 chords: the scale tracking
+    /// errors are compared with.
+    pub fn tracking_length(&self, net: &AnyNetwork) -> Result<f64, PathError> {
         let (s0, s1) = self.domain();
         let k = 2048;
         let mut len = 0.0;
-        let mut prev: Option<Vec<[f64; 2]>> = None;
+        let mut prev: Option<Vec<glam::DVec3>> = None;
         for j in 0..=k {
             let s = s0 + (s1 - s0) * j as f64 / k as f64;
-            let tips: Vec<[f64; 2]> = net
-                .bar_endpoints(&self.eval(s)?.q)
-                .iter()
-                .filter_map(|c| c.last().copied())
-                .collect();
+            let points = net.tracking_points(&self.eval(s)?.q);
             if let Some(p) = &prev {
                 len += p
                     .iter()
-                    .zip(&tips)
-                    .map(|(a, b)| (a[0] - b[0]).hypot(a[1] - b[1]))
+                    .zip(&points)
+                    .map(|(a, b)| a.distance(*b))
                     .sum::<f64>();
             }
-            prev = Some(tips);
+            prev = Some(points);
         }
         Ok(len)
     }

@@ -13,33 +13,35 @@
 
 use super::smooth::SmoothSolution;
 use super::{MinTimeError, Problem, Solution};
-use crate::model::dynamics::rk4_step;
+use crate::model::AnyNetwork;
 use nalgebra::DVector;
 
 /// The outcome of a replay.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Replay {
-    /// Largest distance between the simulated and the planned chain tips at
+    /// Largest distance between the simulated and the planned tracking
+    /// points ([`AnyNetwork::tracking_points`]: chain tips, 3-D bar ends) at
     /// the grid points (m).
     pub tip_error_max: f64,
-    /// Tip distance at the end of the path (m).
+    /// That distance at the end of the path (m).
     pub tip_error_end: f64,
-    /// Largest `|q − q_plan|` at the grid points (rad).
+    /// Largest `|q − q_plan|` at the grid points (rad; m for a free 3-D
+    /// bar's position).
     pub q_error_max: f64,
-    /// Length of the planned tip trace (m).
+    /// Length of the planned trace of the tracking points (m).
     pub path_length: f64,
     /// Largest violation of the tension bounds by the replayed signal (N):
     /// rounding only, since the signal interpolates admissible grid tensions.
     pub tension_excess: f64,
 }
 
-fn tips(problem: &Problem, q: &[f64]) -> Vec<[f64; 2]> {
-    problem
-        .net
-        .bar_endpoints(q)
+/// Largest distance between the tracking points of `a` and `b`.
+fn tracking_distance(net: &AnyNetwork, a: &[f64], b: &[f64]) -> f64 {
+    net.tracking_points(a)
         .iter()
-        .filter_map(|c| c.last().copied())
-        .collect()
+        .zip(net.tracking_points(b))
+        .map(|(p, q)| p.distance(q))
+        .fold(0.0, f64::max)
 }
 
 /// Replays `sol` with `substeps` RK4 steps per grid step.
@@ -106,7 +108,9 @@ fn replay_plan(problem: &Problem, sol: &Plan, substeps: usize) -> Result<Replay,
         };
         let h = dt / substeps as f64;
         for k in 0..substeps {
-            let (qn, vn) = rk4_step(&problem.dynamics, t0 + k as f64 * h, &q, &qd, h, &signal)
+            let (qn, vn) = problem
+                .dynamics
+                .rk4_step(t0 + k as f64 * h, &q, &qd, h, &signal)
                 .ok_or_else(|| {
                     MinTimeError::Invalid(
                         "the mass matrix is singular (a bar with no mass and no inertia)".into(),
@@ -122,11 +126,7 @@ fn replay_plan(problem: &Problem, sol: &Plan, substeps: usize) -> Result<Replay,
                 .map(|(a, b)| (a - b).abs())
                 .fold(0.0, f64::max),
         );
-        let d = tips(problem, &q)
-            .iter()
-            .zip(tips(problem, plan))
-            .map(|(a, b)| (a[0] - b[0]).hypot(a[1] - b[1]))
-            .fold(0.0, f64::max);
+        let d = tracking_distance(&problem.net, &q, plan);
         if !d.is_finite() {
             return Err(MinTimeError::Invalid(format!(
                 "the replay diverged at s = {:.6}",
@@ -140,7 +140,7 @@ fn replay_plan(problem: &Problem, sol: &Plan, substeps: usize) -> Result<Replay,
         tip_error_max: tip_err,
         tip_error_end: tip_end,
         q_error_max: q_err,
-        path_length: problem.path.tip_length(&problem.net)?,
+        path_length: problem.path_length()?,
         tension_excess: excess,
     })
 }

@@ -1264,7 +1264,7 @@ mod tests {
         let p = fig7();
         for &(s, u, x) in &[(0.1, 3.0, 2.0), (0.5, -7.0, 11.0), (0.93, 1.0, 0.0)] {
             let l = law(&p, s).unwrap();
-            let st = p.station(s).unwrap();
+            let st = p.station(s, Method::Lambda2).unwrap();
             let a = l.tensions(u, x, None);
             let b = st.tensions(Method::Lambda2, &p.bounds, u, x).unwrap();
             for (a, b) in a.iter().zip(&b) {

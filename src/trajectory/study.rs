@@ -5,7 +5,7 @@
 //! title = "Fig. 7"
 //! network = "two-link-pulley"     # a built-in or a network TOML path (relative to the study)
 //! method = "lambda2"              # "lambda2" (Corollary 2), "lambda-free" (Theorem 2) or "both"
-//! gravity = [0.0, -9.81]          # m/s² in the plane; default [0, 0]
+//! gravity = [0.0, -9.81]          # m/s²: [x, y] in the plane, [x, y, z] for a 3-D network; default 0
 //! intervals = 1000                # grid intervals N
 //! start_speed = 0.0               # path speed ṡ at the ends; default 0
 //! end_speed = 0.0
@@ -22,7 +22,9 @@
 //! c = 0.25                        # k = 4, s0 = 0.5, x0 = 0, s_range = [0, 1] by default
 //! elbow = "ccw"                   # two bars: sign of θ₂ − θ₁ ("ccw" > 0, "cw" < 0)
 //! # kind = "polyline" | "spline", points = [[x, y], ...]    (tip, m)
-//! # kind = "joint-spline", waypoints = [[q1, q2], ...], unit = "deg" | "rad"
+//! # kind = "joint-spline", waypoints = [[q1, q2, ...], ...], unit = "deg" | "rad"
+//! #   (every coordinate, or for a 3-D network a pose: "home", "twist:20deg";
+//! #   `unit` scales angles only, never a free 3-D bar's x, y, z in m)
 //! # q0 = [...] (rad): start guess of the numeric IK for chains of three or more bars
 //!
 //! [[sweep]]                       # optional co-design sweep: every combination is a design
@@ -36,9 +38,9 @@
 
 use super::path::{TipCurve, FIG7_CURVE};
 use super::{Config, Method, MinTimeError, Path, Problem, TensionBounds};
-use crate::model::file::resolve_network;
+use crate::model::file::resolve_any;
 use crate::model::params::Param;
-use crate::model::Network;
+use crate::model::AnyNetwork;
 use serde::Deserialize;
 use std::path::{Path as FsPath, PathBuf};
 
@@ -49,7 +51,7 @@ pub struct StudyFile {
     pub network: String,
     #[serde(default)]
     pub method: MethodChoice,
-    pub gravity: Option<[f64; 2]>,
+    pub gravity: Option<Vec<f64>>,
     pub intervals: Option<usize>,
     pub start_speed: Option<f64>,
     pub end_speed: Option<f64>,
@@ -125,10 +127,62 @@ pub enum PathFile {
         q0: Option<Vec<f64>>,
     },
     JointSpline {
-        waypoints: Vec<Vec<f64>>,
+        waypoints: Vec<Waypoint>,
         #[serde(default)]
         unit: AngleUnit,
     },
+}
+
+/// A waypoint of a joint path: every coordinate, or a named pose of a 3-D
+/// network (`home`, `twist:<angle>`: [`crate::model::spatial::SpatialNetwork::pose`]).
+#[derive(Debug, Deserialize, Clone)]
+#[serde(untagged)]
+pub enum Waypoint {
+    Coordinates(Vec<f64>),
+    Pose(String),
+}
+
+/// The waypoints in radians and metres: numbers scaled by `unit` where they
+/// are angles ([`AnyNetwork::is_angle`]), poses resolved.
+pub fn waypoints(
+    net: &AnyNetwork,
+    waypoints: &[Waypoint],
+    unit: AngleUnit,
+) -> Result<Vec<Vec<f64>>, PathError> {
+    let f = match unit {
+        AngleUnit::Rad => 1.0,
+        AngleUnit::Deg => std::f64::consts::PI / 180.0,
+    };
+    waypoints
+        .iter()
+        .map(|w| match w {
+            Waypoint::Coordinates(q) => Ok(q
+                .iter()
+                .enumerate()
+                .map(|(k, v)| {
+                    if k < net.n() && net.is_angle(k) {
+                        v * f
+                    } else {
+                        *v
+                    }
+                })
+                .collect()),
+            Waypoint::Pose(spec) => {
+                let pose = net.spatial().and_then(|s| s.pose(spec));
+                match pose {
+                    Some(q) => q.map_err(PathError::Invalid),
+                    None => Err(PathError::Invalid(format!(
+                        "waypoint `{spec}` is not a pose{}",
+                        if net.spatial().is_some() {
+                            " (`home` or `twist:<angle>`)"
+                        } else {
+                            "; a planar network's waypoints list its bar angles"
+                        }
+                    ))),
+                }
+            }
+        })
+        .collect()
 }
 
 #[derive(Debug, Deserialize)]
@@ -140,14 +194,17 @@ pub struct SweepFile {
 
 /// Indices of the tendons named by `plot_tendons` (all of them by default);
 /// the error names the unknown tendon and lists the network's.
-pub fn resolve_plot_tendons(net: &Network, names: Option<&[String]>) -> Result<Vec<usize>, String> {
+pub fn resolve_plot_tendons(
+    net: &AnyNetwork,
+    names: Option<&[String]>,
+) -> Result<Vec<usize>, String> {
+    let all = net.tendon_names();
     match names {
         None => Ok((0..net.m()).collect()),
         Some(names) => names
             .iter()
             .map(|n| {
-                net.find_tendon(n).ok_or_else(|| {
-                    let all: Vec<&str> = net.tendons.iter().map(|t| t.name.as_str()).collect();
+                all.iter().position(|t| t == n).ok_or_else(|| {
                     format!(
                         "plot_tendons: no tendon `{n}` (the network has {})",
                         all.join(", ")
@@ -176,8 +233,9 @@ pub enum StudyError {
 #[derive(Clone, Debug)]
 pub struct MinTimeStudy {
     pub title: String,
-    pub net: Network,
-    pub gravity: [f64; 2],
+    pub net: AnyNetwork,
+    /// m/s², two components for a planar network, three for a 3-D one.
+    pub gravity: Vec<f64>,
     pub methods: Vec<Method>,
     pub config: Config,
     pub bounds: TensionBounds,
@@ -236,8 +294,8 @@ pub(crate) fn open<'a, F: serde::de::DeserializeOwned>(
 
 /// The model network `spec` (a built-in or a network file relative to
 /// `base_dir`); the error is the study's message.
-pub(crate) fn network(spec: &str, base_dir: Option<&FsPath>) -> Result<Network, String> {
-    resolve_network(spec, base_dir).map_err(|e| e.to_string())
+pub(crate) fn network(spec: &str, base_dir: Option<&FsPath>) -> Result<AnyNetwork, String> {
+    resolve_any(spec, base_dir).map_err(|e| e.to_string())
 }
 
 /// `bounds` with `[tension]`'s `min` and `max` (one number, or one per
@@ -245,7 +303,7 @@ pub(crate) fn network(spec: &str, base_dir: Option<&FsPath>) -> Result<Network, 
 pub(crate) fn tension_bounds(
     mut bounds: TensionBounds,
     tension: Option<&TensionFile>,
-    net: &Network,
+    net: &AnyNetwork,
 ) -> Result<TensionBounds, String> {
     if let Some(t) = tension {
         if let Some(v) = &t.min {
@@ -263,7 +321,7 @@ pub(crate) fn tension_bounds(
 
 /// One value per tendon of `net`: `v` repeated, or `v` itself if it has one
 /// per tendon; `what` names the key.
-pub(crate) fn per_tendon(v: &PerTendon, what: &str, net: &Network) -> Result<Vec<f64>, String> {
+pub(crate) fn per_tendon(v: &PerTendon, what: &str, net: &AnyNetwork) -> Result<Vec<f64>, String> {
     let m = net.m();
     match v {
         PerTendon::One(x) => Ok(vec![*x; m]),
@@ -271,17 +329,17 @@ pub(crate) fn per_tendon(v: &PerTendon, what: &str, net: &Network) -> Result<Vec
         PerTendon::Each(xs) => Err(format!(
             "{what} lists {} values, network `{}` has {m} tendons",
             xs.len(),
-            net.name
+            net.name()
         )),
     }
 }
 
-/// Checks `gravity` (m/s²) is finite.
-pub(crate) fn check_gravity(gravity: [f64; 2]) -> Result<[f64; 2], String> {
-    if !gravity.iter().all(|g| g.is_finite()) {
-        return Err("gravity must be finite".into());
-    }
-    Ok(gravity)
+/// `gravity` (m/s², default none) checked against `net`: finite, two
+/// components for a planar network, three for a 3-D one.
+pub(crate) fn check_gravity(gravity: Option<&[f64]>, net: &AnyNetwork) -> Result<Vec<f64>, String> {
+    let g = gravity.map_or_else(|| vec![0.0; net.space_dim()], <[f64]>::to_vec);
+    crate::model::AnyDynamics::new(net, &g).map_err(|e| e.to_string())?;
+    Ok(g)
 }
 
 pub fn parse(src: &str, origin: &FsPath) -> Result<MinTimeStudy, StudyError> {
@@ -298,7 +356,7 @@ pub fn parse(src: &str, origin: &FsPath) -> Result<MinTimeStudy, StudyError> {
         &net,
     )
     .map_err(invalid)?;
-    let gravity = check_gravity(file.gravity.unwrap_or([0.0, 0.0])).map_err(invalid)?;
+    let gravity = check_gravity(file.gravity.as_deref(), &net).map_err(invalid)?;
     let intervals = file.intervals.unwrap_or(1000);
     if !(2..=10_000_000).contains(&intervals) {
         return Err(invalid(format!(
@@ -362,7 +420,7 @@ pub fn parse(src: &str, origin: &FsPath) -> Result<MinTimeStudy, StudyError> {
             continue;
         }
         let prm =
-            Param::resolve(&net, &ax.param).map_err(|e| invalid(format!("[[sweep]]: {e}")))?;
+            Param::resolve_any(&net, &ax.param).map_err(|e| invalid(format!("[[sweep]]: {e}")))?;
         if ax.values.is_empty() || !ax.values.iter().all(|v| v.is_finite()) {
             return Err(invalid(format!(
                 "[[sweep]] `{}`: values must be a non-empty list of numbers",
@@ -374,7 +432,7 @@ pub fn parse(src: &str, origin: &FsPath) -> Result<MinTimeStudy, StudyError> {
     let study = MinTimeStudy {
         title: file
             .title
-            .unwrap_or_else(|| format!("minimum time of {}", net.name)),
+            .unwrap_or_else(|| format!("minimum time of {}", net.name())),
         net,
         gravity,
         methods,
@@ -397,10 +455,19 @@ pub fn parse(src: &str, origin: &FsPath) -> Result<MinTimeStudy, StudyError> {
 
 impl MinTimeStudy {
     /// The path of the study for `net` (a design of the sweep, or the base network).
-    pub fn build_path(&self, net: &Network) -> Result<Path, MinTimeError> {
+    pub fn build_path(&self, net: &AnyNetwork) -> Result<Path, MinTimeError> {
         let elbow_sign = |e: &Option<Elbow>| match e {
             Some(Elbow::Cw) => -1.0,
             _ => 1.0,
+        };
+        // a tip path's inverse kinematics is planar
+        let planar = || {
+            net.planar().ok_or_else(|| {
+                PathError::Invalid(format!(
+                    "a tip path needs a planar network; `{}` is 3-D: give a joint path (`kind = \"joint-spline\"`)",
+                    net.name()
+                ))
+            })
         };
         let path = match &self.path {
             PathFile::PaperCubic {
@@ -433,45 +500,37 @@ impl MinTimeStudy {
                     s_start: a,
                     s_end: b,
                 };
-                Path::tip(net, curve, elbow_sign(elbow), q0.clone())?
+                Path::tip(planar()?, curve, elbow_sign(elbow), q0.clone())?
             }
             PathFile::Polyline { points, elbow, q0 } => {
                 let curve = TipCurve::polyline(points.clone()).map_err(PathError::Invalid)?;
-                Path::tip(net, curve, elbow_sign(elbow), q0.clone())?
+                Path::tip(planar()?, curve, elbow_sign(elbow), q0.clone())?
             }
             PathFile::Spline { points, elbow, q0 } => {
                 let curve = TipCurve::spline(points.clone()).map_err(PathError::Invalid)?;
-                Path::tip(net, curve, elbow_sign(elbow), q0.clone())?
+                Path::tip(planar()?, curve, elbow_sign(elbow), q0.clone())?
             }
-            PathFile::JointSpline { waypoints, unit } => {
-                let f = match unit {
-                    AngleUnit::Rad => 1.0,
-                    AngleUnit::Deg => std::f64::consts::PI / 180.0,
-                };
-                let w: Vec<Vec<f64>> = waypoints
-                    .iter()
-                    .map(|q| q.iter().map(|v| v * f).collect())
-                    .collect();
-                Path::joint(net, &w)?
+            PathFile::JointSpline { waypoints: w, unit } => {
+                Path::joint(net.n(), &waypoints(net, w, *unit)?)?
             }
         };
         Ok(path)
     }
 
-    pub fn problem(&self, net: &Network) -> Result<Problem, MinTimeError> {
+    pub fn problem(&self, net: &AnyNetwork) -> Result<Problem, MinTimeError> {
         let path = self.build_path(net)?;
-        Problem::new(net.clone(), self.gravity, path, self.bounds.clone())
+        Problem::new(net.clone(), &self.gravity, path, self.bounds.clone())
     }
 
     /// Every design of the sweep: the parameter values and the network.
-    pub fn designs(&self) -> Vec<(Vec<f64>, Network)> {
+    pub fn designs(&self) -> Vec<(Vec<f64>, AnyNetwork)> {
         let mut out = vec![(Vec::new(), self.net.clone())];
         for (_, prm, values) in &self.sweep {
             let mut next = Vec::with_capacity(out.len() * values.len());
             for (vals, net) in &out {
                 for &v in values {
                     let mut n2 = net.clone();
-                    prm.apply(&mut n2, v);
+                    prm.apply_any(&mut n2, v);
                     let mut vv = vals.clone();
                     vv.push(v);
                     next.push((vv, n2));

@@ -25,7 +25,7 @@ fn arm() -> Network {
 }
 
 fn model() -> Model {
-    Model::new(arm(), [0.0, 0.0], TensionBounds::uniform(4, 5.0, 95.0))
+    Model::new(arm(), [0.0, 0.0], TensionBounds::uniform(4, 5.0, 95.0)).unwrap()
 }
 
 fn controller(k_d: f64, robust: Robust) -> Controller {
@@ -55,7 +55,7 @@ fn sine(duration: f64) -> Reference {
 /// A rest-to-rest joint motion (minimum-jerk timing), ≈ 3 N·m peak.
 fn timed(duration: f64) -> Reference {
     Reference::Timed {
-        path: taut::trajectory::Path::joint(&arm(), &[vec![0.4, 1.2], vec![0.9, 2.0]]).unwrap(),
+        path: taut::trajectory::Path::joint(2, &[vec![0.4, 1.2], vec![0.9, 2.0]]).unwrap(),
         duration,
     }
 }
@@ -81,6 +81,7 @@ fn uncertain_plant(eps: [f64; 4], disturbance: Disturbance) -> Plant {
         eps.iter().map(|e| 1.0 + e).collect(),
         disturbance,
     )
+    .unwrap()
 }
 
 /// `max ‖z‖∞` over the samples with `time ≥ from`.
@@ -612,7 +613,10 @@ unit = "deg"
     assert_eq!(model.bounds.max, vec![90.0, 91.0, 92.0, 93.0]);
     assert_eq!(st.controller.gains.lambda, vec![10.0, 15.0]);
     assert_eq!(st.controller.gains.rule, TensionRule::LeastSquares);
-    let (mb, pb) = (&model.net.chains[0].bars, &plant.net.chains[0].bars);
+    let (mb, pb) = (
+        &model.net.planar().unwrap().chains[0].bars,
+        &plant.net.planar().unwrap().chains[0].bars,
+    );
     assert!((pb[0].mass - 1.2 * mb[0].mass).abs() < 1e-15);
     assert!((pb[1].length - 1.1 * mb[1].length).abs() < 1e-15);
     assert!((pb[1].inertia - 1.2 * 1.21 * mb[1].inertia).abs() < 1e-12);

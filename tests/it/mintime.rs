@@ -181,7 +181,7 @@ fn fig7() -> Problem {
 fn tensegrity_swing() -> Problem {
     let net = builtin::by_name("single-link-tensegrity").unwrap();
     let path = Path::joint(
-        &net,
+        net.n(),
         &[
             vec![50f64.to_radians()],
             vec![100f64.to_radians()],
@@ -202,7 +202,7 @@ fn tensegrity_swing() -> Problem {
 fn plant1_path() -> Problem {
     let net = builtin::plant1(0.5, 1.0, 100.0);
     let wp = [[0.357, 4.196, 3.493, 2.433], [0.45, 4.1, 3.4, 2.5]];
-    let path = Path::joint(&net, &wp.map(|w| w.to_vec())).unwrap();
+    let path = Path::joint(net.n(), &wp.map(|w| w.to_vec())).unwrap();
     let m = net.m();
     Problem::new(net, [0.0, 0.0], path, TensionBounds::uniform(m, 0.0, 100.0)).unwrap()
 }
@@ -328,7 +328,7 @@ fn grid_refinement_converges() {
 /// ternary search (the function is convex), independent of the solver's
 /// Fourier–Motzkin projection.
 fn min_saturation(p: &Problem, s: f64) -> f64 {
-    let st = p.station(s).unwrap();
+    let st = p.station(s, Method::LambdaFree).unwrap();
     let prep = Prepared::new(&st.coupling, &p.bounds.shifted_yields());
     let f = |u: f64, x: f64| prep.s_inf(&st.torque(u, x)).unwrap_or(f64::INFINITY);
     let inner = |x: f64| {
@@ -364,7 +364,7 @@ fn infeasible_path_is_reported_at_the_first_failing_s() {
     // leaves the torque box once cos θ is large enough.
     let net = builtin::two_link_pulley(builtin::A, builtin::A, 0.01, 100.0);
     let up = std::f64::consts::FRAC_PI_2;
-    let path = Path::joint(&net, &[vec![up, up], vec![0.0, 0.0]]).unwrap();
+    let path = Path::joint(net.n(), &[vec![up, up], vec![0.0, 0.0]]).unwrap();
     let p = Problem::new(
         net,
         [0.0, -9.81],
@@ -667,7 +667,7 @@ fn smooth_meets_every_bound_on_the_dense_samples() {
         let sm = smooth_at(&p, Method::Lambda2, 60, rate);
         assert_eq!(sm.s.len(), 10 * (sm.grid.len() - 1) + 1, "{name}");
         for k in 0..sm.s.len() {
-            let st = p.station(sm.s[k]).unwrap();
+            let st = p.station(sm.s[k], Method::Lambda2).unwrap();
             let x = sm.sdot[k] * sm.sdot[k];
             let t = st
                 .tensions(Method::Lambda2, &p.bounds, sm.sddot[k], x)

@@ -208,15 +208,8 @@ fn record(study: &Study, lay: &TableLayout, od: &Odometer, rec: &mut [f32]) {
         _ => return host(rec),
     };
     let (tau_b, dirs) = geometry_torque(study, ni, od);
-    let dual;
-    let facets: &Facets = match &p.nullspace {
-        Some(nf) => {
-            dual = nf.facets();
-            &dual
-        }
-        None => &p.facets,
-    };
-    if facets.count() == 0 || !fill(study, lay, &p, facets, &tau_b, &dirs, rec) {
+    let facets = p.torque_facets();
+    if facets.count() == 0 || !fill(study, lay, &p, &facets, &tau_b, &dirs, rec) {
         host(rec);
     }
 }

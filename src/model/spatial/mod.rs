@@ -268,6 +268,34 @@ impl SpatialNetwork {
         Ok(crate::numeric::signed_all("configuration", q)?)
     }
 
+    /// A named configuration: `home` (the home pose) or `twist:<angle>`
+    /// (the home pose with every free bar turned about the world z axis by
+    /// the angle, as the study binding `turn_z.BAR` does: plant2's upper
+    /// stage; `20deg`, `0.35rad` or `0.35`). `None` when `spec` names
+    /// neither; the error when the network has no home pose or the angle is
+    /// not one.
+    pub fn pose(&self, spec: &str) -> Option<Result<Vec<f64>, String>> {
+        let spec = spec.trim();
+        let home = || {
+            self.home
+                .clone()
+                .ok_or_else(|| format!("network `{}` has no home configuration", self.name))
+        };
+        if spec == "home" {
+            return Some(home());
+        }
+        let angle = spec.strip_prefix("twist:")?;
+        Some(crate::util::parse_angle(angle).and_then(|a| {
+            let mut q = home()?;
+            for b in 0..self.bars.len() {
+                if self.bars[b].mount == Mount::Free {
+                    self.turn_z(&mut q, b, a);
+                }
+            }
+            Ok(q)
+        }))
+    }
+
     pub fn find_bar(&self, name: &str) -> Option<usize> {
         self.bars.iter().position(|b| b.name == name)
     }
