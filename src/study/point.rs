@@ -65,10 +65,18 @@ fn q0(
     let bad = |message: String| StudyError::invalid(shown, message);
     match &file.q {
         // Planar: zeros; 3-D: the home pose, which networks sharing
-        // their bars share.
+        // their bars share (to rounding: a network written as TOML and read
+        // back has its home pose from its bars' ends, to ~1e-15).
         None => {
             let q = networks[0].default_q();
-            if let Some(other) = networks.iter().find(|net| net.default_q() != q) {
+            let differs = |net: &&AnyNetwork| {
+                let p = net.default_q();
+                p.len() != q.len()
+                    || p.iter()
+                        .zip(&q)
+                        .any(|(a, b)| (a - b).abs() > 1e-9 * (1.0 + b.abs()))
+            };
+            if let Some(other) = networks.iter().find(differs) {
                 return Err(bad(format!(
                     "networks `{}` and `{}` have different home poses; give `q`",
                     networks[0].name(),

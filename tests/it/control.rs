@@ -644,3 +644,26 @@ unit = "deg"
     let end = st.reference.eval(1.0).unwrap();
     assert!((end.q[1] - 110f64.to_radians()).abs() < 1e-12 && end.qd[1].abs() < 1e-12);
 }
+
+/// `taut simulate` on a 3-D network: the shipped Plant 2 feedback study
+/// (its mintime twist played 1.5× slower, heavier bars, tendon gain errors)
+/// tracks its reference with no clipped tension, and the gain condition (5)
+/// holds for its `k_d`.
+#[test]
+fn plant2_feedback_tracks_the_twist() {
+    let path =
+        std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("studies/plant2-feedback.toml");
+    let st = taut::control::study::load(&path).unwrap();
+    assert_eq!(st.controller.model.net.n(), 21);
+    let sim =
+        taut::control::simulate(&st.plant, &st.controller, &st.reference, &st.config).unwrap();
+    let sum = &sim.summary;
+    assert!(sum.z_max < 1e-3, "max tracking error {}", sum.z_max);
+    assert_eq!(sum.events.len(), 0);
+    assert_eq!(sum.clips, 0);
+    assert!(
+        sum.condition_holds,
+        "k_d {} vs required {:?}",
+        sum.k_d, sum.k_required
+    );
+}

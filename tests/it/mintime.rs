@@ -951,3 +951,112 @@ fn plant1_and_tensegrity_studies_replay_and_lambda_free_is_faster() {
         }
     }
 }
+
+/// Plant 2 (3-D: 3 pinned and 3 free bars, n = 21, m = 24, k = 3) along the
+/// shipped twist study, bang-bang: both laws replay open loop through the
+/// 3-D dynamics to within 1 % of the bar ends' path length (the same
+/// tolerance as the planar plants: 4.6e-4 m over 0.63 m at 400 intervals),
+/// the error falls with the grid, the replayed tensions stay in their
+/// bounds, and Theorem 2 (λ free, its rows the dual facets of the nullspace
+/// form) is strictly faster than Corollary 2 — Plant 2's least-squares
+/// tensions are not its optimal ones.
+#[test]
+fn plant2_study_replays_and_lambda_free_is_faster() {
+    use taut::trajectory::{output, study};
+    let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("studies/plant2-mintime.toml");
+    let mut st = study::load(&path).unwrap();
+    assert_eq!((st.net.n(), st.net.m()), (21, 24));
+    st.rate = None; // the smooth solve of a 3-D network: the next test
+    let dir = tempfile::tempdir().unwrap();
+    let rep = output::run(&st, dir.path(), None, false).unwrap();
+    let p = st.problem(&st.net).unwrap();
+    let mut times = Vec::new();
+    for m in &rep.methods {
+        let (sol, r) = m.outcome.as_ref().unwrap();
+        assert!(
+            r.tip_error_max < 1e-2 * r.path_length,
+            "{:?}: {r:?}",
+            m.method
+        );
+        assert!(r.tension_excess <= 1e-9 * 100.0, "{r:?}");
+        let coarse = replay(&p, &solve(&p, &cfg(m.method, 100)).unwrap(), 1).unwrap();
+        assert!(
+            r.tip_error_max < coarse.tip_error_max,
+            "{:?}: {} at 400 intervals vs {} at 100",
+            m.method,
+            r.tip_error_max,
+            coarse.tip_error_max
+        );
+        times.push(sol.total_time);
+    }
+    let (ls, free) = (times[0], times[1]);
+    assert_eq!(rep.methods[1].method, Method::LambdaFree);
+    assert!(free < ls * (1.0 - 1e-2), "λ free {free} vs λ₂ {ls}");
+    // The CSV names a 3-D network's coordinates.
+    let (head, rows) = read_csv(&dir.path().join("lambda-free-trajectory.csv"));
+    assert!(head.iter().any(|h| h == "q_bar12.x") && head.iter().any(|h| h == "tension_top_3"));
+    assert_eq!(rows.len(), 401);
+}
+
+/// Plant 2's smooth least-squares motion on a coarse grid: every rate and
+/// tension bound holds on the dense samples (the 3-D law `G⁺τ + N t_mid`
+/// through the same machinery as the planar arms).
+#[test]
+fn plant2_smooth_motion_meets_its_rate_limits() {
+    use taut::trajectory::study;
+    let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("studies/plant2-mintime.toml");
+    let st = study::load(&path).unwrap();
+    let p = st.problem(&st.net).unwrap();
+    let rate = 2000.0;
+    let sm = smooth_at(&p, Method::Lambda2, 8, rate);
+    let bang = solve(&p, &cfg(Method::Lambda2, 400)).unwrap().total_time;
+    assert!(
+        sm.total_time > bang,
+        "{} vs bang-bang {bang}",
+        sm.total_time
+    );
+    assert!(sm.rate_ratio_max <= 1.0 + 1e-6, "{}", sm.rate_ratio_max);
+    for (k, t) in sm.tensions.iter().enumerate() {
+        for (j, v) in t.iter().enumerate() {
+            assert!(
+                *v >= -1e-6 && *v <= 100.0 + 1e-4,
+                "sample {k} tendon {j}: {v}"
+            );
+        }
+        for r in &sm.rates[k] {
+            assert!(r.abs() <= rate * (1.0 + 1e-6), "sample {k}: |ṫ| = {r}");
+        }
+    }
+}
+
+/// A 3-D network's study errors: gravity needs three components, a tip
+/// path needs a planar network, a pose must exist.
+#[test]
+fn plant2_study_errors_name_the_problem() {
+    use taut::trajectory::study;
+    let origin = std::path::Path::new("inline.toml");
+    let base = "network = \"plant2\"\n[path]\nkind = \"joint-spline\"\n";
+    let cases = [
+        (
+            format!("gravity = [0.0, -9.81]\n{base}waypoints = [\"home\", \"twist:5deg\"]\n"),
+            "gravity has 2 components; a 3-D network takes 3",
+        ),
+        (
+            "network = \"plant2\"\n[path]\nkind = \"spline\"\npoints = [[0.0, 1.0], [0.5, 1.0]]\n"
+                .to_string(),
+            "a tip path needs a planar network",
+        ),
+        (
+            format!("{base}waypoints = [\"home\", \"spin:5deg\"]\n"),
+            "is not a pose",
+        ),
+        (
+            format!("{base}waypoints = [\"home\", [0.1, 0.2]]\n"),
+            "a waypoint has 2 coordinates, the network has 21",
+        ),
+    ];
+    for (src, want) in cases {
+        let e = study::parse(&src, origin).unwrap_err().to_string();
+        assert!(e.contains(want), "{src}: {e}");
+    }
+}

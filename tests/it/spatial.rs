@@ -196,6 +196,32 @@ fn plant2_round_trips_through_toml_and_the_cli() {
     };
     let (a, b) = (s_of("plant2"), s_of(f.to_str().unwrap()));
     assert!((a - b).abs() < 1e-12, "{a} vs {b}");
+
+    // `taut compare` takes 3-D networks: the built-in against its own
+    // export (renamed) at their shared home pose, which the file holds to
+    // rounding, gives the same S∞ everywhere.
+    let g = dir.join("copy.toml");
+    std::fs::write(&g, text.replacen("name = \"plant2\"", "name = \"copy\"", 1)).unwrap();
+    let out = dir.join("cmp");
+    let o = taut()
+        .args(["compare", "plant2", g.to_str().unwrap()])
+        .args(["--x", "tau.8=-40..40:11", "--y", "tau.13=-40..40:11"])
+        .args(["--out", out.to_str().unwrap()])
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let csv = std::fs::read_to_string(out.join("summary.csv")).unwrap();
+    let row = |k: &str| -> Vec<String> {
+        let line = csv
+            .lines()
+            .find(|l| l.starts_with(k))
+            .unwrap_or_else(|| panic!("{k}: {csv}"));
+        line.split(',').skip(1).map(str::to_string).collect()
+    };
+    let (mean, max) = (row("mean S∞"), row("max S∞"));
+    assert_eq!(mean[0], mean[1], "{csv}");
+    assert_eq!(max[0], max[1], "{csv}");
+    assert_eq!(row("points"), vec!["121", "121"], "{csv}");
 }
 
 #[test]
