@@ -949,13 +949,3 @@ pub fn resolve_any_file(
     }
     load_any(&p).map(|n| (n, Some(p)))
 }
-
-/// Resolves a network argument of a command whose maths is planar
-/// (`mintime`, `simulate`, `compare`): as [`resolve_any`], with an
-/// error naming the network when it is 3-D.
-pub fn resolve_network(
-    spec: &str,
-    base_dir: Option<&std::path::Path>,
-) -> Result<Network, NetworkError> {
-    planar_only(resolve_any(spec, base_dir)?)
-}

@@ -95,7 +95,9 @@ pub fn prune(rows: &[[f64; 3]], x_lo: f64, x_hi: f64) -> Vec<[f64; 3]> {
         return rows.to_vec();
     }
     // the tightest x ≥ … and x ≤ … among the rows with a = 0
-    let (mut lo_row, mut hi_row): (Option<(f64, usize)>, Option<(f64, usize)>) = (None, None);
+    // (bound, row index)
+    let mut lo_row: Option<(f64, usize)> = None;
+    let mut hi_row: Option<(f64, usize)> = None;
     for (i, &[a, b, c]) in rows.iter().enumerate() {
         if a != 0.0 {
             continue;

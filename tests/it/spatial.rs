@@ -277,17 +277,6 @@ fn bad_3d_network_files_say_what_and_where() {
             assert!(e.contains(w), "`{w}` not in: {e}\n--- for:\n{src}");
         }
     }
-    // A 3-D file given to a planar-only command names it and the limit.
-    let dir = tmp("bad");
-    let f = dir.join("tower.toml");
-    std::fs::write(&f, head.to_string() + node + tendon).unwrap();
-    let e = taut::model::file::resolve_network(f.to_str().unwrap(), None)
-        .unwrap_err()
-        .to_string();
-    assert!(
-        e.contains("is a 3-D network") && e.contains("planar networks only"),
-        "{e}"
-    );
 }
 
 /// A small Plant 2 study: twist of the upper stage × vertical load, plus a
