@@ -8,7 +8,9 @@
 //! - least squares (Corollary 2): `μ = t_mid = (t_min + t_max)/2`, i.e. the
 //!   paper's `λ₂ = (f_y/2) G⊥ᵀ e` in the shifted bounds;
 //! - `λ` free (Theorem 2): `μ(s)` is a decision variable, piecewise linear
-//!   in `s` on the grid, optimised with the motion.
+//!   in `s` on the grid, optimised with the motion; at grid point `i`,
+//!   `μ_i = t_mid + B_i ν_i` with `B_i` a basis of `null G(s_i)`, so `k_i`
+//!   variables instead of `m` ([`null_bases`]).
 //!
 //! So `t = a_u(s) u + a_x(s) x + a_0(s) + N(s) μ(s)` ([`Law`]) and, along a
 //! motion (`u̇ = s⃛`, `ẋ = 2ṡs̈`), eq. 9:
@@ -342,6 +344,14 @@ struct Layout {
     m: usize,
     free: bool,
     samples: usize,
+    /// λ free: at grid point `i`, `μ_i = t_mid + B_i ν_i` with `ν_i` the
+    /// variables and `B_i` (m × dim_i, row-major) an orthonormal basis of
+    /// `null G(s_i)` ([`null_bases`]).
+    basis: Vec<Vec<f64>>,
+    dims: Vec<usize>,
+    /// Index of `ν_i`'s first value among the `ν` variables.
+    offsets: Vec<usize>,
+    mid: Vec<f64>,
 }
 
 impl Layout {
@@ -351,11 +361,43 @@ impl Layout {
     fn u(&self, i: usize) -> usize {
         self.n + 1 + i
     }
-    fn mu(&self, i: usize, j: usize) -> usize {
-        2 * (self.n + 1) + i * self.m + j
+    /// The variable `ν_l` of grid point `i`.
+    fn mu(&self, i: usize, l: usize) -> usize {
+        2 * (self.n + 1) + self.offsets[i] + l
     }
     fn w(&self, k: usize) -> usize {
-        2 * (self.n + 1) + if self.free { (self.n + 1) * self.m } else { 0 } + k
+        2 * (self.n + 1) + self.offsets.last().copied().unwrap_or(0) + k
+    }
+    /// `μ_i = t_mid + B_i ν_i` of `z`.
+    fn mu_at(&self, z: &[f64], i: usize) -> Vec<f64> {
+        let (b, dim) = (&self.basis[i], self.dims[i]);
+        (0..self.m)
+            .map(|r| {
+                self.mid[r]
+                    + (0..dim)
+                        .map(|l| b[r * dim + l] * z[self.mu(i, l)])
+                        .sum::<f64>()
+            })
+            .collect()
+    }
+    /// `ν_i` of `μ_i`: `B_iᵀ(μ_i − t_mid)`, exact for every `μ_i` this
+    /// module makes (and `0` for the least-squares `μ = t_mid`).
+    fn nu_of(&self, mu: &[f64], i: usize) -> Vec<f64> {
+        let (b, dim) = (&self.basis[i], self.dims[i]);
+        (0..dim)
+            .map(|l| {
+                (0..self.m)
+                    .map(|r| b[r * dim + l] * (mu[r] - self.mid[r]))
+                    .sum()
+            })
+            .collect()
+    }
+    /// Row `r` of `coef · B_i` for an m × m row-major `coef` (`N` or `N'`).
+    fn through_basis(&self, coef: &[f64], r: usize, i: usize) -> Vec<f64> {
+        let (m, b, dim) = (self.m, &self.basis[i], self.dims[i]);
+        (0..dim)
+            .map(|l| (0..m).map(|j| coef[r * m + j] * b[j * dim + l]).sum())
+            .collect()
     }
     fn e(&self, k: usize) -> usize {
         self.w(self.samples) + k
@@ -512,12 +554,6 @@ fn solve_from(
         kinds[n - 1] = Kind::RestEnd;
     }
     let free = cfg.method == Method::LambdaFree;
-    let lay = Layout {
-        n,
-        m,
-        free,
-        samples: n * SAMPLES + 1,
-    };
     // Samples: SAMPLES per interval, both ends of each interval (the shared
     // grid points twice, once per side, for the one-sided rates).
     let mut samples = Vec::with_capacity(n * (SAMPLES + 1));
@@ -538,6 +574,33 @@ fn solve_from(
             });
         }
     }
+
+    let basis = if free {
+        null_bases(&samples, n, m)
+    } else {
+        Vec::new()
+    };
+    let dims: Vec<usize> = basis.iter().map(|b| b.len() / m).collect();
+    let mut offsets = vec![0];
+    for d in &dims {
+        offsets.push(offsets.last().unwrap() + d);
+    }
+    let b = &problem.bounds;
+    let lay = Layout {
+        n,
+        m,
+        free,
+        samples: n * SAMPLES + 1,
+        basis,
+        dims,
+        offsets,
+        mid: b
+            .min
+            .iter()
+            .zip(&b.max)
+            .map(|(a, c)| 0.5 * (a + c))
+            .collect(),
+    };
 
     // The starting x̄: a warm start within the bounds, else the bang-bang
     // profile on this grid.
@@ -660,6 +723,44 @@ impl SmoothSolution {
     }
 }
 
+/// An orthonormal basis `B_i` (m × k_i, row-major) of `null G(s_i)` at
+/// every grid point: the eigenvectors of the projector `N(s_i)` with
+/// eigenvalue 1 (above ½). With `μ_i = t_mid + B_i ν_i` the null-space part
+/// `N(s_i)μ_i` at a grid point is any vector of `null G(s_i)`, as with a free
+/// `μ_i ∈ R^m`, and the motion in between is `N(s)` of the linear
+/// interpolation (MATH.md §8.1): `k_i` variables per grid point instead of
+/// `m` (Plant 2: 3 instead of 24). The components a free `μ_i` has across
+/// `null G(s_i)` are invisible at `s_i` and only shape `N(s)μ(s)` between
+/// grid points.
+fn null_bases(samples: &[Sample], n: usize, m: usize) -> Vec<Vec<f64>> {
+    // grid point i < n: interval i's first sample; n: the last interval's end
+    let at = |i: usize| {
+        if i < n {
+            i * (SAMPLES + 1)
+        } else {
+            (n - 1) * (SAMPLES + 1) + SAMPLES
+        }
+    };
+    (0..=n)
+        .map(|i| {
+            let eig = nalgebra::SymmetricEigen::new(DMatrix::from_row_slice(
+                m,
+                m,
+                &samples[at(i)].law.null,
+            ));
+            let keep: Vec<usize> = (0..m).filter(|&l| eig.eigenvalues[l] > 0.5).collect();
+            let dim = keep.len();
+            let mut b = vec![0.0; m * dim];
+            for (l, &c) in keep.iter().enumerate() {
+                for r in 0..m {
+                    b[r * dim + l] = eig.eigenvectors[(r, c)];
+                }
+            }
+            b
+        })
+        .collect()
+}
+
 fn interp(xs: &[f64], ys: &[f64], x: f64) -> f64 {
     let j = xs.partition_point(|&v| v <= x).clamp(1, xs.len() - 1);
     let (a, b) = (xs[j - 1], xs[j]);
@@ -673,8 +774,8 @@ fn warm_vector(lay: &Layout, w: &SmoothSolution) -> Vec<f64> {
         z[lay.x(i)] = w.x_grid[i];
         z[lay.u(i)] = w.u_grid[i];
         if let Some(mu) = &w.mu_grid {
-            for j in 0..lay.m {
-                z[lay.mu(i, j)] = mu[i][j];
+            for (l, v) in lay.nu_of(&mu[i], i).into_iter().enumerate() {
+                z[lay.mu(i, l)] = v;
             }
         }
     }
@@ -702,12 +803,11 @@ fn sample_state(lay: &Layout, kinds: &[Kind], d: &[f64], sm: &Sample, z: &[f64])
     let mu = lay.free.then(|| {
         let i = sm.interval;
         let th = sm.tau / d[i];
+        let (m0, m1) = (lay.mu_at(z, i), lay.mu_at(z, i + 1));
         let a: Vec<f64> = (0..lay.m)
-            .map(|j| (1.0 - th) * z[lay.mu(i, j)] + th * z[lay.mu(i + 1, j)])
+            .map(|j| (1.0 - th) * m0[j] + th * m1[j])
             .collect();
-        let b: Vec<f64> = (0..lay.m)
-            .map(|j| (z[lay.mu(i + 1, j)] - z[lay.mu(i, j)]) / d[i])
-            .collect();
+        let b: Vec<f64> = (0..lay.m).map(|j| (m1[j] - m0[j]) / d[i]).collect();
         (a, b)
     });
     (x.value(z).max(0.0), u.value(z), up.map(|l| l.value(z)), mu)
@@ -936,16 +1036,16 @@ fn solve_restricted(
         let (x, u, up) = profile(lay, kinds, d, i, sm.tau);
         let th = sm.tau / d[i];
         let law = &sm.law;
+        // the ν terms of row r of coef·μ + dcoef·μ' (μ = t_mid + Bν, whose
+        // t_mid part is the law's n_mid, added as a constant by the caller)
         let mu_terms = |r: usize, coef: &[f64], dcoef: Option<&[f64]>| -> Vec<(usize, f64)> {
             let mut t = Vec::new();
-            for j in 0..m {
-                let c = coef[r * m + j];
-                t.push((lay.mu(i, j), c * (1.0 - th)));
-                t.push((lay.mu(i + 1, j), c * th));
-                if let Some(dc) = dcoef {
-                    let c2 = dc[r * m + j] / d[i];
-                    t.push((lay.mu(i, j), -c2));
-                    t.push((lay.mu(i + 1, j), c2));
+            for (g, w0, w1) in [(i, 1.0 - th, -1.0 / d[i]), (i + 1, th, 1.0 / d[i])] {
+                let cb = lay.through_basis(coef, r, g);
+                let db = dcoef.map(|dc| lay.through_basis(dc, r, g));
+                for l in 0..lay.dims[g] {
+                    let v = cb[l] * w0 + db.as_ref().map_or(0.0, |db| db[l] * w1);
+                    t.push((lay.mu(g, l), v));
                 }
             }
             t
@@ -956,10 +1056,9 @@ fn solve_restricted(
             t.add(&u, law.a_u[r]);
             t.add(&x, law.a_x[r]);
             t.c += law.a_0[r];
+            t.c += law.n_mid[r];
             if lay.free {
                 t.terms.extend(mu_terms(r, &law.null, None));
-            } else {
-                t.c += law.n_mid[r];
             }
             ineq.push((t.clone(), b.max[r] - scale_t[r]));
             let mut neg = Lin::default();
@@ -987,10 +1086,9 @@ fn solve_restricted(
                     dr.add(&x, sl.a_x[r]);
                     dr.add(&up, law.a_u[r]);
                     dr.c += sl.a_0[r];
+                    dr.c += sl.n_mid[r];
                     if lay.free {
                         dr.terms.extend(mu_terms(r, &sl.null, Some(&law.null)));
-                    } else {
-                        dr.c += sl.n_mid[r];
                     }
                     // ±D_r + R x/(2 x̄^{3/2}) ≤ 3R/(2√x̄), times 2x̄^{3/2}/R
                     let rr = rate[r] * (1.0 - MARGIN);
@@ -1196,11 +1294,7 @@ fn finish(
         grid: s_grid.to_vec(),
         x_grid: (0..=n).map(|i| z[lay.x(i)]).collect(),
         u_grid: (0..=n).map(|i| z[lay.u(i)]).collect(),
-        mu_grid: lay.free.then(|| {
-            (0..=n)
-                .map(|i| (0..lay.m).map(|j| z[lay.mu(i, j)]).collect())
-                .collect()
-        }),
+        mu_grid: lay.free.then(|| (0..=n).map(|i| lay.mu_at(z, i)).collect()),
         s: Vec::new(),
         time: Vec::new(),
         sdot: Vec::new(),

@@ -1060,3 +1060,36 @@ fn plant2_study_errors_name_the_problem() {
         assert!(e.contains(want), "{src}: {e}");
     }
 }
+
+/// The λ-free smooth motion's null-space part at a grid point is
+/// `μ_i = t_mid + B_i ν_i` with `B_i` a basis of `null G(s_i)` (MATH.md
+/// §8.1): `G(s_i)(μ_i − t_mid) = 0` at every grid point, on Plant 2
+/// (`k = 3`), the optimiser moves it away from the least-squares `t_mid`,
+/// and the motion is no slower than the least-squares one.
+#[test]
+fn smooth_lambda_free_moves_only_in_the_null_space_at_grid_points() {
+    use taut::trajectory::study;
+    let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("studies/plant2-mintime.toml");
+    let st = study::load(&path).unwrap();
+    let p = st.problem(&st.net).unwrap();
+    let ls = smooth_at(&p, Method::Lambda2, 6, 2000.0);
+    let cfg = smooth_cfg(Method::LambdaFree, 6);
+    let sm = smooth::solve(&p, &cfg, &[2000.0; 24], Some(&ls.as_lambda_free(&p))).unwrap();
+    assert!(sm.total_time <= ls.total_time * (1.0 + 1e-9));
+    let mid: Vec<f64> = (0..24)
+        .map(|j| 0.5 * (p.bounds.min[j] + p.bounds.max[j]))
+        .collect();
+    let mut moved = 0.0f64;
+    for (i, mu) in sm.mu_grid.as_ref().unwrap().iter().enumerate() {
+        let q = p.path.eval(sm.grid[i]).unwrap().q;
+        let g = p.net.coupling(&q).unwrap();
+        let v = DVector::from_iterator(24, mu.iter().zip(&mid).map(|(a, b)| a - b));
+        let gv = (&g * &v).amax();
+        assert!(
+            gv <= 1e-9 * (1.0 + v.amax() * g.amax()),
+            "grid point {i}: |G(μ − t_mid)| = {gv}"
+        );
+        moved = moved.max(v.amax());
+    }
+    assert!(moved > 1e-3, "μ never left t_mid: {moved}");
+}
