@@ -667,3 +667,43 @@ fn plant2_feedback_tracks_the_twist() {
         sum.k_d, sum.k_required
     );
 }
+
+/// `taut simulate` on a multi-chain planar network: Plant 1 (two arms, six
+/// straight tendons) along its mintime joint path, played 1.5× slower, with
+/// heavier bars and tendon gain errors, tracks within 1e-3 rad without a
+/// clipped tension and meets the gain condition (5).
+#[test]
+fn plant1_feedback_tracks_the_joint_path() {
+    let origin = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("studies/inline.toml");
+    let src = r#"
+[reference]
+kind = "mintime"
+study = "plant1-mintime.toml"
+method = "lambda-free"
+time_scale = 1.5
+[controller]
+lambda = 20.0
+k_r = 2.0
+k_d = 2.0
+robust = "saturation"
+boundary_layer = 0.02
+[plant]
+mass_scale = 1.05
+tendon_scale = [1.02, 0.98, 1.0, 1.01, 0.99, 1.0]
+[simulation]
+step = 2e-4
+hold = 0.2
+"#;
+    let st = taut::control::study::parse(src, &origin).unwrap();
+    assert_eq!(st.controller.model.net.planar().unwrap().chains.len(), 2);
+    let sim =
+        taut::control::simulate(&st.plant, &st.controller, &st.reference, &st.config).unwrap();
+    let sum = &sim.summary;
+    assert!(sum.z_max < 1e-3, "max tracking error {}", sum.z_max);
+    assert_eq!(sum.clips, 0);
+    assert!(
+        sum.condition_holds,
+        "k_d {} vs required {:?}",
+        sum.k_d, sum.k_required
+    );
+}
