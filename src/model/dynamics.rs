@@ -184,22 +184,6 @@ pub fn christoffel_coriolis(dm: &[DMatrix<f64>], qd: &[f64]) -> DMatrix<f64> {
 /// Generalized forces as a function of `(t, q, q̇)`.
 pub type ForceLaw<'a> = dyn Fn(f64, &[f64], &[f64]) -> Vec<f64> + 'a;
 
-/// One classical RK4 step of `M q̈ + V q̇ + g = τ(t, q, q̇)` from time `t` over `h`.
-/// Returns `None` when `M` is singular along the step.
-pub fn rk4_step(
-    dyn_: &Dynamics,
-    t: f64,
-    q: &[f64],
-    qd: &[f64],
-    h: f64,
-    tau: &ForceLaw,
-) -> Option<(Vec<f64>, Vec<f64>)> {
-    rk4_second_order(t, q, qd, h, |t, q, qd| {
-        dyn_.acceleration(q, qd, &tau(t, q, qd))
-            .map(|a| a.iter().copied().collect())
-    })
-}
-
 /// One classical RK4 step of the second-order system `q̈ = accel(t, q, q̇)`
 /// (shared by the planar and the 3-D models). `None` when `accel` fails.
 pub fn rk4_second_order(

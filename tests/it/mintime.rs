@@ -7,7 +7,7 @@ use crate::common::taut;
 use nalgebra::DVector;
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
-use taut::model::dynamics::{rk4_step, Dynamics};
+use taut::model::dynamics::Dynamics;
 use taut::model::{builtin, Bar, Chain, Network, Tendon, TendonKind};
 use taut::saturation::Prepared;
 use taut::trajectory::path::TipCurve;
@@ -150,6 +150,7 @@ fn mdot_minus_2v_is_skew_symmetric() {
 fn energy_is_conserved_without_tendons_or_gravity() {
     for net in [builtin::plant1(0.5, 1.0, 100.0), three_bar(0.1, 100.0)] {
         let d = Dynamics::new(&net, [0.0, 0.0]);
+        let any = taut::model::AnyDynamics::Planar(d.clone());
         let n = net.n();
         let mut q: Vec<f64> = (0..n).map(|k| 0.3 + 0.7 * k as f64).collect();
         let mut qd: Vec<f64> = (0..n)
@@ -160,7 +161,7 @@ fn energy_is_conserved_without_tendons_or_gravity() {
         let h = 1e-4;
         let mut worst = 0.0f64;
         for step in 0..20_000 {
-            let (a, b) = rk4_step(&d, step as f64 * h, &q, &qd, h, &zero).unwrap();
+            let (a, b) = any.rk4_step(step as f64 * h, &q, &qd, h, &zero).unwrap();
             q = a;
             qd = b;
             worst = worst.max((d.kinetic_energy(&q, &qd) - e0).abs() / e0);

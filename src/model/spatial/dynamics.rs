@@ -132,21 +132,6 @@ impl SpatialDynamics {
             DVector::from_column_slice(tau) - self.coriolis(q, qd) * v - self.gravity_torque(q);
         self.mass_matrix(q).cholesky().map(|c| c.solve(&rhs))
     }
-
-    /// One classical RK4 step under generalized forces `tau(t, q, q̇)`.
-    pub fn rk4_step(
-        &self,
-        t: f64,
-        q: &[f64],
-        qd: &[f64],
-        h: f64,
-        tau: &crate::model::dynamics::ForceLaw,
-    ) -> Option<(Vec<f64>, Vec<f64>)> {
-        crate::model::dynamics::rk4_second_order(t, q, qd, h, |t, q, qd| {
-            self.acceleration(q, qd, &tau(t, q, qd))
-                .map(|a| a.iter().copied().collect())
-        })
-    }
 }
 
 #[cfg(test)]
@@ -213,6 +198,7 @@ mod tests {
         let net = two_bars();
         for gravity in [[0.0; 3], [0.0, 0.0, -9.81]] {
             let d = SpatialDynamics::new(&net, gravity);
+            let any = crate::model::AnyDynamics::Spatial(d.clone());
             // Elevations near the equator and a modest θ̇, away from cos θ = 0.
             let mut q = vec![0.4, 0.3, 0.1, 0.2, -0.3, -0.2, 1.0];
             let mut qd = vec![0.3, 1.5, 0.2, -0.4, 0.5, 0.25, -1.2];
@@ -221,7 +207,7 @@ mod tests {
             let zero = |_: f64, _: &[f64], _: &[f64]| vec![0.0; 7];
             let h = 1e-3;
             for s in 0..2000 {
-                (q, qd) = d.rk4_step(s as f64 * h, &q, &qd, h, &zero).unwrap();
+                (q, qd) = any.rk4_step(s as f64 * h, &q, &qd, h, &zero).unwrap();
             }
             let drift = (energy(&q, &qd) - e0).abs() / e0.abs().max(d.kinetic_energy(&q, &qd));
             eprintln!("gravity {gravity:?}: relative energy drift {drift:.2e} over 2 s");
