@@ -79,6 +79,12 @@ pub fn push_float(out: &mut String, v: f64) {
     out.push_str(ryu::Buffer::new().format(v));
 }
 
+/// `v` as its own `String`, in [`push_float`]'s form (for the odd field
+/// that is not written into a row).
+pub fn float_text(v: f64) -> String {
+    ryu::Buffer::new().format(v).to_string()
+}
+
 /// Appends `,v` for every `v` of `values` ([`push_float`]).
 pub fn push_floats(out: &mut String, values: impl IntoIterator<Item = f64>) {
     for v in values {

@@ -385,7 +385,7 @@ impl Controller {
         let m = ghat.ncols();
         let fy = b.shifted_yields();
         let tau_cv = DVector::from_column_slice(&tau_c);
-        let mid = DVector::from_iterator(m, (0..m).map(|j| 0.5 * (b.min[j] + b.max[j])));
+        let mid = DVector::from_vec(b.mid());
         let least_squares = || -> Vec<f64> {
             (&mid + &dec.pinv * (&tau_cv - &ghat * &mid))
                 .iter()

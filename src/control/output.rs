@@ -10,7 +10,7 @@ use super::plot::{self, Series, TimePlot};
 use super::sim::{simulate, Sample, SimError, Simulation, Summary};
 use super::study::SimStudy;
 use super::Robust;
-use crate::util::{push_float, push_floats, write_atomic};
+use crate::util::{float_text as f, push_float, push_floats, write_atomic};
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 
@@ -27,12 +27,6 @@ pub struct Report {
     pub simulation: Simulation,
     pub files: Vec<PathBuf>,
     pub plot_warnings: Vec<String>,
-}
-
-fn f(v: f64) -> String {
-    let mut s = String::new();
-    push_float(&mut s, v);
-    s
 }
 
 fn write(path: PathBuf, text: String, files: &mut Vec<PathBuf>) -> std::io::Result<()> {

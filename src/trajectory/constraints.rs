@@ -93,6 +93,16 @@ impl TensionBounds {
         self.max.iter().zip(&self.min).map(|(a, b)| a - b).collect()
     }
 
+    /// The mid-range tensions `t_mid = (t_min + t_max)/2`, the centre the
+    /// least-squares law (Corollary 2) projects onto `null G`.
+    pub fn mid(&self) -> Vec<f64> {
+        self.min
+            .iter()
+            .zip(&self.max)
+            .map(|(a, c)| 0.5 * (a + c))
+            .collect()
+    }
+
     /// `G t_min`, subtracted from `τ` to get `τ'`.
     pub fn torque_offset(&self, g: &DMatrix<f64>) -> DVector<f64> {
         g * DVector::from_column_slice(&self.min)

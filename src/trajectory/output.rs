@@ -19,7 +19,7 @@ use super::replay::{replay, replay_smooth, Replay};
 use super::smooth::{self, SmoothConfig, SmoothSolution};
 use super::study::MinTimeStudy;
 use super::{solve, Config, Method, MinTimeError, Solution};
-use crate::util::{push_float, push_floats, sync_files, write_unsynced};
+use crate::util::{float_text, push_float, push_floats, sync_files, write_unsynced};
 use rayon::prelude::*;
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
@@ -63,12 +63,6 @@ pub struct Report {
 
 /// `(method, [(R, T_smooth or why not)])` per method of a `tension.rate` sweep.
 pub type RateSweep = Vec<(Method, Vec<(f64, Result<f64, MinTimeError>)>)>;
-
-fn csv_float(v: f64) -> String {
-    let mut s = String::new();
-    push_float(&mut s, v);
-    s
-}
 
 /// Writes one result file whole (renamed into place); [`run`] syncs them
 /// all together at the end.
@@ -169,9 +163,9 @@ fn switches_csv(sol: &Solution) -> String {
             s,
             "{},{},{},{},{},{}",
             w.index,
-            csv_float(w.s),
-            csv_float(w.sdot),
-            csv_float(w.time),
+            float_text(w.s),
+            float_text(w.sdot),
+            float_text(w.time),
             w.from.name(),
             w.to.name()
         );
@@ -401,12 +395,12 @@ fn write_rate_sweep(
         let mut line = vec![format!("{r}")];
         for (_, row) in &all {
             line.push(match &row[k].1 {
-                Ok(t) => csv_float(*t),
+                Ok(t) => float_text(*t),
                 Err(_) => String::new(),
             });
         }
         for b in &bang {
-            line.push(b.map(csv_float).unwrap_or_default());
+            line.push(b.map(float_text).unwrap_or_default());
         }
         csv.push_str(&line.join(","));
         csv.push('\n');
@@ -523,7 +517,7 @@ fn write_sweep(
     for (r, &i) in all.iter().enumerate() {
         let vals: Vec<String> = designs[i].0.iter().map(|v| format!("{v}")).collect();
         let (t, why) = match &times[i] {
-            Ok(t) => (csv_float(*t), String::new()),
+            Ok(t) => (float_text(*t), String::new()),
             Err(e) => (
                 String::new(),
                 format!("\"{}\"", e.to_string().replace('"', "'")),

@@ -166,7 +166,7 @@ pub fn law(problem: &Problem, s: f64) -> Result<Law, MinTimeError> {
     let dec = Decomposition::without_null(&g);
     let null = DMatrix::identity(m, m) - &dec.pinv * &g;
     let b = &problem.bounds;
-    let mid = DVector::from_iterator(m, b.min.iter().zip(&b.max).map(|(a, c)| 0.5 * (a + c)));
+    let mid = DVector::from_vec(b.mid());
     let col = |v: DVector<f64>| -> Vec<f64> { v.iter().copied().collect() };
     let perp = if dec.rank < n {
         let p = DMatrix::identity(n, n) - &dec.range * dec.range.transpose();
@@ -348,7 +348,6 @@ struct Layout {
     /// variables and `B_i` (m × dim_i, row-major) an orthonormal basis of
     /// `null G(s_i)` ([`null_bases`]).
     basis: Vec<Vec<f64>>,
-    dims: Vec<usize>,
     /// Index of `ν_i`'s first value among the `ν` variables.
     offsets: Vec<usize>,
     mid: Vec<f64>,
@@ -361,6 +360,10 @@ impl Layout {
     fn u(&self, i: usize) -> usize {
         self.n + 1 + i
     }
+    /// `dim_i`, the number of `ν` values at grid point `i`.
+    fn dim(&self, i: usize) -> usize {
+        self.basis[i].len() / self.m
+    }
     /// The variable `ν_l` of grid point `i`.
     fn mu(&self, i: usize, l: usize) -> usize {
         2 * (self.n + 1) + self.offsets[i] + l
@@ -370,7 +373,7 @@ impl Layout {
     }
     /// `μ_i = t_mid + B_i ν_i` of `z`.
     fn mu_at(&self, z: &[f64], i: usize) -> Vec<f64> {
-        let (b, dim) = (&self.basis[i], self.dims[i]);
+        let (b, dim) = (&self.basis[i], self.dim(i));
         (0..self.m)
             .map(|r| {
                 self.mid[r]
@@ -383,7 +386,7 @@ impl Layout {
     /// `ν_i` of `μ_i`: `B_iᵀ(μ_i − t_mid)`, exact for every `μ_i` this
     /// module makes (and `0` for the least-squares `μ = t_mid`).
     fn nu_of(&self, mu: &[f64], i: usize) -> Vec<f64> {
-        let (b, dim) = (&self.basis[i], self.dims[i]);
+        let (b, dim) = (&self.basis[i], self.dim(i));
         (0..dim)
             .map(|l| {
                 (0..self.m)
@@ -394,7 +397,7 @@ impl Layout {
     }
     /// Row `r` of `coef · B_i` for an m × m row-major `coef` (`N` or `N'`).
     fn through_basis(&self, coef: &[f64], r: usize, i: usize) -> Vec<f64> {
-        let (m, b, dim) = (self.m, &self.basis[i], self.dims[i]);
+        let (m, b, dim) = (self.m, &self.basis[i], self.dim(i));
         (0..dim)
             .map(|l| (0..m).map(|j| coef[r * m + j] * b[j * dim + l]).sum())
             .collect()
@@ -580,26 +583,18 @@ fn solve_from(
     } else {
         Vec::new()
     };
-    let dims: Vec<usize> = basis.iter().map(|b| b.len() / m).collect();
     let mut offsets = vec![0];
-    for d in &dims {
-        offsets.push(offsets.last().unwrap() + d);
+    for b in &basis {
+        offsets.push(offsets.last().unwrap() + b.len() / m);
     }
-    let b = &problem.bounds;
     let lay = Layout {
         n,
         m,
         free,
         samples: n * SAMPLES + 1,
         basis,
-        dims,
         offsets,
-        mid: b
-            .min
-            .iter()
-            .zip(&b.max)
-            .map(|(a, c)| 0.5 * (a + c))
-            .collect(),
+        mid: problem.bounds.mid(),
     };
 
     // The starting x̄: a warm start within the bounds, else the bang-bang
@@ -708,16 +703,9 @@ impl SmoothSolution {
     /// The same motion as a λ-free one with `μ = t_mid` (the least-squares
     /// tensions): a feasible warm start for [`Method::LambdaFree`].
     pub fn as_lambda_free(&self, problem: &Problem) -> SmoothSolution {
-        let b = &problem.bounds;
-        let mid: Vec<f64> = b
-            .min
-            .iter()
-            .zip(&b.max)
-            .map(|(a, c)| 0.5 * (a + c))
-            .collect();
         SmoothSolution {
             method: Method::LambdaFree,
-            mu_grid: Some(vec![mid; self.grid.len()]),
+            mu_grid: Some(vec![problem.bounds.mid(); self.grid.len()]),
             ..self.clone()
         }
     }
@@ -1043,7 +1031,7 @@ fn solve_restricted(
             for (g, w0, w1) in [(i, 1.0 - th, -1.0 / d[i]), (i + 1, th, 1.0 / d[i])] {
                 let cb = lay.through_basis(coef, r, g);
                 let db = dcoef.map(|dc| lay.through_basis(dc, r, g));
-                for l in 0..lay.dims[g] {
+                for l in 0..lay.dim(g) {
                     let v = cb[l] * w0 + db.as_ref().map_or(0.0, |db| db[l] * w1);
                     t.push((lay.mu(g, l), v));
                 }

@@ -953,6 +953,12 @@ fn plant1_and_tensegrity_studies_replay_and_lambda_free_is_faster() {
     }
 }
 
+/// The shipped Plant 2 twist study (`studies/plant2-mintime.toml`).
+fn plant2_study() -> taut::trajectory::study::MinTimeStudy {
+    let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("studies/plant2-mintime.toml");
+    taut::trajectory::study::load(&path).unwrap()
+}
+
 /// Plant 2 (3-D: 3 pinned and 3 free bars, n = 21, m = 24, k = 3) along the
 /// shipped twist study, bang-bang: both laws replay open loop through the
 /// 3-D dynamics to within 1 % of the bar ends' path length (the same
@@ -963,9 +969,8 @@ fn plant1_and_tensegrity_studies_replay_and_lambda_free_is_faster() {
 /// tensions are not its optimal ones.
 #[test]
 fn plant2_study_replays_and_lambda_free_is_faster() {
-    use taut::trajectory::{output, study};
-    let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("studies/plant2-mintime.toml");
-    let mut st = study::load(&path).unwrap();
+    use taut::trajectory::output;
+    let mut st = plant2_study();
     assert_eq!((st.net.n(), st.net.m()), (21, 24));
     st.rate = None; // the smooth solve of a 3-D network: the next test
     let dir = tempfile::tempdir().unwrap();
@@ -1004,9 +1009,7 @@ fn plant2_study_replays_and_lambda_free_is_faster() {
 /// through the same machinery as the planar arms).
 #[test]
 fn plant2_smooth_motion_meets_its_rate_limits() {
-    use taut::trajectory::study;
-    let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("studies/plant2-mintime.toml");
-    let st = study::load(&path).unwrap();
+    let st = plant2_study();
     let p = st.problem(&st.net).unwrap();
     let rate = 2000.0;
     let sm = smooth_at(&p, Method::Lambda2, 8, rate);
@@ -1069,9 +1072,7 @@ fn plant2_study_errors_name_the_problem() {
 /// and the motion is no slower than the least-squares one.
 #[test]
 fn smooth_lambda_free_moves_only_in_the_null_space_at_grid_points() {
-    use taut::trajectory::study;
-    let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("studies/plant2-mintime.toml");
-    let st = study::load(&path).unwrap();
+    let st = plant2_study();
     let p = st.problem(&st.net).unwrap();
     let ls = smooth_at(&p, Method::Lambda2, 6, 2000.0);
     let cfg = smooth_cfg(Method::LambdaFree, 6);
