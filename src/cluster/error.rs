@@ -19,6 +19,14 @@ pub enum ClusterError {
     /// A path SLURM's `#SBATCH` lines cannot carry.
     #[error("{}: {why}", path.display())]
     BadPath { path: PathBuf, why: &'static str },
+    /// A string a generated batch script would carry that could leave its
+    /// token or comment (a newline in the study's file name, say).
+    #[error("{what} `{text}`: {why}; rename it (taut writes it into the batch scripts)")]
+    BadScriptText {
+        what: String,
+        text: String,
+        why: String,
+    },
     /// `--out` already holds a cluster run.
     #[error("{} already holds a cluster run ({}); follow it with `taut slurm --status {0}`, continue it with `taut slurm --resume {0}`, or choose a new --out", dir.display(), job.display())]
     AlreadyPrepared { dir: PathBuf, job: PathBuf },

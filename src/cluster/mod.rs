@@ -69,8 +69,8 @@ fn write_script(path: &Path, text: &str) -> Result<()> {
 /// (Re)writes `array.sh` and `merge.sh` from the job record.
 fn write_job_scripts(job: &Job) -> Result<()> {
     let lay = Layout::new(&job.out);
-    write_script(&lay.array_script(), &script::array_script(job))?;
-    write_script(&lay.merge_script(), &script::merge_script(job))
+    write_script(&lay.array_script(), &script::array_script(job)?)?;
+    write_script(&lay.merge_script(), &script::merge_script(job)?)
 }
 
 fn absolute(p: &Path) -> Result<PathBuf> {
@@ -120,28 +120,30 @@ pub fn prepare(
             });
         }
     }
-    let out_abs = {
-        std::fs::create_dir_all(out).map_err(ClusterError::io(out))?;
-        absolute(out)?
-    };
-    script::check_directive_path(&out_abs)?;
-    let lay = Layout::new(&out_abs);
-    for d in [lay.dir(), lay.logs(), lay.shards()] {
-        std::fs::create_dir_all(&d).map_err(ClusterError::io(&d))?;
-    }
-    let job = Job {
+    let mut job = Job {
         study: absolute(study_path)?,
-        out: out_abs,
+        out: out.to_path_buf(),
         tasks,
         chunks: plan.chunks,
         taut: taut.to_path_buf(),
         options,
         submissions: Vec::new(),
     };
+    // Refused before anything is created (the scripts' writers check again).
+    script::check_job(&job)?;
+    job.out = {
+        std::fs::create_dir_all(out).map_err(ClusterError::io(out))?;
+        absolute(out)?
+    };
+    script::check_directive_path(&job.out)?;
+    let lay = Layout::new(&job.out);
+    for d in [lay.dir(), lay.logs(), lay.shards()] {
+        std::fs::create_dir_all(&d).map_err(ClusterError::io(&d))?;
+    }
     write_job_scripts(&job)?;
     write_script(
         &lay.submit_script(0),
-        &script::submit_script(&job, &all_shards(&job), &[]),
+        &script::submit_script(&job, &all_shards(&job), &[])?,
     )?;
     save_job(&job)?;
     Ok(job)
@@ -265,7 +267,7 @@ pub fn resume(out: &Path, sched: &dyn Scheduler, taut: &Path, dry_run: bool) -> 
     }
     write_script(
         &script_path,
-        &script::submit_script(&job, &shards, &also_after),
+        &script::submit_script(&job, &shards, &also_after)?,
     )?;
     if dry_run {
         return Ok(Resumed::Submitted {

@@ -119,6 +119,88 @@ fn qpath(p: &Path) -> String {
     quote(&p.display().to_string())
 }
 
+/// Whether `c` may stand in a generated script: no control character (a
+/// newline or carriage return would end a comment or a `#SBATCH` line and
+/// start a line of the text's choosing; others confuse terminals and
+/// editors) and no Unicode line or paragraph separator.
+fn script_safe(c: char) -> bool {
+    !c.is_control() && c != '\u{2028}' && c != '\u{2029}'
+}
+
+/// `text` for a comment line of a generated script: every character that
+/// could end the line (or is otherwise a control character) written as an
+/// escape, so that whatever a path holds it stays inside its comment.
+fn comment_text(text: &str) -> String {
+    text.chars()
+        .map(|c| {
+            if script_safe(c) {
+                c.to_string()
+            } else {
+                c.escape_unicode().to_string()
+            }
+        })
+        .collect()
+}
+
+/// Checks one string a generated script carries (`what` names it in the error).
+fn check_script_text(what: &str, text: &str) -> Result<(), ClusterError> {
+    match text.chars().find(|&c| !script_safe(c)) {
+        None => Ok(()),
+        Some(c) => Err(ClusterError::BadScriptText {
+            what: what.to_string(),
+            text: comment_text(text),
+            why: format!(
+                "it holds the control character {}, which a batch script cannot carry safely",
+                c.escape_unicode()
+            ),
+        }),
+    }
+}
+
+/// A path a generated script carries: UTF-8 (the script would otherwise
+/// name another file) and script-safe.
+fn check_script_path(what: &str, p: &Path) -> Result<(), ClusterError> {
+    let s = p.to_str().ok_or_else(|| ClusterError::BadScriptText {
+        what: what.to_string(),
+        text: comment_text(&p.to_string_lossy()),
+        why: "it is not UTF-8, which the generated scripts cannot name exactly".into(),
+    })?;
+    check_script_text(what, s)
+}
+
+/// Checks every string of `job` that goes into `array.sh`, `merge.sh`,
+/// `submit.sh` and `resume-R.sh` (paths, options, sbatch arguments, the
+/// backend): the script writers call it, so no script is written from a
+/// job record that could leave its token or comment (a `job.json` edited by
+/// hand included).
+pub fn check_job(job: &Job) -> Result<(), ClusterError> {
+    check_script_path("the study path", &job.study)?;
+    check_directive_path(&job.out)?;
+    check_script_path("the taut binary", &job.taut)?;
+    let o = &job.options;
+    for (option, v) in [("--partition", &o.partition), ("--time", &o.time)] {
+        if let Some(v) = v {
+            check_script_text(option, v)?;
+            check_directive_value(option, v).map_err(|why| ClusterError::BadScriptText {
+                what: option.to_string(),
+                text: comment_text(v),
+                why,
+            })?;
+        }
+    }
+    for a in &o.sbatch_args {
+        check_script_text("an --sbatch argument", a)?;
+    }
+    if !["auto", "cpu", "gpu"].contains(&o.backend.as_str()) {
+        return Err(ClusterError::BadScriptText {
+            what: "--backend".into(),
+            text: comment_text(&o.backend),
+            why: "the backend is auto, cpu or gpu".into(),
+        });
+    }
+    Ok(())
+}
+
 /// Checks that `p` can stand in an `#SBATCH` line (which sbatch splits at
 /// white space and expands `%` and `\` in).
 pub fn check_directive_path(p: &Path) -> Result<(), ClusterError> {
@@ -173,11 +255,11 @@ fn header(job: &Job, what: &str) -> String {
          # `taut slurm --status {}` shows where it stands; `--resume` resubmits failed shards.\n",
         env!("CARGO_PKG_NAME"),
         env!("CARGO_PKG_VERSION"),
-        job.study.display(),
-        job.out.display(),
+        comment_text(&job.study.display().to_string()),
+        comment_text(&job.out.display().to_string()),
         job.tasks,
         job.chunks,
-        job.out.display(),
+        comment_text(&job.out.display().to_string()),
     )
 }
 
@@ -194,7 +276,8 @@ fn common_directives(job: &Job, s: &mut String) {
 /// `--resume`, so a resubmitted task keeps the chunks a killed one finished.
 /// N is written out (not read from `SLURM_ARRAY_TASK_COUNT`) so that a
 /// resubmission of some indices (`--array=2,4`) still runs shards of N.
-pub fn array_script(job: &Job) -> String {
+pub fn array_script(job: &Job) -> Result<String, ClusterError> {
+    check_job(job)?;
     let lay = Layout::new(&job.out);
     let mut s = header(job, "the array of shard tasks");
     s.push_str(&format!("#SBATCH --job-name={}\n", job_name(job)));
@@ -219,13 +302,14 @@ pub fn array_script(job: &Job) -> String {
         job.tasks,
         quote(&job.options.backend),
     ));
-    s
+    Ok(s)
 }
 
 /// `merge.sh`: joins every shard into `DIR`, then draws the study's figures
 /// and ranking from the merged result (`taut run --resume` on a complete
 /// result recomputes nothing).
-pub fn merge_script(job: &Job) -> String {
+pub fn merge_script(job: &Job) -> Result<String, ClusterError> {
+    check_job(job)?;
     let lay = Layout::new(&job.out);
     let mut s = header(job, "the merge of the shards");
     s.push_str(&format!("#SBATCH --job-name={}-merge\n", job_name(job)));
@@ -253,7 +337,7 @@ pub fn merge_script(job: &Job) -> String {
         qpath(&job.study),
         qpath(&job.out)
     ));
-    s
+    Ok(s)
 }
 
 /// The `sbatch` options of the array job running `shards`.
@@ -278,7 +362,15 @@ pub fn merge_args(job: &Job, array: Option<&str>, also_after: &[String]) -> Vec<
 
 /// The exact sbatch lines of one submission, as a runnable script (with
 /// `--dry-run`, what the user runs instead of taut).
-pub fn submit_script(job: &Job, shards: &[u64], also_after: &[String]) -> String {
+pub fn submit_script(
+    job: &Job,
+    shards: &[u64],
+    also_after: &[String],
+) -> Result<String, ClusterError> {
+    check_job(job)?;
+    for id in also_after {
+        check_script_text("a job id", id)?;
+    }
     let lay = Layout::new(&job.out);
     let mut s = header(job, "the sbatch lines of one submission");
     s.push_str("set -euo pipefail\n");
@@ -314,7 +406,7 @@ pub fn submit_script(job: &Job, shards: &[u64], also_after: &[String]) -> String
     } else {
         s.push_str("echo \"merge job $merge\"\n");
     }
-    s
+    Ok(s)
 }
 
 #[cfg(test)]

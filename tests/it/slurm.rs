@@ -790,3 +790,157 @@ fn shard_state_comes_from_the_journal_and_resume_resubmits_only_the_rest() {
     assert_eq!(job.submissions.len(), 2);
     assert!(lay.submit_script(1).is_file());
 }
+
+/// A study file name holding a newline (and the `#SBATCH`/command lines an
+/// attacker would put after it) is refused before anything is written: no
+/// script, no folder. Before the guard, the name went unescaped into the
+/// header comments of array.sh, merge.sh and submit.sh.
+#[test]
+fn a_study_name_with_a_newline_never_reaches_a_script() {
+    let tmp = tempfile::tempdir().unwrap();
+    let text = std::fs::read_to_string(repo("studies/paper-fig3.toml")).unwrap();
+    for name in [
+        "fig3\n#SBATCH --wrap=touch pwned\n.toml",
+        "fig3\rtouch pwned\r.toml",
+        "fig3\u{2028}x.toml",
+        "fig3\u{7}.toml",
+    ] {
+        let study = tmp.path().join(name);
+        std::fs::write(&study, &text).unwrap();
+        let out = tmp.path().join("out");
+        let o = taut()
+            .args(["slurm", "--dry-run", "--tasks", "2"])
+            .arg(&study)
+            .arg("--out")
+            .arg(&out)
+            .output()
+            .unwrap();
+        let err = String::from_utf8_lossy(&o.stderr);
+        assert!(
+            !o.status.success() && err.contains("control character"),
+            "{name:?}: {err}"
+        );
+        assert!(!out.exists(), "{name:?}: --out was created");
+        std::fs::remove_file(&study).unwrap();
+    }
+}
+
+/// Whatever a study path holds that the guard lets through (quotes, `$`,
+/// back-ticks, `;`, spaces, `#`, non-ASCII), the generated scripts keep it
+/// in its token: `bash -n` parses them, every `#SBATCH` line comes before
+/// the first command, and running array.sh with a stand-in `taut` passes
+/// the path as one exact argument.
+#[test]
+fn hostile_paths_stay_in_their_token() {
+    use taut::cluster::script::{array_script, merge_script, submit_script, Job};
+    let tmp = tempfile::tempdir().unwrap();
+    let argv = tmp.path().join("argv");
+    let fake = write_file(
+        tmp.path(),
+        "fake-taut",
+        &format!(
+            "#!/bin/sh\nfor a in \"$@\"; do printf '%s\\0' \"$a\"; done > {}\n",
+            argv.display()
+        ),
+    );
+    #[cfg(unix)]
+    {
+        use std::os::unix::fs::PermissionsExt;
+        std::fs::set_permissions(&fake, std::fs::Permissions::from_mode(0o755)).unwrap();
+    }
+    for name in [
+        "a'b\"c$(touch x)`id`;d e#f.toml",
+        "$HOME/*.toml",
+        "\\'\\\\.toml",
+        "ünï cødé.toml",
+        "--help",
+    ] {
+        let job = Job {
+            study: tmp.path().join(name),
+            out: tmp.path().join("out"),
+            tasks: 2,
+            chunks: 4,
+            taut: fake.clone(),
+            options: taut::cluster::SlurmOptions {
+                backend: "cpu".into(),
+                sbatch_args: vec!["--comment=x'; touch y".into()],
+                ..Default::default()
+            },
+            submissions: Vec::new(),
+        };
+        let scripts = [
+            array_script(&job).unwrap(),
+            merge_script(&job).unwrap(),
+            submit_script(&job, &[1, 2], &[]).unwrap(),
+        ];
+        for s in &scripts {
+            let f = write_file(tmp.path(), "s.sh", s);
+            let o = Command::new("bash").arg("-n").arg(&f).output().unwrap();
+            assert!(o.status.success(), "{name:?}: bash -n: {s}");
+            // sbatch reads #SBATCH lines up to the first command.
+            let first_command = s
+                .lines()
+                .position(|l| !l.starts_with('#') && !l.trim().is_empty())
+                .unwrap();
+            let lines: Vec<&str> = s.lines().collect();
+            let last_directive = lines.iter().rposition(|l| l.starts_with("#SBATCH"));
+            assert!(
+                last_directive.is_none_or(|d| d < first_command),
+                "{name:?}: {s}"
+            );
+        }
+        let f = write_file(tmp.path(), "array.sh", &scripts[0]);
+        let o = Command::new("bash")
+            .arg(&f)
+            .env("SLURM_ARRAY_TASK_ID", "1")
+            .current_dir(tmp.path())
+            .output()
+            .unwrap();
+        assert!(o.status.success(), "{name:?}: {o:?}");
+        let args = std::fs::read(&argv).unwrap();
+        let args: Vec<&[u8]> = args.split(|&b| b == 0).collect();
+        assert_eq!(args[0], b"run");
+        assert_eq!(
+            args[1],
+            tmp.path().join(name).to_str().unwrap().as_bytes(),
+            "{name:?}"
+        );
+        assert!(!tmp.path().join("x").exists() && !tmp.path().join("y").exists());
+    }
+}
+
+/// The job-record check refuses a control character in every field a script
+/// carries (a `job.json` edited by hand included); the comment writer
+/// escapes what it is given.
+#[test]
+fn every_script_field_is_checked() {
+    use taut::cluster::script::{array_script, check_job, Job};
+    let ok = Job {
+        study: "/s/a.toml".into(),
+        out: "/o".into(),
+        tasks: 1,
+        chunks: 1,
+        taut: "/bin/taut".into(),
+        options: taut::cluster::SlurmOptions {
+            backend: "auto".into(),
+            ..Default::default()
+        },
+        submissions: Vec::new(),
+    };
+    assert!(check_job(&ok).is_ok());
+    let bad: Vec<Box<dyn Fn(&mut Job)>> = vec![
+        Box::new(|j| j.study = "/s/a\nb.toml".into()),
+        Box::new(|j| j.out = "/o\nx".into()),
+        Box::new(|j| j.taut = "/bin/ta\rut".into()),
+        Box::new(|j| j.options.partition = Some("p\nq".into())),
+        Box::new(|j| j.options.time = Some("1:00\u{2029}".into())),
+        Box::new(|j| j.options.sbatch_args = vec!["--account=a\nb".into()]),
+        Box::new(|j| j.options.backend = "cpu\necho".into()),
+    ];
+    for (i, f) in bad.iter().enumerate() {
+        let mut j = ok.clone();
+        f(&mut j);
+        assert!(check_job(&j).is_err(), "case {i}");
+        assert!(array_script(&j).is_err(), "case {i}");
+    }
+}
