@@ -48,6 +48,29 @@ pub fn parse_angle(s: &str) -> Result<f64, String> {
     Ok(v * scale)
 }
 
+/// `s` as a one-line TOML basic string: `"`, `\\` and every control
+/// character escaped (`toml`'s own writer picks a multi-line string for
+/// text with a newline, which cannot stand in a comment or one line).
+pub fn toml_string(s: &str) -> String {
+    let mut out = String::with_capacity(s.len() + 2);
+    out.push('"');
+    for c in s.chars() {
+        match c {
+            '"' => out.push_str("\\\""),
+            '\\' => out.push_str("\\\\"),
+            '\n' => out.push_str("\\n"),
+            '\r' => out.push_str("\\r"),
+            '\t' => out.push_str("\\t"),
+            c if c.is_control() || matches!(c, '\u{2028}' | '\u{2029}') => {
+                out.push_str(&format!("\\u{:04X}", c as u32))
+            }
+            c => out.push(c),
+        }
+    }
+    out.push('"');
+    out
+}
+
 /// Parses a comma-separated list with `item`.
 pub fn parse_list<T>(s: &str, item: impl Fn(&str) -> Result<T, String>) -> Result<Vec<T>, String> {
     s.split(',')

@@ -71,10 +71,9 @@ fn axis_toml(name: &str, spec: &str) -> Result<String> {
     } else {
         ""
     };
+    let bind = crate::util::toml_string(bind.trim());
     Ok(format!(
-        "[[axes]]\nname = {:?}\nbind = {:?}\nrange = [{:?}, {:?}]\nsteps = {steps}\nunit = {unit:?}\n",
-        bind.trim(),
-        bind.trim(),
+        "[[axes]]\nname = {bind}\nbind = {bind}\nrange = [{:?}, {:?}]\nsteps = {steps}\nunit = {unit:?}\n",
         num(lo)?,
         num(hi)?
     ))
@@ -84,7 +83,7 @@ fn list(s: &str) -> String {
     format!(
         "[{}]",
         s.split(',')
-            .map(|v| format!("{:?}", v.trim()))
+            .map(|v| crate::util::toml_string(v.trim()))
             .collect::<Vec<_>>()
             .join(", ")
     )
@@ -148,18 +147,22 @@ impl CompareArgs {
         } else {
             vec!["s_inf"]
         };
+        let s = crate::util::toml_string;
         let mut text = format!(
-            "title = {:?}\nnetworks = [{:?}, {:?}]\nmetrics = {metrics:?}\nyield = {}\n",
-            format!("{a} vs {b}"),
-            self.a,
-            self.b,
+            "title = {}\nnetworks = [{}, {}]\nmetrics = {metrics:?}\nyield = {:?}\n",
+            s(&format!("{a} vs {b}")),
+            s(&self.a),
+            s(&self.b),
             self.fy
         );
         if let Some(q) = &self.q {
             text.push_str(&format!("q = {}\n", list(q)));
         }
         if let Some(t) = &self.tau {
-            text.push_str(&format!("tau = [{t}]\n"));
+            // Numbers, not the text as given: nothing typed after --tau
+            // reaches the study text but the values it names.
+            let t = super::args::parse_numbers(t)?;
+            text.push_str(&format!("tau = {t:?}\n"));
         }
         if let Some(b) = &self.r#box {
             let h: Vec<f64> = crate::util::parse_list(b, |s| {

@@ -66,6 +66,26 @@ impl ModelError {
     }
 }
 
+/// Checks a name of the network (its own, a chain's, bar's, node's or
+/// tendon's): names go into CSV cells, generated TOML and scripts' comments,
+/// so a name holds no control character or line separator (a newline would
+/// start a line of its choosing there), no `,` and no `"`.
+pub fn check_name(what: &str, name: &str) -> Result<(), ModelError> {
+    match name
+        .chars()
+        .find(|&c| c.is_control() || matches!(c, '\u{2028}' | '\u{2029}' | ',' | '"'))
+    {
+        None => Ok(()),
+        Some(c) => Err(ModelError::item(
+            format_args!("{what} {:?}", name),
+            format!(
+                "a name may not hold {} (no control characters, commas or double quotes)",
+                c.escape_debug()
+            ),
+        )),
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

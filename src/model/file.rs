@@ -30,6 +30,7 @@ use super::spatial::{
     Mount, SpatialBar, SpatialNetwork, SpatialNode, SpatialNodeAt, SpatialTendon,
 };
 use super::{Along, Bar, Chain, ModelError, Network, Node, NodeAt, Tendon, TendonKind};
+use crate::util::toml_string;
 use serde::Deserialize;
 use toml::Spanned;
 
@@ -769,6 +770,8 @@ fn along_of(
 }
 
 /// Writes a network back as TOML in the file shape above (for `taut plants --toml`).
+/// Names are written by [`toml_string`] (Rust's `{:?}` escapes some
+/// characters in a form TOML does not read, e.g. `\u{301}`).
 pub fn to_toml(net: &Network) -> String {
     use std::fmt::Write;
     let mut s = String::new();
@@ -777,24 +780,26 @@ pub fn to_toml(net: &Network) -> String {
         .first()
         .map(|t| t.yield_force)
         .unwrap_or(DEFAULT_YIELD);
-    let _ = writeln!(s, "name = {:?}\nyield = {fy:?}\n", net.name);
+    let _ = writeln!(s, "name = {}\nyield = {fy:?}\n", toml_string(&net.name));
     for c in &net.chains {
         let _ = writeln!(
             s,
-            "[[chains]]\nname = {:?}\nbase = [{:?}, {:?}]",
-            c.name, c.base[0], c.base[1]
+            "[[chains]]\nname = {}\nbase = [{:?}, {:?}]",
+            toml_string(&c.name),
+            c.base[0],
+            c.base[1]
         );
         for b in &c.bars {
             let _ = writeln!(
                 s,
-                "[[chains.bars]]\nname = {:?}\nlength = {:?}\ncom = {:?}\nmass = {:?}\ninertia = {:?}",
-                b.name, b.length, b.com, b.mass, b.inertia
+                "[[chains.bars]]\nname = {}\nlength = {:?}\ncom = {:?}\nmass = {:?}\ninertia = {:?}",
+                toml_string(&b.name), b.length, b.com, b.mass, b.inertia
             );
         }
         s.push('\n');
     }
     for nd in &net.nodes {
-        let _ = writeln!(s, "[[nodes]]\nname = {:?}", nd.name);
+        let _ = writeln!(s, "[[nodes]]\nname = {}", toml_string(&nd.name));
         match &nd.at {
             NodeAt::Base { x, y } => {
                 let _ = writeln!(s, "base = [{x:?}, {y:?}]");
@@ -805,7 +810,11 @@ pub fn to_toml(net: &Network) -> String {
                 along,
                 across,
             } => {
-                let _ = writeln!(s, "bar = {:?}", net.chains[*chain].bars[*bar].name);
+                let _ = writeln!(
+                    s,
+                    "bar = {}",
+                    toml_string(&net.chains[*chain].bars[*bar].name)
+                );
                 let _ = match along {
                     Along::Metres(v) => writeln!(s, "along = {v:?}"),
                     Along::Fraction(f) => writeln!(s, "along_fraction = {f:?}"),
@@ -816,21 +825,22 @@ pub fn to_toml(net: &Network) -> String {
         s.push('\n');
     }
     for t in &net.tendons {
-        let _ = writeln!(s, "[[tendons]]\nname = {:?}", t.name);
+        let _ = writeln!(s, "[[tendons]]\nname = {}", toml_string(&t.name));
         match &t.kind {
             TendonKind::Straight { from, to } => {
                 let _ = writeln!(
                     s,
-                    "from = {:?}\nto = {:?}",
-                    net.nodes[*from].name, net.nodes[*to].name
+                    "from = {}\nto = {}",
+                    toml_string(&net.nodes[*from].name),
+                    toml_string(&net.nodes[*to].name)
                 );
             }
             TendonKind::Pulley { chain, radii } => {
                 let r: Vec<String> = radii.iter().map(|r| format!("{r:?}")).collect();
                 let _ = writeln!(
                     s,
-                    "chain = {:?}\nradii = [{}]",
-                    net.chains[*chain].name,
+                    "chain = {}\nradii = [{}]",
+                    toml_string(&net.chains[*chain].name),
                     r.join(", ")
                 );
             }
@@ -863,7 +873,7 @@ pub fn spatial_to_toml(net: &SpatialNetwork) -> Result<String, ModelError> {
         .map(|t| t.yield_force)
         .unwrap_or(DEFAULT_YIELD);
     let mut s = String::new();
-    let _ = writeln!(s, "name = {:?}\nyield = {fy:?}\n", net.name);
+    let _ = writeln!(s, "name = {}\nyield = {fy:?}\n", toml_string(&net.name));
     let p = |v: glam::DVec3| format!("[{:?}, {:?}, {:?}]", v.x, v.y, v.z);
     for (b, e) in net.bars.iter().zip(&ends) {
         let mount = match b.mount {
@@ -872,8 +882,8 @@ pub fn spatial_to_toml(net: &SpatialNetwork) -> Result<String, ModelError> {
         };
         let _ = writeln!(
             s,
-            "[[bars]]\nname = {:?}\nmount = {mount:?}\nends = [{}, {}]\nlength = {:?}\ncom = {:?}\nmass = {:?}\ninertia = {:?}\n",
-            b.name,
+            "[[bars]]\nname = {}\nmount = {mount:?}\nends = [{}, {}]\nlength = {:?}\ncom = {:?}\nmass = {:?}\ninertia = {:?}\n",
+            toml_string(&b.name),
             p(e[0]),
             p(e[1]),
             b.length,
@@ -883,11 +893,11 @@ pub fn spatial_to_toml(net: &SpatialNetwork) -> Result<String, ModelError> {
         );
     }
     for nd in &net.nodes {
-        let _ = writeln!(s, "[[nodes]]\nname = {:?}", nd.name);
+        let _ = writeln!(s, "[[nodes]]\nname = {}", toml_string(&nd.name));
         let _ = match nd.at {
             SpatialNodeAt::Base(v) => writeln!(s, "base = {}", p(glam::DVec3::from_array(v))),
             SpatialNodeAt::Bar { bar, along } => {
-                let _ = writeln!(s, "bar = {:?}", net.bars[bar].name);
+                let _ = writeln!(s, "bar = {}", toml_string(&net.bars[bar].name));
                 match along {
                     Along::Metres(v) => writeln!(s, "along = {v:?}"),
                     Along::Fraction(f) => writeln!(s, "along_fraction = {f:?}"),
@@ -899,8 +909,11 @@ pub fn spatial_to_toml(net: &SpatialNetwork) -> Result<String, ModelError> {
     for t in &net.tendons {
         let _ = writeln!(
             s,
-            "[[tendons]]\nname = {:?}\nfrom = {:?}\nto = {:?}\nyield = {:?}\n",
-            t.name, net.nodes[t.from].name, net.nodes[t.to].name, t.yield_force
+            "[[tendons]]\nname = {}\nfrom = {}\nto = {}\nyield = {:?}\n",
+            toml_string(&t.name),
+            toml_string(&net.nodes[t.from].name),
+            toml_string(&net.nodes[t.to].name),
+            t.yield_force
         );
     }
     Ok(s)

@@ -22,7 +22,7 @@ pub mod dynamics;
 mod error;
 pub mod file;
 
-pub use error::ModelError;
+pub use error::{check_name, ModelError};
 
 use nalgebra::DMatrix;
 
@@ -172,6 +172,17 @@ impl Network {
         }
         if self.tendons.is_empty() {
             return Err(ModelError::NoTendons);
+        }
+        check_name("network", &self.name)?;
+        let names = self.chains.iter().map(|c| ("chain", &c.name));
+        let names = names.chain(
+            self.chains
+                .iter()
+                .flat_map(|c| c.bars.iter().map(|b| ("bar", &b.name))),
+        );
+        let names = names.chain(self.nodes.iter().map(|n| ("node", &n.name)));
+        for (what, name) in names.chain(self.tendons.iter().map(|t| ("tendon", &t.name))) {
+            check_name(what, name)?;
         }
         for c in &self.chains {
             for (i, v) in c.base.iter().enumerate() {

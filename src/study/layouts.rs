@@ -189,6 +189,7 @@ pub fn candidates(
                 "{at}: tendon name `{name}` must be non-empty, without `+` or `,`"
             ));
         }
+        crate::model::check_name("tendon", &name).map_err(|e| format!("{at}: {e}"))?;
         let fy = c.yield_force.unwrap_or(default_yield);
         let t = Tendon {
             name,

@@ -649,3 +649,66 @@ fn copy_dir(from: &Path, to: &Path) {
         }
     }
 }
+
+/// Names go into CSV cells, generated TOML and comments: a name with a
+/// newline, a carriage return, a comma or a double quote is refused where
+/// the network is read (file or built-in edited in code), with the item
+/// named; before, a tendon name "a\nb" split a CSV row in two.
+#[test]
+fn names_cannot_leave_their_cell() {
+    use taut::model::file::{any_to_toml, resolve_any};
+    for bad in ["a\nb", "a\rb", "a,b", "a\"b", "a\u{2028}b", "a\u{0}b"] {
+        let mut net = resolve_any("single-link-tensegrity", None).unwrap();
+        if let taut::model::AnyNetwork::Planar(n) = &mut net {
+            n.tendons[0].name = bad.to_string();
+        }
+        let e = net.validate().unwrap_err().to_string();
+        assert!(
+            e.contains("tendon") && e.contains("may not hold"),
+            "{bad:?}: {e}"
+        );
+        // And from a file: the TOML writer quotes it, the reader refuses it.
+        let text = any_to_toml(&net).unwrap();
+        let tmp = tempfile::tempdir().unwrap();
+        let f = write_file(tmp.path(), "n.toml", &text);
+        let e = resolve_any(f.to_str().unwrap(), None)
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("may not hold"), "{bad:?}: {e}");
+    }
+    // What a name may hold (non-ASCII, combining marks, spaces) round-trips.
+    let mut net = resolve_any("single-link-tensegrity", None).unwrap();
+    if let taut::model::AnyNetwork::Planar(n) = &mut net {
+        n.tendons[0].name = "te\u{301}ndon 1 / \\ '#".to_string();
+    }
+    net.validate().unwrap();
+    let tmp = tempfile::tempdir().unwrap();
+    let f = write_file(tmp.path(), "n.toml", &any_to_toml(&net).unwrap());
+    let back = resolve_any(f.to_str().unwrap(), None).unwrap();
+    assert_eq!(back.tendon_names(), net.tendon_names());
+}
+
+/// `taut compare --tau` text reaches the generated study as numbers only: a
+/// value that tries to close the array and add a table is refused.
+#[test]
+fn compare_tau_cannot_add_study_lines() {
+    let tmp = tempfile::tempdir().unwrap();
+    let o = taut()
+        .args([
+            "compare",
+            "single-link-tensegrity",
+            "single-link-pulley",
+            "--x",
+            "q.0=30deg..150deg:5",
+            "--y",
+            "tau.0=-10..10:5",
+            "--tau",
+            "0]\n[[plot]]\nfile = \"x.png\"\nmetrics = [\"s_inf\"",
+            "--out",
+        ])
+        .arg(tmp.path().join("c"))
+        .output()
+        .unwrap();
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(!o.status.success() && err.contains("not a number"), "{err}");
+}

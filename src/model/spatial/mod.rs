@@ -191,6 +191,12 @@ impl SpatialNetwork {
         if self.tendons.is_empty() {
             return Err(ModelError::NoTendons);
         }
+        crate::model::check_name("network", &self.name)?;
+        let names = self.bars.iter().map(|b| ("bar", &b.name));
+        let names = names.chain(self.nodes.iter().map(|n| ("node", &n.name)));
+        for (what, name) in names.chain(self.tendons.iter().map(|t| ("tendon", &t.name))) {
+            crate::model::check_name(what, name)?;
+        }
         for b in &self.bars {
             positive(format_args!("bar `{}`: length", b.name), b.length)?;
             for (what, v) in [("com", b.com), ("mass", b.mass), ("inertia", b.inertia)] {
