@@ -76,8 +76,13 @@ pub fn run(a: ExploreArgs) -> Result<ExitCode> {
         if !addr.ip().is_loopback() {
             eprintln!("notice: listening on {} — reachable from other machines (the token is still required)", addr.ip());
         }
-        serve(listener, AppState::new(explorer, token)).await?;
+        let ctrl_c = async {
+            let _ = tokio::signal::ctrl_c().await;
+        };
+        serve(listener, AppState::new(explorer, token), ctrl_c).await?;
         anyhow::Ok(())
     })?;
+    // An evaluation still inside a chunk is not waited for (the process ends).
+    rt.shutdown_timeout(std::time::Duration::from_millis(100));
     Ok(ExitCode::SUCCESS)
 }

@@ -30,6 +30,13 @@ pub enum ExploreError {
     DiscreteResolution { axis: String, len: usize },
     #[error("axis `{axis}`: resolution {n} must lie in 2..={max}")]
     BadResolution { axis: String, n: usize, max: usize },
+    /// A request field beyond its cap (checked before any work).
+    #[error("`{field}`: {got} given, at most {max} allowed")]
+    TooMany {
+        field: &'static str,
+        got: usize,
+        max: usize,
+    },
     #[error("{points} grid points requested; this explorer serves at most {max} per map (taut explore --max-points)")]
     TooLarge { points: u64, max: u64 },
     #[error("plane [{i}, {j}]: the torque has {n} components (give two different ones)")]

@@ -83,10 +83,10 @@ pub fn network_study(spec: &str) -> Result<String, StudyError> {
             path: spec.to_string(),
             source,
         })?;
-    let quoted = toml::Value::String(spec.to_string()).to_string();
+    let quoted = crate::util::toml_string(spec);
+    let title = crate::util::toml_string(&format!("{} (taut explore)", net.name()));
     let mut t = format!(
-        "title = \"{} (taut explore)\"\nnetwork = {quoted}\nmetrics = [\"s_inf\", \"s_ls\", \"margin\"]\n",
-        net.name().replace('"', "'")
+        "title = {title}\nnetwork = {quoted}\nmetrics = [\"s_inf\", \"s_ls\", \"margin\"]\n"
     );
     // Every angle over a full turn centred on the network's own
     // configuration, so the middle of each axis (the default view) is it.
@@ -216,6 +216,7 @@ impl Explorer {
         req: &MapRequest,
     ) -> Result<(view::Slice, crate::study::Metric), ExploreError> {
         let s = &self.study;
+        req.check(s.axes.len())?;
         let xi = view::axis_index(s, &req.x)?;
         let yi = view::axis_index(s, &req.y)?;
         if xi == yi {
@@ -381,9 +382,10 @@ impl Explorer {
         let body = toml::to_string(&doc).map_err(|e| ExploreError::Internal(e.to_string()))?;
         Ok(format!(
             "# Exported by `taut explore` from {}: `taut run THIS.toml --out DIR` writes\n# the map as DIR/{}.npy (and the figure DIR/explore.png).\n{body}",
-            self.source
-                .as_ref()
-                .map_or("a network".to_string(), |d| d.display().to_string()),
+            // Quoted as a TOML string: a newline in the path stays inside the comment.
+            self.source.as_ref().map_or("a network".to_string(), |d| {
+                crate::util::toml_string(&d.display().to_string())
+            }),
             metric.name()
         ))
     }

@@ -81,6 +81,7 @@ pub fn point(
     req: &PointRequest,
     limits: &Limits,
 ) -> Result<PointInfo, ExploreError> {
+    super::view::check_at(&req.at, study.axes.len())?;
     let sl = slice(study, [None, None], &req.at, limits)?;
     let s = &sl.study;
     let user: Vec<usize> = (0..s.axes.len()).collect();

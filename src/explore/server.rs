@@ -30,6 +30,8 @@ use axum::response::{IntoResponse, Response};
 use axum::routing::{get, post};
 use axum::{Json, Router};
 use std::collections::HashMap;
+use std::future::IntoFuture;
+use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::{Arc, Mutex};
 
 /// Evaluations (maps and points) running at once.
@@ -39,11 +41,17 @@ pub const MAX_BODY: usize = 64 << 10;
 
 const PAGE: &str = include_str!("page.html");
 
+/// Panels a page may number (`panel` of a map request is below this), so the
+/// table of each panel's latest `seq` stays small.
+pub const MAX_PANELS: u32 = 1024;
+
 pub struct AppState {
     pub explorer: Explorer,
     pub token: String,
-    slots: tokio::sync::Semaphore,
+    slots: Arc<tokio::sync::Semaphore>,
     latest: Mutex<HashMap<u32, u64>>,
+    /// Set on Ctrl-C: every evaluation stops at its next chunk.
+    stopping: AtomicBool,
 }
 
 impl AppState {
@@ -51,9 +59,25 @@ impl AppState {
         Arc::new(AppState {
             explorer,
             token,
-            slots: tokio::sync::Semaphore::new(MAX_IN_FLIGHT),
+            slots: Arc::new(tokio::sync::Semaphore::new(MAX_IN_FLIGHT)),
             latest: Mutex::new(HashMap::new()),
+            stopping: AtomicBool::new(false),
         })
+    }
+
+    /// Asks every evaluation to stop between chunks (the server is going down).
+    pub fn stop(&self) {
+        self.stopping.store(true, Ordering::Relaxed);
+    }
+}
+
+/// Trips its flag when dropped: held by a request's future, so a client
+/// that closes its connection (axum drops the future) stops the evaluation.
+struct TripOnDrop(Arc<AtomicBool>);
+
+impl Drop for TripOnDrop {
+    fn drop(&mut self) {
+        self.0.store(true, Ordering::Relaxed);
     }
 }
 
@@ -154,15 +178,29 @@ async fn study(State(st): State<Arc<AppState>>) -> Response {
 }
 
 /// Runs `f` on a blocking thread once a slot is free (429 if none is).
+/// `f` gets a `stop()` to ask between chunks: true once the request was
+/// abandoned (its future dropped) or the server is stopping. The slot is
+/// held by the blocking work itself, so it is free again only when the
+/// work has really ended, not when the client went away.
 async fn evaluate<T: Send + 'static>(
     st: &Arc<AppState>,
-    f: impl FnOnce(&Explorer) -> Result<T, ExploreError> + Send + 'static,
+    f: impl FnOnce(&Explorer, &(dyn Fn() -> bool + Sync)) -> Result<T, ExploreError> + Send + 'static,
 ) -> Result<T, ExploreError> {
-    let _permit = st.slots.try_acquire().map_err(|_| ExploreError::Busy)?;
+    let permit = st
+        .slots
+        .clone()
+        .try_acquire_owned()
+        .map_err(|_| ExploreError::Busy)?;
+    let abandoned = Arc::new(AtomicBool::new(false));
+    let _trip = TripOnDrop(abandoned.clone());
     let st2 = st.clone();
-    tokio::task::spawn_blocking(move || f(&st2.explorer))
-        .await
-        .map_err(|e| ExploreError::Internal(format!("the evaluation panicked: {e}")))?
+    tokio::task::spawn_blocking(move || {
+        let _permit = permit;
+        let stop = || abandoned.load(Ordering::Relaxed) || st2.stopping.load(Ordering::Relaxed);
+        f(&st2.explorer, &stop)
+    })
+    .await
+    .map_err(|e| ExploreError::Internal(format!("the evaluation panicked: {e}")))?
 }
 
 /// The map response body: head length, head, padding, values.
@@ -180,6 +218,10 @@ pub fn encode_map(m: &super::view::Map) -> Vec<u8> {
 
 async fn map(State(st): State<Arc<AppState>>, Json(req): Json<MapRequest>) -> Response {
     let (panel, seq) = (req.panel, req.seq);
+    // Checked here too: the table of latest seqs is written before the work.
+    if let Err(e) = req.check(st.explorer.study.axes.len()) {
+        return e.into_response();
+    }
     {
         let mut l = st.latest.lock().expect("not poisoned");
         let e = l.entry(panel).or_insert(0);
@@ -189,12 +231,14 @@ async fn map(State(st): State<Arc<AppState>>, Json(req): Json<MapRequest>) -> Re
         *e = seq;
     }
     let st2 = st.clone();
-    let r = evaluate(&st, move |ex| {
+    let r = evaluate(&st, move |ex, stop| {
         let stale = || {
-            st2.latest
-                .lock()
-                .map(|l| l.get(&panel).copied().unwrap_or(0) > seq)
-                .unwrap_or(false)
+            stop()
+                || st2
+                    .latest
+                    .lock()
+                    .map(|l| l.get(&panel).copied().unwrap_or(0) > seq)
+                    .unwrap_or(false)
         };
         ex.map(&req, &stale)
     })
@@ -210,7 +254,7 @@ async fn map(State(st): State<Arc<AppState>>, Json(req): Json<MapRequest>) -> Re
 }
 
 async fn point(State(st): State<Arc<AppState>>, Json(req): Json<PointRequest>) -> Response {
-    match evaluate(&st, move |ex| ex.point(&req)).await {
+    match evaluate(&st, move |ex, _| ex.point(&req)).await {
         Ok(p) => Json(p).into_response(),
         Err(e) => e.into_response(),
     }
@@ -233,11 +277,33 @@ async fn export(State(st): State<Arc<AppState>>, Json(req): Json<MapRequest>) ->
     }
 }
 
-/// Serves `state` on `listener` until Ctrl-C.
-pub async fn serve(listener: tokio::net::TcpListener, state: Arc<AppState>) -> std::io::Result<()> {
-    axum::serve(listener, router(state))
-        .with_graceful_shutdown(async {
-            let _ = tokio::signal::ctrl_c().await;
-        })
-        .await
+/// How long Ctrl-C waits for open requests before the server returns anyway.
+pub const SHUTDOWN_GRACE: std::time::Duration = std::time::Duration::from_millis(300);
+
+/// Serves `state` on `listener` until `shutdown` completes (Ctrl-C for
+/// `taut explore`): then every evaluation is told to stop at its next
+/// chunk, open requests get [`SHUTDOWN_GRACE`] to finish, and it returns.
+/// (The caller's runtime should also be shut down with a timeout: a
+/// blocking evaluation between two chunks is not waited for.)
+pub async fn serve(
+    listener: tokio::net::TcpListener,
+    state: Arc<AppState>,
+    shutdown: impl std::future::Future<Output = ()> + Send + 'static,
+) -> std::io::Result<()> {
+    let (tx, rx) = tokio::sync::oneshot::channel::<()>();
+    let st = state.clone();
+    let server = axum::serve(listener, router(state)).with_graceful_shutdown(async move {
+        shutdown.await;
+        st.stop();
+        let _ = tx.send(());
+    });
+    let server = server.into_future();
+    tokio::pin!(server);
+    tokio::select! {
+        r = &mut server => r,
+        _ = async {
+            let _ = rx.await;
+            tokio::time::sleep(SHUTDOWN_GRACE).await;
+        } => Ok(()),
+    }
 }

@@ -50,6 +50,52 @@ pub struct MapRequest {
     pub seq: u64,
 }
 
+/// Level curves a map request may ask for.
+pub const MAX_LEVELS: usize = 32;
+/// Longest axis or metric name in a request (a study's own names are shorter).
+pub const MAX_NAME: usize = 256;
+
+/// `Err` naming `field` when `got` exceeds `max`.
+pub(super) fn cap(field: &'static str, got: usize, max: usize) -> Result<(), ExploreError> {
+    if got > max {
+        return Err(ExploreError::TooMany { field, got, max });
+    }
+    Ok(())
+}
+
+/// The caps every held-axes map (`at`) of a request obeys: at most one
+/// entry per axis of the study, names no longer than [`MAX_NAME`].
+pub(super) fn check_at(at: &BTreeMap<String, At>, axes: usize) -> Result<(), ExploreError> {
+    cap("at", at.len(), axes)?;
+    at.keys()
+        .try_for_each(|k| cap("at: axis name length", k.len(), MAX_NAME))
+}
+
+impl MapRequest {
+    /// Every list and name of the request within its cap, before any work
+    /// (`nx`, `ny` are checked against the explorer's `Limits` with the axes).
+    pub fn check(&self, axes: usize) -> Result<(), ExploreError> {
+        cap("x: name length", self.x.len(), MAX_NAME)?;
+        cap("y: name length", self.y.len(), MAX_NAME)?;
+        cap(
+            "metric: name length",
+            self.metric.as_ref().map_or(0, String::len),
+            MAX_NAME,
+        )?;
+        cap(
+            "levels",
+            self.levels.as_ref().map_or(0, Vec::len),
+            MAX_LEVELS,
+        )?;
+        cap(
+            "panel",
+            self.panel as usize,
+            super::server::MAX_PANELS as usize - 1,
+        )?;
+        check_at(&self.at, axes)
+    }
+}
+
 /// A study cut down to a view.
 pub struct Slice {
     pub study: Study,

@@ -531,3 +531,229 @@ fn the_binary_serves_the_page_on_localhost() {
         "a network's default study"
     );
 }
+
+/// Every list and name of a request body has a cap, checked before any work,
+/// and a 4xx names the field and its limit. Before the caps, one 25 KB body
+/// with 5000 contour levels took 9–13 s and answered 60 MB.
+#[test]
+fn request_fields_are_capped_before_any_work() {
+    let tmp = tempfile::tempdir().unwrap();
+    let (st, _) = explorer(tmp.path());
+    let rt = rt();
+    let levels: Vec<f64> = (0..5000).map(|i| i as f64 / 5000.0).collect();
+    let long = "x".repeat(10_000);
+    let cases = [
+        (
+            serde_json::json!({"x": "theta", "y": "tau", "levels": levels}),
+            "`levels`: 5000 given, at most 32",
+        ),
+        (
+            serde_json::json!({"x": "theta", "y": "tau", "panel": 4_000_000_000u32}),
+            "`panel`",
+        ),
+        (
+            serde_json::json!({"x": long, "y": "tau"}),
+            "`x: name length`: 10000 given, at most 256",
+        ),
+        (
+            serde_json::json!({"x": "theta", "y": "tau", "metric": long}),
+            "`metric: name length`",
+        ),
+    ];
+    for (body, want) in cases {
+        for uri in ["/api/map", "/api/export"] {
+            let t0 = std::time::Instant::now();
+            let (status, b) = rt.block_on(call(&st, "POST", uri, Some(body.clone()), Some(TOKEN)));
+            let text = String::from_utf8_lossy(&b);
+            assert_eq!(status, StatusCode::BAD_REQUEST, "{uri} {want}: {text}");
+            assert!(text.contains(want), "{uri}: {text}");
+            assert!(
+                t0.elapsed().as_secs_f64() < 1.0,
+                "{uri} {want}: checked late"
+            );
+        }
+    }
+    let at: serde_json::Map<String, serde_json::Value> = (0..100)
+        .map(|i| (format!("a{i}"), serde_json::json!({"index": 0})))
+        .collect();
+    let (status, b) = rt.block_on(call(
+        &st,
+        "POST",
+        "/api/point",
+        Some(serde_json::json!({ "at": at })),
+        Some(TOKEN),
+    ));
+    let text = String::from_utf8_lossy(&b);
+    assert_eq!(status, StatusCode::BAD_REQUEST, "{text}");
+    assert!(text.contains("`at`: 100 given, at most 4"), "{text}");
+    // The levels a page asks for still work.
+    let (status, _) = rt.block_on(call(
+        &st,
+        "POST",
+        "/api/map",
+        Some(serde_json::json!({"x": "theta", "y": "tau", "levels": [0.2, 0.6, 1.0]})),
+        Some(TOKEN),
+    ));
+    assert_eq!(status, StatusCode::OK);
+}
+
+/// A study file whose path holds a newline exports as a study whose header
+/// comment keeps it (quoted), so nothing of the path becomes a TOML line.
+#[test]
+fn an_exported_view_quotes_its_source_path() {
+    let tmp = tempfile::tempdir().unwrap();
+    let dir = tmp.path().join("a\n[[plot]]\nfile = \"evil.png\"\nb");
+    std::fs::create_dir_all(&dir).unwrap();
+    let path = write_file(&dir, "study.toml", STUDY);
+    let backend = Box::new(taut::engine::cpu::CpuBackend { threads: 1 });
+    let ex = Explorer::new(STUDY.into(), Some(&path), backend, 1, Limits::default()).unwrap();
+    let req: taut::explore::MapRequest =
+        serde_json::from_value(serde_json::json!({"x": "theta", "y": "tau"})).unwrap();
+    let text = ex.export_toml(&req).unwrap();
+    let doc: toml::Table = text.parse().unwrap();
+    let plots = doc["plot"].as_array().unwrap();
+    assert_eq!(plots.len(), 1, "{text}");
+    assert_eq!(plots[0]["file"].as_str(), Some("explore.png"));
+    assert!(text.lines().next().unwrap().starts_with("# Exported"));
+}
+
+/// The explorer binary on a real port with Plant 2's twist study, where a
+/// 1024² map takes seconds.
+struct Server {
+    child: std::process::Child,
+    port: u16,
+    token: String,
+}
+
+impl Drop for Server {
+    fn drop(&mut self) {
+        let _ = self.child.kill();
+        let _ = self.child.wait();
+    }
+}
+
+impl Server {
+    fn start(target: &Path) -> Server {
+        use std::io::BufRead;
+        let mut child = std::process::Command::new(assert_cmd::cargo::cargo_bin("taut"))
+            .args(["explore", "--threads", "2", "--backend", "cpu"])
+            .arg(target)
+            .stdout(std::process::Stdio::piped())
+            .stderr(std::process::Stdio::null())
+            .spawn()
+            .unwrap();
+        let mut line = String::new();
+        std::io::BufReader::new(child.stdout.take().unwrap())
+            .read_line(&mut line)
+            .unwrap();
+        let rest = line.trim().strip_prefix("http://127.0.0.1:").unwrap();
+        let (port, query) = rest.split_once('/').unwrap();
+        Server {
+            port: port.parse().unwrap(),
+            token: query.strip_prefix("?token=").unwrap().to_string(),
+            child,
+        }
+    }
+
+    /// Sends a map request; returns the open stream (the answer unread).
+    fn send_map(&self, body: &str) -> std::net::TcpStream {
+        use std::io::Write;
+        let mut s = std::net::TcpStream::connect(("127.0.0.1", self.port)).unwrap();
+        write!(
+            s,
+            "POST /api/map HTTP/1.1\r\nHost: localhost\r\nx-taut-token: {}\r\nContent-Type: application/json\r\nContent-Length: {}\r\nConnection: close\r\n\r\n{body}",
+            self.token,
+            body.len()
+        )
+        .unwrap();
+        s
+    }
+
+    /// CPU seconds the process has used (utime + stime from /proc).
+    fn cpu_seconds(&self) -> f64 {
+        let stat = std::fs::read_to_string(format!("/proc/{}/stat", self.child.id())).unwrap();
+        let rest = &stat[stat.rfind(')').unwrap() + 2..];
+        let f: Vec<&str> = rest.split(' ').collect();
+        // Fields 14 and 15 of stat (utime, stime), after the name: 12 and 13.
+        let ticks: f64 = f[11].parse::<f64>().unwrap() + f[12].parse::<f64>().unwrap();
+        ticks / 100.0
+    }
+}
+
+const BIG_MAP: &str = r#"{"x": "twist", "y": "load", "nx": 1024, "ny": 1024, "panel": 7}"#;
+
+/// Abandoned requests stop: twelve 1024² requests whose clients close their
+/// connections leave the process's CPU time flat within a second, and a
+/// normal request right after answers promptly. Before, each abandoned
+/// evaluation ran to its end (a normal 21² request then took 23 s).
+#[test]
+fn abandoned_requests_stop_and_free_their_slot() {
+    if !cfg!(target_os = "linux") {
+        eprintln!("notice: the CPU-time check reads /proc; skipped off Linux");
+        return;
+    }
+    use std::io::Read;
+    let srv = Server::start(&repo("studies/plant2-twist.toml"));
+    for i in 0..12 {
+        // Requests of several panels (a newer seq of the same panel would
+        // also stop the older one) and connections closed 100 ms in.
+        let body = BIG_MAP.replace("\"panel\": 7", &format!("\"panel\": {i}"));
+        let s = srv.send_map(&body);
+        std::thread::sleep(std::time::Duration::from_millis(100));
+        drop(s);
+    }
+    std::thread::sleep(std::time::Duration::from_millis(1500));
+    let c0 = srv.cpu_seconds();
+    std::thread::sleep(std::time::Duration::from_millis(1000));
+    let grew = srv.cpu_seconds() - c0;
+    assert!(
+        grew < 0.3,
+        "the process used {grew:.2} CPU s in a second after every client left"
+    );
+    let t0 = std::time::Instant::now();
+    let mut s = srv.send_map(r#"{"x": "twist", "y": "load", "nx": 21, "ny": 21}"#);
+    let mut answer = Vec::new();
+    s.read_to_end(&mut answer).unwrap();
+    let took = t0.elapsed().as_secs_f64();
+    assert!(
+        answer.starts_with(b"HTTP/1.1 200"),
+        "{}",
+        String::from_utf8_lossy(&answer[..answer.len().min(300)])
+    );
+    assert!(
+        took < 2.0,
+        "a 21² map took {took:.2} s after abandoned ones"
+    );
+}
+
+/// Ctrl-C stops the server within a second, even with evaluations running.
+#[test]
+fn ctrl_c_stops_the_server_within_a_second() {
+    if !cfg!(unix) {
+        return;
+    }
+    let mut srv = Server::start(&repo("studies/plant2-twist.toml"));
+    let _open: Vec<_> = (0..4)
+        .map(|i| srv.send_map(&BIG_MAP.replace("\"panel\": 7", &format!("\"panel\": {i}"))))
+        .collect();
+    std::thread::sleep(std::time::Duration::from_millis(500));
+    let t0 = std::time::Instant::now();
+    let ok = std::process::Command::new("kill")
+        .args(["-INT", &srv.child.id().to_string()])
+        .status()
+        .unwrap();
+    assert!(ok.success());
+    let status = loop {
+        if let Some(st) = srv.child.try_wait().unwrap() {
+            break st;
+        }
+        assert!(
+            t0.elapsed().as_secs_f64() < 3.0,
+            "still running 3 s after Ctrl-C"
+        );
+        std::thread::sleep(std::time::Duration::from_millis(20));
+    };
+    let took = t0.elapsed().as_secs_f64();
+    assert!(took < 1.0, "Ctrl-C took {took:.2} s");
+    assert!(status.success(), "{status:?}");
+}
