@@ -30,24 +30,6 @@ pub fn nearest<'a>(word: &str, candidates: impl IntoIterator<Item = &'a str>) ->
         .map(|(_, c)| c)
 }
 
-/// Parses an angle: `60deg`, `1.2rad`, or a bare number in radians.
-pub fn parse_angle(s: &str) -> Result<f64, String> {
-    let s = s.trim();
-    let (num, scale) = if let Some(v) = s.strip_suffix("deg") {
-        (v, std::f64::consts::PI / 180.0)
-    } else if let Some(v) = s.strip_suffix("rad") {
-        (v, 1.0)
-    } else {
-        (s, 1.0)
-    };
-    let v: f64 = num
-        .trim()
-        .parse()
-        .map_err(|_| format!("`{s}` is not an angle (examples: 60deg, 1.05rad, 1.05)"))?;
-    crate::numeric::signed(format_args!("angle `{s}`"), v).map_err(|e| e.to_string())?;
-    Ok(v * scale)
-}
-
 /// `s` as a one-line TOML basic string: `"`, `\\` and every control
 /// character escaped (`toml`'s own writer picks a multi-line string for
 /// text with a newline, which cannot stand in a comment or one line).
@@ -174,14 +156,6 @@ pub fn test_rng(mut seed: u64) -> impl FnMut() -> f64 {
 #[cfg(test)]
 mod tests {
     use super::*;
-
-    #[test]
-    fn angles_parse_with_units() {
-        assert!((parse_angle("60deg").unwrap() - std::f64::consts::FRAC_PI_3).abs() < 1e-15);
-        assert_eq!(parse_angle("1.5rad").unwrap(), 1.5);
-        assert_eq!(parse_angle("-0.5").unwrap(), -0.5);
-        assert!(parse_angle("sixty").is_err());
-    }
 
     #[test]
     fn nearest_finds_typos() {

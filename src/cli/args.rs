@@ -1,74 +1,91 @@
 //! Argument parsers shared by the subcommands: configurations, torques,
 //! number lists, shards.
 
+use crate::model::units::{parse_quantity, Kind};
 use crate::model::Network;
 use anyhow::{bail, Result};
 
-/// Parses `--q` for a network with `n` coordinates.
-pub fn parse_q(s: &str, net: &Network) -> Result<Vec<f64>> {
-    let q = crate::util::parse_list(s, crate::util::parse_angle).map_err(anyhow::Error::msg)?;
-    if q.len() != net.n() {
+/// The entries of a comma-separated list, each parsed as a value of the
+/// kind of its position (`kinds(k)`), with `n` entries expected:
+/// `--q 30deg,0.1m` for an angle and a length coordinate. A unit that does
+/// not fit the entry's kind is refused with the entry named.
+fn quantities(
+    option: &str,
+    s: &str,
+    n: usize,
+    what: &str,
+    name: &str,
+    kinds: impl Fn(usize) -> Kind,
+) -> Result<Vec<f64>> {
+    let parts: Vec<&str> = s.split(',').filter(|p| !p.trim().is_empty()).collect();
+    if parts.len() != n {
         bail!(
-            "--q has {} angles, network `{}` has {} bar angles",
-            q.len(),
-            net.name,
-            net.n()
+            "{option} has {} entries, network `{name}` has {n} {what}",
+            parts.len()
         );
     }
-    Ok(q)
+    parts
+        .iter()
+        .enumerate()
+        .map(|(k, p)| {
+            parse_quantity(p, kinds(k)).map_err(|e| anyhow::anyhow!("{option} entry {k}: {e}"))
+        })
+        .collect()
+}
+
+/// Parses `--q` for a network with `n` coordinates (bar angles: `60deg`,
+/// `1.05rad`, or radians).
+pub fn parse_q(s: &str, net: &Network) -> Result<Vec<f64>> {
+    quantities("--q", s, net.n(), "bar angles", &net.name, |_| Kind::Angle)
 }
 
 pub fn parse_tau(s: &str, net: &Network) -> Result<Vec<f64>> {
-    parse_tau_n(s, net.n(), &net.name, false)
-}
-
-/// `--tau` for a network `name` with `n` generalized forces; `zero` (all
-/// zeros) where `allow_zero`.
-pub fn parse_tau_n(s: &str, n: usize, name: &str, allow_zero: bool) -> Result<Vec<f64>> {
-    if allow_zero && s.trim() == "zero" {
-        return Ok(vec![0.0; n]);
-    }
-    let tau = parse_numbers(s)?;
-    if tau.len() != n {
-        bail!(
-            "--tau has {} entries, network `{name}` has {n} generalized forces{}",
-            tau.len(),
-            if allow_zero { " (or pass `zero`)" } else { "" }
-        );
-    }
-    Ok(tau)
+    quantities(
+        "--tau",
+        s,
+        net.n(),
+        "generalized forces (torques, Nm)",
+        &net.name,
+        |_| Kind::Torque,
+    )
 }
 
 /// Parses `--q` for a 3-D network: `home` (its home pose), `twist:<angle>`
 /// (the home pose with every free bar turned about the world z axis, as
 /// the study binding `turn_z.BAR` does: plant2's upper stage), or its `n`
-/// coordinates.
+/// coordinates, each in a unit of its kind (angles in deg or rad, a free
+/// bar's x, y, z in m).
 pub fn parse_q_spatial(s: &str, net: &crate::model::spatial::SpatialNetwork) -> Result<Vec<f64>> {
     let q = match net.pose(s) {
         Some(q) => q.map_err(|e| anyhow::anyhow!("--q: {e}"))?,
-        None => crate::util::parse_list(s.trim(), crate::util::parse_angle)
-            .map_err(anyhow::Error::msg)?,
+        None => {
+            let any = crate::model::AnyNetwork::Spatial(net.clone());
+            quantities("--q", s, net.n(), "coordinates", &net.name, |k| {
+                any.coordinate_kind(k)
+            })
+            .map_err(|e| anyhow::anyhow!("{e} (or pass `home`)"))?
+        }
     };
     net.check_q(&q)
         .map_err(|e| anyhow::anyhow!("--q: {e} (or pass `home`)"))?;
     Ok(q)
 }
 
-/// Parses `--tau` for a 3-D network: `zero` or its `n` generalized forces.
+/// Parses `--tau` for a 3-D network: `zero` or its `n` generalized forces
+/// (torques in Nm for angle coordinates, forces in N for lengths).
 pub fn parse_tau_spatial(s: &str, net: &crate::model::spatial::SpatialNetwork) -> Result<Vec<f64>> {
-    parse_tau_n(s, net.n(), &net.name, true)
-}
-
-/// A comma-separated list of finite numbers (a trailing `Nm` allowed).
-pub fn parse_numbers(s: &str) -> Result<Vec<f64>> {
-    crate::util::parse_list(s, |p| {
-        let p = p.trim().trim_end_matches("Nm");
-        let v = p
-            .parse::<f64>()
-            .map_err(|_| format!("`{p}` is not a number"))?;
-        crate::numeric::signed("--tau entry", v).map_err(|e| e.to_string())
-    })
-    .map_err(anyhow::Error::msg)
+    if s.trim() == "zero" {
+        return Ok(vec![0.0; net.n()]);
+    }
+    let any = crate::model::AnyNetwork::Spatial(net.clone());
+    quantities(
+        "--tau",
+        s,
+        net.n(),
+        "generalized forces (or pass `zero`)",
+        &net.name,
+        |k| any.force_kind(k),
+    )
 }
 
 pub fn numbers(what: &str, v: &[String]) -> Result<Vec<f64>> {

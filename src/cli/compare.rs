@@ -52,24 +52,22 @@ fn axis_toml(name: &str, spec: &str) -> Result<String> {
     let (range, steps) = rest.rsplit_once(':').ok_or_else(bad)?;
     let (lo, hi) = range.split_once("..").ok_or_else(bad)?;
     let steps: i64 = steps.trim().parse().map_err(|_| bad())?;
-    let deg = lo.trim().ends_with("deg") || hi.trim().ends_with("deg");
-    let num = |s: &str| -> Result<f64> {
-        let s = s.trim();
-        let t = s
-            .trim_end_matches("deg")
-            .trim_end_matches("rad")
-            .trim_end_matches("Nm");
-        t.parse::<f64>()
-            .map_err(|_| anyhow::anyhow!("--{name}: `{s}` is not a number"))
+    // The ends' unit suffix (`30deg`, `-40Nm`, `0.1m`) becomes the axis's
+    // unit, which the study checks against what the binding drives; bare
+    // numbers are in internal units (rad, m, N, N·m).
+    let (lo, lo_unit) = crate::model::units::split_unit(lo);
+    let (hi, hi_unit) = crate::model::units::split_unit(hi);
+    let unit = match (lo_unit, hi_unit) {
+        (None, None) => "",
+        (Some((u, _)), None) | (None, Some((u, _))) => u,
+        (Some((a, _)), Some((b, _))) if a == b => a,
+        (Some((a, _)), Some((b, _))) => {
+            bail!("--{name} `{spec}`: the ends are in different units ({a}, {b})")
+        }
     };
-    let unit = if deg {
-        "deg"
-    } else if bind.starts_with("q.") {
-        "rad"
-    } else if bind.starts_with("tau.") {
-        "Nm"
-    } else {
-        ""
+    let num = |s: &str| -> Result<f64> {
+        s.parse::<f64>()
+            .map_err(|_| anyhow::anyhow!("--{name}: `{s}` is not a number"))
     };
     let bind = crate::util::toml_string(bind.trim());
     Ok(format!(
@@ -159,10 +157,10 @@ impl CompareArgs {
             text.push_str(&format!("q = {}\n", list(q)));
         }
         if let Some(t) = &self.tau {
-            // Numbers, not the text as given: nothing typed after --tau
-            // reaches the study text but the values it names.
-            let t = super::args::parse_numbers(t)?;
-            text.push_str(&format!("tau = {t:?}\n"));
+            // One quoted string per entry (`util::toml_string`): nothing
+            // typed after --tau leaves its entry; the study reads each as a
+            // number with a unit of its kind (`3Nm`, `40N`).
+            text.push_str(&format!("tau = {}\n", list(t)));
         }
         if let Some(b) = &self.r#box {
             let h: Vec<f64> = crate::util::parse_list(b, |s| {

@@ -47,8 +47,8 @@
 //! integrator = "rk4"              # or "adaptive" (Dormand–Prince 5(4), rtol, atol, output_step, max_step)
 //! step = 1e-4                     # s
 //! hold = 0.5                      # s simulated after the reference stops
-//! initial_error = [0.0, 0.0]      # q(0) − q_d(0), in `unit`
-//! unit = "rad"
+//! initial_error = [0.0, 0.0]      # q(0) − q_d(0): angles in `unit`, lengths in m
+//! unit = "rad"                    # "rad" or "deg": the unit of angles (never of a free bar's x, y, z)
 //! ```
 
 use super::reference::Reference;
@@ -199,13 +199,6 @@ pub fn load(path: &FsPath) -> Result<SimStudy, StudyError> {
     parse(&mt::read(path)?, path)
 }
 
-fn unit_factor(u: AngleUnit) -> f64 {
-    match u {
-        AngleUnit::Rad => 1.0,
-        AngleUnit::Deg => std::f64::consts::PI / 180.0,
-    }
-}
-
 /// `StudyError::Invalid` for the study at `path` (what each step of
 /// [`parse`] reports).
 fn invalid_at(path: &str) -> impl Fn(String) -> StudyError + '_ {
@@ -276,7 +269,7 @@ pub fn parse(src: &str, origin: &FsPath) -> Result<SimStudy, StudyError> {
     let gains = controller_gains(&file.controller, &net, &p)?;
     let model = Model::new(net.clone(), &gravity, bounds).map_err(|e| invalid(e.to_string()))?;
     let plant = plant(&file.plant, file.disturbance.as_ref(), &net, &gravity, &p)?;
-    let config = sim_config(&file.simulation, net.n(), &p)?;
+    let config = sim_config(&file.simulation, &net, &p)?;
     let plot_tendons =
         crate::trajectory::study::resolve_plot_tendons(&net, file.plot_tendons.as_deref())
             .map_err(&invalid)?;
@@ -438,14 +431,8 @@ fn network_reference(
                         .into(),
                 ));
             }
-            let f = unit_factor(*unit);
             // `unit` scales angles only (not a free 3-D bar's x, y, z in m)
-            let scale = |v: &[f64]| -> Vec<f64> {
-                v.iter()
-                    .enumerate()
-                    .map(|(k, x)| if net.is_angle(k) { x * f } else { *x })
-                    .collect()
-            };
+            let scale = |v: &[f64]| unit.coordinates(&net, v);
             (
                 Reference::Sine {
                     center: scale(center),
@@ -577,10 +564,10 @@ fn disturbance_of(
     Ok(disturbance)
 }
 
-/// `[simulation]`: the integrator, hold and initial error of a robot with
-/// `n` coordinates.
-fn sim_config(sf: &SimulationFile, n: usize, p: &str) -> Result<SimConfig, StudyError> {
+/// `[simulation]`: the integrator, hold and initial error of `net`.
+fn sim_config(sf: &SimulationFile, net: &AnyNetwork, p: &str) -> Result<SimConfig, StudyError> {
     let invalid = invalid_at(p);
+    let n = net.n();
     let integrator = match sf.integrator {
         IntegratorChoice::Rk4 => {
             if sf.rtol.is_some()
@@ -611,10 +598,10 @@ fn sim_config(sf: &SimulationFile, n: usize, p: &str) -> Result<SimConfig, Study
             }
         }
     };
-    let f = unit_factor(sf.unit);
     let initial_error = match &sf.initial_error {
         None => vec![0.0; n],
-        Some(v) if v.len() == n => v.iter().map(|x| x * f).collect(),
+        // in `unit` for angles, m for lengths (it was every entry in `unit`)
+        Some(v) if v.len() == n => sf.unit.coordinates(net, v),
         Some(v) => {
             return Err(invalid(format!(
                 "simulation.initial_error lists {} values, the robot has {n} coordinates",

@@ -241,6 +241,21 @@ impl AnyNetwork {
         }
     }
 
+    /// What coordinate `k` is: an angle (rad) or a length (m) ([`Self::is_angle`]).
+    pub fn coordinate_kind(&self, k: usize) -> super::units::Kind {
+        if self.is_angle(k) {
+            super::units::Kind::Angle
+        } else {
+            super::units::Kind::Length
+        }
+    }
+
+    /// What generalized force `k` is: a torque (N·m) for an angle, a force
+    /// (N) for a length coordinate.
+    pub fn force_kind(&self, k: usize) -> super::units::Kind {
+        self.coordinate_kind(k).conjugate_force()
+    }
+
     /// The points a motion's tracking error is measured at: the tip of
     /// every planar chain (in the plane `z = 0`), both ends of every 3-D bar.
     pub fn tracking_points(&self, q: &[f64]) -> Vec<DVec3> {

@@ -492,6 +492,7 @@ impl Network {
 pub mod any;
 pub mod columns;
 pub mod params;
+pub mod units;
 
 pub use any::{AnyDynamics, AnyNetwork};
 pub mod spatial;

@@ -20,6 +20,7 @@
 //! The `_any` functions take either kind of network ([`AnyNetwork`]).
 
 use super::spatial::{Mount, SpatialNetwork, SpatialNodeAt};
+use super::units::Kind;
 use super::{Along, AnyNetwork, ModelError, Network, NodeAt, TendonKind};
 
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -297,6 +298,28 @@ impl Param {
         match net {
             AnyNetwork::Planar(n) => self.apply(n, v),
             AnyNetwork::Spatial(n) => self.apply_spatial(n, v),
+        }
+    }
+
+    /// What the parameter's value is in `net` (a node on a bar given by
+    /// `along_fraction` has a plain number as its `x`).
+    pub fn kind(self, net: &AnyNetwork) -> Kind {
+        let along = |a: &Along| match a {
+            Along::Metres(_) => Kind::Length,
+            Along::Fraction(_) => Kind::Plain,
+        };
+        match (self, net) {
+            (Param::BarMass(..) | Param::Bar3Mass(_), _) => Kind::Mass,
+            (Param::TendonYield(_) | Param::AllYields, _) => Kind::Force,
+            (Param::NodeX(i), AnyNetwork::Planar(n)) => match &n.nodes[i].at {
+                NodeAt::Bar { along: a, .. } => along(a),
+                NodeAt::Base { .. } => Kind::Length,
+            },
+            (Param::Node3(i, 0), AnyNetwork::Spatial(n)) => match &n.nodes[i].at {
+                SpatialNodeAt::Bar { along: a, .. } => along(a),
+                SpatialNodeAt::Base(_) => Kind::Length,
+            },
+            _ => Kind::Length,
         }
     }
 }

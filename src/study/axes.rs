@@ -131,14 +131,19 @@ fn axis(
         return Err(bad("duplicate axis name".into()));
     }
     let unit = a.unit.clone().unwrap_or_default();
-    let scale = match unit.as_str() {
-        "deg" => std::f64::consts::PI / 180.0,
-        "" | "rad" | "N" | "Nm" | "m" => 1.0,
-        other => {
-            return Err(bad(format!(
-                "unknown unit `{other}` (deg, rad, N, Nm, m, or none)"
-            )))
-        }
+    // The unit's own factor; whether it fits what the axis drives is
+    // checked per binding term (`bindings`).
+    let scale = if unit.is_empty() {
+        1.0
+    } else {
+        crate::model::units::Unit::parse(&unit)
+            .map(|u| u.factor())
+            .ok_or_else(|| {
+                bad(format!(
+                    "unknown unit `{unit}` ({}, or none)",
+                    crate::model::units::UNITS.map(|(w, _)| w).join(", ")
+                ))
+            })?
     };
     let values = values(a, &at, shown, &bad)?;
     let reciprocal = match a.transform.as_deref() {
@@ -150,6 +155,13 @@ fn axis(
             )))
         }
     };
+    if reciprocal && !unit.is_empty() {
+        // The written value is 1/x of what the binding drives: no unit of
+        // taut's is that.
+        return Err(bad(format!(
+            "`transform = \"reciprocal\"` values are plain numbers; remove `unit = \"{unit}\"`"
+        )));
+    }
     if reciprocal && values.contains(&0.0) {
         return Err(bad(
             "`transform = \"reciprocal\"` needs non-zero values".into()
@@ -164,6 +176,12 @@ fn axis(
     crate::numeric::signed_all(format_args!("{at}: internal value"), &internal)
         .map_err(|e| StudyError::number(shown, e))?;
     let (terms, bind, all_tau) = bindings(ai, a, &unit, &internal, networks, shown)?;
+    // An axis that moves one length coordinate is labelled by it (`top.x`,
+    // in m), not as an angle θ.
+    let (label, unit) = match (&a.label, length_coordinate(&terms, networks)) {
+        (None, Some(name)) if unit.is_empty() || unit == "m" => (Some(name), "m".to_string()),
+        _ => (a.label.clone(), unit),
+    };
     let axis = Axis {
         name: a.name.clone(),
         unit,
@@ -176,9 +194,33 @@ fn axis(
             AxisClass::Geometry
         },
         bind,
-        label: a.label.clone(),
+        label,
     };
     Ok((axis, terms))
+}
+
+/// The name of the one length coordinate every network's terms move
+/// (`q.K` alone, factor 1, the same name in each), if that is what they do.
+fn length_coordinate(terms: &[Vec<Term>], networks: &[AnyNetwork]) -> Option<String> {
+    let mut name = None;
+    for (ts, net) in terms.iter().zip(networks) {
+        let [Term {
+            target: Target::Q(k),
+            factor,
+        }] = ts.as_slice()
+        else {
+            return None;
+        };
+        if *factor != 1.0 || net.coordinate_kind(*k) != crate::model::units::Kind::Length {
+            return None;
+        }
+        let this = net.coordinate_names().swap_remove(*k);
+        if name.as_ref().is_some_and(|n| *n != this) {
+            return None;
+        }
+        name = Some(this);
+    }
+    name
 }
 
 /// The values of `a` as written: `range` with `steps`, or `values`.
@@ -283,13 +325,13 @@ fn bindings(
                 }
             };
             resolved_any = true;
-            if (unit == "deg" || unit == "rad")
-                && !matches!(target, Target::Q(_) | Target::TurnZ(_))
-            {
-                return Err(bad(format!(
-                    "unit `{unit}` only suits `q.K` and `turn_z.BAR` bindings, not `{p}`"
-                )));
-            }
+            let kind = target.kind(net);
+            crate::model::units::check_unit(unit, kind).map_err(|e| {
+                bad(format!(
+                    "unit `{unit}` does not fit `{p}` of network `{}`: {e}",
+                    net.name()
+                ))
+            })?;
             all_tau &= matches!(target, Target::Tau(_));
             ts.push(Term {
                 target,

@@ -22,10 +22,12 @@ pub struct StudyFile {
     pub dtype: Option<String>,
     /// Points per chunk (the unit of sharding and resume); default from the grid size.
     pub chunk_points: Option<u64>,
-    /// Configuration for coordinates no axis binds (radians, or strings like "60deg"); default 0.
-    pub q: Option<Vec<AngleOrNumber>>,
-    /// Torque for components no axis binds (N·m); default 0.
-    pub tau: Option<Vec<f64>>,
+    /// Configuration for coordinates no axis binds (rad or m by coordinate,
+    /// or strings with a unit of its kind: "60deg", "0.1m"); default 0.
+    pub q: Option<Vec<NumberOrText>>,
+    /// Generalized forces no axis binds (N·m for an angle coordinate, N for
+    /// a length, or strings with a unit: "3Nm", "40N"); default 0.
+    pub tau: Option<Vec<NumberOrText>>,
     /// The required torque set `T` of `worst_case` and `alpha`, `lo ≤ τ ≤ hi`
     /// around the grid's torque.
     pub torque_box: Option<TorqueBoxFile>,
@@ -75,8 +77,10 @@ pub struct CrossoverFile {
 }
 
 #[derive(Debug, Deserialize, Serialize, Clone)]
+/// A number in internal units, or text with a unit (`"30deg"`,
+/// [`crate::model::units::parse_quantity`]).
 #[serde(untagged)]
-pub enum AngleOrNumber {
+pub enum NumberOrText {
     Number(f64),
     Text(String),
 }
@@ -153,7 +157,7 @@ pub struct PlotFile {
     pub y: Option<String>,
     /// Axes held fixed: `{ network = "NAME", b = 0.5, theta = "#3" }`.
     #[serde(default)]
-    pub fix: std::collections::BTreeMap<String, AngleOrNumber>,
+    pub fix: std::collections::BTreeMap<String, NumberOrText>,
     /// Level curves in display units (percent for saturations).
     pub levels: Option<Vec<f64>>,
     pub range: Option<Vec<f64>>,
@@ -174,7 +178,7 @@ pub struct PanelFile {
     pub metric: String,
     pub vs: Option<String>,
     #[serde(default)]
-    pub fix: std::collections::BTreeMap<String, AngleOrNumber>,
+    pub fix: std::collections::BTreeMap<String, NumberOrText>,
     /// Panel title, e.g. "(a) system 1, S∞".
     pub label: Option<String>,
 }

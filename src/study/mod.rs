@@ -186,6 +186,19 @@ pub enum Target {
     TurnZ(usize),
 }
 
+impl Target {
+    /// What the target's value is in `net` (the unit of an axis bound to it
+    /// must fit this kind).
+    pub fn kind(&self, net: &AnyNetwork) -> crate::model::units::Kind {
+        match *self {
+            Target::Q(k) => net.coordinate_kind(k),
+            Target::Tau(k) => net.force_kind(k),
+            Target::TurnZ(_) => crate::model::units::Kind::Angle,
+            Target::Param(p) => p.kind(net),
+        }
+    }
+}
+
 /// One term of an axis binding: `target += factor · value` (value in internal units).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Term {

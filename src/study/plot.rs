@@ -7,7 +7,7 @@
 //! its own selections (they override the figure's `--fix`), so a difference
 //! between two networks reads `s_inf@network=A` minus `s_inf@network=B`.
 
-use super::file::{AngleOrNumber, PlotFile};
+use super::file::{NumberOrText, PlotFile};
 use super::StudyError;
 use std::path::PathBuf;
 
@@ -243,12 +243,12 @@ pub(super) fn requests(files: &[PlotFile], shown: &str) -> Result<Vec<PlotReques
     Ok(plots)
 }
 
-fn fixes(t: &std::collections::BTreeMap<String, AngleOrNumber>) -> Result<Vec<Fix>, String> {
+fn fixes(t: &std::collections::BTreeMap<String, NumberOrText>) -> Result<Vec<Fix>, String> {
     t.iter()
         .map(|(axis, v)| {
             let value = match v {
-                AngleOrNumber::Number(x) => FixValue::Value(*x),
-                AngleOrNumber::Text(s) => FixValue::parse(s)?,
+                NumberOrText::Number(x) => FixValue::Value(*x),
+                NumberOrText::Text(s) => FixValue::parse(s)?,
             };
             Ok(Fix {
                 axis: axis.clone(),

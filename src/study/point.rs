@@ -1,7 +1,7 @@
 //! The base point of a study: `q`, `tau` and the `[torque_box]` of
 //! `worst_case` and `alpha`.
 
-use super::file::{AngleOrNumber, StudyFile};
+use super::file::{NumberOrText, StudyFile};
 use super::{Metric, StudyError, TorqueBox};
 use crate::model::AnyNetwork;
 
@@ -27,7 +27,7 @@ pub(super) fn base_point(
     crate::numeric::signed_all("`q`", &q0).map_err(number)?;
     let tau0 = match &file.tau {
         None => vec![0.0; n],
-        Some(v) if v.len() == n => v.clone(),
+        Some(v) if v.len() == n => quantities("tau", v, |i| networks[0].force_kind(i), shown)?,
         Some(v) => {
             return Err(bad(format!(
                 "`tau` has {} entries, the network has {n} coordinates",
@@ -55,7 +55,8 @@ pub(super) fn base_point(
     })
 }
 
-/// `q`: numbers (rad) or angles as text; by default the home pose.
+/// `q`: numbers (rad or m, by coordinate) or text with a unit of the
+/// coordinate's kind (`30deg`, `0.1m`); by default the home pose.
 fn q0(
     file: &StudyFile,
     networks: &[AnyNetwork],
@@ -85,21 +86,31 @@ fn q0(
             }
             Ok(q)
         }
-        Some(v) if v.len() == n => v
-            .iter()
-            .enumerate()
-            .map(|(i, a)| match a {
-                AngleOrNumber::Number(x) => Ok(*x),
-                AngleOrNumber::Text(s) => {
-                    crate::util::parse_angle(s).map_err(|e| bad(format!("q[{i}]: {e}")))
-                }
-            })
-            .collect(),
+        Some(v) if v.len() == n => quantities("q", v, |i| networks[0].coordinate_kind(i), shown),
         Some(v) => Err(bad(format!(
             "`q` has {} entries, the network has {n} coordinates",
             v.len()
         ))),
     }
+}
+
+/// The entries of `what` (`q` or `tau`): numbers in internal units, or
+/// text with a unit of entry `i`'s kind (`30deg`, `0.1m`, `40N`). The
+/// networks of a study share their coordinates' kinds (they share `q`).
+fn quantities(
+    what: &str,
+    v: &[NumberOrText],
+    kind: impl Fn(usize) -> crate::model::units::Kind,
+    shown: &str,
+) -> Result<Vec<f64>, StudyError> {
+    v.iter()
+        .enumerate()
+        .map(|(i, a)| match a {
+            NumberOrText::Number(x) => Ok(*x),
+            NumberOrText::Text(s) => crate::model::units::parse_quantity(s, kind(i))
+                .map_err(|e| StudyError::invalid(shown, format!("{what}[{i}]: {e}"))),
+        })
+        .collect()
 }
 
 /// `[torque_box]`: `lo ≤ hi`, `n ≤ 24` entries each.

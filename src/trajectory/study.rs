@@ -104,6 +104,36 @@ pub enum AngleUnit {
     Deg,
 }
 
+impl AngleUnit {
+    /// The factor to radians.
+    pub fn factor(self) -> f64 {
+        match self {
+            AngleUnit::Rad => 1.0,
+            AngleUnit::Deg => std::f64::consts::PI / 180.0,
+        }
+    }
+
+    /// Coordinates of `net` as a study writes them (its angles in this
+    /// unit; its lengths — a free 3-D bar's x, y, z — in m whatever the
+    /// unit, [`AnyNetwork::coordinate_kind`]) in radians and metres. The
+    /// one place a waypoint, a sine's centre and amplitude and a
+    /// simulation's initial error are converted.
+    pub fn coordinates(self, net: &AnyNetwork, values: &[f64]) -> Vec<f64> {
+        let f = self.factor();
+        values
+            .iter()
+            .enumerate()
+            .map(|(k, v)| {
+                if k < net.n() && net.coordinate_kind(k) == crate::model::units::Kind::Angle {
+                    v * f
+                } else {
+                    *v
+                }
+            })
+            .collect()
+    }
+}
+
 #[derive(Debug, Deserialize, Clone)]
 #[serde(tag = "kind", rename_all = "kebab-case", deny_unknown_fields)]
 pub enum PathFile {
@@ -143,30 +173,16 @@ pub enum Waypoint {
 }
 
 /// The waypoints in radians and metres: numbers scaled by `unit` where they
-/// are angles ([`AnyNetwork::is_angle`]), poses resolved.
+/// are angles ([`AngleUnit::coordinates`]), poses resolved.
 pub fn waypoints(
     net: &AnyNetwork,
     waypoints: &[Waypoint],
     unit: AngleUnit,
 ) -> Result<Vec<Vec<f64>>, PathError> {
-    let f = match unit {
-        AngleUnit::Rad => 1.0,
-        AngleUnit::Deg => std::f64::consts::PI / 180.0,
-    };
     waypoints
         .iter()
         .map(|w| match w {
-            Waypoint::Coordinates(q) => Ok(q
-                .iter()
-                .enumerate()
-                .map(|(k, v)| {
-                    if k < net.n() && net.is_angle(k) {
-                        v * f
-                    } else {
-                        *v
-                    }
-                })
-                .collect()),
+            Waypoint::Coordinates(q) => Ok(unit.coordinates(net, q)),
             Waypoint::Pose(spec) => {
                 let pose = net.spatial().and_then(|s| s.pose(spec));
                 match pose {

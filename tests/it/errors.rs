@@ -75,7 +75,7 @@ fn other_variants() {
     );
     assert_eq!(
         e.to_string(),
-        "study <inline>: axes[0] (`x`): unknown unit `furlong` (deg, rad, N, Nm, m, or none)"
+        "study <inline>: axes[0] (`x`): unknown unit `furlong` (deg, rad, m, N, Nm, kg, or none)"
     );
 
     let e = Study::parse(&study("yield = -1.0"), None).unwrap_err();

@@ -710,5 +710,163 @@ fn compare_tau_cannot_add_study_lines() {
         .output()
         .unwrap();
     let err = String::from_utf8_lossy(&o.stderr);
-    assert!(!o.status.success() && err.contains("not a number"), "{err}");
+    // the whole text is one entry of `tau`, which is not a torque
+    assert!(
+        !o.status.success() && err.contains("tau[0]") && err.contains("is not a torque"),
+        "{err}"
+    );
+    assert!(!tmp.path().join("c").join("x.png").exists());
+}
+
+/// Plant 2's home pose written with a unit on every entry: its angles in
+/// degrees, a free bar's x, y, z in metres (`AnyNetwork::coordinate_kind`).
+fn plant2_home_with_units(length_unit: &str, angle_unit: &str) -> String {
+    let net = taut::model::AnyNetwork::Spatial(taut::model::spatial::plant2(100.0));
+    taut::model::spatial::plant2_home()
+        .iter()
+        .enumerate()
+        .map(|(k, v)| match net.coordinate_kind(k) {
+            taut::model::units::Kind::Angle if angle_unit == "deg" => {
+                format!("{:?}deg", v.to_degrees())
+            }
+            taut::model::units::Kind::Angle => format!("{v:?}{angle_unit}"),
+            _ => format!("{v:?}{length_unit}"),
+        })
+        .collect::<Vec<_>>()
+        .join(",")
+}
+
+#[test]
+fn a_unit_must_fit_what_it_measures_on_the_command_line() {
+    // every entry in a unit of its kind: the home pose itself
+    let home = eval_json(&["plant2", "--q", "home", "--tau", "zero"]);
+    let q = plant2_home_with_units("m", "deg");
+    let same = eval_json(&["plant2", "--q", &q, "--tau", "zero"]);
+    let s = |v: &serde_json::Value| v["s_inf"].as_f64().unwrap();
+    assert!((s(&home) - s(&same)).abs() < 1e-9, "{home} vs {same}");
+    // degrees on a free bar's x (coordinate 6, bar12.x): refused, named
+    let q = plant2_home_with_units("deg", "deg");
+    let (code, err) = code_and_err(&["eval", "plant2", "--q", &q, "--tau", "zero"]);
+    assert_eq!(code, 2, "{err}");
+    assert!(
+        err.contains("--q entry 6") && err.contains("is an angle, and this is a length"),
+        "{err}"
+    );
+    // metres on an angle
+    let q = plant2_home_with_units("m", "m");
+    let (code, err) = code_and_err(&["eval", "plant2", "--q", &q, "--tau", "zero"]);
+    assert_eq!(code, 2, "{err}");
+    assert!(
+        err.contains("--q entry 0") && err.contains("is a length, and this is an angle"),
+        "{err}"
+    );
+    // a force on a torque, a torque on a force
+    let mut tau = vec!["0"; 21];
+    tau[0] = "3N";
+    let (code, err) = code_and_err(&["eval", "plant2", "--q", "home", "--tau", &tau.join(",")]);
+    assert_eq!(code, 2, "{err}");
+    assert!(
+        err.contains("--tau entry 0") && err.contains("this is a torque"),
+        "{err}"
+    );
+    tau[0] = "0";
+    tau[8] = "3Nm";
+    let (code, err) = code_and_err(&["eval", "plant2", "--q", "home", "--tau", &tau.join(",")]);
+    assert_eq!(code, 2, "{err}");
+    assert!(
+        err.contains("--tau entry 8") && err.contains("this is a force"),
+        "{err}"
+    );
+    tau[8] = "3N";
+    let loaded = eval_json(&["plant2", "--q", "home", "--tau", &tau.join(",")]);
+    tau[8] = "3";
+    let bare = eval_json(&["plant2", "--q", "home", "--tau", &tau.join(",")]);
+    assert_eq!(s(&loaded), s(&bare));
+    // planar: degrees yes, metres no
+    let (code, err) = code_and_err(&[
+        "eval",
+        "single-link-tensegrity",
+        "--q",
+        "0.5m",
+        "--tau",
+        "1",
+    ]);
+    assert_eq!(code, 2, "{err}");
+    assert!(err.contains("this is an angle"), "{err}");
+}
+
+/// One axis `bind`/`unit` on `network`, parsed.
+fn one_axis(network: &str, bind: &str, unit: &str) -> Result<taut::study::Study, String> {
+    let text = format!(
+        "network = \"{network}\"\nmetrics = [\"s_inf\"]\nyield = 100.0\n\n[[axes]]\nname = \"a\"\nbind = \"{bind}\"\nrange = [0.0, 0.1]\nsteps = 2\nunit = \"{unit}\"\n"
+    );
+    taut::study::Study::parse(&text, None).map_err(|e| e.to_string())
+}
+
+#[test]
+fn a_study_axis_unit_must_fit_its_binding() {
+    for (network, bind, unit, kind) in [
+        ("plant2", "q.6", "deg", "a length"),
+        ("plant2", "q.6", "rad", "a length"),
+        ("plant2", "q.0", "m", "an angle"),
+        ("plant2", "tau.8", "Nm", "a force"),
+        ("plant2", "tau.8", "m", "a force"),
+        ("plant2", "tau.0", "N", "a torque"),
+        ("single-link-tensegrity", "tau.0", "m", "a torque"),
+        ("single-link-tensegrity", "tau.0", "N", "a torque"),
+        ("single-link-tensegrity", "yield", "Nm", "a force"),
+        ("plant2", "bar.bar11.length", "deg", "a length"),
+        ("plant2", "bar.bar11.mass", "m", "a mass"),
+    ] {
+        let e = one_axis(network, bind, unit).err().unwrap_or_default();
+        assert!(
+            e.contains(&format!("this is {kind}")) && e.contains(bind),
+            "{network} {bind} {unit}: {e}"
+        );
+    }
+    for (network, bind, unit) in [
+        ("plant2", "q.6", "m"),
+        ("plant2", "q.6", ""),
+        ("plant2", "q.3", "deg"),
+        ("plant2", "tau.8", "N"),
+        ("plant2", "tau.3", "Nm"),
+        ("plant2", "bar.bar11.mass", "kg"),
+        ("single-link-tensegrity", "tau.0", "Nm"),
+        ("single-link-tensegrity", "yield", "N"),
+    ] {
+        one_axis(network, bind, unit).unwrap_or_else(|e| panic!("{network} {bind} {unit}: {e}"));
+    }
+    // a length coordinate's axis is named by it, in m, not θ₇
+    let s = one_axis("plant2", "q.6", "").unwrap();
+    let axis = &s.axes[0];
+    assert_eq!(
+        (axis.label.as_deref(), axis.unit.as_str()),
+        (Some("bar12.x"), "m")
+    );
+    let s = one_axis("plant2", "q.3", "deg").unwrap();
+    assert_eq!(s.axes[0].label, None);
+    // a study's own `q` takes the units of its entries' kinds
+    let base = "network = \"plant2\"\nmetrics = [\"s_inf\"]\nyield = 100.0\n";
+    let q: Vec<String> = plant2_home_with_units("m", "deg")
+        .split(',')
+        .map(|v| format!("\"{v}\""))
+        .collect();
+    let text = format!("{base}q = [{}]\n", q.join(", "));
+    let s = taut::study::Study::parse(&text, None).unwrap();
+    let home = taut::model::spatial::plant2_home();
+    let got = &s.q0;
+    assert!(
+        got.iter().zip(&home).all(|(a, b)| (a - b).abs() < 1e-12),
+        "{got:?}"
+    );
+    let q: Vec<String> = plant2_home_with_units("deg", "deg")
+        .split(',')
+        .map(|v| format!("\"{v}\""))
+        .collect();
+    let text = format!("{base}q = [{}]\n", q.join(", "));
+    let e = taut::study::Study::parse(&text, None)
+        .err()
+        .unwrap()
+        .to_string();
+    assert!(e.contains("q[6]") && e.contains("this is a length"), "{e}");
 }

@@ -437,12 +437,13 @@ fn turn_z_and_3d_parameters_are_checked_against_the_network() {
     assert!(e.contains("did you mean"), "{e}");
     // degrees suit turns, not loads
     let e = err(base("tau.3", "deg").replace("NET", "plant2"));
-    assert!(e.contains("turn_z.BAR"), "{e}");
+    assert!(e.contains("is an angle, and this is a torque"), "{e}");
     for (bind, unit) in [
         ("turn_z.bar11", "deg"),
         ("bar.bar11.x", "m"),
         ("bar.bar12.length", "m"),
-        ("node.p122.x", "m"),
+        // p122 sits on a bar at a fraction of its length: a plain number
+        ("node.p122.x", ""),
         ("tendon.top_1.yield", "N"),
         ("yield", "N"),
     ] {
@@ -451,6 +452,8 @@ fn turn_z_and_3d_parameters_are_checked_against_the_network() {
             .replace("0.0, 1.0", "0.9, 1.0"))
         .unwrap_or_else(|e| panic!("{bind}: {e}"));
     }
+    let e = err(base("node.p122.x", "m").replace("NET", "plant2"));
+    assert!(e.contains("this is a plain number"), "{e}");
     // A free bar's pin has no pivot to move.
     let e = err(base("bar.bar12.x", "m").replace("NET", "plant2"));
     assert!(e.contains("unknown binding"), "{e}");

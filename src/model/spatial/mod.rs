@@ -291,15 +291,17 @@ impl SpatialNetwork {
             return Some(home());
         }
         let angle = spec.strip_prefix("twist:")?;
-        Some(crate::util::parse_angle(angle).and_then(|a| {
-            let mut q = home()?;
-            for b in 0..self.bars.len() {
-                if self.bars[b].mount == Mount::Free {
-                    self.turn_z(&mut q, b, a);
+        Some(
+            super::units::parse_quantity(angle, super::units::Kind::Angle).and_then(|a| {
+                let mut q = home()?;
+                for b in 0..self.bars.len() {
+                    if self.bars[b].mount == Mount::Free {
+                        self.turn_z(&mut q, b, a);
+                    }
                 }
-            }
-            Ok(q)
-        }))
+                Ok(q)
+            }),
+        )
     }
 
     pub fn find_bar(&self, name: &str) -> Option<usize> {
