@@ -757,3 +757,366 @@ fn ctrl_c_stops_the_server_within_a_second() {
     assert!(took < 1.0, "Ctrl-C took {took:.2} s");
     assert!(status.success(), "{status:?}");
 }
+
+mod http_properties {
+    //! The HTTP API under random bodies, through the router: JSON of any
+    //! shape (random keys, deep nesting, huge numbers, long lists), bodies
+    //! of the right shape with random values, bytes that are not JSON. Each
+    //! gets an answer below 500, no panic, within a bounded time and with a
+    //! bounded body. The explorer has small map limits (64 values a side,
+    //! 4096 points) so that a case that passes every check is cheap; the
+    //! default limits' worst case is `request_fields_are_capped_before_any_work`.
+    use super::*;
+    use proptest::prelude::*;
+    use serde_json::{json, Map, Value};
+    use std::sync::OnceLock;
+
+    fn small_explorer() -> Arc<AppState> {
+        let backend = Box::new(taut::engine::cpu::CpuBackend { threads: 2 });
+        let limits = Limits {
+            max_points: 4096,
+            max_side: 64,
+        };
+        let ex = Explorer::new(STUDY.into(), None, backend, 2, limits).unwrap();
+        AppState::new(ex, TOKEN.into())
+    }
+
+    /// The explorer the random bodies share (their `panel`/`seq` pairs may
+    /// make each other stale, and they run four at a time: 409 and 429 are
+    /// answers like any other below 500).
+    fn state() -> &'static Arc<AppState> {
+        static ST: OnceLock<Arc<AppState>> = OnceLock::new();
+        ST.get_or_init(small_explorer)
+    }
+
+    /// Numbers that break careless code: extremes, negative zero, subnormals,
+    /// integers past u32 and u64, fractions where integers are expected.
+    fn number() -> impl Strategy<Value = Value> {
+        prop_oneof![
+            any::<i64>().prop_map(Value::from),
+            any::<u64>().prop_map(Value::from),
+            any::<f64>()
+                .prop_filter("JSON has no NaN or inf", |v| v.is_finite())
+                .prop_map(Value::from),
+            prop::sample::select(vec![
+                0.0,
+                -0.0,
+                0.5,
+                -1.0,
+                1e308,
+                -1e308,
+                5e-324,
+                4294967296.0,
+                1.8446744073709552e19,
+                1e30,
+            ])
+            .prop_map(Value::from),
+        ]
+    }
+
+    /// Names the API knows (so random bodies hit real paths) and others.
+    fn word() -> impl Strategy<Value = String> {
+        prop_oneof![
+            prop::sample::select(vec![
+                "x", "y", "metric", "at", "nx", "ny", "levels", "panel", "seq", "index", "value",
+                "plane", "draw", "theta", "tau", "fy", "network", "s_inf", "s_ls", "margin", "",
+            ])
+            .prop_map(String::from),
+            "[a-zA-Z_.]{1,12}",
+            "\\PC{0,8}",
+        ]
+    }
+
+    fn leaf() -> impl Strategy<Value = Value> {
+        prop_oneof![
+            Just(Value::Null),
+            any::<bool>().prop_map(Value::from),
+            number(),
+            word().prop_map(Value::from),
+        ]
+    }
+
+    /// Any JSON value up to 8 levels deep.
+    fn any_json() -> impl Strategy<Value = Value> {
+        leaf().prop_recursive(8, 128, 8, |inner| {
+            prop_oneof![
+                prop::collection::vec(inner.clone(), 0..8).prop_map(Value::Array),
+                prop::collection::vec((word(), inner), 0..8)
+                    .prop_map(|kv| Value::Object(kv.into_iter().collect::<Map<_, _>>())),
+            ]
+        })
+    }
+
+    /// Mostly a value of the right type and range (so that cases reach the
+    /// evaluation), sometimes anything.
+    fn mostly(valid: impl Strategy<Value = Value> + 'static) -> BoxedStrategy<Value> {
+        prop_oneof![14 => valid, 1 => number(), 1 => any_json()].boxed()
+    }
+
+    fn axis() -> BoxedStrategy<Value> {
+        mostly(prop::sample::select(vec!["theta", "tau", "fy", "network"]).prop_map(Value::from))
+    }
+
+    fn held() -> impl Strategy<Value = Value> {
+        let at = mostly(prop_oneof![
+            (0u64..4).prop_map(|i| json!({ "index": i })),
+            any::<u64>().prop_map(|i| json!({ "index": i })),
+            (-200.0f64..200.0).prop_map(|v| json!({ "value": v })),
+            number().prop_map(|v| json!({ "value": v })),
+        ]);
+        let name = prop_oneof![
+            6 => prop::sample::select(vec!["theta", "tau", "fy", "network"]).prop_map(String::from),
+            1 => word(),
+        ];
+        prop::collection::vec((name, at), 0..5)
+            .prop_map(|kv| Value::Object(kv.into_iter().collect()))
+    }
+
+    fn size() -> BoxedStrategy<Value> {
+        mostly(prop_oneof![
+            (0u64..80).prop_map(Value::from),
+            (0u64..100_000).prop_map(Value::from)
+        ])
+    }
+
+    /// A map (or export) request of the right shape, random values, fields
+    /// left out at random.
+    fn map_body() -> impl Strategy<Value = Value> {
+        (
+            (
+                axis(),
+                axis(),
+                prop::option::of(mostly(
+                    prop::sample::select(vec!["s_inf", "s_ls", "margin"]).prop_map(Value::from),
+                )),
+                prop::option::of(held()),
+            ),
+            (prop::option::of(size()), prop::option::of(size())),
+            prop::option::of(mostly(prop_oneof![
+                prop::collection::vec(-0.5f64..2.0, 0..6).prop_map(|v| Value::from(v)),
+                prop::collection::vec(number(), 0..40).prop_map(Value::Array),
+                prop::collection::vec(number(), 0..2000).prop_map(Value::Array),
+            ])),
+            (
+                prop::option::of(mostly((0u64..1100).prop_map(Value::from))),
+                prop::option::of(mostly(any::<u64>().prop_map(Value::from))),
+            ),
+        )
+            .prop_map(|((x, y, metric, at), (nx, ny), levels, (panel, seq))| {
+                let mut m = Map::new();
+                m.insert("x".into(), x);
+                m.insert("y".into(), y);
+                for (k, v) in [
+                    ("metric", metric),
+                    ("at", at),
+                    ("nx", nx),
+                    ("ny", ny),
+                    ("levels", levels),
+                    ("panel", panel),
+                    ("seq", seq),
+                ] {
+                    if let Some(v) = v {
+                        m.insert(k.into(), v);
+                    }
+                }
+                Value::Object(m)
+            })
+    }
+
+    fn point_body() -> impl Strategy<Value = Value> {
+        (
+            prop::option::of(held()),
+            prop::option::of(mostly(prop_oneof![
+                (0u64..3, 0u64..3).prop_map(|(i, j)| json!([i, j])),
+                prop::collection::vec(number(), 0..4).prop_map(Value::Array),
+            ])),
+            prop::option::of(mostly(prop_oneof![
+                (1u64..900, 1u64..900).prop_map(|(w, h)| json!([w, h])),
+                (number(), number()).prop_map(|(w, h)| json!([w, h])),
+            ])),
+        )
+            .prop_map(|(at, plane, draw)| {
+                let mut m = Map::new();
+                for (k, v) in [("at", at), ("plane", plane), ("draw", draw)] {
+                    if let Some(v) = v {
+                        m.insert(k.into(), v);
+                    }
+                }
+                Value::Object(m)
+            })
+    }
+
+    /// A map request every field of which is valid: two distinct map axes,
+    /// sizes within the limits, held values on or off the grid, any finite
+    /// levels (a network axis takes no resolution: it has its networks).
+    /// Every one must be answered 200 (so the evaluation itself,
+    /// not only the checks before it, meets random input).
+    fn valid_map_body() -> impl Strategy<Value = Value> {
+        let axes = ["theta", "tau", "fy", "network"];
+        (
+            (0usize..4, 1usize..4),
+            prop::sample::select(vec!["s_inf", "s_ls", "margin"]),
+            (2usize..=64, 2usize..=64),
+            prop::collection::vec(-0.5f64..2.0, 0..6),
+            (0u64..3, 30.0f64..150.0, -40.0f64..40.0, 0u64..2),
+            any::<bool>(),
+        )
+            .prop_map(
+                move |((i, d), metric, (nx, ny), levels, (fi, th, ta, ni), on_grid)| {
+                    let (x, y) = (axes[i], axes[(i + d) % 4]);
+                    let held = [
+                        (
+                            "theta",
+                            if on_grid {
+                                json!({ "index": 30 })
+                            } else {
+                                json!({ "value": th })
+                            },
+                        ),
+                        (
+                            "tau",
+                            if on_grid {
+                                json!({ "index": 0 })
+                            } else {
+                                json!({ "value": ta })
+                            },
+                        ),
+                        ("fy", json!({ "index": fi })),
+                        ("network", json!({ "index": ni })),
+                    ];
+                    let at: Map<String, Value> = held
+                        .into_iter()
+                        .filter(|(k, _)| *k != x && *k != y)
+                        .map(|(k, v)| (k.to_string(), v))
+                        .collect();
+                    let mut body =
+                        json!({ "x": x, "y": y, "metric": metric, "at": at, "levels": levels });
+                    // a network axis has its own values, no resolution
+                    for (k, axis, n) in [("nx", x, nx), ("ny", y, ny)] {
+                        if axis != "network" {
+                            body[k] = n.into();
+                        }
+                    }
+                    body
+                },
+            )
+    }
+
+    /// One raw request; its status, body length and time.
+    fn send(uri: &str, content_type: &str, body: Vec<u8>) -> (StatusCode, usize, f64) {
+        let req = Request::builder()
+            .method("POST")
+            .uri(uri)
+            .header("x-taut-token", TOKEN)
+            .header("content-type", content_type)
+            .body(Body::from(body))
+            .unwrap();
+        let t0 = std::time::Instant::now();
+        let (status, len) = rt().block_on(async {
+            let r = router(state().clone()).oneshot(req).await.unwrap();
+            let status = r.status();
+            let body = r.into_body().collect().await.unwrap().to_bytes();
+            (status, body.len())
+        });
+        (status, len, t0.elapsed().as_secs_f64())
+    }
+
+    /// Under 500, at most 2 s, at most 1 MiB back (the largest map the
+    /// limits allow is 4096 values plus its head and level curves).
+    fn check(uri: &str, content_type: &str, body: Vec<u8>) -> Result<(), TestCaseError> {
+        let shown = String::from_utf8_lossy(&body[..body.len().min(300)]).into_owned();
+        let (status, len, secs) = send(uri, content_type, body);
+        prop_assert!(status.as_u16() < 500, "{uri} {shown}: {status}");
+        prop_assert!(secs < 2.0, "{uri} {shown}: {secs:.2} s");
+        prop_assert!(len < 1 << 20, "{uri} {shown}: {len} bytes");
+        Ok(())
+    }
+
+    const ENDPOINTS: [&str; 3] = ["/api/map", "/api/point", "/api/export"];
+
+    proptest! {
+        #![proptest_config(ProptestConfig { cases: 96, failure_persistence: None, ..ProptestConfig::default() })]
+
+        #[test]
+        fn any_json_body_is_answered_below_500(body in any_json(), e in 0usize..3) {
+            check(ENDPOINTS[e], "application/json", body.to_string().into_bytes())?;
+        }
+
+        #[test]
+        fn map_shaped_bodies_are_answered_below_500(body in map_body(), export in any::<bool>()) {
+            let uri = if export { "/api/export" } else { "/api/map" };
+            check(uri, "application/json", body.to_string().into_bytes())?;
+        }
+
+        #[test]
+        fn valid_map_bodies_are_answered_200(body in valid_map_body(), export in any::<bool>()) {
+            let uri = if export { "/api/export" } else { "/api/map" };
+            // its own explorer, one request at a time, each with a newer `seq`
+            static ST: OnceLock<Arc<AppState>> = OnceLock::new();
+            static SEQ: std::sync::atomic::AtomicU64 = std::sync::atomic::AtomicU64::new(1);
+            let st = ST.get_or_init(small_explorer).clone();
+            let mut body = body;
+            body["seq"] = SEQ.fetch_add(1, std::sync::atomic::Ordering::Relaxed).into();
+            let text = body.to_string();
+            let t0 = std::time::Instant::now();
+            let (status, answer) = rt().block_on(call(&st, "POST", uri, Some(body), Some(TOKEN)));
+            let (len, secs) = (answer.len(), t0.elapsed().as_secs_f64());
+            prop_assert_eq!(status, StatusCode::OK, "{} {}: {}", uri, text, String::from_utf8_lossy(&answer));
+            prop_assert!(secs < 2.0, "{uri} {text}: {secs:.2} s");
+            prop_assert!(len < 1 << 20, "{uri} {text}: {len} bytes");
+        }
+
+        #[test]
+        fn point_shaped_bodies_are_answered_below_500(body in point_body()) {
+            check("/api/point", "application/json", body.to_string().into_bytes())?;
+        }
+
+        #[test]
+        fn bytes_that_are_not_json_are_answered_below_500(
+            body in prop::collection::vec(any::<u8>(), 0..512),
+            e in 0usize..3,
+            ct in prop::sample::select(vec!["application/json", "text/plain", ""]),
+        ) {
+            check(ENDPOINTS[e], ct, body)?;
+        }
+    }
+
+    /// Nesting far past serde_json's recursion limit, lists as long as the
+    /// body limit allows, and a body past it: 4xx, quickly.
+    #[test]
+    fn deep_and_long_bodies_are_refused_quickly() {
+        let deep = |d: usize| format!("{}{}", "[".repeat(d), "]".repeat(d));
+        let cases: Vec<(String, &str)> = vec![
+            (deep(20_000), "deep array"),
+            (
+                format!("{{\"x\":{}", "{\"a\":".repeat(10_000)) + &"}".repeat(10_001),
+                "deep object",
+            ),
+            (
+                format!(
+                    "{{\"x\":\"theta\",\"y\":\"tau\",\"levels\":[{}]}}",
+                    vec!["1e308"; 10_000].join(",")
+                ),
+                "10 000 levels",
+            ),
+            (
+                format!(
+                    "{{\"x\":\"theta\",\"y\":\"tau\",\"nx\":{}}}",
+                    "9".repeat(5000)
+                ),
+                "a 5000-digit number",
+            ),
+            ("[".repeat(1 << 20), "a body past the limit"),
+        ];
+        for (body, what) in cases {
+            for uri in ENDPOINTS {
+                let (status, len, secs) = send(uri, "application/json", body.clone().into_bytes());
+                assert!(status.is_client_error(), "{uri} {what}: {status}");
+                assert!(
+                    secs < 1.0 && len < 4096,
+                    "{uri} {what}: {secs:.2} s, {len} bytes"
+                );
+            }
+        }
+    }
+}
