@@ -11,7 +11,7 @@ set -euo pipefail
 cd "$(dirname "$0")/.."
 start=$(date +%s)
 export PIP_DISABLE_PIP_VERSION_CHECK=1
-python3 -m pip install -q numpy scipy pytest xarray matplotlib
+python3 -m pip install -q numpy scipy pytest xarray matplotlib hypothesis
 python3 -m pip install -q ./python
 python3 -m pytest -q python/tests
 echo "python/ci.sh: passed in $(( $(date +%s) - start )) s"

@@ -16,6 +16,8 @@ use pyo3::types::PyDict;
 use rayon::prelude::*;
 use std::error::Error as StdError;
 use std::path::PathBuf;
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::time::Duration;
 use taut::model::AnyNetwork;
 use taut::saturation::{self, Infeasible, Prepared};
 
@@ -109,6 +111,12 @@ const OUT_OF_RANGE: i8 = 1;
 const INVALID_INPUT: i8 = 2;
 const SOLVER_FAILED: i8 = 3;
 const OTHER: i8 = 4;
+const BEYOND_RANGE: i8 = 5;
+
+/// Largest `n` (generalized forces) and `m` (tendons) of `saturation`: a
+/// point's work arrays are `n × n` and `m × m`, its cost cubic in them.
+const MAX_N: usize = 4096;
+const MAX_M: usize = 4096;
 
 fn reason_of(why: &Infeasible) -> i8 {
     match why {
@@ -119,10 +127,82 @@ fn reason_of(why: &Infeasible) -> i8 {
     }
 }
 
+/// `2^e` for a normal exponent (`-1022 ≤ e ≤ 1023`).
+fn pow2(e: i32) -> f64 {
+    debug_assert!((-1022..=1023).contains(&e));
+    f64::from_bits(((e + 1023) as u64) << 52)
+}
+
+/// The exponent `e` of `x` (finite, ≠ 0): `2^e ≤ |x| < 2^(e+1)`, subnormals
+/// included (C's `frexp` exponent minus one).
+fn exponent(x: f64) -> i32 {
+    let biased = ((x.to_bits() >> 52) & 0x7ff) as i32;
+    if biased == 0 {
+        // subnormal: 2^64 x is normal and exact
+        return exponent(x * pow2(64)) - 64;
+    }
+    biased - 1023
+}
+
+/// `x · 2^k` rounded once (C's `scalbn`, as musl computes it: the steps
+/// before the last are exact, so a subnormal result is rounded once).
+fn scalbn(mut x: f64, mut k: i32) -> f64 {
+    if k > 1023 {
+        x *= pow2(1023);
+        k -= 1023;
+        if k > 1023 {
+            x *= pow2(1023);
+            k -= 1023;
+            k = k.min(1023);
+        }
+    } else if k < -1022 {
+        // 2^-969 = 2^-1022 · 2^53: keeps the intermediate normal
+        x *= pow2(-969);
+        k += 969;
+        if k < -1022 {
+            x *= pow2(-969);
+            k += 969;
+            k = k.max(-1022);
+        }
+    }
+    x * pow2(k)
+}
+
 /// Points per rayon task.
 const BLOCK: usize = 256;
 
+/// A worker's buffers for one point: `G` column-major, `τ` and the yields,
+/// each normalised ([`point`]).
+struct Scratch {
+    gcol: Vec<f64>,
+    tau: Vec<f64>,
+    fy: Vec<f64>,
+}
+
+impl Scratch {
+    fn new(n: usize, m: usize) -> Scratch {
+        Scratch {
+            gcol: vec![0.0; n * m],
+            tau: vec![0.0; n],
+            fy: vec![0.0; m],
+        }
+    }
+}
+
 /// The values of one point into its slots (NaN where there is none).
+///
+/// The point is first normalised by exact powers of two: `G` by `2^-e_G`
+/// and the yields by `2^-e_f` (`e_G`, `e_f` the exponents of the largest
+/// `|G|` and yield, so both come to `[1, 2)`), `τ` by `2^-(e_G + e_f)`.
+/// `S∞` and `S₂` are invariant under that scaling (`G t = τ` ⇔
+/// `(cG) t = cτ`, and `t ↦ ct` maps the problem of `(τ, f_y)` onto that of
+/// `(cτ, c f_y)`), the tensions scale back by `2^e_f`; and since the scaling
+/// is exact, a problem scaled by a power of two gives the same bits. The
+/// normalised point then passes the command line's number guard
+/// (`taut::numeric`): every yield ≥ `MIN_POSITIVE` (1e-12 of the largest)
+/// and `|τ| ≤ MAX_MAGNITUDE` (1e12 · max|G| · max f_y, to within a factor
+/// of 4), else [`BEYOND_RANGE`]; so are values that overflow on the way
+/// back. Never a value out of range flagged ok.
 #[allow(clippy::too_many_arguments)]
 fn point(
     g_row_major: &[f64],
@@ -131,60 +211,136 @@ fn point(
     n: usize,
     m: usize,
     want: (bool, bool, bool),
-    gcol: &mut [f64],
+    scratch: &mut Scratch,
     out: (&mut f64, &mut f64, &mut [f64], &mut [f64]),
 ) -> i8 {
     let (s_inf, s_ls, t_inf, t_ls) = out;
-    *s_inf = f64::NAN;
-    *s_ls = f64::NAN;
     let (want_inf, want_ls, tensions) = want;
-    if tensions {
+    let clear = |s_inf: &mut f64, s_ls: &mut f64, t_inf: &mut [f64], t_ls: &mut [f64]| {
+        *s_inf = f64::NAN;
+        *s_ls = f64::NAN;
         t_inf.fill(f64::NAN);
         t_ls.fill(f64::NAN);
-    }
+    };
+    clear(s_inf, s_ls, t_inf, t_ls);
     let finite = g_row_major.iter().chain(tau).all(|v| v.is_finite())
         && fy.iter().all(|f| f.is_finite() && *f > 0.0);
     if !finite {
         return INVALID_INPUT;
     }
+    let g_max = g_row_major.iter().fold(0.0f64, |a, v| a.max(v.abs()));
+    let e_g = if g_max > 0.0 { exponent(g_max) } else { 0 };
+    let e_f = exponent(fy.iter().copied().fold(0.0f64, f64::max));
+    let Scratch {
+        gcol,
+        tau: tau_n,
+        fy: fy_n,
+    } = scratch;
     for i in 0..n {
         for j in 0..m {
-            gcol[j * n + i] = g_row_major[i * m + j];
+            gcol[j * n + i] = scalbn(g_row_major[i * m + j], -e_g);
         }
     }
-    if tensions {
+    for (t, v) in tau_n.iter_mut().zip(tau) {
+        *t = scalbn(*v, -(e_g + e_f));
+    }
+    for (f, v) in fy_n.iter_mut().zip(fy) {
+        *f = scalbn(*v, -e_f);
+    }
+    let (tau, fy) = (&tau_n[..], &fy_n[..]);
+    if !tau.iter().all(|t| t.abs() <= taut::numeric::MAX_MAGNITUDE)
+        || fy.iter().any(|f| *f < taut::numeric::MIN_POSITIVE)
+    {
+        return BEYOND_RANGE;
+    }
+    let reason = if tensions {
         let g = nalgebra::DMatrix::from_column_slice(n, m, gcol);
-        return match saturation::evaluate(&g, fy, tau) {
+        match saturation::evaluate(&g, fy, tau) {
             Ok(e) => {
                 *s_inf = e.s_inf;
                 *s_ls = e.s_ls;
-                t_inf.copy_from_slice(&e.t_inf);
-                t_ls.copy_from_slice(&e.t_ls);
+                for (o, t) in t_inf.iter_mut().zip(&e.t_inf) {
+                    *o = scalbn(*t, e_f);
+                }
+                for (o, t) in t_ls.iter_mut().zip(&e.t_ls) {
+                    *o = scalbn(*t, e_f);
+                }
                 OK
             }
             Err(why) => reason_of(&why),
-        };
-    }
-    let p = Prepared::from_col_major(gcol, n, m, fy);
-    if let Err(why) = p.check_range(tau) {
-        return reason_of(&why);
-    }
-    if want_ls {
-        match p.s_ls(tau) {
-            Ok(v) => *s_ls = v,
-            Err(why) => return reason_of(&why),
         }
-    }
-    if want_inf {
-        match p.s_inf(tau) {
-            Ok(v) => *s_inf = v,
-            Err(why) => {
-                *s_ls = f64::NAN;
-                return reason_of(&why);
+    } else {
+        let p = Prepared::from_col_major(gcol, n, m, fy);
+        let mut r = p.check_range(tau).err().map(|why| reason_of(&why));
+        if r.is_none() && want_ls {
+            match p.s_ls(tau) {
+                Ok(v) => *s_ls = v,
+                Err(why) => r = Some(reason_of(&why)),
             }
         }
+        if r.is_none() && want_inf {
+            match p.s_inf(tau) {
+                Ok(v) => *s_inf = v,
+                Err(why) => r = Some(reason_of(&why)),
+            }
+        }
+        r.unwrap_or(OK)
+    };
+    if reason != OK {
+        clear(s_inf, s_ls, t_inf, t_ls);
+        return reason;
+    }
+    let finite = [(want_inf || tensions, *s_inf), (want_ls || tensions, *s_ls)]
+        .iter()
+        .all(|&(w, v)| !w || v.is_finite())
+        && t_inf.iter().chain(t_ls.iter()).all(|t| t.is_finite());
+    if !finite {
+        clear(s_inf, s_ls, t_inf, t_ls);
+        return BEYOND_RANGE;
     }
     OK
+}
+
+/// How often a waiting call checks for signals (Ctrl-C).
+const POLL: Duration = Duration::from_millis(25);
+
+/// Runs `work` on a scoped thread with the GIL released while this thread
+/// waits for it, checking for signals (`PyErr_CheckSignals`) every
+/// [`POLL`]. When a signal handler raises (Ctrl-C: `KeyboardInterrupt`),
+/// `cancel` is set, the worker is joined (it checks `cancel` between
+/// pieces of its work and stops) and the handler's exception is returned.
+/// A panic of the worker is resumed here (pyo3 turns it into
+/// `PanicException`).
+fn interruptible<T: Send>(
+    py: Python<'_>,
+    cancel: &AtomicBool,
+    work: impl FnOnce() -> PyResult<T> + Send,
+) -> PyResult<T> {
+    py.allow_threads(|| {
+        let (done, wait) = std::sync::mpsc::channel::<()>();
+        std::thread::scope(|s| {
+            let worker = s.spawn(move || {
+                // dropped when the work ends, however it ends: wakes `wait`
+                let _done = done;
+                work()
+            });
+            let mut interrupt = None;
+            while let Err(std::sync::mpsc::RecvTimeoutError::Timeout) = wait.recv_timeout(POLL) {
+                if let Err(e) = Python::with_gil(|py| py.check_signals()) {
+                    cancel.store(true, Ordering::Relaxed);
+                    interrupt = Some(e);
+                    break;
+                }
+            }
+            let result = worker
+                .join()
+                .unwrap_or_else(|panic| std::panic::resume_unwind(panic));
+            match interrupt {
+                Some(e) => Err(e),
+                None => result,
+            }
+        })
+    })
 }
 
 /// The batch behind `taut.saturation`: `g` (Ng, n, m), `tau` (Nt, n),
@@ -209,6 +365,11 @@ fn saturation_batch<'py>(
             "G must have shape (..., n, m) with n, m ≥ 1; got (..., {n}, {m})"
         )));
     }
+    if n > MAX_N || m > MAX_M {
+        return Err(PyValueError::new_err(format!(
+            "G has shape (..., {n}, {m}): taut.saturation takes n ≤ {MAX_N} and m ≤ {MAX_M}"
+        )));
+    }
     if tn != n {
         return Err(PyValueError::new_err(format!(
             "tau must have shape (..., {n}) for G of shape (..., {n}, {m}); got (..., {tn})"
@@ -229,13 +390,18 @@ fn saturation_batch<'py>(
     }
     let (gs, ts, fs) = (g.as_slice()?, tau.as_slice()?, fy.as_slice()?);
     let width = if tensions { m } else { 1 };
+    // The outputs are 2·(1 + width) values a point, a few times the inputs
+    // (which exist); `taut.saturation` has checked the total against the
+    // memory before converting anything.
     let mut out_inf = vec![f64::NAN; total];
     let mut out_ls = vec![f64::NAN; total];
     let mut out_tinf = vec![f64::NAN; total * width];
     let mut out_tls = vec![f64::NAN; total * width];
     let mut reason = vec![OK; total];
     let want = (s_inf, s_ls, tensions);
-    py.allow_threads(|| {
+    let cancel = AtomicBool::new(false);
+    let stop = &cancel;
+    interruptible(py, &cancel, || {
         out_inf
             .par_chunks_mut(BLOCK)
             .zip(out_ls.par_chunks_mut(BLOCK))
@@ -244,8 +410,13 @@ fn saturation_batch<'py>(
             .zip(reason.par_chunks_mut(BLOCK))
             .enumerate()
             .for_each(|(b, ((((si, sl), ti), tl), rs))| {
-                let mut gcol = vec![0.0; n * m];
+                let mut scratch = Scratch::new(n, m);
                 for (k, r) in rs.iter_mut().enumerate() {
+                    // a point can take long (8 × 16: ~50 ms); the batch is
+                    // abandoned on Ctrl-C, its outputs never returned
+                    if stop.load(Ordering::Relaxed) {
+                        return;
+                    }
                     let p = b * BLOCK + k;
                     let (ip, it, iff) = (
                         if ng == 1 { 0 } else { p },
@@ -265,12 +436,13 @@ fn saturation_batch<'py>(
                         n,
                         m,
                         want,
-                        &mut gcol,
+                        &mut scratch,
                         (&mut si[k], &mut sl[k], ti, tl),
                     );
                 }
             });
-    });
+        Ok(())
+    })?;
     let d = PyDict::new(py);
     if s_inf {
         d.set_item("s_inf", out_inf.into_pyarray(py))?;
@@ -297,35 +469,52 @@ struct Network {
     net: AnyNetwork,
 }
 
+/// `v` (a sequence of numbers) as a vector, its length checked against
+/// `want` before anything is allocated (a broadcast array of 2³¹ entries
+/// is refused, not copied); `wrong` is the error of another length.
+fn vector_of(
+    v: &Bound<'_, PyAny>,
+    want: usize,
+    wrong: impl FnOnce(usize) -> PyErr,
+) -> PyResult<Vec<f64>> {
+    let len = v.len()?;
+    if len != want {
+        return Err(wrong(len));
+    }
+    v.extract()
+}
+
 impl Network {
     /// `q`, or the network's default configuration, checked.
-    fn config(&self, q: Option<Vec<f64>>) -> PyResult<Vec<f64>> {
-        let q = q.unwrap_or_else(|| self.net.default_q());
+    fn config(&self, q: Option<&Bound<'_, PyAny>>) -> PyResult<Vec<f64>> {
+        let want = self.net.n();
+        let q = match q {
+            None => self.net.default_q(),
+            Some(q) => vector_of(q, want, |got| {
+                to_py(taut::model::ModelError::ConfigurationLength {
+                    network: self.net.name().to_string(),
+                    got,
+                    want,
+                })
+            })?,
+        };
         match &self.net {
             AnyNetwork::Spatial(s) => s.check_q(&q).map_err(to_py)?,
-            AnyNetwork::Planar(p) => {
-                if q.len() != p.n() {
-                    return Err(to_py(taut::model::ModelError::ConfigurationLength {
-                        network: p.name.clone(),
-                        got: q.len(),
-                        want: p.n(),
-                    }));
-                }
-                taut::numeric::signed_all("configuration", &q).map_err(to_py)?;
+            AnyNetwork::Planar(_) => {
+                taut::numeric::signed_all("configuration", &q).map_err(to_py)?
             }
         }
         Ok(q)
     }
 
-    fn torque(&self, tau: Vec<f64>) -> PyResult<Vec<f64>> {
-        if tau.len() != self.net.n() {
-            return Err(PyValueError::new_err(format!(
-                "tau has {} entries, network `{}` has {} generalized forces",
-                tau.len(),
+    fn torque(&self, tau: &Bound<'_, PyAny>) -> PyResult<Vec<f64>> {
+        let tau = vector_of(tau, self.net.n(), |got| {
+            PyValueError::new_err(format!(
+                "tau has {got} entries, network `{}` has {} generalized forces",
                 self.net.name(),
                 self.net.n()
-            )));
-        }
+            ))
+        })?;
         taut::numeric::signed_all("tau", &tau).map_err(to_py)?;
         Ok(tau)
     }
@@ -370,6 +559,23 @@ impl Network {
     fn coordinates(&self) -> Vec<String> {
         self.net.coordinate_names()
     }
+    /// The unit of each coordinate of `q`: `"rad"` for an angle, `"m"` for
+    /// a length (a free bar's x, y, z). Python takes and returns SI values;
+    /// these say which SI unit each entry is in.
+    #[getter]
+    fn coordinate_units(&self) -> Vec<&'static str> {
+        (0..self.net.n())
+            .map(|k| self.net.coordinate_kind(k).si())
+            .collect()
+    }
+    /// The unit of each generalized force of `tau`: `"Nm"` (a torque, on an
+    /// angle) or `"N"` (a force, on a length).
+    #[getter]
+    fn force_units(&self) -> Vec<&'static str> {
+        (0..self.net.n())
+            .map(|k| self.net.force_kind(k).si())
+            .collect()
+    }
     /// The yield force of each tendon (N), shape `(m,)`.
     #[getter]
     fn yields<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
@@ -395,9 +601,9 @@ impl Network {
     fn coupling<'py>(
         &self,
         py: Python<'py>,
-        q: Option<Vec<f64>>,
+        q: Option<Bound<'py, PyAny>>,
     ) -> PyResult<Bound<'py, PyArray2<f64>>> {
-        let q = self.config(q)?;
+        let q = self.config(q.as_ref())?;
         let g = self
             .net
             .coupling(&q)
@@ -412,12 +618,12 @@ impl Network {
     #[pyo3(signature = (q, tau, fy = None))]
     fn evaluate_json(
         &self,
-        q: Option<Vec<f64>>,
-        tau: Vec<f64>,
+        q: Option<Bound<'_, PyAny>>,
+        tau: Bound<'_, PyAny>,
         fy: Option<f64>,
     ) -> PyResult<String> {
-        let q = self.config(q)?;
-        let tau = self.torque(tau)?;
+        let q = self.config(q.as_ref())?;
+        let tau = self.torque(&tau)?;
         let mut net = self.net.clone();
         if let Some(fy) = fy {
             taut::numeric::positive("fy", fy).map_err(to_py)?;
@@ -433,8 +639,8 @@ impl Network {
     fn draw(
         &self,
         py: Python<'_>,
-        q: Option<Vec<f64>>,
-        tau: Option<Vec<f64>>,
+        q: Option<Bound<'_, PyAny>>,
+        tau: Option<Bound<'_, PyAny>>,
         path: Option<PathBuf>,
         width: u32,
         height: u32,
@@ -444,8 +650,8 @@ impl Network {
                 "draw needs path= (a .png or .svg file to write)",
             ));
         };
-        let q = self.config(q)?;
-        let tau = tau.map(|t| self.torque(t)).transpose()?;
+        let q = self.config(q.as_ref())?;
+        let tau = tau.map(|t| self.torque(&t)).transpose()?;
         taut::plot::check_size(width, height).map_err(to_py)?;
         let d = py
             .allow_threads(|| match &self.net {
@@ -532,7 +738,11 @@ fn run(
         return Err(PyValueError::new_err("threads must be ≥ 1"));
     }
     let quiet = !progress;
-    py.allow_threads(|| -> PyResult<bool> {
+    // Ctrl-C sets `cancel`: the run stops before its next chunk and leaves
+    // a directory that `resume=True` completes (`run_study_cancellable`).
+    let cancel = AtomicBool::new(false);
+    let stop = &cancel;
+    interruptible(py, &cancel, move || -> PyResult<bool> {
         let label = study.display().to_string();
         let study = taut::study::Study::load(&study).map_err(to_py)?;
         taut::plot::check_study(&study)
@@ -550,10 +760,16 @@ fn run(
             max_points,
             threads: Some(threads),
         };
-        let s = taut::run::run_study(&study, be.as_ref(), &opts).map_err(to_py)?;
+        let s = taut::run::run_study_cancellable(&study, be.as_ref(), &opts, Some(stop))
+            .map_err(to_py)?;
         let Some(m) = &s.manifest else {
             return Ok(false);
         };
+        if stop.load(Ordering::Relaxed) {
+            // the caller has its KeyboardInterrupt; the figures can wait
+            // for `resume=True`
+            return Ok(true);
+        }
         taut::cli::draw_outputs(&study, &out, m, quiet).map_err(|e| {
             let e = anyhow_py(e);
             Python::with_gil(|py| {
@@ -590,6 +806,8 @@ fn version() -> &'static str {
 fn _native(m: &Bound<'_, PyModule>) -> PyResult<()> {
     taut::engine::gpu::quiet_display_probing();
     m.add("TautError", m.py().get_type::<TautError>())?;
+    m.add("MAX_N", MAX_N)?;
+    m.add("MAX_M", MAX_M)?;
     m.add_class::<Network>()?;
     m.add_function(wrap_pyfunction!(saturation_batch, m)?)?;
     m.add_function(wrap_pyfunction!(network, m)?)?;

@@ -21,6 +21,7 @@ Errors: bad input raises ``ValueError``, file system failures ``OSError``
 from __future__ import annotations
 
 import json
+import math
 import os
 from pathlib import Path
 from typing import Any, Iterable, Mapping, Optional, Sequence, Tuple, Union
@@ -34,6 +35,8 @@ __all__ = [
     "Network",
     "TautError",
     "REASONS",
+    "MAX_N",
+    "MAX_M",
     "builtins",
     "evaluate",
     "load",
@@ -53,7 +56,16 @@ REASONS: Mapping[int, str] = {
     2: "invalid input: a non-finite entry of G or tau, or a yield that is not finite and > 0",
     3: "the S∞ solver failed (numerical trouble)",
     4: "no value for another reason (degenerate or unsupported)",
+    5: (
+        "beyond the numeric range taut evaluates: with G and the yields scaled to a largest entry of 1, "
+        "a yield below 1e-12 or |tau| above 1e12 (or a tension that overflows when scaled back)"
+    ),
 }
+
+#: Largest ``n`` and ``m`` of ``saturation`` (a point's work arrays are
+#: ``n × n`` and ``m × m``).
+MAX_N: int = _native.MAX_N
+MAX_M: int = _native.MAX_M
 
 METRICS = ("s_inf", "s_ls")
 
@@ -75,12 +87,14 @@ def builtins() -> list:
     return _native.builtins()
 
 
-def _real_array(x: Any, name: str) -> np.ndarray:
-    """``x`` as a float64 array (integers and float32 convert), or
-    ValueError naming ``name``."""
+def _real(x: Any, name: str) -> np.ndarray:
+    """``x`` as an array of real numbers, not yet converted (integers and
+    floats of any width; an object array converts to float64), or
+    ValueError naming ``name``. Its shape can be checked before
+    :func:`_float64` copies anything."""
     a = np.asarray(x)
     if a.dtype.kind in "iuf":
-        return a.astype(np.float64, copy=False)
+        return a
     if a.dtype.kind == "O":
         try:
             return np.asarray(x, dtype=np.float64)
@@ -88,6 +102,39 @@ def _real_array(x: Any, name: str) -> np.ndarray:
             pass
     raise ValueError(f"{name} must be real numbers (float64 or convertible); got dtype {a.dtype}")
 
+
+def _float64(a: np.ndarray) -> np.ndarray:
+    return a.astype(np.float64, copy=False)
+
+
+_MEMORY: Optional[int] = None
+
+
+def _memory() -> int:
+    """This machine's physical memory in bytes (64 GiB when unknown)."""
+    global _MEMORY
+    if _MEMORY is None:
+        try:
+            _MEMORY = int(os.sysconf("SC_PAGE_SIZE")) * int(os.sysconf("SC_PHYS_PAGES"))
+        except (AttributeError, ValueError, OSError):
+            _MEMORY = 0
+        if _MEMORY <= 0:
+            _MEMORY = 64 << 30
+    return _MEMORY
+
+
+def _copy_bytes(a: np.ndarray, batch: Tuple[int, ...], core: Tuple[int, ...]) -> int:
+    """At most how many bytes converting ``a`` to float64 and :func:`_flat`
+    allocate."""
+    size = math.prod(a.shape)
+    own = a.shape[: a.ndim - len(core)]
+    need = 0 if a.dtype == np.float64 else 8 * size
+    if own == batch:
+        if need or not a.flags.c_contiguous:
+            need += 8 * size
+    elif math.prod(own) != 1:
+        need += 8 * math.prod(batch) * math.prod(core)
+    return need
 
 def _flat(a: np.ndarray, batch: Tuple[int, ...], core: Tuple[int, ...]) -> np.ndarray:
     """``a`` (batch shape broadcastable to ``batch``) as a C-contiguous
@@ -148,14 +195,30 @@ def saturation(
         - 2: invalid input (non-finite ``G``/``tau``, a yield not finite and > 0)
         - 3: the ``S∞`` solver failed (numerical trouble)
         - 4: no value for another reason
+        - 5: beyond the numeric range taut evaluates (below)
 
         (``taut.REASONS`` maps the codes to these texts.)
+
+    Each point is scaled by exact powers of two before it is evaluated:
+    ``G`` and the yields to a largest entry in ``[1, 2)``, ``tau`` with
+    them (``S∞`` and ``S₂`` do not change, the tensions scale back). So a
+    problem in any units evaluates as in well-chosen ones, and scaling ``G``
+    and ``tau`` together, or the yields and ``tau`` together, by a power of
+    two gives the same bits. The scaled point must then pass the command
+    line's number guard (``taut.numeric``): every yield at least 1e-12 (of
+    the largest) and ``|tau|`` at most 1e12 (about ``1e12 · max|G| · max
+    f_y``), else reason 5 — never a value out of range flagged ok.
 
     Raises
     ------
     ValueError
         Wrong shapes (the message names the expected shape), shapes that do
-        not broadcast, non-real dtypes, unknown metrics.
+        not broadcast, non-real dtypes, unknown metrics; ``n`` or ``m``
+        above ``MAX_N``, ``MAX_M`` (4096), or a batch whose outputs and input
+        copies would not fit in this machine's memory (checked before
+        anything is converted or allocated; the message names the shape).
+    KeyboardInterrupt
+        Ctrl-C stops a batch within a point's time (its results are lost).
     """
     if isinstance(metrics, str):
         metrics = (metrics,)
@@ -163,14 +226,20 @@ def saturation(
     unknown = [x for x in metrics if x not in METRICS]
     if unknown:
         raise ValueError(f"unknown metric {unknown[0]!r}; metrics are {', '.join(METRICS)}")
-    G = _real_array(G, "G")
-    tau = _real_array(tau, "tau")
-    yields = _real_array(yields, "yields")
+    # shapes and sizes first: nothing is converted or copied before they pass
+    G = _real(G, "G")
+    tau = _real(tau, "tau")
+    yields = _real(yields, "yields")
     if G.ndim < 2:
         raise ValueError(f"G must have shape (..., n, m); got {G.shape}")
     n, m = G.shape[-2:]
     if n == 0 or m == 0:
         raise ValueError(f"G must have shape (..., n, m) with n, m >= 1; got {G.shape}")
+    if n > MAX_N or m > MAX_M:
+        raise ValueError(
+            f"G has shape {G.shape}: n = {n} generalized forces and m = {m} tendons; "
+            f"taut.saturation takes n <= {MAX_N} and m <= {MAX_M}"
+        )
     if tau.ndim < 1 or tau.shape[-1] != n:
         raise ValueError(f"tau must have shape (..., n) = (..., {n}) for G of shape {G.shape}; got {tau.shape}")
     if yields.ndim == 0:
@@ -186,7 +255,17 @@ def saturation(
             f"the leading axes of G {G.shape[:-2]}, tau {tau.shape[:-1]} and yields {yields.shape[:-1]} do not broadcast"
         ) from None
     batch = tuple(batch)
-    if int(np.prod(batch, dtype=np.int64)) == 0:
+    points = math.prod(batch)
+    need = points * (2 * 8 + 1) + (2 * 8 * points * m if tensions else 0)
+    need += _copy_bytes(G, batch, (n, m)) + _copy_bytes(tau, batch, (n,)) + _copy_bytes(yields, batch, (m,))
+    if need > _memory():
+        raise ValueError(
+            f"the batch of shape {batch} (G {G.shape}, tau {tau.shape}, yields {yields.shape}) would need "
+            f"{need / 2**30:.1f} GiB for its results and input copies, more than this machine's "
+            f"{_memory() / 2**30:.1f} GiB of memory; evaluate it in parts"
+        )
+    G, tau, yields = _float64(G), _float64(tau), _float64(yields)
+    if points == 0:
         out = {k: np.empty(batch) for k in metrics}
         if tensions:
             out["t_inf"] = np.empty(batch + (m,))
@@ -211,11 +290,15 @@ def saturation(
     return out
 
 
-def _vector(x: Any, name: str) -> list:
-    a = _real_array(x, name)
+def _vector(x: Any, name: str, n: int, what: str) -> list:
+    """``x`` as a list of ``n`` floats; its shape is checked before it is
+    converted (a wrong length names ``what`` of the network)."""
+    a = _real(x, name)
     if a.ndim != 1:
-        raise ValueError(f"{name} must have shape (n,); got {a.shape}")
-    return [float(v) for v in a]
+        raise ValueError(f"{name} must have shape (n,) = ({n},); got {a.shape}")
+    if a.shape[0] != n:
+        raise ValueError(f"{'configuration' if name == 'q' else name} has {a.shape[0]} entries, {what}")
+    return [float(v) for v in _float64(a)]
 
 
 def evaluate(
@@ -240,8 +323,8 @@ def evaluate(
     and ``solver``. Vectors are NumPy arrays.
     """
     net = network if isinstance(network, Network) else _native.network(os.fspath(network))
-    qv = None if q is None else _vector(q, "q")
-    tv = [0.0] * net.n if tau is None else _vector(tau, "tau")
+    qv = None if q is None else _vector(q, "q", net.n, f"network `{net.name}` has {net.n} coordinates")
+    tv = [0.0] * net.n if tau is None else _vector(tau, "tau", net.n, f"network `{net.name}` has {net.n} generalized forces")
     d = json.loads(net.evaluate_json(qv, tv, fy))
     for k in ("q", "tau", "fy", "t_inf", "t_ls"):
         if d.get(k) is not None:
@@ -293,6 +376,10 @@ def run(
     The study's ``[[plot]]`` figures and ranking are written as by the
     command line. Returns :func:`load` of the finished result, or None after
     a shard run (the result is complete only once merged).
+
+    Ctrl-C raises ``KeyboardInterrupt`` within about a chunk's time: the
+    chunks finished by then stay written and journaled (no manifest), and
+    ``resume=True`` completes the result to the bytes of an uninterrupted run.
     """
     complete = _native.run(
         os.fspath(study),

@@ -13,9 +13,14 @@ __version__: str
 
 #: ``saturation(...)["reason"]`` codes (int8):
 #: 0 ok; 1 tau outside range(G); 2 invalid input (non-finite G/tau, a yield
-#: not finite and > 0); 3 the S∞ solver failed; 4 no value for another reason.
+#: not finite and > 0); 3 the S∞ solver failed; 4 no value for another reason;
+#: 5 beyond the numeric range taut evaluates (after scaling G and the yields
+#: to a largest entry of 1: a yield below 1e-12 or |tau| above 1e12).
 REASONS: Mapping[int, str]
 METRICS: Tuple[str, str]
+#: Largest n and m of ``saturation`` (4096).
+MAX_N: int
+MAX_M: int
 
 _Path = Union[str, "os.PathLike[str]"]
 _Shard = Union[None, str, Tuple[int, int]]
@@ -31,7 +36,9 @@ def saturation(
     tensions: bool = False,
 ) -> dict[str, np.ndarray]:
     """``{"s_inf", "s_ls"}`` (shape ``B``), with ``tensions`` also ``"t_inf"``,
-    ``"t_ls"`` (``B + (m,)``), and ``"reason"`` (int8, ``B``; see REASONS)."""
+    ``"t_ls"`` (``B + (m,)``), and ``"reason"`` (int8, ``B``; see REASONS).
+    ValueError for wrong shapes and sizes (checked before anything is
+    allocated); KeyboardInterrupt on Ctrl-C."""
 def evaluate(
     network: Union[Network, _Path],
     q: Optional[npt.ArrayLike] = None,

@@ -9,6 +9,10 @@ import numpy.typing as npt
 _Path = Union[str, "os.PathLike[str]"]
 _Vec = Union[Sequence[float], npt.NDArray[np.float64]]
 
+#: Largest n and m of ``saturation_batch``.
+MAX_N: int
+MAX_M: int
+
 class TautError(RuntimeError):
     """An error of the taut library that is neither bad input (ValueError)
     nor a file system failure (OSError)."""
@@ -33,6 +37,13 @@ class Network:
     @property
     def coordinates(self) -> list[str]:
         """A name per generalized coordinate, in ``q`` order."""
+    @property
+    def coordinate_units(self) -> list[str]:
+        """The SI unit of each entry of ``q``: ``"rad"`` (an angle) or ``"m"``
+        (a length, e.g. a free bar's x, y, z)."""
+    @property
+    def force_units(self) -> list[str]:
+        """The SI unit of each entry of ``tau``: ``"Nm"`` or ``"N"``."""
     @property
     def yields(self) -> npt.NDArray[np.float64]:
         """Yield force of each tendon (N), shape ``(m,)``."""
@@ -69,7 +80,9 @@ def saturation_batch(
     tensions: bool = False,
 ) -> dict[str, np.ndarray]:
     """``g`` (N|1, n, m), ``tau`` (N|1, n), ``fy`` (N|1, m), C-contiguous
-    float64; flat outputs (``taut.saturation`` reshapes them)."""
+    float64; flat outputs (``taut.saturation`` reshapes them); reason codes
+    0–5 (``taut.REASONS``). Runs on a worker thread: Ctrl-C stops it
+    (KeyboardInterrupt)."""
 def run(
     study: str,
     out: str,
@@ -80,6 +93,8 @@ def run(
     threads: Optional[int] = None,
     max_points: Optional[int] = None,
 ) -> bool:
-    """Whether the result is complete (False after a shard run)."""
+    """Whether the result is complete (False after a shard run). Ctrl-C
+    stops the run before its next chunk (KeyboardInterrupt); ``resume=True``
+    completes the directory."""
 def merge(dirs: Sequence[str], out: str) -> None: ...
 def version() -> str: ...

@@ -131,3 +131,15 @@ def test_errors_are_python_exceptions(tmp_path):
     with pytest.raises(ValueError):
         p1.draw(path=tmp_path / "x.png", width=10, height=10)
     assert issubclass(taut.TautError, RuntimeError)
+
+
+def test_coordinate_and_force_units_follow_what_each_coordinate_is():
+    # Python takes SI values; the units say which: a free bar's x, y, z in
+    # metres (its generalized force in N), every angle in radians (N·m).
+    p2 = taut.network("plant2")
+    lengths = [c.rsplit(".", 1)[1] in ("x", "y", "z") for c in p2.coordinates]
+    assert any(lengths) and not all(lengths)
+    assert p2.coordinate_units == ["m" if l else "rad" for l in lengths]
+    assert p2.force_units == ["N" if l else "Nm" for l in lengths]
+    p1 = taut.network("plant1")
+    assert p1.coordinate_units == ["rad"] * 4 and p1.force_units == ["Nm"] * 4

@@ -191,6 +191,12 @@ pub enum RunError {
     /// CPU fallback failing).
     #[error("writing chunk {chunk}: {error}")]
     Backend { chunk: u64, error: BackendError },
+    /// The run was cancelled ([`super::run_study_cancellable`]) before every
+    /// chunk was evaluated. The chunks finished before it are written and
+    /// recorded in the journal, so `--resume` completes the result; no
+    /// manifest (or shard report) was written.
+    #[error("interrupted: the chunks finished so far are kept; resume the run (taut run --resume) to complete it")]
+    Interrupted,
     /// The worker thread pool could not start.
     #[error("cannot start worker threads: {error}")]
     Threads { error: rayon::ThreadPoolBuildError },

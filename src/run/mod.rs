@@ -49,7 +49,7 @@ use crate::study::{AxisClass, Dtype, Op, Study};
 use crate::util::write_atomic;
 use std::io::Write;
 use std::path::{Path, PathBuf};
-use std::sync::atomic::{AtomicU64, Ordering};
+use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
 use std::sync::Mutex;
 use std::time::{Duration, Instant};
 
@@ -290,6 +290,23 @@ fn commit_loop(
 /// Runs `study` on `backend` into `opts.out`; assembles the result when every
 /// chunk of the study is present.
 pub fn run_study(study: &Study, backend: &dyn Backend, opts: &RunOptions) -> Result<RunSummary> {
+    run_study_cancellable(study, backend, opts, None)
+}
+
+/// [`run_study`] that stops early once `cancel` is set (a Ctrl-C in the
+/// Python module): each worker checks it before it starts a chunk, so the
+/// run ends within about one chunk's time with [`RunError::Interrupted`].
+/// Nothing is left half written: the chunks finished before are written,
+/// synced and recorded in the journal as at the end of a run (`--resume`
+/// reuses them and completes the result to the bytes of an uninterrupted
+/// run), and neither the manifest nor a shard report is written.
+pub fn run_study_cancellable(
+    study: &Study,
+    backend: &dyn Backend,
+    opts: &RunOptions,
+    cancel: Option<&AtomicBool>,
+) -> Result<RunSummary> {
+    let cancelled = || cancel.is_some_and(|c| c.load(Ordering::Relaxed));
     let wall = Instant::now();
     check_limits(study, opts.max_points)?;
     if let Some((k, n)) = opts.shard {
@@ -349,6 +366,7 @@ pub fn run_study(study: &Study, backend: &dyn Backend, opts: &RunOptions) -> Res
         files: &files,
         jpath: &jpath,
         threads: opts.threads.unwrap_or_else(rayon::current_num_threads),
+        cancel,
     };
     let failed = chunks_run.evaluate(
         &todo,
@@ -357,6 +375,11 @@ pub fn run_study(study: &Study, backend: &dyn Backend, opts: &RunOptions) -> Res
         Progress::new(todo_points, opts.quiet),
     )?;
     let eval_seconds = t_eval.elapsed().as_secs_f64();
+    if cancelled() {
+        // Every chunk is recorded, but the caller has gone: `--resume`
+        // assembles the result.
+        return Err(RunError::Interrupted);
+    }
 
     let mut summary = RunSummary {
         complete: false,
@@ -486,6 +509,8 @@ struct ChunkRun<'a> {
     files: &'a FieldFiles,
     jpath: &'a Path,
     threads: usize,
+    /// Set: start no further chunk ([`run_study_cancellable`]).
+    cancel: Option<&'a AtomicBool>,
 }
 
 impl ChunkRun<'_> {
@@ -494,8 +519,10 @@ impl ChunkRun<'_> {
     /// commits them (fields synced, then records appended to `jfile`, folded
     /// into `fold`). The first error stops every worker. After a backend
     /// failure (validation error, device loss, out of memory) every
-    /// remaining chunk runs on the CPU; finished chunks stay. Returns
-    /// whether the backend failed.
+    /// remaining chunk runs on the CPU; finished chunks stay. Once `cancel`
+    /// is set no worker starts another chunk and the run ends with
+    /// [`RunError::Interrupted`] after the finished ones are committed.
+    /// Returns whether the backend failed.
     fn evaluate(
         &self,
         todo: &[Chunk],
@@ -516,6 +543,7 @@ impl ChunkRun<'_> {
         let next = AtomicU64::new(0);
         let error: Mutex<Option<RunError>> = Mutex::new(None);
         let (study, plan, files, backend) = (self.study, self.plan, self.files, self.backend);
+        let cancel = self.cancel;
         let eval_one = |c: &Chunk| -> Result<Record> {
             // A device failure falls back to the CPU, which rewrites the chunk
             // from its start; an output failure ends the run.
@@ -560,6 +588,13 @@ impl ChunkRun<'_> {
                         let i = next.fetch_add(1, Ordering::Relaxed) as usize;
                         let Some(c) = todo.get(i) else { break };
                         if error.lock().expect("error lock").is_some() {
+                            break;
+                        }
+                        if cancel.is_some_and(|c| c.load(Ordering::Relaxed)) {
+                            error
+                                .lock()
+                                .expect("error lock")
+                                .get_or_insert(RunError::Interrupted);
                             break;
                         }
                         match eval_one(c) {
