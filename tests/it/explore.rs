@@ -893,7 +893,7 @@ mod http_properties {
             ),
             (prop::option::of(size()), prop::option::of(size())),
             prop::option::of(mostly(prop_oneof![
-                prop::collection::vec(-0.5f64..2.0, 0..6).prop_map(|v| Value::from(v)),
+                prop::collection::vec(-0.5f64..2.0, 0..6).prop_map(Value::from),
                 prop::collection::vec(number(), 0..40).prop_map(Value::Array),
                 prop::collection::vec(number(), 0..2000).prop_map(Value::Array),
             ])),

@@ -928,7 +928,8 @@ fn every_script_field_is_checked() {
         submissions: Vec::new(),
     };
     assert!(check_job(&ok).is_ok());
-    let bad: Vec<Box<dyn Fn(&mut Job)>> = vec![
+    type Edit = Box<dyn Fn(&mut Job)>;
+    let bad: Vec<Edit> = vec![
         Box::new(|j| j.study = "/s/a\nb.toml".into()),
         Box::new(|j| j.out = "/o\nx".into()),
         Box::new(|j| j.taut = "/bin/ta\rut".into()),
