@@ -1,9 +1,9 @@
 //! Time plots of a feedback run (plotters, PNG and SVG): tracking error,
 //! tensions with their bounds, `S` over time, and the gain condition (5).
-//! The font is the one [`crate::trajectory::plot::ensure_font`] registers.
+//! Text is set in the figures' one embedded font ([`crate::plot::font`]).
 
 use crate::plot::legend::{draw_series_labels, line_sample, LegendStyle};
-use crate::trajectory::plot::{ensure_font, PlotError};
+use crate::trajectory::plot::PlotError;
 use plotters::coord::Shift;
 use plotters::element::DashedPathElement;
 use plotters::prelude::*;
@@ -134,7 +134,7 @@ const SIZE: (u32, u32) = (900, 560);
 
 /// Draws `p` to `stem.png` and `stem.svg`.
 pub fn draw(stem: &Path, p: &TimePlot) -> Result<(), PlotError> {
-    ensure_font()?;
+    crate::plot::font::ensure_fonts();
     let err = |file: &Path| {
         let f = file.display().to_string();
         move |message| PlotError::Draw {

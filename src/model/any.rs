@@ -40,13 +40,6 @@ impl AnyNetwork {
         }
     }
 
-    pub fn set_name(&mut self, name: String) {
-        match self {
-            AnyNetwork::Planar(n) => n.name = name,
-            AnyNetwork::Spatial(n) => n.name = name,
-        }
-    }
-
     /// `"planar"` or `"3-D"`, for messages.
     pub fn kind(&self) -> &'static str {
         match self {

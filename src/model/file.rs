@@ -154,11 +154,6 @@ pub fn load_any(path: &std::path::Path) -> Result<AnyNetwork, NetworkError> {
     parse_any(&src, &path.display().to_string(), &default_name)
 }
 
-/// Reads and validates a planar network TOML file.
-pub fn load_network(path: &std::path::Path) -> Result<Network, NetworkError> {
-    planar_only(load_any(path)?)
-}
-
 fn planar_only(net: AnyNetwork) -> Result<Network, NetworkError> {
     net.into_planar("this command")
         .map_err(|e| NetworkError::WrongKind(e.to_string()))

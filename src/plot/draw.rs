@@ -5,7 +5,8 @@
 //! MATH.md §4), with a colour bar from 0 to the largest yield force.
 
 use super::colors::ColorMap;
-use super::figure::{ensure_fonts, fmt_tick, FONT};
+use super::figure::fmt_tick;
+use super::font::{ensure_fonts, FONT};
 use super::PlotError;
 use crate::model::{Network, NodeAt, TendonKind};
 use crate::saturation::{self, Evaluation, Infeasible};

@@ -10,7 +10,8 @@ use super::draw::scene_frame;
 use super::draw::{
     err, outcome_line, prepare_output, s, scene_chart, tendon_color, tension_bar, Drawn,
 };
-use super::figure::{draw_boxes, ensure_fonts};
+use super::figure::draw_boxes;
+use super::font::ensure_fonts;
 use super::layout::Rect;
 use super::text::{boxes_centred, fit, line_height, measure, TextBox};
 use super::PlotError;

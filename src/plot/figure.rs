@@ -8,6 +8,7 @@
 //! infeasible stretches shaded.
 
 use super::colors::{infeasible_rgb, series_look, ColorMap, SERIES};
+use super::font::{ensure_fonts, FONT};
 use super::layout::{
     figure_layout, FigureLayout, PanelLayout, Rect, MARGIN, X_LABEL_AREA, Y_LABEL_AREA,
 };
@@ -38,25 +39,6 @@ pub struct Rendered {
     /// The text boxes drawn (the layout's, in canvas pixels).
     pub text: Vec<TextBox>,
 }
-
-/// Registers the shipped DejaVu Sans as plotters' `sans-serif` (once).
-pub fn ensure_fonts() {
-    static ONCE: std::sync::Once = std::sync::Once::new();
-    ONCE.call_once(|| {
-        let _ = plotters::style::register_font(
-            "sans-serif",
-            FontStyle::Normal,
-            include_bytes!("../../assets/fonts/DejaVuSans.ttf"),
-        );
-        let _ = plotters::style::register_font(
-            "sans-serif",
-            FontStyle::Bold,
-            include_bytes!("../../assets/fonts/DejaVuSans-Bold.ttf"),
-        );
-    });
-}
-
-pub(crate) const FONT: &str = "sans-serif";
 
 /// Short tick text: no trailing zeros.
 pub fn fmt_tick(v: f64) -> String {

@@ -4,7 +4,7 @@
 //! and the feedback time plots (`crate::control::plot`). Depends on plotters
 //! only.
 
-use super::figure::FONT;
+use super::font::FONT;
 use plotters::element::PathElement;
 use plotters::prelude::*;
 

@@ -19,6 +19,7 @@ pub mod colors;
 pub mod draw;
 pub mod draw3d;
 pub mod figure;
+pub mod font;
 pub mod layout;
 pub mod legend;
 pub mod levels;

@@ -4,7 +4,7 @@
 //! shortening with an ellipsis), and the boxes a figure's layout puts its
 //! texts in ([`TextBox`]), which tests check against the canvas.
 
-use super::figure::{ensure_fonts, FONT};
+use super::font::{ensure_fonts, FONT};
 use plotters::style::{FontDesc, FontStyle, IntoFont};
 
 /// A text of a figure's layout: where it is drawn (pixels, the canvas's

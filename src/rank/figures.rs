@@ -219,7 +219,7 @@ pub fn top_k(study: &Study, spec: &RankSpec, ranking: &Ranking, dir: &Path) -> R
     if let Some(d) = file.parent() {
         std::fs::create_dir_all(d)?;
     }
-    crate::plot::figure::ensure_fonts();
+    crate::plot::font::ensure_fonts();
     if file
         .extension()
         .is_some_and(|e| e.eq_ignore_ascii_case("svg"))

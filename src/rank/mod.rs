@@ -472,11 +472,6 @@ fn record_in_manifest(spec: &RankSpec, dir: &Path, r: &Ranking) -> Result<()> {
         .map_err(|error| RankError::Write { path, error })
 }
 
-/// The tendon names of a network, `+`-joined.
-pub fn tendon_list(net: &crate::model::AnyNetwork) -> String {
-    net.tendon_names().join("+")
-}
-
 /// The tendons every network of the study has (in the first's order).
 pub fn shared_tendons(study: &Study) -> Vec<String> {
     let mut shared: Vec<&str> = study.networks[0].tendon_names();

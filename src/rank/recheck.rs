@@ -1,4 +1,4 @@
-//! Rankings that do not depend on the backend (issue #15, Deliver 4).
+//! Rankings that do not depend on the backend.
 //!
 //! The GPU kernel computes in f32, so two layouts whose objectives agree to
 //! within f32 rounding may be ordered differently than on the f64 CPU engine.

@@ -53,7 +53,7 @@ pub enum RunError {
 pub struct Report {
     pub methods: Vec<MethodReport>,
     pub files: Vec<PathBuf>,
-    /// Plot failures (no font, …): the CSV files are still written.
+    /// Plot failures (a file that cannot be written, …): the CSV files are still written.
     pub plot_warnings: Vec<String>,
     /// `(values, time or why not)` per design, fastest first, when the study sweeps.
     pub ranking: Vec<(Vec<f64>, Result<f64, MinTimeError>)>,

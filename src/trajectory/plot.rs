@@ -3,9 +3,7 @@
 //! switching points; each with the smooth (rate-limited) motion beside the
 //! bang-bang one when there is one; and the price of smoothness `T(R)`.
 //!
-//! Text needs a TrueType font, read at run time (plotters' `ab_glyph`
-//! backend, no system library): `$TAUT_FONT`, else the first of
-//! [`FONT_CANDIDATES`] that exists.
+//! Text is set in the figures' one embedded font ([`crate::plot::font`]).
 
 use super::smooth::SmoothSolution;
 use super::Solution;
@@ -13,58 +11,11 @@ use crate::plot::legend::{draw_series_labels, line_sample, LegendStyle};
 use plotters::coord::Shift;
 use plotters::prelude::*;
 use std::path::Path;
-use std::sync::OnceLock;
-
-/// Where a sans-serif TTF usually lives (Debian/Ubuntu `fonts-dejavu-core`,
-/// Fedora, Arch, Liberation, macOS).
-pub const FONT_CANDIDATES: &[&str] = &[
-    "/usr/share/fonts/truetype/dejavu/DejaVuSans.ttf",
-    "/usr/share/fonts/dejavu/DejaVuSans.ttf",
-    "/usr/share/fonts/TTF/DejaVuSans.ttf",
-    "/usr/share/fonts/dejavu-sans-fonts/DejaVuSans.ttf",
-    "/usr/share/fonts/truetype/liberation/LiberationSans-Regular.ttf",
-    "/Library/Fonts/Arial.ttf",
-    "/System/Library/Fonts/Supplemental/Arial.ttf",
-];
 
 #[derive(Debug, thiserror::Error)]
 pub enum PlotError {
-    #[error("no TrueType font for the plot text: install one (Debian: `apt-get install fonts-dejavu-core`) or set TAUT_FONT=/path/to/font.ttf")]
-    NoFont,
-    #[error("TAUT_FONT=`{0}` is not a readable TrueType font")]
-    BadFont(String),
     #[error("cannot draw `{file}`: {message}")]
     Draw { file: String, message: String },
-}
-
-static FONT: OnceLock<Result<(), String>> = OnceLock::new();
-
-/// Registers the font once per process.
-pub fn ensure_font() -> Result<(), PlotError> {
-    let r = FONT.get_or_init(|| {
-        let (path, from_env) = match std::env::var("TAUT_FONT") {
-            Ok(p) if !p.is_empty() => (p, true),
-            _ => match FONT_CANDIDATES.iter().find(|p| Path::new(p).exists()) {
-                Some(p) => (p.to_string(), false),
-                None => return Err(String::new()),
-            },
-        };
-        let bytes = std::fs::read(&path).map_err(|_| {
-            if from_env {
-                path.clone()
-            } else {
-                String::new()
-            }
-        })?;
-        let bytes: &'static [u8] = Box::leak(bytes.into_boxed_slice());
-        plotters::style::register_font("sans-serif", FontStyle::Normal, bytes)
-            .map_err(|_| path.clone())
-    });
-    match r {
-        Ok(()) => Ok(()),
-        Err(p) if p.is_empty() => Err(PlotError::NoFont),
-        Err(p) => Err(PlotError::BadFont(p.clone())),
-    }
 }
 
 fn err(file: &Path) -> impl Fn(String) -> PlotError + '_ {
@@ -263,7 +214,7 @@ pub fn tensions(
     smooth: Option<&SmoothSolution>,
     p: &TensionPlot,
 ) -> Result<(), PlotError> {
-    ensure_font()?;
+    crate::plot::font::ensure_fonts();
     let png = stem.with_extension("png");
     tension_chart(
         BitMapBackend::new(&png, SIZE).into_drawing_area(),
@@ -289,7 +240,7 @@ pub fn phase_plane(
     smooth: Option<&SmoothSolution>,
     title: &str,
 ) -> Result<(), PlotError> {
-    ensure_font()?;
+    crate::plot::font::ensure_fonts();
     let png = stem.with_extension("png");
     phase_chart(
         BitMapBackend::new(&png, SIZE).into_drawing_area(),
@@ -386,7 +337,7 @@ pub fn price_of_smoothness(
     curves: &[PriceCurve],
     title: &str,
 ) -> Result<(), PlotError> {
-    ensure_font()?;
+    crate::plot::font::ensure_fonts();
     let png = stem.with_extension("png");
     price_chart(
         BitMapBackend::new(&png, SIZE).into_drawing_area(),

@@ -493,17 +493,16 @@ fn cli_mintime_writes_the_fig7_files() {
             let (mvc, sdot): (f64, f64) = (r[1].parse().unwrap(), r[2].parse().unwrap());
             assert!(sdot <= mvc * (1.0 + 1e-9) + 1e-12);
         }
-        if taut::trajectory::plot::ensure_font().is_ok() {
-            for f in ["tensions.png", "tensions.svg", "phase.png", "phase.svg"] {
-                let p = dir.path().join(format!("{method}-{f}"));
-                assert!(
-                    std::fs::metadata(&p)
-                        .map(|m| m.len() > 1000)
-                        .unwrap_or(false),
-                    "{} missing",
-                    p.display()
-                );
-            }
+        // the font is embedded: every plot is drawn on every machine
+        for f in ["tensions.png", "tensions.svg", "phase.png", "phase.svg"] {
+            let p = dir.path().join(format!("{method}-{f}"));
+            assert!(
+                std::fs::metadata(&p)
+                    .map(|m| m.len() > 1000)
+                    .unwrap_or(false),
+                "{} missing",
+                p.display()
+            );
         }
     }
     let summary: serde_json::Value =
