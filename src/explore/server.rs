@@ -41,10 +41,6 @@ pub const MAX_BODY: usize = 64 << 10;
 
 const PAGE: &str = include_str!("page.html");
 
-/// Panels a page may number (`panel` of a map request is below this), so the
-/// table of each panel's latest `seq` stays small.
-pub const MAX_PANELS: u32 = 1024;
-
 pub struct AppState {
     pub explorer: Explorer,
     pub token: String,

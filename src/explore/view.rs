@@ -52,6 +52,9 @@ pub struct MapRequest {
 
 /// Level curves a map request may ask for.
 pub const MAX_LEVELS: usize = 32;
+/// Panels a page may number (`panel` of a map request is below this), so the
+/// server's table of each panel's latest `seq` stays small.
+pub const MAX_PANELS: u32 = 1024;
 /// Longest axis or metric name in a request (a study's own names are shorter).
 pub const MAX_NAME: usize = 256;
 
@@ -87,11 +90,7 @@ impl MapRequest {
             self.levels.as_ref().map_or(0, Vec::len),
             MAX_LEVELS,
         )?;
-        cap(
-            "panel",
-            self.panel as usize,
-            super::server::MAX_PANELS as usize - 1,
-        )?;
+        cap("panel", self.panel as usize, MAX_PANELS as usize - 1)?;
         check_at(&self.at, axes)
     }
 }

@@ -2,7 +2,7 @@
 //! was made from (pinned by its hash and the bytes of its network files),
 //! the checks that the two describe the same grid, and the dense fields.
 
-use super::compare::Tolerance;
+use super::tolerance::Tolerance;
 use super::{VerifyError, MAX_VERTICES};
 use crate::output::{npy, Manifest};
 use crate::study::{Metric, Study};

@@ -43,12 +43,13 @@ mod load;
 pub mod reductions;
 mod reference;
 mod sample;
+mod tolerance;
 
 pub use crate::output::report::{Coord, FieldReport, PointReport, ReductionReport, VerifyReport};
-pub use compare::Tolerance;
 pub use error::VerifyError;
 pub use load::{load_result, LoadedResult};
 pub use sample::sample_points;
+pub use tolerance::Tolerance;
 
 use crate::engine::cpu::point_inputs;
 use crate::output::{FieldEntry, Manifest};
