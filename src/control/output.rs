@@ -15,7 +15,7 @@ use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 
 #[derive(Debug, thiserror::Error)]
-pub enum RunError {
+pub enum SimRunError {
     #[error("cannot write the results: {0}")]
     Io(#[from] std::io::Error),
     #[error(transparent)]
@@ -301,7 +301,7 @@ fn gain_figure(fr: &Frame) -> Figure {
 }
 
 /// Simulates `study` and writes its files into `out`.
-pub fn run(study: &SimStudy, out: &Path, draw: bool) -> Result<Report, RunError> {
+pub fn run(study: &SimStudy, out: &Path, draw: bool) -> Result<Report, SimRunError> {
     std::fs::create_dir_all(out)?;
     let sim = simulate(
         &study.plant,

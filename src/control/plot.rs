@@ -3,7 +3,7 @@
 //! Text is set in the figures' one embedded font ([`crate::plot::font`]).
 
 use crate::plot::legend::{draw_series_labels, line_sample, LegendStyle};
-use crate::trajectory::plot::PlotError;
+use crate::trajectory::plot::TimePlotError;
 use plotters::coord::Shift;
 use plotters::element::DashedPathElement;
 use plotters::prelude::*;
@@ -133,11 +133,11 @@ fn chart<DB: DrawingBackend>(root: DrawingArea<DB, Shift>, p: &TimePlot) -> Resu
 const SIZE: (u32, u32) = (900, 560);
 
 /// Draws `p` to `stem.png` and `stem.svg`.
-pub fn draw(stem: &Path, p: &TimePlot) -> Result<(), PlotError> {
+pub fn draw(stem: &Path, p: &TimePlot) -> Result<(), TimePlotError> {
     crate::plot::font::ensure_fonts();
     let err = |file: &Path| {
         let f = file.display().to_string();
-        move |message| PlotError::Draw {
+        move |message| TimePlotError::Draw {
             file: f.clone(),
             message,
         }

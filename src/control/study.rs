@@ -179,7 +179,7 @@ pub struct SimulationFile {
 }
 
 /// A study file that failed to load: the same error as `taut mintime`'s studies.
-pub use crate::trajectory::study::StudyError;
+pub use crate::trajectory::study::MotionStudyError;
 
 /// A validated simulation study, ready to run.
 #[derive(Clone, Debug)]
@@ -195,14 +195,14 @@ pub struct SimStudy {
     pub origin: PathBuf,
 }
 
-pub fn load(path: &FsPath) -> Result<SimStudy, StudyError> {
+pub fn load(path: &FsPath) -> Result<SimStudy, MotionStudyError> {
     parse(&mt::read(path)?, path)
 }
 
-/// `StudyError::Invalid` for the study at `path` (what each step of
+/// `MotionStudyError::Invalid` for the study at `path` (what each step of
 /// [`parse`] reports).
-fn invalid_at(path: &str) -> impl Fn(String) -> StudyError + '_ {
-    move |message| StudyError::Invalid {
+fn invalid_at(path: &str) -> impl Fn(String) -> MotionStudyError + '_ {
+    move |message| MotionStudyError::Invalid {
         path: path.to_string(),
         message,
     }
@@ -210,12 +210,22 @@ fn invalid_at(path: &str) -> impl Fn(String) -> StudyError + '_ {
 
 /// One value per coordinate of `net`: `v` repeated, or `v` itself if it
 /// has one per coordinate; `what` names the key.
-fn per_coord(v: &PerCoord, what: &str, net: &AnyNetwork, p: &str) -> Result<Vec<f64>, StudyError> {
+fn per_coord(
+    v: &PerCoord,
+    what: &str,
+    net: &AnyNetwork,
+    p: &str,
+) -> Result<Vec<f64>, MotionStudyError> {
     per_item(v, what, net.n(), "coordinates", net.name(), p)
 }
 
 /// One value per bar of `net` (its coordinates for a planar network).
-fn per_bar(v: &PerCoord, what: &str, net: &AnyNetwork, p: &str) -> Result<Vec<f64>, StudyError> {
+fn per_bar(
+    v: &PerCoord,
+    what: &str,
+    net: &AnyNetwork,
+    p: &str,
+) -> Result<Vec<f64>, MotionStudyError> {
     per_item(v, what, net.bar_count(), "bars", net.name(), p)
 }
 
@@ -227,7 +237,7 @@ fn per_item(
     items: &str,
     network: &str,
     p: &str,
-) -> Result<Vec<f64>, StudyError> {
+) -> Result<Vec<f64>, MotionStudyError> {
     match v {
         PerCoord::One(x) => Ok(vec![*x; count]),
         PerCoord::Each(xs) if xs.len() == count => Ok(xs.clone()),
@@ -248,7 +258,7 @@ type ModelAndReference = (
     String,
 );
 
-pub fn parse(src: &str, origin: &FsPath) -> Result<SimStudy, StudyError> {
+pub fn parse(src: &str, origin: &FsPath) -> Result<SimStudy, MotionStudyError> {
     let p = origin.display().to_string();
     let (file, base_dir): (StudyFile, _) = mt::open(src, origin)?;
     let invalid = invalid_at(&p);
@@ -293,7 +303,7 @@ fn model_and_reference(
     file: &StudyFile,
     base_dir: Option<&FsPath>,
     p: &str,
-) -> Result<ModelAndReference, StudyError> {
+) -> Result<ModelAndReference, MotionStudyError> {
     match &file.reference {
         ReferenceFile::Mintime {
             study,
@@ -321,7 +331,7 @@ fn mintime_reference(
     intervals: Option<usize>,
     base_dir: Option<&FsPath>,
     p: &str,
-) -> Result<ModelAndReference, StudyError> {
+) -> Result<ModelAndReference, MotionStudyError> {
     let invalid = invalid_at(p);
     let sp = crate::study::prelude::relative_to(base_dir, study);
     let ms = mt::load(&sp).map_err(|e| invalid(format!("[reference]: {e}")))?;
@@ -374,7 +384,7 @@ fn network_reference(
     reference: &ReferenceFile,
     base_dir: Option<&FsPath>,
     p: &str,
-) -> Result<ModelAndReference, StudyError> {
+) -> Result<ModelAndReference, MotionStudyError> {
     let invalid = invalid_at(p);
     let spec = network.ok_or_else(|| {
         invalid("`network` is required unless the reference is a mintime study".into())
@@ -449,7 +459,11 @@ fn network_reference(
 }
 
 /// `[controller]`: the gains, checked against the `n` coordinates of `net`.
-fn controller_gains(c: &ControllerFile, net: &AnyNetwork, p: &str) -> Result<Gains, StudyError> {
+fn controller_gains(
+    c: &ControllerFile,
+    net: &AnyNetwork,
+    p: &str,
+) -> Result<Gains, MotionStudyError> {
     let invalid = invalid_at(p);
     let robust = match (c.robust.unwrap_or(RobustChoice::Sign), c.boundary_layer) {
         (RobustChoice::Sign, None) => Robust::Sign,
@@ -486,17 +500,17 @@ fn plant(
     net: &AnyNetwork,
     gravity: &[f64],
     p: &str,
-) -> Result<Plant, StudyError> {
+) -> Result<Plant, MotionStudyError> {
     let invalid = invalid_at(p);
     let mut true_net = net.clone();
-    let positive = |v: &[f64], what: &str| -> Result<(), StudyError> {
+    let positive = |v: &[f64], what: &str| -> Result<(), MotionStudyError> {
         match v.iter().find(|x| !(x.is_finite() && **x > 0.0)) {
             Some(x) => Err(invalid(format!("plant.{what} must be > 0, got {x}"))),
             None => Ok(()),
         }
     };
     let bars = net.bar_count();
-    let scales = |v: &Option<PerCoord>, what: &str| -> Result<Vec<f64>, StudyError> {
+    let scales = |v: &Option<PerCoord>, what: &str| -> Result<Vec<f64>, MotionStudyError> {
         match v {
             Some(v) => {
                 let s = per_bar(v, &format!("plant.{what}"), net, p)?;
@@ -541,7 +555,7 @@ fn disturbance_of(
     file: Option<&DisturbanceFile>,
     net: &AnyNetwork,
     p: &str,
-) -> Result<Disturbance, StudyError> {
+) -> Result<Disturbance, MotionStudyError> {
     let n = net.n();
     let disturbance = match file {
         None => Disturbance::None,
@@ -565,7 +579,11 @@ fn disturbance_of(
 }
 
 /// `[simulation]`: the integrator, hold and initial error of `net`.
-fn sim_config(sf: &SimulationFile, net: &AnyNetwork, p: &str) -> Result<SimConfig, StudyError> {
+fn sim_config(
+    sf: &SimulationFile,
+    net: &AnyNetwork,
+    p: &str,
+) -> Result<SimConfig, MotionStudyError> {
     let invalid = invalid_at(p);
     let n = net.n();
     let integrator = match sf.integrator {

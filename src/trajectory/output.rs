@@ -42,7 +42,7 @@ pub struct MethodReport {
 
 /// Why a study could not be run to the end.
 #[derive(Debug, thiserror::Error)]
-pub enum RunError {
+pub enum MinTimeRunError {
     #[error("cannot write the results: {0}")]
     Io(#[from] std::io::Error),
     #[error(transparent)]
@@ -180,7 +180,7 @@ pub fn run(
     out: &Path,
     intervals: Option<usize>,
     plots: bool,
-) -> Result<Report, RunError> {
+) -> Result<Report, MinTimeRunError> {
     std::fs::create_dir_all(out)?;
     let problem = study.problem(&study.net)?;
     let mut files = Vec::new();
@@ -345,7 +345,7 @@ fn write_rate_sweep(
     plots: bool,
     files: &mut Vec<PathBuf>,
     plot_warnings: &mut Vec<String>,
-) -> Result<RateSweep, RunError> {
+) -> Result<RateSweep, MinTimeRunError> {
     let m = study.net.m();
     let mut all = Vec::new();
     let mut ls_chain: Vec<Option<SmoothSolution>> = vec![None; study.rate_sweep.len()];
@@ -496,7 +496,7 @@ fn write_sweep(
     out: &Path,
     files: &mut Vec<PathBuf>,
     summary: &mut serde_json::Map<String, serde_json::Value>,
-) -> Result<Vec<(Vec<f64>, Result<f64, MinTimeError>)>, RunError> {
+) -> Result<Vec<(Vec<f64>, Result<f64, MinTimeError>)>, MinTimeRunError> {
     let mut ranking = Vec::new();
     let designs = study.designs();
     let cfg = base_cfg;

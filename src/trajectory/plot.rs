@@ -13,13 +13,13 @@ use plotters::prelude::*;
 use std::path::Path;
 
 #[derive(Debug, thiserror::Error)]
-pub enum PlotError {
+pub enum TimePlotError {
     #[error("cannot draw `{file}`: {message}")]
     Draw { file: String, message: String },
 }
 
-fn err(file: &Path) -> impl Fn(String) -> PlotError + '_ {
-    move |message| PlotError::Draw {
+fn err(file: &Path) -> impl Fn(String) -> TimePlotError + '_ {
+    move |message| TimePlotError::Draw {
         file: file.display().to_string(),
         message,
     }
@@ -213,7 +213,7 @@ pub fn tensions(
     sol: &Solution,
     smooth: Option<&SmoothSolution>,
     p: &TensionPlot,
-) -> Result<(), PlotError> {
+) -> Result<(), TimePlotError> {
     crate::plot::font::ensure_fonts();
     let png = stem.with_extension("png");
     tension_chart(
@@ -239,7 +239,7 @@ pub fn phase_plane(
     sol: &Solution,
     smooth: Option<&SmoothSolution>,
     title: &str,
-) -> Result<(), PlotError> {
+) -> Result<(), TimePlotError> {
     crate::plot::font::ensure_fonts();
     let png = stem.with_extension("png");
     phase_chart(
@@ -336,7 +336,7 @@ pub fn price_of_smoothness(
     stem: &Path,
     curves: &[PriceCurve],
     title: &str,
-) -> Result<(), PlotError> {
+) -> Result<(), TimePlotError> {
     crate::plot::font::ensure_fonts();
     let png = stem.with_extension("png");
     price_chart(

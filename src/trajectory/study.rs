@@ -233,7 +233,7 @@ pub fn resolve_plot_tendons(
 
 /// A study file that failed to load.
 #[derive(Debug, thiserror::Error)]
-pub enum StudyError {
+pub enum MotionStudyError {
     #[error("cannot read study `{path}`: {source}")]
     Read {
         path: String,
@@ -282,13 +282,13 @@ pub(crate) fn check_rates(rates: &[f64], what: &str) -> Result<(), String> {
     }
 }
 
-pub fn load(path: &FsPath) -> Result<MinTimeStudy, StudyError> {
+pub fn load(path: &FsPath) -> Result<MinTimeStudy, MotionStudyError> {
     parse(&read(path)?, path)
 }
 
 /// The text of the `taut mintime` or `taut simulate` study at `path`.
-pub(crate) fn read(path: &FsPath) -> Result<String, StudyError> {
-    crate::study::prelude::read(path).map_err(|source| StudyError::Read {
+pub(crate) fn read(path: &FsPath) -> Result<String, MotionStudyError> {
+    crate::study::prelude::read(path).map_err(|source| MotionStudyError::Read {
         path: path.display().to_string(),
         source,
     })
@@ -300,8 +300,8 @@ pub(crate) fn read(path: &FsPath) -> Result<String, StudyError> {
 pub(crate) fn open<'a, F: serde::de::DeserializeOwned>(
     src: &str,
     origin: &'a FsPath,
-) -> Result<(F, Option<&'a FsPath>), StudyError> {
-    let file = crate::study::prelude::parse(src).map_err(|e| StudyError::Parse {
+) -> Result<(F, Option<&'a FsPath>), MotionStudyError> {
+    let file = crate::study::prelude::parse(src).map_err(|e| MotionStudyError::Parse {
         path: origin.display().to_string(),
         message: e.to_string(),
     })?;
@@ -358,10 +358,10 @@ pub(crate) fn check_gravity(gravity: Option<&[f64]>, net: &AnyNetwork) -> Result
     Ok(g)
 }
 
-pub fn parse(src: &str, origin: &FsPath) -> Result<MinTimeStudy, StudyError> {
+pub fn parse(src: &str, origin: &FsPath) -> Result<MinTimeStudy, MotionStudyError> {
     let p = origin.display().to_string();
     let (file, base_dir): (StudyFile, _) = open(src, origin)?;
-    let invalid = |message: String| StudyError::Invalid {
+    let invalid = |message: String| MotionStudyError::Invalid {
         path: p.clone(),
         message,
     };
