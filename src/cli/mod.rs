@@ -7,6 +7,7 @@ mod args;
 mod compare;
 mod draw;
 mod eval;
+#[cfg(feature = "server")]
 mod explore;
 mod mintime;
 mod plot;
@@ -76,6 +77,7 @@ pub enum Command {
     /// Explore a study (or a network) in the browser: maps over two chosen
     /// axes, sliders for the others, the point under the cursor in detail.
     /// Prints a URL with a token; serves 127.0.0.1 unless --host says otherwise.
+    #[cfg(feature = "server")]
     Explore(explore::ExploreArgs),
 }
 
@@ -102,6 +104,7 @@ pub fn run(cli: Cli) -> Result<ExitCode> {
         Command::Draw(args) => args.run(),
         Command::Compare(args) => args.run(),
         Command::Slurm(args) => slurm::run(args),
+        #[cfg(feature = "server")]
         Command::Explore(args) => explore::run(args),
     }
 }

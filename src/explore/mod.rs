@@ -14,6 +14,7 @@
 
 mod error;
 pub mod point;
+#[cfg(feature = "server")]
 pub mod server;
 pub mod view;
 
