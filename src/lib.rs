@@ -1,5 +1,5 @@
 //! taut: percent saturation of tendon-driven robots and tensegrity
-//! structures over dense design grids (see README.md; the maths every
+//! structures over dense design grids (see README.md and docs/guide/; the maths every
 //! "MATH.md §N" cites is `docs/MATH.md`, the layering `docs/ARCHITECTURE.md`).
 //!
 //! Where things live, lowest layer first (a module uses only its own layer

@@ -485,7 +485,7 @@ pub fn shared_tendons(study: &Study) -> Vec<String> {
     shared.into_iter().map(String::from).collect()
 }
 
-/// How `ranking.csv` defines α* (also README.md and the studies' comments).
+/// How `ranking.csv` defines α* (also docs/guide/codesign.md and the studies' comments).
 pub const ALPHA_DEFINITION: &str = "alpha_min: the smallest over the workspace of α*, the largest α such that α·(τ + τ_box) is sustainable (every tendon taut and below yield) for every vertex τ_box of the torque box: α* scales the whole torque, the point's τ and the box (MATH.md §6)";
 
 /// `ranking.csv`, one row per layout/design in rank order, after `#`

@@ -35,7 +35,7 @@ pub struct StudyFile {
     pub axes: Vec<AxisFile>,
     #[serde(default)]
     pub reduce: Vec<ReduceFile>,
-    /// Figures drawn once the result is assembled (see README.md, "Plots").
+    /// Figures drawn once the result is assembled (docs/guide/plots.md).
     #[serde(default)]
     pub plot: Vec<PlotFile>,
     /// Candidate tendon layouts on a base network: the `layout` axis

@@ -11,7 +11,7 @@ use super::file::{NumberOrText, PlotFile};
 use super::StudyError;
 use std::path::PathBuf;
 
-/// The kinds of figure (see README.md, "Plots").
+/// The kinds of figure (docs/guide/plots.md).
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum PlotKind {
     /// A metric over two axes, colour map and level curves.

@@ -6,6 +6,7 @@ mod cli_eval;
 mod codesign;
 mod common;
 mod control;
+mod docs;
 mod errors;
 mod explore;
 mod figures;

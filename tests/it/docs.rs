@@ -1,0 +1,157 @@
+//! The documentation against what it documents: the README stays a short
+//! front page (≤ 200 lines, the two commands, every command of the binary
+//! in its table), every relative link of the README and `docs/` reaches a
+//! file (and a heading, for `#anchor`s), and `docs/guide/commands.md` is
+//! the binary's own `--help` text. `TAUT_BLESS=1 cargo test --release
+//! --test it docs::` rewrites that file after a change to the commands.
+
+use super::common::taut;
+use std::path::{Path, PathBuf};
+
+fn help(args: &[&str]) -> String {
+    let o = taut().args(args).arg("--help").output().unwrap();
+    assert!(o.status.success(), "taut {args:?} --help");
+    String::from_utf8(o.stdout).unwrap()
+}
+
+/// The subcommands `taut --help` lists (without `help`).
+fn commands() -> Vec<String> {
+    let top = help(&[]);
+    let list = top
+        .split("Commands:")
+        .nth(1)
+        .unwrap()
+        .split("Options:")
+        .next()
+        .unwrap();
+    list.lines()
+        .filter_map(|l| l.split_whitespace().next())
+        .filter(|c| *c != "help")
+        .map(String::from)
+        .collect()
+}
+
+/// The command reference as generated from the binary.
+fn reference() -> String {
+    let mut out = String::from(
+        "# Command reference\n\n[taut](../../README.md) › [guide](README.md)\n\n\
+         Generated from `taut --help` and each command's `--help`; `tests/it/docs.rs` \
+         fails when it drifts, and `TAUT_BLESS=1 cargo test --release --test it docs::` \
+         rewrites it.\n",
+    );
+    let block =
+        |title: &str, text: &str| format!("\n## `{title}`\n\n```text\n{}\n```\n", text.trim_end());
+    out.push_str(&block("taut", &help(&[])));
+    for c in commands() {
+        out.push_str(&block(&format!("taut {c}"), &help(&[&c])));
+    }
+    out
+}
+
+#[test]
+fn the_command_reference_is_the_binarys_help() {
+    let path = Path::new("docs/guide/commands.md");
+    let want = reference();
+    if std::env::var("TAUT_BLESS").as_deref() == Ok("1") {
+        std::fs::write(path, &want).unwrap();
+        eprintln!("notice: wrote {}", path.display());
+        return;
+    }
+    let got = std::fs::read_to_string(path).unwrap_or_default();
+    assert!(
+        got == want,
+        "{} is not the binary's --help text; rerun with TAUT_BLESS=1 to rewrite it",
+        path.display()
+    );
+}
+
+#[test]
+fn the_readme_is_a_short_front_page_with_every_command() {
+    let readme = std::fs::read_to_string("README.md").unwrap();
+    let lines = readme.lines().count();
+    assert!(
+        lines <= 200,
+        "README.md has {lines} lines; the reference belongs in docs/guide/"
+    );
+    for cmd in [
+        "cargo run --release -- run studies/paper-fig3.toml --out out/fig3",
+        "cargo test --release",
+    ] {
+        assert!(readme.contains(cmd), "README.md lacks `{cmd}`");
+    }
+    assert!(Path::new("studies/paper-fig3.toml").is_file());
+    for c in commands() {
+        assert!(
+            readme.contains(&format!("| `{c}` |")),
+            "README.md's command table lacks `{c}`"
+        );
+    }
+}
+
+fn markdown_files(dir: &Path, out: &mut Vec<PathBuf>) {
+    for e in std::fs::read_dir(dir).unwrap().flatten() {
+        let p = e.path();
+        if p.is_dir() {
+            markdown_files(&p, out);
+        } else if p.extension().is_some_and(|x| x == "md") {
+            out.push(p);
+        }
+    }
+}
+
+/// GitHub's anchor of a heading: lower case, spaces to `-`, punctuation dropped.
+fn slug(heading: &str) -> String {
+    heading
+        .trim()
+        .to_lowercase()
+        .chars()
+        .filter_map(|c| match c {
+            ' ' => Some('-'),
+            c if c.is_alphanumeric() || c == '-' || c == '_' => Some(c),
+            _ => None,
+        })
+        .collect()
+}
+
+#[test]
+fn every_relative_link_reaches_a_file_and_heading() {
+    let mut files = vec![PathBuf::from("README.md")];
+    markdown_files(Path::new("docs"), &mut files);
+    markdown_files(Path::new("python"), &mut files);
+    files.retain(|f| !f.starts_with("python/target"));
+    let mut broken = Vec::new();
+    for f in &files {
+        let text = std::fs::read_to_string(f).unwrap();
+        let mut rest = text.as_str();
+        while let Some(i) = rest.find("](") {
+            let after = &rest[i + 2..];
+            let end = after.find(')').unwrap_or(after.len());
+            let target = &after[..end];
+            rest = &after[end..];
+            if target.contains("://") || target.starts_with("mailto:") || target.is_empty() {
+                continue;
+            }
+            let (file, anchor) = target.split_once('#').unwrap_or((target, ""));
+            let path = if file.is_empty() {
+                f.clone()
+            } else {
+                f.parent().unwrap().join(file)
+            };
+            if !path.exists() {
+                broken.push(format!("{}: {target}", f.display()));
+                continue;
+            }
+            if !anchor.is_empty() {
+                let doc = std::fs::read_to_string(&path).unwrap_or_default();
+                let found = doc
+                    .lines()
+                    .filter(|l| l.starts_with('#'))
+                    .any(|l| slug(l.trim_start_matches('#')) == anchor);
+                if !found {
+                    broken.push(format!("{}: {target} (no such heading)", f.display()));
+                }
+            }
+        }
+    }
+    assert!(broken.is_empty(), "broken links:\n{}", broken.join("\n"));
+}
