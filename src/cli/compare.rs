@@ -5,6 +5,7 @@
 //! more torque where, and by how much (`summary.csv` holds the same table).
 
 use crate::run::{run_study, RunOptions};
+use crate::study::file::{AxisFile, BindFile, NumberOrText, StudyFile, TorqueBoxFile};
 use crate::study::Study;
 use anyhow::{bail, Context, Result};
 use std::path::PathBuf;
@@ -41,8 +42,8 @@ pub struct CompareArgs {
     pub backend: super::run::BackendChoice,
 }
 
-/// `BIND=LO..HI:STEPS` as a study `[[axes]]` table.
-fn axis_toml(name: &str, spec: &str) -> Result<String> {
+/// `BIND=LO..HI:STEPS` as a study axis.
+fn axis_file(name: &str, spec: &str) -> Result<AxisFile> {
     let bad = || {
         anyhow::anyhow!(
             "--{name} `{spec}`: write BIND=LO..HI:STEPS, e.g. q.0=30deg..150deg:121 or tau.0=-40..40:161"
@@ -69,22 +70,25 @@ fn axis_toml(name: &str, spec: &str) -> Result<String> {
         s.parse::<f64>()
             .map_err(|_| anyhow::anyhow!("--{name}: `{s}` is not a number"))
     };
-    let bind = crate::util::toml_string(bind.trim());
-    Ok(format!(
-        "[[axes]]\nname = {bind}\nbind = {bind}\nrange = [{:?}, {:?}]\nsteps = {steps}\nunit = {unit:?}\n",
-        num(lo)?,
-        num(hi)?
-    ))
+    let bind = bind.trim().to_string();
+    Ok(AxisFile {
+        name: bind.clone(),
+        bind: BindFile::One(bind),
+        range: Some(vec![num(lo)?, num(hi)?]),
+        steps: Some(steps),
+        values: None,
+        unit: Some(unit.to_string()),
+        transform: None,
+        label: None,
+    })
 }
 
-fn list(s: &str) -> String {
-    format!(
-        "[{}]",
-        s.split(',')
-            .map(|v| crate::util::toml_string(v.trim()))
-            .collect::<Vec<_>>()
-            .join(", ")
-    )
+/// A comma-separated list as study entries, each text with its unit (the
+/// study reads each by the kind of what it sets: `60deg`, `0.1m`, `3Nm`).
+fn entries(s: &str) -> Vec<NumberOrText> {
+    s.split(',')
+        .map(|v| NumberOrText::Text(v.trim().to_string()))
+        .collect()
 }
 
 /// Per-network statistics of one metric over the grid.
@@ -138,48 +142,48 @@ impl CompareArgs {
     }
 
     /// The study the comparison runs: both networks, the two axes, `S∞`
-    /// (and `α*` with `--box`).
+    /// (and `α*` with `--box`), as the typed study file (no text of the
+    /// command line is formatted into TOML), and its text as `toml`
+    /// writes it: what `Study::parse` reads and the result keeps.
     fn study_text(&self, a: &str, b: &str) -> Result<String> {
-        let metrics = if self.r#box.is_some() {
-            vec!["s_inf", "alpha"]
-        } else {
-            vec!["s_inf"]
+        let mut metrics = vec!["s_inf".to_string()];
+        if self.r#box.is_some() {
+            metrics.push("alpha".into());
+        }
+        let torque_box = match &self.r#box {
+            None => None,
+            Some(b) => {
+                let h: Vec<f64> = crate::util::parse_list(b, |s| {
+                    s.trim()
+                        .parse::<f64>()
+                        .map_err(|_| format!("--box: `{s}` is not a number"))
+                })
+                .map_err(anyhow::Error::msg)?;
+                Some(TorqueBoxFile {
+                    lo: h.iter().map(|v| -v.abs()).collect(),
+                    hi: h.iter().map(|v| v.abs()).collect(),
+                })
+            }
         };
-        let s = crate::util::toml_string;
-        let mut text = format!(
-            "title = {}\nnetworks = [{}, {}]\nmetrics = {metrics:?}\nyield = {:?}\n",
-            s(&format!("{a} vs {b}")),
-            s(&self.a),
-            s(&self.b),
-            self.fy
-        );
-        if let Some(q) = &self.q {
-            text.push_str(&format!("q = {}\n", list(q)));
-        }
-        if let Some(t) = &self.tau {
-            // One quoted string per entry (`util::toml_string`): nothing
-            // typed after --tau leaves its entry; the study reads each as a
-            // number with a unit of its kind (`3Nm`, `40N`).
-            text.push_str(&format!("tau = {}\n", list(t)));
-        }
-        if let Some(b) = &self.r#box {
-            let h: Vec<f64> = crate::util::parse_list(b, |s| {
-                s.trim()
-                    .parse::<f64>()
-                    .map_err(|_| format!("--box: `{s}` is not a number"))
-            })
-            .map_err(anyhow::Error::msg)?;
-            let lo: Vec<String> = h.iter().map(|v| format!("{:?}", -v.abs())).collect();
-            let hi: Vec<String> = h.iter().map(|v| format!("{:?}", v.abs())).collect();
-            text.push_str(&format!(
-                "[torque_box]\nlo = [{}]\nhi = [{}]\n",
-                lo.join(", "),
-                hi.join(", ")
-            ));
-        }
-        text.push_str(&axis_toml("x", &self.x)?);
-        text.push_str(&axis_toml("y", &self.y)?);
-        Ok(text)
+        let file = StudyFile {
+            title: Some(format!("{a} vs {b}")),
+            network: None,
+            networks: Some(vec![self.a.clone(), self.b.clone()]),
+            metrics,
+            fields: None,
+            yield_force: Some(self.fy),
+            dtype: None,
+            chunk_points: None,
+            q: self.q.as_deref().map(entries),
+            tau: self.tau.as_deref().map(entries),
+            torque_box,
+            axes: vec![axis_file("x", &self.x)?, axis_file("y", &self.y)?],
+            reduce: Vec::new(),
+            plot: Vec::new(),
+            layouts: None,
+            rank: None,
+        };
+        toml::to_string(&file).context("writing the comparison study")
     }
 
     /// Runs the comparison study into `--out` (the study text is kept
