@@ -71,15 +71,9 @@ fn verify_into_manifest(out: &std::path::Path, n: u64, quiet: bool) -> Result<Ex
     if !quiet || !report.passed {
         eprint!("{}", report.render());
     }
-    let path = out.join("manifest.json");
-    let text =
-        std::fs::read_to_string(&path).with_context(|| format!("reading {}", path.display()))?;
-    let mut m: crate::output::Manifest = serde_json::from_str(&text)
-        .with_context(|| format!("{} is not a taut manifest", path.display()))?;
     let code = report.exit_code();
-    m.verify = Some(report);
-    crate::util::write_atomic(&path, serde_json::to_string_pretty(&m)?.as_bytes())
-        .with_context(|| format!("writing {}", path.display()))?;
+    crate::output::Manifest::update(out, |m| m.verify = Some(report))?
+        .with_context(|| format!("{}: no manifest to record the check in", out.display()))?;
     Ok(ExitCode::from(code))
 }
 

@@ -208,8 +208,8 @@ pub(super) fn status_of(
         Some(id) => jobs.task(id, None)?,
         None => None,
     };
-    let merged =
-        job.out.join("manifest.json").is_file() && crate::run::check_complete(&job.out).is_ok();
+    let merged = job.out.join(crate::output::Manifest::FILE).is_file()
+        && crate::run::check_complete(&job.out).is_ok();
     let any_failed = shards.iter().any(|s| s.state == ShardState::Failed);
     let merge = if merged {
         MergeState::Merged

@@ -59,3 +59,24 @@ pub enum PlanError {
     #[error("a reduction of `{0}` names axes it does not have")]
     ReductionAxes(String),
 }
+
+/// `manifest.json` that [`super::Manifest::read`] cannot read, or
+/// [`super::Manifest::write`] cannot write.
+#[derive(Debug, thiserror::Error)]
+pub enum ManifestError {
+    #[error("reading {}: {source}", path.display())]
+    Read {
+        path: std::path::PathBuf,
+        source: std::io::Error,
+    },
+    #[error("{} is not a taut manifest: {source}", path.display())]
+    Parse {
+        path: std::path::PathBuf,
+        source: serde_json::Error,
+    },
+    #[error("writing {}: {source}", path.display())]
+    Write {
+        path: std::path::PathBuf,
+        source: std::io::Error,
+    },
+}

@@ -9,7 +9,7 @@ pub mod journal;
 pub mod npy;
 pub mod report;
 
-pub use error::{JournalError, NpyError, PlanError};
+pub use error::{JournalError, ManifestError, NpyError, PlanError};
 
 use crate::study::{Axis, Dtype, InputFile, Metric, Reduction, Study};
 use serde::{Deserialize, Serialize};
@@ -230,6 +230,48 @@ pub struct Manifest {
     /// What the `[rank]` ranking did (`rank::finish`), absent before one.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub ranking: Option<RankingEntry>,
+}
+
+impl Manifest {
+    /// The file name in a result directory.
+    pub const FILE: &'static str = "manifest.json";
+
+    /// `dir/manifest.json`; `None` where there is none. Every reader of a
+    /// manifest comes here (the run, resume, verify, plot, rank).
+    pub fn read(dir: &std::path::Path) -> Result<Option<Manifest>, ManifestError> {
+        let path = dir.join(Self::FILE);
+        let text = match std::fs::read_to_string(&path) {
+            Ok(t) => t,
+            Err(e) if e.kind() == std::io::ErrorKind::NotFound => return Ok(None),
+            Err(source) => return Err(ManifestError::Read { path, source }),
+        };
+        serde_json::from_str(&text)
+            .map(Some)
+            .map_err(|source| ManifestError::Parse { path, source })
+    }
+
+    /// Writes `dir/manifest.json` whole (renamed into place): the one writer.
+    pub fn write(&self, dir: &std::path::Path) -> Result<(), ManifestError> {
+        let path = dir.join(Self::FILE);
+        let text = serde_json::to_string_pretty(self).expect("a manifest serializes");
+        crate::util::write_atomic(&path, text.as_bytes())
+            .map_err(|source| ManifestError::Write { path, source })
+    }
+
+    /// Reads `dir/manifest.json`, applies `edit` and writes it back (what
+    /// `--verify` and the ranking record there); `None` where there is no
+    /// manifest, and nothing is written.
+    pub fn update(
+        dir: &std::path::Path,
+        edit: impl FnOnce(&mut Manifest),
+    ) -> Result<Option<Manifest>, ManifestError> {
+        let Some(mut m) = Self::read(dir)? else {
+            return Ok(None);
+        };
+        edit(&mut m);
+        m.write(dir)?;
+        Ok(Some(m))
+    }
 }
 
 /// The ranking's record in the manifest.

@@ -8,7 +8,7 @@
 use super::plan::{plan, Slice};
 use super::schema::{AxisView, Schema};
 use super::{Fix, PlotError, PlotRequest};
-use crate::output::Manifest;
+use crate::output::{Manifest, ManifestError};
 use std::collections::HashMap;
 use std::path::{Path, PathBuf};
 use std::rc::Rc;
@@ -61,18 +61,25 @@ pub struct ResultSet {
 
 impl ResultSet {
     pub fn open(dir: &Path) -> Result<ResultSet, PlotError> {
-        let path = dir.join("manifest.json");
-        let text = std::fs::read_to_string(&path).map_err(|e| PlotError::Result {
+        let missing = |why: String| {
+            PlotError::Result {
             path: dir.display().to_string(),
             message: format!(
-                "{e} reading manifest.json; is this a finished `taut run` directory? (a sharded run needs `taut merge` first)"
+                "{why}; is this a finished `taut run` directory? (a sharded run needs `taut merge` first)"
             ),
-        })?;
-        let manifest: Manifest = serde_json::from_str(&text).map_err(|e| PlotError::Result {
-            path: path.display().to_string(),
-            message: e.to_string(),
-        })?;
-        Ok(ResultSet::with_manifest(dir, manifest))
+        }
+        };
+        match Manifest::read(dir) {
+            Ok(Some(manifest)) => Ok(ResultSet::with_manifest(dir, manifest)),
+            Ok(None) => Err(missing("no manifest.json".into())),
+            Err(ManifestError::Parse { path, source }) => Err(PlotError::Result {
+                path: path.display().to_string(),
+                message: source.to_string(),
+            }),
+            Err(e @ (ManifestError::Read { .. } | ManifestError::Write { .. })) => {
+                Err(missing(e.to_string()))
+            }
+        }
     }
 
     pub fn with_manifest(dir: &Path, manifest: Manifest) -> ResultSet {

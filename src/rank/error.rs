@@ -53,6 +53,6 @@ pub enum RankError {
     /// The f64 re-check of a GPU ranking failed (`rank::recheck`).
     #[error("re-checking the ranking in f64: {0}")]
     Recheck(#[from] crate::engine::BackendError),
-    #[error("{}: {error}", path.display())]
-    Manifest { path: PathBuf, error: String },
+    #[error(transparent)]
+    Manifest(#[from] crate::output::ManifestError),
 }

@@ -439,37 +439,19 @@ fn result_backend(dir: &Path) -> Result<Option<String>> {
 }
 
 fn read_manifest(dir: &Path) -> Result<Option<crate::output::Manifest>> {
-    let path = dir.join("manifest.json");
-    match std::fs::read_to_string(&path) {
-        Ok(t) => serde_json::from_str(&t)
-            .map(Some)
-            .map_err(|e| RankError::Manifest {
-                path,
-                error: e.to_string(),
-            }),
-        Err(e) if e.kind() == std::io::ErrorKind::NotFound => Ok(None),
-        Err(error) => Err(RankError::Read { path, error }),
-    }
+    Ok(crate::output::Manifest::read(dir)?)
 }
 
 /// Records the ranking in `dir/manifest.json` (`ranking`), if there is one.
 fn record_in_manifest(spec: &RankSpec, dir: &Path, r: &Ranking) -> Result<()> {
-    let Some(mut m) = read_manifest(dir)? else {
-        return Ok(());
-    };
-    m.ranking = Some(crate::output::RankingEntry {
+    let entry = crate::output::RankingEntry {
         file: "ranking.csv".into(),
         rows: r.rows.len(),
         rechecked_f64: r.rechecked_f64,
         rechecked_top: recheck::recheck_k(spec),
-    });
-    let path = dir.join("manifest.json");
-    let text = serde_json::to_string_pretty(&m).map_err(|e| RankError::Manifest {
-        path: path.clone(),
-        error: e.to_string(),
-    })?;
-    crate::util::write_atomic(&path, text.as_bytes())
-        .map_err(|error| RankError::Write { path, error })
+    };
+    crate::output::Manifest::update(dir, |m| m.ranking = Some(entry))?;
+    Ok(())
 }
 
 /// The tendons every network of the study has (in the first's order).

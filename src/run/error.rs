@@ -213,9 +213,12 @@ pub enum RunError {
     /// A file operation whose error names no path.
     #[error(transparent)]
     File(#[from] std::io::Error),
-    /// JSON that could not be written or read (plan, manifest, shard summary).
+    /// JSON that could not be written or read (plan, shard summary).
     #[error(transparent)]
     Json(#[from] serde_json::Error),
+    /// The manifest could not be written (the error names the file).
+    #[error(transparent)]
+    Manifest(#[from] crate::output::ManifestError),
 }
 
 impl RunError {

@@ -121,10 +121,7 @@ pub fn finalize(
         verify: None,
         ranking: None,
     };
-    write_atomic(
-        &dir.join("manifest.json"),
-        serde_json::to_string_pretty(&manifest)?.as_bytes(),
-    )?;
+    manifest.write(dir)?;
     Ok(manifest)
 }
 

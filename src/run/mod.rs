@@ -444,10 +444,8 @@ fn finished_result(
     opts: &RunOptions,
     status: &ChunkStatus,
 ) -> Result<Option<RunSummary>> {
-    let Ok(text) = std::fs::read_to_string(opts.out.join("manifest.json")) else {
-        return Ok(None);
-    };
-    let Ok(m) = serde_json::from_str::<Manifest>(&text) else {
+    // a manifest that cannot be read is one the run rewrites
+    let Ok(Some(m)) = Manifest::read(&opts.out) else {
         return Ok(None);
     };
     if m.study_hash != plan.study_hash {

@@ -4,7 +4,7 @@
 
 use super::tolerance::Tolerance;
 use super::{VerifyError, MAX_VERTICES};
-use crate::output::{npy, Manifest};
+use crate::output::{npy, Manifest, ManifestError};
 use crate::study::{Metric, Study};
 use std::path::{Path, PathBuf};
 
@@ -46,18 +46,19 @@ fn read_manifest(dir: &Path) -> Result<Manifest, VerifyError> {
     if !dir.is_dir() {
         return Err(VerifyError::NotADirectory { dir: dir_buf() });
     }
-    let mpath = dir.join("manifest.json");
-    if !mpath.exists() {
-        if dir.join("plan.json").exists() {
-            return Err(VerifyError::UnfinishedRun { dir: dir_buf() });
+    match Manifest::read(dir) {
+        Ok(Some(m)) => Ok(m),
+        Ok(None) if dir.join("plan.json").exists() => {
+            Err(VerifyError::UnfinishedRun { dir: dir_buf() })
         }
-        return Err(VerifyError::NotAResult { dir: dir_buf() });
+        Ok(None) => Err(VerifyError::NotAResult { dir: dir_buf() }),
+        Err(ManifestError::Parse { path, source }) => {
+            Err(VerifyError::NotAManifest { path, source })
+        }
+        Err(ManifestError::Read { path, source } | ManifestError::Write { path, source }) => {
+            Err(VerifyError::Read { path, source })
+        }
     }
-    let text = read_text(&mpath)?;
-    serde_json::from_str(&text).map_err(|source| VerifyError::NotAManifest {
-        path: mpath,
-        source,
-    })
 }
 
 fn read_text(path: &Path) -> Result<String, VerifyError> {
