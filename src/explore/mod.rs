@@ -77,30 +77,14 @@ pub struct Description {
 
 /// A study for a bare network: its first two coordinates over a full turn
 /// around its own configuration (for n = 1, the angle against the torque),
-/// the others and the torques as sliders.
+/// the others and the torques as sliders; built as the typed study file,
+/// its text toml's serialization of it.
 pub fn network_study(spec: &str) -> Result<String, StudyError> {
     let net =
         crate::model::file::resolve_any(spec, None).map_err(|source| StudyError::Network {
             path: spec.to_string(),
             source,
         })?;
-    let quoted = crate::util::toml_string(spec);
-    let title = crate::util::toml_string(&format!("{} (taut explore)", net.name()));
-    let mut t = format!(
-        "title = {title}\nnetwork = {quoted}\nmetrics = [\"s_inf\", \"s_ls\", \"margin\"]\n"
-    );
-    // Every angle over a full turn centred on the network's own
-    // configuration, so the middle of each axis (the default view) is it.
-    let q0 = net.default_q();
-    let angle = |k: usize, steps: usize| {
-        let c = q0.get(k).copied().unwrap_or(0.0).to_degrees();
-        let c = (c * 1e6).round() / 1e6;
-        format!(
-            "[[axes]]\nname = \"q{k}\"\nbind = \"q.{k}\"\nrange = [{}, {}]\nsteps = {steps}\nunit = \"deg\"\n",
-            c - 180.0,
-            c + 180.0
-        )
-    };
     if net.planar().is_none() {
         return Err(StudyError::Invalid {
             path: spec.to_string(),
@@ -108,20 +92,65 @@ pub fn network_study(spec: &str) -> Result<String, StudyError> {
                 .into(),
         });
     }
-    if net.n() == 1 {
-        t += &angle(0, 181);
-        t += "[[axes]]\nname = \"tau0\"\nbind = \"tau.0\"\nrange = [-20.0, 20.0]\nsteps = 161\nunit = \"Nm\"\n";
+    use crate::study::file::{AxisFile, BindFile, StudyFile};
+    let axis = |name: String, bind: String, lo: f64, hi: f64, steps: i64, unit: &str| AxisFile {
+        name,
+        bind: BindFile::One(bind),
+        range: Some(vec![lo, hi]),
+        steps: Some(steps),
+        values: None,
+        unit: Some(unit.into()),
+        transform: None,
+        label: None,
+    };
+    // Every angle over a full turn centred on the network's own
+    // configuration, so the middle of each axis (the default view) is it.
+    let q0 = net.default_q();
+    let angle = |k: usize, steps: i64| {
+        let c = q0.get(k).copied().unwrap_or(0.0).to_degrees();
+        let c = (c * 1e6).round() / 1e6;
+        axis(
+            format!("q{k}"),
+            format!("q.{k}"),
+            c - 180.0,
+            c + 180.0,
+            steps,
+            "deg",
+        )
+    };
+    let torque = |k: usize, h: f64, steps: i64| {
+        axis(format!("tau{k}"), format!("tau.{k}"), -h, h, steps, "Nm")
+    };
+    let axes = if net.n() == 1 {
+        vec![angle(0, 181), torque(0, 20.0, 161)]
     } else {
-        t += &angle(0, 121);
-        t += &angle(1, 121);
-        for k in 2..net.n() {
-            t += &angle(k, 25);
-        }
-        for k in 0..net.n() {
-            t += &format!("[[axes]]\nname = \"tau{k}\"\nbind = \"tau.{k}\"\nrange = [-10.0, 10.0]\nsteps = 21\nunit = \"Nm\"\n");
-        }
-    }
-    Ok(t)
+        let mut a = vec![angle(0, 121), angle(1, 121)];
+        a.extend((2..net.n()).map(|k| angle(k, 25)));
+        a.extend((0..net.n()).map(|k| torque(k, 10.0, 21)));
+        a
+    };
+    let file = StudyFile {
+        title: Some(format!("{} (taut explore)", net.name())),
+        network: Some(spec.to_string()),
+        networks: None,
+        metrics: ["s_inf", "s_ls", "margin"].map(String::from).to_vec(),
+        fields: None,
+        yield_force: None,
+        dtype: None,
+        chunk_points: None,
+        q: None,
+        tau: None,
+        torque_box: None,
+        axes,
+        reduce: Vec::new(),
+        plot: Vec::new(),
+        layouts: None,
+        rank: None,
+    };
+    toml::to_string(&file).map_err(|e| StudyError::Invalid {
+        path: spec.to_string(),
+        message: e.to_string(),
+    })
 }
 
 impl Explorer {
