@@ -19,34 +19,18 @@
 // (nearly) zero-length tendon or an invalid parameter gets FLAG_HOST: the
 // host evaluates its points in f64.
 
-// Every `const` below has a Rust twin of the same name and value in
-// src/engine/gpu/encode.rs (`WGSL_CONSTANTS`); tests/it/gpu_layout.rs parses
-// this file and compares them.
-const MAX_N: u32 = 4u;
-const MAX_M: u32 = 16u;
-const MAX_SLOTS: u32 = 128u;
-const MAX_AXES: u32 = 8u;
-const WG: u32 = 64u;
+// The constants (limits MAX_*, WG, status, metric and rule codes, the record
+// head T_*, FLAG_HOST, BIG, the f32 tolerances) are not declared here: the
+// host puts engine::gpu::encode::wgsl_prelude before this file, generated
+// from the Rust values (WGSL_CONSTANTS).
 
-// record head (table::T_*)
-const T_FLAG: u32 = 0u;
-const T_NF: u32 = 1u;
-const T_FY_MIN: u32 = 2u;
-const T_K1: u32 = 3u;
-const T_K2: u32 = 4u;
-const T_HEAD: u32 = 8u;
-const FLAG_HOST: f32 = 1.0;
-
-
-// Relative tolerances of the f32 rank test (rows of G after Gram–Schmidt), of
-// a vanishing facet normal and of a near-zero tendon length; stricter than f32
-// rounding by ~1000×, so a geometry the GPU keeps is well conditioned. They
+// RANK_RTOL, FACET_RTOL and LEN_RTOL are the relative tolerances of the f32
+// rank test (rows of G after Gram–Schmidt), of a vanishing facet normal and of
+// a near-zero tendon length; stricter than f32 rounding by ~1000×, so a
+// geometry the GPU keeps is well conditioned. They
 // differ on purpose from the f64 reference's (saturation::decomp::RANK_RTOL =
 // 1e-9, model::ZERO_LENGTH_RTOL = 1e-12): a geometry inside the gap goes to
-// the host, which decides it in f64 (encode::RANK_RTOL, FACET_RTOL, LEN_RTOL).
-const RANK_RTOL: f32 = 1e-4;
-const FACET_RTOL: f32 = 1e-5;
-const LEN_RTOL: f32 = 1e-4;
+// the host, which decides it in f64.
 
 // Where each part of a record lives (Rust twin: table::TableLayout).
 struct Layout {
@@ -409,7 +393,7 @@ fn to_host(rec: u32) {
 
 // One invocation per geometry. Rust twin: engine::gpu::table::cpu_records
 // (the same record, computed on the host in f64).
-@compute @workgroup_size(64)
+@compute @workgroup_size(WG)
 fn main(@builtin(workgroup_id) wid: vec3<u32>, @builtin(local_invocation_index) lid: u32) {
     let gi = (wid.y * hdr.groups_x + wid.x) * WG + lid;
     if (gi >= hdr.count) {

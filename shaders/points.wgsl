@@ -13,34 +13,13 @@
 //
 // A geometry flagged FLAG_HOST hands its points to the host (STATUS_CPU).
 
-// Every `const` below has a Rust twin of the same name and value in
-// src/engine/gpu/encode.rs (`WGSL_CONSTANTS`); tests/it/gpu_layout.rs parses
-// this file and compares them.
-const WG: u32 = 64u;
-const STATUS_OK: u32 = 0u;
-const STATUS_CPU: u32 = 2u;
-
-// metric codes = bit positions of PointHeader.metrics, also the output order
-const M_S_INF: u32 = 0u;
-const M_S_LS: u32 = 1u;
-const M_RATIO: u32 = 2u;
-const M_MARGIN: u32 = 3u;
-const M_WORST: u32 = 4u;
-const M_ALPHA: u32 = 5u;
-const M_BOUND: u32 = 6u;
-const M_ALPHA_BOX: u32 = 7u;
-
-// record head (table::T_*)
-const T_FLAG: u32 = 0u;
-const T_NF: u32 = 1u;
-const T_FY_MIN: u32 = 2u;
-const T_K1: u32 = 3u;
-const T_K2: u32 = 4u;
-const T_HEAD: u32 = 8u;
-
-// f32 has no infinity literal in WGSL; the host maps values ≥ BIG to +∞
-// (encode::BIG, read in GpuBackend::eval_chunk_into).
-const BIG: f32 = 3.0e38;
+// The constants (limits MAX_*, WG, status, metric and rule codes, the record
+// head T_*, FLAG_HOST, BIG, the f32 tolerances) are not declared here: the
+// host puts engine::gpu::encode::wgsl_prelude before this file, generated
+// from the Rust values (WGSL_CONSTANTS).
+// The metric codes M_* are the bit positions of PointHeader.metrics, also the
+// output order. f32 has no infinity literal in WGSL; the host maps values
+// ≥ BIG to +∞ (read in GpuBackend::eval_chunk_into).
 
 // Rust twin: table::TableLayout.
 struct Layout {
@@ -211,7 +190,7 @@ fn eval_point(p: u32, gl: u32, rt0: u32) {
 // workgroup, but there a point's results came out wrong once an
 // invocation's loops ran ~3·10⁴ iterations in all — Plant 2's 10 626 facet
 // rows, three points — so each invocation takes one point.)
-@compute @workgroup_size(64)
+@compute @workgroup_size(WG)
 fn main(@builtin(workgroup_id) wid: vec3<u32>, @builtin(local_invocation_index) lid: u32) {
     if (hdr.by_geometry == 1u) {
         let gl = wid.y;

@@ -6,16 +6,11 @@
 // (by the metric's rule), sum, min, max. Points the saturation kernel handed
 // to the host (STATUS_CPU) are left out here; the host adds them as partials.
 
-// Every `const` has a Rust twin of the same name and value in
-// src/engine/gpu/encode.rs (`WGSL_CONSTANTS`), checked by tests/it/gpu_layout.rs.
-const WG: u32 = 64u;
-const STATUS_OK: u32 = 0u;
-const STATUS_CPU: u32 = 2u;
-// feasibility rules (encode::rule_code of study::FeasibleRule)
-const RULE_BELOW_ONE: u32 = 0u;
-const RULE_POSITIVE: u32 = 1u;
-const RULE_AT_LEAST_ONE: u32 = 2u;
-const RULE_NEVER: u32 = 3u;
+// The constants (limits MAX_*, WG, status, metric and rule codes, the record
+// head T_*, FLAG_HOST, BIG, the f32 tolerances) are not declared here: the
+// host puts engine::gpu::encode::wgsl_prelude before this file, generated
+// from the Rust values (WGSL_CONSTANTS).
+// The feasibility rules RULE_* are encode::rule_code of study::FeasibleRule.
 
 struct RunHeader {
     chunk_len: u32,
@@ -62,7 +57,7 @@ fn feasible(v: f32) -> bool {
 }
 
 // Rust twin: engine::Agg::push_slice per run, engine::cpu::reduce_values.
-@compute @workgroup_size(64)
+@compute @workgroup_size(WG)
 fn main(@builtin(workgroup_id) wid: vec3<u32>, @builtin(local_invocation_index) lid: u32) {
     let run = wid.y * rh.groups_x + wid.x;
     // uniform control flow: every invocation of a workgroup takes the same branch

@@ -6,7 +6,13 @@ use taut::engine::gpu::encode::{GeoHeader, PointHeader, RunAgg, RunHeader};
 use taut::engine::gpu::table::TableLayout;
 use taut::engine::gpu::{GEOMETRY_WGSL, POINTS_WGSL, REDUCE_WGSL, SHADERS};
 
-fn module(src: &str) -> naga::Module {
+/// A shader file as the device compiles it (the generated prelude first).
+fn module(file_text: &str) -> naga::Module {
+    let src = &taut::engine::gpu::encode::wgsl_source(file_text);
+    parse(src)
+}
+
+fn parse(src: &str) -> naga::Module {
     let m =
         naga::front::wgsl::parse_str(src).unwrap_or_else(|e| panic!("{}", e.emit_to_string(src)));
     naga::valid::Validator::new(
@@ -134,33 +140,39 @@ fn wgsl_constants(m: &naga::Module) -> Vec<(String, taut::engine::gpu::encode::W
         .collect()
 }
 
-/// One source of truth: every constant the shaders declare is listed in
-/// `encode::WGSL_CONSTANTS` with the same value (the Rust code uses those
-/// constants: metric and rule codes, limits, tolerances), and every listed
-/// constant is declared by a shader.
+/// One source of truth: the shaders' constants are the generated prelude's,
+/// which parses to exactly `encode::WGSL_CONSTANTS` (name, type and value,
+/// the f32 text round-tripping); no shader file declares a constant of its
+/// own (nor a literal workgroup size).
 #[test]
 fn wgsl_constants_equal_their_rust_twins() {
-    use taut::engine::gpu::encode::WGSL_CONSTANTS;
-    let mut seen = std::collections::BTreeSet::new();
+    use taut::engine::gpu::encode::{wgsl_prelude, WGSL_CONSTANTS};
+    let prelude = parse(&wgsl_prelude());
+    let got = wgsl_constants(&prelude);
+    let want: Vec<(String, _)> = WGSL_CONSTANTS
+        .iter()
+        .map(|(n, v)| (n.to_string(), *v))
+        .collect();
+    assert_eq!(
+        got, want,
+        "the prelude's constants are not encode::WGSL_CONSTANTS"
+    );
     for (file, src) in SHADERS {
-        let consts = wgsl_constants(&module(src));
-        assert!(!consts.is_empty(), "{file}: no constants parsed");
-        for (name, v) in consts {
-            let rust = WGSL_CONSTANTS
-                .iter()
-                .find(|(n, _)| *n == name)
-                .unwrap_or_else(|| {
-                    panic!("{file}: const {name} has no Rust twin in encode::WGSL_CONSTANTS")
-                });
-            assert_eq!(rust.1, v, "{file}: const {name} differs from its Rust twin");
-            seen.insert(name);
+        for l in src.lines() {
+            let l = l.trim_start();
+            assert!(
+                !l.starts_with("const "),
+                "{file}: declares `{l}`; constants come from encode::WGSL_CONSTANTS"
+            );
+            if let Some(rest) = l.split("@workgroup_size(").nth(1) {
+                assert!(
+                    !rest.starts_with(|c: char| c.is_ascii_digit()),
+                    "{file}: a literal workgroup size `{l}`; write @workgroup_size(WG)"
+                );
+            }
         }
-    }
-    for (n, _) in WGSL_CONSTANTS {
-        assert!(
-            seen.contains(*n),
-            "encode::WGSL_CONSTANTS lists {n}, no shader declares it"
-        );
+        // the whole module (prelude + file) still validates
+        let _ = module(src);
     }
     // the metric codes the host uses are the constants above
     use taut::engine::gpu::encode::metric_code;

@@ -97,7 +97,6 @@ pub const WGSL_CONSTANTS: &[(&str, WgslValue)] = {
     use WgslValue::{F32, U32};
     &[
         ("MAX_N", U32(MAX_N as u32)),
-        ("MAX_M", U32(MAX_M as u32)),
         ("MAX_SLOTS", U32(MAX_SLOTS as u32)),
         ("MAX_AXES", U32(MAX_AXES as u32)),
         ("WG", U32(WG)),
@@ -128,6 +127,28 @@ pub const WGSL_CONSTANTS: &[(&str, WgslValue)] = {
         ("LEN_RTOL", F32(LEN_RTOL)),
     ]
 };
+
+/// The WGSL every shader starts with: one `const` per entry of
+/// [`WGSL_CONSTANTS`], generated from the Rust values, so no shader
+/// declares its own copy (`@workgroup_size(WG)` included).
+pub fn wgsl_prelude() -> String {
+    let mut s = String::from(
+        "// Generated from engine::gpu::encode::WGSL_CONSTANTS (the Rust values); not in the file.\n",
+    );
+    for (name, v) in WGSL_CONSTANTS {
+        match v {
+            WgslValue::U32(u) => s.push_str(&format!("const {name}: u32 = {u}u;\n")),
+            // Rust's shortest round-trip text, which WGSL reads as the same f32
+            WgslValue::F32(f) => s.push_str(&format!("const {name}: f32 = {f:?};\n")),
+        }
+    }
+    s
+}
+
+/// A shader file's text behind [`wgsl_prelude`]: what the device compiles.
+pub fn wgsl_source(file_text: &str) -> String {
+    wgsl_prelude() + file_text
+}
 
 /// The rule code of `reduce.wgsl`'s `feasible` (twin of [`FeasibleRule::test`]).
 pub fn rule_code(r: FeasibleRule) -> u32 {

@@ -153,7 +153,7 @@ fn pipeline(
 ) -> (wgpu::ComputePipeline, wgpu::BindGroupLayout) {
     let module = device.create_shader_module(wgpu::ShaderModuleDescriptor {
         label: Some(label),
-        source: wgpu::ShaderSource::Wgsl(source.into()),
+        source: wgpu::ShaderSource::Wgsl(encode::wgsl_source(source).into()),
     });
     let entries: Vec<_> = kinds
         .iter()
