@@ -58,13 +58,10 @@ pub fn parse_tau(s: &str, net: &Network) -> Result<Vec<f64>> {
 pub fn parse_q_spatial(s: &str, net: &crate::model::spatial::SpatialNetwork) -> Result<Vec<f64>> {
     let q = match net.pose(s) {
         Some(q) => q.map_err(|e| anyhow::anyhow!("--q: {e}"))?,
-        None => {
-            let any = crate::model::AnyNetwork::Spatial(net.clone());
-            quantities("--q", s, net.n(), "coordinates", &net.name, |k| {
-                any.coordinate_kind(k)
-            })
-            .map_err(|e| anyhow::anyhow!("{e} (or pass `home`)"))?
-        }
+        None => quantities("--q", s, net.n(), "coordinates", &net.name, |k| {
+            net.coordinate_kind(k)
+        })
+        .map_err(|e| anyhow::anyhow!("{e} (or pass `home`)"))?,
     };
     net.check_q(&q)
         .map_err(|e| anyhow::anyhow!("--q: {e} (or pass `home`)"))?;
@@ -77,14 +74,13 @@ pub fn parse_tau_spatial(s: &str, net: &crate::model::spatial::SpatialNetwork) -
     if s.trim() == "zero" {
         return Ok(vec![0.0; net.n()]);
     }
-    let any = crate::model::AnyNetwork::Spatial(net.clone());
     quantities(
         "--tau",
         s,
         net.n(),
         "generalized forces (or pass `zero`)",
         &net.name,
-        |k| any.force_kind(k),
+        |k| net.coordinate_kind(k).conjugate_force(),
     )
 }
 

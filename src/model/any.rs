@@ -221,25 +221,14 @@ impl AnyNetwork {
     /// Whether coordinate `k` is an angle (rad): every planar coordinate, a
     /// 3-D bar's `theta` and `phi` (not a free bar's `x`, `y`, `z`, in m).
     pub fn is_angle(&self, k: usize) -> bool {
-        match self {
-            AnyNetwork::Planar(_) => true,
-            AnyNetwork::Spatial(n) => {
-                let b = n.bar_of_coordinate(k).expect("coordinate index in range");
-                let local = k - n.offsets()[b];
-                match n.bars[b].mount {
-                    super::spatial::Mount::Pinned { .. } => true,
-                    super::spatial::Mount::Free => local >= 3,
-                }
-            }
-        }
+        self.coordinate_kind(k) == super::units::Kind::Angle
     }
 
-    /// What coordinate `k` is: an angle (rad) or a length (m) ([`Self::is_angle`]).
+    /// What coordinate `k` is: an angle (rad) or a length (m, a free 3-D bar's x, y, z).
     pub fn coordinate_kind(&self, k: usize) -> super::units::Kind {
-        if self.is_angle(k) {
-            super::units::Kind::Angle
-        } else {
-            super::units::Kind::Length
+        match self {
+            AnyNetwork::Planar(_) => super::units::Kind::Angle,
+            AnyNetwork::Spatial(n) => n.coordinate_kind(k),
         }
     }
 

@@ -435,11 +435,7 @@ pub fn write_ranking(study: &Study, spec: &RankSpec, dir: &Path) -> Result<Ranki
 
 /// The backend `dir/manifest.json` names (`None` without a manifest).
 fn result_backend(dir: &Path) -> Result<Option<String>> {
-    Ok(read_manifest(dir)?.map(|m| m.backend))
-}
-
-fn read_manifest(dir: &Path) -> Result<Option<crate::output::Manifest>> {
-    Ok(crate::output::Manifest::read(dir)?)
+    Ok(crate::output::Manifest::read(dir)?.map(|m| m.backend))
 }
 
 /// Records the ranking in `dir/manifest.json` (`ranking`), if there is one.

@@ -108,9 +108,10 @@ impl AngleUnit {
     /// The factor to radians.
     pub fn factor(self) -> f64 {
         match self {
-            AngleUnit::Rad => 1.0,
-            AngleUnit::Deg => std::f64::consts::PI / 180.0,
+            AngleUnit::Rad => crate::model::units::Unit::Rad,
+            AngleUnit::Deg => crate::model::units::Unit::Deg,
         }
+        .factor()
     }
 
     /// Coordinates of `net` as a study writes them (its angles in this

@@ -166,6 +166,23 @@ impl SpatialNetwork {
         (0..self.bars.len()).find(|&b| k >= offs[b] && k < offs[b] + self.bars[b].dofs())
     }
 
+    /// What coordinate `q_k` is: a pinned bar's two angles and a free bar's
+    /// `theta`, `phi` are angles; a free bar's `x`, `y`, `z` lengths.
+    pub fn coordinate_kind(&self, k: usize) -> crate::model::units::Kind {
+        let b = self
+            .bar_of_coordinate(k)
+            .expect("coordinate index in range");
+        let angle = match self.bars[b].mount {
+            Mount::Pinned { .. } => true,
+            Mount::Free => k - self.offsets()[b] >= 3,
+        };
+        if angle {
+            crate::model::units::Kind::Angle
+        } else {
+            crate::model::units::Kind::Length
+        }
+    }
+
     /// A length scale (m) for relative tolerances.
     pub fn size(&self) -> f64 {
         let mut s: f64 = self.bars.iter().map(|b| b.length).sum();
