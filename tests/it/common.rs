@@ -157,3 +157,15 @@ pub fn pytest(
     assert!(o.status.success(), "pytest {dir} failed:\n{out}");
     Some(out)
 }
+
+/// Every file under `dir` (recursively), or only those ending in `.EXT`.
+pub fn files_under(dir: &std::path::Path, ext: Option<&str>, out: &mut Vec<std::path::PathBuf>) {
+    for e in std::fs::read_dir(dir).unwrap().flatten() {
+        let p = e.path();
+        if p.is_dir() {
+            files_under(&p, ext, out);
+        } else if ext.is_none_or(|x| p.extension().is_some_and(|e| e == x)) {
+            out.push(p);
+        }
+    }
+}

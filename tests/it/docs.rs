@@ -5,7 +5,7 @@
 //! the binary's own `--help` text. `TAUT_BLESS=1 cargo test --release
 //! --test it docs::` rewrites that file after a change to the commands.
 
-use super::common::taut;
+use super::common::{files_under, taut};
 use std::path::{Path, PathBuf};
 
 fn help(args: &[&str]) -> String {
@@ -88,17 +88,6 @@ fn the_readme_is_a_short_front_page_with_every_command() {
     }
 }
 
-fn markdown_files(dir: &Path, out: &mut Vec<PathBuf>) {
-    for e in std::fs::read_dir(dir).unwrap().flatten() {
-        let p = e.path();
-        if p.is_dir() {
-            markdown_files(&p, out);
-        } else if p.extension().is_some_and(|x| x == "md") {
-            out.push(p);
-        }
-    }
-}
-
 /// GitHub's anchor of a heading: lower case, spaces to `-`, punctuation dropped.
 fn slug(heading: &str) -> String {
     heading
@@ -116,8 +105,8 @@ fn slug(heading: &str) -> String {
 #[test]
 fn every_relative_link_reaches_a_file_and_heading() {
     let mut files = vec![PathBuf::from("README.md")];
-    markdown_files(Path::new("docs"), &mut files);
-    markdown_files(Path::new("python"), &mut files);
+    files_under(Path::new("docs"), Some("md"), &mut files);
+    files_under(Path::new("python"), Some("md"), &mut files);
     files.retain(|f| !f.starts_with("python/target"));
     let mut broken = Vec::new();
     for f in &files {

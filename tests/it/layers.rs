@@ -12,6 +12,7 @@
 //!
 //! A new upward import or a cycle fails here, naming the files.
 
+use super::common::files_under;
 use std::collections::{BTreeMap, BTreeSet};
 use std::path::{Path, PathBuf};
 
@@ -34,17 +35,6 @@ const LAYERS: &[&[&str]] = &[
 
 fn layer_of(m: &str) -> Option<usize> {
     LAYERS.iter().position(|l| l.contains(&m))
-}
-
-fn rust_files(dir: &Path, out: &mut Vec<PathBuf>) {
-    for e in std::fs::read_dir(dir).unwrap().flatten() {
-        let p = e.path();
-        if p.is_dir() {
-            rust_files(&p, out);
-        } else if p.extension().is_some_and(|x| x == "rs") {
-            out.push(p);
-        }
-    }
 }
 
 /// The module path of a file under `src/`: `verify/compare.rs` →
@@ -243,7 +233,7 @@ struct Edge {
 
 fn edges() -> (Vec<Edge>, BTreeSet<Vec<String>>) {
     let mut files = Vec::new();
-    rust_files(Path::new("src"), &mut files);
+    files_under(Path::new("src"), Some("rs"), &mut files);
     files.sort();
     let modules: BTreeSet<Vec<String>> = files
         .iter()

@@ -9,7 +9,8 @@
 //! When a change alters results on purpose, regenerate the oracle with the
 //! new binary and say why in the commit.
 
-use std::path::{Path, PathBuf};
+use super::common::files_under;
+use std::path::Path;
 
 const STUDIES: &[&str] = &[
     "codesign-single-link",
@@ -22,17 +23,6 @@ const STUDIES: &[&str] = &[
     "plant2-tendon-sets",
     "plant2-twist",
 ];
-
-fn files(dir: &Path, out: &mut Vec<PathBuf>) {
-    for e in std::fs::read_dir(dir).unwrap().flatten() {
-        let p = e.path();
-        if p.is_dir() {
-            files(&p, out);
-        } else {
-            out.push(p);
-        }
-    }
-}
 
 /// The f32 values of a `.npy` file as their bits, ordered so that adjacent
 /// floats differ by 1 (the ulp distance is then a subtraction).
@@ -135,7 +125,7 @@ fn every_shipped_study_gives_the_oracle_values() {
         );
         let oracle = root.join("tests/oracle").join(name);
         let mut want = Vec::new();
-        files(&oracle, &mut want);
+        files_under(&oracle, None, &mut want);
         assert!(!want.is_empty(), "{name}: no oracle files");
         for w in want {
             let rel = w.strip_prefix(&oracle).unwrap();
