@@ -4,6 +4,7 @@
 //! and their difference `S∞(A) − S∞(B)`, and prints which network sustains
 //! more torque where, and by how much (`summary.csv` holds the same table).
 
+use crate::model::AnyNetwork;
 use crate::run::{run_study, RunOptions};
 use crate::study::file::{AxisFile, BindFile, NumberOrText, StudyFile, TorqueBoxFile};
 use crate::study::Study;
@@ -42,8 +43,10 @@ pub struct CompareArgs {
     pub backend: super::run::BackendChoice,
 }
 
-/// `BIND=LO..HI:STEPS` as a study axis.
-fn axis_file(name: &str, spec: &str) -> Result<AxisFile> {
+/// `BIND=LO..HI:STEPS` as a study axis; bare ends are in the SI unit of
+/// what `q.K` or `tau.K` is in `net` (so figures label the axis `rad`,
+/// `m`, `Nm` or `N`), a parameter's in none.
+fn axis_file(name: &str, spec: &str, net: &AnyNetwork) -> Result<AxisFile> {
     let bad = || {
         anyhow::anyhow!(
             "--{name} `{spec}`: write BIND=LO..HI:STEPS, e.g. q.0=30deg..150deg:121 or tau.0=-40..40:161"
@@ -58,8 +61,16 @@ fn axis_file(name: &str, spec: &str) -> Result<AxisFile> {
     // numbers are in internal units (rad, m, N, N·m).
     let (lo, lo_unit) = crate::model::units::split_unit(lo);
     let (hi, hi_unit) = crate::model::units::split_unit(hi);
+    let si = || {
+        let index = |p: &str| bind.trim().strip_prefix(p)?.parse::<usize>().ok();
+        match (index("q."), index("tau.")) {
+            (Some(k), _) if k < net.n() => net.coordinate_kind(k).si(),
+            (_, Some(k)) if k < net.n() => net.force_kind(k).si(),
+            _ => "",
+        }
+    };
     let unit = match (lo_unit, hi_unit) {
-        (None, None) => "",
+        (None, None) => si(),
         (Some((u, _)), None) | (None, Some((u, _))) => u,
         (Some((a, _)), Some((b, _))) if a == b => a,
         (Some((a, _)), Some((b, _))) => {
@@ -114,11 +125,8 @@ impl CompareArgs {
         crate::numeric::positive("--fy", self.fy)?;
         let na = crate::model::file::resolve_any(&self.a, None)?;
         let nb = crate::model::file::resolve_any(&self.b, None)?;
+        let text = self.study_text(&na, &nb)?;
         let (na, nb) = (na.name(), nb.name());
-        if na == nb {
-            bail!("both networks are called `{na}`; give one of them another `name`");
-        }
-        let text = self.study_text(na, nb)?;
         let study = Study::parse(&text, None)?;
         let rs = self.run_study(&study, &text)?;
         let (r1, r2) = self.draw_maps(&rs, &study, na, nb)?;
@@ -145,7 +153,11 @@ impl CompareArgs {
     /// (and `α*` with `--box`), as the typed study file (no text of the
     /// command line is formatted into TOML), and its text as `toml`
     /// writes it: what `Study::parse` reads and the result keeps.
-    fn study_text(&self, a: &str, b: &str) -> Result<String> {
+    fn study_text(&self, net_a: &AnyNetwork, net_b: &AnyNetwork) -> Result<String> {
+        let (a, b) = (net_a.name(), net_b.name());
+        if a == b {
+            bail!("both networks are called `{a}`; give one of them another `name`");
+        }
         let mut metrics = vec!["s_inf".to_string()];
         if self.r#box.is_some() {
             metrics.push("alpha".into());
@@ -177,7 +189,10 @@ impl CompareArgs {
             q: self.q.as_deref().map(entries),
             tau: self.tau.as_deref().map(entries),
             torque_box,
-            axes: vec![axis_file("x", &self.x)?, axis_file("y", &self.y)?],
+            axes: vec![
+                axis_file("x", &self.x, net_a)?,
+                axis_file("y", &self.y, net_a)?,
+            ],
             reduce: Vec::new(),
             plot: Vec::new(),
             layouts: None,

@@ -870,3 +870,37 @@ fn a_study_axis_unit_must_fit_its_binding() {
         .to_string();
     assert!(e.contains("q[6]") && e.contains("this is a length"), "{e}");
 }
+
+/// `taut compare` axis ends without a unit are in the SI unit of what the
+/// binding is (so figures label them): `rad` for an angle, `Nm` for its torque.
+#[test]
+fn compare_bare_axis_ends_take_the_bindings_unit() {
+    let tmp = tempfile::tempdir().unwrap();
+    let out = tmp.path().join("c");
+    let o = taut()
+        .args([
+            "compare",
+            "single-link-tensegrity",
+            "single-link-pulley",
+            "--x",
+            "q.0=0.5..2.5:5",
+            "--y",
+            "tau.0=-10..10:5",
+            "--out",
+        ])
+        .arg(&out)
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let doc: toml::Table = std::fs::read_to_string(out.join("study.toml"))
+        .unwrap()
+        .parse()
+        .unwrap();
+    let units: Vec<&str> = doc["axes"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|a| a["unit"].as_str().unwrap())
+        .collect();
+    assert_eq!(units, ["rad", "Nm"]);
+}
