@@ -10,6 +10,7 @@
 //   the facet loop   ↔ saturation::Prepared::s_inf_line, worst_case, alpha
 //   the ls loop      ↔ saturation::Prepared::s_ls_line
 //   write_metric     ↔ encode::metric_code / `slot_of`
+//   metric_NAME      ↔ the metric's eval_line in src/metric/NAME.rs
 //
 // A geometry flagged FLAG_HOST hands its points to the host (STATUS_CPU).
 
@@ -17,8 +18,10 @@
 // head T_*, FLAG_HOST, BIG, the f32 tolerances) are not declared here: the
 // host puts engine::gpu::encode::wgsl_prelude before this file, generated
 // from the Rust values (WGSL_CONSTANTS).
-// The metric codes M_* are the bit positions of PointHeader.metrics, also the
-// output order. f32 has no infinity literal in WGSL; the host maps values
+// The metric codes M_NAME (a metric's position in the registry) are the bit
+// positions of PointHeader.metrics, also the output order; NEED_LS, NEED_BOX
+// and NEED_TAU are the masks of the codes whose twins read the least-squares
+// loop, the box terms and ‖τ‖∞. f32 has no infinity literal in WGSL; the host maps values
 // ≥ BIG to +∞ (read in GpuBackend::eval_chunk_into).
 
 // Rust twin: table::TableLayout.
@@ -63,6 +66,26 @@ fn to_cpu(local: u32) {
     atomicStore(&cpu_list[at + 1u], local);
 }
 
+// What the metrics' WGSL twins (shaders/metrics/NAME.wgsl, `metric_NAME`)
+// read of one point: the facet loop's S∞ and box terms, the least-squares
+// loop's S₂ and extremes of D t₂ − e, ‖τ‖∞, and the record's head numbers.
+// The host appends the twins and `write_metrics` (generated from the
+// registry: one `write_metric(M_NAME, …)` per metric) to this file.
+// Rust twin: metric::Line (the numbers a metric's eval_line reads).
+struct PointValues {
+    s_inf: f32,
+    s_ls: f32,
+    ls_lo: f32,
+    ls_hi: f32,
+    worst: f32,
+    alpha: f32,
+    alpha_box: f32,
+    tau_inf: f32,
+    fy_min: f32,
+    k1: f32,
+    k2: f32,
+}
+
 // Rust twins: encode::metric_code (the codes) and encode's `slot_of` (the slot).
 fn write_metric(code: u32, local: u32, v: f32) {
     if ((hdr.metrics & (1u << code)) == 0u) {
@@ -94,7 +117,7 @@ fn eval_point(p: u32, gl: u32, rt0: u32) {
     }
     status[p] = STATUS_OK;
     let metrics = hdr.metrics;
-    let want_box = (metrics & ((1u << M_WORST) | (1u << M_ALPHA) | (1u << M_ALPHA_BOX))) != 0u;
+    let want_box = (metrics & NEED_BOX) != 0u;
     // S∞ = max_F |A + Σ v_a D_a|, and the box metrics from the same rows
     let nf = u32(table[rec + T_NF]);
     var s_inf = 0.0;
@@ -140,9 +163,11 @@ fn eval_point(p: u32, gl: u32, rt0: u32) {
     }
     if (zero_saturates) { alpha = 0.0; }
     if (box_saturates) { alpha_box = 0.0; }
-    // S₂ = max_i |a_i + Σ v_a b_ia|
+    // S₂ = max_i |a_i + Σ v_a b_ia|, and the extremes of a_i + Σ v_a b_ia (D t₂ − e)
     var s_ls = 0.0;
-    if ((metrics & ((1u << M_S_LS) | (1u << M_RATIO))) != 0u) {
+    var ls_lo = BIG;
+    var ls_hi = -BIG;
+    if ((metrics & NEED_LS) != 0u) {
         var lrow = rec + hdr.lay.ls_at;
         for (var i = 0u; i < hdr.lay.m_max; i++) {
             var x = table[lrow];
@@ -150,24 +175,15 @@ fn eval_point(p: u32, gl: u32, rt0: u32) {
                 x += v[a] * table[lrow + 1u + a];
             }
             s_ls = max(s_ls, abs(x));
+            ls_lo = min(ls_lo, x);
+            ls_hi = max(ls_hi, x);
             lrow += 1u + nt;
         }
     }
-    write_metric(M_S_INF, p, s_inf);
-    write_metric(M_S_LS, p, s_ls);
-    if (s_inf == 0.0) {
-        if (s_ls == 0.0) { write_metric(M_RATIO, p, 1.0); } else { write_metric(M_RATIO, p, BIG); }
-    } else {
-        write_metric(M_RATIO, p, s_ls / s_inf);
-    }
-    write_metric(M_MARGIN, p, (1.0 - s_inf) * table[rec + T_FY_MIN] * 0.5);
-    write_metric(M_WORST, p, worst);
-    write_metric(M_ALPHA, p, alpha);
-    write_metric(M_ALPHA_BOX, p, alpha_box);
-    if ((metrics & (1u << M_BOUND)) != 0u) {
-        // ‖τ‖∞ of τ = τ_b + Σ v_a d_a (the record's head)
+    // ‖τ‖∞ of τ = τ_b + Σ v_a d_a (the record's head)
+    var tinf = 0.0;
+    if ((metrics & NEED_TAU) != 0u) {
         let n = hdr.lay.n;
-        var tinf = 0.0;
         for (var k = 0u; k < n; k++) {
             var t = table[rec + T_HEAD + k];
             for (var a = 0u; a < nt; a++) {
@@ -175,8 +191,11 @@ fn eval_point(p: u32, gl: u32, rt0: u32) {
             }
             tinf = max(tinf, abs(t));
         }
-        write_metric(M_BOUND, p, table[rec + T_K1] + table[rec + T_K2] * tinf);
     }
+    write_metrics(p, PointValues(
+        s_inf, s_ls, ls_lo, ls_hi, worst, alpha, alpha_box, tinf,
+        table[rec + T_FY_MIN], table[rec + T_K1], table[rec + T_K2],
+    ));
 }
 
 // One invocation per point. With `by_geometry` (at least WG points per

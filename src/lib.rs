@@ -9,6 +9,7 @@
 //! - [`model`]: networks (bars, nodes, tendons), `G(q)` by virtual work, dynamics, built-in plants, network files;
 //! - [`saturation`]: the f64 reference maths (rank, `G⁺`, `G⊥`, `S∞` by facets or the exchange, `S₂`, metrics);
 //! - [`lp`]: the Clarabel LP that verifies `S∞`;
+//! - [`metric`]: the metric registry — one file per metric: its f64 line evaluation, WGSL twin, verify reference, figure label;
 //! - [`study`]: study files → validated [`study::Study`], with its rank and plot requests;
 //! - [`engine`]: the backend trait, chunks and aggregates; the CPU (rayon, f64) and GPU (wgpu, f32) backends;
 //! - [`output`]: `.npy` fields written in place, the journal of finished chunks, plan and manifest;
@@ -29,6 +30,7 @@ pub mod control;
 pub mod engine;
 pub mod explore;
 pub mod lp;
+pub mod metric;
 pub mod model;
 pub mod numeric;
 pub mod output;

@@ -10,6 +10,7 @@
 use super::{
     kept_axes, Agg, Backend, BackendError, Chunk, ChunkResult, FieldData, FieldSink, Odometer,
 };
+use crate::metric::{BoxRef, Line, MetricDef};
 use crate::model::params::Param;
 use crate::saturation::{Infeasible, Prepared};
 use crate::study::{AxisClass, Metric, Study, Target};
@@ -425,9 +426,13 @@ pub fn for_each_line(
         .filter(|&&a| study.axes[a].class == AxisClass::Torque)
         .map(|&a| study.axes[a].len() as u64)
         .product();
-    let needs = |m: Metric| evaluated.contains(&m);
-    let need_s_inf = needs(Metric::SInf) || needs(Metric::Ratio) || needs(Metric::Margin);
-    let need_s_ls = needs(Metric::SLs) || needs(Metric::Ratio);
+    let defs: Vec<&dyn MetricDef> = evaluated.iter().map(|m| m.def()).collect();
+    let need_s_inf = evaluated.iter().any(|m| m.needs().s_inf);
+    let need_s_ls = evaluated.iter().any(|m| m.needs().s_ls);
+    let torque_box = study.torque_box.as_ref().map(|b| BoxRef {
+        center: &b.center,
+        half: &b.half,
+    });
     let maps: Vec<TorqueMap> = (0..study.networks.len())
         .map(|ni| TorqueMap::new(study, ni, &order, line))
         .collect();
@@ -437,7 +442,6 @@ pub fn for_each_line(
     let mut ok = vec![true; cap];
     let mut vals = vec![0.0; cap];
     let mut base = vec![0.0; study.n];
-    let mut tau = vec![0.0; study.n];
 
     let mut od = Odometer::new(&study.axes, &order, start);
     let mut geo_key = u64::MAX;
@@ -475,71 +479,18 @@ pub fn for_each_line(
             if need_s_ls {
                 p.s_ls_line(&base, dir, vals, &mut s_ls);
             }
-            // S∞ and S₂ lines are swapped in after every metric that reads them.
-            let (mut swap_s_inf, mut swap_s_ls) = (None, None);
-            for (mi, m) in evaluated.iter().enumerate() {
-                let out = &mut lines[mi][..];
-                match m {
-                    Metric::SInf => swap_s_inf = Some(mi),
-                    Metric::SLs => swap_s_ls = Some(mi),
-                    Metric::Ratio => {
-                        for (o, (a, b)) in out.iter_mut().zip(s_inf.iter().zip(&s_ls)) {
-                            *o = if *a == 0.0 {
-                                if *b == 0.0 {
-                                    1.0
-                                } else {
-                                    f64::INFINITY
-                                }
-                            } else {
-                                b / a
-                            };
-                        }
-                    }
-                    Metric::Margin => {
-                        for (o, a) in out.iter_mut().zip(&s_inf) {
-                            *o = p.margin(*a);
-                        }
-                    }
-                    Metric::WorstCase | Metric::Alpha | Metric::AlphaBox | Metric::BoundLs => {
-                        for j in 0..len {
-                            for k in 0..study.n {
-                                tau[k] = base[k] + vals[j] * dir[k];
-                            }
-                            out[j] = match m {
-                                Metric::BoundLs => p.ls_bound(&tau),
-                                _ => {
-                                    let b = study.torque_box.as_ref().expect("validated");
-                                    // The box centre τ + c, on the stack for small n.
-                                    let mut stack = [0.0; 16];
-                                    let mut heap = Vec::new();
-                                    let center: &mut [f64] = if study.n <= stack.len() {
-                                        &mut stack[..study.n]
-                                    } else {
-                                        heap.resize(study.n, 0.0);
-                                        &mut heap
-                                    };
-                                    for ((o, t), c) in center.iter_mut().zip(&tau).zip(&b.center) {
-                                        *o = t + c;
-                                    }
-                                    match m {
-                                        Metric::WorstCase => {
-                                            p.worst_case(center, &b.half).unwrap_or(f64::NAN)
-                                        }
-                                        Metric::AlphaBox => p.alpha_box(center, &b.half),
-                                        _ => p.alpha(center, &b.half),
-                                    }
-                                }
-                            };
-                        }
-                    }
-                }
+            let line = Line {
+                p,
+                base: &base,
+                dir,
+                values: vals,
+                s_inf: if need_s_inf { &s_inf } else { &[] },
+                s_ls: if need_s_ls { &s_ls } else { &[] },
+                torque_box,
+            };
+            for (def, out) in defs.iter().zip(lines.iter_mut()) {
+                def.eval_line(&line, out);
                 mask_infeasible(out, ok, all_ok);
-            }
-            for (slot, src) in [(swap_s_inf, &mut s_inf), (swap_s_ls, &mut s_ls)] {
-                if let Some(mi) = slot {
-                    std::mem::swap(&mut lines[mi], src);
-                    mask_infeasible(&mut lines[mi], ok, all_ok);
-                }
             }
         } else {
             lines.iter_mut().for_each(|l| l.fill(f64::NAN));
@@ -880,7 +831,7 @@ ops = ["min"]
                 assert_eq!(got.reductions[ri], reduce_values(&study, r, c.start, v));
             }
             // The field is the f64 value rounded to f32.
-            let s_ls = &vals[evaluated.iter().position(|m| *m == Metric::SLs).unwrap()];
+            let s_ls = &vals[evaluated.iter().position(|m| *m == Metric::S_LS).unwrap()];
             let want = FieldData::F32(s_ls.iter().map(|&v| v as f32).collect());
             assert_eq!(got.fields[0].bytes(), want.bytes()); // NaN patterns included
         }

@@ -481,7 +481,7 @@ mod tests {
             let vs: Vec<f64> = (0..len)
                 .map(|i| if i % 5 == 3 { f64::NAN } else { 1.0 + rnd() })
                 .collect();
-            for metric in [Metric::SInf, Metric::Margin, Metric::Ratio] {
+            for metric in [Metric::S_INF, Metric::MARGIN, Metric::RATIO] {
                 let (mut a, mut b) = (Agg::new(3), Agg::new(3));
                 a.push_slice(metric, &vs);
                 for &v in &vs {

@@ -158,36 +158,15 @@ pub struct Quantity {
 
 impl Quantity {
     pub fn of(field: &str) -> Quantity {
-        let pct = |s: &str| Quantity {
-            symbol: s.into(),
-            unit: "%".into(),
-            scale: 100.0,
-        };
         match Metric::parse(field) {
-            Ok(Metric::SInf) => pct("S∞"),
-            Ok(Metric::SLs) => pct("S₂"),
-            Ok(Metric::WorstCase) => pct("max S∞ over T"),
-            Ok(Metric::BoundLs) => pct("§4 bound on S₂"),
-            Ok(Metric::Ratio) => Quantity {
-                symbol: "S₂/S∞".into(),
-                unit: String::new(),
-                scale: 1.0,
-            },
-            Ok(Metric::Margin) => Quantity {
-                symbol: "μ".into(),
-                unit: "N".into(),
-                scale: 1.0,
-            },
-            Ok(Metric::AlphaBox) => Quantity {
-                symbol: "α*box".into(),
-                unit: String::new(),
-                scale: 1.0,
-            },
-            Ok(Metric::Alpha) => Quantity {
-                symbol: "α*".into(),
-                unit: String::new(),
-                scale: 1.0,
-            },
+            Ok(m) => {
+                let shown = m.def().shown();
+                Quantity {
+                    symbol: shown.symbol.into(),
+                    unit: shown.unit.into(),
+                    scale: shown.scale,
+                }
+            }
             Err(_) => Quantity {
                 symbol: field.into(),
                 unit: String::new(),

@@ -359,12 +359,12 @@ pub fn write_ranking(study: &Study, spec: &RankSpec, dir: &Path) -> Result<Ranki
     };
     let s = read_reduction(
         dir,
-        &file_of(Metric::SInf),
+        &file_of(Metric::S_INF),
         &["max", "mean", "feasible_fraction"],
     )?;
-    let w = read_reduction(dir, &file_of(Metric::WorstCase), &["max"])?;
-    let a = read_reduction(dir, &file_of(Metric::Alpha), &["min"])?;
-    let b = read_reduction(dir, &file_of(Metric::BoundLs), &["max"])?;
+    let w = read_reduction(dir, &file_of(Metric::WORST_CASE), &["max"])?;
+    let a = read_reduction(dir, &file_of(Metric::ALPHA), &["min"])?;
+    let b = read_reduction(dir, &file_of(Metric::BOUND_LS), &["max"])?;
     let kept: Vec<usize> = (0..study.axes.len())
         .filter(|x| !spec.workspace.contains(x))
         .collect();

@@ -111,10 +111,10 @@ pub fn recheck_f64(
         let Some(a) = aggs.get(&r.cell) else { continue };
         let v = |m: Metric| a.iter().find(|(mm, _)| *mm == m).expect("rank metric").1;
         let (s, w, al, b) = (
-            v(Metric::SInf),
-            v(Metric::WorstCase),
-            v(Metric::Alpha),
-            v(Metric::BoundLs),
+            v(Metric::S_INF),
+            v(Metric::WORST_CASE),
+            v(Metric::ALPHA),
+            v(Metric::BOUND_LS),
         );
         // the values reduction CSVs hold (run::finish::reduction_csv)
         let max = |a: &Agg| if a.numeric > 0 { a.max } else { f64::NAN };

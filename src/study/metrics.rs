@@ -2,7 +2,7 @@
 //! `[[reduce]]` and `chunk_points`.
 
 use super::file::{ReduceFile, StudyFile};
-use super::{default_chunk_points, Axis, Dtype, Metric, Op, Reduction, StudyError};
+use super::{default_chunk_points, Axis, Dtype, FeasibleRule, Metric, Op, Reduction, StudyError};
 
 /// `what` (`metrics` or `fields`): each a known metric, none twice.
 fn metric_list(what: &str, v: &[String], shown: &str) -> Result<Vec<Metric>, StudyError> {
@@ -126,9 +126,10 @@ fn reduction(
             "{at}.ops is empty (max, min, mean, feasible_fraction)"
         )));
     }
-    if metric == Metric::Ratio && ops.contains(&Op::FeasibleFraction) {
+    if metric.feasible_rule() == FeasibleRule::Never && ops.contains(&Op::FeasibleFraction) {
         return Err(bad(format!(
-            "{at}: feasible_fraction has no meaning for `ratio`"
+            "{at}: feasible_fraction has no meaning for `{}` (not a saturation)",
+            metric.name()
         )));
     }
     Ok(Reduction { metric, over, ops })

@@ -38,10 +38,7 @@ pub(super) fn base_point(
     crate::numeric::signed_all("`tau`", &tau0).map_err(number)?;
     let torque_box = torque_box(file, n, shown)?;
     if torque_box.is_none() {
-        if let Some(m) = metrics
-            .iter()
-            .find(|m| matches!(m, Metric::WorstCase | Metric::Alpha | Metric::AlphaBox))
-        {
+        if let Some(m) = metrics.iter().find(|m| m.needs().torque_box) {
             return Err(bad(format!(
                 "metric `{}` needs a `[torque_box]` with `lo` and `hi` ({n} entries each)",
                 m.name()
@@ -155,12 +152,8 @@ pub(super) fn check_box_vertices(
     torque_box: Option<&TorqueBox>,
 ) -> Result<(), String> {
     use crate::saturation::{choose_method, Method, MAX_BOX_DIMS};
-    let (Some(b), Some(metric)) = (
-        torque_box,
-        metrics
-            .iter()
-            .find(|m| matches!(m, Metric::WorstCase | Metric::Alpha | Metric::AlphaBox)),
-    ) else {
+    let (Some(b), Some(metric)) = (torque_box, metrics.iter().find(|m| m.needs().torque_box))
+    else {
         return Ok(());
     };
     let dims = b.half.iter().filter(|h| **h != 0.0).count();

@@ -100,10 +100,10 @@ pub struct RankSpec {
 
 /// The metrics and ops the ranking reads.
 pub const RANK_REDUCTIONS: [(Metric, &[Op]); 4] = [
-    (Metric::SInf, &[Op::Max, Op::Mean, Op::FeasibleFraction]),
-    (Metric::WorstCase, &[Op::Max]),
-    (Metric::Alpha, &[Op::Min]),
-    (Metric::BoundLs, &[Op::Max]),
+    (Metric::S_INF, &[Op::Max, Op::Mean, Op::FeasibleFraction]),
+    (Metric::WORST_CASE, &[Op::Max]),
+    (Metric::ALPHA, &[Op::Min]),
+    (Metric::BOUND_LS, &[Op::Max]),
 ];
 
 fn rel_file(s: &str, what: &str) -> Result<PathBuf, String> {

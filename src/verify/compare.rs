@@ -2,9 +2,8 @@
 //! the point-by-point comparison that fills it in (by [`Tolerance`]).
 
 use super::load::Field;
-use super::reference::Ref;
 use super::tolerance::Tolerance;
-use super::RATIO_MIN_S_INF;
+use crate::metric::{Ref, TolRule};
 use crate::output::report::{Coord, FieldReport, PointReport};
 use crate::output::{FieldEntry, Manifest};
 use crate::study::{Metric, Study};
@@ -12,25 +11,12 @@ use crate::study::{Metric, Study};
 /// The report of field `f` (stored as `entry`) before any point is compared:
 /// how its reference is computed, or why it is not checked, and its tolerance.
 pub(super) fn describe(f: &Field, entry: &FieldEntry, nverts: usize) -> FieldReport {
-    let scale_name = if f.metric == Metric::Margin {
-        "min f_y/2"
-    } else {
-        "1"
+    let rule = f.metric.def().tolerance();
+    let scale_name = match rule {
+        TolRule::HalfMinYield => "min f_y/2",
+        TolRule::Unit | TolRule::RatioOfSInf => "1",
     };
-    let method = match f.metric {
-        Metric::SInf => "Clarabel LP S∞ (MATH.md §5), f64".to_string(),
-        Metric::SLs => "S(t₂), t₂ = t_d + G⁺(τ − G t_d), G⁺ from a column-pivoted QR, f64".into(),
-        Metric::Margin => "(1 − S∞_LP)·min f_y / 2, f64".into(),
-        Metric::Ratio => format!("S₂_ref / S∞_LP (skipped where S∞_LP < {RATIO_MIN_S_INF:e})"),
-        Metric::WorstCase => format!("max of the LP S∞ over the {nverts} torque-box vertices"),
-        Metric::Alpha => format!(
-            "min over the {nverts} torque-box vertices of the LP max α (0 ≤ α G⁺τ_v + G⊥λ ≤ f_y); 0 when S∞_LP(0) ≥ 1 or the box leaves range G"
-        ),
-        Metric::AlphaBox => format!(
-            "min over the {nverts} vertices δ_v of ±h of the LP max α (0 ≤ G⁺(τ + c) + α G⁺δ_v + G⊥λ ≤ f_y); 0 when S∞_LP(τ + c) ≥ 1 or the box leaves range G"
-        ),
-        Metric::BoundLs => "k₁ + k₂‖τ‖∞ with the QR G⁺ (closed form; not an LP quantity)".into(),
-    };
+    let method = f.metric.def().reference_method(nverts);
     FieldReport::new(
         entry.name.clone(),
         entry.file.clone(),
@@ -39,7 +25,7 @@ pub(super) fn describe(f: &Field, entry: &FieldEntry, nverts: usize) -> FieldRep
             None => method,
         },
         f.not_checkable.is_none(),
-        if f.metric == Metric::Ratio {
+        if rule == TolRule::RatioOfSInf {
             format!(
                 "propagated from S₂ and S∞: (tol(S₂) + r·tol(S∞))/S∞ + rounding·r, tol(S) = {}",
                 f.tol.describe("1")
@@ -125,7 +111,7 @@ pub(super) fn compare_field(
                 } else {
                     (stored - v).abs()
                 };
-                let tol = if metric == Metric::Ratio {
+                let tol = if metric.def().tolerance() == TolRule::RatioOfSInf {
                     // The ratio's references always include the LP S∞.
                     let sref = match (inp.s_inf)(pi) {
                         Some(Ref::Value(s)) => *s,
@@ -231,10 +217,10 @@ mod tests {
         ];
         let stored = [0.5, 0.25, f64::NAN, 7.0];
         let points = [0u64, 1, 2, 3];
-        let mut rep = blank(Metric::SInf);
+        let mut rep = blank(Metric::S_INF);
         compare_field(
             &mut rep,
-            Metric::SInf,
+            Metric::S_INF,
             Tolerance::for_field("cpu", "float64"),
             &Inputs {
                 points: &points,
@@ -279,10 +265,10 @@ mod tests {
     fn infinite_errors_survive_a_json_round_trip() {
         let refs = [Ref::Value(0.5)];
         let stored = [f64::INFINITY];
-        let mut rep = blank(Metric::Alpha);
+        let mut rep = blank(Metric::ALPHA);
         compare_field(
             &mut rep,
-            Metric::Alpha,
+            Metric::ALPHA,
             Tolerance::for_field("gpu", "float32"),
             &Inputs {
                 points: &[0],

@@ -232,16 +232,14 @@ pub(super) fn read_fields(
             });
         }
         let not_checkable = match metric {
-            Metric::WorstCase | Metric::Alpha | Metric::AlphaBox if nverts > MAX_VERTICES => {
-                Some(format!(
-                    "the torque box has {} vertices, more than {MAX_VERTICES} LPs per point",
-                    if nverts == usize::MAX {
-                        "≥ 2³²".to_string()
-                    } else {
-                        nverts.to_string()
-                    }
-                ))
-            }
+            _ if metric.needs().torque_box && nverts > MAX_VERTICES => Some(format!(
+                "the torque box has {} vertices, more than {MAX_VERTICES} LPs per point",
+                if nverts == usize::MAX {
+                    "≥ 2³²".to_string()
+                } else {
+                    nverts.to_string()
+                }
+            )),
             _ => None,
         };
         fields.push(Field {

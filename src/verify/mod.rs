@@ -52,23 +52,20 @@ pub use sample::sample_points;
 pub use tolerance::Tolerance;
 
 use crate::engine::cpu::point_inputs;
+use crate::metric::{Ref, TolRule};
 use crate::output::{FieldEntry, Manifest};
 use crate::study::{Metric, Study};
 use compare::{compare_field, coords, Inputs};
 use load::Field;
 use rayon::prelude::*;
-use reference::{references, vertex_count, Ref};
+use reference::{references, vertex_count};
 use std::path::Path;
 
 /// Default number of random points.
 pub const DEFAULT_SAMPLES: u64 = 1000;
 /// Most torque-box vertices (LPs per point) `worst_case`/`alpha` are checked with.
 pub const MAX_VERTICES: usize = 4096;
-/// Below this LP `S∞` the ratio `S₂/S∞` is not checked (ill-conditioned).
-pub const RATIO_MIN_S_INF: f64 = 1e-6;
-/// Relative singular-value cut-off of the independent pseudo-inverse
-/// (the engine's rank tolerance, `saturation::decomp::RANK_RTOL`).
-const PINV_RTOL: f64 = crate::saturation::decomp::RANK_RTOL;
+pub use crate::metric::RATIO_MIN_S_INF;
 
 /// Which points to check.
 #[derive(Clone, Debug)]
@@ -179,9 +176,13 @@ fn wanted_metrics(fields: &[Field]) -> Vec<Metric> {
         .filter(|f| f.not_checkable.is_none())
         .map(|f| f.metric)
         .collect();
-    // The ratio's tolerance needs the LP S∞ even without an `s_inf` field.
-    if wanted.contains(&Metric::Ratio) && !wanted.contains(&Metric::SInf) {
-        wanted.push(Metric::SInf);
+    // A ratio's tolerance needs the LP S∞ even without an `s_inf` field.
+    if wanted
+        .iter()
+        .any(|m| m.def().tolerance() == TolRule::RatioOfSInf)
+        && !wanted.contains(&Metric::S_INF)
+    {
+        wanted.push(Metric::S_INF);
     }
     wanted
 }
@@ -212,7 +213,7 @@ fn check_field(f: &Field, entry: &FieldEntry, nverts: usize, s: &Sampled) -> Fie
         .iter()
         .position(|m| *m == f.metric)
         .expect("wanted");
-    let s_inf_i = s.wanted.iter().position(|m| *m == Metric::SInf);
+    let s_inf_i = s.wanted.iter().position(|m| *m == Metric::S_INF);
     compare_field(
         &mut rep,
         f.metric,
@@ -222,12 +223,9 @@ fn check_field(f: &Field, entry: &FieldEntry, nverts: usize, s: &Sampled) -> Fie
             stored: &f.values,
             reference: &|pi| &s.refs[pi][wi],
             s_inf: &|pi| s_inf_i.map(|i| &s.refs[pi][i]),
-            scale: &|flat| {
-                if f.metric == Metric::Margin {
-                    min_fy_of(flat) / 2.0
-                } else {
-                    1.0
-                }
+            scale: &|flat| match f.metric.def().tolerance() {
+                TolRule::HalfMinYield => min_fy_of(flat) / 2.0,
+                TolRule::Unit | TolRule::RatioOfSInf => 1.0,
             },
             coords: &|flat| coords(s.study, s.manifest, flat),
         },

@@ -144,3 +144,69 @@ fn every_relative_link_reaches_a_file_and_heading() {
     }
     assert!(broken.is_empty(), "broken links:\n{}", broken.join("\n"));
 }
+
+/// The metric table of docs/guide/studies.md, generated from the registry.
+fn metric_table() -> String {
+    use taut::metric::{FeasibleRule, Metric};
+    let mut t = String::from(
+        "| metric | what | shown as | unsaturated when | GPU |\n|---|---|---|---|---|\n",
+    );
+    for m in Metric::all() {
+        let d = m.def();
+        let shown = d.shown();
+        let unit = if shown.unit.is_empty() {
+            String::new()
+        } else {
+            format!(" ({})", shown.unit)
+        };
+        let rule = match d.feasible_rule() {
+            FeasibleRule::BelowOne => "< 1",
+            FeasibleRule::Positive => "> 0",
+            FeasibleRule::AtLeastOne => "≥ 1",
+            FeasibleRule::Never => "— (no `feasible_fraction`)",
+        };
+        let needs = if m.needs().torque_box {
+            " Needs `[torque_box]`."
+        } else {
+            ""
+        };
+        t.push_str(&format!(
+            "| `{}` | {}.{needs} | {}{unit} | {rule} | {} |\n",
+            m.name(),
+            d.summary(),
+            shown.symbol,
+            if d.wgsl().is_some() {
+                "yes"
+            } else {
+                "CPU only"
+            }
+        ));
+    }
+    t
+}
+
+/// The metric list in the guide is the registry's (names, summaries,
+/// labels, rules): `TAUT_BLESS=1` rewrites it between its markers.
+#[test]
+fn the_guides_metric_table_is_the_registry() {
+    let path = Path::new("docs/guide/studies.md");
+    let text = std::fs::read_to_string(path).unwrap();
+    let (begin, end) = (
+        "<!-- metrics: generated from src/metric/ by tests/it/docs.rs -->\n",
+        "<!-- end metrics -->",
+    );
+    let (Some(a), Some(b)) = (text.find(begin), text.find(end)) else {
+        panic!("{} has no metric table markers", path.display());
+    };
+    let want = format!("{}{begin}{}{}", &text[..a], metric_table(), &text[b..]);
+    if std::env::var("TAUT_BLESS").as_deref() == Ok("1") {
+        std::fs::write(path, &want).unwrap();
+        eprintln!("notice: wrote {}", path.display());
+        return;
+    }
+    assert!(
+        text == want,
+        "the metric table of {} is not the registry's; rerun with TAUT_BLESS=1 to rewrite it",
+        path.display()
+    );
+}

@@ -206,6 +206,16 @@ fn compare(what: &str, study: &Study, cpu_b: &dyn Backend, g: &GpuBackend) -> Co
     c
 }
 
+/// Every registered metric that needs no torque box, as a TOML list's
+/// entries: a metric added to the registry is compared here at once.
+fn boxless_metrics() -> String {
+    taut::metric::Metric::all()
+        .filter(|m| !m.needs().torque_box)
+        .map(|m| format!("{:?}", m.name()))
+        .collect::<Vec<_>>()
+        .join(", ")
+}
+
 #[test]
 fn gpu_equals_cpu_on_random_planar_networks() {
     let Some(g) = gpu() else { return };
@@ -221,9 +231,13 @@ fn gpu_equals_cpu_on_random_planar_networks() {
             std::fs::write(&path, taut::model::file::to_toml(&net)).unwrap();
             let lo: f64 = rg.gen_range(-180.0..150.0);
             let mut text = format!(
-                "network = {:?}\nmetrics = [\"s_inf\", \"s_ls\", \"ratio\", \"margin\", \"bound_ls\"]\nchunk_points = 61\nq = [{}]\n",
+                "network = {:?}\nmetrics = [{}]\nchunk_points = 61\nq = [{}]\n",
                 path.display().to_string(),
-                (0..n).map(|_| format!("{}", rg.gen_range(-3.0..3.0))).collect::<Vec<_>>().join(", ")
+                boxless_metrics(),
+                (0..n)
+                    .map(|_| format!("{}", rg.gen_range(-3.0..3.0)))
+                    .collect::<Vec<_>>()
+                    .join(", ")
             );
             text += &format!("[[axes]]\nname = \"a\"\nbind = \"q.0\"\nrange = [{lo}, {}]\nsteps = 7\nunit = \"deg\"\n", lo + 30.0);
             if n > 1 {
@@ -608,7 +622,7 @@ fn gpu_evaluates_networks_beyond_the_device_pass_from_host_tables() {
     // is the device's)
     let mut rg = ChaCha8Rng::seed_from_u64(2);
     let mut studies = Vec::new();
-    let metrics = r#"metrics = ["s_inf", "s_ls", "ratio", "margin", "bound_ls"]"#;
+    let metrics = format!("metrics = [{}]", boxless_metrics());
     for (pinned, free, extra) in [
         (1, 0, 1),
         (0, 1, 2),

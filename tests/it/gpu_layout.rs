@@ -146,13 +146,10 @@ fn wgsl_constants(m: &naga::Module) -> Vec<(String, taut::engine::gpu::encode::W
 /// own (nor a literal workgroup size).
 #[test]
 fn wgsl_constants_equal_their_rust_twins() {
-    use taut::engine::gpu::encode::{wgsl_prelude, WGSL_CONSTANTS};
+    use taut::engine::gpu::encode::wgsl_prelude;
     let prelude = parse(&wgsl_prelude());
     let got = wgsl_constants(&prelude);
-    let want: Vec<(String, _)> = WGSL_CONSTANTS
-        .iter()
-        .map(|(n, v)| (n.to_string(), *v))
-        .collect();
+    let want = taut::engine::gpu::encode::wgsl_constants();
     assert_eq!(
         got, want,
         "the prelude's constants are not encode::WGSL_CONSTANTS"
@@ -177,22 +174,50 @@ fn wgsl_constants_equal_their_rust_twins() {
     // the metric codes the host uses are the constants above
     use taut::engine::gpu::encode::metric_code;
     use taut::study::Metric;
-    let on_gpu: Vec<Metric> = Metric::ALL
-        .into_iter()
+    let on_gpu: Vec<Metric> = Metric::all()
         .filter(|m| metric_code(*m).is_some())
         .collect();
     let codes: std::collections::BTreeSet<u32> =
         on_gpu.iter().filter_map(|m| metric_code(*m)).collect();
     assert_eq!(codes.len(), on_gpu.len(), "metric codes are distinct");
-    // Every metric has its kernel twin.
-    assert_eq!(on_gpu.len(), Metric::ALL.len());
+    assert!(
+        codes.iter().all(|c| *c < 32),
+        "codes are bits of a u32 mask"
+    );
+    // Every metric has its kernel twin, and the points kernel calls it.
+    assert_eq!(on_gpu.len(), Metric::all().len());
+    let points = taut::engine::gpu::encode::wgsl_source(POINTS_WGSL);
+    for m in &on_gpu {
+        let call = format!(
+            "write_metric(M_{}, p, metric_{}(pt));",
+            m.name().to_uppercase(),
+            m.name()
+        );
+        assert!(
+            points.contains(&call),
+            "the points kernel does not write `{m}`"
+        );
+    }
 }
 
 /// Every WGSL function says which Rust function it mirrors (or that it has
 /// none), in the comment just above it.
 #[test]
 fn every_wgsl_function_names_its_rust_twin() {
-    for (file, src) in SHADERS {
+    let metrics: Vec<(String, &str)> = taut::metric::Metric::all()
+        .filter_map(|m| {
+            m.def()
+                .wgsl()
+                .map(|w| (format!("metrics/{}.wgsl", m.name()), w))
+        })
+        .collect();
+    let generated = taut::engine::gpu::encode::wgsl_metrics();
+    let all = SHADERS
+        .iter()
+        .map(|(f, s)| (f.to_string(), *s))
+        .chain(metrics.iter().map(|(f, s)| (f.clone(), *s)))
+        .chain([("generated metric section".to_string(), generated.as_str())]);
+    for (file, src) in all {
         let lines: Vec<&str> = src.lines().collect();
         for (i, l) in lines.iter().enumerate() {
             if !l.starts_with("fn ") {

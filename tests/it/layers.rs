@@ -22,6 +22,7 @@ const LAYERS: &[&[&str]] = &[
     &["util", "numeric", "simd"],
     &["model"],
     &["saturation", "lp"],
+    &["metric"],
     &["study"],
     &["engine"],
     &["output"],

@@ -184,18 +184,16 @@ fn sweep_matches_general_path(text: &str, dir: Option<&std::path::Path>) {
                         if p.check_range(&tau).is_err() {
                             return f64::NAN;
                         }
-                        match m {
-                            Metric::SInf => p.s_inf(&tau).unwrap(),
-                            Metric::SLs => p.s_ls(&tau).unwrap(),
-                            Metric::BoundLs => p.ls_bound(&tau),
-                            Metric::WorstCase => p
+                        match *m {
+                            Metric::S_INF => p.s_inf(&tau).unwrap(),
+                            Metric::S_LS => p.s_ls(&tau).unwrap(),
+                            Metric::BOUND_LS => p.ls_bound(&tau),
+                            Metric::WORST_CASE => p
                                 .worst_case(center.as_ref().unwrap(), &b.unwrap().half)
                                 .unwrap_or(f64::NAN),
-                            Metric::Alpha => p.alpha(center.as_ref().unwrap(), &b.unwrap().half),
-                            Metric::Margin => p.margin(p.s_inf(&tau).unwrap()),
-                            Metric::Ratio | Metric::AlphaBox => {
-                                unreachable!("not in these studies")
-                            }
+                            Metric::ALPHA => p.alpha(center.as_ref().unwrap(), &b.unwrap().half),
+                            Metric::MARGIN => p.margin(p.s_inf(&tau).unwrap()),
+                            _ => unreachable!("not in these studies"),
                         }
                     })
                     .collect()

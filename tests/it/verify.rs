@@ -404,3 +404,34 @@ fn the_box_scale_verifies_against_its_lp_reference() {
         .count();
     assert!(differ > 10, "{differ} points where α* ≠ α*_box");
 }
+
+/// Every metric of the registry, on the two networks with infeasible
+/// points and a torque box: `taut verify --all` recomputes each with the
+/// metric's own independent reference and every field passes, each with
+/// points actually compared. A metric added to the registry is verified
+/// here without editing this test.
+#[test]
+fn every_registered_metric_verifies_against_its_reference() {
+    let all: Vec<String> = taut::metric::Metric::all()
+        .map(|m| format!("{:?}", m.name()))
+        .collect();
+    let text = STUDY.replacen(
+        r#"metrics = ["s_inf", "s_ls", "ratio", "margin", "worst_case", "alpha", "bound_ls"]"#,
+        &format!("metrics = [{}]", all.join(", ")),
+        1,
+    );
+    assert!(text.contains("ls_spread"), "the study lists the registry");
+    let tmp = tempfile::tempdir().unwrap();
+    let out = run_study(tmp.path(), &text, &["--backend", "cpu"]);
+    let (code, json, err) = verify(&out, &["--all", "--json"]);
+    assert_eq!(code, 0, "{json}{err}");
+    let r = report(&json);
+    let fields = r["fields"].as_array().unwrap();
+    assert_eq!(fields.len(), all.len());
+    for f in fields {
+        assert_eq!(f["passed"], true, "{f}");
+        assert_eq!(f["unverified"], 0, "{f}");
+        assert_eq!(f["mask_disagreements"], 0, "{f}");
+        assert!(f["compared"].as_u64().unwrap() >= 40, "{f}");
+    }
+}

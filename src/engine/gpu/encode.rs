@@ -48,16 +48,6 @@ pub const STATUS_OK: u32 = 0;
 /// written by `to_cpu`, twin of the host loop over `cpu_points` in
 /// [`super::GpuBackend`]'s `eval_chunk_into`).
 pub const STATUS_CPU: u32 = 2;
-/// Metric codes: bit positions of `PointHeader::metrics`, and the output order
-/// (`M_S_INF` … `M_ALPHA_BOX`); [`metric_code`] maps a [`Metric`] to its code.
-pub const M_S_INF: u32 = 0;
-pub const M_S_LS: u32 = 1;
-pub const M_RATIO: u32 = 2;
-pub const M_MARGIN: u32 = 3;
-pub const M_WORST: u32 = 4;
-pub const M_ALPHA: u32 = 5;
-pub const M_BOUND: u32 = 6;
-pub const M_ALPHA_BOX: u32 = 7;
 /// Feasibility rule codes of `reduce.wgsl` (`RunHeader::rule`); twins of
 /// [`FeasibleRule`]'s variants, mapped by [`rule_code`].
 pub const RULE_BELOW_ONE: u32 = 0;
@@ -102,14 +92,6 @@ pub const WGSL_CONSTANTS: &[(&str, WgslValue)] = {
         ("WG", U32(WG)),
         ("STATUS_OK", U32(STATUS_OK)),
         ("STATUS_CPU", U32(STATUS_CPU)),
-        ("M_S_INF", U32(M_S_INF)),
-        ("M_S_LS", U32(M_S_LS)),
-        ("M_RATIO", U32(M_RATIO)),
-        ("M_MARGIN", U32(M_MARGIN)),
-        ("M_WORST", U32(M_WORST)),
-        ("M_ALPHA", U32(M_ALPHA)),
-        ("M_BOUND", U32(M_BOUND)),
-        ("M_ALPHA_BOX", U32(M_ALPHA_BOX)),
         ("T_FLAG", U32(T_FLAG)),
         ("T_NF", U32(T_NF)),
         ("T_FY_MIN", U32(T_FY_MIN)),
@@ -133,9 +115,9 @@ pub const WGSL_CONSTANTS: &[(&str, WgslValue)] = {
 /// declares its own copy (`@workgroup_size(WG)` included).
 pub fn wgsl_prelude() -> String {
     let mut s = String::from(
-        "// Generated from engine::gpu::encode::WGSL_CONSTANTS (the Rust values); not in the file.\n",
+        "// Generated from engine::gpu::encode::wgsl_constants (the Rust values); not in the file.\n",
     );
-    for (name, v) in WGSL_CONSTANTS {
+    for (name, v) in wgsl_constants() {
         match v {
             WgslValue::U32(u) => s.push_str(&format!("const {name}: u32 = {u}u;\n")),
             // Rust's shortest round-trip text, which WGSL reads as the same f32
@@ -145,9 +127,72 @@ pub fn wgsl_prelude() -> String {
     s
 }
 
-/// A shader file's text behind [`wgsl_prelude`]: what the device compiles.
+/// Every WGSL constant: [`WGSL_CONSTANTS`], then those of the metric
+/// registry — `M_NAME` per metric with a WGSL twin (its code: its registry
+/// position, the bit of `PointHeader::metrics`) and the masks `NEED_LS`,
+/// `NEED_BOX`, `NEED_TAU` of the codes whose twins read the least-squares
+/// loop, the box terms and `‖τ‖∞`.
+pub fn wgsl_constants() -> Vec<(String, WgslValue)> {
+    let mut c: Vec<(String, WgslValue)> = WGSL_CONSTANTS
+        .iter()
+        .map(|(n, v)| (n.to_string(), *v))
+        .collect();
+    let (mut ls, mut boxed, mut tau) = (0u32, 0u32, 0u32);
+    for m in crate::metric::Metric::all() {
+        let Some(code) = metric_code(m) else { continue };
+        c.push((
+            format!("M_{}", m.name().to_uppercase()),
+            WgslValue::U32(code),
+        ));
+        let needs = m.needs();
+        ls |= u32::from(needs.s_ls || needs.ls_rows) << code;
+        boxed |= u32::from(needs.torque_box) << code;
+        tau |= u32::from(needs.tau_norm) << code;
+    }
+    c.push(("NEED_LS".into(), WgslValue::U32(ls)));
+    c.push(("NEED_BOX".into(), WgslValue::U32(boxed)));
+    c.push(("NEED_TAU".into(), WgslValue::U32(tau)));
+    c
+}
+
+/// What a kernel calls to get the metric section appended (the points kernel).
+const METRICS_HOOK: &str = "write_metrics(";
+
+/// The metric section of the points kernel: each registered metric's WGSL
+/// twin (`shaders/metrics/NAME.wgsl`) and `write_metrics`, generated from
+/// the registry, which writes each of them through `write_metric`.
+pub fn wgsl_metrics() -> String {
+    let mut s =
+        String::from("\n// Generated from the metric registry (crate::metric); not in the file.\n");
+    let mut calls = String::new();
+    for m in crate::metric::Metric::all() {
+        if let Some(w) = m.def().wgsl() {
+            s.push_str(w);
+            s.push('\n');
+            calls.push_str(&format!(
+                "    write_metric(M_{}, p, metric_{}(pt));\n",
+                m.name().to_uppercase(),
+                m.name()
+            ));
+        }
+    }
+    s.push_str(
+        "// Rust twin: the per-metric loop of engine::cpu::for_each_line (each metric's eval_line).\n",
+    );
+    s.push_str(&format!(
+        "fn write_metrics(p: u32, pt: PointValues) {{\n{calls}}}\n"
+    ));
+    s
+}
+
+/// A shader file's text behind [`wgsl_prelude`] (and, for the kernel that
+/// calls `write_metrics`, followed by [`wgsl_metrics`]): what the device compiles.
 pub fn wgsl_source(file_text: &str) -> String {
-    wgsl_prelude() + file_text
+    let mut s = wgsl_prelude() + file_text;
+    if file_text.contains(METRICS_HOOK) {
+        s.push_str(&wgsl_metrics());
+    }
+    s
 }
 
 /// The rule code of `reduce.wgsl`'s `feasible` (twin of [`FeasibleRule::test`]).
@@ -232,16 +277,7 @@ pub struct RunAgg {
 /// `None` for a metric the kernel does not compute ([`encode`] refuses such
 /// studies, which then run on the CPU; every metric has one today).
 pub fn metric_code(m: Metric) -> Option<u32> {
-    Some(match m {
-        Metric::SInf => M_S_INF,
-        Metric::SLs => M_S_LS,
-        Metric::Ratio => M_RATIO,
-        Metric::Margin => M_MARGIN,
-        Metric::WorstCase => M_WORST,
-        Metric::Alpha => M_ALPHA,
-        Metric::BoundLs => M_BOUND,
-        Metric::AlphaBox => M_ALPHA_BOX,
-    })
+    m.def().wgsl().map(|_| m.index() as u32)
 }
 
 /// A study packed for the GPU.

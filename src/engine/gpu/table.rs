@@ -34,7 +34,7 @@
 use crate::engine::cpu::{geometry_torque, prepare_point};
 use crate::engine::Odometer;
 use crate::saturation::{binomial, Facets, Prepared};
-use crate::study::{AxisClass, Metric, Study};
+use crate::study::{AxisClass, Study};
 use bytemuck::{Pod, Zeroable};
 use rayon::prelude::*;
 
@@ -99,10 +99,7 @@ impl TableLayout {
             }
             f_max = f_max.max(f);
         }
-        let boxed = study
-            .evaluated()
-            .iter()
-            .any(|m| matches!(m, Metric::WorstCase | Metric::Alpha | Metric::AlphaBox));
+        let boxed = study.evaluated().iter().any(|m| m.needs().torque_box);
         let facet_row = 1 + nt + if boxed { 3 } else { 0 };
         let ls_at = T_HEAD as usize + n * (1 + nt);
         let facet_at = ls_at + m_max * (1 + nt);
