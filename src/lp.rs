@@ -39,6 +39,25 @@ pub fn settings() -> DefaultSettings<f64> {
         .expect("valid settings")
 }
 
+/// [`s_inf`] for force ranges `[f_min, f_max]`: the LP at `τ − G f_min`
+/// for the yields `f_max − f_min` (MATH.md §1.1), its tensions shifted
+/// back by `f_min`.
+pub fn s_inf_range(g: &DMatrix<f64>, f_min: &[f64], f_max: &[f64], tau: &[f64]) -> LpOutcome {
+    match crate::saturation::range_shift(g, f_min, f_max) {
+        (w, None) => s_inf(g, &w, tau),
+        (w, Some(b)) => {
+            let shifted: Vec<f64> = tau.iter().zip(&b).map(|(t, b)| t - b).collect();
+            match s_inf(g, &w, &shifted) {
+                LpOutcome::Solved { s_inf, t } => LpOutcome::Solved {
+                    s_inf,
+                    t: t.iter().zip(f_min).map(|(t, lo)| t + lo).collect(),
+                },
+                other => other,
+            }
+        }
+    }
+}
+
 /// Solves `min_λ ‖D t(λ) − e‖∞` for `τ = G t` with Clarabel.
 pub fn s_inf(g: &DMatrix<f64>, fy: &[f64], tau: &[f64]) -> LpOutcome {
     let (n, m) = g.shape();

@@ -680,10 +680,13 @@ impl Network {
     }
 }
 
-/// A built-in network by name, or a network TOML file.
+/// A built-in network by name, a network TOML file, or a CASPR model (a
+/// folder with NAME_bodies.xml and NAME_cables.xml, or the bodies file)
+/// with its cable set `cable_set` (default: the file's default).
 #[pyfunction]
-fn network(spec: &str) -> PyResult<Network> {
-    let net = taut::model::file::resolve_any(spec, None).map_err(to_py)?;
+#[pyo3(signature = (spec, cable_set=None))]
+fn network(spec: &str, cable_set: Option<&str>) -> PyResult<Network> {
+    let (net, _) = taut::model::file::resolve_network(spec, None, cable_set).map_err(to_py)?;
     Ok(Network { net })
 }
 

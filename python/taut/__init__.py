@@ -72,14 +72,18 @@ METRICS = ("s_inf", "s_ls")
 PathLike = Union[str, "os.PathLike[str]"]
 
 
-def network(name_or_path: PathLike) -> Network:
-    """A network: a built-in name (``taut.builtins()``) or a TOML file path.
+def network(name_or_path: PathLike, cable_set: Optional[str] = None) -> Network:
+    """A network: a built-in name (``taut.builtins()``), a TOML file path, or
+    a CASPR model (a folder holding ``NAME_bodies.xml`` and
+    ``NAME_cables.xml``, or the bodies file) with its cable set
+    ``cable_set`` (default: the cables file's default).
 
     Planar (``[[chains]]``) and 3-D (``[[bars]]``) files alike. Raises
-    ``ValueError`` for an unknown name or an invalid file, ``OSError`` when
-    the file cannot be read.
+    ``ValueError`` for an unknown name or an invalid file (a CASPR file's
+    message names the file, the element and the line), ``OSError`` when the
+    file cannot be read.
     """
-    return _native.network(os.fspath(name_or_path))
+    return _native.network(os.fspath(name_or_path), cable_set)
 
 
 def builtins() -> list:
@@ -320,13 +324,15 @@ def evaluate(
     degenerate), ``rank``, ``s_inf``, ``s_ls``, ``t_inf``, ``t_ls``,
     ``margin``, ``feasible`` and ``infeasible`` (None, or why there is no
     value; then the values are None); a 3-D network adds ``nullspace_dim``
-    and ``solver``. Vectors are NumPy arrays.
+    and ``solver``, a CASPR model ``nullspace_dim``, ``solver`` and
+    ``f_min`` (its cables' ranges are ``[f_min, fy]``). Vectors are NumPy
+    arrays.
     """
     net = network if isinstance(network, Network) else _native.network(os.fspath(network))
     qv = None if q is None else _vector(q, "q", net.n, f"network `{net.name}` has {net.n} coordinates")
     tv = [0.0] * net.n if tau is None else _vector(tau, "tau", net.n, f"network `{net.name}` has {net.n} generalized forces")
     d = json.loads(net.evaluate_json(qv, tv, fy))
-    for k in ("q", "tau", "fy", "t_inf", "t_ls"):
+    for k in ("q", "tau", "fy", "f_min", "t_inf", "t_ls"):
         if d.get(k) is not None:
             d[k] = np.asarray(d[k], dtype=np.float64)
     if d.get("G") is not None:

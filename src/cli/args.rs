@@ -50,6 +50,41 @@ pub fn parse_tau(s: &str, net: &Network) -> Result<Vec<f64>> {
     )
 }
 
+/// Parses `--q` for a multibody network: `initial` (the model's
+/// `q_initial`) or one entry per joint coordinate (angles in rad or with
+/// `deg`, lengths in m).
+pub fn parse_q_bodies(s: &str, net: &crate::model::bodies::BodyNetwork) -> Result<Vec<f64>> {
+    if s.trim() == "initial" {
+        return Ok(net.model.q_initial());
+    }
+    quantities("--q", s, net.n(), "joint coordinates", &net.name, |k| {
+        net.coordinate_kind(k)
+    })
+    .map_err(|e| anyhow::anyhow!("{e} (or pass `initial`)"))
+}
+
+/// Parses `--tau` for a multibody network: `zero`, `gravity` (what holds
+/// the pose against gravity) or one generalized force per coordinate.
+pub fn parse_tau_bodies(
+    s: &str,
+    net: &crate::model::bodies::BodyNetwork,
+    q: &[f64],
+) -> Result<Vec<f64>> {
+    match s.trim() {
+        "zero" => return Ok(vec![0.0; net.n()]),
+        "gravity" => return Ok(net.gravity_torque(q)),
+        _ => {}
+    }
+    quantities(
+        "--tau",
+        s,
+        net.n(),
+        "generalized forces (or pass `zero` or `gravity`)",
+        &net.name,
+        |k| net.coordinate_kind(k).conjugate_force(),
+    )
+}
+
 /// Parses `--q` for a 3-D network: `home` (its home pose), `twist:<angle>`
 /// (the home pose with every free bar turned about the world z axis, as
 /// the study binding `turn_z.BAR` does: plant2's upper stage), or its `n`

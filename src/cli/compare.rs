@@ -181,6 +181,8 @@ impl CompareArgs {
             title: Some(format!("{a} vs {b}")),
             network: None,
             networks: Some(vec![self.a.clone(), self.b.clone()]),
+            cable_set: None,
+            gravity: None,
             metrics,
             fields: None,
             yield_force: Some(self.fy),

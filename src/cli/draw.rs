@@ -52,6 +52,10 @@ impl DrawArgs {
                     .transpose()?;
                 crate::plot::draw3d::draw_spatial(net, &q, tau.as_deref(), &self.out, size)?
             }
+            crate::model::AnyNetwork::Bodies(b) => anyhow::bail!(
+                "`{}` is a multibody network (a CASPR model); taut draw draws planar and 3-D bar networks only",
+                b.name
+            ),
         };
         let what = match &d.evaluation {
             None => String::new(),

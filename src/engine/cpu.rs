@@ -164,7 +164,12 @@ fn point_settings(study: &Study, od: &Odometer, q: &mut [f64], set: &mut PointSe
 /// `q` lives on the stack, and a planar `G` of a small network is built
 /// into a stack buffer and prepared by [`crate::saturation::small`] (the
 /// same numbers as `Prepared::new` on `Network::coupling`).
-pub fn prepare_point(study: &Study, od: &Odometer) -> (usize, Result<Prepared, Infeasible>) {
+/// The third value is what the geometry adds to every point's torque:
+/// `g(q)` of the study's `gravity` (empty without one).
+pub fn prepare_point(
+    study: &Study,
+    od: &Odometer,
+) -> (usize, Result<Prepared, Infeasible>, Vec<f64>) {
     const STACK_Q: usize = 16;
     let mut q_stack = [0.0; STACK_Q];
     let mut q_heap = Vec::new();
@@ -176,14 +181,18 @@ pub fn prepare_point(study: &Study, od: &Odometer) -> (usize, Result<Prepared, I
     };
     let mut set = PointSet::default();
     let ni = point_settings(study, od, q, &mut set);
+    let mut gravity = Vec::new();
     let prepared = set.network(study, ni).and_then(|net| {
         set.turn(&net, q);
+        if let Some(g) = &study.gravity {
+            gravity = net.gravity_torque(q, g);
+        }
         // Several networks, this one the study's own: they may share bars
         // and nodes (a `[layouts]` study), and then columns of G.
         let shared = study.networks.len() > 1 && matches!(net, std::borrow::Cow::Borrowed(_));
         prepare_network(&net, q, shared)
     });
-    (ni, prepared)
+    (ni, prepared, gravity)
 }
 
 thread_local! {
@@ -216,6 +225,11 @@ fn prepare_network(
             }
             Ok(Prepared::from_col_major(&g[..n * m], n, m, &fy[..m]))
         }
+        // cables with force ranges [f_min, f_max] (MATH.md §1.1)
+        crate::model::AnyNetwork::Bodies(b) => net
+            .coupling(q)
+            .map(|g| Prepared::with_range(&g, &b.force_min(), &b.yields()))
+            .map_err(Infeasible::from),
         _ => net
             .coupling(q)
             .map(|g| Prepared::new(&g, &net.yields()))
@@ -223,20 +237,38 @@ fn prepare_network(
     }
 }
 
-/// `(G, yields, τ)` of one grid point.
-pub type PointInputs = (nalgebra::DMatrix<f64>, Vec<f64>, Vec<f64>);
+/// What the saturation maths takes at one grid point.
+#[derive(Clone, Debug)]
+pub struct PointInputs {
+    pub g: nalgebra::DMatrix<f64>,
+    /// The tendons' force ranges `[f_min, f_max]` (`f_min` = 0 and
+    /// `f_max` = the yields but for a multibody network's cables).
+    pub f_min: Vec<f64>,
+    pub f_max: Vec<f64>,
+    pub tau: Vec<f64>,
+}
 
 /// The inputs of the saturation maths at grid point `flat` (C order over the
-/// study's axes): `G`, the yields and `τ`; for checks that re-evaluate a
-/// point independently (`taut verify`, tests).
+/// study's axes): `G`, the force ranges and `τ`; for checks that
+/// re-evaluate a point independently (`taut verify`, tests).
 pub fn point_inputs(study: &Study, flat: u64) -> Result<PointInputs, Infeasible> {
     let user: Vec<usize> = (0..study.axes.len()).collect();
     let od = Odometer::new(&study.axes, &user, flat);
     let (ni, model) = point_model(study, &od);
     let (net, q) = model?;
     let g = net.coupling(&q)?;
-    let (tau, _) = torque_parts(study, ni, &od, None);
-    Ok((g, net.yields(), tau))
+    let (mut tau, _) = torque_parts(study, ni, &od, None);
+    if let Some(gr) = &study.gravity {
+        for (t, x) in tau.iter_mut().zip(net.gravity_torque(&q, gr)) {
+            *t += x;
+        }
+    }
+    Ok(PointInputs {
+        g,
+        f_min: net.force_min(),
+        f_max: net.yields(),
+        tau,
+    })
 }
 
 /// The torque at the odometer's point without the contribution of axis
@@ -445,8 +477,8 @@ pub fn for_each_line(
 
     let mut od = Odometer::new(&study.axes, &order, start);
     let mut geo_key = u64::MAX;
-    let mut geo: (usize, Result<Prepared, Infeasible>) =
-        (0, Err(Infeasible::OutOfRange { residual: 0.0 }));
+    let mut geo: (usize, Result<Prepared, Infeasible>, Vec<f64>) =
+        (0, Err(Infeasible::OutOfRange { residual: 0.0 }), Vec::new());
     let mut idx = start;
     while idx < end {
         let len = line_len(&od, line, idx, end);
@@ -458,6 +490,9 @@ pub fn for_each_line(
         let (ni, prepared) = (geo.0, &geo.1);
         let map = &maps[ni];
         map.base(study, &od, &mut base);
+        for (b, g) in base.iter_mut().zip(&geo.2) {
+            *b += g;
+        }
         let dir = &map.dir;
         let vals = &mut vals[..len];
         match line {

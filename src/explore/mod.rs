@@ -133,6 +133,8 @@ pub fn network_study(spec: &str) -> Result<String, StudyError> {
         title: Some(format!("{} (taut explore)", net.name())),
         network: Some(spec.to_string()),
         networks: None,
+        cable_set: None,
+        gravity: None,
         metrics: ["s_inf", "s_ls", "margin"].map(String::from).to_vec(),
         fields: None,
         yield_force: None,

@@ -118,17 +118,26 @@ pub fn point(
         }
     };
     // What `point_inputs` gives, from the model already built here.
-    let (tau, _) = torque_parts(s, ni, &od, None);
-    let fy = net.yields();
+    let (mut tau, _) = torque_parts(s, ni, &od, None);
+    if let Some(gr) = &s.gravity {
+        for (t, x) in tau.iter_mut().zip(net.gravity_torque(&q, gr)) {
+            *t += x;
+        }
+    }
+    let (fy, f_min) = (net.yields(), net.force_min());
     let eval = net
         .coupling(&q)
         .map_err(Infeasible::from)
-        .and_then(|g| saturation::evaluate(&g, &fy, &tau));
+        .and_then(|g| saturation::evaluate_range(&g, &f_min, &fy, &tau));
     let size = req.draw.unwrap_or([420, 360]);
     crate::plot::check_size(size[0], size[1]).map_err(|e| ExploreError::BadSize(e.to_string()))?;
-    let svg = draw_svg(&net, &q, &tau, size)?;
+    // multibody networks are not drawn (the page shows the numbers alone)
+    let svg = match &net {
+        crate::model::AnyNetwork::Bodies(_) => String::new(),
+        _ => draw_svg(&net, &q, &tau, size)?,
+    };
     let admissible = match &eval {
-        Ok(e) => Some(admissible(study, s, &e.g, &fy, &tau, req.plane)?),
+        Ok(e) => Some(admissible(study, s, &e.g, (&f_min, &fy), &tau, req.plane)?),
         Err(_) => None,
     };
     let network_toml = crate::model::file::any_to_toml(&net).unwrap_or_default();
@@ -202,20 +211,18 @@ fn admissible(
     full: &Study,
     s: &Study,
     g: &nalgebra::DMatrix<f64>,
-    fy: &[f64],
+    (f_min, fy): (&[f64], &[f64]),
     tau: &[f64],
     plane: Option<[usize; 2]>,
 ) -> Result<Admissible, ExploreError> {
     let n = g.nrows();
+    // each tendon adds G_ik·[f_min, f_max] (for [0, f_y]: 0 to G_ik f_y)
     let bound = |i: usize| {
         let (mut lo, mut hi) = (0.0, 0.0);
         for k in 0..g.ncols() {
-            let v = g[(i, k)] * fy[k];
-            if v < 0.0 {
-                lo += v;
-            } else {
-                hi += v;
-            }
+            let (a, b) = (g[(i, k)] * f_min[k], g[(i, k)] * fy[k]);
+            lo += a.min(b);
+            hi += a.max(b);
         }
         [lo, hi]
     };
@@ -251,7 +258,7 @@ fn admissible(
     if i == j || i >= n || j >= n {
         return Err(ExploreError::BadPlane { i, j, n });
     }
-    let prepared = Prepared::new(g, fy);
+    let prepared = Prepared::with_range(g, f_min, fy);
     let (bi, bj) = (bound(i), bound(j));
     // The grid spans the projection, the point and its box, with a margin.
     let span = |b: [f64; 2], t: f64, bx: Option<[f64; 2]>| {

@@ -46,11 +46,12 @@ impl MetricDef for Alpha {
             other => return other,
         }
         let dec = point.dec();
-        let zero = DVector::zeros(point.fy.len());
+        // the tensions above f_min at zero torque (0 for ranges [0, f_y])
+        let p0 = point.base_tensions(&vec![0.0; point.tau.len()]);
         let mut a = f64::INFINITY;
         for v in verts {
             let p = &dec.pinv * DVector::from_column_slice(&v);
-            match alpha_lp_from(&zero, &p, &dec.null, point.fy) {
+            match alpha_lp_from(&p0, &p, &dec.null, &point.fy) {
                 Ok(av) => a = a.min(av),
                 Err(e) => return Ref::Failed(e),
             }

@@ -46,12 +46,12 @@ impl MetricDef for AlphaBox {
             other => return other,
         }
         let dec = point.dec();
-        let p0 = &dec.pinv * DVector::from_column_slice(&center);
+        let p0 = point.base_tensions(&center);
         let mut a = f64::INFINITY;
         for v in verts {
             let delta: Vec<f64> = v.iter().zip(&center).map(|(x, c)| x - c).collect();
             let p = &dec.pinv * DVector::from_column_slice(&delta);
-            match alpha_lp_from(&p0, &p, &dec.null, point.fy) {
+            match alpha_lp_from(&p0, &p, &dec.null, &point.fy) {
                 Ok(av) => a = a.min(av),
                 Err(e) => return Ref::Failed(e),
             }

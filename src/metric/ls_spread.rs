@@ -47,7 +47,7 @@ impl MetricDef for LsSpread {
     }
     fn reference(&self, point: &RefPoint) -> Ref {
         point.with_ls(|t2, _| {
-            let shares = t2.iter().zip(point.fy).map(|(t, f)| t / f);
+            let shares = t2.iter().zip(point.fy.iter()).map(|(t, f)| t / f);
             let hi = shares.clone().fold(f64::NEG_INFINITY, f64::max);
             let lo = shares.fold(f64::INFINITY, f64::min);
             hi - lo

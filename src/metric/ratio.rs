@@ -43,7 +43,7 @@ impl MetricDef for Ratio {
         }
     }
     fn reference(&self, point: &RefPoint) -> Ref {
-        let s2 = point.with_ls(|t2, _| saturation_of(t2, point.fy));
+        let s2 = point.with_ls(|t2, _| saturation_of(t2, &point.fy));
         match (point.s_inf_lp(), s2) {
             (Ref::Value(a), Ref::Value(_)) if a < RATIO_MIN_S_INF => Ref::Skipped,
             (Ref::Value(a), Ref::Value(b)) => Ref::Value(b / a),

@@ -44,9 +44,16 @@ impl Ref {
 
 /// One point's inputs and the references its metrics share, each computed
 /// once, when a metric first asks for it.
+///
+/// Force ranges `[f_min, f_max]` (MATH.md §1.1) are held as the widths
+/// `fy = f_max − f_min` (the yields when `f_min = 0`) and the torque
+/// shift `b = G f_min`: every LP is solved at `x − b` for the widths.
 pub struct RefPoint<'a> {
     pub g: &'a DMatrix<f64>,
-    pub fy: &'a [f64],
+    /// The range widths `f_max − f_min` (for `[0, f_y]` the yields).
+    pub fy: std::borrow::Cow<'a, [f64]>,
+    pub f_min: std::borrow::Cow<'a, [f64]>,
+    shift: Option<Vec<f64>>,
     pub tau: &'a [f64],
     pub torque_box: Option<BoxRef<'a>>,
     dec: OnceCell<Decomposition>,
@@ -55,6 +62,7 @@ pub struct RefPoint<'a> {
 }
 
 impl<'a> RefPoint<'a> {
+    /// A point with tendon ranges `[0, f_y]`.
     pub fn new(
         g: &'a DMatrix<f64>,
         fy: &'a [f64],
@@ -63,13 +71,45 @@ impl<'a> RefPoint<'a> {
     ) -> RefPoint<'a> {
         RefPoint {
             g,
-            fy,
+            fy: fy.into(),
+            f_min: vec![0.0; fy.len()].into(),
+            shift: None,
             tau,
             torque_box,
             dec: OnceCell::new(),
             s_inf: OnceCell::new(),
             ls: OnceCell::new(),
         }
+    }
+
+    /// A point with force ranges `[f_min, f_max]`.
+    pub fn with_range(
+        g: &'a DMatrix<f64>,
+        f_min: &'a [f64],
+        f_max: &'a [f64],
+        tau: &'a [f64],
+        torque_box: Option<BoxRef<'a>>,
+    ) -> RefPoint<'a> {
+        let (w, shift) = crate::saturation::range_shift(g, f_min, f_max);
+        RefPoint {
+            fy: w.into(),
+            f_min: f_min.into(),
+            shift,
+            ..RefPoint::new(g, f_max, tau, torque_box)
+        }
+    }
+
+    /// `x − b`: a torque in the shifted problem (`x` itself for `[0, f_y]`).
+    fn shifted(&self, x: &[f64]) -> Vec<f64> {
+        match &self.shift {
+            None => x.to_vec(),
+            Some(b) => x.iter().zip(b).map(|(x, b)| x - b).collect(),
+        }
+    }
+
+    /// `G⁺(x − b)`: the least-norm tensions above `f_min` for the torque `x`.
+    pub fn base_tensions(&self, x: &[f64]) -> DVector<f64> {
+        &self.dec().pinv * DVector::from_vec(self.shifted(x))
     }
 
     /// `G`'s SVD (`G⁺`, `G⊥`, the range test).
@@ -99,25 +139,25 @@ impl<'a> RefPoint<'a> {
     /// The LP `S∞` of the point's torque (MATH.md §5).
     pub fn s_inf_lp(&self) -> Ref {
         self.s_inf
-            .get_or_init(|| lp_ref(lp::s_inf(self.g, self.fy, self.tau)))
+            .get_or_init(|| self.s_inf_lp_at(self.tau))
             .clone()
     }
 
     /// The LP `S∞` of another torque.
     pub fn s_inf_lp_at(&self, tau: &[f64]) -> Ref {
-        lp_ref(lp::s_inf(self.g, self.fy, tau))
+        lp_ref(lp::s_inf(self.g, &self.fy, &self.shifted(tau)))
     }
 
-    /// `f` of the least-squares tensions `t₂ = t_d + G⁺(τ − G t_d)` (QR
-    /// `G⁺`) and the §4 bound `k₁ + k₂‖τ‖∞`; infeasible when the torque
-    /// leaves `range(G)`.
+    /// `f` of the least-squares tensions above `f_min`, `t₂ − f_min` with
+    /// `t₂ = c + G⁺(τ − G c)` (QR `G⁺`, `c` the ranges' centres), and the
+    /// §4 bound `k₁ + k₂‖τ‖∞`; infeasible when the torque leaves `range(G)`.
     pub fn with_ls(&self, f: impl FnOnce(&[f64], f64) -> f64) -> Ref {
         if !self.own_in_range() {
             return Ref::Infeasible;
         }
         match self
             .ls
-            .get_or_init(|| ls_and_bound(self.g, self.fy, self.tau))
+            .get_or_init(|| ls_and_bound(self.g, &self.f_min, &self.fy, self.tau))
         {
             Ok((t2, bound)) => Ref::Value(f(t2, *bound)),
             Err(e) => Ref::Failed(format!("pseudo-inverse: {e}")),
@@ -192,20 +232,28 @@ pub fn independent_pinv(g: &DMatrix<f64>) -> Result<DMatrix<f64>, String> {
     Ok(b.transpose() * chol.solve(&qr_t))
 }
 
-/// `t₂ = t_d + G⁺(τ − G t_d)` and the §4 bound `k₁ + k₂‖τ‖∞`.
-pub fn ls_and_bound(g: &DMatrix<f64>, fy: &[f64], tau: &[f64]) -> Result<(Vec<f64>, f64), String> {
+/// `t₂ − f_min` with `t₂ = t_d + G⁺(τ − G t_d)`, `t_d = f_min + w/2` the
+/// ranges' centres (`w` their widths; for `[0, f_y]` `t_d = f_y/2`), and
+/// the §4 bound `k₁ + k₂‖τ‖∞` (`D = diag(2/w)`).
+pub fn ls_and_bound(
+    g: &DMatrix<f64>,
+    f_min: &[f64],
+    fy: &[f64],
+    tau: &[f64],
+) -> Result<(Vec<f64>, f64), String> {
     let m = fy.len();
     let pinv = independent_pinv(g)?;
-    let td = DVector::from_iterator(m, fy.iter().map(|f| f / 2.0));
+    let td = DVector::from_iterator(m, f_min.iter().zip(fy).map(|(lo, f)| lo + f / 2.0));
     let tau_v = DVector::from_column_slice(tau);
     let t2 = &td + &pinv * (&tau_v - g * &td);
+    let above: Vec<f64> = t2.iter().zip(f_min).map(|(t, lo)| t - lo).collect();
     let dpinv = DMatrix::from_fn(m, g.nrows(), |i, k| 2.0 / fy[i] * pinv[(i, k)]);
     let k1 = (&dpinv * (g * &td)).amax();
     let k2 = (0..m)
         .map(|i| dpinv.row(i).iter().map(|v| v.abs()).sum::<f64>())
         .fold(0.0, f64::max);
     let tinf = tau.iter().fold(0.0f64, |a, v| a.max(v.abs()));
-    Ok((t2.as_slice().to_vec(), k1 + k2 * tinf))
+    Ok((above, k1 + k2 * tinf))
 }
 
 fn lp_ref(o: LpOutcome) -> Ref {
@@ -319,7 +367,7 @@ mod tests {
         let fy = [100.0, 80.0, 120.0];
         let p = crate::saturation::Prepared::new(&g, &fy);
         for tau in [[0.0, 0.0], [10.0, -5.0], [-30.0, 20.0]] {
-            let (t2, bound) = ls_and_bound(&g, &fy, &tau).unwrap();
+            let (t2, bound) = ls_and_bound(&g, &[0.0; 3], &fy, &tau).unwrap();
             let s2 = crate::saturation::saturation_of(&t2, &fy);
             assert!((s2 - p.s_ls(&tau).unwrap()).abs() < 1e-12);
             assert!((bound - p.ls_bound(&tau)).abs() < 1e-12);

@@ -29,7 +29,7 @@ impl MetricDef for SLs {
         out.copy_from_slice(line.s_ls);
     }
     fn reference(&self, point: &RefPoint) -> Ref {
-        point.with_ls(|t2, _| saturation_of(t2, point.fy))
+        point.with_ls(|t2, _| saturation_of(t2, &point.fy))
     }
     fn reference_method(&self, _nverts: usize) -> String {
         "S(t₂), t₂ = t_d + G⁺(τ − G t_d), G⁺ from a column-pivoted QR, f64".into()

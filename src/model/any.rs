@@ -8,6 +8,7 @@
 //! maths (a tip path's inverse kinematics, the network drawings) takes the
 //! [`AnyNetwork::planar`] side and says so otherwise.
 
+use super::bodies::BodyNetwork;
 use super::dynamics::{rk4_second_order, Dynamics, ForceLaw};
 use super::spatial::{SpatialDynamics, SpatialNetwork};
 use super::{Degenerate, ModelError, Network};
@@ -18,6 +19,14 @@ use nalgebra::{DMatrix, DVector};
 pub enum AnyNetwork {
     Planar(Network),
     Spatial(SpatialNetwork),
+    /// A tree of rigid bodies with cables (CASPR's models).
+    Bodies(BodyNetwork),
+}
+
+impl From<BodyNetwork> for AnyNetwork {
+    fn from(n: BodyNetwork) -> Self {
+        AnyNetwork::Bodies(n)
+    }
 }
 
 impl From<Network> for AnyNetwork {
@@ -37,38 +46,42 @@ impl AnyNetwork {
         match self {
             AnyNetwork::Planar(n) => &n.name,
             AnyNetwork::Spatial(n) => &n.name,
+            AnyNetwork::Bodies(n) => &n.name,
         }
     }
 
-    /// `"planar"` or `"3-D"`, for messages.
+    /// `"planar"`, `"3-D"` or `"multibody"`, for messages.
     pub fn kind(&self) -> &'static str {
         match self {
             AnyNetwork::Planar(_) => "planar",
             AnyNetwork::Spatial(_) => "3-D",
+            AnyNetwork::Bodies(_) => "multibody",
         }
     }
 
     pub fn planar(&self) -> Option<&Network> {
         match self {
             AnyNetwork::Planar(n) => Some(n),
-            AnyNetwork::Spatial(_) => None,
+            _ => None,
         }
     }
 
     pub fn spatial(&self) -> Option<&SpatialNetwork> {
         match self {
             AnyNetwork::Spatial(n) => Some(n),
-            AnyNetwork::Planar(_) => None,
+            _ => None,
         }
     }
 
     /// The planar network, or an error naming `what` (the command or
     /// feature that needs one).
     pub fn into_planar(self, what: &str) -> Result<Network, ModelError> {
+        let kind = self.kind();
         match self {
             AnyNetwork::Planar(n) => Ok(n),
-            AnyNetwork::Spatial(n) => Err(ModelError::NotPlanar {
-                network: n.name,
+            other => Err(ModelError::NotPlanar {
+                network: other.name().to_string(),
+                kind,
                 what: what.to_string(),
             }),
         }
@@ -78,6 +91,7 @@ impl AnyNetwork {
         match self {
             AnyNetwork::Planar(n) => n.n(),
             AnyNetwork::Spatial(n) => n.n(),
+            AnyNetwork::Bodies(n) => n.n(),
         }
     }
 
@@ -85,13 +99,26 @@ impl AnyNetwork {
         match self {
             AnyNetwork::Planar(n) => n.m(),
             AnyNetwork::Spatial(n) => n.m(),
+            AnyNetwork::Bodies(n) => n.m(),
         }
     }
 
+    /// The upper end of each tendon's force range: its yield `f_y`, a
+    /// cable's `f_max`.
     pub fn yields(&self) -> Vec<f64> {
         match self {
             AnyNetwork::Planar(n) => n.yields(),
             AnyNetwork::Spatial(n) => n.yields(),
+            AnyNetwork::Bodies(n) => n.yields(),
+        }
+    }
+
+    /// The lower end of each tendon's force range: 0 for the tendons of
+    /// planar and 3-D networks, a cable's `f_min` (MATH.md §1.1).
+    pub fn force_min(&self) -> Vec<f64> {
+        match self {
+            AnyNetwork::Bodies(n) => n.force_min(),
+            _ => vec![0.0; self.m()],
         }
     }
 
@@ -99,6 +126,7 @@ impl AnyNetwork {
         match self {
             AnyNetwork::Planar(n) => n.set_uniform_yield(fy),
             AnyNetwork::Spatial(n) => n.set_uniform_yield(fy),
+            AnyNetwork::Bodies(n) => n.set_uniform_yield(fy),
         }
     }
 
@@ -106,6 +134,7 @@ impl AnyNetwork {
         match self {
             AnyNetwork::Planar(n) => n.validate(),
             AnyNetwork::Spatial(n) => n.validate(),
+            AnyNetwork::Bodies(n) => n.validate(),
         }
     }
 
@@ -114,6 +143,7 @@ impl AnyNetwork {
         match self {
             AnyNetwork::Planar(n) => n.size(),
             AnyNetwork::Spatial(n) => n.size(),
+            AnyNetwork::Bodies(n) => n.size(),
         }
     }
 
@@ -122,6 +152,7 @@ impl AnyNetwork {
         match self {
             AnyNetwork::Planar(n) => n.coupling(q),
             AnyNetwork::Spatial(n) => n.coupling(q),
+            AnyNetwork::Bodies(n) => n.coupling(q),
         }
     }
 
@@ -132,6 +163,7 @@ impl AnyNetwork {
     pub fn default_q(&self) -> Vec<f64> {
         match self {
             AnyNetwork::Spatial(SpatialNetwork { home: Some(h), .. }) => h.clone(),
+            AnyNetwork::Bodies(n) => n.model.q_initial(),
             _ => vec![0.0; self.n()],
         }
     }
@@ -158,6 +190,7 @@ impl AnyNetwork {
                     axes.iter().map(move |a| format!("{}.{a}", b.name))
                 })
                 .collect(),
+            AnyNetwork::Bodies(n) => n.coordinate_names(),
         }
     }
 
@@ -165,6 +198,7 @@ impl AnyNetwork {
         match self {
             AnyNetwork::Planar(n) => n.tendons.iter().map(|t| t.name.as_str()).collect(),
             AnyNetwork::Spatial(n) => n.tendons.iter().map(|t| t.name.as_str()).collect(),
+            AnyNetwork::Bodies(n) => n.tendon_names(),
         }
     }
 
@@ -172,6 +206,7 @@ impl AnyNetwork {
         match self {
             AnyNetwork::Planar(n) => n.find_node(name),
             AnyNetwork::Spatial(n) => n.find_node(name),
+            AnyNetwork::Bodies(_) => None,
         }
     }
 
@@ -179,6 +214,7 @@ impl AnyNetwork {
         match self {
             AnyNetwork::Planar(n) => n.nodes.iter().map(|t| t.name.as_str()).collect(),
             AnyNetwork::Spatial(n) => n.nodes.iter().map(|t| t.name.as_str()).collect(),
+            AnyNetwork::Bodies(_) => Vec::new(),
         }
     }
 }
@@ -190,6 +226,7 @@ impl AnyNetwork {
         match self {
             AnyNetwork::Planar(n) => n.n(),
             AnyNetwork::Spatial(n) => n.bars.len(),
+            AnyNetwork::Bodies(n) => n.model.links().len(),
         }
     }
 
@@ -211,6 +248,16 @@ impl AnyNetwork {
                 let b = &mut n.bars[k];
                 (&mut b.mass, &mut b.inertia, &mut b.length, &mut b.com)
             }
+            AnyNetwork::Bodies(n) => {
+                // a link: mass and inertia scaled, its centre of mass moved
+                // out by `length` (its joint and attachments stay)
+                let id = n.model.links()[k].id;
+                let l = n.model.link_mut(id).expect("link index in range");
+                *l.mass *= mass;
+                *l.inertia *= mass * length * length;
+                *l.com *= length;
+                return;
+            }
         };
         *m *= mass;
         *i *= mass * length * length;
@@ -229,6 +276,7 @@ impl AnyNetwork {
         match self {
             AnyNetwork::Planar(_) => super::units::Kind::Angle,
             AnyNetwork::Spatial(n) => n.coordinate_kind(k),
+            AnyNetwork::Bodies(n) => n.coordinate_kind(k),
         }
     }
 
@@ -248,6 +296,34 @@ impl AnyNetwork {
                 .filter_map(|c| c.last().map(|p| DVec3::new(p[0], p[1], 0.0)))
                 .collect(),
             AnyNetwork::Spatial(n) => n.bar_endpoints(q).into_iter().flatten().collect(),
+            AnyNetwork::Bodies(n) => n.link_origins(q),
+        }
+    }
+
+    /// `g(q) = ∂V/∂q` for the gravitational acceleration `gravity`
+    /// ([`AnyNetwork::space_dim`] components, m/s²): the generalized force
+    /// the tendons must supply to hold pose `q` (MATH.md §7.6).
+    pub fn gravity_torque(&self, q: &[f64], gravity: &[f64]) -> Vec<f64> {
+        match self {
+            AnyNetwork::Planar(n) => Dynamics::new(n, [gravity[0], gravity[1]])
+                .gravity_torque(q)
+                .iter()
+                .copied()
+                .collect(),
+            AnyNetwork::Spatial(n) => SpatialDynamics::new(n, [gravity[0], gravity[1], gravity[2]])
+                .gravity_torque(q)
+                .iter()
+                .copied()
+                .collect(),
+            AnyNetwork::Bodies(n) => {
+                let kin = n.model.kinematics(q);
+                let g = nalgebra::Vector3::new(gravity[0], gravity[1], gravity[2]);
+                n.model
+                    .gravity_force_in(&kin, &g)
+                    .iter()
+                    .map(|v| -v)
+                    .collect()
+            }
         }
     }
 
@@ -256,7 +332,7 @@ impl AnyNetwork {
     pub fn space_dim(&self) -> usize {
         match self {
             AnyNetwork::Planar(_) => 2,
-            AnyNetwork::Spatial(_) => 3,
+            AnyNetwork::Spatial(_) | AnyNetwork::Bodies(_) => 3,
         }
     }
 }
@@ -268,6 +344,7 @@ impl AnyNetwork {
 pub enum AnyDynamics {
     Planar(Dynamics),
     Spatial(SpatialDynamics),
+    Bodies(super::bodies::BodyDynamics),
 }
 
 impl AnyDynamics {
@@ -293,6 +370,10 @@ impl AnyDynamics {
                 n,
                 [gravity[0], gravity[1], gravity[2]],
             )),
+            AnyNetwork::Bodies(n) => AnyDynamics::Bodies(super::bodies::BodyDynamics::new(
+                n,
+                [gravity[0], gravity[1], gravity[2]],
+            )),
         })
     }
 
@@ -300,6 +381,7 @@ impl AnyDynamics {
         match self {
             AnyDynamics::Planar(d) => d.n,
             AnyDynamics::Spatial(d) => d.n,
+            AnyDynamics::Bodies(d) => d.n,
         }
     }
 
@@ -308,6 +390,7 @@ impl AnyDynamics {
         match self {
             AnyDynamics::Planar(d) => d.gravity.to_vec(),
             AnyDynamics::Spatial(d) => d.gravity.to_vec(),
+            AnyDynamics::Bodies(d) => d.gravity.to_vec(),
         }
     }
 
@@ -315,6 +398,7 @@ impl AnyDynamics {
         match self {
             AnyDynamics::Planar(d) => d.mass_matrix(q),
             AnyDynamics::Spatial(d) => d.mass_matrix(q),
+            AnyDynamics::Bodies(d) => d.mass_matrix(q),
         }
     }
 
@@ -323,6 +407,7 @@ impl AnyDynamics {
         match self {
             AnyDynamics::Planar(d) => d.coriolis(q, qd),
             AnyDynamics::Spatial(d) => d.coriolis(q, qd),
+            AnyDynamics::Bodies(d) => d.coriolis(q, qd),
         }
     }
 
@@ -331,6 +416,7 @@ impl AnyDynamics {
         match self {
             AnyDynamics::Planar(d) => d.coriolis_times(q, qd),
             AnyDynamics::Spatial(d) => d.coriolis(q, qd) * DVector::from_column_slice(qd),
+            AnyDynamics::Bodies(d) => d.coriolis_times(q, qd),
         }
     }
 
@@ -339,6 +425,7 @@ impl AnyDynamics {
         match self {
             AnyDynamics::Planar(d) => d.gravity_torque(q),
             AnyDynamics::Spatial(d) => d.gravity_torque(q),
+            AnyDynamics::Bodies(d) => d.gravity_torque(q),
         }
     }
 
@@ -346,6 +433,7 @@ impl AnyDynamics {
         match self {
             AnyDynamics::Planar(d) => d.kinetic_energy(q, qd),
             AnyDynamics::Spatial(d) => d.kinetic_energy(q, qd),
+            AnyDynamics::Bodies(d) => d.kinetic_energy(q, qd),
         }
     }
 
@@ -353,6 +441,7 @@ impl AnyDynamics {
         match self {
             AnyDynamics::Planar(d) => d.potential_energy(q),
             AnyDynamics::Spatial(d) => d.potential_energy(q),
+            AnyDynamics::Bodies(d) => d.potential_energy(q),
         }
     }
 
@@ -361,6 +450,7 @@ impl AnyDynamics {
         match self {
             AnyDynamics::Planar(d) => d.acceleration(q, qd, tau),
             AnyDynamics::Spatial(d) => d.acceleration(q, qd, tau),
+            AnyDynamics::Bodies(d) => d.acceleration(q, qd, tau),
         }
     }
 

@@ -30,9 +30,17 @@ pub enum ModelError {
     /// The home pose of a 3-D network is not a valid configuration.
     #[error("home pose: {0}")]
     HomePose(Box<ModelError>),
-    /// A 3-D network given to `what`, which takes planar networks only.
-    #[error("`{network}` is a 3-D network; {what} takes planar networks only")]
-    NotPlanar { network: String, what: String },
+    /// A 3-D or multibody network given to `what`, which takes planar networks only.
+    #[error("`{network}` is a {kind} network; {what} takes planar networks only")]
+    NotPlanar {
+        network: String,
+        kind: &'static str,
+        what: String,
+    },
+    /// A CASPR model that cannot be read (the message names the file, the
+    /// element and the line) or a multibody network a command cannot take.
+    #[error("{0}")]
+    Bodies(String),
     /// A gravity vector with the wrong number of components for the network.
     #[error("gravity has {got} components; a {kind} network takes {want} (m/s²)")]
     GravityLength {

@@ -125,6 +125,10 @@ pub enum NetworkError {
     /// A network of the kind a command does not take (a 3-D one for a planar command).
     #[error("{0}")]
     WrongKind(String),
+    /// A CASPR model that cannot be read or evaluated: the message names
+    /// the file, the element and the line (from `taut_multibody`).
+    #[error("CASPR model: {message}")]
+    Caspr { path: String, message: String },
     #[error("network file {path}{line}: {message}", line = line.map(|l| format!(", line {l}")).unwrap_or_default())]
     Invalid {
         path: String,
@@ -850,6 +854,11 @@ pub fn any_to_toml(net: &AnyNetwork) -> Result<String, ModelError> {
     match net {
         AnyNetwork::Planar(n) => Ok(to_toml(n)),
         AnyNetwork::Spatial(n) => spatial_to_toml(n),
+        AnyNetwork::Bodies(n) => Err(ModelError::Bodies(format!(
+            "`{}` is a multibody network read from {}; it is written as its CASPR files, not as a network TOML",
+            n.name,
+            n.source.display()
+        ))),
     }
 }
 
@@ -925,7 +934,56 @@ pub fn resolve_any(
     resolve_any_file(spec, base_dir).map(|(net, _)| net)
 }
 
+/// Whether `p` names a CASPR model: a folder (holding `NAME_bodies.xml`
+/// and `NAME_cables.xml`) or a `*_bodies.xml` file.
+pub fn is_caspr(p: &std::path::Path) -> bool {
+    p.is_dir()
+        || p.file_name()
+            .is_some_and(|n| n.to_string_lossy().ends_with("_bodies.xml"))
+}
+
+/// A network argument of any kind, with the files it was read from (none
+/// for a built-in; the bodies and cables files of a CASPR model):
+/// [`resolve_any_file`], and for a CASPR model (a folder or a
+/// `*_bodies.xml` file, [`is_caspr`]) its cable set `cable_set` (`None`:
+/// the cables file's default). A cable set for another kind of network is
+/// an error.
+pub fn resolve_network(
+    spec: &str,
+    base_dir: Option<&std::path::Path>,
+    cable_set: Option<&str>,
+) -> Result<(AnyNetwork, Vec<std::path::PathBuf>), NetworkError> {
+    let builtin =
+        super::builtin::by_name(spec).is_some() || super::spatial::by_name(spec).is_some();
+    let p = std::path::Path::new(spec);
+    let p = match base_dir {
+        Some(d) if p.is_relative() => d.join(p),
+        _ => p.to_path_buf(),
+    };
+    if !builtin && is_caspr(&p) {
+        let net =
+            super::bodies::BodyNetwork::load(&p, cable_set).map_err(|e| NetworkError::Caspr {
+                path: p.display().to_string(),
+                message: e.to_string(),
+            })?;
+        let cables =
+            taut_multibody::cables_beside(&net.source).map_err(|e| NetworkError::Caspr {
+                path: p.display().to_string(),
+                message: e.to_string(),
+            })?;
+        let files = vec![net.source.clone(), cables];
+        return Ok((net.into(), files));
+    }
+    if let Some(set) = cable_set {
+        return Err(NetworkError::WrongKind(format!(
+            "cable set `{set}` given for `{spec}`, which is not a CASPR model (a folder with NAME_bodies.xml and NAME_cables.xml, or a *_bodies.xml file)"
+        )));
+    }
+    resolve_any_file(spec, base_dir).map(|(net, read)| (net, read.into_iter().collect()))
+}
+
 /// [`resolve_any`], also returning the file it read (`None` for a built-in).
+/// A CASPR model is read with its default cable set ([`resolve_network`]).
 pub fn resolve_any_file(
     spec: &str,
     base_dir: Option<&std::path::Path>,
@@ -941,6 +999,10 @@ pub fn resolve_any_file(
         Some(d) if p.is_relative() => d.join(p),
         _ => p.to_path_buf(),
     };
+    if is_caspr(&p) {
+        return resolve_network(spec, base_dir, None)
+            .map(|(net, files)| (net, files.into_iter().next()));
+    }
     if !p.exists() && !spec.ends_with(".toml") {
         let mut names = super::builtin::names();
         names.extend(super::spatial::SPATIAL_PLANTS.iter().map(|(n, _)| *n));

@@ -490,6 +490,7 @@ impl Network {
 }
 
 pub mod any;
+pub mod bodies;
 pub mod columns;
 pub mod params;
 pub mod units;

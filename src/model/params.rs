@@ -278,7 +278,23 @@ impl Param {
         match net {
             AnyNetwork::Planar(n) => Self::all_names(n),
             AnyNetwork::Spatial(n) => Self::all_names_spatial(n),
+            AnyNetwork::Bodies(n) => std::iter::once("yield".to_string())
+                .chain(n.tendon_names().iter().map(|c| format!("tendon.{c}.yield")))
+                .collect(),
         }
+    }
+
+    /// A multibody network's parameters: `yield` (every cable's `f_max`)
+    /// and `tendon.CABLE.yield` (one cable's).
+    fn try_resolve_bodies(net: &crate::model::bodies::BodyNetwork, path: &str) -> Option<Param> {
+        if path == "yield" {
+            return Some(Param::AllYields);
+        }
+        let name = path.strip_prefix("tendon.")?.strip_suffix(".yield")?;
+        net.tendon_names()
+            .iter()
+            .position(|c| *c == name)
+            .map(Param::TendonYield)
     }
 
     /// [`Param::resolve`] for either kind of network.
@@ -291,6 +307,7 @@ impl Param {
         match net {
             AnyNetwork::Planar(n) => Self::try_resolve(n, path),
             AnyNetwork::Spatial(n) => Self::try_resolve_spatial(n, path),
+            AnyNetwork::Bodies(n) => Self::try_resolve_bodies(n, path),
         }
     }
 
@@ -298,6 +315,11 @@ impl Param {
         match net {
             AnyNetwork::Planar(n) => self.apply(n, v),
             AnyNetwork::Spatial(n) => self.apply_spatial(n, v),
+            AnyNetwork::Bodies(n) => match self {
+                Param::TendonYield(j) => n.model.cable_set.cables[j].f_max = v,
+                Param::AllYields => n.set_uniform_yield(v),
+                other => unreachable!("{other:?} is not a multibody parameter"),
+            },
         }
     }
 

@@ -106,5 +106,9 @@ pub fn draw_any_on<DB: plotters::prelude::DrawingBackend>(
         crate::model::AnyNetwork::Spatial(n) => {
             draw3d::draw_spatial_on(root, area, n, q, tau, emphasis)
         }
+        crate::model::AnyNetwork::Bodies(b) => Err(PlotError::Request(format!(
+            "`{}` is a multibody network; networks drawn in figures are planar or 3-D bars",
+            b.name
+        ))),
     }
 }

@@ -321,6 +321,10 @@ pub struct NullspaceForm {
     pub pinv: DMatrix<f64>,
     pub null: DMatrix<f64>,
     pub fy: Vec<f64>,
+    /// `b = G f_min` of force ranges `[f_min, f_max]` (`fy` then holds
+    /// `f_max − f_min`): the form solves at `τ − b` (MATH.md §1.1); empty
+    /// for ranges `[0, f_y]`.
+    pub shift: Vec<f64>,
 }
 
 impl NullspaceForm {
@@ -335,12 +339,16 @@ impl NullspaceForm {
             pinv: dec.pinv.clone(),
             null: dec.null.clone(),
             fy: fy.to_vec(),
+            shift: Vec::new(),
         }
     }
 
-    /// `w = D G⁺ τ − e`.
+    /// `w = D G⁺ (τ − b) − e` (`b` = [`NullspaceForm::shift`], 0 without one).
     pub fn w(&self, tau: &[f64]) -> DVector<f64> {
-        let t = DVector::from_column_slice(tau);
+        let mut t = DVector::from_column_slice(tau);
+        for (x, b) in t.iter_mut().zip(&self.shift) {
+            *x -= b;
+        }
         (&self.dpinv * t).add_scalar(-1.0)
     }
 
@@ -403,7 +411,13 @@ impl NullspaceForm {
                         .sum();
                     out.normals.push(c / norm1);
                 }
-                out.offsets.push(u.iter().sum::<f64>() / norm1);
+                let mut o = u.iter().sum::<f64>() / norm1;
+                if !self.shift.is_empty() {
+                    // |cᵀ(τ − b) − o| = |cᵀτ − (o + cᵀb)|
+                    let c = &out.normals[out.normals.len() - n..];
+                    o += c.iter().zip(&self.shift).map(|(x, y)| x * y).sum::<f64>();
+                }
+                out.offsets.push(o);
             }
             if !super::gauge::next_subset(&mut idx, m) {
                 break;
@@ -412,10 +426,14 @@ impl NullspaceForm {
         out
     }
 
-    /// The tensions `t = G⁺τ + G⊥λ`.
+    /// The tensions `t = G⁺τ + G⊥λ` (with a shift, of `τ − b`: the
+    /// tensions above `f_min`).
     pub fn tensions(&self, tau: &[f64], lambda: &[f64]) -> Vec<f64> {
-        let t = &self.pinv * DVector::from_column_slice(tau)
-            + &self.null * DVector::from_column_slice(lambda);
+        let mut tv = DVector::from_column_slice(tau);
+        for (x, b) in tv.iter_mut().zip(&self.shift) {
+            *x -= b;
+        }
+        let t = &self.pinv * tv + &self.null * DVector::from_column_slice(lambda);
         t.iter().copied().collect()
     }
 }

@@ -106,6 +106,42 @@ pub struct Evaluation {
     pub feasible: bool,
 }
 
+/// Force ranges `[f_min, f_max]` as yields and a torque shift (MATH.md
+/// §1.1): `w = f_max − f_min` and `b = G f_min`, `None` when every
+/// `f_min` is 0 (then `w` is `f_max` itself).
+pub fn range_shift(g: &DMatrix<f64>, f_min: &[f64], f_max: &[f64]) -> (Vec<f64>, Option<Vec<f64>>) {
+    if f_min.iter().all(|f| *f == 0.0) {
+        return (f_max.to_vec(), None);
+    }
+    let w = f_max.iter().zip(f_min).map(|(hi, lo)| hi - lo).collect();
+    let b = g * DVector::from_column_slice(f_min);
+    (w, Some(b.iter().copied().collect()))
+}
+
+/// [`evaluate`] for force ranges `[f_min, f_max]`: the same numbers at
+/// `τ − G f_min` for the yields `f_max − f_min`, the tensions shifted back
+/// by `f_min`.
+pub fn evaluate_range(
+    g: &DMatrix<f64>,
+    f_min: &[f64],
+    f_max: &[f64],
+    tau: &[f64],
+) -> Result<Evaluation, Infeasible> {
+    match range_shift(g, f_min, f_max) {
+        (w, None) => evaluate(g, &w, tau),
+        (w, Some(b)) => {
+            let shifted: Vec<f64> = tau.iter().zip(&b).map(|(t, b)| t - b).collect();
+            let mut e = evaluate(g, &w, &shifted)?;
+            for t in [&mut e.t_inf, &mut e.t_ls] {
+                for (x, lo) in t.iter_mut().zip(f_min) {
+                    *x += lo;
+                }
+            }
+            Ok(e)
+        }
+    }
+}
+
 /// `S(t) = ‖D t − e‖∞`.
 pub fn saturation_of(t: &[f64], fy: &[f64]) -> f64 {
     t.iter()
@@ -247,6 +283,49 @@ impl Prepared {
     /// reference [`small`] is tested against.
     pub fn new_general(g: &DMatrix<f64>, fy: &[f64]) -> Self {
         Self::build(g, fy, None)
+    }
+
+    /// Prepared for force ranges `[f_min, f_max]` per tendon (MATH.md §1.1):
+    /// with `w = f_max − f_min` and `b = G f_min`, `S(τ)` for the ranges is
+    /// `S(τ − b)` for the yields `w`, so this is [`Prepared::new`] of `w`
+    /// with `b` folded into every offset (facets, least-squares rows, the
+    /// exchange's right-hand side); every method then takes `τ` itself.
+    /// With `f_min = 0` it is `Prepared::new(g, f_max)`, bit for bit.
+    pub fn with_range(g: &DMatrix<f64>, f_min: &[f64], f_max: &[f64]) -> Self {
+        match range_shift(g, f_min, f_max) {
+            (w, None) => Self::new(g, &w),
+            (w, Some(b)) => {
+                let mut p = Self::new(g, &w);
+                p.shift_torque(&b);
+                p
+            }
+        }
+    }
+
+    /// Moves the origin of the torque to `b`: afterwards each method at `τ`
+    /// gives what it gave at `τ − b`.
+    fn shift_torque(&mut self, b: &[f64]) {
+        let n = self.n;
+        // |cᵀ(τ − b) − o| = |cᵀτ − (o + cᵀb)|
+        for k in 0..self.facets.count() {
+            let cb: f64 = self
+                .facets
+                .normal(k)
+                .iter()
+                .zip(b)
+                .map(|(c, x)| c * x)
+                .sum();
+            self.facets.offsets[k] += cb;
+        }
+        // ls_offset + M(τ − b) = (ls_offset − M b) + M τ
+        for i in 0..self.m {
+            let row = &self.ls_matrix[i * n..(i + 1) * n];
+            let mb: f64 = row.iter().zip(b).map(|(a, x)| a * x).sum();
+            self.ls_offset[i] -= mb;
+        }
+        if let Some(nf) = &mut self.nullspace {
+            nf.shift = b.to_vec();
+        }
     }
 
     /// Prepared with a given solver (the minimum-time constraints need the

@@ -2,7 +2,7 @@
 //! value: the command line prints it, and the Python module
 //! (`taut.evaluate`) returns it as a dict, so both give the same keys.
 
-use super::{choose_method, evaluate, Decomposition, Evaluation, Infeasible, Method};
+use super::{choose_method, Decomposition, Evaluation, Infeasible, Method};
 use crate::model::AnyNetwork;
 use serde_json::{json, Map, Value};
 
@@ -41,13 +41,21 @@ fn outcome_keys(outcome: &Result<Evaluation, Infeasible>) -> Value {
 /// `t_ls`, `margin`, `feasible`, `infeasible` (null, or why there is no
 /// value), and `rank`; a 3-D network adds `nullspace_dim` and `solver`.
 pub fn eval_json(net: &AnyNetwork, q: &[f64], tau: &[f64]) -> Value {
-    let fy = net.yields();
+    let (fy, f_min) = (net.yields(), net.force_min());
     let g = net.coupling(q).map_err(Infeasible::from);
-    let outcome = g.clone().and_then(|g| evaluate(&g, &fy, tau));
+    let outcome = g
+        .clone()
+        .and_then(|g| super::evaluate_range(&g, &f_min, &fy, tau));
     let mut v = json!({
         "network": net.name(), "q": q, "tau": tau, "fy": fy,
         "G": g.as_ref().ok().map(rows),
     });
+    if let AnyNetwork::Bodies(_) = net {
+        // a multibody network's cables have ranges [f_min, f_max = fy]
+        v.as_object_mut()
+            .expect("an object")
+            .insert("f_min".into(), json!(f_min));
+    }
     let o = v.as_object_mut().expect("an object");
     match net {
         AnyNetwork::Planar(_) => {
@@ -55,7 +63,7 @@ pub fn eval_json(net: &AnyNetwork, q: &[f64], tau: &[f64]) -> Value {
                 o.insert("rank".into(), json!(e.rank));
             }
         }
-        AnyNetwork::Spatial(_) => {
+        AnyNetwork::Spatial(_) | AnyNetwork::Bodies(_) => {
             let dec = g.as_ref().ok().map(Decomposition::new);
             let method = dec
                 .as_ref()

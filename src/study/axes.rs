@@ -177,9 +177,11 @@ fn axis(
         .map_err(|e| StudyError::number(shown, e))?;
     let (terms, bind, all_tau) = bindings(ai, a, &unit, &internal, networks, shown)?;
     // An axis that moves one length coordinate is labelled by it (`top.x`,
-    // in m), not as an angle θ.
+    // in m), not as an angle θ; so is one moving a multibody network's
+    // joint angle (`shoulder.ry`).
     let (label, unit) = match (&a.label, length_coordinate(&terms, networks)) {
         (None, Some(name)) if unit.is_empty() || unit == "m" => (Some(name), "m".to_string()),
+        (None, None) => (joint_coordinate(&terms, networks), unit),
         _ => (a.label.clone(), unit),
     };
     let axis = Axis {
@@ -201,6 +203,33 @@ fn axis(
 
 /// The name of the one length coordinate every network's terms move
 /// (`q.K` alone, factor 1, the same name in each), if that is what they do.
+/// The name of the one coordinate an axis moves (factor 1) in every
+/// network, when each is a multibody network (`shoulder.ry`).
+fn joint_coordinate(terms: &[Vec<Term>], networks: &[AnyNetwork]) -> Option<String> {
+    let mut name = None;
+    for (ts, net) in terms.iter().zip(networks) {
+        let (
+            AnyNetwork::Bodies(_),
+            [Term {
+                target: Target::Q(k),
+                factor,
+            }],
+        ) = (net, ts.as_slice())
+        else {
+            return None;
+        };
+        if *factor != 1.0 {
+            return None;
+        }
+        let this = net.coordinate_names().swap_remove(*k);
+        if name.as_ref().is_some_and(|n| *n != this) {
+            return None;
+        }
+        name = Some(this);
+    }
+    name
+}
+
 fn length_coordinate(terms: &[Vec<Term>], networks: &[AnyNetwork]) -> Option<String> {
     let mut name = None;
     for (ts, net) in terms.iter().zip(networks) {

@@ -15,6 +15,13 @@ pub struct StudyFile {
     /// Metrics written as dense `.npy` fields; default: all of `metrics`.
     /// `fields = []` keeps only the reductions (for sweeps too large to store).
     pub fields: Option<Vec<String>>,
+    /// The cable set of a CASPR model network (its `cable_set` id; default:
+    /// the cables file's `default_cable_set`).
+    pub cable_set: Option<String>,
+    /// Gravitational acceleration (m/s²; `[x, y]` for planar networks,
+    /// `[x, y, z]` otherwise): every point's torque gets `g(q)`, what the
+    /// tendons must supply to hold the pose against gravity.
+    pub gravity: Option<Vec<f64>>,
     /// Yield force of every tendon (N), overriding the networks' own.
     #[serde(rename = "yield")]
     pub yield_force: Option<f64>,

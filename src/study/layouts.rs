@@ -116,6 +116,12 @@ pub fn candidates(
     if file.candidates.is_empty() {
         return Err("[layouts] lists no `[[layouts.candidates]]`".into());
     }
+    if let AnyNetwork::Bodies(b) = base {
+        return Err(format!(
+            "[layouts]: `{}` is a multibody network (a CASPR model); its cables are chosen by `cable_set`, not by layouts",
+            b.name
+        ));
+    }
     let node_names: Vec<String> = base.node_names().iter().map(|n| n.to_string()).collect();
     let kept = if file.with_base_tendons {
         base_tendons(base)
@@ -329,6 +335,7 @@ pub fn subsets(file: &LayoutsFile, cands: &[Tendon]) -> Result<Vec<Vec<usize>>, 
 /// The base's own tendons as candidates (3-D ones as straight tendons).
 fn base_tendons(base: &AnyNetwork) -> Vec<Tendon> {
     match base {
+        AnyNetwork::Bodies(_) => unreachable!("candidates() refuses a multibody base"),
         AnyNetwork::Planar(n) => n.tendons.clone(),
         AnyNetwork::Spatial(n) => n
             .tendons
@@ -391,6 +398,7 @@ pub fn networks(
                         .collect();
                     AnyNetwork::Spatial(net)
                 }
+                AnyNetwork::Bodies(_) => unreachable!("candidates() refuses a multibody base"),
             }
         })
         .collect()

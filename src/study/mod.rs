@@ -212,6 +212,9 @@ pub struct Study {
     pub q0: Vec<f64>,
     pub tau0: Vec<f64>,
     pub torque_box: Option<TorqueBox>,
+    /// `gravity` (m/s²): every point's torque gets the network's `g(q)`
+    /// for it ([`crate::model::AnyNetwork::gravity_torque`]).
+    pub gravity: Option<Vec<f64>>,
     /// Figures to draw into the result directory (`[[plot]]`), checked
     /// against the result's axes and fields; `file` is relative to `--out`.
     pub plots: Vec<plot::PlotRequest>,
@@ -474,6 +477,7 @@ impl Study {
             .map_err(|e| StudyError::invalid(shown, e))?;
         let chunk_points = metrics::chunk_points(&file, &axes, shown)?;
         let plots = plot::requests(&file.plot, shown)?;
+        let gravity = point::gravity(&file, &networks, shown)?;
         Ok(Study {
             title: file.title.unwrap_or_else(|| specs.join(" vs ")),
             source: path.map(Path::to_path_buf),
@@ -491,6 +495,7 @@ impl Study {
             q0,
             tau0,
             torque_box,
+            gravity,
             plots,
             rank,
         })

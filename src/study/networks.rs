@@ -76,16 +76,20 @@ fn pin(inputs: &mut Vec<InputFile>, read: Option<PathBuf>, shown: &str) -> Resul
 fn resolve(
     spec: &str,
     base_dir: Option<&Path>,
+    cable_set: Option<&str>,
     shown: &str,
     inputs: &mut Vec<InputFile>,
 ) -> Result<AnyNetwork, StudyError> {
-    let (net, read) = crate::model::file::resolve_any_file(spec, base_dir).map_err(|source| {
-        StudyError::Network {
-            path: shown.to_string(),
-            source,
-        }
-    })?;
-    pin(inputs, read, shown)?;
+    let (net, read) =
+        crate::model::file::resolve_network(spec, base_dir, cable_set).map_err(|source| {
+            StudyError::Network {
+                path: shown.to_string(),
+                source,
+            }
+        })?;
+    for f in read {
+        pin(inputs, Some(f), shown)?;
+    }
     Ok(net)
 }
 
@@ -108,7 +112,13 @@ fn from_layouts(
             "give `[layouts]` or `network`/`networks`, not both (the layouts' base network replaces them)".into(),
         ));
     }
-    let mut base = resolve(&lay.base, base_dir, shown, inputs)?;
+    let mut base = resolve(
+        &lay.base,
+        base_dir,
+        file.cable_set.as_deref(),
+        shown,
+        inputs,
+    )?;
     let default_yield = match file.yield_force {
         Some(fy) => {
             yield_force(fy, shown)?;
@@ -170,7 +180,7 @@ fn from_list(
     };
     let mut networks = Vec::new();
     for s in &specs {
-        let mut net = resolve(s, base_dir, shown, inputs)?;
+        let mut net = resolve(s, base_dir, file.cable_set.as_deref(), shown, inputs)?;
         if let Some(fy) = file.yield_force {
             yield_force(fy, shown)?;
             net.set_uniform_yield(fy);

@@ -174,3 +174,31 @@ pub(super) fn check_box_vertices(
     }
     Ok(())
 }
+
+/// `gravity`: finite, with as many components as every network's space
+/// has (2 for planar networks, 3 otherwise).
+pub(super) fn gravity(
+    file: &StudyFile,
+    networks: &[AnyNetwork],
+    shown: &str,
+) -> Result<Option<Vec<f64>>, StudyError> {
+    let Some(g) = &file.gravity else {
+        return Ok(None);
+    };
+    crate::numeric::signed_all("`gravity`", g).map_err(|e| StudyError::number(shown, e))?;
+    for net in networks {
+        if g.len() != net.space_dim() {
+            return Err(StudyError::invalid(
+                shown,
+                format!(
+                    "`gravity` has {} components; `{}` is a {} network and takes {} (m/s²)",
+                    g.len(),
+                    net.name(),
+                    net.kind(),
+                    net.space_dim()
+                ),
+            ));
+        }
+    }
+    Ok(Some(g.clone()))
+}

@@ -53,10 +53,11 @@ pub struct TensionBounds {
 }
 
 impl TensionBounds {
-    /// The paper's `0 ≤ t ≤ f_y` with the network's yields.
+    /// The network's own ranges: the paper's `0 ≤ t ≤ f_y` with the
+    /// yields, a CASPR model's cables' `[f_min, f_max]`.
     pub fn from_yields(net: &AnyNetwork) -> Self {
         TensionBounds {
-            min: vec![0.0; net.m()],
+            min: net.force_min(),
             max: net.yields(),
         }
     }

@@ -205,7 +205,13 @@ fn check_field(f: &Field, entry: &FieldEntry, nverts: usize, s: &Sampled) -> Fie
     }
     let min_fy_of = |flat: u64| -> f64 {
         point_inputs(s.study, flat)
-            .map(|(_, fy, _)| fy.iter().copied().fold(f64::INFINITY, f64::min))
+            .map(|p| {
+                p.f_max
+                    .iter()
+                    .zip(&p.f_min)
+                    .map(|(hi, lo)| hi - lo)
+                    .fold(f64::INFINITY, f64::min)
+            })
             .unwrap_or(1.0)
     };
     let wi = s

@@ -9,15 +9,14 @@ use crate::study::{Metric, Study};
 
 /// References of the `wanted` metrics at one point.
 pub(super) fn references(study: &Study, flat: u64, wanted: &[Metric]) -> Vec<Ref> {
-    let (g, fy, tau) = match point_inputs(study, flat) {
-        Ok(x) => x,
-        Err(_) => return vec![Ref::Infeasible; wanted.len()],
+    let Ok(p) = point_inputs(study, flat) else {
+        return vec![Ref::Infeasible; wanted.len()];
     };
     let torque_box = study.torque_box.as_ref().map(|b| BoxRef {
         center: &b.center,
         half: &b.half,
     });
-    let point = RefPoint::new(&g, &fy, &tau, torque_box);
+    let point = RefPoint::with_range(&p.g, &p.f_min, &p.f_max, &p.tau, torque_box);
     wanted.iter().map(|m| m.def().reference(&point)).collect()
 }
 

@@ -1,6 +1,7 @@
 //! taut's integration tests, one binary: `cargo test --test it`.
 
 mod browser;
+mod caspr;
 mod chebyshev;
 mod cli_eval;
 mod codesign;
@@ -20,6 +21,7 @@ mod mintime;
 mod oracle;
 mod plot;
 mod python;
+mod ranges;
 mod slurm;
 mod small;
 mod spatial;

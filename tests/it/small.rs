@@ -173,7 +173,9 @@ fn sweep_matches_general_path(text: &str, dir: Option<&std::path::Path>) {
         let flat = od.flat_in(&study.axes, &user);
         let want: Vec<f64> = match point_inputs(&study, flat) {
             Err(_) => vec![f64::NAN; evaluated.len()],
-            Ok((g, fy, tau)) => {
+            Ok(taut::engine::cpu::PointInputs {
+                g, f_max: fy, tau, ..
+            }) => {
                 let p = Prepared::new_general(&g, &fy);
                 let b = study.torque_box.as_ref();
                 let center: Option<Vec<f64>> =

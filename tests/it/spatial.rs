@@ -33,7 +33,7 @@ fn run_quiet(study: &Path, dir: &Path) -> PathBuf {
 fn spatial_of(n: AnyNetwork) -> SpatialNetwork {
     match n {
         AnyNetwork::Spatial(s) => s,
-        AnyNetwork::Planar(p) => panic!("`{}` parsed as planar", p.name),
+        other => panic!("`{}` parsed as {}", other.name(), other.kind()),
     }
 }
 

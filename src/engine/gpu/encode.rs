@@ -602,9 +602,13 @@ pub fn encode(study: &Study) -> Result<Encoded, String> {
 fn encode_networks(study: &Study, cfg: &mut Vec<u32>, data: &mut Vec<f32>) -> Result<(), String> {
     if let Some(net) = study.networks.iter().find(|n| n.planar().is_none()) {
         return Err(format!(
-            "network `{}` is 3-D; pass 1 on the device models planar chains only",
-            net.name()
+            "network `{}` is {}; pass 1 on the device models planar chains only",
+            net.name(),
+            net.kind()
         ));
+    }
+    if study.gravity.is_some() {
+        return Err("`gravity`: the host computes each geometry's g(q)".into());
     }
     let n = study.n;
     if n > MAX_N {

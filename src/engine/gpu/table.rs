@@ -194,7 +194,7 @@ pub fn cpu_records(study: &Study, lay: &TableLayout, first: u64, count: u64) -> 
 /// The record of the geometry whose first point `od` stands at, into `rec`
 /// (zeros on entry).
 fn record(study: &Study, lay: &TableLayout, od: &Odometer, rec: &mut [f32]) {
-    let (ni, prepared) = prepare_point(study, od);
+    let (ni, prepared, gravity) = prepare_point(study, od);
     let host = |rec: &mut [f32]| {
         rec.iter_mut().for_each(|v| *v = 0.0);
         rec[T_FLAG as usize] = FLAG_HOST;
@@ -204,7 +204,10 @@ fn record(study: &Study, lay: &TableLayout, od: &Odometer, rec: &mut [f32]) {
         // rank deficient, degenerate or an invalid model: decided in f64 by the host path
         _ => return host(rec),
     };
-    let (tau_b, dirs) = geometry_torque(study, ni, od);
+    let (mut tau_b, dirs) = geometry_torque(study, ni, od);
+    for (t, g) in tau_b.iter_mut().zip(&gravity) {
+        *t += g;
+    }
     let facets = p.torque_facets();
     if facets.count() == 0 || !fill(study, lay, &p, &facets, &tau_b, &dirs, rec) {
         host(rec);
