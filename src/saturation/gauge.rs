@@ -82,17 +82,106 @@ pub fn next_subset(idx: &mut [usize], m: usize) -> bool {
     false
 }
 
+/// Subsets of more columns than this get their normal from a Householder
+/// QR ([`normal_by_qr`]) instead of `r` cofactors: one factorisation of the
+/// `r × k` block instead of `r` determinants of `k × k` (6× fewer
+/// operations at `r = 6`, the 6-DoF cable robots). Up to it (every planar
+/// network, `r ≤ 4`, and the GPU's pass 1) the cofactors stay, bit for bit.
+pub const COFACTOR_MAX_K: usize = 3;
+
+/// The unit normal `y` of the hyperplane spanned by the columns `idx` of
+/// `a` (`r × m`, column-major slice; `idx.len() = r − 1`) and the
+/// `(r−1)`-volume of those columns (the norm the cofactor vector would
+/// have): Householder QR of the `r × k` block, `y = Q e_r` (the last column
+/// of Q, orthogonal to the block), the volume `Π |R_jj|`. `work` holds `r·k`
+/// numbers. Returns 0 (and `y` unset) when the columns are dependent.
+fn normal_by_qr(a: &[f64], r: usize, idx: &[usize], work: &mut [f64], y: &mut [f64]) -> f64 {
+    let k = idx.len();
+    // work: the block, column-major r × k; Householder vectors overwrite it
+    for (c, &j) in idx.iter().enumerate() {
+        work[c * r..(c + 1) * r].copy_from_slice(&a[j * r..(j + 1) * r]);
+    }
+    let mut volume = 1.0;
+    for j in 0..k {
+        let (head, tail) = work.split_at_mut((j + 1) * r);
+        let v = &mut head[j * r + j..j * r + r];
+        let norm = v.iter().map(|x| x * x).sum::<f64>().sqrt();
+        if norm == 0.0 {
+            return 0.0;
+        }
+        let alpha = if v[0] > 0.0 { -norm } else { norm };
+        volume *= norm;
+        v[0] -= alpha;
+        let vn = v.iter().map(|x| x * x).sum::<f64>().sqrt();
+        for x in v.iter_mut() {
+            *x /= vn;
+        }
+        for c in 0..k - j - 1 {
+            let col = &mut tail[c * r + j..c * r + r];
+            let d: f64 = v.iter().zip(col.iter()).map(|(p, q)| p * q).sum();
+            for (q, p) in col.iter_mut().zip(v.iter()) {
+                *q -= 2.0 * d * p;
+            }
+        }
+    }
+    // y = H₀ H₁ … H_{k−1} e_{r−1}
+    y.iter_mut().for_each(|x| *x = 0.0);
+    y[r - 1] = 1.0;
+    for j in (0..k).rev() {
+        let v = &work[j * r + j..j * r + r];
+        let d: f64 = v.iter().zip(&y[j..]).map(|(p, q)| p * q).sum();
+        for (q, p) in y[j..].iter_mut().zip(v) {
+            *q -= 2.0 * d * p;
+        }
+    }
+    volume
+}
+
 /// Calls `f(subset, y, h)` for every `(r−1)`-subset of the columns of `a`
 /// (r × m, full row rank) with a non-vanishing normal: `y` is the unit normal
-/// and `h = Σ_j |yᵀa_j|`.
+/// and `h = Σ_j |yᵀa_j|`. Normals of up to [`COFACTOR_MAX_K`] columns come
+/// from cofactors, larger ones from a QR ([`normal_by_qr`]); a subset is
+/// skipped when the volume of its columns is below `FACET_RTOL` of the
+/// product of their norms. The sign of `y` is arbitrary (a facet and its
+/// opposite give the same `|c̃ᵀτ − o|`).
 /// WGSL twin: `facet_normal` and the subset loop of `write_facets` in
-/// `shaders/geometry.wgsl`.
+/// `shaders/geometry.wgsl` (the cofactor path).
 pub fn for_each_normal(a: &DMatrix<f64>, mut f: impl FnMut(&[usize], &DVector<f64>, f64)) {
     let (r, m) = a.shape();
     if r == 0 {
         return;
     }
     let k = r - 1;
+    if k > COFACTOR_MAX_K {
+        let mut idx: Vec<usize> = (0..k).collect();
+        let col_norms: Vec<f64> = (0..m).map(|j| a.column(j).norm()).collect();
+        let mut work = vec![0.0; r * k];
+        let mut y = DVector::zeros(r);
+        let cols = a.as_slice();
+        loop {
+            let scale: f64 = idx.iter().map(|&j| col_norms[j]).product();
+            let volume = normal_by_qr(cols, r, &idx, &mut work, y.as_mut_slice());
+            if volume > FACET_RTOL * scale && scale > 0.0 {
+                let h: f64 = (0..m)
+                    .map(|j| {
+                        let c = &cols[j * r..(j + 1) * r];
+                        c.iter()
+                            .zip(y.iter())
+                            .map(|(p, q)| p * q)
+                            .sum::<f64>()
+                            .abs()
+                    })
+                    .sum();
+                if h > 0.0 {
+                    f(&idx, &y, h);
+                }
+            }
+            if !next_subset(&mut idx, m) {
+                break;
+            }
+        }
+        return;
+    }
     let mut idx: Vec<usize> = (0..k).collect();
     let col_norms: Vec<f64> = (0..m).map(|j| a.column(j).norm()).collect();
     let mut minor = vec![0.0; k * k];
@@ -325,6 +414,55 @@ fn solve_reduced(a: &DMatrix<f64>, c: &DVector<f64>) -> (f64, DVector<f64>) {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// The QR normal is the cofactor normal up to sign, and its volume the
+    /// cofactor vector's norm, on random blocks (r = 5..8), dependent
+    /// columns giving volume 0.
+    #[test]
+    fn qr_normals_equal_cofactor_normals() {
+        let mut rnd = crate::util::test_rng(17u64);
+        for trial in 0..400 {
+            let r = 5 + trial % 4;
+            let k = r - 1;
+            let mut a = DMatrix::from_fn(r, k, |_, _| rnd());
+            if trial % 9 == 0 {
+                let c0 = a.column(0).into_owned();
+                a.set_column(k - 1, &(c0 * 3.0));
+            }
+            let idx: Vec<usize> = (0..k).collect();
+            let mut work = vec![0.0; r * k];
+            let mut y = vec![0.0; r];
+            let vol = normal_by_qr(a.as_slice(), r, &idx, &mut work, &mut y);
+            // cofactors
+            let mut cof = vec![0.0; r];
+            let mut minor = vec![0.0; k * k];
+            for (i, ci) in cof.iter_mut().enumerate() {
+                for (rr, row) in (0..r).filter(|&row| row != i).enumerate() {
+                    for c in 0..k {
+                        minor[rr * k + c] = a[(row, c)];
+                    }
+                }
+                *ci = if i % 2 == 0 { 1.0 } else { -1.0 } * det(&mut minor, k);
+            }
+            let norm = cof.iter().map(|x| x * x).sum::<f64>().sqrt();
+            if trial % 9 == 0 {
+                assert!(
+                    vol <= 1e-12 * (1.0 + norm) || norm <= 1e-12,
+                    "trial {trial}: {vol}"
+                );
+                continue;
+            }
+            assert!(
+                (vol - norm).abs() <= 1e-10 * norm,
+                "trial {trial}: volume {vol} vs {norm}"
+            );
+            let dot: f64 = y.iter().zip(&cof).map(|(p, q)| p * q / norm).sum();
+            assert!(
+                (dot.abs() - 1.0).abs() <= 1e-10,
+                "trial {trial}: |y·ŷ| = {dot}"
+            );
+        }
+    }
 
     #[test]
     fn det_small() {
