@@ -500,7 +500,7 @@ impl Network {
         };
         match &self.net {
             AnyNetwork::Spatial(s) => s.check_q(&q).map_err(to_py)?,
-            AnyNetwork::Planar(_) => {
+            AnyNetwork::Planar(_) | AnyNetwork::Bodies(_) => {
                 taut::numeric::signed_all("configuration", &q).map_err(to_py)?
             }
         }
@@ -661,6 +661,10 @@ impl Network {
                 AnyNetwork::Spatial(n) => {
                     taut::plot::draw3d::draw_spatial(n, &q, tau.as_deref(), &path, (width, height))
                 }
+                AnyNetwork::Bodies(b) => Err(taut::plot::PlotError::Request(format!(
+                    "`{}` is a multibody network (a CASPR model); draw takes planar and 3-D bar networks",
+                    b.name
+                ))),
             })
             .map_err(to_py)?;
         Ok(d.file)

@@ -9,6 +9,7 @@ mod draw;
 mod eval;
 #[cfg(feature = "server")]
 mod explore;
+mod import;
 mod mintime;
 mod plot;
 mod run;
@@ -67,6 +68,9 @@ pub enum Command {
     Plot(plot::PlotArgs),
     /// Draw a network at a configuration; with --tau, tendons coloured by tension.
     Draw(draw::DrawArgs),
+    /// Write a model of another tool as taut network TOML (CASPR's XML models).
+    #[command(subcommand)]
+    Import(import::ImportCommand),
     /// Compare two networks on the same grid: side-by-side S∞ maps, their
     /// difference, and a table of which sustains more torque where.
     Compare(compare::CompareArgs),
@@ -102,6 +106,7 @@ pub fn run(cli: Cli) -> Result<ExitCode> {
         Command::Verify(a) => verify::run(a),
         Command::Plot(args) => args.run(),
         Command::Draw(args) => args.run(),
+        Command::Import(cmd) => import::run(cmd),
         Command::Compare(args) => args.run(),
         Command::Slurm(args) => slurm::run(args),
         #[cfg(feature = "server")]

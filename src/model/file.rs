@@ -155,6 +155,19 @@ pub fn load_any(path: &std::path::Path) -> Result<AnyNetwork, NetworkError> {
         .file_stem()
         .map(|s| s.to_string_lossy().into_owned())
         .unwrap_or_else(|| "network".into());
+    if super::bodies_file::is_bodies_toml(&src) {
+        // a multibody network (`[[links]]`, what `taut import caspr` writes)
+        crate::numeric::check_toml(&src).map_err(|e| NetworkError::Parse {
+            path: path.display().to_string(),
+            message: e.to_string(),
+        })?;
+        return super::bodies_file::parse(&src, path, &default_name)
+            .map(AnyNetwork::Bodies)
+            .map_err(|message| NetworkError::Parse {
+                path: path.display().to_string(),
+                message,
+            });
+    }
     parse_any(&src, &path.display().to_string(), &default_name)
 }
 
@@ -854,11 +867,8 @@ pub fn any_to_toml(net: &AnyNetwork) -> Result<String, ModelError> {
     match net {
         AnyNetwork::Planar(n) => Ok(to_toml(n)),
         AnyNetwork::Spatial(n) => spatial_to_toml(n),
-        AnyNetwork::Bodies(n) => Err(ModelError::Bodies(format!(
-            "`{}` is a multibody network read from {}; it is written as its CASPR files, not as a network TOML",
-            n.name,
-            n.source.display()
-        ))),
+        AnyNetwork::Bodies(n) => super::bodies_file::to_toml(n)
+            .map_err(|e| ModelError::Bodies(format!("`{}`: {e}", n.name))),
     }
 }
 

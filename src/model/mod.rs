@@ -491,6 +491,7 @@ impl Network {
 
 pub mod any;
 pub mod bodies;
+pub mod bodies_file;
 pub mod columns;
 pub mod params;
 pub mod units;

@@ -358,3 +358,151 @@ fn caspr_library_models_load_and_evaluate() {
     eprintln!("{loaded} CASPR models load and evaluate, {refused} refused");
     assert!(loaded >= 29);
 }
+
+/// `taut import caspr` writes network TOML that reads back as the same
+/// model: at 20 random poses the same `G`, lengths, gravity torque and
+/// mass matrix, bit for bit, for every test and study model; the TOML is
+/// a network for `taut eval` like any other, with the same numbers.
+#[test]
+fn imported_caspr_models_round_trip_through_network_toml() {
+    let tmp = tempfile::tempdir().unwrap();
+    let study_models = Path::new(env!("CARGO_MANIFEST_DIR")).join("studies/models");
+    let mut sources: Vec<(PathBuf, Option<&str>)> = MODELS
+        .iter()
+        .map(|n| (models().join(format!("{n}_bodies.xml")), None))
+        .collect();
+    sources.push((models().join("spatial_8_bodies.xml"), Some("crossed")));
+    for d in ["cdpr8", "arm4", "point_xz"] {
+        sources.push((study_models.join(d), None));
+    }
+    let mut rg = ChaCha8Rng::seed_from_u64(12);
+    for (i, (src, set)) in sources.iter().enumerate() {
+        let out = tmp.path().join(format!("m{i}.toml"));
+        let mut args = vec![
+            "import".to_string(),
+            "caspr".into(),
+            src.display().to_string(),
+            "--out".into(),
+            out.display().to_string(),
+        ];
+        if let Some(s) = set {
+            args.extend(["--cable-set".into(), s.to_string()]);
+        }
+        taut().args(&args).assert().success();
+        // not overwritten without --force
+        taut().args(&args).assert().failure();
+        let a = BodyNetwork::load(src, *set).unwrap();
+        let b = match taut::model::file::resolve_any(out.to_str().unwrap(), None).unwrap() {
+            AnyNetwork::Bodies(b) => b,
+            other => panic!("{} read back as {}", out.display(), other.kind()),
+        };
+        assert_eq!((a.n(), a.m()), (b.n(), b.m()));
+        assert_eq!(a.coordinate_names(), b.coordinate_names());
+        assert_eq!(a.tendon_names(), b.tendon_names());
+        assert_eq!((a.force_min(), a.yields()), (b.force_min(), b.yields()));
+        assert_eq!(a.model.q_initial(), b.model.q_initial());
+        assert_eq!(
+            (a.model.q_min(), a.model.q_max()),
+            (b.model.q_min(), b.model.q_max())
+        );
+        for _ in 0..20 {
+            let q = random_pose(&mut rg, &a);
+            assert_eq!(
+                a.coupling(&q).unwrap(),
+                b.coupling(&q).unwrap(),
+                "{}",
+                src.display()
+            );
+            assert_eq!(a.model.cable_lengths(&q), b.model.cable_lengths(&q));
+            assert_eq!(a.gravity_torque(&q), b.gravity_torque(&q));
+            assert_eq!(a.model.mass_matrix(&q), b.model.mass_matrix(&q));
+        }
+        // the same numbers through taut eval
+        let eval = |net: &str| {
+            let mut e = vec!["eval", net, "--q", "initial", "--tau", "gravity", "--json"];
+            if let (Some(s), true) = (set, net.ends_with(".xml")) {
+                e.extend(["--cable-set", s]);
+            }
+            let o = taut().args(&e).output().unwrap();
+            assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+            let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+            (v["s_inf"].clone(), v["G"].clone())
+        };
+        let src_s = src.display().to_string();
+        if src_s.ends_with(".xml") {
+            assert_eq!(eval(&src_s), eval(out.to_str().unwrap()));
+        }
+    }
+}
+
+/// Minimum time and feedback on a CASPR model: the point-XZ robot moved
+/// between two poses under gravity, its cables kept in [5, 100] N; then
+/// the feedback law tracks that motion on a plant 5 % heavier.
+#[test]
+fn mintime_and_feedback_run_on_a_caspr_model() {
+    let tmp = tempfile::tempdir().unwrap();
+    let model = Path::new(env!("CARGO_MANIFEST_DIR")).join("studies/models/point_xz");
+    let mt = format!(
+        r#"title = "point xz"
+network = {:?}
+method = "lambda2"
+gravity = [0.0, 0.0, -9.81]
+intervals = 200
+[path]
+kind = "joint-spline"
+waypoints = [[0.6, 0.6], [1.0, 1.1], [1.4, 0.8]]
+"#,
+        model.display().to_string()
+    );
+    let mt_path = tmp.path().join("mt.toml");
+    std::fs::write(&mt_path, mt).unwrap();
+    let out = tmp.path().join("mt");
+    let o = taut()
+        .args([
+            "mintime",
+            mt_path.to_str().unwrap(),
+            "--out",
+            out.to_str().unwrap(),
+        ])
+        .output()
+        .unwrap();
+    let text =
+        String::from_utf8_lossy(&o.stdout).into_owned() + &String::from_utf8_lossy(&o.stderr);
+    assert!(o.status.success(), "{text}");
+    let fb = r#"title = "point xz feedback"
+[reference]
+kind = "mintime"
+study = "mt.toml"
+method = "lambda2"
+time_scale = 1.5
+[controller]
+lambda = 20.0
+k_r = 5.0
+k_d = 6.0
+robust = "saturation"
+boundary_layer = 0.02
+tensions = "min-max"
+[plant]
+mass_scale = 1.05
+[simulation]
+integrator = "rk4"
+step = 1e-3
+hold = 0.1
+"#;
+    let fb_path = tmp.path().join("fb.toml");
+    std::fs::write(&fb_path, fb).unwrap();
+    let out2 = tmp.path().join("fb");
+    let o = taut()
+        .args([
+            "simulate",
+            fb_path.to_str().unwrap(),
+            "--out",
+            out2.to_str().unwrap(),
+        ])
+        .output()
+        .unwrap();
+    let text =
+        String::from_utf8_lossy(&o.stdout).into_owned() + &String::from_utf8_lossy(&o.stderr);
+    assert!(o.status.success(), "{text}");
+    eprintln!("{text}");
+}

@@ -1125,3 +1125,70 @@ mod http_properties {
         }
     }
 }
+
+/// A CASPR model's study in the explorer (studies/point-xz-workspace.toml,
+/// under gravity with force ranges): the map is `taut run`'s field to the
+/// bit, and a point has the tensions inside the cables' ranges and no
+/// drawing.
+#[test]
+fn a_caspr_study_explores_like_any_other() {
+    let tmp = tempfile::tempdir().unwrap();
+    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("studies/point-xz-workspace.toml");
+    let text = std::fs::read_to_string(&path)
+        .unwrap()
+        .replace("steps = 191", "steps = 21");
+    let study = write_file(tmp.path(), "pxz.toml", &text);
+    // the model beside the copied study
+    let models = tmp.path().join("models");
+    std::fs::create_dir(&models).unwrap();
+    let src = Path::new(env!("CARGO_MANIFEST_DIR")).join("studies/models/point_xz");
+    std::fs::create_dir(models.join("point_xz")).unwrap();
+    for f in ["point_xz_bodies.xml", "point_xz_cables.xml"] {
+        std::fs::copy(src.join(f), models.join("point_xz").join(f)).unwrap();
+    }
+    let out = tmp.path().join("run");
+    taut()
+        .arg("run")
+        .arg(&study)
+        .arg("--out")
+        .arg(&out)
+        .args(["--backend", "cpu", "-q"])
+        .assert()
+        .success();
+    let (shape, field) =
+        taut::output::npy::read(&std::fs::read(out.join("s_inf.npy")).unwrap()).unwrap();
+    assert_eq!(shape, [21, 21]);
+    let backend = Box::new(taut::engine::cpu::CpuBackend { threads: 2 });
+    let ex = Explorer::new(text, Some(&study), backend, 2, Limits::default()).unwrap();
+    let st = AppState::new(ex, TOKEN.into());
+    let rt = rt();
+    let body = serde_json::json!({"x": "x", "y": "z", "metric": "s_inf"});
+    let (status, b) = rt.block_on(call(&st, "POST", "/api/map", Some(body), Some(TOKEN)));
+    assert_eq!(status, StatusCode::OK, "{}", String::from_utf8_lossy(&b));
+    let (_, vals) = decode_map(&b);
+    for iz in 0..21 {
+        for ix in 0..21 {
+            assert!(
+                same_bits(field[ix * 21 + iz], vals[iz * 21 + ix]),
+                "({ix}, {iz})"
+            );
+        }
+    }
+    let body = serde_json::json!({"at": {"x": {"index": 10}, "z": {"index": 10}}});
+    let (status, b) = rt.block_on(call(&st, "POST", "/api/point", Some(body), Some(TOKEN)));
+    assert_eq!(status, StatusCode::OK, "{}", String::from_utf8_lossy(&b));
+    let p: serde_json::Value = serde_json::from_slice(&b).unwrap();
+    let t: Vec<f64> = p["t_inf"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|v| v.as_f64().unwrap())
+        .collect();
+    assert!(
+        t.iter().all(|&x| (5.0 - 1e-9..=100.0 + 1e-9).contains(&x)),
+        "{t:?}"
+    );
+    assert_eq!(p["svg"], "");
+    // the point is f64, the field f32
+    assert!((p["s_inf"].as_f64().unwrap() - field[10 * 21 + 10]).abs() < 1e-6);
+}

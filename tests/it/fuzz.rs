@@ -1,6 +1,7 @@
 //! Fuzzing the parsers and the result-file decoders with mutated copies of
 //! what taut ships and writes: the study files of `studies/`, the network
-//! TOML of every built-in plant, and a finished result directory (its
+//! TOML of every built-in plant, the CASPR models (bodies and cables XML)
+//! of `studies/models/` and crates/multibody's tests, and a finished result directory (its
 //! manifest, plan, journal and `.npy` field). Every mutant must give a
 //! value or an error that names the file — never a panic or an abort.
 //!
@@ -238,6 +239,40 @@ fn copy_dir(from: &Path, to: &Path) {
     }
 }
 
+/// The CASPR models taut ships and tests with: (bodies path, bodies text,
+/// cables path, cables text).
+fn caspr_models() -> &'static Vec<(PathBuf, String, PathBuf, String)> {
+    static M: OnceLock<Vec<(PathBuf, String, PathBuf, String)>> = OnceLock::new();
+    M.get_or_init(|| {
+        let root = Path::new(env!("CARGO_MANIFEST_DIR"));
+        let mut bodies: Vec<PathBuf> = Vec::new();
+        for dir in [
+            "crates/multibody/tests/models",
+            "studies/models/cdpr8",
+            "studies/models/arm4",
+            "studies/models/point_xz",
+        ] {
+            for e in std::fs::read_dir(root.join(dir)).unwrap().flatten() {
+                if e.path().to_string_lossy().ends_with("_bodies.xml") {
+                    bodies.push(e.path());
+                }
+            }
+        }
+        bodies.sort();
+        bodies
+            .into_iter()
+            .map(|b| {
+                let c = taut_multibody::cables_beside(&b).unwrap();
+                let (bt, ct) = (
+                    std::fs::read_to_string(&b).unwrap(),
+                    std::fs::read_to_string(&c).unwrap(),
+                );
+                (b, bt, c, ct)
+            })
+            .collect()
+    })
+}
+
 proptest! {
     #![proptest_config(ProptestConfig { cases: cases(), failure_persistence: None, ..ProptestConfig::default() })]
 
@@ -265,6 +300,38 @@ proptest! {
         if let Err(e) = taut::model::file::parse_any(&src, &origin, name) {
             let msg = e.to_string();
             prop_assert!(msg.contains(&origin), "{msg}");
+        }
+    }
+
+    /// A mutated bodies or cables file of a CASPR model: a model or an
+    /// error naming the file (and evaluating what loads never panics).
+    #[test]
+    fn mutated_caspr_models_load_or_fail_naming_the_file(
+        which in any::<usize>(), kind in any::<u8>(), pos in any::<usize>(), pick in any::<usize>(),
+        cables in any::<bool>()
+    ) {
+        let models = caspr_models();
+        let (bp, bt, cp, ct) = &models[which % models.len()];
+        let (bt, ct) = if cables {
+            (bt.clone(), mutate_text(ct, kind, pos, pick))
+        } else {
+            (mutate_text(bt, kind, pos, pick), ct.clone())
+        };
+        match taut_multibody::Model::from_caspr_str(&bt, bp, &ct, cp, None) {
+            Ok(m) => {
+                let net = taut::model::bodies::BodyNetwork::new(m, bp.clone());
+                if net.validate().is_ok() {
+                    let q = net.model.q_initial();
+                    if q.iter().all(|x| x.is_finite()) {
+                        let _ = net.coupling(&q);
+                    }
+                }
+            }
+            Err(e) => {
+                let msg = e.to_string();
+                let named = if cables { cp } else { bp };
+                prop_assert!(msg.contains(&named.display().to_string()), "{msg}");
+            }
         }
     }
 

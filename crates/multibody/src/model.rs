@@ -142,6 +142,102 @@ impl Model {
         }
     }
 
+    /// A model from its parts (another reader than the XML one: taut's
+    /// network TOML), checked as the XML reader checks a file: link ids
+    /// `1..=n` in order, each parent numbered before its child, joint
+    /// limits and `q_initial` with the joint's number of coordinates, every
+    /// cable with at least two attachments on existing links (0 = the
+    /// base) and `0 ≤ f_min ≤ f_max`, every number finite (limits may be
+    /// infinite). The message says which item is wrong.
+    pub fn from_parts(
+        name: String,
+        links: Vec<Link>,
+        cable_set: CableSet,
+        gravity: Vector3<f64>,
+    ) -> Result<Model, String> {
+        let finite = |v: &[f64]| v.iter().all(|x| x.is_finite());
+        for (i, l) in links.iter().enumerate() {
+            let at = format!("link {} (`{}`)", i + 1, l.name);
+            if l.id != i + 1 {
+                return Err(format!(
+                    "{at}: numbered {}, links are numbered 1, 2, … in order",
+                    l.id
+                ));
+            }
+            if l.parent > i {
+                return Err(format!(
+                    "{at}: parent {} is not a link numbered before it",
+                    l.parent
+                ));
+            }
+            let nq = l.joint.num_q();
+            for (what, v) in [
+                ("q_min", &l.joint.q_min),
+                ("q_max", &l.joint.q_max),
+                ("q_initial", &l.joint.q_initial),
+            ] {
+                if v.len() != nq {
+                    return Err(format!(
+                        "{at}: `{what}` has {} entries, its {} joint has {nq}",
+                        v.len(),
+                        l.joint.kind.caspr_name()
+                    ));
+                }
+            }
+            if !finite(&l.joint.q_initial)
+                || l.joint
+                    .q_min
+                    .iter()
+                    .chain(&l.joint.q_max)
+                    .any(|x| x.is_nan())
+            {
+                return Err(format!(
+                    "{at}: joint values must be numbers (limits may be ±inf)"
+                ));
+            }
+            let nums = [l.mass]
+                .into_iter()
+                .chain(l.com.iter().copied())
+                .chain(l.inertia.iter().copied())
+                .chain(l.parent_location.iter().copied());
+            if !nums.into_iter().all(f64::is_finite) || l.mass < 0.0 {
+                return Err(format!(
+                    "{at}: mass (≥ 0), centre of mass, inertia and location must be finite"
+                ));
+            }
+        }
+        for c in &cable_set.cables {
+            let at = format!("cable `{}`", c.name);
+            if c.attachments.len() < 2 {
+                return Err(format!("{at}: needs at least two attachments"));
+            }
+            if let Some(a) = c.attachments.iter().find(|a| a.link > links.len()) {
+                return Err(format!(
+                    "{at}: attached to link {}, the model has {} links",
+                    a.link,
+                    links.len()
+                ));
+            }
+            if !c.attachments.iter().all(|a| finite(a.location.as_slice())) {
+                return Err(format!("{at}: attachment locations must be finite"));
+            }
+            if !(c.f_min.is_finite() && c.f_max.is_finite() && 0.0 <= c.f_min && c.f_min <= c.f_max)
+            {
+                return Err(format!(
+                    "{at}: force range [{}, {}] needs 0 ≤ f_min ≤ f_max",
+                    c.f_min, c.f_max
+                ));
+            }
+        }
+        if !finite(gravity.as_slice()) {
+            return Err("gravity must be finite".into());
+        }
+        let id = cable_set.id.clone();
+        let mut m = Model::assemble(name, links, cable_set, vec![id.clone()], id);
+        m.gravity = gravity;
+        Ok(m)
+    }
+
     /// The links, link `id` at index `id - 1`.
     pub fn links(&self) -> &[Link] {
         &self.links
