@@ -382,6 +382,8 @@ impl NullspaceForm {
         let mut idx: Vec<usize> = (0..=k).collect();
         let mut minor = vec![0.0; k * k];
         let mut u = vec![0.0; k + 1];
+        // column-major slices: a[(i, c)] = a[c·m + i], dpinv[(i, j)] = dpinv[j·m + i]
+        let (a, dpinv) = (self.a.as_slice(), self.dpinv.as_slice());
         loop {
             for (p, up) in u.iter_mut().enumerate() {
                 let mut r = 0;
@@ -390,7 +392,7 @@ impl NullspaceForm {
                         continue;
                     }
                     for c in 0..k {
-                        minor[r * k + c] = self.a[(i, c)];
+                        minor[r * k + c] = a[c * m + i];
                     }
                     r += 1;
                 }
@@ -407,7 +409,7 @@ impl NullspaceForm {
                     let c: f64 = idx
                         .iter()
                         .zip(&u)
-                        .map(|(&i, up)| up * self.dpinv[(i, j)])
+                        .map(|(&i, up)| up * dpinv[j * m + i])
                         .sum();
                     out.normals.push(c / norm1);
                 }

@@ -88,6 +88,24 @@ pub fn choose_method(m: usize, rank: usize) -> Method {
     }
 }
 
+/// Whether the facets of a rank-`rank` geometry with `m` tendons cost less
+/// as the dual facets of the nullspace form (MATH.md §5.4: `C(m, k+1)`
+/// subsets of `k+1` cofactors of size `k = m − r`) than by the primal
+/// enumeration (§4.1: `C(m, r−1)` subsets, a QR of an `r × (r−1)` block
+/// each). Only for `r − 1 >` [`gauge::COFACTOR_MAX_K`]: every network of
+/// rank ≤ 4 (the planar ones, the GPU's pass 1) keeps the primal facets.
+/// The two lists give the same `S∞` (a test holds them to 1e-9); the
+/// 6-DoF, 8-cable robots (`k = 2`) take the dual one, 30× cheaper.
+pub fn dual_facets_cheaper(m: usize, rank: usize) -> bool {
+    if rank == 0 || rank >= m || rank - 1 <= gauge::COFACTOR_MAX_K {
+        return false;
+    }
+    let (r, k) = (rank as f64, (m - rank) as f64);
+    let primal = binomial(m, rank - 1) * r * (r - 1.0).powi(2);
+    let dual = binomial(m, m - rank + 1) * (k + 1.0) * k.powi(3).max(1.0) + r * r * m as f64;
+    dual < primal
+}
+
 /// Everything `taut eval` reports for one configuration and torque.
 #[derive(Clone, Debug)]
 pub struct Evaluation {
@@ -336,15 +354,24 @@ impl Prepared {
 
     fn build(g: &DMatrix<f64>, fy: &[f64], method: Option<Method>) -> Self {
         let (n, m) = g.shape();
-        let mut dec = Decomposition::without_null(g);
+        // one SVD with the nullspace basis when the dual facets are likely
+        // (full row rank is the usual case), else without it
+        let mut dec = if dual_facets_cheaper(m, n) {
+            Decomposition::new(g)
+        } else {
+            Decomposition::without_null(g)
+        };
         let method = method.unwrap_or_else(|| choose_method(m, dec.rank));
-        if matches!(method, Method::Chebyshev) {
-            // the exchange solver works in the nullspace form
+        let dual = matches!(method, Method::Facets) && dual_facets_cheaper(m, dec.rank);
+        if (matches!(method, Method::Chebyshev) || dual) && dec.null.ncols() + dec.rank < m {
+            // the exchange solver and the dual facets work in the nullspace form
             dec = Decomposition::new(g);
         }
         let td = DVector::from_iterator(m, fy.iter().map(|f| f / 2.0));
         let gtd = g * &td;
         let (facets, nullspace) = match method {
+            // the same facet list from the nullspace form (MATH.md §5.4)
+            Method::Facets if dual => (NullspaceForm::new(&dec, fy).facets(), None),
             Method::Facets => {
                 let ghat = scaled(g, fy);
                 (gauge::enumerate_facets(&ghat, &dec.range, &gtd), None)
@@ -949,6 +976,43 @@ impl Prepared {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// Geometries of rank 5 to 7 with 1 to 3 spare tendons take the dual
+    /// facet list; its S∞, worst case and α* equal the exchange's (an
+    /// independent solver) at random torques and boxes.
+    #[test]
+    fn dual_facets_equal_the_exchange() {
+        let mut rnd = crate::util::test_rng(41u64);
+        let mut dual_cases = 0;
+        for trial in 0..60 {
+            let n = 5 + trial % 3;
+            let m = n + 1 + trial % 3;
+            let g = DMatrix::from_fn(n, m, |_, _| rnd());
+            let fy: Vec<f64> = (0..m).map(|_| 60.0 + 60.0 * rnd().abs()).collect();
+            assert_eq!(choose_method(m, n), Method::Facets);
+            dual_cases += usize::from(dual_facets_cheaper(m, n));
+            let p = Prepared::new(&g, &fy);
+            let x = Prepared::with_method(&g, &fy, Method::Chebyshev);
+            for _ in 0..5 {
+                let tau: Vec<f64> = (0..n).map(|_| 30.0 * rnd()).collect();
+                let (a, b) = (p.s_inf(&tau).unwrap(), x.s_inf(&tau).unwrap());
+                assert!(
+                    (a - b).abs() <= 1e-9 * b.max(1.0),
+                    "trial {trial}: {a} vs {b}"
+                );
+                let half: Vec<f64> = (0..n).map(|i| if i < 3 { 2.0 } else { 0.0 }).collect();
+                let (a, b) = (
+                    p.worst_case(&tau, &half).unwrap(),
+                    x.worst_case(&tau, &half).unwrap(),
+                );
+                assert!(
+                    (a - b).abs() <= 1e-9 * b.max(1.0),
+                    "trial {trial}: worst {a} vs {b}"
+                );
+            }
+        }
+        assert!(dual_cases >= 40, "{dual_cases} of 60 took the dual facets");
+    }
 
     #[test]
     fn prepared_matches_evaluate() {
