@@ -87,7 +87,7 @@ fn main() {
     let (tl, lall) = best_of_3(|| {
         let t = Instant::now();
         sample.par_iter().for_each(|&flat| {
-            let Ok(p) = cpu::point_inputs(&s, flat) else {
+            let Ok(p) = taut::engine::point::point_inputs(&s, flat) else {
                 return;
             };
             let b = s.torque_box.as_ref().unwrap();

@@ -6,7 +6,7 @@
 //
 // Mirrors, step for step, the f64 reference in Rust:
 //   decode (start digits + geometry offset) ↔ engine::Odometer
-//   apply bindings    ↔ engine::cpu::point_model / geometry_torque (bound slots start from 0)
+//   apply bindings    ↔ engine::point::point_model / geometry_torque (bound slots start from 0)
 //   node_kinematics   ↔ model::Network::node_kinematics
 //   coupling          ↔ model::Network::coupling (virtual work, pulley columns r_k − r_{k+1})
 //   write_facets      ↔ saturation::gauge::for_each_normal + enumerate_facets
@@ -287,7 +287,7 @@ fn pinv_apply(n: u32, m: u32, v: vec4<f32>) {
 
 
 // Torque of the geometry (τ_b) and the direction of each torque axis
-// (Rust twin: engine::cpu::geometry_torque).
+// (Rust twin: engine::point::geometry_torque).
 var<private> tau_b: vec4<f32>;
 var<private> dirs: array<vec4<f32>, 8>;
 

@@ -59,7 +59,7 @@ struct PointHeader {
 
 // Hands the point to the host (f64): listed in cpu_list, values not written.
 // Rust twin: the loop over `cpu_points` in GpuBackend::eval_chunk_into
-// (engine::cpu::eval_values).
+// (engine::line::eval_values).
 fn to_cpu(local: u32) {
     status[local] = STATUS_CPU;
     let at = atomicAdd(&cpu_list[0], 1u);
@@ -97,7 +97,7 @@ fn write_metric(code: u32, local: u32, v: f32) {
 }
 
 // Point `p` of the dispatch, point `rt0` of geometry `gl` (counted from the
-// dispatch's first). Rust twin: engine::cpu::for_each_line with its per-line
+// dispatch's first). Rust twin: engine::line::for_each_line with its per-line
 // metric loop.
 fn eval_point(p: u32, gl: u32, rt0: u32) {
     var rt = rt0;

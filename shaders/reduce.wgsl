@@ -56,7 +56,7 @@ fn feasible(v: f32) -> bool {
     }
 }
 
-// Rust twin: engine::Agg::push_slice per run, engine::cpu::reduce_values.
+// Rust twin: engine::Agg::push_slice per run, engine::line::reduce_values.
 @compute @workgroup_size(WG)
 fn main(@builtin(workgroup_id) wid: vec3<u32>, @builtin(local_invocation_index) lid: u32) {
     let run = wid.y * rh.groups_x + wid.x;

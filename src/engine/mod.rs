@@ -8,6 +8,8 @@
 
 pub mod cpu;
 pub mod gpu;
+pub mod line;
+pub mod point;
 pub mod select;
 
 use crate::study::{Axis, Metric, Study};

@@ -5,7 +5,7 @@
 
 use super::view::{slice, At, Held, Limits};
 use super::ExploreError;
-use crate::engine::cpu::{point_model, torque_parts};
+use crate::engine::point::{point_model, torque_parts};
 use crate::engine::Odometer;
 use crate::plot::levels::level_curves;
 use crate::plot::schema::AxisView;

@@ -116,7 +116,7 @@ fn row_map(
 ) -> (Vec<f64>, Option<(crate::model::AnyNetwork, Vec<f64>)>) {
     let s = row_study(study, spec, r, map);
     let order = s.internal_order();
-    let vals = crate::engine::cpu::eval_values(&s, 0, s.points());
+    let vals = crate::engine::line::eval_values(&s, 0, s.points());
     let all: Vec<usize> = (0..s.axes.len()).collect();
     let mut out = vec![f64::NAN; vals[0].len()];
     let mut od = Odometer::new(&s.axes, &order, 0);
@@ -129,7 +129,7 @@ fn row_map(
     for (k, ax) in s.axes.iter().enumerate() {
         mid.idx[k] = (ax.len() / 2) as u64;
     }
-    let model = crate::engine::cpu::point_model(&s, &mid).1.ok();
+    let model = crate::engine::point::point_model(&s, &mid).1.ok();
     (out, model)
 }
 

@@ -4,7 +4,7 @@
 //! The study comes from the result itself (`DIR/study.toml`, whose SHA-256 must
 //! equal the manifest's `study_hash`); relative network paths resolve against
 //! the directory of the manifest's `study_path`. Each sampled point is rebuilt
-//! with [`crate::engine::cpu::point_inputs`] (`G`, yields, `τ`) and every field
+//! with [`crate::engine::point::point_inputs`] (`G`, yields, `τ`) and every field
 //! is recomputed by a method that does not use the facet enumeration:
 //!
 //! | field        | reference                                                                 |
@@ -51,7 +51,7 @@ pub use load::{load_result, LoadedResult};
 pub use sample::sample_points;
 pub use tolerance::Tolerance;
 
-use crate::engine::cpu::point_inputs;
+use crate::engine::point::point_inputs;
 use crate::metric::{Ref, TolRule};
 use crate::output::{FieldEntry, Manifest};
 use crate::study::{Metric, Study};

@@ -3,7 +3,7 @@
 //! sharing one [`RefPoint`], so the LP `S∞` and the QR least-squares
 //! tensions are computed once per point whatever asks for them.
 
-use crate::engine::cpu::point_inputs;
+use crate::engine::point::point_inputs;
 use crate::metric::{BoxRef, Ref, RefPoint};
 use crate::study::{Metric, Study};
 

@@ -292,12 +292,12 @@ fn the_admissible_slice_is_the_unit_level_of_s_inf() {
     .unwrap();
     assert!(!g.is_empty());
     // Every boundary point has S∞ ≈ 1 (within the grid's interpolation).
-    let taut::engine::cpu::PointInputs {
+    let taut::engine::point::PointInputs {
         g: gm,
         f_max: fy,
         tau,
         ..
-    } = taut::engine::cpu::point_inputs(&ex.study, {
+    } = taut::engine::point::point_inputs(&ex.study, {
         // the middle of every axis, as the point request's default
         let dims: Vec<u64> = ex.study.axes.iter().map(|a| a.len() as u64).collect();
         let mut flat = 0u64;

@@ -79,7 +79,7 @@ pub fn host_points(study: &Study) -> (u64, u64) {
             .collect();
         let (h, nr) = *cache.entry(key).or_insert_with(|| {
             if !on_device {
-                let (_, model) = cpu::point_model(study, &od);
+                let (_, model) = taut::engine::point::point_model(study, &od);
                 let Ok((net, q)) = model else {
                     return (true, false);
                 };
@@ -88,7 +88,7 @@ pub fn host_points(study: &Study) -> (u64, u64) {
                 };
                 return (Prepared::new(&g, &net.yields()).rank < study.n, false);
             }
-            let (_, model) = cpu::point_model(study, &od);
+            let (_, model) = taut::engine::point::point_model(study, &od);
             let Ok((AnyNetwork::Planar(net), q)) = model else {
                 return (true, false);
             };

@@ -160,7 +160,8 @@ fn coupling_into_equals_coupling() {
 /// path on `point_inputs` (network, parameters and `q` rebuilt per point).
 #[allow(clippy::needless_range_loop)] // `i` walks the points in visit order
 fn sweep_matches_general_path(text: &str, dir: Option<&std::path::Path>) {
-    use taut::engine::cpu::{eval_values, point_inputs};
+    use taut::engine::line::eval_values;
+    use taut::engine::point::point_inputs;
     use taut::study::{Metric, Study};
     let study = Study::parse(text, dir).unwrap();
     let evaluated = study.evaluated();
@@ -173,7 +174,7 @@ fn sweep_matches_general_path(text: &str, dir: Option<&std::path::Path>) {
         let flat = od.flat_in(&study.axes, &user);
         let want: Vec<f64> = match point_inputs(&study, flat) {
             Err(_) => vec![f64::NAN; evaluated.len()],
-            Ok(taut::engine::cpu::PointInputs {
+            Ok(taut::engine::point::PointInputs {
                 g, f_max: fy, tau, ..
             }) => {
                 let p = Prepared::new_general(&g, &fy);

@@ -177,7 +177,7 @@ pub fn wgsl_metrics() -> String {
         }
     }
     s.push_str(
-        "// Rust twin: the per-metric loop of engine::cpu::for_each_line (each metric's eval_line).\n",
+        "// Rust twin: the per-metric loop of engine::line::for_each_line (each metric's eval_line).\n",
     );
     s.push_str(&format!(
         "fn write_metrics(p: u32, pt: PointValues) {{\n{calls}}}\n"

@@ -14,7 +14,7 @@
 //! Points the kernel does not trust in f32 (their geometry's `G` rank
 //! deficient or close to it, a tendon near zero length, a model a parameter
 //! made invalid) are listed by pass 2 and evaluated here by the f64 CPU path
-//! ([`super::cpu::eval_values`]), so infeasible points and rank decisions are
+//! ([`super::line::eval_values`]), so infeasible points and rank decisions are
 //! always the reference's.
 //!
 //! Chunks are split into dispatches that respect the adapter's limits
@@ -24,7 +24,7 @@
 pub mod encode;
 pub mod table;
 
-use super::cpu::{eval_values, reduce_values};
+use super::line::{eval_values, reduce_values};
 use super::{kept_axes, Agg, Backend, BackendError, Chunk, FieldData, FieldSink, Odometer};
 use crate::study::Study;
 use encode::{encode, Encoded, RunAgg, RunHeader};

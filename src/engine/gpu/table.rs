@@ -31,7 +31,7 @@
 //!
 //! [`NullspaceForm::facets`]: crate::saturation::NullspaceForm::facets
 
-use crate::engine::cpu::{geometry_torque, prepare_point};
+use crate::engine::point::{geometry_torque, prepare_point};
 use crate::engine::Odometer;
 use crate::saturation::{binomial, Facets, Prepared};
 use crate::study::{AxisClass, Study};
