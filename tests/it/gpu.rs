@@ -748,6 +748,20 @@ fn a_table_beyond_the_binding_limit_falls_back_to_the_cpu_with_the_limit_named()
     );
     let (backend, err) = run(None, "free");
     assert_eq!(backend, "gpu", "{err}");
+    // a cap that is not a byte count is said, not ignored
+    let o = assert_cmd::Command::cargo_bin("taut")
+        .unwrap()
+        .args(["run", study.to_str().unwrap(), "--backend", "gpu", "--out"])
+        .arg(tmp.path().join("bad"))
+        .env(taut::engine::gpu::MAX_BINDING_VAR, "64k")
+        .output()
+        .unwrap();
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(
+        err.contains(taut::engine::gpu::MAX_BINDING_VAR)
+            && err.contains("not a positive number of bytes"),
+        "{err}"
+    );
 }
 
 /// A study whose dual-facet tables would cost the host far more than the

@@ -219,10 +219,17 @@ impl GpuBackend {
         let info = adapter.get_info();
         let limits = adapter.limits();
         let mut used = limits.clone();
-        if let Some(cap) = std::env::var(MAX_BINDING_VAR)
-            .ok()
-            .and_then(|v| v.trim().parse::<u64>().ok())
-        {
+        if let Some(v) = std::env::var_os(MAX_BINDING_VAR) {
+            // a value that is not a byte count is an error, not a silent no-cap
+            let cap = v
+                .to_str()
+                .and_then(|v| v.trim().parse::<u64>().ok())
+                .filter(|c| *c > 0)
+                .ok_or_else(|| {
+                    OpenError::Device(format!(
+                        "{MAX_BINDING_VAR}={v:?} is not a positive number of bytes"
+                    ))
+                })?;
             used.max_storage_buffer_binding_size = used.max_storage_buffer_binding_size.min(cap);
         }
         let (device, queue) = pollster::block_on(adapter.request_device(&wgpu::DeviceDescriptor {
