@@ -228,18 +228,33 @@ pub fn point_inputs(study: &Study, flat: u64) -> Result<PointInputs, Infeasible>
     let (ni, model) = point_model(study, &od);
     let (net, q) = model?;
     let g = net.coupling(&q)?;
-    let (mut tau, _) = torque_parts(study, ni, &od, None);
-    if let Some(gr) = &study.gravity {
-        for (t, x) in tau.iter_mut().zip(net.gravity_torque(&q, gr)) {
-            *t += x;
-        }
-    }
+    let tau = point_torque(study, ni, &od, &net, &q);
     Ok(PointInputs {
         g,
         f_min: net.force_min(),
         f_max: net.yields(),
         tau,
     })
+}
+
+/// The whole torque at the odometer's point: the axes' part
+/// ([`torque_parts`]) plus `g(q)` of the study's `gravity`, for the point's
+/// network `net` at configuration `q` (what [`prepare_point`]'s third value
+/// adds along a line).
+pub fn point_torque(
+    study: &Study,
+    ni: usize,
+    od: &Odometer,
+    net: &crate::model::AnyNetwork,
+    q: &[f64],
+) -> Vec<f64> {
+    let (mut tau, _) = torque_parts(study, ni, od, None);
+    if let Some(gr) = &study.gravity {
+        for (t, x) in tau.iter_mut().zip(net.gravity_torque(q, gr)) {
+            *t += x;
+        }
+    }
+    tau
 }
 
 /// The torque at the odometer's point without the contribution of axis

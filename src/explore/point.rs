@@ -5,7 +5,7 @@
 
 use super::view::{slice, At, Held, Limits};
 use super::ExploreError;
-use crate::engine::point::{point_model, torque_parts};
+use crate::engine::point::{point_model, point_torque};
 use crate::engine::Odometer;
 use crate::plot::levels::level_curves;
 use crate::plot::schema::AxisView;
@@ -118,12 +118,7 @@ pub fn point(
         }
     };
     // What `point_inputs` gives, from the model already built here.
-    let (mut tau, _) = torque_parts(s, ni, &od, None);
-    if let Some(gr) = &s.gravity {
-        for (t, x) in tau.iter_mut().zip(net.gravity_torque(&q, gr)) {
-            *t += x;
-        }
-    }
+    let tau = point_torque(s, ni, &od, &net, &q);
     let (fy, f_min) = (net.yields(), net.force_min());
     let eval = net
         .coupling(&q)

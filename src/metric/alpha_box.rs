@@ -1,9 +1,7 @@
 //! `alpha_box`: the box scale `α*_box`, how far the torque box may grow
 //! around the point's own (fixed) torque `τ + c` (MATH.md §6).
 
-use super::reference::alpha_lp_from;
 use super::{FeasibleRule, Line, MetricDef, Needs, Ref, RefPoint, Shown};
-use nalgebra::DVector;
 
 pub struct AlphaBox;
 
@@ -32,31 +30,8 @@ impl MetricDef for AlphaBox {
     /// Per vertex `δ_v` of `±h`, the LP's largest step from the point's own
     /// torque `τ + c` (its tensions `G⁺(τ + c)`) along `G⁺δ_v`.
     fn reference(&self, point: &RefPoint) -> Ref {
-        if !point.own_in_range() {
-            return Ref::Infeasible;
-        }
-        let center = point.box_center();
-        let verts = point.box_vertices();
-        if verts.iter().any(|v| !point.in_range(v)) {
-            return Ref::Value(0.0);
-        }
-        match point.s_inf_lp_at(&center) {
-            Ref::Value(s) if s >= 1.0 - 1e-9 => return Ref::Value(0.0),
-            Ref::Value(_) => {}
-            other => return other,
-        }
-        let dec = point.dec();
-        let p0 = point.base_tensions(&center);
-        let mut a = f64::INFINITY;
-        for v in verts {
-            let delta: Vec<f64> = v.iter().zip(&center).map(|(x, c)| x - c).collect();
-            let p = &dec.pinv * DVector::from_column_slice(&delta);
-            match alpha_lp_from(&p0, &p, &dec.null, &point.fy) {
-                Ok(av) => a = a.min(av),
-                Err(e) => return Ref::Failed(e),
-            }
-        }
-        Ref::Value(a)
+        // the box grown about the point's own torque τ + c
+        point.box_scale(&point.box_center())
     }
     fn reference_method(&self, nverts: usize) -> String {
         format!(

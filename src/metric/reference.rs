@@ -187,6 +187,40 @@ impl<'a> RefPoint<'a> {
             .collect()
     }
 
+    /// The LP reference of a box scale (`alpha`, `alpha_box`): the largest
+    /// `α` for which every torque `origin + α(τ_v − origin)` over the box's
+    /// vertices `τ_v` is sustained — per vertex the LP's largest step from
+    /// the tensions of `origin` along `G⁺(τ_v − origin)`, the minimum over
+    /// the vertices. Infeasible when the point's own torque leaves
+    /// `range(G)`; 0 when the box does, or when `origin` itself saturates
+    /// (`S∞_LP(origin) ≥ 1 − 1e-9`).
+    pub fn box_scale(&self, origin: &[f64]) -> Ref {
+        if !self.own_in_range() {
+            return Ref::Infeasible;
+        }
+        let verts = self.box_vertices();
+        if verts.iter().any(|v| !self.in_range(v)) {
+            return Ref::Value(0.0);
+        }
+        match self.s_inf_lp_at(origin) {
+            Ref::Value(s) if s >= 1.0 - 1e-9 => return Ref::Value(0.0),
+            Ref::Value(_) => {}
+            other => return other,
+        }
+        let dec = self.dec();
+        let p0 = self.base_tensions(origin);
+        let mut a = f64::INFINITY;
+        for v in verts {
+            let delta: Vec<f64> = v.iter().zip(origin).map(|(x, o)| x - o).collect();
+            let p = &dec.pinv * DVector::from_column_slice(&delta);
+            match alpha_lp_from(&p0, &p, &dec.null, &self.fy) {
+                Ok(av) => a = a.min(av),
+                Err(e) => return Ref::Failed(e),
+            }
+        }
+        Ref::Value(a)
+    }
+
     /// `τ + c`, the torque box's centre.
     pub fn box_center(&self) -> Vec<f64> {
         let b = self
