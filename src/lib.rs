@@ -6,7 +6,7 @@
 //! or lower ones; `tests/it/layers.rs` checks it):
 //! - [`util`], [`numeric`], [`simd`]: small helpers; the one numeric guard
 //!   every input number passes and overflow-safe norms; AVX2 dispatch;
-//! - [`model`]: networks (planar chains, 3-D bars, and CASPR's rigid-body trees with cables from `taut_multibody`), `G(q)`, force ranges, dynamics, built-in plants, network files;
+//! - [`model`]: networks (planar chains, 3-D bars, and CASPR's rigid-body trees with cables from `taut_multibody`), `G(q)`, force ranges, dynamics, built-in plants, network files, tendon interference geometry;
 //! - [`saturation`]: the f64 reference maths (rank, `G⁺`, `G⊥`, `S∞` by facets or the exchange, `S₂`, metrics);
 //! - [`lp`]: the Clarabel LP that verifies `S∞`;
 //! - [`metric`]: the metric registry — one file per metric: its f64 line evaluation, WGSL twin, verify reference, figure label;

@@ -48,6 +48,17 @@ pub struct RunArgs {
     /// (Exit 4: the result is complete but a `[[plot]]` or the ranking failed.)
     #[arg(long, value_name = "N", value_parser = clap::value_parser!(u64).range(1..))]
     pub verify: Option<u64>,
+    /// How a `[rank]` study finds its rows, overriding its `[rank] search`:
+    /// `bounded` (exactly the top rows, by branch and bound) or `exhaustive`
+    /// (every layout at every point, the whole ranking).
+    #[arg(long, value_enum)]
+    pub search: Option<SearchChoice>,
+}
+
+#[derive(clap::ValueEnum, Clone, Copy, Debug, PartialEq, Eq)]
+pub enum SearchChoice {
+    Bounded,
+    Exhaustive,
 }
 
 #[derive(clap::Args, Debug)]
@@ -90,6 +101,19 @@ pub fn draw_outputs(
     m: &crate::output::Manifest,
     quiet: bool,
 ) -> Result<()> {
+    draw_outputs_ranked(study, out, m, None, quiet)
+}
+
+/// [`draw_outputs`], with the ranking of a bounded search (`found`, and the
+/// tendons every layout of its space has) in place of one read from the
+/// result.
+fn draw_outputs_ranked(
+    study: &Study,
+    out: &std::path::Path,
+    m: &crate::output::Manifest,
+    found: Option<(&crate::rank::search::Found, &[String])>,
+    quiet: bool,
+) -> Result<()> {
     if !study.plots.is_empty() {
         let rs = crate::plot::ResultSet::with_manifest(out, m.clone());
         for p in &study.plots {
@@ -102,8 +126,14 @@ pub fn draw_outputs(
             }
         }
     }
-    if let Some(spec) = &study.rank {
-        crate::rank::finish(study, spec, out, quiet)?;
+    match (found, &study.rank) {
+        (Some((f, shared)), _) => {
+            crate::rank::finish_bounded(study, out, f, shared, quiet)?;
+        }
+        (None, Some(spec)) => {
+            crate::rank::finish(study, spec, out, quiet)?;
+        }
+        (None, None) => {}
     }
     Ok(())
 }
@@ -112,7 +142,15 @@ impl StudyCommand {
     pub fn run(self) -> Result<ExitCode> {
         match self {
             StudyCommand::Run(a) => {
-                let study = Study::load(&a.study)?;
+                let study = match a.search {
+                    None => Study::load(&a.study)?,
+                    Some(SearchChoice::Bounded) => {
+                        Study::load_with_search(&a.study, crate::study::rank::Search::Bounded)?
+                    }
+                    Some(SearchChoice::Exhaustive) => {
+                        Study::load_with_search(&a.study, crate::study::rank::Search::Exhaustive)?
+                    }
+                };
                 crate::plot::check_study(&study)
                     .map_err(|e| anyhow::anyhow!("study {}: {e}", a.study.display()))?;
                 let threads = a.threads.unwrap_or_else(rayon::current_num_threads).max(1);
@@ -127,16 +165,47 @@ impl StudyCommand {
                     max_points: a.max_points,
                     threads: Some(threads),
                 };
-                if !a.quiet {
-                    eprintln!(
-                        "{}: {} points, {} chunks, backend {}",
-                        study.title,
-                        study.points(),
-                        study.points().div_ceil(study.chunk_points),
-                        backend.describe()
-                    );
-                }
-                let s = run_study(&study, backend.as_ref(), &opts)?;
+                let bounded = study
+                    .rank
+                    .as_ref()
+                    .is_some_and(|r| r.search == crate::study::rank::Search::Bounded);
+                let (study, s, found) = if bounded {
+                    if !a.quiet {
+                        eprintln!(
+                            "ranking: bounded search over {} layouts (exact top {}; `[rank] search = \"exhaustive\"` ranks every layout)",
+                            study.layouts.as_ref().map_or(0, |l| l.count),
+                            crate::rank::recheck::recheck_k(study.rank.as_ref().unwrap())
+                        );
+                    }
+                    let shared = study
+                        .layouts
+                        .as_ref()
+                        .map(|l| l.shared_tendons())
+                        .unwrap_or_default();
+                    let (w, s, f) =
+                        crate::rank::search::run_bounded(&study, backend.as_ref(), &opts)?;
+                    (w, s, Some((f, shared)))
+                } else {
+                    if let Some(r) = study.rank.as_ref().filter(|r| !r.objective.is_extreme()) {
+                        if !a.quiet {
+                            eprintln!(
+                                "ranking: exhaustive (objective {} is not an extreme over the workspace, so no subset bounds it)",
+                                r.objective.name()
+                            );
+                        }
+                    }
+                    if !a.quiet {
+                        eprintln!(
+                            "{}: {} points, {} chunks, backend {}",
+                            study.title,
+                            study.points(),
+                            study.points().div_ceil(study.chunk_points),
+                            backend.describe()
+                        );
+                    }
+                    let s = run_study(&study, backend.as_ref(), &opts)?;
+                    (study, s, None)
+                };
                 let Some(m) = &s.manifest else {
                     if a.verify.is_some() {
                         eprintln!("note: --verify skipped: the result is not complete yet (a shard run; verify after `taut merge`)");
@@ -153,7 +222,8 @@ impl StudyCommand {
                 // The figures and rankings are drawn from the finished result
                 // before the run reports success; if one fails, the numeric
                 // result stays valid and the message says so.
-                if let Err(e) = draw_outputs(&study, &a.out, m, a.quiet) {
+                let ranked = found.as_ref().map(|(f, sh)| (f, sh.as_slice()));
+                if let Err(e) = draw_outputs_ranked(&study, &a.out, m, ranked, a.quiet) {
                     eprintln!("error: {e:#}");
                     eprintln!(
                         "note: the numeric result in {} is complete and valid (`taut verify {}` checks it); \

@@ -165,6 +165,15 @@ impl Explorer {
         limits: Limits,
     ) -> Result<Explorer, StudyError> {
         let study = Study::parse(&text, path)?;
+        if study.streamed() {
+            return Err(StudyError::invalid(
+                path.map(|p| p.display().to_string()).unwrap_or_default().as_str(),
+                format!(
+                    "{} layouts, streamed by the bounded search: explore the result of `taut run` (the study of the top layouts) instead",
+                    study.layouts.as_ref().map_or(0, |l| l.count)
+                ),
+            ));
+        }
         let pool = rayon::ThreadPoolBuilder::new()
             .num_threads(threads.max(1))
             .thread_name(|i| format!("taut-explore-{i}"))

@@ -81,6 +81,7 @@ fn straight(name: &str, from: usize, to: usize, fy: f64) -> Tendon {
         name: name.into(),
         kind: TendonKind::Straight { from, to },
         yield_force: fy,
+        layer: 0,
     }
 }
 
@@ -92,6 +93,7 @@ fn pulley(name: &str, chain: usize, radii: &[f64], fy: f64) -> Tendon {
             radii: radii.to_vec(),
         },
         yield_force: fy,
+        layer: 0,
     }
 }
 
@@ -103,6 +105,7 @@ pub fn single_link_pulley(a: f64, r: f64, fy: f64) -> Network {
             name: "arm".into(),
             base: [0.0, 0.0],
             bars: vec![bar("link", a)],
+            layer: 0,
         }],
         nodes: vec![],
         tendons: vec![pulley("t1", 0, &[r], fy), pulley("t2", 0, &[-r], fy)],
@@ -117,6 +120,7 @@ pub fn single_link_tensegrity(a: f64, b: f64, fy: f64) -> Network {
             name: "arm".into(),
             base: [0.0, 0.0],
             bars: vec![bar("link", a)],
+            layer: 0,
         }],
         nodes: vec![
             anchor("left", -b, 0.0),
@@ -135,6 +139,7 @@ pub fn two_link_pulley(a1: f64, a2: f64, r: f64, fy: f64) -> Network {
             name: "arm".into(),
             base: [0.0, 0.0],
             bars: vec![bar("link1", a1), bar("link2", a2)],
+            layer: 0,
         }],
         nodes: vec![],
         tendons: vec![
@@ -155,11 +160,13 @@ pub fn plant1(a: f64, spacing: f64, fy: f64) -> Network {
                 name: "left".into(),
                 base: [0.0, 0.0],
                 bars: vec![bar("bar1", a), bar("bar2", a)],
+                layer: 0,
             },
             Chain {
                 name: "right".into(),
                 base: [spacing, 0.0],
                 bars: vec![bar("bar3", a), bar("bar4", a)],
+                layer: 0,
             },
         ],
         nodes: vec![

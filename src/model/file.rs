@@ -24,6 +24,10 @@
 //! from = "left"
 //! to = "tip"                    # straight tendon; or `chain = "arm"` + `radii = [0.1]` for a pulley
 //! ```
+//!
+//! Planar chains and tendons take an optional `layer = K` (default 0): parts
+//! on different layers never interfere ([`super::interference`]). 3-D
+//! networks have no layers (their interference check uses distances).
 
 use super::any::AnyNetwork;
 use super::spatial::{
@@ -61,6 +65,8 @@ pub struct ChainFile {
     #[serde(default)]
     pub base: [f64; 2],
     pub bars: Vec<BarFile>,
+    /// Interference layer of the chain's bars (default 0).
+    pub layer: Option<u32>,
 }
 
 #[derive(Debug, Deserialize)]
@@ -110,6 +116,8 @@ pub struct TendonFile {
     pub radii: Option<Vec<f64>>,
     #[serde(rename = "yield")]
     pub yield_force: Option<Spanned<f64>>,
+    /// Interference layer (planar tendons, default 0).
+    pub layer: Option<Spanned<u32>>,
 }
 
 /// A network file that could not be read or is inconsistent.
@@ -362,6 +370,7 @@ fn planar_chains(
             name: c.name.clone(),
             base: c.base,
             bars,
+            layer: c.layer.unwrap_or(0),
         });
     }
     Ok(chains)
@@ -503,6 +512,7 @@ fn planar_tendons(
             name: t.name.clone(),
             kind,
             yield_force,
+            layer: t.layer.as_ref().map_or(0, |l| *l.get_ref()),
         });
     }
     Ok(tendons)
@@ -737,6 +747,12 @@ fn spatial_tendons(
     let mut tendons = Vec::new();
     for (i, t) in file.tendons.iter().enumerate() {
         unique.check(ctx, "tendon", &t.name)?;
+        if let Some(l) = &t.layer {
+            return Err(ctx.invalid(
+                ctx.at(l),
+                format!("tendons[{i}] (`{}`): `layer` is for planar networks; 3-D interference is decided by distances", t.name),
+            ));
+        }
         let (Some(a), Some(b), None, None) = (&t.from, &t.to, &t.chain, &t.radii) else {
             return Err(ctx.invalid(
                 None,
@@ -801,6 +817,9 @@ pub fn to_toml(net: &Network) -> String {
             c.base[0],
             c.base[1]
         );
+        if c.layer != 0 {
+            let _ = writeln!(s, "layer = {}", c.layer);
+        }
         for b in &c.bars {
             let _ = writeln!(
                 s,
@@ -856,6 +875,9 @@ pub fn to_toml(net: &Network) -> String {
                     r.join(", ")
                 );
             }
+        }
+        if t.layer != 0 {
+            let _ = writeln!(s, "layer = {}", t.layer);
         }
         let _ = writeln!(s, "yield = {:?}\n", t.yield_force);
     }

@@ -21,6 +21,7 @@ pub mod builtin;
 pub mod dynamics;
 mod error;
 pub mod file;
+pub mod interference;
 
 pub use error::{check_name, ModelError};
 
@@ -47,6 +48,10 @@ pub struct Chain {
     pub name: String,
     pub base: [f64; 2],
     pub bars: Vec<Bar>,
+    /// Interference layer of all its bars (default 0): parts on different
+    /// layers lie in different planes and never interfere
+    /// ([`interference`]).
+    pub layer: u32,
 }
 
 /// How a node's position along a bar is given.
@@ -99,6 +104,8 @@ pub struct Tendon {
     pub kind: TendonKind,
     /// Yield (maximum admissible tension) `f_y,i` (N), > 0.
     pub yield_force: f64,
+    /// Interference layer (default 0), as [`Chain::layer`].
+    pub layer: u32,
 }
 
 /// A validated tendon network. Build one with [`file::parse_network`] or the

@@ -286,4 +286,26 @@ pub struct RankingEntry {
     /// 0 for a CPU result.
     pub rechecked_f64: usize,
     pub rechecked_top: usize,
+    /// A bounded search's work (`rank::search`); absent for an exhaustive
+    /// ranking, whose rows are every cell.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub search: Option<SearchStats>,
+}
+
+/// Work of a bounded search (`rank::search`) against the exhaustive ranking.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct SearchStats {
+    /// Layouts of the study.
+    pub layouts: u64,
+    /// Workspace points per layout.
+    pub workspace_points: u64,
+    /// Workspace points of the coarse pass.
+    pub coarse_points: u64,
+    /// Layouts evaluated at every workspace point.
+    pub refined: u64,
+    /// Layout × point evaluations done.
+    pub evaluations: u64,
+    /// Layout × point evaluations of the exhaustive ranking.
+    pub exhaustive_evaluations: u64,
+    pub seconds: f64,
 }

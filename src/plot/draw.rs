@@ -3,11 +3,15 @@
 //! pulley radius at each joint it wraps). Given a torque `τ`, each tendon is
 //! coloured by its `S∞`-optimal tension `t∞` ([`crate::saturation::evaluate`],
 //! MATH.md §4), with a colour bar from 0 to the largest yield force.
+//! The `_marked` variants also draw given parts — the interfering bars and
+//! tendons of [`crate::model::interference`] — in a strong red, thicker
+//! ([`MARK`]); with nothing marked the figure is the plain one.
 
 use super::colors::ColorMap;
 use super::figure::fmt_tick;
 use super::font::{ensure_fonts, FONT};
 use super::PlotError;
+use crate::model::interference::Part;
 use crate::model::{Network, NodeAt, TendonKind};
 use crate::saturation::{self, Evaluation, Infeasible};
 use plotters::coord::Shift;
@@ -34,6 +38,9 @@ pub(super) fn s<E: std::fmt::Display>(e: E) -> String {
     e.to_string()
 }
 
+/// The colour of marked (interfering) parts.
+pub const MARK: RGBColor = RGBColor(0xe6, 0x00, 0x00);
+
 /// Draws `net` at `q` (absolute bar angles, rad) into `file` (`.png`/`.svg`);
 /// with `tau`, tendons coloured by their `S∞`-optimal tensions.
 pub fn draw_network(
@@ -42,6 +49,21 @@ pub fn draw_network(
     tau: Option<&[f64]>,
     file: &Path,
     size: (u32, u32),
+) -> Result<Drawn, PlotError> {
+    draw_network_marked(net, q, tau, file, size, &[])
+}
+
+/// [`draw_network`] with the parts `marked` (e.g. the parts of
+/// [`crate::model::interference::interferences`]' hits) drawn in [`MARK`]
+/// red, thicker; pulley tendons and parts the network lacks may be marked
+/// too (the former are drawn red, the latter ignored).
+pub fn draw_network_marked(
+    net: &Network,
+    q: &[f64],
+    tau: Option<&[f64]>,
+    file: &Path,
+    size: (u32, u32),
+    marked: &[Part],
 ) -> Result<Drawn, PlotError> {
     ensure_fonts();
     if q.len() != net.n() {
@@ -57,7 +79,7 @@ pub fn draw_network(
         let g = net.coupling(q).map_err(Infeasible::from)?;
         saturation::evaluate(&g, &net.yields(), tau)
     });
-    let sketch = Sketch::new(net, q, tau, evaluation.as_ref(), None);
+    let sketch = Sketch::new(net, q, tau, evaluation.as_ref(), None, marked);
     let res = if svg {
         let root = SVGBackend::new(file, size).into_drawing_area();
         draw(&root, &root, &sketch).and_then(|_| root.present().map_err(s))
@@ -111,12 +133,26 @@ pub fn draw_network_on<DB: DrawingBackend>(
     tau: Option<&[f64]>,
     emphasis: Option<&[bool]>,
 ) -> Result<(), PlotError> {
+    draw_network_on_marked(root, area, net, q, tau, emphasis, &[])
+}
+
+/// [`draw_network_on`] with the parts `marked` drawn in [`MARK`] red,
+/// thicker (as [`draw_network_marked`]).
+pub fn draw_network_on_marked<DB: DrawingBackend>(
+    root: &DrawingArea<DB, Shift>,
+    area: &DrawingArea<DB, Shift>,
+    net: &Network,
+    q: &[f64],
+    tau: Option<&[f64]>,
+    emphasis: Option<&[bool]>,
+    marked: &[Part],
+) -> Result<(), PlotError> {
     ensure_fonts();
     let evaluation = tau.map(|tau| {
         let g = net.coupling(q).map_err(Infeasible::from)?;
         saturation::evaluate(&g, &net.yields(), tau)
     });
-    let sketch = Sketch::new(net, q, tau, evaluation.as_ref(), emphasis);
+    let sketch = Sketch::new(net, q, tau, evaluation.as_ref(), emphasis, marked);
     draw(root, area, &sketch).map_err(|message| PlotError::Draw {
         path: net.name.clone(),
         message,
@@ -136,6 +172,8 @@ struct Sketch<'a> {
     outcome: Option<&'a Result<Evaluation, Infeasible>>,
     ev: Option<&'a Evaluation>,
     emphasis: Option<&'a [bool]>,
+    /// Parts drawn in [`MARK`] red, thicker.
+    marked: &'a [Part],
     /// The largest yield force, the top of the tension colour bar (N).
     fmax: f64,
     cmap: ColorMap,
@@ -148,6 +186,7 @@ impl<'a> Sketch<'a> {
         tau: Option<&'a [f64]>,
         outcome: Option<&'a Result<Evaluation, Infeasible>>,
         emphasis: Option<&'a [bool]>,
+        marked: &'a [Part],
     ) -> Self {
         Sketch {
             net,
@@ -156,14 +195,27 @@ impl<'a> Sketch<'a> {
             outcome,
             ev: outcome.and_then(|e| e.as_ref().ok()),
             emphasis,
+            marked,
             fmax: net.yields().iter().copied().fold(0.0, f64::max),
             cmap: ColorMap::Viridis,
         }
     }
 
-    /// Tendon `j`'s colour (see [`tendon_color`]).
+    /// Tendon `j`'s colour (see [`tendon_color`]), [`MARK`] when marked.
     fn color(&self, j: usize) -> RGBColor {
+        if self.marked.contains(&Part::Tendon(j)) {
+            return MARK;
+        }
         tendon_color(j, self.ev, self.emphasis, self.fmax, self.cmap)
+    }
+
+    /// Tendon `j`'s stroke width: `width`, 3 px more when marked.
+    fn width(&self, j: usize, width: u32) -> u32 {
+        if self.marked.contains(&Part::Tendon(j)) {
+            width + 3
+        } else {
+            width
+        }
     }
 }
 
@@ -197,7 +249,7 @@ fn draw<DB: DrawingBackend>(
     let mut labels = draw_pulleys(&mut chart, sk, &chains)?;
     labels.extend(draw_straight(&mut chart, sk, &nodes)?);
     let bar_w = (0.035 * ext * px_per_m).clamp(4.0, 14.0) as u32;
-    draw_bars(root, &mut chart, &chains, bar_w)?;
+    draw_bars(root, &mut chart, &chains, bar_w, sk.marked)?;
     draw_nodes(root, &chart, net, &nodes)?;
     draw_labels(root, &chart, labels)?;
 
@@ -233,6 +285,11 @@ fn draw_heading<DB: DrawingBackend>(
         }
         None => "no torque given, so no tensions: tendons in brown".to_string(),
         Some(o) => outcome_line(o, ", tensions t∞ minimise the saturation"),
+    };
+    let subtitle = if sk.marked.is_empty() {
+        subtitle
+    } else {
+        format!("{subtitle}; interfering parts in red")
     };
     // Both measured and fitted to the width (shrunk, then shortened); the
     // boxes in `top`'s own pixels.
@@ -335,7 +392,7 @@ fn draw_pulleys<DB: DrawingBackend>(
                 chart
                     .draw_series(std::iter::once(PathElement::new(
                         arc,
-                        sk.color(j).stroke_width(4),
+                        sk.color(j).stroke_width(sk.width(j, 4)),
                     )))
                     .map_err(s)?;
                 if radii[..k].iter().all(|r| *r == 0.0) {
@@ -360,7 +417,7 @@ fn draw_straight<DB: DrawingBackend>(
             chart
                 .draw_series(std::iter::once(PathElement::new(
                     vec![(a[0], a[1]), (b[0], b[1])],
-                    sk.color(j).stroke_width(3),
+                    sk.color(j).stroke_width(sk.width(j, 3)),
                 )))
                 .map_err(s)?;
             labels.push((
@@ -372,14 +429,16 @@ fn draw_straight<DB: DrawingBackend>(
     Ok(labels)
 }
 
-/// Bars `bar_w` pixels wide and their joints.
+/// Bars `bar_w` pixels wide and their joints; the `marked` bars over them
+/// in [`MARK`] red, 4 px wider.
 fn draw_bars<DB: DrawingBackend>(
     root: &DrawingArea<DB, Shift>,
     chart: &mut SceneChart<DB>,
     chains: &[Vec<[f64; 2]>],
     bar_w: u32,
+    marked: &[Part],
 ) -> Result<(), String> {
-    for ch in chains {
+    for (ci, ch) in chains.iter().enumerate() {
         let line: Vec<(f64, f64)> = ch.iter().map(|p| (p[0], p[1])).collect();
         chart
             .draw_series(std::iter::once(PathElement::new(
@@ -387,6 +446,16 @@ fn draw_bars<DB: DrawingBackend>(
                 RGBColor(0x3a, 0x3a, 0x3a).stroke_width(bar_w),
             )))
             .map_err(s)?;
+        for (bi, w) in ch.windows(2).enumerate() {
+            if marked.contains(&Part::Bar { chain: ci, bar: bi }) {
+                chart
+                    .draw_series(std::iter::once(PathElement::new(
+                        vec![(w[0][0], w[0][1]), (w[1][0], w[1][1])],
+                        MARK.stroke_width(bar_w + 4),
+                    )))
+                    .map_err(s)?;
+            }
+        }
         for p in ch {
             let c = chart.backend_coord(&(p[0], p[1]));
             root.draw(&Circle::new(c, bar_w as i32 / 2 + 3, WHITE.filled()))
@@ -664,5 +733,55 @@ pub(super) fn tendon_label(name: &str, j: usize, ev: Option<&Evaluation>) -> Str
     match ev {
         Some(e) => format!("{name}: {} N", fmt_tick((e.t_inf[j] * 10.0).round() / 10.0)),
         None => name.to_string(),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::model::interference::{interferences, Clearance};
+    use crate::model::AnyNetwork;
+
+    fn svg(net: &Network, q: &[f64], marked: Option<&[Part]>) -> String {
+        let mut out = String::new();
+        {
+            let root = SVGBackend::with_string(&mut out, (640, 480)).into_drawing_area();
+            match marked {
+                None => draw_network_on(&root, &root, net, q, None, None),
+                Some(m) => draw_network_on_marked(&root, &root, net, q, None, None, m),
+            }
+            .unwrap();
+            root.present().unwrap();
+        }
+        out
+    }
+
+    /// Marked (interfering) parts are drawn in [`MARK`] red; nothing marked
+    /// is the plain drawing, byte for byte.
+    #[test]
+    fn interference_marks_are_drawn_red() {
+        let net = crate::model::builtin::plant1(0.5, 1.0, 100.0);
+        // the left arm folded across the right one's tendons
+        let q = [0.3, -0.4, 2.2, 1.9];
+        let hits = interferences(
+            &AnyNetwork::Planar(net.clone()),
+            &q,
+            &Clearance {
+                bar_radius: 0.02,
+                tendon_radius: 0.005,
+            },
+        );
+        let marked: Vec<Part> = hits.iter().flat_map(|h| [h.a, h.b]).collect();
+        assert!(
+            marked.iter().any(|p| matches!(p, Part::Bar { .. })),
+            "{hits:?}"
+        );
+        let plain = svg(&net, &q, None);
+        assert_eq!(svg(&net, &q, Some(&[])), plain);
+        let red = format!("#{:02X}{:02X}{:02X}", MARK.0, MARK.1, MARK.2);
+        assert!(!plain.contains(&red));
+        let drawn = svg(&net, &q, Some(&marked));
+        assert!(drawn.contains(&red), "no {red} in the marked drawing");
+        assert!(drawn.contains("interfering parts in red"));
     }
 }

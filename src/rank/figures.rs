@@ -156,8 +156,22 @@ pub fn top_k(study: &Study, spec: &RankSpec, ranking: &Ranking, dir: &Path) -> R
     let mut all = Vec::with_capacity(k * x.len() * y.len());
     let mut models = Vec::new();
     let mut labels = Vec::new();
+    // interfering rows are drawn where they first interfere, the parts marked
+    let configs = (spec.interference != super::Interference::Ignore
+        && ranking.rows[..k].iter().any(|r| r.interference > 0.0))
+    .then(|| super::interference::workspace_configs(study));
+    let mut marks: Vec<Vec<crate::model::interference::Part>> = Vec::new();
     for r in &ranking.rows[..k] {
-        let (v, model) = row_map(study, spec, r, map);
+        let (v, mut model) = row_map(study, spec, r, map);
+        let mut marked = Vec::new();
+        if let (Some(cs), true) = (&configs, r.interference > 0.0) {
+            let net = &study.networks[r.network];
+            if let Some((q, parts)) = super::interference::first_hit(net, cs, &spec.clearance) {
+                model = Some((net.clone(), q));
+                marked = parts;
+            }
+        }
+        marks.push(marked);
         all.extend(v);
         models.push(model);
         let net = &study.networks[r.network];
@@ -198,13 +212,14 @@ pub fn top_k(study: &Study, spec: &RankSpec, ranking: &Ranking, dir: &Path) -> R
     let q = crate::plot::Quantity::of(field);
     let range = crate::plot::figure::data_range(all.iter().map(|v| v * q.scale));
     let drawn: Vec<usize> = ranking.rows[..k].iter().map(|r| r.network).collect();
-    let emphasis = layout_emphasis(study, &drawn);
+    let emphasis = layout_emphasis(study, &ranking.shared_tendons, &drawn);
     let file = dir.join(&spec.figure);
     let (row_h, w) = (420u32, 1300u32);
     let size = (w, row_h * k.max(1) as u32);
     let job = TopK {
         k,
         models: &models,
+        marks: &marks,
         emphasis: &emphasis,
         labels: &labels,
         rs: &rs,
@@ -235,11 +250,11 @@ pub fn top_k(study: &Study, spec: &RankSpec, ranking: &Ranking, dir: &Path) -> R
     Ok(file)
 }
 
-/// Per drawn layout, which of its tendons to emphasise: those not shared by
-/// every network of the study (a layout's additions to kept base tendons,
-/// say); `None` when no tendon is shared by all, so nothing would stand out.
-fn layout_emphasis(study: &Study, networks: &[usize]) -> Vec<Option<Vec<bool>>> {
-    let shared = super::shared_tendons(study);
+/// Per drawn layout, which of its tendons to emphasise: those not in
+/// `shared` (the tendons every ranked layout has: a layout's additions to
+/// kept base tendons, say); `None` when no tendon is shared, so nothing
+/// would stand out.
+fn layout_emphasis(study: &Study, shared: &[String], networks: &[usize]) -> Vec<Option<Vec<bool>>> {
     networks
         .iter()
         .map(|&ni| {
@@ -248,7 +263,7 @@ fn layout_emphasis(study: &Study, networks: &[usize]) -> Vec<Option<Vec<bool>>> 
                 .iter()
                 .map(|t| !shared.iter().any(|s| s == t))
                 .collect();
-            (study.networks.len() > 1 && flags.iter().any(|f| !f)).then_some(flags)
+            (!shared.is_empty() && flags.iter().any(|f| !f)).then_some(flags)
         })
         .collect()
 }
@@ -256,6 +271,8 @@ fn layout_emphasis(study: &Study, networks: &[usize]) -> Vec<Option<Vec<bool>>> 
 struct TopK<'a> {
     k: usize,
     models: &'a [Option<(crate::model::AnyNetwork, Vec<f64>)>],
+    /// Per row, the interfering parts to mark (at the model's configuration).
+    marks: &'a [Vec<crate::model::interference::Part>],
     emphasis: &'a [Option<Vec<bool>>],
     labels: &'a [String],
     rs: &'a ResultSet,
@@ -280,7 +297,20 @@ impl TopK<'_> {
             let (left, right) = area.split_horizontally(480);
             if let Some((net, q)) = &self.models[i] {
                 let em = self.emphasis[i].as_deref();
-                crate::plot::draw_any_on(&root, &left, net, q, None, em)?;
+                match net {
+                    crate::model::AnyNetwork::Planar(n) if !self.marks[i].is_empty() => {
+                        crate::plot::draw::draw_network_on_marked(
+                            &root,
+                            &left,
+                            n,
+                            q,
+                            None,
+                            em,
+                            &self.marks[i],
+                        )?
+                    }
+                    _ => crate::plot::draw_any_on(&root, &left, net, q, None, em)?,
+                }
             }
             let mut req = PlotRequest::heatmap(&[self.field], self.file);
             req.x = Some(self.x.into());
@@ -457,7 +487,7 @@ mod tests {
         let s = study(
             "with_base_tendons = true\nsizes = [0, 1]\ncandidates = [{ from = \"p121\", to = \"p221\" }, { from = \"p112\", to = \"p122\" }]\n",
         );
-        let e = layout_emphasis(&s, &[0, 1, 2]);
+        let e = layout_emphasis(&s, &crate::rank::shared_tendons(&s), &[0, 1, 2]);
         // the base alone: nothing added, every tendon shared (grey)
         assert_eq!(e[0].as_deref(), Some(&[false; 24][..]));
         for f in &e[1..] {
@@ -469,6 +499,9 @@ mod tests {
         let s = study(
             "size = 1\ncandidates = [{ from = \"p121\", to = \"p221\" }, { from = \"p112\", to = \"p122\" }]\n",
         );
-        assert!(layout_emphasis(&s, &[0, 1]).iter().all(Option::is_none));
+        let shared = crate::rank::shared_tendons(&s);
+        assert!(layout_emphasis(&s, &shared, &[0, 1])
+            .iter()
+            .all(Option::is_none));
     }
 }

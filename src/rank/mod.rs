@@ -36,11 +36,16 @@
 
 mod error;
 pub mod figures;
+pub mod interference;
 pub mod recheck;
+pub mod search;
 
 pub use error::RankError;
 
-pub use crate::study::rank::{is_workspace, Crossover, Objective, RankSpec, RANK_REDUCTIONS};
+use crate::engine::Agg;
+pub use crate::study::rank::{
+    is_workspace, Crossover, Interference, Objective, RankSpec, RANK_REDUCTIONS,
+};
 use crate::study::{AxisClass, Metric, Study};
 use std::cmp::Ordering;
 use std::path::{Path, PathBuf};
@@ -51,6 +56,9 @@ type Result<T, E = RankError> = std::result::Result<T, E>;
 #[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord)]
 pub enum Status {
     Ok,
+    /// Otherwise ok, but a tendon passes through a bar or crosses another
+    /// somewhere in the workspace (`[rank] interference = "mark"`).
+    Interferes,
     Slack,
     RankDeficient,
 }
@@ -59,6 +67,7 @@ impl Status {
     pub fn name(self) -> &'static str {
         match self {
             Status::Ok => "ok",
+            Status::Interferes => "interferes",
             Status::Slack => "slack",
             Status::RankDeficient => "rank_deficient",
         }
@@ -82,6 +91,9 @@ pub struct Row {
     pub points: u64,
     /// Workspace points without a `worst_case` value.
     pub infeasible: u64,
+    /// Share of workspace points where the layout interferes (0 unless
+    /// `[rank] interference` checks it).
+    pub interference: f64,
     pub status: Status,
     /// 1 = best.
     pub rank: usize,
@@ -140,7 +152,34 @@ pub fn key(x: f64) -> f64 {
 /// Significant digits the ranking compares metrics to.
 pub const KEY_DIGITS: i32 = 10;
 
-fn cmp_key(a: f64, b: f64, maximise: bool) -> Ordering {
+/// A row's metrics from its aggregates over the workspace (`s_inf`,
+/// `worst_case`, `alpha`, `bound_ls`): the values the reduction CSVs hold
+/// (`run::finish::reduction_csv`), and the status.
+pub(crate) fn fill_row(r: &mut Row, s: &Agg, w: &Agg, al: &Agg, b: &Agg) {
+    let max = |a: &Agg| if a.numeric > 0 { a.max } else { f64::NAN };
+    let min = |a: &Agg| if a.numeric > 0 { a.min } else { f64::NAN };
+    let mean = |a: &Agg| {
+        if a.numeric > 0 {
+            a.sum / a.numeric as f64
+        } else {
+            f64::NAN
+        }
+    };
+    r.alpha_min = min(al);
+    r.worst_case_max = max(w);
+    r.feasible_fraction = s.feasible as f64 / s.points.max(1) as f64;
+    r.s_inf_mean = mean(s);
+    r.s_inf_max = max(s);
+    r.bound_ls_max = max(b);
+    r.points = w.points;
+    r.infeasible = w.points - w.numeric;
+    r.status = with_interference(
+        status_of(r.infeasible, r.worst_case_max, r.alpha_min),
+        r.interference,
+    );
+}
+
+pub(crate) fn cmp_key(a: f64, b: f64, maximise: bool) -> Ordering {
     let (a, b) = (key(a), key(b));
     match (a.is_nan(), b.is_nan()) {
         (true, true) => Ordering::Equal,
@@ -255,6 +294,10 @@ pub struct Ranking {
     /// Rows re-evaluated in f64 ([`recheck`]; 0 unless the result came from
     /// the GPU backend).
     pub rechecked_f64: usize,
+    /// A bounded search's work ([`search`]; `None`: every cell ranked).
+    pub search: Option<search::SearchStats>,
+    /// The tendons every ranked layout has (of the whole layout space).
+    pub shared_tendons: Vec<String>,
 }
 
 impl Ranking {
@@ -264,8 +307,12 @@ impl Ranking {
 
     /// One line for the user.
     pub fn summary(&self, what: &str) -> String {
+        let interferes = match self.count(Status::Interferes) {
+            0 => String::new(),
+            n => format!(", {n} interfere"),
+        };
         format!(
-            "ranking: {} {what}: {} ok, {} slack (cannot hold every tendon taut somewhere), {} rank-deficient",
+            "ranking: {} {what}: {} ok{interferes}, {} slack (cannot hold every tendon taut somewhere), {} rank-deficient",
             self.rows.len(),
             self.count(Status::Ok),
             self.count(Status::Slack),
@@ -406,12 +453,14 @@ pub fn write_ranking(study: &Study, spec: &RankSpec, dir: &Path) -> Result<Ranki
             bound_ls_max: b[c].0[0],
             points: w[c].1,
             infeasible,
+            interference: 0.0,
             status: status_of(infeasible, wc, am),
             rank: 0,
             tie: 0,
             tie_size: 0,
         });
     }
+    mark_interference(study, spec, &mut rows);
     sort_rows(&mut rows, spec.objective);
     // An f32 result: near-ties of the top K are decided in f64.
     let rechecked_f64 = if result_backend(dir)?.as_deref() == Some("gpu") {
@@ -430,7 +479,36 @@ pub fn write_ranking(study: &Study, spec: &RankSpec, dir: &Path) -> Result<Ranki
         rows,
         file,
         rechecked_f64,
+        search: None,
+        shared_tendons: shared_tendons(study),
     })
+}
+
+/// With `[rank] interference`: each row's interference fraction, its
+/// status `interferes` where it is otherwise ok (`mark`), or the row left
+/// out (`exclude`).
+fn mark_interference(study: &Study, spec: &RankSpec, rows: &mut Vec<Row>) {
+    if spec.interference == Interference::Ignore {
+        return;
+    }
+    let configs = interference::workspace_configs(study);
+    for r in rows.iter_mut() {
+        r.interference =
+            interference::fraction(&study.networks[r.network], &configs, &spec.clearance);
+        r.status = with_interference(r.status, r.interference);
+    }
+    if spec.interference == Interference::Exclude {
+        rows.retain(|r| r.interference == 0.0);
+    }
+}
+
+/// A status given the interference fraction: `ok` becomes `interferes`.
+pub fn with_interference(s: Status, fraction: f64) -> Status {
+    if s == Status::Ok && fraction > 0.0 {
+        Status::Interferes
+    } else {
+        s
+    }
 }
 
 /// The backend `dir/manifest.json` names (`None` without a manifest).
@@ -445,6 +523,7 @@ fn record_in_manifest(spec: &RankSpec, dir: &Path, r: &Ranking) -> Result<()> {
         rows: r.rows.len(),
         rechecked_f64: r.rechecked_f64,
         rechecked_top: recheck::recheck_k(spec),
+        search: r.search.clone(),
     };
     crate::output::Manifest::update(dir, |m| m.ranking = Some(entry))?;
     Ok(())
@@ -469,13 +548,24 @@ pub const ALPHA_DEFINITION: &str = "alpha_min: the smallest over the workspace o
 /// `ranking.csv`, one row per layout/design in rank order, after `#`
 /// comment lines that define the columns, the order and the shared tendons.
 pub fn ranking_csv(study: &Study, spec: &RankSpec, rows: &[Row]) -> String {
+    ranking_csv_with(study, spec, rows, &shared_tendons(study), "")
+}
+
+/// [`ranking_csv`] with the tendons every ranked layout has given, and
+/// `note` (comment lines) after the header comments.
+pub fn ranking_csv_with(
+    study: &Study,
+    spec: &RankSpec,
+    rows: &[Row],
+    shared: &[String],
+    note: &str,
+) -> String {
     let net_axis = study
         .axes
         .iter()
         .find(|a| a.class == AxisClass::Network)
         .map(|a| a.name.clone())
         .unwrap_or_else(|| "network".into());
-    let shared = shared_tendons(study);
     let own = |n: &crate::model::AnyNetwork| -> String {
         n.tendon_names()
             .into_iter()
@@ -488,13 +578,23 @@ pub fn ranking_csv(study: &Study, spec: &RankSpec, rows: &[Row]) -> String {
     let metrics = metric_columns(spec.objective);
     let mut s = String::new();
     s.push_str(&format!(
-        "# taut ranking: best first by status (ok, slack, rank_deficient), then {} ({}), then the tie-breaks {} (columns in that order), then the cell index; metrics compared to {KEY_DIGITS} significant digits\n",
+        "# taut ranking: best first by status ({}), then {} ({}), then the tie-breaks {} (columns in that order), then the cell index; metrics compared to {KEY_DIGITS} significant digits\n",
+        if spec.interference == Interference::Mark { "ok, interferes, slack, rank_deficient" } else { "ok, slack, rank_deficient" },
         metrics[0],
         if spec.objective.maximise() { "larger first" } else { "smaller first" },
         tie_breaks(spec.objective).join(", "),
     ));
     s.push_str("# tie: the rank of the first row with the same status and objective; tie_size: how many rows share it\n");
     s.push_str(&format!("# {ALPHA_DEFINITION}\n"));
+    if spec.interference != Interference::Ignore {
+        s.push_str(&format!(
+            "# interference ({}): share of workspace points where a tendon passes within bar radius {} m + tendon radius {} m of a bar or another tendon (crossings in the plane for planar networks, layers apart); status interferes: otherwise ok{}\n",
+            spec.interference.name(),
+            spec.clearance.bar_radius,
+            spec.clearance.tendon_radius,
+            if spec.interference == Interference::Exclude { "; layouts that interfere are left out" } else { "" }
+        ));
+    }
     s.push_str("# feasible_fraction: share of workspace points with S∞ < 1 at the point's own τ; box_infeasible: points where some torque of the box leaves range G (no worst_case value, status rank_deficient)\n");
     if !shared.is_empty() {
         s.push_str(&format!(
@@ -502,6 +602,7 @@ pub fn ranking_csv(study: &Study, spec: &RankSpec, rows: &[Row]) -> String {
             shared.join("+")
         ));
     }
+    s.push_str(note);
     let mut head = vec![
         "rank".to_string(),
         "tie".into(),
@@ -515,6 +616,10 @@ pub fn ranking_csv(study: &Study, spec: &RankSpec, rows: &[Row]) -> String {
     head.push("status".into());
     head.extend(metrics.iter().map(|m| m.to_string()));
     head.extend(["points", "box_infeasible"].map(String::from));
+    let checked = spec.interference != Interference::Ignore;
+    if checked {
+        head.push("interference".into());
+    }
     s.push_str(&head.join(","));
     s.push('\n');
     for r in rows {
@@ -535,6 +640,9 @@ pub fn ranking_csv(study: &Study, spec: &RankSpec, rows: &[Row]) -> String {
         }
         f.push(r.points.to_string());
         f.push(r.infeasible.to_string());
+        if checked {
+            f.push(format!("{}", r.interference));
+        }
         s.push_str(&f.join(","));
         s.push('\n');
     }
@@ -545,13 +653,36 @@ pub fn ranking_csv(study: &Study, spec: &RankSpec, rows: &[Row]) -> String {
 /// top-k figure and the crossover map; prints the status counts.
 pub fn finish(study: &Study, spec: &RankSpec, dir: &Path, quiet: bool) -> Result<Ranking> {
     let ranking = write_ranking(study, spec, dir)?;
+    publish(study, spec, dir, ranking, quiet)
+}
+
+/// Records `ranking` in the manifest, reports it and draws its figures.
+fn publish(
+    study: &Study,
+    spec: &RankSpec,
+    dir: &Path,
+    ranking: Ranking,
+    quiet: bool,
+) -> Result<Ranking> {
     record_in_manifest(spec, dir, &ranking)?;
     let what = if spec.design.is_empty() {
         "layouts"
     } else {
         "layout/design cells"
     };
-    eprintln!("{}", ranking.summary(what));
+    match &ranking.search {
+        Some(st) => eprintln!(
+            "ranking: bounded search, the exact top {} of {} layouts: {} evaluated at every point, {:.4e} of {:.4e} layout × point evaluations ({:.2} %) in {:.2} s",
+            ranking.rows.len(),
+            st.layouts,
+            st.refined,
+            st.evaluations as f64,
+            st.exhaustive_evaluations as f64,
+            100.0 * st.evaluations as f64 / st.exhaustive_evaluations.max(1) as f64,
+            st.seconds
+        ),
+        None => eprintln!("{}", ranking.summary(what)),
+    }
     if ranking.rechecked_f64 > 0 {
         eprintln!(
             "ranking: {} layouts near the top {} re-checked in f64 on the CPU (GPU result)",
@@ -584,6 +715,42 @@ pub fn finish(study: &Study, spec: &RankSpec, dir: &Path, quiet: bool) -> Result
         }
     }
     Ok(ranking)
+}
+
+/// What a bounded search's run writes once its result study (the top
+/// layouts, [`search::window_text`]) is run into `dir`: `ranking.csv` with
+/// the search's exact rows, the manifest entry with its work, the figures.
+pub fn finish_bounded(
+    window: &Study,
+    dir: &Path,
+    found: &search::Found,
+    shared: &[String],
+    quiet: bool,
+) -> Result<Ranking> {
+    let spec = window.rank.as_ref().expect("the result study keeps [rank]");
+    let st = &found.stats;
+    let note = format!(
+        "# bounded search: the exact top {} of {} layouts of the exhaustive ranking (ranks, ties and values as it gives them); {} layouts evaluated at every one of {} workspace points, the others at {}\n",
+        found.rows.len(),
+        st.layouts,
+        st.refined,
+        st.workspace_points,
+        st.coarse_points
+    );
+    let file = dir.join("ranking.csv");
+    let text = ranking_csv_with(window, spec, &found.rows, shared, &note);
+    crate::util::write_atomic(&file, text.as_bytes()).map_err(|error| RankError::Write {
+        path: file.clone(),
+        error,
+    })?;
+    let ranking = Ranking {
+        rows: found.rows.clone(),
+        file,
+        rechecked_f64: 0,
+        search: Some(st.clone()),
+        shared_tendons: shared.to_vec(),
+    };
+    publish(window, spec, dir, ranking, quiet)
 }
 
 #[cfg(test)]

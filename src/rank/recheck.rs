@@ -26,7 +26,7 @@
 //! The count of re-checked layouts is returned and recorded in
 //! `manifest.json` (`ranking.rechecked_f64`).
 
-use super::{sort_rows, status_of, Row, Status};
+use super::{sort_rows, Row, Status};
 use crate::engine::cpu::CpuBackend;
 use crate::engine::{chunks, kept_axes, Agg, Backend, BackendError, Chunk, Odometer};
 use crate::study::rank::RankSpec;
@@ -116,25 +116,7 @@ pub fn recheck_f64(
             v(Metric::ALPHA),
             v(Metric::BOUND_LS),
         );
-        // the values reduction CSVs hold (run::finish::reduction_csv)
-        let max = |a: &Agg| if a.numeric > 0 { a.max } else { f64::NAN };
-        let min = |a: &Agg| if a.numeric > 0 { a.min } else { f64::NAN };
-        let mean = |a: &Agg| {
-            if a.numeric > 0 {
-                a.sum / a.numeric as f64
-            } else {
-                f64::NAN
-            }
-        };
-        r.alpha_min = min(&al);
-        r.worst_case_max = max(&w);
-        r.feasible_fraction = s.feasible as f64 / s.points.max(1) as f64;
-        r.s_inf_mean = mean(&s);
-        r.s_inf_max = max(&s);
-        r.bound_ls_max = max(&b);
-        r.points = w.points;
-        r.infeasible = w.points - w.numeric;
-        r.status = status_of(r.infeasible, r.worst_case_max, r.alpha_min);
+        super::fill_row(r, &s, &w, &al, &b);
     }
     sort_rows(rows, spec.objective);
     Ok(cells.len())

@@ -112,6 +112,10 @@ pub enum RunError {
     /// The study is larger than a run accepts.
     #[error(transparent)]
     Limits(#[from] LimitError),
+    /// A study whose layouts a bounded search streams (more than
+    /// `study::layouts::STREAM_ABOVE`): only the search evaluates it.
+    #[error("the study has {count} layouts, streamed by the bounded search (`[rank] search = \"bounded\"`): only `taut run` ranks it (it runs the study of the top layouts), nothing evaluates every layout")]
+    Streamed { count: u64 },
     /// `--shard K/N` with K outside `1..=N`.
     #[error("--shard {k}/{n}: K must be in 1..=N")]
     BadShard { k: u64, n: u64 },

@@ -309,6 +309,11 @@ pub fn run_study_cancellable(
     let cancelled = || cancel.is_some_and(|c| c.load(Ordering::Relaxed));
     let wall = Instant::now();
     check_limits(study, opts.max_points)?;
+    if study.streamed() {
+        return Err(RunError::Streamed {
+            count: study.layouts.as_ref().map_or(0, |l| l.count),
+        });
+    }
     if let Some((k, n)) = opts.shard {
         if n == 0 || k == 0 || k > n {
             return Err(RunError::BadShard { k, n });
@@ -344,10 +349,11 @@ pub fn run_study_cancellable(
             return Ok(done);
         }
     }
-    if let Some(src) = &study.source {
-        if let Ok(text) = std::fs::read(src) {
-            write_atomic(&opts.out.join("study.toml"), &text)?;
-        }
+    // The text the study was parsed from (not the file again, which may
+    // have changed since, or be another study: a bounded search's result
+    // is the study of its top layouts, `rank::search::window_text`).
+    if let (Some(_), Some(text)) = (&study.source, &study.text) {
+        write_atomic(&opts.out.join("study.toml"), text.as_bytes())?;
     }
     let jfile = restart_journal(&jpath, &plan, &status.good)?;
     // A run that will hold every chunk folds the reductions as chunks finish.

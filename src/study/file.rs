@@ -70,6 +70,19 @@ pub struct RankFile {
     pub map_metric: Option<String>,
     /// Where layout `a` beats layout `b` over two design axes.
     pub crossover: Option<CrossoverFile>,
+    /// `"bounded"` (the default where it applies: `[layouts]` without design
+    /// axes, objective `alpha`, `worst_case` or `max_s_inf`): the exact top
+    /// rows by branch and bound, without evaluating every layout everywhere;
+    /// `"exhaustive"`: every layout at every point, the whole ranking.
+    pub search: Option<String>,
+    /// Tendons passing through bars or crossing each other anywhere in the
+    /// workspace (`crate::model::interference`): `"ignore"` (default),
+    /// `"mark"` (status `interferes`, after `ok`) or `"exclude"` (not ranked).
+    pub interference: Option<String>,
+    /// Bar radius of the interference check (m, default 0).
+    pub bar_radius: Option<f64>,
+    /// Tendon radius of the interference check (m, default 0).
+    pub tendon_radius: Option<f64>,
 }
 
 #[derive(Debug, Deserialize, Serialize, Clone)]
@@ -120,6 +133,16 @@ pub struct AxisFile {
 pub enum BindFile {
     One(String),
     Many(Vec<BindTermFile>),
+}
+
+impl AxisFile {
+    /// The parameters its binding names, as written.
+    pub fn bind_terms(&self) -> Vec<&str> {
+        match &self.bind {
+            BindFile::One(s) => vec![s.as_str()],
+            BindFile::Many(v) => v.iter().map(|t| t.param.as_str()).collect(),
+        }
+    }
 }
 
 #[derive(Debug, Deserialize, Serialize, Clone)]

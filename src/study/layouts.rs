@@ -28,8 +28,11 @@ use crate::model::spatial::SpatialTendon;
 use crate::model::{AnyNetwork, Network, Tendon, TendonKind};
 use serde::{Deserialize, Serialize};
 
-/// Largest number of layouts one study may generate.
-pub const MAX_LAYOUTS: u64 = 1_000_000;
+/// Largest number of layouts an exhaustive ranking lists (each is a network
+/// in memory, a few KiB, and the 735 471 of `studies/codesign-arm-large.toml`
+/// listed took over 4.9 GB and minutes before a point was evaluated; larger
+/// spaces are the bounded search's, which streams them).
+pub const MAX_LAYOUTS: u64 = 200_000;
 
 #[derive(Debug, Deserialize, Serialize, Clone)]
 #[serde(deny_unknown_fields)]
@@ -55,6 +58,10 @@ pub struct CandidateFile {
     pub radii: Option<Vec<f64>>,
     #[serde(rename = "yield")]
     pub yield_force: Option<f64>,
+    /// Interference layer of a planar candidate (default 0,
+    /// `crate::model::interference`).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub layer: Option<u32>,
 }
 
 /// `C(k, m)` (saturating).
@@ -201,6 +208,7 @@ pub fn candidates(
             name,
             kind,
             yield_force: fy,
+            layer: c.layer.unwrap_or(0),
         };
         if let Some(k) = kept.iter().find(|o| same_tendon(o, &t) || o.name == t.name) {
             return Err(format!(
@@ -248,9 +256,185 @@ fn same_tendon(a: &Tendon, b: &Tendon) -> bool {
     }
 }
 
-/// The subsets of candidate indices the file asks for, in order: by size,
-/// then lexicographic.
-pub fn subsets(file: &LayoutsFile, cands: &[Tendon]) -> Result<Vec<Vec<usize>>, String> {
+/// Which candidate subsets a `[layouts]` table asks for.
+#[derive(Clone, Debug, PartialEq)]
+pub enum Subsets {
+    /// Every subset of each size, by size, then lexicographic.
+    Sizes(Vec<usize>),
+    /// The hand-picked `sets`, in the file's order (each in its own order).
+    Listed(Vec<Vec<usize>>),
+}
+
+/// Every layout a `[layouts]` table describes, without holding them: the
+/// base, the candidates and which subsets; layout `i` is made on demand
+/// ([`LayoutSpace::subset`], [`LayoutSpace::network`]) or streamed in order
+/// ([`LayoutSpace::iter_from`]), so a bounded search over 10⁷ layouts never
+/// lists them.
+#[derive(Clone, Debug)]
+pub struct LayoutSpace {
+    pub base: AnyNetwork,
+    pub candidates: Vec<Tendon>,
+    pub subsets: Subsets,
+    pub with_base_tendons: bool,
+    /// Number of layouts.
+    pub count: u64,
+}
+
+/// Above this many layouts a bounded search streams them: the study lists
+/// only the first, and only `taut run` takes it.
+pub const STREAM_ABOVE: u64 = 20_000;
+
+/// Largest number of layouts a bounded search streams.
+pub const MAX_SEARCH_LAYOUTS: u64 = 100_000_000;
+
+impl LayoutSpace {
+    /// The layouts `file` asks for on `base` with the checked candidates
+    /// `cands`; `limit` is the most layouts the caller will evaluate
+    /// ([`MAX_LAYOUTS`] listed, [`MAX_SEARCH_LAYOUTS`] streamed).
+    pub fn new(
+        base: AnyNetwork,
+        file: &LayoutsFile,
+        cands: Vec<Tendon>,
+        limit: u64,
+    ) -> Result<LayoutSpace, String> {
+        let subsets = plan(file, &cands, limit)?;
+        let k = cands.len() as u64;
+        let count = match &subsets {
+            Subsets::Sizes(sizes) => sizes
+                .iter()
+                .fold(0u64, |t, &m| t.saturating_add(binomial(k, m as u64))),
+            Subsets::Listed(sets) => sets.len() as u64,
+        };
+        Ok(LayoutSpace {
+            base,
+            candidates: cands,
+            subsets,
+            with_base_tendons: file.with_base_tendons,
+            count,
+        })
+    }
+
+    /// The candidate indices of layout `i` (`i < count`).
+    pub fn subset(&self, i: u64) -> Vec<usize> {
+        match &self.subsets {
+            Subsets::Listed(sets) => sets[i as usize].clone(),
+            Subsets::Sizes(sizes) => {
+                let k = self.candidates.len();
+                let mut r = i;
+                for &m in sizes {
+                    let c = binomial(k as u64, m as u64);
+                    if r < c {
+                        return unrank(k, m, r);
+                    }
+                    r -= c;
+                }
+                panic!("layout {i} of {}", self.count)
+            }
+        }
+    }
+
+    /// Layouts `start..` in order, each as its candidate indices.
+    pub fn iter_from(&self, start: u64) -> impl Iterator<Item = Vec<usize>> + '_ {
+        let k = self.candidates.len();
+        let mut next: Option<Vec<usize>> = (start < self.count).then(|| self.subset(start));
+        let mut i = start;
+        std::iter::from_fn(move || {
+            let cur = next.take()?;
+            i += 1;
+            if i < self.count {
+                next = Some(match &self.subsets {
+                    Subsets::Listed(sets) => sets[i as usize].clone(),
+                    // the next subset of the same size, else the first of the next size
+                    Subsets::Sizes(_) => {
+                        next_combination(k, &cur).unwrap_or_else(|| (0..cur.len() + 1).collect())
+                    }
+                });
+            }
+            Some(cur)
+        })
+    }
+
+    /// The network of layout `i`.
+    pub fn network(&self, i: u64) -> AnyNetwork {
+        self.network_of(&self.subset(i))
+    }
+
+    /// The network of the candidate subset `s`: the base's bars and nodes
+    /// with the chosen tendons (after the base's own with
+    /// `with_base_tendons`), named `c1+c2+…` (`BASE+c1+c2+…`).
+    pub fn network_of(&self, s: &[usize]) -> AnyNetwork {
+        layout_network(&self.base, self.with_base_tendons, &self.candidates, s)
+    }
+
+    /// The tendons every layout has, in the first layout's order (none for
+    /// fewer than two layouts): what `rank::shared_tendons` gives for the
+    /// listed networks.
+    pub fn shared_tendons(&self) -> Vec<String> {
+        if self.count < 2 {
+            return Vec::new();
+        }
+        let first = self.subset(0);
+        let in_all = |c: usize| match &self.subsets {
+            Subsets::Sizes(sizes) => sizes.iter().all(|&m| m == self.candidates.len()),
+            Subsets::Listed(sets) => sets.iter().all(|s| s.contains(&c)),
+        };
+        let mut v: Vec<String> = if self.with_base_tendons {
+            base_tendons(&self.base)
+                .into_iter()
+                .map(|t| t.name)
+                .collect()
+        } else {
+            Vec::new()
+        };
+        v.extend(
+            first
+                .into_iter()
+                .filter(|&c| in_all(c))
+                .map(|c| self.candidates[c].name.clone()),
+        );
+        v
+    }
+
+    /// The candidate names of layout subset `s`, as `sets` lists them.
+    pub fn names_of(&self, s: &[usize]) -> Vec<String> {
+        s.iter().map(|&i| self.candidates[i].name.clone()).collect()
+    }
+}
+
+/// Subset `r` (lexicographic) of the `m`-subsets of `0..k`.
+pub fn unrank(k: usize, m: usize, mut r: u64) -> Vec<usize> {
+    let mut out = Vec::with_capacity(m);
+    let mut c = 0;
+    for j in 0..m {
+        loop {
+            // subsets whose j-th element is c: choose the rest from c+1..k
+            let with_c = binomial((k - c - 1) as u64, (m - j - 1) as u64);
+            if r < with_c {
+                break;
+            }
+            r -= with_c;
+            c += 1;
+        }
+        out.push(c);
+        c += 1;
+    }
+    out
+}
+
+/// The `m`-subset after `c` in lexicographic order (`None` after the last).
+pub fn next_combination(k: usize, c: &[usize]) -> Option<Vec<usize>> {
+    let m = c.len();
+    let i = (0..m).rev().find(|&i| c[i] < k - m + i)?;
+    let mut n = c.to_vec();
+    n[i] += 1;
+    for j in i + 1..m {
+        n[j] = n[j - 1] + 1;
+    }
+    Some(n)
+}
+
+/// Which subsets the file asks for, checked; at most `limit` layouts.
+fn plan(file: &LayoutsFile, cands: &[Tendon], limit: u64) -> Result<Subsets, String> {
     let k = cands.len();
     let sizes: Vec<usize> = match (file.size, file.sizes, &file.sets) {
         (Some(m), None, None) => vec![m],
@@ -266,6 +450,7 @@ pub fn subsets(file: &LayoutsFile, cands: &[Tendon]) -> Result<Vec<Vec<usize>>, 
             }
             let names: Vec<String> = cands.iter().map(|c| c.name.clone()).collect();
             let mut out: Vec<Vec<usize>> = Vec::new();
+            let mut seen: std::collections::HashMap<Vec<usize>, usize> = Default::default();
             for (si, s) in sets.iter().enumerate() {
                 let mut idx = Vec::new();
                 for n in s {
@@ -283,23 +468,23 @@ pub fn subsets(file: &LayoutsFile, cands: &[Tendon]) -> Result<Vec<Vec<usize>>, 
                     }
                     idx.push(i);
                 }
-                if idx.is_empty() {
-                    return Err(format!("[layouts] sets[{si}] is empty"));
+                // the base alone: a layout only when it keeps its tendons
+                if idx.is_empty() && !file.with_base_tendons {
+                    return Err(format!(
+                        "[layouts] sets[{si}] is empty (the base alone is a layout with `with_base_tendons = true`)"
+                    ));
                 }
                 let mut sorted = idx.clone();
                 sorted.sort_unstable();
-                if let Some(j) = out.iter().position(|o| {
-                    let mut q = o.clone();
-                    q.sort_unstable();
-                    q == sorted
-                }) {
+                if let Some(j) = seen.get(&sorted) {
                     return Err(format!(
                         "[layouts] sets[{si}] repeats sets[{j}] (the same tendons)"
                     ));
                 }
+                seen.insert(sorted, si);
                 out.push(idx);
             }
-            return Ok(out);
+            return Ok(Subsets::Listed(out));
         }
         _ => {
             return Err(
@@ -324,12 +509,18 @@ pub fn subsets(file: &LayoutsFile, cands: &[Tendon]) -> Result<Vec<Vec<usize>>, 
         }
         total = total.saturating_add(binomial(k as u64, m as u64));
     }
-    if total > MAX_LAYOUTS {
-        return Err(format!(
-            "[layouts]: {total} layouts (more than {MAX_LAYOUTS}); use fewer candidates or sizes"
-        ));
+    if total > limit {
+        return Err(if limit < MAX_SEARCH_LAYOUTS {
+            format!(
+                "[layouts]: {total} layouts (more than {limit} listed for an exhaustive ranking); \
+                 use fewer candidates or sizes, or rank with the bounded search (`[rank] search = \"bounded\"`, \
+                 objectives alpha, worst_case, max_s_inf; up to {MAX_SEARCH_LAYOUTS} layouts)"
+            )
+        } else {
+            format!("[layouts]: {total} layouts (more than {limit}); use fewer candidates or sizes")
+        });
     }
-    Ok(sizes.iter().flat_map(|&m| combinations(k, m)).collect())
+    Ok(Subsets::Sizes(sizes))
 }
 
 /// The base's own tendons as candidates (3-D ones as straight tendons).
@@ -347,66 +538,71 @@ fn base_tendons(base: &AnyNetwork) -> Vec<Tendon> {
                     to: t.to,
                 },
                 yield_force: t.yield_force,
+                layer: 0,
             })
             .collect(),
     }
 }
 
-/// The networks of the layouts: the base's bars and nodes with the chosen
-/// tendons (after the base's own with `with_base_tendons`), named
-/// `c1+c2+…` (`BASE+c1+c2+…`).
-pub fn networks(
-    base: &AnyNetwork,
-    file: &LayoutsFile,
-    cands: &[Tendon],
-    sets: &[Vec<usize>],
-) -> Vec<AnyNetwork> {
-    sets.iter()
-        .map(|s| {
-            let chosen: Vec<Tendon> = s.iter().map(|&i| cands[i].clone()).collect();
-            let mut parts: Vec<&str> = chosen.iter().map(|t| t.name.as_str()).collect();
-            let mut tendons = Vec::new();
-            if file.with_base_tendons {
-                parts.insert(0, base.name());
-                tendons = base_tendons(base);
-            }
-            let name = parts.join("+");
-            tendons.extend(chosen.iter().cloned());
-            match base {
-                AnyNetwork::Planar(b) => AnyNetwork::Planar(Network {
-                    name,
-                    chains: b.chains.clone(),
-                    nodes: b.nodes.clone(),
-                    tendons,
-                }),
-                AnyNetwork::Spatial(b) => {
-                    let mut net = b.clone();
-                    net.name = name;
-                    net.tendons = tendons
-                        .into_iter()
-                        .map(|t| match t.kind {
-                            TendonKind::Straight { from, to } => SpatialTendon {
-                                name: t.name,
-                                from,
-                                to,
-                                yield_force: t.yield_force,
-                            },
-                            TendonKind::Pulley { .. } => {
-                                unreachable!("candidates() refuses pulleys on a 3-D base")
-                            }
-                        })
-                        .collect();
-                    AnyNetwork::Spatial(net)
-                }
-                AnyNetwork::Bodies(_) => unreachable!("candidates() refuses a multibody base"),
-            }
-        })
-        .collect()
+/// The network of one layout: `base`'s bars and nodes with the tendons
+/// `cands[s]` (after the base's own with `with_base`), named `c1+c2+…`
+/// (`BASE+c1+c2+…`).
+fn layout_network(base: &AnyNetwork, with_base: bool, cands: &[Tendon], s: &[usize]) -> AnyNetwork {
+    let chosen: Vec<Tendon> = s.iter().map(|&i| cands[i].clone()).collect();
+    let mut parts: Vec<&str> = chosen.iter().map(|t| t.name.as_str()).collect();
+    let mut tendons = Vec::new();
+    if with_base {
+        parts.insert(0, base.name());
+        tendons = base_tendons(base);
+    }
+    let name = parts.join("+");
+    tendons.extend(chosen.iter().cloned());
+    match base {
+        AnyNetwork::Planar(b) => AnyNetwork::Planar(Network {
+            name,
+            chains: b.chains.clone(),
+            nodes: b.nodes.clone(),
+            tendons,
+        }),
+        AnyNetwork::Spatial(b) => {
+            let mut net = b.clone();
+            net.name = name;
+            net.tendons = tendons
+                .into_iter()
+                .map(|t| match t.kind {
+                    TendonKind::Straight { from, to } => SpatialTendon {
+                        name: t.name,
+                        from,
+                        to,
+                        yield_force: t.yield_force,
+                    },
+                    TendonKind::Pulley { .. } => {
+                        unreachable!("candidates() refuses pulleys on a 3-D base")
+                    }
+                })
+                .collect();
+            AnyNetwork::Spatial(net)
+        }
+        AnyNetwork::Bodies(_) => unreachable!("candidates() refuses a multibody base"),
+    }
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn unrank_and_next_walk_the_combinations_in_order() {
+        for k in 1..9 {
+            for m in 1..=k {
+                let all = combinations(k, m);
+                for (r, c) in all.iter().enumerate() {
+                    assert_eq!(&unrank(k, m, r as u64), c, "{k} {m} {r}");
+                    assert_eq!(next_combination(k, c).as_ref(), all.get(r + 1));
+                }
+            }
+        }
+    }
 
     #[test]
     fn combinations_count_and_order() {

@@ -220,6 +220,14 @@ pub struct Study {
     pub plots: Vec<plot::PlotRequest>,
     /// `[rank]`: design metrics per layout/design and `ranking.csv`.
     pub rank: Option<rank::RankSpec>,
+    /// The layouts of `[layouts]`: `networks` lists them all, or, when a
+    /// bounded search streams more than [`layouts::STREAM_ABOVE`], the first
+    /// only ([`Study::streamed`]); [`Study::layout_window`] makes the study
+    /// of any of them.
+    pub layouts: Option<std::sync::Arc<layouts::LayoutSpace>>,
+    /// The text the study was parsed from (what `taut run` copies into the
+    /// result as `study.toml`).
+    pub text: Option<String>,
 }
 
 /// A study file that cannot be used, with a message saying why.
@@ -341,7 +349,8 @@ pub const MAX_AXIS_STEPS: u64 = 1 << 22;
 /// engine's u64 point indices).
 pub const MAX_GRID_POINTS: u64 = 1 << 48;
 
-fn sha256_hex(bytes: &[u8]) -> String {
+/// SHA-256 of `bytes` as lowercase hex (study and input hashes).
+pub fn sha256_hex(bytes: &[u8]) -> String {
     use sha2::Digest;
     sha2::Sha256::digest(bytes)
         .iter()
@@ -394,7 +403,44 @@ pub fn default_chunk_points(total: u64) -> u64 {
     (total / 64).next_power_of_two().clamp(1 << 12, 1 << 20)
 }
 
+/// The serde shape of study text, its numbers guarded.
+fn parse_file(src: &str, shown: &str) -> Result<StudyFile, StudyError> {
+    prelude::parse(src).map_err(|e| match e {
+        prelude::PreludeError::Number(source) => StudyError::NumberOutOfRange {
+            path: shown.to_string(),
+            source,
+        },
+        prelude::PreludeError::Toml(e) => StudyError::Invalid {
+            path: shown.to_string(),
+            message: e.to_string(),
+        },
+    })
+}
+
 impl Study {
+    /// [`Study::load`] with `[rank] search` set to `search` (`taut run
+    /// --search`). The study's text becomes the file with that setting
+    /// (re-serialised, so without its comments): what the result keeps as
+    /// `study.toml` is what ran.
+    pub fn load_with_search(path: &Path, search: rank::Search) -> Result<Study, StudyError> {
+        let shown = path.display().to_string();
+        let src = prelude::read(path).map_err(|source| StudyError::Io {
+            path: shown.clone(),
+            source,
+        })?;
+        let mut file = parse_file(&src, &shown)?;
+        let Some(r) = file.rank.as_mut() else {
+            return Err(StudyError::invalid(
+                &shown,
+                "--search: the study has no [rank] table",
+            ));
+        };
+        r.search = Some(search.name().into());
+        let text =
+            toml::to_string(&file).map_err(|e| StudyError::invalid(&shown, e.to_string()))?;
+        Study::parse(&text, Some(path))
+    }
+
     /// Reads and validates a study file.
     pub fn load(path: &Path) -> Result<Study, StudyError> {
         let src = prelude::read(path).map_err(|source| StudyError::Io {
@@ -409,18 +455,10 @@ impl Study {
         let shown = path
             .map(|p| p.display().to_string())
             .unwrap_or_else(|| "<inline>".into());
-        let file: StudyFile = prelude::parse(src).map_err(|e| match e {
-            prelude::PreludeError::Number(source) => StudyError::NumberOutOfRange {
-                path: shown.clone(),
-                source,
-            },
-            prelude::PreludeError::Toml(e) => StudyError::Invalid {
-                path: shown.clone(),
-                message: e.to_string(),
-            },
-        })?;
+        let file = parse_file(src, &shown)?;
         let mut study = Study::from_file(file, path).map_err(|e| e.with_path(&shown))?;
         study.hash = sha256_hex(src.as_bytes());
+        study.text = Some(src.to_string());
         Ok(study)
     }
 
@@ -437,6 +475,7 @@ impl Study {
             layout_bind,
             inputs,
             n,
+            layouts,
         } = networks::networks(&file, base_dir, shown)?;
         let (mut metrics, fields) = metrics::metrics_and_fields(&file, shown)?;
         let dtype = metrics::dtype(&file, shown)?;
@@ -475,7 +514,15 @@ impl Study {
         }
         point::check_box_vertices(&networks, &metrics, torque_box.as_ref())
             .map_err(|e| StudyError::invalid(shown, e))?;
-        let chunk_points = metrics::chunk_points(&file, &axes, shown)?;
+        let mut chunk_points = metrics::chunk_points(&file, &axes, shown)?;
+        if let (Some(space), None) = (&layouts, file.chunk_points) {
+            // A streamed layout axis lists one layout: the chunks are those
+            // of the whole space (what a bounded search's exact values fold).
+            if space.count as usize > networks.len() {
+                let per_layout: u64 = axes[1..].iter().map(|a| a.len() as u64).product();
+                chunk_points = default_chunk_points(space.count.saturating_mul(per_layout));
+            }
+        }
         let plots = plot::requests(&file.plot, shown)?;
         let gravity = point::gravity(&file, &networks, shown)?;
         Ok(Study {
@@ -498,7 +545,58 @@ impl Study {
             gravity,
             plots,
             rank,
+            layouts: layouts.map(std::sync::Arc::new),
+            text: None,
         })
+    }
+
+    /// Whether the layout axis lists only part of the layouts (a bounded
+    /// search streams them; only `taut run` takes such a study).
+    pub fn streamed(&self) -> bool {
+        self.layouts
+            .as_ref()
+            .is_some_and(|s| s.count as usize > self.networks.len())
+    }
+
+    /// The study of the layouts `idx` (indices into [`Study::layouts`], in
+    /// that order) in place of its layout axis: the same workspace axes,
+    /// terms, metrics and chunk size. Only for studies whose axes bind
+    /// every layout alike (workspace and torque axes; checked).
+    pub fn layout_window(&self, idx: &[u64]) -> Study {
+        let space = self.layouts.as_ref().expect("a [layouts] study");
+        assert_eq!(self.axes[0].class, AxisClass::Network, "layout axis first");
+        assert!(
+            self.terms.windows(2).all(|w| w[0] == w[1]),
+            "a layout window needs terms shared by every layout"
+        );
+        let v: Vec<f64> = (0..idx.len()).map(|i| i as f64).collect();
+        let mut axes = self.axes.clone();
+        axes[0].values = v.clone();
+        axes[0].internal = v;
+        // Field by field, so the (possibly many) listed networks are not cloned.
+        Study {
+            title: self.title.clone(),
+            source: self.source.clone(),
+            hash: self.hash.clone(),
+            inputs: self.inputs.clone(),
+            networks: idx.iter().map(|&i| space.network(i)).collect(),
+            n: self.n,
+            axes,
+            terms: vec![self.terms[0].clone(); idx.len()],
+            metrics: self.metrics.clone(),
+            fields: self.fields.clone(),
+            reductions: self.reductions.clone(),
+            dtype: self.dtype,
+            chunk_points: self.chunk_points,
+            q0: self.q0.clone(),
+            tau0: self.tau0.clone(),
+            torque_box: self.torque_box.clone(),
+            gravity: self.gravity.clone(),
+            plots: self.plots.clone(),
+            rank: self.rank.clone(),
+            layouts: self.layouts.clone(),
+            text: self.text.clone(),
+        }
     }
 
     /// Total number of grid points.

@@ -19,6 +19,9 @@ pub(super) struct Networks {
     pub inputs: Vec<InputFile>,
     /// Number of generalized coordinates, shared by every network.
     pub n: usize,
+    /// Every layout of `[layouts]` (of which `networks` lists all, or the
+    /// first when a bounded search streams them).
+    pub layouts: Option<layouts::LayoutSpace>,
 }
 
 /// Resolves the networks of `file` (files relative to `base_dir`), applies
@@ -29,8 +32,9 @@ pub(super) fn networks(
     shown: &str,
 ) -> Result<Networks, StudyError> {
     let mut inputs = Vec::new();
+    let mut layout_space = None;
     let (specs, networks, layout_bind) = if let Some(lay) = &file.layouts {
-        from_layouts(file, lay, base_dir, shown, &mut inputs)?
+        from_layouts(file, lay, base_dir, shown, &mut inputs, &mut layout_space)?
     } else {
         let (specs, networks) = from_list(file, base_dir, shown, &mut inputs)?;
         (specs, networks, None)
@@ -53,6 +57,7 @@ pub(super) fn networks(
         layout_bind,
         inputs,
         n,
+        layouts: layout_space,
     })
 }
 
@@ -105,6 +110,7 @@ fn from_layouts(
     base_dir: Option<&Path>,
     shown: &str,
     inputs: &mut Vec<InputFile>,
+    layout_space: &mut Option<layouts::LayoutSpace>,
 ) -> Result<Listed, StudyError> {
     let bad = |message: String| StudyError::invalid(shown, message);
     if file.network.is_some() || file.networks.is_some() {
@@ -132,8 +138,25 @@ fn from_layouts(
             .unwrap_or(crate::model::file::DEFAULT_YIELD),
     };
     let cands = layouts::candidates(&base, lay, default_yield).map_err(bad)?;
-    let sets = layouts::subsets(lay, &cands).map_err(bad)?;
-    let nets = layouts::networks(&base, lay, &cands, &sets);
+    let bounded = super::rank::bounded_requested(file);
+    let limit = if bounded {
+        layouts::MAX_SEARCH_LAYOUTS
+    } else {
+        layouts::MAX_LAYOUTS
+    };
+    let space = layouts::LayoutSpace::new(base.clone(), lay, cands, limit).map_err(bad)?;
+    // A bounded search over many layouts streams them: the study lists
+    // only the first (its layout axis is a window, see `Study::layouts`).
+    let listed = if bounded && space.count > layouts::STREAM_ABOVE {
+        1
+    } else {
+        space.count
+    };
+    let nets: Vec<AnyNetwork> = space
+        .iter_from(0)
+        .take(listed as usize)
+        .map(|s| space.network_of(&s))
+        .collect();
     for net in &nets {
         net.validate()
             .map_err(|e| bad(format!("layout `{}`: {e}", net.name())))?;
@@ -141,8 +164,8 @@ fn from_layouts(
     let specs: Vec<String> = nets.iter().map(|n| n.name().to_string()).collect();
     let bind = format!(
         "{} layouts of {} candidate tendons on `{}`{}",
-        nets.len(),
-        cands.len(),
+        space.count,
+        space.candidates.len(),
         base.name(),
         if lay.with_base_tendons {
             " (with its own tendons)"
@@ -150,6 +173,7 @@ fn from_layouts(
             ""
         }
     );
+    *layout_space = Some(space);
     Ok((specs, nets, Some(bind)))
 }
 

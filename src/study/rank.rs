@@ -70,6 +70,83 @@ impl Objective {
     pub fn maximise(self) -> bool {
         matches!(self, Objective::Alpha | Objective::FeasibleFraction)
     }
+
+    /// An extreme over the workspace (min or max of a metric), so the value
+    /// on any subset of the workspace bounds it: what a bounded search needs.
+    pub fn is_extreme(self) -> bool {
+        matches!(
+            self,
+            Objective::Alpha | Objective::WorstCase | Objective::MaxSInf
+        )
+    }
+}
+
+/// What the ranking does with layouts whose tendons pass through a bar or
+/// cross another tendon somewhere in the workspace
+/// (`crate::model::interference`).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Interference {
+    /// Not checked.
+    Ignore,
+    /// Checked: such a layout has the status `interferes` (after `ok`, before
+    /// `slack`) and `ranking.csv` the workspace fraction where it occurs.
+    Mark,
+    /// Checked: such a layout is not ranked.
+    Exclude,
+}
+
+impl Interference {
+    pub fn name(self) -> &'static str {
+        match self {
+            Interference::Ignore => "ignore",
+            Interference::Mark => "mark",
+            Interference::Exclude => "exclude",
+        }
+    }
+}
+
+/// How the ranking finds its rows.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Search {
+    /// Every cell at every workspace point: the whole ranking.
+    Exhaustive,
+    /// Branch and bound over layouts and workspace points: exactly the top
+    /// rows of the exhaustive ranking (`crate::rank::search`).
+    Bounded,
+}
+
+impl Search {
+    pub fn name(self) -> &'static str {
+        match self {
+            Search::Exhaustive => "exhaustive",
+            Search::Bounded => "bounded",
+        }
+    }
+}
+
+/// Whether `file` asks for a bounded search (explicitly, or by default:
+/// `[layouts]` with an extreme objective), before its axes are read; a
+/// bounded request the axes then rule out is an error of
+/// [`RankSpec::from_file`], so the two agree.
+pub fn bounded_requested(file: &super::file::StudyFile) -> bool {
+    let Some(r) = &file.rank else { return false };
+    let extreme = Objective::parse(r.objective.as_deref().unwrap_or("alpha"))
+        .is_ok_and(Objective::is_extreme);
+    match r.search.as_deref() {
+        Some("bounded") => true,
+        Some(_) => false,
+        None => file.layouts.is_some() && extreme && !has_design_axes(file),
+    }
+}
+
+/// Whether an axis of the file binds something other than `q`, `tau` or
+/// `turn_z` (a design axis), read from the bindings as written.
+fn has_design_axes(file: &super::file::StudyFile) -> bool {
+    file.axes.iter().any(|a| {
+        a.bind_terms()
+            .iter()
+            .any(|t| !(t.starts_with("q.") || t.starts_with("tau.") || t.starts_with("turn_z.")))
+    })
 }
 
 /// Where layout `a` beats layout `b` over two design axes.
@@ -96,6 +173,10 @@ pub struct RankSpec {
     pub workspace: Vec<usize>,
     /// Kept parameter axes (user order), beside the network axis.
     pub design: Vec<usize>,
+    pub search: Search,
+    pub interference: Interference,
+    /// The radii of the interference check.
+    pub clearance: crate::model::interference::Clearance,
 }
 
 /// The metrics and ops the ranking reads.
@@ -246,7 +327,69 @@ impl RankSpec {
                 }),
             }
         }
+        let layouts = axes
+            .first()
+            .is_some_and(|a| a.class == AxisClass::Network && a.name == "layout");
+        let bounded_ok = if !layouts {
+            Err("it ranks `[layouts]` (not `networks`)")
+        } else if !objective.is_extreme() {
+            Err("its objective is not an extreme over the workspace (a subset of the workspace bounds only alpha, worst_case and max_s_inf)")
+        } else if !design.is_empty() {
+            Err("the study has design axes (the bounded search ranks layouts alone)")
+        } else if crossover.is_some() {
+            Err("it draws a crossover")
+        } else {
+            Ok(())
+        };
+        let search = match f.search.as_deref() {
+            Some("exhaustive") => Search::Exhaustive,
+            Some("bounded") => match bounded_ok {
+                Ok(()) => Search::Bounded,
+                Err(why) => {
+                    return Err(format!(
+                        "[rank] search = \"bounded\" cannot serve this study: {why}; use search = \"exhaustive\""
+                    ))
+                }
+            },
+            Some(other) => {
+                return Err(format!(
+                    "[rank] search: unknown `{other}` (searches: bounded, exhaustive)"
+                ))
+            }
+            None if bounded_ok.is_ok() => Search::Bounded,
+            None => Search::Exhaustive,
+        };
+        let interference = match f.interference.as_deref() {
+            None | Some("ignore") => Interference::Ignore,
+            Some("mark") => Interference::Mark,
+            Some("exclude") => Interference::Exclude,
+            Some(other) => {
+                return Err(format!(
+                    "[rank] interference: unknown `{other}` (ignore, mark, exclude)"
+                ))
+            }
+        };
+        if interference != Interference::Ignore && (!layouts || !design.is_empty()) {
+            return Err(format!(
+                "[rank] interference = \"{}\" checks `[layouts]` rankings without design axes (the configurations every layout shares)",
+                interference.name()
+            ));
+        }
+        let radius = |v: Option<f64>, what: &str| -> Result<f64, String> {
+            match v {
+                None => Ok(0.0),
+                Some(r) if r.is_finite() && r >= 0.0 => Ok(r),
+                Some(r) => Err(format!("[rank] {what} = {r}: give a length ≥ 0 (m)")),
+            }
+        };
+        let clearance = crate::model::interference::Clearance {
+            bar_radius: radius(f.bar_radius, "bar_radius")?,
+            tendon_radius: radius(f.tendon_radius, "tendon_radius")?,
+        };
         Ok(RankSpec {
+            interference,
+            clearance,
+            search,
             objective,
             top: f.top.unwrap_or(4),
             figure: rel_file(f.figure.as_deref().unwrap_or("ranking-top.png"), "figure")?,

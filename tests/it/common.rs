@@ -38,6 +38,7 @@ pub fn random_network(rg: &mut ChaCha8Rng, n: usize, m: usize, pulleys: f64) -> 
                 name: format!("c{c}"),
                 base: [c as f64 * 0.8, 0.0],
                 bars,
+                layer: 0,
             });
         }
         for k in 0..3 {
@@ -71,6 +72,7 @@ pub fn random_network(rg: &mut ChaCha8Rng, n: usize, m: usize, pulleys: f64) -> 
                     name: format!("t{j}"),
                     kind,
                     yield_force: rg.gen_range(50.0..150.0),
+                    layer: 0,
                 }
             })
             .collect();

@@ -22,6 +22,7 @@ mod oracle;
 mod plot;
 mod python;
 mod ranges;
+mod search;
 mod slurm;
 mod small;
 mod spatial;

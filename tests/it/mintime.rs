@@ -38,6 +38,7 @@ fn three_bar(r: f64, fy: f64) -> Network {
                         .collect(),
                 },
                 yield_force: fy,
+                layer: 0,
             })
         })
         .collect();
@@ -51,6 +52,7 @@ fn three_bar(r: f64, fy: f64) -> Network {
                 bar("b2", 0.4, 0.8),
                 bar("b3", 0.3, 0.5),
             ],
+            layer: 0,
         }],
         nodes: vec![],
         tendons,

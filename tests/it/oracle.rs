@@ -24,6 +24,9 @@ const STUDIES: &[&str] = &[
     "plant2-twist",
 ];
 
+/// The studies with `[layouts]` and `[rank]`.
+pub const LAYOUTS: &[&str] = &["codesign-two-link-layouts", "plant2-tendon-sets"];
+
 /// The f32 values of a `.npy` file as their bits, ordered so that adjacent
 /// floats differ by 1 (the ulp distance is then a subtraction).
 fn ordered_bits(bytes: &[u8]) -> (Vec<usize>, Vec<Option<i64>>) {
@@ -116,6 +119,13 @@ fn every_shipped_study_gives_the_oracle_values() {
                     .unwrap(),
             ])
             .args(["--out", out.to_str().unwrap(), "--backend", "cpu", "-q"])
+            // the whole ranking (the layout studies default to the bounded
+            // search, whose top rows tests/it/search.rs compares with it)
+            .args(if LAYOUTS.contains(name) {
+                &["--search", "exhaustive"][..]
+            } else {
+                &[]
+            })
             .output()
             .unwrap();
         assert!(

@@ -330,6 +330,7 @@ fn column_cache_gives_coupling_into_bits() {
                 mass: 1.0,
                 inertia: 0.1,
             }],
+            layer: 0,
         }],
         nodes: vec![
             Node {
@@ -357,6 +358,7 @@ fn column_cache_gives_coupling_into_bits() {
                 name: format!("t{j}"),
                 kind: TendonKind::Straight { from, to },
                 yield_force: 100.0,
+                layer: 0,
             })
             .collect(),
     };
