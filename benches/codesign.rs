@@ -6,6 +6,12 @@
 //! The GPU ranking re-checks its near-ties in f64 (`rank::recheck`); the
 //! bench prints how many layouts that took, how long, and whether the top K
 //! (K = max(top, 10)) of both backends agree in order and values.
+//!
+//! First, in the same process, the default bounded search
+//! (`rank::search`, CPU) end to end (search, the run of the top layouts,
+//! `ranking.csv`) against the exhaustive CPU ranking as the baseline: the
+//! ratio of the two wall times, the layout × point evaluations of each, and
+//! whether the bounded top K equals the exhaustive top K to the bit.
 
 use std::time::Instant;
 use taut::engine::cpu::CpuBackend;
@@ -41,6 +47,29 @@ fn main() {
     }
     let mut tops = Vec::new();
     let k = taut::rank::recheck::recheck_k(study.rank.as_ref().unwrap());
+    let opts_in = |dir: &std::path::Path| RunOptions {
+        out: dir.to_path_buf(),
+        shard: None,
+        resume: false,
+        quiet: true,
+        max_points: u64::MAX,
+        threads: Some(threads),
+    };
+    let bounded_dir = tempfile::tempdir().unwrap();
+    let t = Instant::now();
+    let cpu = CpuBackend { threads };
+    let (_, _, found) =
+        taut::rank::search::run_bounded(&study, &cpu, &opts_in(bounded_dir.path())).unwrap();
+    let bounded_s = t.elapsed().as_secs_f64();
+    let st = &found.stats;
+    println!(
+        "{:40} total {bounded_s:8.2} s  {:.3e} of {:.3e} layout × point evaluations ({:.2} %), {} layouts evaluated at every point",
+        "bounded search (cpu, exact top K)",
+        st.evaluations as f64,
+        st.exhaustive_evaluations as f64,
+        100.0 * st.evaluations as f64 / st.exhaustive_evaluations as f64,
+        st.refined
+    );
     for b in &backends {
         let dir = tempfile::tempdir().unwrap();
         let opts = RunOptions {
@@ -73,6 +102,20 @@ fn main() {
             "", r.rechecked_f64
         );
         tops.push(r.rows[..k.min(r.rows.len())].to_vec());
+        if tops.len() == 1 {
+            let same = found.rows.len() == tops[0].len()
+                && found.rows.iter().zip(&tops[0]).all(|(b, e)| {
+                    let mut b = b.clone();
+                    b.network = e.network; // a position in the result study
+                    b == *e
+                });
+            println!(
+                "{:40} exhaustive / bounded wall time = {:.1}×; bounded top {k} = exhaustive top {k}: {}",
+                "",
+                wall / bounded_s,
+                if same { "yes" } else { "NO" }
+            );
+        }
     }
     let names = |rows: &[taut::rank::Row]| {
         rows.iter()
