@@ -308,4 +308,8 @@ pub struct SearchStats {
     /// Layout × point evaluations of the exhaustive ranking.
     pub exhaustive_evaluations: u64,
     pub seconds: f64,
+    /// Where the coarse pass ran (`cpu`, `gpu`); the exact values are the
+    /// CPU engine's.
+    #[serde(default)]
+    pub coarse_backend: String,
 }

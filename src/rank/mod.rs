@@ -672,7 +672,8 @@ fn publish(
     };
     match &ranking.search {
         Some(st) => eprintln!(
-            "ranking: bounded search, the exact top {} of {} layouts: {} evaluated at every point, {:.4e} of {:.4e} layout × point evaluations ({:.2} %) in {:.2} s",
+            "ranking: bounded search (coarse pass on the {}), the exact top {} of {} layouts: {} evaluated at every point, {:.4e} of {:.4e} layout × point evaluations ({:.2} %) in {:.2} s",
+            st.coarse_backend,
             ranking.rows.len(),
             st.layouts,
             st.refined,

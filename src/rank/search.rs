@@ -94,7 +94,10 @@ pub fn run_bounded(
         return Err(SearchError::Sharded);
     }
     let spec = study.rank.as_ref().expect("a [rank] study");
-    let found = search(study, spec, opts.quiet)?;
+    // The coarse pass runs on the GPU when the run does (the exact values
+    // on the CPU engine).
+    let on = (backend.name() == "gpu").then_some(backend);
+    let found = search_on(study, spec, on, opts.quiet)?;
     let text = window_text(study, &found)?;
     let window = Study::parse(&text, study.source.as_deref())?;
     let s = crate::run::run_study(&window, backend, opts)?;
@@ -180,12 +183,26 @@ fn bound_reductions(objective: Objective, workspace: &[usize]) -> Vec<Reduction>
 
 /// The optimistic key from the subset's aggregates (`[worst_case, alpha,
 /// s_inf?]`, see [`bound_reductions`]).
-fn optimistic(layout: u64, a: &[Agg], objective: Objective) -> Bound {
+///
+/// `f32`: the aggregates came from the f32 GPU kernel, each value within
+/// `F32_VALUE_RTOL`·max(1, |x|) of the f64 one (what `tests/it/gpu.rs`
+/// asserts), so every value is moved by twice that (the tolerance is taken
+/// at the f32 value, not the f64 one) towards better: `slack`
+/// only where α*_min is below 0 by more than it, the objective made better
+/// by it. Rank deficiency is decided on the host in f64 on both backends.
+fn optimistic(layout: u64, a: &[Agg], objective: Objective, f32: bool) -> Bound {
     let (w, al) = (&a[0], &a[1]);
+    let tol = |x: f64| {
+        if f32 {
+            2.0 * super::recheck::F32_VALUE_RTOL * x.abs().max(1.0)
+        } else {
+            0.0
+        }
+    };
     // Each rule holds on the whole workspace if it holds on a subset.
     let status = if w.numeric < w.points {
         Status::RankDeficient
-    } else if al.numeric > 0 && !(al.min > 0.0) {
+    } else if al.numeric > 0 && !(al.min + tol(al.min) > 0.0) {
         Status::Slack
     } else {
         Status::Ok
@@ -201,10 +218,15 @@ fn optimistic(layout: u64, a: &[Agg], objective: Objective) -> Bound {
         Objective::MaxSInf => (a[2].numeric > 0).then_some(a[2].max),
         _ => unreachable!("RankSpec allows bounded searches for extremes only"),
     };
+    let objective = match value {
+        Some(v) if objective.maximise() => v + tol(v),
+        Some(v) => v - tol(v),
+        None => best,
+    };
     Bound {
         layout,
         status,
-        objective: value.unwrap_or(best),
+        objective,
     }
 }
 
@@ -272,12 +294,25 @@ fn window(study: &Study, layouts: &[u64]) -> Result<Study, SearchError> {
 
 /// Evaluates every chunk of `w` (in parallel) and folds each reduction's
 /// partials per cell in chunk order.
-fn fold_chunks(w: &Study, pieces: &[Chunk], cells: usize) -> Result<Vec<Vec<Agg>>, BackendError> {
+/// `on`: a backend that parallelises a chunk itself (the GPU), given the
+/// chunks one by one; `None`: the CPU engine, a chunk per rayon task.
+fn fold_chunks(
+    w: &Study,
+    pieces: &[Chunk],
+    cells: usize,
+    on: Option<&dyn Backend>,
+) -> Result<Vec<Vec<Agg>>, BackendError> {
     let cpu = CpuBackend { threads: 1 };
-    let parts: Vec<Vec<Vec<Agg>>> = pieces
-        .par_iter()
-        .map(|c| cpu.eval_chunk(w, *c).map(|r| r.reductions))
-        .collect::<Result<_, _>>()?;
+    let parts: Vec<Vec<Vec<Agg>>> = match on {
+        None => pieces
+            .par_iter()
+            .map(|c| cpu.eval_chunk(w, *c).map(|r| r.reductions))
+            .collect::<Result<_, _>>()?,
+        Some(b) => pieces
+            .iter()
+            .map(|c| b.eval_chunk(w, *c).map(|r| r.reductions))
+            .collect::<Result<_, _>>()?,
+    };
     let mut out: Vec<Vec<Agg>> = (0..cells)
         .map(|c| vec![Agg::new(c as u64); w.reductions.len()])
         .collect();
@@ -297,6 +332,10 @@ struct Checks<'a> {
     spec: &'a RankSpec,
     coarse: Vec<Vec<f64>>,
     all: Vec<Vec<f64>>,
+    /// The backend of the coarse pass (`None`: the CPU engine); a device
+    /// failure there sets it to `None` and says why in `fell_back`.
+    coarse_on: std::sync::Mutex<Option<&'a dyn Backend>>,
+    fell_back: std::sync::Mutex<Option<String>>,
 }
 
 /// Optimistic bounds of `layouts` from the coarse study `coarse`; with
@@ -306,12 +345,26 @@ fn bounds(coarse: &Study, layouts: &[u64], checks: &Checks) -> Result<Vec<Bound>
     let objective = checks.spec.objective;
     let mut w = window(coarse, layouts)?;
     let per: u64 = w.axes[1..].iter().map(|a| a.len() as u64).product();
-    // about four chunks per thread, whole layouts each
-    let per_chunk = (layouts.len() as u64)
-        .div_ceil(4 * rayon::current_num_threads() as u64)
-        .max(1);
+    let on = *checks.coarse_on.lock().expect("not poisoned");
+    // about four chunks per thread (one per block on the GPU), whole layouts each
+    let per_chunk = match on {
+        None => (layouts.len() as u64)
+            .div_ceil(4 * rayon::current_num_threads() as u64)
+            .max(1),
+        Some(_) => layouts.len().max(1) as u64,
+    };
     w.chunk_points = per * per_chunk;
-    let aggs = fold_chunks(&w, &chunks(&w), layouts.len())?;
+    let (aggs, f32) = match fold_chunks(&w, &chunks(&w), layouts.len(), on) {
+        Ok(a) => (a, on.is_some()),
+        // The GPU cannot take it (e.g. host tables too costly): the CPU
+        // engine does this and every later block, as a run falls back.
+        Err(BackendError::Device(why)) if on.is_some() => {
+            *checks.coarse_on.lock().expect("not poisoned") = None;
+            *checks.fell_back.lock().expect("not poisoned") = Some(why);
+            return bounds(coarse, layouts, checks);
+        }
+        Err(e) => return Err(e.into()),
+    };
     let mode = checks.spec.interference;
     let c = &checks.spec.clearance;
     let out: Vec<Option<Bound>> = layouts
@@ -319,7 +372,7 @@ fn bounds(coarse: &Study, layouts: &[u64], checks: &Checks) -> Result<Vec<Bound>
         .zip(&aggs)
         .zip(&w.networks)
         .map(|((&l, a), net)| {
-            let mut b = optimistic(l, a, objective);
+            let mut b = optimistic(l, a, objective, f32);
             if mode != Interference::Ignore && super::interference::any(net, &checks.coarse, c) {
                 if mode == Interference::Exclude {
                     return None;
@@ -364,7 +417,7 @@ fn exact_rows(study: &Study, checks: &Checks, layouts: &[u64]) -> Result<Vec<Row
             a = b;
         }
     }
-    let aggs = fold_chunks(&w, &pieces, layouts.len())?;
+    let aggs = fold_chunks(&w, &pieces, layouts.len(), None)?;
     let rows: Vec<Row> = layouts
         .par_iter()
         .zip(&aggs)
@@ -480,6 +533,18 @@ impl Progress {
 /// least 10) of the exhaustive ranking of `study`, by branch and bound; the
 /// layouts stream from `study.layouts`.
 pub fn search(study: &Study, spec: &RankSpec, quiet: bool) -> Result<Found, SearchError> {
+    search_on(study, spec, None, quiet)
+}
+
+/// [`search`] with its coarse pass on `coarse_on` (the f32 GPU kernel: its
+/// bounds are widened by the kernel's tolerance, see [`optimistic`]); the
+/// exact values are the CPU engine's either way.
+pub fn search_on(
+    study: &Study,
+    spec: &RankSpec,
+    coarse_on: Option<&dyn Backend>,
+    quiet: bool,
+) -> Result<Found, SearchError> {
     let start = Instant::now();
     let space = study
         .layouts
@@ -500,6 +565,8 @@ pub fn search(study: &Study, spec: &RankSpec, quiet: bool) -> Result<Found, Sear
         } else {
             super::interference::workspace_configs(&study.layout_window(&[0]))
         },
+        coarse_on: std::sync::Mutex::new(coarse_on),
+        fell_back: std::sync::Mutex::new(None),
     };
     let coarse_per: u64 = coarse.axes[1..].iter().map(|a| a.len() as u64).product();
     let mut best = Best {
@@ -534,6 +601,7 @@ pub fn search(study: &Study, spec: &RankSpec, quiet: bool) -> Result<Found, Sear
         progress.report(done, space.count, refined, &best, false);
     }
     progress.report(done, space.count, refined, &best, true);
+    let fell_back = checks.fell_back.lock().expect("not poisoned").clone();
     let mut rows = best.rows;
     rows.truncate(k);
     let mut layouts: Vec<u64> = rows.iter().map(|r| r.cell as u64).collect();
@@ -552,6 +620,11 @@ pub fn search(study: &Study, spec: &RankSpec, quiet: bool) -> Result<Found, Sear
             evaluations: space.count * coarse_per + refined * per,
             exhaustive_evaluations: space.count * per,
             seconds: start.elapsed().as_secs_f64(),
+            coarse_backend: match (coarse_on, fell_back.as_ref()) {
+                (_, Some(why)) => format!("cpu (the GPU refused: {why})"),
+                (Some(b), None) => b.name().into(),
+                (None, None) => "cpu".into(),
+            },
         },
     })
 }

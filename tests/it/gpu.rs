@@ -10,7 +10,7 @@ use taut::model::*;
 use taut::saturation::Prepared;
 use taut::study::Study;
 
-fn gpu() -> Option<GpuBackend> {
+pub fn gpu() -> Option<GpuBackend> {
     match GpuBackend::open() {
         Ok(g) => Some(g),
         Err(e) if std::env::var("TAUT_REQUIRE_GPU").as_deref() == Ok("1") => {

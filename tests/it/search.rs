@@ -495,3 +495,33 @@ fn a_streamed_layout_space_is_taken_by_the_search_only() {
     .to_string();
     assert!(e.contains("bounded search"), "{e}");
 }
+
+#[test]
+fn the_coarse_pass_on_the_gpu_gives_the_same_top_rows() {
+    // lavapipe on CI (TAUT_REQUIRE_GPU=1 makes its absence a failure)
+    let Some(g) = super::gpu::gpu() else { return };
+    for name in super::oracle::LAYOUTS {
+        let study = Study::load(&root().join(format!("studies/{name}.toml"))).unwrap();
+        let spec = study.rank.as_ref().unwrap();
+        let cpu = search(&study, spec, true).unwrap();
+        let on_gpu = taut::rank::search::search_on(&study, spec, Some(&g), true).unwrap();
+        // Plant 2's dual-facet tables are refused by the GPU backend: the
+        // coarse pass falls back to the CPU engine and says why
+        if *name == "plant2-tendon-sets" {
+            assert!(
+                on_gpu
+                    .stats
+                    .coarse_backend
+                    .starts_with("cpu (the GPU refused"),
+                "{}",
+                on_gpu.stats.coarse_backend
+            );
+        } else {
+            assert_eq!(on_gpu.stats.coarse_backend, "gpu");
+        }
+        let p = |rows: &[Row]| rows.iter().map(published).collect::<Vec<_>>();
+        // the f32 bounds are widened (others may be evaluated exactly), but
+        // the rows are the CPU engine's exact ones
+        assert_eq!(p(&on_gpu.rows), p(&cpu.rows), "{name}");
+    }
+}
