@@ -203,6 +203,12 @@ pub fn candidates(
             ));
         }
         crate::model::check_name("tendon", &name).map_err(|e| format!("{at}: {e}"))?;
+        if c.layer.is_some() && base.planar().is_none() {
+            return Err(format!(
+                "{at}: `layer` separates tendons in the plane; `{}` is 3-D, where the interference check measures distances (`[rank] bar_radius`, `tendon_radius`)",
+                base.name()
+            ));
+        }
         let fy = c.yield_force.unwrap_or(default_yield);
         let t = Tendon {
             name,

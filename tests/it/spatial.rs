@@ -599,6 +599,9 @@ fn layouts_refuse_pulleys_on_3d_bases_and_repeats_of_kept_tendons() {
     assert!(e.contains("repeats the base's tendon `vert1_1`"), "{e}");
     let e = err("size = 0\ncandidates = [{ from = \"p121\", to = \"p221\" }]\n");
     assert!(e.contains("with_base_tendons"), "{e}");
+    // layers separate tendons in the plane only
+    let e = err("size = 1\ncandidates = [{ from = \"p121\", to = \"p221\", layer = 1 }]\n");
+    assert!(e.contains("`layer` separates tendons in the plane"), "{e}");
 }
 
 #[test]
