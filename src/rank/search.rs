@@ -330,8 +330,8 @@ fn fold_chunks(
 /// coarse configurations and at every workspace configuration.
 struct Checks<'a> {
     spec: &'a RankSpec,
-    coarse: Vec<Vec<f64>>,
-    all: Vec<Vec<f64>>,
+    coarse: super::interference::Configs,
+    all: super::interference::Configs,
     /// The backend of the coarse pass (`None`: the CPU engine); a device
     /// failure there sets it to `None` and says why in `fell_back`.
     coarse_on: std::sync::Mutex<Option<&'a dyn Backend>>,
@@ -556,12 +556,12 @@ pub fn search_on(
     let checks = Checks {
         spec,
         coarse: if spec.interference == Interference::Ignore {
-            Vec::new()
+            Default::default()
         } else {
             super::interference::workspace_configs(&coarse)
         },
         all: if spec.interference == Interference::Ignore {
-            Vec::new()
+            Default::default()
         } else {
             super::interference::workspace_configs(&study.layout_window(&[0]))
         },
