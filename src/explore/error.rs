@@ -53,6 +53,10 @@ pub enum ExploreError {
     BadSize(String),
     #[error("drawing failed: {0}")]
     Draw(String),
+    /// An `edit` the network cannot take (an unknown parameter or node, a
+    /// parameter an axis drives, an edited network that is not valid).
+    #[error("edit: {0}")]
+    BadEdit(String),
     /// Not the request's fault (the study text no longer parses, an
     /// evaluation thread panicked).
     #[error("internal error: {0}")]

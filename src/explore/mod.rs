@@ -12,8 +12,10 @@
 //! - [`Explorer::export_toml`]: the view as a study `taut run` turns into
 //!   the same map (and its figure).
 
+pub mod edit;
 mod error;
 pub mod point;
+pub mod scene;
 #[cfg(feature = "server")]
 pub mod server;
 pub mod view;
@@ -26,6 +28,9 @@ use crate::study::{AxisClass, Study, StudyError};
 use serde::Serialize;
 use std::path::{Path, PathBuf};
 use std::time::Instant;
+
+/// The file name an exported edited view gives its network.
+pub const EDITED_NETWORK: &str = "explore-network.toml";
 
 pub struct Explorer {
     pub study: Study,
@@ -73,6 +78,15 @@ pub struct Description {
     pub max_points: u64,
     pub max_side: usize,
     pub dtype: &'static str,
+    /// The network's parameters no axis drives: the page's sliders.
+    pub parameters: Vec<edit::ParamInfo>,
+    /// The first network's nodes and tendons (tendons toggled, added between nodes).
+    pub nodes: Vec<String>,
+    pub tendons: Vec<String>,
+    /// Whether the study has gravity (mass and centre of mass matter).
+    pub gravity: bool,
+    /// 2 or 3: the drawing's space.
+    pub space: usize,
 }
 
 /// A study for a bare network: its first two coordinates over a full turn
@@ -85,17 +99,17 @@ pub fn network_study(spec: &str) -> Result<String, StudyError> {
             path: spec.to_string(),
             source,
         })?;
-    if net.planar().is_none() {
+    if matches!(net, crate::model::AnyNetwork::Bodies(_)) {
         return Err(StudyError::Invalid {
             path: spec.to_string(),
-            message: "a 3-D network needs a study naming its axes (e.g. studies/plant2-twist.toml)"
+            message: "a multibody model needs a study naming its axes (e.g. studies/point-xz-workspace.toml)"
                 .into(),
         });
     }
-    use crate::study::file::{AxisFile, BindFile, StudyFile};
-    let axis = |name: String, bind: String, lo: f64, hi: f64, steps: i64, unit: &str| AxisFile {
+    use crate::study::file::{AxisFile, BindFile, BindTermFile, StudyFile};
+    let axis = |name: String, bind: BindFile, lo: f64, hi: f64, steps: i64, unit: &str| AxisFile {
         name,
-        bind: BindFile::One(bind),
+        bind,
         range: Some(vec![lo, hi]),
         steps: Some(steps),
         values: None,
@@ -103,29 +117,83 @@ pub fn network_study(spec: &str) -> Result<String, StudyError> {
         transform: None,
         label: None,
     };
-    // Every angle over a full turn centred on the network's own
-    // configuration, so the middle of each axis (the default view) is it.
+    let one = |s: String| BindFile::One(s);
+    // Every coordinate around the network's own configuration, so the
+    // middle of each axis (the default view) is it: an angle over `turn`
+    // degrees, a length over ±¼ of the network's size.
     let q0 = net.default_q();
-    let angle = |k: usize, steps: i64| {
-        let c = q0.get(k).copied().unwrap_or(0.0).to_degrees();
-        let c = (c * 1e6).round() / 1e6;
-        axis(
-            format!("q{k}"),
-            format!("q.{k}"),
-            c - 180.0,
-            c + 180.0,
-            steps,
-            "deg",
-        )
+    let size = net.size();
+    let coordinate = |k: usize, turn: f64, steps: i64| {
+        let c = q0.get(k).copied().unwrap_or(0.0);
+        let b = one(format!("q.{k}"));
+        if net.coordinate_kind(k) == crate::model::units::Kind::Length {
+            let c = (c * 1e9).round() / 1e9;
+            let h = (0.25 * size).max(1e-3);
+            axis(format!("q{k}"), b, c - h, c + h, steps, "m")
+        } else {
+            let c = (c.to_degrees() * 1e6).round() / 1e6;
+            axis(format!("q{k}"), b, c - turn / 2.0, c + turn / 2.0, steps, "deg")
+        }
     };
     let torque = |k: usize, h: f64, steps: i64| {
-        axis(format!("tau{k}"), format!("tau.{k}"), -h, h, steps, "Nm")
+        let unit = if net.force_kind(k) == crate::model::units::Kind::Force { "N" } else { "Nm" };
+        axis(format!("tau{k}"), one(format!("tau.{k}")), -h, h, steps, unit)
     };
+    let free: Vec<(String, usize)> = net
+        .spatial()
+        .map(|sn| {
+            let offs = sn.offsets();
+            sn.bars
+                .iter()
+                .enumerate()
+                .filter(|(_, b)| matches!(b.mount, crate::model::spatial::Mount::Free))
+                .map(|(b, bar)| (bar.name.clone(), offs[b] + 2))
+                .collect()
+        })
+        .unwrap_or_default();
     let axes = if net.n() == 1 {
-        vec![angle(0, 181), torque(0, 20.0, 161)]
+        vec![coordinate(0, 360.0, 181), torque(0, 20.0, 161)]
+    } else if !free.is_empty() {
+        // A 3-D network with free bars (a tensegrity stage, e.g. Plant 2):
+        // the free bars twisted together about the vertical, against a
+        // vertical load on each; every coordinate a slider.
+        let many = |f: &dyn Fn(&(String, usize)) -> String| {
+            BindFile::Many(
+                free.iter()
+                    .map(|b| BindTermFile {
+                        param: f(b),
+                        factor: 1.0,
+                        optional: false,
+                    })
+                    .collect(),
+            )
+        };
+        let fy = net.yields().into_iter().fold(0.0, f64::max);
+        let mut a = vec![
+            axis("twist".into(), many(&|b| format!("turn_z.{}", b.0)), -30.0, 30.0, 61, "deg"),
+            axis("load".into(), many(&|b| format!("tau.{}", b.1)), -0.4 * fy, 0.4 * fy, 81, "N"),
+        ];
+        // Three values each (the home value in the middle, to the bit),
+        // so the grid of 21 coordinates stays countable; a slider moves
+        // between them continuously.
+        a.extend((0..net.n()).map(|k| {
+            let mut c = coordinate(k, 60.0, 3);
+            let r = c.range.take().expect("a range");
+            c.steps = None;
+            let home = q0[k];
+            let mid = if net.coordinate_kind(k) == crate::model::units::Kind::Length {
+                home
+            } else {
+                home.to_degrees()
+            };
+            c.values = Some(vec![r[0], mid, r[1]]);
+            c
+        }));
+        a
     } else {
-        let mut a = vec![angle(0, 121), angle(1, 121)];
-        a.extend((2..net.n()).map(|k| angle(k, 25)));
+        let turn = if net.planar().is_some() { 360.0 } else { 90.0 };
+        let mut a = vec![coordinate(0, turn, 121), coordinate(1, turn, 121)];
+        a.extend((2..net.n()).map(|k| coordinate(k, turn, 25)));
         a.extend((0..net.n()).map(|k| torque(k, 10.0, 21)));
         a
     };
@@ -248,6 +316,19 @@ impl Explorer {
                 crate::study::Dtype::F32 => "f32",
                 crate::study::Dtype::F64 => "f64",
             },
+            parameters: edit::parameters(s),
+            nodes: s.networks[0]
+                .node_names()
+                .into_iter()
+                .map(String::from)
+                .collect(),
+            tendons: s.networks[0]
+                .tendon_names()
+                .into_iter()
+                .map(String::from)
+                .collect(),
+            gravity: s.gravity.is_some(),
+            space: s.networks[0].space_dim(),
         }
     }
 
@@ -277,6 +358,7 @@ impl Explorer {
             s,
             [Some((xi, req.nx)), Some((yi, req.ny))],
             &req.at,
+            &req.edit,
             &self.limits,
         )?;
         Ok((sl, metric))
@@ -301,6 +383,22 @@ impl Explorer {
             ms,
         );
         Ok(view::Map { head, values })
+    }
+
+    /// The view's network with the request's edit applied (and no axis
+    /// parameter), as a network TOML file: the file an exported edited
+    /// view names ([`EDITED_NETWORK`]).
+    pub fn export_network(&self, req: &MapRequest) -> Result<String, ExploreError> {
+        let (sl, _) = self.map_slice(req)?;
+        let net = match sl.study.networks.as_slice() {
+            [one] => one,
+            _ => {
+                return Err(ExploreError::BadEdit(
+                    "the map's network axis shows several networks: hold it to export one".into(),
+                ))
+            }
+        };
+        crate::model::file::any_to_toml(net).map_err(|e| ExploreError::Draw(e.to_string()))
     }
 
     pub fn point(&self, req: &point::PointRequest) -> Result<point::PointInfo, ExploreError> {
@@ -340,7 +438,19 @@ impl Explorer {
             doc.insert("network".into(), absolute(&v));
         }
         let mut fix = toml::Table::new();
-        if let (Some(i), Some(list)) = (sl.network, doc.get("networks").cloned()) {
+        let edited = !req.edit.is_empty();
+        if edited {
+            // The edited network is its own file (`/api/network`), saved
+            // beside the study.
+            if doc.contains_key("layouts") || (doc.contains_key("networks") && sl.network.is_none()) {
+                return Err(ExploreError::BadEdit(
+                    "an edited view exports one network: hold the network axis (not on the map), and export a layout study's network with `network TOML`".into(),
+                ));
+            }
+            doc.remove("networks");
+            doc.remove("yield");
+            doc.insert("network".into(), EDITED_NETWORK.into());
+        } else if let (Some(i), Some(list)) = (sl.network, doc.get("networks").cloned()) {
             // A held network: the study of that one network.
             if let Some(one) = list.as_array().and_then(|a| a.get(i)) {
                 doc.remove("networks");
@@ -421,8 +531,13 @@ impl Explorer {
             toml::Value::Array(vec![toml::Value::Table(plot)]),
         );
         let body = toml::to_string(&doc).map_err(|e| ExploreError::Internal(e.to_string()))?;
+        let beside = if edited {
+            format!("\n# The network is the edited one: save `network TOML` as {EDITED_NETWORK} beside this file.")
+        } else {
+            String::new()
+        };
         Ok(format!(
-            "# Exported by `taut explore` from {}: `taut run THIS.toml --out DIR` writes\n# the map as DIR/{}.npy (and the figure DIR/explore.png).\n{body}",
+            "# Exported by `taut explore` from {}: `taut run THIS.toml --out DIR` writes\n# the map as DIR/{}.npy (and the figure DIR/explore.png).{beside}\n{body}",
             // Quoted as a TOML string: a newline in the path stays inside the comment.
             self.source.as_ref().map_or("a network".to_string(), |d| {
                 crate::util::toml_string(&d.display().to_string())

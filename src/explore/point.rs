@@ -26,9 +26,13 @@ pub struct PointRequest {
     /// default: the torque components the study sweeps, else 0 and 1.
     #[serde(default)]
     pub plane: Option<[usize; 2]>,
-    /// Width and height of the drawing (px).
+    /// Width and height of the `taut draw` picture in `svg` (px); none
+    /// drawn without it.
     #[serde(default)]
     pub draw: Option<[u32; 2]>,
+    /// The network edited, as in a map request.
+    #[serde(default)]
+    pub edit: super::edit::Edit,
 }
 
 /// The admissible torque set at a point: `{G t : 0 ≤ t ≤ f_y}` — for
@@ -71,8 +75,12 @@ pub struct PointInfo {
     /// Why there is no value (the point is infeasible), if so.
     pub infeasible: Option<String>,
     pub tendons: Vec<String>,
-    /// The network drawn at this configuration (SVG).
+    /// The network drawn at this configuration as `taut draw` does (SVG,
+    /// when the request gives `draw`).
     pub svg: String,
+    /// The network at this configuration as data, with its drag handles
+    /// (what the page draws; `None` for a multibody network).
+    pub scene: Option<super::scene::Scene>,
     pub admissible: Option<Admissible>,
 }
 
@@ -82,7 +90,8 @@ pub fn point(
     limits: &Limits,
 ) -> Result<PointInfo, ExploreError> {
     super::view::check_at(&req.at, study.axes.len())?;
-    let sl = slice(study, [None, None], &req.at, limits)?;
+    req.edit.check()?;
+    let sl = slice(study, [None, None], &req.at, &req.edit, limits)?;
     let s = &sl.study;
     let user: Vec<usize> = (0..s.axes.len()).collect();
     let od = Odometer::new(&s.axes, &user, 0);
@@ -113,6 +122,7 @@ pub fn point(
                 infeasible: Some(why.to_string()),
                 tendons,
                 svg: String::new(),
+                scene: None,
                 admissible: None,
             })
         }
@@ -124,18 +134,25 @@ pub fn point(
         .coupling(&q)
         .map_err(Infeasible::from)
         .and_then(|g| saturation::evaluate_range(&g, &f_min, &fy, &tau));
-    let size = req.draw.unwrap_or([420, 360]);
-    crate::plot::check_size(size[0], size[1]).map_err(|e| ExploreError::BadSize(e.to_string()))?;
-    // multibody networks are not drawn (the page shows the numbers alone)
-    let svg = match &net {
-        crate::model::AnyNetwork::Bodies(_) => String::new(),
-        _ => draw_svg(&net, &q, &tau, size)?,
+    // The `taut draw` picture only when asked for (the page draws the
+    // scene); multibody networks are not drawn.
+    let svg = match (&net, req.draw) {
+        (crate::model::AnyNetwork::Bodies(_), _) | (_, None) => String::new(),
+        (_, Some(size)) => {
+            crate::plot::check_size(size[0], size[1])
+                .map_err(|e| ExploreError::BadSize(e.to_string()))?;
+            draw_svg(&net, &q, &tau, size)?
+        }
     };
     let admissible = match &eval {
         Ok(e) => Some(admissible(study, s, &e.g, (&f_min, &fy), &tau, req.plane)?),
         Err(_) => None,
     };
     let network_toml = crate::model::file::any_to_toml(&net).unwrap_or_default();
+    let settable = super::edit::parameters(s);
+    let settable: Vec<&str> = settable.iter().map(|p| p.path.as_str()).collect();
+    let t_inf = eval.as_ref().ok().map(|e| e.t_inf.as_slice());
+    let scene = super::scene::scene(&net, &q, t_inf, &settable);
     let (e, why) = match eval {
         Ok(e) => (Some(e), None),
         Err(w) => (None, Some(w.to_string())),
@@ -157,6 +174,7 @@ pub fn point(
         infeasible: why,
         tendons,
         svg,
+        scene,
         admissible,
     })
 }

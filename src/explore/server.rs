@@ -9,6 +9,7 @@
 //!                        f64 LE, row-major: y rows of x values; NaN = infeasible)
 //! POST /api/point        PointRequest → PointInfo (JSON)
 //! POST /api/export       MapRequest → the view as a study TOML
+//! POST /api/network      MapRequest → the view's (edited) network as a network TOML
 //! ```
 //!
 //! Every request must carry the token printed with the URL (`?token=` or
@@ -143,10 +144,11 @@ pub fn router(state: Arc<AppState>) -> Router {
         .route("/api/map", post(map))
         .route("/api/point", post(point))
         .route("/api/export", post(export))
+        .route("/api/network", post(network))
         .fallback(|| async {
             text(
                 404,
-                "no such page; the explorer serves / and /api/{study,map,point,export}",
+                "no such page; the explorer serves / and /api/{study,map,point,export,network}",
             )
         })
         .layer(axum::middleware::from_fn_with_state(
@@ -264,6 +266,23 @@ async fn export(State(st): State<Arc<AppState>>, Json(req): Json<MapRequest>) ->
                 (
                     header::CONTENT_DISPOSITION,
                     "attachment; filename=\"explore-view.toml\"",
+                ),
+            ],
+            t,
+        )
+            .into_response(),
+        Err(e) => e.into_response(),
+    }
+}
+
+async fn network(State(st): State<Arc<AppState>>, Json(req): Json<MapRequest>) -> Response {
+    match st.explorer.export_network(&req) {
+        Ok(t) => (
+            [
+                (header::CONTENT_TYPE, "application/toml; charset=utf-8"),
+                (
+                    header::CONTENT_DISPOSITION,
+                    "attachment; filename=\"explore-network.toml\"",
                 ),
             ],
             t,

@@ -43,6 +43,9 @@ pub struct MapRequest {
     /// for saturations, none otherwise).
     #[serde(default)]
     pub levels: Option<Vec<f64>>,
+    /// The network edited ([`super::edit`]): parameters, tendons out and in.
+    #[serde(default)]
+    pub edit: super::edit::Edit,
     /// Which panel of the page asks (stale requests are dropped per panel).
     #[serde(default)]
     pub panel: u32,
@@ -91,6 +94,7 @@ impl MapRequest {
             MAX_LEVELS,
         )?;
         cap("panel", self.panel as usize, MAX_PANELS as usize - 1)?;
+        self.edit.check()?;
         check_at(&self.at, axes)
     }
 }
@@ -173,11 +177,12 @@ fn resample(values: &[f64], n: usize) -> Vec<f64> {
 }
 
 /// The study cut to the view: `map` axes `(index, resolution)` swept, the
-/// others held where `at` says.
+/// others held where `at` says, its networks edited by `edit`.
 pub fn slice(
     study: &Study,
     map: [Option<(usize, Option<usize>)>; 2],
     at: &BTreeMap<String, At>,
+    edit: &super::edit::Edit,
     limits: &Limits,
 ) -> Result<Slice, ExploreError> {
     for name in at.keys() {
@@ -280,6 +285,7 @@ pub fn slice(
     s.reductions.clear();
     s.plots.clear();
     s.rank = None;
+    super::edit::apply(&mut s, edit)?;
     Ok(Slice {
         study: s,
         x: map[0].map(|m| m.0),

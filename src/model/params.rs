@@ -323,6 +323,63 @@ impl Param {
         }
     }
 
+    /// The parameter's value in `net` (one it was resolved against): what
+    /// [`Param::apply_any`] of that value leaves unchanged. `yield` is the
+    /// largest tendon yield; `tendon.NAME.radius` the magnitude of its first
+    /// non-zero pulley radius.
+    pub fn value_any(self, net: &AnyNetwork) -> f64 {
+        let along = |a: &Along| match a {
+            Along::Metres(v) | Along::Fraction(v) => *v,
+        };
+        let largest = |v: Vec<f64>| v.into_iter().fold(0.0, f64::max);
+        match (self, net) {
+            (Param::AllYields, n) => largest(n.yields()),
+            (Param::TendonYield(j), n) => n.yields()[j],
+            (p, AnyNetwork::Planar(n)) => match p {
+                Param::BarLength(c, b) => n.chains[c].bars[b].length,
+                Param::BarCom(c, b) => n.chains[c].bars[b].com,
+                Param::BarMass(c, b) => n.chains[c].bars[b].mass,
+                Param::NodeX(i) => match &n.nodes[i].at {
+                    NodeAt::Base { x, .. } => *x,
+                    NodeAt::Bar { along: a, .. } => along(a),
+                },
+                Param::NodeY(i) => match &n.nodes[i].at {
+                    NodeAt::Base { y, .. } => *y,
+                    NodeAt::Bar { across, .. } => *across,
+                },
+                Param::ChainX(c) => n.chains[c].base[0],
+                Param::ChainY(c) => n.chains[c].base[1],
+                Param::TendonRadius(j) => match &n.tendons[j].kind {
+                    TendonKind::Pulley { radii, .. } => radii
+                        .iter()
+                        .find(|r| **r != 0.0)
+                        .map_or(0.0, |r| r.abs()),
+                    TendonKind::Straight { .. } => 0.0,
+                },
+                Param::TendonRadiusAt(j, k) => match &n.tendons[j].kind {
+                    TendonKind::Pulley { radii, .. } => radii[k],
+                    TendonKind::Straight { .. } => 0.0,
+                },
+                other => unreachable!("{other:?} is not a planar parameter"),
+            },
+            (p, AnyNetwork::Spatial(n)) => match p {
+                Param::Bar3Length(b) => n.bars[b].length,
+                Param::Bar3Com(b) => n.bars[b].com,
+                Param::Bar3Mass(b) => n.bars[b].mass,
+                Param::Pivot(b, c) => match &n.bars[b].mount {
+                    Mount::Pinned { pivot } => pivot[c],
+                    Mount::Free => 0.0,
+                },
+                Param::Node3(i, c) => match &n.nodes[i].at {
+                    SpatialNodeAt::Base(p) => p[c],
+                    SpatialNodeAt::Bar { along: a, .. } => along(a),
+                },
+                other => unreachable!("{other:?} is not a 3-D parameter"),
+            },
+            (other, AnyNetwork::Bodies(_)) => unreachable!("{other:?} is not a multibody parameter"),
+        }
+    }
+
     /// What the parameter's value is in `net` (a node on a bar given by
     /// `along_fraction` has a plain number as its `x`).
     pub fn kind(self, net: &AnyNetwork) -> Kind {
