@@ -174,12 +174,10 @@ pub fn apply(study: &mut Study, edit: &Edit) -> Result<(), ExploreError> {
                 if let Some(j) = tendon_of(&t.target) {
                     match new_index[j] {
                         Some(to) => t.target = retarget(t.target, to),
-                        None => {
-                            return Err(bad(format!(
-                                "tendon `{}` is driven by an axis of the study and cannot be taken out",
-                                names[j]
-                            )))
-                        }
+                        None => return Err(bad(format!(
+                            "tendon `{}` is driven by an axis of the study and cannot be taken out",
+                            names[j]
+                        ))),
                     }
                 }
             }
@@ -191,7 +189,13 @@ pub fn apply(study: &mut Study, edit: &Edit) -> Result<(), ExploreError> {
         net.validate()
             .map_err(|e| bad(format!("the edited network `{}`: {e}", net.name())))?;
     }
-    if let Some((path, _)) = edit.params.iter().zip(&found).find(|(_, f)| !**f).map(|(p, _)| p) {
+    if let Some((path, _)) = edit
+        .params
+        .iter()
+        .zip(&found)
+        .find(|(_, f)| !**f)
+        .map(|(p, _)| p)
+    {
         let net = &study.networks[0];
         let names = Param::all_names_any(net);
         let near = crate::util::nearest(path, names.iter().map(String::as_str));
@@ -236,14 +240,23 @@ fn add_tendon(net: &mut AnyNetwork, a: &str, b: &str) -> Result<(), ExploreError
     };
     let (from, to) = (node(a)?, node(b)?);
     if from == to {
-        return Err(bad(format!("a tendon needs two different nodes (both `{a}`)")));
+        return Err(bad(format!(
+            "a tendon needs two different nodes (both `{a}`)"
+        )));
     }
     let name = format!("{a}-{b}");
     if net.tendon_names().contains(&name.as_str()) {
-        return Err(bad(format!("network `{}` already has a tendon `{name}`", net.name())));
+        return Err(bad(format!(
+            "network `{}` already has a tendon `{name}`",
+            net.name()
+        )));
     }
     let fy = net.yields().into_iter().fold(0.0, f64::max);
-    let fy = if fy > 0.0 { fy } else { crate::model::builtin::FY };
+    let fy = if fy > 0.0 {
+        fy
+    } else {
+        crate::model::builtin::FY
+    };
     match net {
         AnyNetwork::Planar(n) => n.tendons.push(crate::model::Tendon {
             name,
@@ -298,7 +311,14 @@ fn range(p: Param, v: f64, kind: Kind, size: f64) -> (f64, f64) {
         return (v - h, v + h);
     }
     if v == 0.0 {
-        return (0.0, if kind == Kind::Plain { 1.0 } else { 0.25 * size.max(1e-3) });
+        return (
+            0.0,
+            if kind == Kind::Plain {
+                1.0
+            } else {
+                0.25 * size.max(1e-3)
+            },
+        );
     }
     let h = 0.5 * v.abs();
     (v - h, v + h)

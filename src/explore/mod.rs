@@ -132,12 +132,30 @@ pub fn network_study(spec: &str) -> Result<String, StudyError> {
             axis(format!("q{k}"), b, c - h, c + h, steps, "m")
         } else {
             let c = (c.to_degrees() * 1e6).round() / 1e6;
-            axis(format!("q{k}"), b, c - turn / 2.0, c + turn / 2.0, steps, "deg")
+            axis(
+                format!("q{k}"),
+                b,
+                c - turn / 2.0,
+                c + turn / 2.0,
+                steps,
+                "deg",
+            )
         }
     };
     let torque = |k: usize, h: f64, steps: i64| {
-        let unit = if net.force_kind(k) == crate::model::units::Kind::Force { "N" } else { "Nm" };
-        axis(format!("tau{k}"), one(format!("tau.{k}")), -h, h, steps, unit)
+        let unit = if net.force_kind(k) == crate::model::units::Kind::Force {
+            "N"
+        } else {
+            "Nm"
+        };
+        axis(
+            format!("tau{k}"),
+            one(format!("tau.{k}")),
+            -h,
+            h,
+            steps,
+            unit,
+        )
     };
     let free: Vec<(String, usize)> = net
         .spatial()
@@ -170,8 +188,22 @@ pub fn network_study(spec: &str) -> Result<String, StudyError> {
         };
         let fy = net.yields().into_iter().fold(0.0, f64::max);
         let mut a = vec![
-            axis("twist".into(), many(&|b| format!("turn_z.{}", b.0)), -30.0, 30.0, 61, "deg"),
-            axis("load".into(), many(&|b| format!("tau.{}", b.1)), -0.4 * fy, 0.4 * fy, 81, "N"),
+            axis(
+                "twist".into(),
+                many(&|b| format!("turn_z.{}", b.0)),
+                -30.0,
+                30.0,
+                61,
+                "deg",
+            ),
+            axis(
+                "load".into(),
+                many(&|b| format!("tau.{}", b.1)),
+                -0.4 * fy,
+                0.4 * fy,
+                81,
+                "N",
+            ),
         ];
         // Three values each (the home value in the middle, to the bit),
         // so the grid of 21 coordinates stays countable; a slider moves
@@ -442,7 +474,8 @@ impl Explorer {
         if edited {
             // The edited network is its own file (`/api/network`), saved
             // beside the study.
-            if doc.contains_key("layouts") || (doc.contains_key("networks") && sl.network.is_none()) {
+            if doc.contains_key("layouts") || (doc.contains_key("networks") && sl.network.is_none())
+            {
                 return Err(ExploreError::BadEdit(
                     "an edited view exports one network: hold the network axis (not on the map), and export a layout study's network with `network TOML`".into(),
                 ));

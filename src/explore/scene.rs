@@ -161,7 +161,10 @@ pub fn scene(net: &AnyNetwork, q: &[f64], t: Option<&[f64]>, settable: &[&str]) 
                         ends: [xyz(chains[c][k]), xyz(chains[c][k + 1])],
                     });
                 }
-                let paths = [format!("chain.{}.x", ch.name), format!("chain.{}.y", ch.name)];
+                let paths = [
+                    format!("chain.{}.x", ch.name),
+                    format!("chain.{}.y", ch.name),
+                ];
                 let name = format!("base of {}", ch.name);
                 out.handles
                     .extend(handle(net, q, Grip::ChainBase(c), &name, &paths, settable));

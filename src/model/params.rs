@@ -350,10 +350,9 @@ impl Param {
                 Param::ChainX(c) => n.chains[c].base[0],
                 Param::ChainY(c) => n.chains[c].base[1],
                 Param::TendonRadius(j) => match &n.tendons[j].kind {
-                    TendonKind::Pulley { radii, .. } => radii
-                        .iter()
-                        .find(|r| **r != 0.0)
-                        .map_or(0.0, |r| r.abs()),
+                    TendonKind::Pulley { radii, .. } => {
+                        radii.iter().find(|r| **r != 0.0).map_or(0.0, |r| r.abs())
+                    }
                     TendonKind::Straight { .. } => 0.0,
                 },
                 Param::TendonRadiusAt(j, k) => match &n.tendons[j].kind {
@@ -376,7 +375,9 @@ impl Param {
                 },
                 other => unreachable!("{other:?} is not a 3-D parameter"),
             },
-            (other, AnyNetwork::Bodies(_)) => unreachable!("{other:?} is not a multibody parameter"),
+            (other, AnyNetwork::Bodies(_)) => {
+                unreachable!("{other:?} is not a multibody parameter")
+            }
         }
     }
 

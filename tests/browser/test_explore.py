@@ -72,17 +72,39 @@ def browser():
         b.close()
 
 
+class Explore:
+    """`taut explore TARGET` on a free port; stopped on exit."""
+
+    def __init__(self, target):
+        self.proc = subprocess.Popen([taut_binary(), "explore", str(target), "--backend", "cpu"],
+                                     stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+        self.url = self.proc.stdout.readline().strip()
+        assert self.url.startswith("http://127.0.0.1:"), self.url
+
+    def stop(self):
+        self.proc.terminate()
+        self.proc.wait(timeout=10)
+
+
 @pytest.fixture()
 def server(tmp_path):
     study = tmp_path / "study.toml"
     study.write_text(STUDY)
-    proc = subprocess.Popen([taut_binary(), "explore", str(study), "--backend", "cpu"],
-                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
-    url = proc.stdout.readline().strip()
-    assert url.startswith("http://127.0.0.1:"), url
-    yield url, tmp_path
-    proc.terminate()
-    proc.wait(timeout=10)
+    s = Explore(study)
+    yield s.url, tmp_path
+    s.stop()
+
+
+@pytest.fixture()
+def explore():
+    started = []
+
+    def start(target):
+        started.append(Explore(target))
+        return started[-1].url
+    yield start
+    for s in started:
+        s.stop()
 
 
 def shots():
@@ -93,6 +115,14 @@ def shots():
 
 def maps_drawn(page):
     return int(page.evaluate("document.body.dataset.mapsDrawn"))
+
+
+def points_shown(page):
+    return int(page.evaluate("+(document.body.dataset.points || 0)"))
+
+
+def wait_more_points(page, than):
+    page.wait_for_function(f"+(document.body.dataset.points || 0) > {than}", timeout=20000)
 
 
 def wait_more_maps(page, than):
@@ -137,8 +167,9 @@ def test_explorer_in_chromium(browser, server):
 
     # Hover a point: S∞ there equals `taut eval` at that point.
     box = page.locator("#map-a").bounding_box()
+    n = points_shown(page)
     page.mouse.move(box["x"] + 0.35 * box["width"] * 520 / 584, box["y"] + 0.4 * box["height"])
-    page.wait_for_selector("#p-sinf[data-value]", timeout=20000)
+    wait_more_points(page, n)
     cell = page.locator("#p-sinf")
     shown = float(cell.get_attribute("data-value"))
     text = cell.inner_text()
@@ -152,7 +183,7 @@ def test_explorer_in_chromium(browser, server):
                         capture_output=True, text=True, check=True)
     want = json.loads(ev.stdout)["s_inf"]
     assert abs(shown - want) <= 1e-6, f"page S∞ {shown}, taut eval {want}"
-    assert page.locator("#drawing svg").count() == 1, "the network drawing is shown"
+    assert page.evaluate(CANVAS_STATS, "scene")["colours"] > 5, "the network drawing is shown"
     adm = page.evaluate(CANVAS_STATS, "admissible")
     assert adm["colours"] > 3, "the admissible torque set is drawn"
     page.screenshot(path=str(out / "explore-hover.png"))
@@ -180,3 +211,121 @@ def test_explorer_in_chromium(browser, server):
     assert "[[axes]]" in toml and 'file = "explore.png"' in toml, toml
     assert not errors, errors
     print(f"screenshots in {out}")
+
+
+def eval_point(page, tmp, name):
+    """S∞ shown for the point in the panel, and `taut eval` of its network there."""
+    cell = page.locator("#p-sinf")
+    shown = float(cell.get_attribute("data-value"))
+    q = json.loads(cell.get_attribute("data-q"))
+    tau = json.loads(cell.get_attribute("data-tau"))
+    net = tmp / name
+    net.write_text(page.locator("#p-network").input_value())
+    ev = subprocess.run([taut_binary(), "eval", str(net), "--q", ",".join(map(repr, q)),
+                         "--tau", ",".join(map(repr, tau)), "--json"],
+                        capture_output=True, text=True, check=True)
+    return shown, json.loads(ev.stdout)["s_inf"]
+
+
+def scene_drawn(page):
+    return int(page.evaluate("+(document.getElementById('scene').dataset.drawn || 0)"))
+
+
+def test_network_parameters_and_drag_in_chromium(browser, explore, tmp_path):
+    """`taut explore single-link-tensegrity`: the network's own parameters
+    are sliders; moving one and dragging a node redraw the map; the hovered
+    point is `taut eval` of the edited network."""
+    out = shots()
+    page = browser.new_page(viewport={"width": 1500, "height": 1100})
+    errors = []
+    page.on("pageerror", lambda e: errors.append(str(e)))
+    page.goto(explore("single-link-tensegrity"))
+    wait_more_maps(page, 0)
+    assert page.locator("#params input[type=range]").count() >= 3
+    first = page.evaluate(CANVAS_STATS, "map-a")
+
+    # The bar's length, five steps up (+2.5 %).
+    n = maps_drawn(page)
+    slider = page.locator("[id='param-bar.link.length']")
+    slider.focus()
+    for _ in range(5):
+        page.keyboard.press("ArrowRight")
+    wait_more_maps(page, n)
+    page.wait_for_timeout(300)
+    lengthened = page.evaluate(CANVAS_STATS, "map-a")
+    assert lengthened["hash"] != first["hash"], "moving the length slider did not change the map"
+    page.screenshot(path=str(out / "explore-network-slider.png"), full_page=True)
+
+    # The hovered point: S∞ as `taut eval` of the exported (edited) network.
+    box = page.locator("#map-a").bounding_box()
+    n = points_shown(page)
+    page.mouse.move(box["x"] + 0.62 * box["width"] * 520 / 584, box["y"] + 0.35 * box["height"])
+    wait_more_points(page, n)
+    page.wait_for_timeout(300)   # the last point of the mouse's path
+    shown, want = eval_point(page, tmp_path, "edited.toml")
+    assert page.locator("#p-sinf").inner_text() != "0.000000 %", "the hovered point, not the start"
+    assert abs(shown - want) <= 1e-6, f"page S∞ {shown}, taut eval {want}"
+    assert "length = 0.8876" in page.locator("#p-network").input_value()
+
+    # Drag the left anchor 40 px to the left on the drawing.
+    page.wait_for_function("document.getElementById('scene').dataset.handles", timeout=20000)
+    handles = json.loads(page.evaluate("document.getElementById('scene').dataset.handles"))
+    left = next(h for h in handles if h["name"] == "left")
+    page.locator("#scene").scroll_into_view_if_needed()
+    c = page.locator("#scene").bounding_box()
+    scale = c["width"] / 440
+    x, y = c["x"] + left["xy"][0] * scale, c["y"] + left["xy"][1] * scale
+    n = maps_drawn(page)
+    page.mouse.move(x, y)
+    page.mouse.down()
+    for k in range(1, 9):
+        page.mouse.move(x - 5 * k, y)
+    page.mouse.up()
+    wait_more_maps(page, n)
+    page.wait_for_timeout(400)
+    dragged = page.evaluate(CANVAS_STATS, "map-a")
+    assert dragged["hash"] != lengthened["hash"], "dragging a node did not change the map"
+    moved = float(page.locator("[id='param-node.left.x']").evaluate("e => e.nextElementSibling.textContent").split()[0])
+    assert moved < -0.5, f"node.left.x after the drag: {moved}"
+    page.screenshot(path=str(out / "explore-network-drag.png"), full_page=True)
+
+    # A tendon added between two nodes by clicking them.
+    n = maps_drawn(page)
+    page.click("#add-tendon")
+    handles = json.loads(page.evaluate("document.getElementById('scene').dataset.handles"))
+    for name in ("right", "tip"):
+        h = next(h for h in handles if h["name"] == name)
+        page.mouse.click(c["x"] + h["xy"][0] * scale, c["y"] + h["xy"][1] * scale)
+    wait_more_maps(page, n)
+    assert page.locator("#tendon-list .added").count() == 1
+    page.screenshot(path=str(out / "explore-network-tendon.png"), full_page=True)
+    assert not errors, errors
+
+
+def test_plant2_in_chromium(browser, explore):
+    """`taut explore plant2`: a map over twist × load and the tower drawn in
+    3-D; a drag on the drawing orbits it."""
+    out = shots()
+    page = browser.new_page(viewport={"width": 1500, "height": 1100})
+    errors = []
+    page.on("pageerror", lambda e: errors.append(str(e)))
+    page.goto(explore("plant2"))
+    wait_more_maps(page, 0)
+    assert page.evaluate(CANVAS_STATS, "map-a")["colours"] > 50, "the map looks blank"
+    page.wait_for_function("+(document.getElementById('scene').dataset.drawn || 0) > 0", timeout=20000)
+    before = page.evaluate(CANVAS_STATS, "scene")
+    assert before["colours"] > 20, f"the 3-D drawing looks blank: {before}"
+    page.screenshot(path=str(out / "explore-plant2.png"), full_page=True)
+    page.locator("#scene").scroll_into_view_if_needed()
+    c = page.locator("#scene").bounding_box()
+    n = scene_drawn(page)
+    page.mouse.move(c["x"] + 30, c["y"] + 30)   # background, away from the tower
+    page.mouse.down()
+    for k in range(1, 11):
+        page.mouse.move(c["x"] + 30 + 8 * k, c["y"] + 30 + 2 * k)
+    page.mouse.up()
+    assert scene_drawn(page) > n
+    after = page.evaluate(CANVAS_STATS, "scene")
+    assert after["hash"] != before["hash"], "orbiting did not change the drawing"
+    page.screenshot(path=str(out / "explore-plant2-orbit.png"), full_page=True)
+    assert not errors, errors

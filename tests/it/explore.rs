@@ -17,7 +17,7 @@ fn repo(p: &str) -> std::path::PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR")).join(p)
 }
 
-const TOKEN: &str = "0123456789abcdef0123456789abcdef";
+pub(crate) const TOKEN: &str = "0123456789abcdef0123456789abcdef";
 
 /// Fig. 3's two networks on a coarser grid, with a design axis (the yield).
 const STUDY: &str = r#"
@@ -44,7 +44,7 @@ values = [60.0, 100.0, 140.0]
 unit = "N"
 "#;
 
-fn explorer(dir: &Path) -> (Arc<AppState>, std::path::PathBuf) {
+pub(crate) fn explorer(dir: &Path) -> (Arc<AppState>, std::path::PathBuf) {
     let path = write_file(dir, "study.toml", STUDY);
     let text = std::fs::read_to_string(&path).unwrap();
     let backend = Box::new(taut::engine::cpu::CpuBackend { threads: 2 });
@@ -52,7 +52,7 @@ fn explorer(dir: &Path) -> (Arc<AppState>, std::path::PathBuf) {
     (AppState::new(ex, TOKEN.into()), path)
 }
 
-async fn call(
+pub(crate) async fn call(
     st: &Arc<AppState>,
     method: &str,
     uri: &str,
@@ -79,7 +79,7 @@ async fn call(
 }
 
 /// The head and values of a `/api/map` body.
-fn decode_map(b: &[u8]) -> (serde_json::Value, Vec<f64>) {
+pub(crate) fn decode_map(b: &[u8]) -> (serde_json::Value, Vec<f64>) {
     let n = u32::from_le_bytes(b[..4].try_into().unwrap()) as usize;
     let head: serde_json::Value = serde_json::from_slice(&b[4..4 + n]).unwrap();
     let mut off = 4 + n;
@@ -97,11 +97,11 @@ fn decode_map(b: &[u8]) -> (serde_json::Value, Vec<f64>) {
     (head, vals)
 }
 
-fn same_bits(a: f64, b: f64) -> bool {
+pub(crate) fn same_bits(a: f64, b: f64) -> bool {
     (a.is_nan() && b.is_nan()) || a.to_bits() == b.to_bits()
 }
 
-fn rt() -> tokio::runtime::Runtime {
+pub(crate) fn rt() -> tokio::runtime::Runtime {
     tokio::runtime::Builder::new_current_thread()
         .enable_all()
         .build()

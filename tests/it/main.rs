@@ -10,6 +10,7 @@ mod control;
 mod docs;
 mod errors;
 mod explore;
+mod explore_edit;
 mod figures;
 mod foundation;
 mod fuzz;
