@@ -4,8 +4,9 @@
 //! study evaluated chunk by chunk, no HTTP, no level curves, no encoding):
 //!
 //! - Fig. 3's networks (θ × τ, S∞), target ≤ 20 ms;
-//! - Plant 1 (θ₁ × θ₂ at the middle of θ₃, θ₄; worst case over its ±5 N·m box), target ≤ 150 ms;
-//! - Plant 2 (twist × load, S∞), target ≤ 300 ms.
+//! - a drag of Fig. 3's bar length (each request another length), ≤ 20 ms;
+//! - Plant 1 (θ₁ × θ₂ at the middle of θ₃, θ₄; worst case over its ±5 N·m box), target ≤ 80 ms;
+//! - Plant 2 (twist × load, S∞), target ≤ 150 ms.
 //!
 //! Each is timed 7 times through the axum router (a `tower` oneshot:
 //! routing, token check, JSON parse, evaluation on the blocking pool,
@@ -36,16 +37,27 @@ fn bench(
     target_ms: f64,
     rt: &tokio::runtime::Runtime,
 ) {
+    bench_each(name, study, |_| req.clone(), target_ms, rt)
+}
+
+/// [`bench`] with request `i` given by `req(i)`.
+fn bench_each(
+    name: &str,
+    study: &str,
+    req: impl Fn(usize) -> serde_json::Value,
+    target_ms: f64,
+    rt: &tokio::runtime::Runtime,
+) {
     let path = Path::new(env!("CARGO_MANIFEST_DIR")).join(study);
     let text = std::fs::read_to_string(&path).unwrap();
     let threads = rayon::current_num_threads();
     let backend = Box::new(taut::engine::cpu::CpuBackend { threads });
     let ex = Explorer::new(text, Some(&path), backend, threads, Limits::default()).unwrap();
     let st = AppState::new(ex, TOKEN.into());
-    let parsed: MapRequest = serde_json::from_value(req.clone()).unwrap();
-    // The engine alone: the same view evaluated, nothing else.
+    // The engine alone: the same views evaluated, nothing else.
     let mut engine = Vec::new();
-    for _ in 0..REPS {
+    for i in 0..REPS {
+        let parsed: MapRequest = serde_json::from_value(req(i)).unwrap();
         let t0 = Instant::now();
         let m = st.explorer.map(&parsed, &|| false).unwrap();
         engine.push(m.head.eval_ms);
@@ -54,7 +66,7 @@ fn bench(
     let mut server = Vec::new();
     let mut bytes = 0;
     for i in 0..REPS {
-        let mut body = req.clone();
+        let mut body = req(i);
         body["seq"] = (i as u64 + 1).into();
         let r = Request::builder()
             .method("POST")
@@ -109,18 +121,31 @@ fn main() {
         20.0,
         &rt,
     );
+    // A drag of the bar's length (the request carries an edit; each
+    // request moves it, as a drag does).
+    bench_each(
+        "Fig. 3 network drag (bar length)",
+        "studies/paper-fig3.toml",
+        |i| {
+            serde_json::json!({"x": "theta", "y": "tau", "metric": "s_inf", "nx": 256, "ny": 256,
+            "at": {"network": {"index": 1}},
+            "edit": {"params": {"bar.link.length": 0.8 + 0.01 * i as f64}}})
+        },
+        20.0,
+        &rt,
+    );
     bench(
         "Plant 1 (θ₁ × θ₂, worst case)",
         "studies/plant1-workspace.toml",
         serde_json::json!({"x": "theta1", "y": "theta2", "metric": "worst_case", "nx": 256, "ny": 256}),
-        150.0,
+        80.0,
         &rt,
     );
     bench(
         "Plant 2 (twist × load, S∞)",
         "studies/plant2-twist.toml",
         serde_json::json!({"x": "twist", "y": "load", "metric": "s_inf", "nx": 256, "ny": 256}),
-        300.0,
+        150.0,
         &rt,
     );
 }

@@ -47,7 +47,7 @@ impl Edit {
 
     /// Every list and name within its cap, before any work.
     pub fn check(&self) -> Result<(), ExploreError> {
-        use super::view::{cap, MAX_NAME};
+        use super::error::{cap, MAX_NAME};
         cap("edit.params", self.params.len(), MAX_EDITS)?;
         cap("edit.off", self.off.len(), MAX_EDITS)?;
         cap("edit.add", self.add.len(), MAX_EDITS)?;
@@ -174,10 +174,12 @@ pub fn apply(study: &mut Study, edit: &Edit) -> Result<(), ExploreError> {
                 if let Some(j) = tendon_of(&t.target) {
                     match new_index[j] {
                         Some(to) => t.target = retarget(t.target, to),
-                        None => return Err(bad(format!(
+                        None => {
+                            return Err(bad(format!(
                             "tendon `{}` is driven by an axis of the study and cannot be taken out",
                             names[j]
-                        ))),
+                        )))
+                        }
                     }
                 }
             }

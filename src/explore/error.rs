@@ -2,6 +2,19 @@
 
 use crate::engine::BackendError;
 
+/// Longest axis, metric, parameter, tendon or node name in a request (a
+/// study's own names are shorter).
+pub const MAX_NAME: usize = 256;
+
+/// `Err` naming `field` when `got` exceeds `max` (the caps every request
+/// obeys before any work).
+pub(super) fn cap(field: &'static str, got: usize, max: usize) -> Result<(), ExploreError> {
+    if got > max {
+        return Err(ExploreError::TooMany { field, got, max });
+    }
+    Ok(())
+}
+
 #[derive(Debug, thiserror::Error)]
 pub enum ExploreError {
     /// An axis name the study does not have (the message names its axes).

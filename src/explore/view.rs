@@ -58,16 +58,8 @@ pub const MAX_LEVELS: usize = 32;
 /// Panels a page may number (`panel` of a map request is below this), so the
 /// server's table of each panel's latest `seq` stays small.
 pub const MAX_PANELS: u32 = 1024;
-/// Longest axis or metric name in a request (a study's own names are shorter).
-pub const MAX_NAME: usize = 256;
-
-/// `Err` naming `field` when `got` exceeds `max`.
-pub(super) fn cap(field: &'static str, got: usize, max: usize) -> Result<(), ExploreError> {
-    if got > max {
-        return Err(ExploreError::TooMany { field, got, max });
-    }
-    Ok(())
-}
+use super::error::cap;
+pub use super::error::MAX_NAME;
 
 /// The caps every held-axes map (`at`) of a request obeys: at most one
 /// entry per axis of the study, names no longer than [`MAX_NAME`].

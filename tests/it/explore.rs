@@ -227,7 +227,7 @@ fn an_exported_view_runs_into_the_same_map() {
 fn a_point_is_what_taut_eval_says() {
     let tmp = tempfile::tempdir().unwrap();
     let (st, _) = explorer(tmp.path());
-    let body = serde_json::json!({"at": {"network": {"index": 1}, "theta": {"value": 60.0}, "tau": {"value": 10.0}, "fy": {"value": 120.0}}});
+    let body = serde_json::json!({"at": {"network": {"index": 1}, "theta": {"value": 60.0}, "tau": {"value": 10.0}, "fy": {"value": 120.0}}, "draw": [420, 360]});
     let (status, b) = rt().block_on(call(&st, "POST", "/api/point", Some(body), Some(TOKEN)));
     assert_eq!(status, StatusCode::OK, "{}", String::from_utf8_lossy(&b));
     let p: serde_json::Value = serde_json::from_slice(&b).unwrap();
@@ -249,7 +249,16 @@ fn a_point_is_what_taut_eval_says() {
         "the held yield is applied"
     );
     assert_eq!(p["t_inf"], e["t_inf"]);
-    assert!(p["svg"].as_str().unwrap().starts_with("<svg"));
+    assert!(
+        p["svg"].as_str().unwrap().starts_with("<svg"),
+        "drawn when asked"
+    );
+    // The page's drawing: both tendons with the tensions of the table.
+    let tendons = p["scene"]["tendons"].as_array().unwrap();
+    assert_eq!(tendons.len(), 2);
+    for (j, t) in tendons.iter().enumerate() {
+        assert_eq!(t["tension"], p["t_inf"][j]);
+    }
     let adm = &p["admissible"];
     let [lo, hi] = [
         adm["bounds"][0][0].as_f64().unwrap(),
