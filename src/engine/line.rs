@@ -3,10 +3,11 @@
 //! is compared with, and the GPU engine's host path [`eval_values`]), and
 //! the reduction partials fed line by line ([`Reducers`], [`reduce_values`]).
 
-use super::point::prepare_point;
+use super::point::{geometry_key, prepare_point};
 use super::{kept_axes, Agg, Odometer};
 use crate::metric::{BoxRef, Line, MetricDef};
-use crate::saturation::{Infeasible, Prepared};
+use crate::saturation::cache::PreparedPoint;
+use crate::saturation::Infeasible;
 use crate::study::{AxisClass, Metric, Study, Target};
 
 /// A point whose own torque leaves range(G) has no value for any metric.
@@ -116,7 +117,7 @@ impl TorqueMap {
 /// each line's values, one slice per metric of `study.evaluated()`, NaN
 /// where infeasible, to `sink` with the odometer at the line's first point.
 ///
-/// The per-point work is a tight loop over precomputed data ([`Prepared`]'s
+/// The per-point work is a tight loop over precomputed data ([`crate::saturation::Prepared`]'s
 /// line kernels) into line-sized scratch buffers that stay in cache; the
 /// geometry is prepared once per geometry, the torque map once per chunk,
 /// and nothing is allocated per line.
@@ -154,14 +155,21 @@ pub fn for_each_line(
 
     let mut od = Odometer::new(&study.axes, &order, start);
     let mut geo_key = u64::MAX;
-    let mut geo: (usize, Result<Prepared, Infeasible>, Vec<f64>) =
-        (0, Err(Infeasible::OutOfRange { residual: 0.0 }), Vec::new());
+    let mut geo: std::sync::Arc<PreparedPoint> =
+        std::sync::Arc::new((0, Err(Infeasible::OutOfRange { residual: 0.0 }), Vec::new()));
     let mut idx = start;
     while idx < end {
         let len = line_len(&od, line, idx, end);
         let gk = idx / t_count;
         if gk != geo_key {
-            geo = prepare_point(study, &od);
+            geo = match &study.prepared_cache {
+                Some(c) => c
+                    .cache
+                    .get_or_prepare(geometry_key(study, &od, c.view), || {
+                        prepare_point(study, &od)
+                    }),
+                None => std::sync::Arc::new(prepare_point(study, &od)),
+            };
             geo_key = gk;
         }
         let (ni, prepared) = (geo.0, &geo.1);

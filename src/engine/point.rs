@@ -129,6 +129,24 @@ fn point_settings(study: &Study, od: &Odometer, q: &mut [f64], set: &mut PointSe
     ni
 }
 
+/// The key of a grid point's geometry in a [`crate::saturation::cache::PreparedCache`]:
+/// the view id, then the bits of every value that shapes the geometry (the
+/// network axis' index, every geometry axis' internal value; torque axes
+/// do not enter).
+pub fn geometry_key(study: &Study, od: &Odometer, view: u64) -> Vec<u64> {
+    let mut key = Vec::with_capacity(study.axes.len() + 1);
+    key.push(view);
+    for (a, axis) in study.axes.iter().enumerate() {
+        let i = od.axis_index(a) as usize;
+        match axis.class {
+            AxisClass::Network => key.push(i as u64),
+            AxisClass::Geometry => key.push(axis.internal[i].to_bits()),
+            AxisClass::Torque => {}
+        }
+    }
+    key
+}
+
 /// The geometry of one grid point: the network index, `G` prepared or why not.
 ///
 /// Allocation-light: the network is borrowed unless a parameter moves,

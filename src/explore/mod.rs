@@ -24,9 +24,12 @@ pub use error::ExploreError;
 pub use view::{At, Limits, MapRequest};
 
 use crate::engine::Backend;
+use crate::saturation::cache::{CacheView, PreparedCache};
 use crate::study::{AxisClass, Study, StudyError};
 use serde::Serialize;
+use std::collections::HashMap;
 use std::path::{Path, PathBuf};
+use std::sync::{Arc, Mutex};
 use std::time::Instant;
 
 /// The file name an exported edited view gives its network.
@@ -43,7 +46,17 @@ pub struct Explorer {
     pub backend: Box<dyn Backend>,
     pub pool: rayon::ThreadPool,
     pub limits: Limits,
+    /// The geometries of recent maps, prepared ([`PREPARED_CACHE_BYTES`]):
+    /// a request that moves only a torque finds them here.
+    pub prepared: Arc<PreparedCache>,
+    /// View ids of the cache: one per held network and edit seen.
+    views: Mutex<HashMap<String, u64>>,
 }
+
+/// The prepared-geometry cache's budget (bytes).
+pub const PREPARED_CACHE_BYTES: usize = 256 << 20;
+/// View ids kept before the cache starts over.
+const MAX_VIEWS: usize = 4096;
 
 #[derive(Serialize)]
 pub struct AxisInfo {
@@ -287,6 +300,8 @@ impl Explorer {
             backend,
             pool,
             limits,
+            prepared: Arc::new(PreparedCache::new(PREPARED_CACHE_BYTES)),
+            views: Mutex::new(HashMap::new()),
         })
     }
 
@@ -402,7 +417,8 @@ impl Explorer {
         req: &MapRequest,
         stale: &(dyn Fn() -> bool + Sync),
     ) -> Result<view::Map, ExploreError> {
-        let (sl, metric) = self.map_slice(req)?;
+        let (mut sl, metric) = self.map_slice(req)?;
+        sl.study.prepared_cache = Some(self.cache_view(&sl, &req.edit));
         let t0 = Instant::now();
         let values = view::evaluate_map(&sl, metric, self.backend.as_ref(), &self.pool, stale)?;
         let ms = t0.elapsed().as_secs_f64() * 1e3;
@@ -415,6 +431,29 @@ impl Explorer {
             ms,
         );
         Ok(view::Map { head, values })
+    }
+
+    /// The cache's view id of `sl` edited by `edit`: its held network and
+    /// the edit decide its networks (the rest of a geometry is in the key).
+    fn cache_view(&self, sl: &view::Slice, edit: &edit::Edit) -> CacheView {
+        let sig = format!(
+            "{:?}|{}",
+            sl.network,
+            serde_json::to_string(edit).unwrap_or_default()
+        );
+        let mut views = self.views.lock().expect("not poisoned");
+        if views.len() >= MAX_VIEWS && !views.contains_key(&sig) {
+            // Ids are never reused: the old views' entries become unreachable.
+            let next = views.values().copied().max().unwrap_or(0) + 1;
+            views.clear();
+            views.insert(String::new(), next);
+        }
+        let next = views.values().copied().max().map_or(0, |m| m + 1);
+        let view = *views.entry(sig).or_insert(next);
+        CacheView {
+            cache: self.prepared.clone(),
+            view,
+        }
     }
 
     /// The view's network with the request's edit applied (and no axis

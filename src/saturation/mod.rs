@@ -20,6 +20,7 @@
 //! An infeasible point (`τ ∉ range G`, a zero-length tendon) is an outcome,
 //! [`Infeasible`], never a number.
 
+pub mod cache;
 pub mod chebyshev;
 pub mod decomp;
 pub mod gauge;

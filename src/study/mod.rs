@@ -228,6 +228,10 @@ pub struct Study {
     /// The text the study was parsed from (what `taut run` copies into the
     /// result as `study.toml`).
     pub text: Option<String>,
+    /// Where the CPU engine keeps and finds its prepared geometries across
+    /// evaluations (the explorer's views; `None` for `taut run`). The same
+    /// numbers either way.
+    pub prepared_cache: Option<crate::saturation::cache::CacheView>,
 }
 
 /// A study file that cannot be used, with a message saying why.
@@ -547,6 +551,7 @@ impl Study {
             rank,
             layouts: layouts.map(std::sync::Arc::new),
             text: None,
+            prepared_cache: None,
         })
     }
 
@@ -596,6 +601,7 @@ impl Study {
             rank: self.rank.clone(),
             layouts: self.layouts.clone(),
             text: self.text.clone(),
+            prepared_cache: None,
         }
     }
 

@@ -354,3 +354,33 @@ fn a_3d_network_explores_without_a_study() {
     ));
     assert_eq!(head["nx"], 9);
 }
+
+/// A map that moves only a torque finds its geometries prepared: every
+/// lookup of the second map hits the cache, and its values are those of an
+/// explorer that never cached, to the bit; an edit is a new view.
+#[test]
+fn a_torque_move_reuses_the_prepared_geometries() {
+    let st = network_explorer("plant1");
+    let view = |tau: usize, edit: Value| {
+        json!({"x": "q0", "y": "q1", "nx": 48, "ny": 40, "metric": "s_inf",
+               "at": {"tau0": {"index": tau}, "tau2": {"index": 4}}, "edit": edit})
+    };
+    let counts = || st.explorer.prepared.counts();
+    decode_map(&ok(&st, "/api/map", view(10, json!({}))));
+    let (hits0, misses0) = counts();
+    assert_eq!(misses0, 48 * 40, "one preparation per geometry");
+    let (_, cached) = decode_map(&ok(&st, "/api/map", view(15, json!({}))));
+    let (hits1, misses1) = counts();
+    assert_eq!((hits1 - hits0, misses1 - misses0), (48 * 40, 0));
+    // The same map from a fresh explorer: the same bits.
+    let fresh = network_explorer("plant1");
+    let (_, want) = decode_map(&ok(&fresh, "/api/map", view(15, json!({}))));
+    assert!(cached.iter().zip(&want).all(|(a, b)| same_bits(*a, *b)));
+    assert!(want.iter().any(|v| v.is_finite()));
+    // Another network (an edit) prepares anew, and differs.
+    let edit = json!({"params": {"node.p1.y": 0.05}});
+    let (_, edited) = decode_map(&ok(&st, "/api/map", view(15, edit)));
+    let (_, misses2) = counts();
+    assert_eq!(misses2 - misses1, 48 * 40);
+    assert!(edited.iter().zip(&want).any(|(a, b)| !same_bits(*a, *b)));
+}
