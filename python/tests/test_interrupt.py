@@ -160,7 +160,9 @@ def test_ctrl_c_stops_a_run_and_resume_completes_it(tmp_path):
     part = tmp_path / "part"
     delay, err = interrupt_child(
         f"taut.run({str(study)!r}, {str(part)!r}, backend='cpu', progress=False, threads=2, xarray=False)",
-        after=min(1.0, took / 4),
+        # early in the run, so that a loaded machine (a slow signal, a
+        # child faster than the parent's clean run) still interrupts it
+        after=min(0.5, took / 8),
     )
     assert delay < PROMPT, f"KeyboardInterrupt {delay:.2f} s after SIGINT (the clean run took {took:.2f} s)"
     assert not (part / "manifest.json").exists()
@@ -177,8 +179,10 @@ def test_ctrl_c_stops_a_run_and_resume_completes_it(tmp_path):
 
 
 def test_ctrl_c_stops_a_long_saturation_batch():
-    # 8 × 16 matrices, ~50 ms a point: ~4 s of work on every core
-    points = 80 * (os.cpu_count() or 1)
+    # 8 × 16 matrices, ~19 ms a point (measured 1.5 s for 80 a core on the
+    # 2-core development machine): ~9 s of work on every core, interrupted
+    # after 0.5 s, so that a loaded machine still interrupts it
+    points = 480 * (os.cpu_count() or 1)
     delay, _ = interrupt_child(
         f"""
         rng = np.random.default_rng(7)
@@ -186,6 +190,6 @@ def test_ctrl_c_stops_a_long_saturation_batch():
         tau = rng.normal(size=({points}, 8))
         taut.saturation(G, tau, 1.0)
         """,
-        after=1.0,
+        after=0.5,
     )
     assert delay < PROMPT, f"KeyboardInterrupt {delay:.2f} s after SIGINT"

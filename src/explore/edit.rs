@@ -296,8 +296,13 @@ pub struct ParamInfo {
 }
 
 /// The range a slider of `p` (value `v`) spans: ±50 % for sizes, masses
-/// and forces; for coordinates ±50 % or, near 0, ±¼ of the longest bar.
-fn range(p: Param, v: f64, kind: Kind, size: f64) -> (f64, f64) {
+/// and forces; for coordinates ±50 % or, near 0, ±¼ of the longest bar;
+/// a cable's `f_min` from 0 to half the largest `f_max`.
+fn range(p: Param, v: f64, kind: Kind, size: f64, fmax: f64) -> (f64, f64) {
+    if let Param::TendonMin(_) = p {
+        // A cable's f_min: from 0 to half the largest f_max.
+        return (0.0, (2.0 * v).max(0.5 * fmax));
+    }
     let coordinate = matches!(
         p,
         Param::NodeX(_)
@@ -364,6 +369,7 @@ pub fn parameters(study: &Study) -> Vec<ParamInfo> {
     };
     let terms = &study.terms[0];
     let size = reach(net);
+    let fmax = net.yields().into_iter().fold(0.0, f64::max);
     Param::all_names_any(net)
         .into_iter()
         .filter_map(|path| {
@@ -373,7 +379,7 @@ pub fn parameters(study: &Study) -> Vec<ParamInfo> {
             }
             let kind = p.kind(net);
             let value = p.value_any(net);
-            let (lo, hi) = range(p, value, kind, size);
+            let (lo, hi) = range(p, value, kind, size, fmax);
             let (group, label) = match path.split_once('.') {
                 None => ("network".to_string(), path.clone()),
                 Some((part, rest)) => {

@@ -17,6 +17,9 @@
 //!   bar, `x` is its `along` value (as for planar nodes);
 //! - `tendon.NAME.yield` and `yield`.
 //!
+//! Multibody models (CASPR's): `yield` (every cable's `f_max`),
+//! `tendon.CABLE.yield` (one cable's `f_max`), `tendon.CABLE.min` (its `f_min`).
+//!
 //! The `_any` functions take either kind of network ([`AnyNetwork`]).
 
 use super::spatial::{Mount, SpatialNetwork, SpatialNodeAt};
@@ -44,6 +47,8 @@ pub enum Param {
     Pivot(usize, usize),
     /// Coordinate `c` of 3-D base node `i` (for a node on a bar: `c = 0`, its `along`).
     Node3(usize, usize),
+    /// The lower end `f_min` of a multibody cable's force range.
+    TendonMin(usize),
 }
 
 const XYZ: [&str; 3] = ["x", "y", "z"];
@@ -187,6 +192,7 @@ impl Param {
             | Param::Bar3Mass(_)
             | Param::Pivot(..)
             | Param::Node3(..) => unreachable!("{self:?} is a 3-D parameter"),
+            Param::TendonMin(_) => unreachable!("{self:?} is a multibody parameter"),
         }
     }
 }
@@ -279,22 +285,29 @@ impl Param {
             AnyNetwork::Planar(n) => Self::all_names(n),
             AnyNetwork::Spatial(n) => Self::all_names_spatial(n),
             AnyNetwork::Bodies(n) => std::iter::once("yield".to_string())
-                .chain(n.tendon_names().iter().map(|c| format!("tendon.{c}.yield")))
+                .chain(
+                    n.tendon_names()
+                        .iter()
+                        .flat_map(|c| [format!("tendon.{c}.yield"), format!("tendon.{c}.min")]),
+                )
                 .collect(),
         }
     }
 
-    /// A multibody network's parameters: `yield` (every cable's `f_max`)
-    /// and `tendon.CABLE.yield` (one cable's).
+    /// A multibody network's parameters: `yield` (every cable's `f_max`),
+    /// `tendon.CABLE.yield` (one cable's) and `tendon.CABLE.min` (its `f_min`).
     fn try_resolve_bodies(net: &crate::model::bodies::BodyNetwork, path: &str) -> Option<Param> {
         if path == "yield" {
             return Some(Param::AllYields);
         }
-        let name = path.strip_prefix("tendon.")?.strip_suffix(".yield")?;
-        net.tendon_names()
-            .iter()
-            .position(|c| *c == name)
-            .map(Param::TendonYield)
+        let rest = path.strip_prefix("tendon.")?;
+        let (name, field) = rest.rsplit_once('.')?;
+        let j = net.tendon_names().iter().position(|c| *c == name)?;
+        match field {
+            "yield" => Some(Param::TendonYield(j)),
+            "min" => Some(Param::TendonMin(j)),
+            _ => None,
+        }
     }
 
     /// [`Param::resolve`] for either kind of network.
@@ -317,6 +330,7 @@ impl Param {
             AnyNetwork::Spatial(n) => self.apply_spatial(n, v),
             AnyNetwork::Bodies(n) => match self {
                 Param::TendonYield(j) => n.model.cable_set.cables[j].f_max = v,
+                Param::TendonMin(j) => n.model.cable_set.cables[j].f_min = v,
                 Param::AllYields => n.set_uniform_yield(v),
                 other => unreachable!("{other:?} is not a multibody parameter"),
             },
@@ -335,6 +349,7 @@ impl Param {
         match (self, net) {
             (Param::AllYields, n) => largest(n.yields()),
             (Param::TendonYield(j), n) => n.yields()[j],
+            (Param::TendonMin(j), n) => n.force_min()[j],
             (p, AnyNetwork::Planar(n)) => match p {
                 Param::BarLength(c, b) => n.chains[c].bars[b].length,
                 Param::BarCom(c, b) => n.chains[c].bars[b].com,
@@ -390,7 +405,7 @@ impl Param {
         };
         match (self, net) {
             (Param::BarMass(..) | Param::Bar3Mass(_), _) => Kind::Mass,
-            (Param::TendonYield(_) | Param::AllYields, _) => Kind::Force,
+            (Param::TendonYield(_) | Param::AllYields | Param::TendonMin(_), _) => Kind::Force,
             (Param::NodeX(i), AnyNetwork::Planar(n)) => match &n.nodes[i].at {
                 NodeAt::Bar { along: a, .. } => along(a),
                 NodeAt::Base { .. } => Kind::Length,

@@ -384,3 +384,48 @@ fn a_torque_move_reuses_the_prepared_geometries() {
     assert_eq!(misses2 - misses1, 48 * 40);
     assert!(edited.iter().zip(&want).any(|(a, b)| !same_bits(*a, *b)));
 }
+
+/// A CASPR model's cables offer their force range as sliders: raising a
+/// cable's `f_min` keeps every tension inside the new range.
+#[test]
+fn a_cable_force_range_is_a_slider() {
+    let path =
+        std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("studies/point-xz-workspace.toml");
+    let text = std::fs::read_to_string(&path)
+        .unwrap()
+        .replace("steps = 191", "steps = 11");
+    let backend = Box::new(taut::engine::cpu::CpuBackend { threads: 2 });
+    let ex = Explorer::new(text, Some(&path), backend, 2, Limits::default()).unwrap();
+    let st = AppState::new(ex, TOKEN.into());
+    let (_, b) = rt().block_on(call(&st, "GET", "/api/study", None, Some(TOKEN)));
+    let d: Value = serde_json::from_slice(&b).unwrap();
+    let min = d["parameters"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .find(|p| p["path"] == "tendon.cable 1.min")
+        .unwrap_or_else(|| panic!("no f_min slider: {}", d["parameters"]))
+        .clone();
+    assert_eq!(min["unit"], "N");
+    let at = json!({"x": {"index": 5}, "z": {"index": 5}});
+    let point = |edit: Value| -> Value {
+        serde_json::from_slice(&ok(&st, "/api/point", json!({"at": at, "edit": edit}))).unwrap()
+    };
+    let p0 = point(json!({}));
+    let f = min["value"].as_f64().unwrap() + 20.0;
+    let p1 = point(json!({"params": {"tendon.cable 1.min": f}}));
+    let t = numbers(&p1["t_inf"]);
+    assert!(
+        t[0] >= f - 1e-9,
+        "cable 1 at {} below its new f_min {f}",
+        t[0]
+    );
+    assert_ne!(p0["t_inf"], p1["t_inf"]);
+    // f_min above f_max is not a range.
+    let msg = refused(
+        &st,
+        "/api/point",
+        json!({"at": at, "edit": {"params": {"tendon.cable 1.min": 1e6}}}),
+    );
+    assert!(msg.contains("edited network"), "{msg}");
+}

@@ -374,7 +374,8 @@ fn param_slots(net: &Network, s: &Slots, p: Param) -> Option<Vec<(usize, f32)>> 
         | Param::Bar3Com(_)
         | Param::Bar3Mass(_)
         | Param::Pivot(..)
-        | Param::Node3(..) => return None,
+        | Param::Node3(..)
+        | Param::TendonMin(_) => return None,
     })
 }
 
