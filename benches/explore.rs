@@ -126,11 +126,30 @@ fn bench_each(
         server.push(ms);
         bytes = b;
     }
+    // The same requests without the cache (what keeping the geometries
+    // costs a map whose geometries are new), interleaved with the above's
+    // machine state as closely as a second loop allows.
+    let mut uncached = Vec::new();
+    {
+        let mut st2 = explorer(&source);
+        std::sync::Arc::get_mut(&mut st2)
+            .expect("one owner")
+            .explorer
+            .cache_geometries = false;
+        for i in 0..REPS {
+            uncached.push(serve(&st2, req(i), i as u64 + 1, rt).0);
+        }
+    }
     let (lo, hi) = spread(&server);
-    let (ms, eng) = (median(&mut server), median(&mut engine));
+    let (ms, eng, unc) = (
+        median(&mut server),
+        median(&mut engine),
+        median(&mut uncached),
+    );
     println!(
-        "{name:<34} {ms:8.1} ms median ({lo:.1}–{hi:.1}) | engine alone {eng:8.1} ms | server/engine {:.2}× | {} KiB | target ≤ {target_ms} ms: {}",
+        "{name:<34} {ms:8.1} ms median ({lo:.1}–{hi:.1}) | engine alone {eng:8.1} ms | server/engine {:.2}× | no cache {unc:.1} ms ({:.2}×) | {} KiB | target ≤ {target_ms} ms: {}",
         ms / eng,
+        ms / unc,
         bytes / 1024,
         if ms <= target_ms { "met" } else { "MISSED" }
     );

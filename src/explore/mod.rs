@@ -47,11 +47,28 @@ pub struct Explorer {
     pub pool: rayon::ThreadPool,
     pub limits: Limits,
     /// The geometries of recent maps, prepared ([`PREPARED_CACHE_BYTES`]):
-    /// a request that moves only a torque finds them here.
+    /// a request that moves only a torque finds them here (from the third
+    /// request for the same geometries: the second fills it).
     pub prepared: Arc<PreparedCache>,
-    /// View ids of the cache: one per held network and edit seen.
-    views: Mutex<HashMap<String, u64>>,
+    /// Whether maps use [`Explorer::prepared`] (true; the bench turns it off
+    /// to time what the cache costs a map whose geometries are new).
+    pub cache_geometries: bool,
+    /// View ids of the cache and the geometry sets of recent maps.
+    views: Mutex<Views>,
 }
+
+/// The cache's view ids (one per held network and edit seen) and the
+/// geometry sets of the last [`RECENT_MAPS`] maps.
+#[derive(Default)]
+struct Views {
+    ids: HashMap<String, u64>,
+    next: u64,
+    recent: std::collections::VecDeque<u64>,
+}
+
+/// Maps whose geometry sets are remembered (a second request for one of
+/// them fills the cache).
+const RECENT_MAPS: usize = 16;
 
 /// The prepared-geometry cache's budget (bytes).
 pub const PREPARED_CACHE_BYTES: usize = 256 << 20;
@@ -301,7 +318,8 @@ impl Explorer {
             pool,
             limits,
             prepared: Arc::new(PreparedCache::new(PREPARED_CACHE_BYTES)),
-            views: Mutex::new(HashMap::new()),
+            cache_geometries: true,
+            views: Mutex::new(Views::default()),
         })
     }
 
@@ -418,7 +436,9 @@ impl Explorer {
         stale: &(dyn Fn() -> bool + Sync),
     ) -> Result<view::Map, ExploreError> {
         let (mut sl, metric) = self.map_slice(req)?;
-        sl.study.prepared_cache = Some(self.cache_view(&sl, &req.edit));
+        if self.cache_geometries {
+            sl.study.prepared_cache = self.cache_view(&sl, &req.edit);
+        }
         let t0 = Instant::now();
         let values = view::evaluate_map(&sl, metric, self.backend.as_ref(), &self.pool, stale)?;
         let ms = t0.elapsed().as_secs_f64() * 1e3;
@@ -433,27 +453,49 @@ impl Explorer {
         Ok(view::Map { head, values })
     }
 
-    /// The cache's view id of `sl` edited by `edit`: its held network and
-    /// the edit decide its networks (the rest of a geometry is in the key).
-    fn cache_view(&self, sl: &view::Slice, edit: &edit::Edit) -> CacheView {
+    /// The cache's view of `sl` edited by `edit`, when its geometries were
+    /// asked for before: a map's geometries go into the cache the second
+    /// time they are asked for (a torque moved, another metric), so a map
+    /// whose geometries are new — a geometry slider moving — does not pay
+    /// for keeping them. The view id: its held network and the edit decide
+    /// its networks (the rest of a geometry is in each entry's key).
+    fn cache_view(&self, sl: &view::Slice, edit: &edit::Edit) -> Option<CacheView> {
         let sig = format!(
             "{:?}|{}",
             sl.network,
             serde_json::to_string(edit).unwrap_or_default()
         );
         let mut views = self.views.lock().expect("not poisoned");
-        if views.len() >= MAX_VIEWS && !views.contains_key(&sig) {
+        if views.ids.len() >= MAX_VIEWS && !views.ids.contains_key(&sig) {
             // Ids are never reused: the old views' entries become unreachable.
-            let next = views.values().copied().max().unwrap_or(0) + 1;
-            views.clear();
-            views.insert(String::new(), next);
+            views.ids.clear();
         }
-        let next = views.values().copied().max().map_or(0, |m| m + 1);
-        let view = *views.entry(sig).or_insert(next);
-        CacheView {
+        let next = views.next;
+        let view = *views.ids.entry(sig).or_insert(next);
+        if view == next {
+            views.next += 1;
+        }
+        // The map's geometry set: the view and every non-torque axis' values.
+        use std::hash::{Hash, Hasher};
+        let mut h = std::collections::hash_map::DefaultHasher::new();
+        view.hash(&mut h);
+        for a in &sl.study.axes {
+            if a.class != AxisClass::Torque {
+                a.internal.iter().for_each(|v| v.to_bits().hash(&mut h));
+            }
+        }
+        let set = h.finish();
+        let seen = views.recent.contains(&set);
+        if !seen {
+            if views.recent.len() >= RECENT_MAPS {
+                views.recent.pop_front();
+            }
+            views.recent.push_back(set);
+        }
+        seen.then(|| CacheView {
             cache: self.prepared.clone(),
             view,
-        }
+        })
     }
 
     /// The view's network with the request's edit applied (and no axis

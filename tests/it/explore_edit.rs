@@ -355,8 +355,9 @@ fn a_3d_network_explores_without_a_study() {
     assert_eq!(head["nx"], 9);
 }
 
-/// A map that moves only a torque finds its geometries prepared: every
-/// lookup of the second map hits the cache, and its values are those of an
+/// A map that moves only a torque finds its geometries prepared: the
+/// second map of the same geometries fills the cache, every lookup of the
+/// third hits it, and its values are those of an
 /// explorer that never cached, to the bit; an edit is a new view.
 #[test]
 fn a_torque_move_reuses_the_prepared_geometries() {
@@ -366,9 +367,17 @@ fn a_torque_move_reuses_the_prepared_geometries() {
                "at": {"tau0": {"index": tau}, "tau2": {"index": 4}}, "edit": edit})
     };
     let counts = || st.explorer.prepared.counts();
+    // New geometries: no cache (a geometry slider pays nothing for it).
     decode_map(&ok(&st, "/api/map", view(10, json!({}))));
+    assert_eq!(counts(), (0, 0), "a first map does not fill the cache");
+    // The same geometries again: they go in.
+    decode_map(&ok(&st, "/api/map", view(12, json!({}))));
     let (hits0, misses0) = counts();
-    assert_eq!(misses0, 48 * 40, "one preparation per geometry");
+    assert_eq!(
+        (hits0, misses0),
+        (0, 48 * 40),
+        "one preparation per geometry"
+    );
     let (_, cached) = decode_map(&ok(&st, "/api/map", view(15, json!({}))));
     let (hits1, misses1) = counts();
     assert_eq!((hits1 - hits0, misses1 - misses0), (48 * 40, 0));
@@ -379,9 +388,15 @@ fn a_torque_move_reuses_the_prepared_geometries() {
     assert!(want.iter().any(|v| v.is_finite()));
     // Another network (an edit) prepares anew, and differs.
     let edit = json!({"params": {"node.p1.y": 0.05}});
-    let (_, edited) = decode_map(&ok(&st, "/api/map", view(15, edit)));
+    let (_, edited) = decode_map(&ok(&st, "/api/map", view(15, edit.clone())));
+    assert_eq!(counts(), (hits1, misses1), "new geometries: not cached");
+    decode_map(&ok(&st, "/api/map", view(16, edit)));
     let (_, misses2) = counts();
-    assert_eq!(misses2 - misses1, 48 * 40);
+    assert_eq!(
+        misses2 - misses1,
+        48 * 40,
+        "the edited network's own entries"
+    );
     assert!(edited.iter().zip(&want).any(|(a, b)| !same_bits(*a, *b)));
 }
 
