@@ -98,9 +98,10 @@ fn bench(
     bench_each(name, source, |_| req.clone(), target_ms, rt)
 }
 
-/// Request `i` given by `req(i)`, each with the prepared-geometry cache
-/// emptied first (a map whose geometries are new): the server against the
-/// engine alone.
+/// Request `i` given by `req(i)` as a map of new geometries (the explorer
+/// without its prepared-geometry cache: what a geometry slider or a first
+/// view gets): the server against the engine alone; and the same requests
+/// filling the cache (emptied before each, asked for again), its cost.
 fn bench_each(
     name: &str,
     source: Source,
@@ -108,12 +109,15 @@ fn bench_each(
     target_ms: f64,
     rt: &tokio::runtime::Runtime,
 ) {
-    let st = explorer(&source);
+    let mut st = explorer(&source);
+    std::sync::Arc::get_mut(&mut st)
+        .expect("one owner")
+        .explorer
+        .cache_geometries = false;
     // The engine alone: the same views evaluated, nothing else.
     let mut engine = Vec::new();
     for i in 0..REPS {
         let parsed: MapRequest = serde_json::from_value(req(i)).unwrap();
-        st.explorer.prepared.clear();
         let m = st.explorer.map(&parsed, &|| false).unwrap();
         engine.push(m.head.eval_ms);
         std::hint::black_box(m);
@@ -121,35 +125,26 @@ fn bench_each(
     let mut server = Vec::new();
     let mut bytes = 0;
     for i in 0..REPS {
-        st.explorer.prepared.clear();
         let (ms, b) = serve(&st, req(i), i as u64 + 1, rt);
         server.push(ms);
         bytes = b;
     }
-    // The same requests without the cache (what keeping the geometries
-    // costs a map whose geometries are new), interleaved with the above's
-    // machine state as closely as a second loop allows.
-    let mut uncached = Vec::new();
-    {
-        let mut st2 = explorer(&source);
-        std::sync::Arc::get_mut(&mut st2)
-            .expect("one owner")
-            .explorer
-            .cache_geometries = false;
+    let filling = {
+        let st = explorer(&source);
+        serve(&st, req(0), 1, rt);
+        let mut v = Vec::new();
         for i in 0..REPS {
-            uncached.push(serve(&st2, req(i), i as u64 + 1, rt).0);
+            st.explorer.prepared.clear();
+            v.push(serve(&st, req(i), i as u64 + 2, rt).0);
         }
-    }
+        median(&mut v)
+    };
     let (lo, hi) = spread(&server);
-    let (ms, eng, unc) = (
-        median(&mut server),
-        median(&mut engine),
-        median(&mut uncached),
-    );
+    let (ms, eng) = (median(&mut server), median(&mut engine));
     println!(
-        "{name:<34} {ms:8.1} ms median ({lo:.1}–{hi:.1}) | engine alone {eng:8.1} ms | server/engine {:.2}× | no cache {unc:.1} ms ({:.2}×) | {} KiB | target ≤ {target_ms} ms: {}",
+        "{name:<34} {ms:8.1} ms median ({lo:.1}–{hi:.1}) | engine alone {eng:8.1} ms | server/engine {:.2}× | filling the cache {filling:.1} ms ({:.2}×) | {} KiB | target ≤ {target_ms} ms: {}",
         ms / eng,
-        ms / unc,
+        filling / ms,
         bytes / 1024,
         if ms <= target_ms { "met" } else { "MISSED" }
     );

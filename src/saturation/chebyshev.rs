@@ -63,50 +63,109 @@ pub enum ExchangeError {
     NonFinite,
 }
 
+/// The partial-pivoting LU factors of a dense row-major `k × k` matrix
+/// (or of its transpose), for solving several right-hand sides: each
+/// [`Lu::solve`] does the operations, in the order, that eliminating
+/// the right-hand side alongside the matrix would (the same bits). One
+/// `Lu` is factored again and again ([`Lu::factor`]) without allocating.
+struct Lu {
+    /// The upper factor above the diagonal and on it; the multipliers below.
+    m: Vec<f64>,
+    /// The row swapped with row `col` at step `col`.
+    piv: Vec<usize>,
+    k: usize,
+}
+
+impl Lu {
+    fn with_size(k: usize) -> Lu {
+        Lu {
+            m: vec![0.0; k * k],
+            piv: vec![0; k],
+            k,
+        }
+    }
+
+    /// Factors `a` (`aᵀ` when `transpose`); false when a pivot is not above
+    /// `tiny` (singular).
+    fn factor(&mut self, a: &[f64], transpose: bool, tiny: f64) -> bool {
+        let k = self.k;
+        let (m, piv) = (&mut self.m[..], &mut self.piv[..]);
+        if transpose {
+            for idx in 0..k * k {
+                m[idx] = a[(idx % k) * k + idx / k];
+            }
+        } else {
+            m.copy_from_slice(&a[..k * k]);
+        }
+        for col in 0..k {
+            let mut p = col;
+            for r in col + 1..k {
+                if m[r * k + col].abs() > m[p * k + col].abs() {
+                    p = r;
+                }
+            }
+            if !(m[p * k + col].abs() > tiny) {
+                return false;
+            }
+            piv[col] = p;
+            if p != col {
+                for c in 0..k {
+                    m.swap(col * k + c, p * k + c);
+                }
+            }
+            let d = m[col * k + col];
+            for r in col + 1..k {
+                let f = m[r * k + col] / d;
+                if f != 0.0 {
+                    for c in col + 1..k {
+                        m[r * k + c] -= f * m[col * k + c];
+                    }
+                }
+                m[r * k + col] = f;
+            }
+        }
+        true
+    }
+
+    /// Solves in place: `b` becomes `x`.
+    fn solve(&self, b: &mut [f64]) {
+        let (k, m, piv) = (self.k, &self.m[..], &self.piv[..]);
+        // Every row swap first: the multipliers below the diagonal moved
+        // with their rows at each later swap (as LAPACK's getrs); each entry
+        // then meets the same operations as in the interleaved elimination.
+        for col in 0..k {
+            if piv[col] != col {
+                b.swap(col, piv[col]);
+            }
+        }
+        for col in 0..k {
+            for r in col + 1..k {
+                let f = m[r * k + col];
+                if f != 0.0 {
+                    b[r] -= f * b[col];
+                }
+            }
+        }
+        for col in (0..k).rev() {
+            let mut s = b[col];
+            for c in col + 1..k {
+                s -= m[col * k + c] * b[c];
+            }
+            b[col] = s / m[col * k + col];
+        }
+    }
+}
+
 /// Solves `a x = b` in place for a dense row-major `k × k` matrix (partial
 /// pivoting). `transpose` solves `aᵀ x = b`. Returns false when singular
 /// (a pivot below `tiny`).
 fn lu_solve(a: &[f64], k: usize, b: &mut [f64], transpose: bool, tiny: f64) -> bool {
-    let mut m: Vec<f64> = if transpose {
-        (0..k * k).map(|idx| a[(idx % k) * k + idx / k]).collect()
-    } else {
-        a.to_vec()
-    };
-    for col in 0..k {
-        let mut piv = col;
-        for r in col + 1..k {
-            if m[r * k + col].abs() > m[piv * k + col].abs() {
-                piv = r;
-            }
-        }
-        if !(m[piv * k + col].abs() > tiny) {
-            return false;
-        }
-        if piv != col {
-            for c in 0..k {
-                m.swap(col * k + c, piv * k + c);
-            }
-            b.swap(col, piv);
-        }
-        let p = m[col * k + col];
-        for r in col + 1..k {
-            let f = m[r * k + col] / p;
-            if f != 0.0 {
-                for c in col..k {
-                    m[r * k + c] -= f * m[col * k + c];
-                }
-                b[r] -= f * b[col];
-            }
-        }
+    let mut lu = Lu::with_size(k);
+    let ok = lu.factor(a, transpose, tiny);
+    if ok {
+        lu.solve(b);
     }
-    for col in (0..k).rev() {
-        let mut s = b[col];
-        for c in col + 1..k {
-            s -= m[col * k + c] * b[c];
-        }
-        b[col] = s / m[col * k + col];
-    }
-    true
+    ok
 }
 
 /// `k` linearly independent rows of `a` (m × k), greedily by largest
@@ -145,6 +204,19 @@ fn independent_rows(a: &DMatrix<f64>) -> Option<Vec<usize>> {
 /// signs, factorisation) on every line, and reads top to bottom in the
 /// order of MATH.md §5.2; split, each part would take and return all of it.
 pub fn minimax(a: &DMatrix<f64>, w: &DVector<f64>) -> Result<Minimax, ExchangeError> {
+    let rows = a.iter().all(|v| v.is_finite()).then(|| independent_rows(a));
+    minimax_from(a, w, rows.flatten().as_deref())
+}
+
+/// [`minimax`] with the start's `k` independent rows of `a` given
+/// ([`independent_rows`], `None` when `a` has rank `< k`): they depend on
+/// `a` alone, so one configuration's many torques share them
+/// ([`NullspaceForm::solve`]); the same steps and numbers as [`minimax`].
+fn minimax_from(
+    a: &DMatrix<f64>,
+    w: &DVector<f64>,
+    rows: Option<&[usize]>,
+) -> Result<Minimax, ExchangeError> {
     let (m, k) = a.shape();
     assert_eq!(w.len(), m, "w has {} entries, A has {m} rows", w.len());
     if !a.iter().chain(w.iter()).all(|v| v.is_finite()) {
@@ -162,7 +234,7 @@ pub fn minimax(a: &DMatrix<f64>, w: &DVector<f64>) -> Result<Minimax, ExchangeEr
             iterations: 0,
         });
     }
-    let rows = independent_rows(a).ok_or(ExchangeError::RankDeficient { m, k })?;
+    let rows = rows.ok_or(ExchangeError::RankDeficient { m, k })?;
     if m == k {
         // A is invertible: the residual can be made zero.
         let flat: Vec<f64> = (0..k * k).map(|idx| a[(rows[idx / k], idx % k)]).collect();
@@ -206,6 +278,10 @@ pub fn minimax(a: &DMatrix<f64>, w: &DVector<f64>) -> Result<Minimax, ExchangeEr
     let mut y = vec![0.0; kk];
     let mut d = vec![0.0; kk];
     let mut resid = vec![0.0; m];
+    // B's factors and Bᵀ's, refactored each step.
+    let (mut lu, mut lut) = (Lu::with_size(kk), Lu::with_size(kk));
+    // A column-major: a_ij = a_cols[j·m + i] (what `a[(i, j)]` reads).
+    let a_cols = a.as_slice();
     let mut stalled = 0usize;
     let mut last_z = f64::NEG_INFINITY;
     let limit = 100 * (m + k) + 1000;
@@ -219,19 +295,22 @@ pub fn minimax(a: &DMatrix<f64>, w: &DVector<f64>) -> Result<Minimax, ExchangeEr
         }
         v.iter_mut().for_each(|x| *x = 0.0);
         v[k] = 1.0;
-        if !lu_solve(&bmat, kk, &mut v, false, tiny) {
+        // B's factors serve v here and d below (B does not change between).
+        if !lu.factor(&bmat, false, tiny) {
             return Err(ExchangeError::SingularBasis { step });
         }
+        lu.solve(&mut v);
         for (c, &(i, s)) in basis.iter().enumerate() {
             y[c] = s * w[i];
         }
-        if !lu_solve(&bmat, kk, &mut y, true, tiny) {
+        if !lut.factor(&bmat, true, tiny) {
             return Err(ExchangeError::SingularBasis { step });
         }
+        lut.solve(&mut y);
         let z = y[k];
         // Residuals w_i − a_iᵀℓ, with λ = −ℓ.
         for (i, r) in resid.iter_mut().enumerate() {
-            *r = w[i] - (0..k).map(|j| a[(i, j)] * y[j]).sum::<f64>();
+            *r = w[i] - (0..k).map(|j| a_cols[j * m + i] * y[j]).sum::<f64>();
         }
         let bland = stalled >= DEGENERATE_SWITCH;
         // Entering column (i, s): reduced cost s·resid_i − z > tol.
@@ -263,9 +342,7 @@ pub fn minimax(a: &DMatrix<f64>, w: &DVector<f64>) -> Result<Minimax, ExchangeEr
             d[r] = es * a[(ei, r)];
         }
         d[k] = 1.0;
-        if !lu_solve(&bmat, kk, &mut d, false, tiny) {
-            return Err(ExchangeError::SingularBasis { step });
-        }
+        lu.solve(&mut d);
         let dmax = d.iter().fold(0.0f64, |acc, x| acc.max(x.abs()));
         let piv_tol = 1e-11 * dmax;
         // Ratio test: min v_c / d_c over d_c > 0 (some d_c > 0: Σ d_c = 1).
@@ -325,16 +402,26 @@ pub struct NullspaceForm {
     /// `f_max − f_min`): the form solves at `τ − b` (MATH.md §1.1); empty
     /// for ranges `[0, f_y]`.
     pub shift: Vec<f64>,
+    /// The exchange's start rows of `a` ([`independent_rows`]; `None`:
+    /// rank-deficient or not finite), found once per configuration.
+    rows: Option<Vec<usize>>,
 }
 
 impl NullspaceForm {
     pub fn new(dec: &super::Decomposition, fy: &[f64]) -> Self {
         let (m, n) = dec.pinv.shape();
         let k = dec.null.ncols();
+        let a = DMatrix::from_fn(m, k, |i, j| 2.0 / fy[i] * dec.null[(i, j)]);
+        let rows = a
+            .iter()
+            .all(|v| v.is_finite())
+            .then(|| independent_rows(&a))
+            .flatten();
         NullspaceForm {
             n,
             m,
-            a: DMatrix::from_fn(m, k, |i, j| 2.0 / fy[i] * dec.null[(i, j)]),
+            rows,
+            a,
             dpinv: DMatrix::from_fn(m, n, |i, j| 2.0 / fy[i] * dec.pinv[(i, j)]),
             pinv: dec.pinv.clone(),
             null: dec.null.clone(),
@@ -354,7 +441,7 @@ impl NullspaceForm {
 
     /// `S∞(τ)` and `λ∞*`, for `τ` in `range(G)` (not checked here).
     pub fn solve(&self, tau: &[f64]) -> Result<Minimax, ExchangeError> {
-        minimax(&self.a, &self.w(tau))
+        minimax_from(&self.a, &self.w(tau), self.rows.as_deref())
     }
 
     /// The same `S∞` as [`NullspaceForm::solve`] as a facet list in torque
