@@ -133,9 +133,9 @@ impl Lu {
         // Every row swap first: the multipliers below the diagonal moved
         // with their rows at each later swap (as LAPACK's getrs); each entry
         // then meets the same operations as in the interleaved elimination.
-        for col in 0..k {
-            if piv[col] != col {
-                b.swap(col, piv[col]);
+        for (col, &p) in piv.iter().enumerate() {
+            if p != col {
+                b.swap(col, p);
             }
         }
         for col in 0..k {
