@@ -89,9 +89,13 @@ def interrupt_child(code, after):
     its clock when the KeyboardInterrupt reaches it, "finished" if none did."""
     prog = textwrap.dedent(
         """
-        import sys, time
+        import signal, sys, time
         import numpy as np
         import taut
+        # Python leaves SIGINT ignored when it starts with it ignored (a job
+        # started in the background by a non-interactive shell, as CI runners
+        # may): Ctrl-C's handler as an interactive session has it.
+        signal.signal(signal.SIGINT, signal.default_int_handler)
         print("start", flush=True)
         try:
         """
@@ -160,8 +164,7 @@ def test_ctrl_c_stops_a_run_and_resume_completes_it(tmp_path):
     part = tmp_path / "part"
     delay, err = interrupt_child(
         f"taut.run({str(study)!r}, {str(part)!r}, backend='cpu', progress=False, threads=2, xarray=False)",
-        # early in the run, so that a loaded machine (a slow signal, a
-        # child faster than the parent's clean run) still interrupts it
+        # early in the run, well before it could finish
         after=min(0.5, took / 8),
     )
     assert delay < PROMPT, f"KeyboardInterrupt {delay:.2f} s after SIGINT (the clean run took {took:.2f} s)"
@@ -181,7 +184,7 @@ def test_ctrl_c_stops_a_run_and_resume_completes_it(tmp_path):
 def test_ctrl_c_stops_a_long_saturation_batch():
     # 8 × 16 matrices, ~19 ms a point (measured 1.5 s for 80 a core on the
     # 2-core development machine): ~9 s of work on every core, interrupted
-    # after 0.5 s, so that a loaded machine still interrupts it
+    # after 0.5 s
     points = 480 * (os.cpu_count() or 1)
     delay, _ = interrupt_child(
         f"""
