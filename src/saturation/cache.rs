@@ -131,3 +131,43 @@ pub struct CacheView {
     pub cache: Arc<PreparedCache>,
     pub view: u64,
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn entry(n: usize) -> PreparedPoint {
+        (
+            0,
+            Err(Infeasible::OutOfRange { residual: 0.0 }),
+            vec![0.0; n],
+        )
+    }
+
+    #[test]
+    fn the_budget_bounds_the_bytes_held_and_misses_prepare_once() {
+        let one = footprint(&entry(10)) + 8 * 2;
+        let cache = PreparedCache::new(3 * one);
+        let mut made = 0;
+        for round in 0..2 {
+            for i in 0..3u64 {
+                cache.get_or_prepare(vec![7, i], || {
+                    made += 1;
+                    entry(10)
+                });
+            }
+            assert_eq!(made, 3, "round {round}: each key prepared once");
+        }
+        assert_eq!(cache.counts(), (3, 3));
+        assert_eq!(cache.size(), (3, 3 * one));
+        // A fourth entry would pass the budget: the cache starts over.
+        cache.get_or_prepare(vec![7, 3], || entry(10));
+        assert_eq!(cache.size(), (1, one));
+        // An entry beyond the whole budget is handed out, not kept.
+        let big = cache.get_or_prepare(vec![8], || entry(10_000));
+        assert_eq!(big.2.len(), 10_000);
+        assert_eq!(cache.size(), (1, one));
+        cache.clear();
+        assert_eq!(cache.size(), (0, 0));
+    }
+}
