@@ -71,7 +71,7 @@
 //! per call).
 
 use super::spatial::{direction, Mount, SpatialNetwork, SpatialNodeAt};
-use super::{Along, AnyNetwork, Network, NodeAt, TendonKind, ZERO_LENGTH_RTOL};
+use super::{AnyNetwork, Network, NodeAt, TendonKind, ZERO_LENGTH_RTOL};
 use glam::DVec3;
 
 /// The touch tolerance `ε` relative to the network's size (module docs).
@@ -269,13 +269,6 @@ fn scan(net: &AnyNetwork, q: &[f64], c: &Clearance, on_hit: &mut dyn FnMut(Hit) 
     }
 }
 
-fn along(a: Along, length: f64) -> f64 {
-    match a {
-        Along::Metres(v) => v,
-        Along::Fraction(f) => f * length,
-    }
-}
-
 fn scan_planar(net: &Network, q: &[f64], c: &Clearance, on_hit: &mut dyn FnMut(Hit) -> bool) {
     let n = net.n();
     assert_eq!(
@@ -322,7 +315,7 @@ fn scan_planar(net: &Network, q: &[f64], c: &Clearance, on_hit: &mut dyn FnMut(H
                     } => {
                         let off: usize = net.chains[..chain].iter().map(|c| c.bars.len()).sum();
                         let b = &bars[off + bar];
-                        let x = along(a, net.chains[chain].bars[bar].length);
+                        let x = a.metres(net.chains[chain].bars[bar].length);
                         let (co, s) = (b.dir.x, b.dir.y);
                         NodePt {
                             p: DVec3::new(
@@ -400,7 +393,7 @@ fn scan_spatial(
                     },
                     SpatialNodeAt::Bar { bar, along: a } => {
                         let b = &bars[bar];
-                        let s = along(a, net.bars[bar].length);
+                        let s = a.metres(net.bars[bar].length);
                         NodePt {
                             p: b.origin + (s - b.s0) * b.dir,
                             bar,
@@ -588,7 +581,7 @@ impl Scene<'_> {
 mod tests {
     use super::*;
     use crate::model::spatial::{plant2, plant2_home, SpatialBar, SpatialNode, SpatialTendon};
-    use crate::model::{Bar, Chain, Node, Tendon};
+    use crate::model::{Along, Bar, Chain, Node, Tendon};
     use std::collections::BTreeSet;
 
     /// Minimum over `[0, 1]` of a convex `f` by ternary search (100 steps:

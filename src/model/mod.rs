@@ -64,6 +64,16 @@ pub enum Along {
     Fraction(f64),
 }
 
+impl Along {
+    /// Metres from the bar's joint (pinned or first end), on a bar of `length`.
+    pub fn metres(self, length: f64) -> f64 {
+        match self {
+            Along::Metres(v) => v,
+            Along::Fraction(f) => f * length,
+        }
+    }
+}
+
 /// Where a node sits.
 #[derive(Clone, Debug, PartialEq)]
 pub enum NodeAt {
@@ -332,10 +342,7 @@ impl Network {
                     jac[off + k] = [-b.length * s, b.length * c];
                 }
                 let b = &ch.bars[bar];
-                let x = match along {
-                    Along::Metres(v) => v,
-                    Along::Fraction(f) => f * b.length,
-                };
+                let x = along.metres(b.length);
                 let (s, c) = trig(off + bar);
                 // p += x e + y e⊥ with e = (c, s), e⊥ = (−s, c); ∂/∂θ: x e⊥ − y e.
                 p[0] += x * c - across * s;

@@ -3,7 +3,7 @@
 //! from A to B has the column `J_Bᵀu − J_Aᵀu`).
 
 use super::{direction, Mount, SpatialNetwork, SpatialNodeAt};
-use crate::model::{Along, Degenerate, NOISE_RTOL, ZERO_LENGTH_RTOL};
+use crate::model::{Degenerate, NOISE_RTOL, ZERO_LENGTH_RTOL};
 use glam::DVec3;
 use nalgebra::DMatrix;
 
@@ -40,10 +40,7 @@ impl SpatialNetwork {
         match self.nodes[i].at {
             SpatialNodeAt::Base(p) => DVec3::from_array(p),
             SpatialNodeAt::Bar { bar, along } => {
-                let s = match along {
-                    Along::Metres(v) => v,
-                    Along::Fraction(f) => f * self.bars[bar].length,
-                };
+                let s = along.metres(self.bars[bar].length);
                 let mut local = [DVec3::ZERO; 5];
                 let p = self.point_on_bar(q, bar, s, &mut local);
                 let off = self.offsets()[bar];
