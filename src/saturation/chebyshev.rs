@@ -169,8 +169,12 @@ fn lu_solve(a: &[f64], k: usize, b: &mut [f64], transpose: bool, tiny: f64) -> b
 }
 
 /// `k` linearly independent rows of `a` (m × k), greedily by largest
-/// Gram–Schmidt residual; `None` when `a` has rank `< k`.
+/// Gram–Schmidt residual; `None` when `a` has rank `< k` or an entry that
+/// is not finite (which [`minimax`] reports first, as non-finite input).
 fn independent_rows(a: &DMatrix<f64>) -> Option<Vec<usize>> {
+    if !a.iter().all(|v| v.is_finite()) {
+        return None;
+    }
     let (m, k) = a.shape();
     let mut basis: Vec<DVector<f64>> = Vec::with_capacity(k);
     let mut chosen = Vec::with_capacity(k);
@@ -204,12 +208,11 @@ fn independent_rows(a: &DMatrix<f64>) -> Option<Vec<usize>> {
 /// signs, factorisation) on every line, and reads top to bottom in the
 /// order of MATH.md §5.2; split, each part would take and return all of it.
 pub fn minimax(a: &DMatrix<f64>, w: &DVector<f64>) -> Result<Minimax, ExchangeError> {
-    let rows = a.iter().all(|v| v.is_finite()).then(|| independent_rows(a));
-    minimax_from(a, w, rows.flatten().as_deref())
+    minimax_from(a, w, independent_rows(a).as_deref())
 }
 
 /// [`minimax`] with the start's `k` independent rows of `a` given
-/// ([`independent_rows`], `None` when `a` has rank `< k`): they depend on
+/// ([`independent_rows`]): they depend on
 /// `a` alone, so one configuration's many torques share them
 /// ([`NullspaceForm::solve`]); the same steps and numbers as [`minimax`].
 fn minimax_from(
@@ -402,8 +405,8 @@ pub struct NullspaceForm {
     /// `f_max − f_min`): the form solves at `τ − b` (MATH.md §1.1); empty
     /// for ranges `[0, f_y]`.
     pub shift: Vec<f64>,
-    /// The exchange's start rows of `a` ([`independent_rows`]; `None`:
-    /// rank-deficient or not finite), found once per configuration.
+    /// The exchange's start rows of `a` ([`independent_rows`]), found once
+    /// per configuration.
     rows: Option<Vec<usize>>,
 }
 
@@ -412,11 +415,7 @@ impl NullspaceForm {
         let (m, n) = dec.pinv.shape();
         let k = dec.null.ncols();
         let a = DMatrix::from_fn(m, k, |i, j| 2.0 / fy[i] * dec.null[(i, j)]);
-        let rows = a
-            .iter()
-            .all(|v| v.is_finite())
-            .then(|| independent_rows(&a))
-            .flatten();
+        let rows = independent_rows(&a);
         NullspaceForm {
             n,
             m,
