@@ -112,6 +112,25 @@ impl TorqueMap {
     }
 }
 
+/// A line's prepared geometry: made here, or shared from the study's cache.
+// One per line loop, on the stack: boxing `Own` would put back the
+// allocation per geometry this enum avoids.
+#[allow(clippy::large_enum_variant)]
+enum Geo {
+    Own(PreparedPoint),
+    Cached(std::sync::Arc<PreparedPoint>),
+}
+
+impl std::ops::Deref for Geo {
+    type Target = PreparedPoint;
+    fn deref(&self) -> &PreparedPoint {
+        match self {
+            Geo::Own(p) => p,
+            Geo::Cached(p) => p,
+        }
+    }
+}
+
 /// Walks internal points `start..end` torque line by torque line (one
 /// point per line when the innermost axis is not a torque axis) and hands
 /// each line's values, one slice per metric of `study.evaluated()`, NaN
@@ -155,20 +174,20 @@ pub fn for_each_line(
 
     let mut od = Odometer::new(&study.axes, &order, start);
     let mut geo_key = u64::MAX;
-    let mut geo: std::sync::Arc<PreparedPoint> =
-        std::sync::Arc::new((0, Err(Infeasible::OutOfRange { residual: 0.0 }), Vec::new()));
+    let mut geo = Geo::Own((0, Err(Infeasible::OutOfRange { residual: 0.0 }), Vec::new()));
     let mut idx = start;
     while idx < end {
         let len = line_len(&od, line, idx, end);
         let gk = idx / t_count;
         if gk != geo_key {
             geo = match &study.prepared_cache {
-                Some(c) => c
-                    .cache
-                    .get_or_prepare(geometry_key(study, &od, c.view), || {
-                        prepare_point(study, &od)
-                    }),
-                None => std::sync::Arc::new(prepare_point(study, &od)),
+                Some(c) => Geo::Cached(
+                    c.cache
+                        .get_or_prepare(geometry_key(study, &od, c.view), || {
+                            prepare_point(study, &od)
+                        }),
+                ),
+                None => Geo::Own(prepare_point(study, &od)),
             };
             geo_key = gk;
         }
