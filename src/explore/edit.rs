@@ -87,22 +87,17 @@ fn retarget(t: Target, to: usize) -> Target {
     }
 }
 
-/// Whether `path` names a parameter that an axis term of `terms` drives
-/// (for `yield`: also every tendon's own yield, which it overrides).
-fn bound(net: &AnyNetwork, terms: &[Vec<Term>], p: Param) -> bool {
-    let driven: Vec<Param> = terms
-        .iter()
-        .flatten()
-        .filter_map(|t| match t.target {
-            Target::Param(q) => Some(q),
-            _ => None,
-        })
-        .collect();
-    let _ = net;
-    driven.iter().any(|&q| {
-        q == p
-            || (q == Param::AllYields && matches!(p, Param::TendonYield(_)))
-            || matches!((q, p), (Param::TendonRadius(a), Param::TendonRadiusAt(b, _)) if a == b)
+/// Whether an axis term of `terms` drives `p` (for `yield`: also every
+/// tendon's own yield, which it overrides; for a tendon's `radius`, its
+/// radius at each joint).
+fn bound(terms: &[Vec<Term>], p: Param) -> bool {
+    terms.iter().flatten().any(|t| match t.target {
+        Target::Param(q) => {
+            q == p
+                || (q == Param::AllYields && matches!(p, Param::TendonYield(_)))
+                || matches!((q, p), (Param::TendonRadius(a), Param::TendonRadiusAt(b, _)) if a == b)
+        }
+        _ => false,
     })
 }
 
@@ -142,7 +137,7 @@ pub fn apply(study: &mut Study, edit: &Edit) -> Result<(), ExploreError> {
                 continue;
             };
             found[i] = true;
-            if bound(net, terms, p) {
+            if bound(terms, p) {
                 return Err(bad(format!(
                     "`{path}` is driven by an axis of the study: move that axis instead"
                 )));
@@ -331,16 +326,6 @@ fn range(p: Param, v: f64, kind: Kind, size: f64, fmax: f64) -> (f64, f64) {
     (v - h, v + h)
 }
 
-fn unit(kind: Kind) -> &'static str {
-    match kind {
-        Kind::Length => "m",
-        Kind::Mass => "kg",
-        Kind::Force => "N",
-        Kind::Angle => "rad",
-        _ => "",
-    }
-}
-
 /// The length that scales a network's coordinate sliders: its longest bar
 /// (its size when it has none).
 fn reach(net: &AnyNetwork) -> f64 {
@@ -374,7 +359,7 @@ pub fn parameters(study: &Study) -> Vec<ParamInfo> {
         .into_iter()
         .filter_map(|path| {
             let p = Param::try_resolve_any(net, &path)?;
-            if bound(net, terms, p) {
+            if bound(terms, p) {
                 return None;
             }
             let kind = p.kind(net);
@@ -406,7 +391,7 @@ pub fn parameters(study: &Study) -> Vec<ParamInfo> {
                 path,
                 group,
                 label,
-                unit: unit(kind),
+                unit: kind.si(),
                 value,
                 lo,
                 hi,

@@ -119,10 +119,12 @@ pub struct Description {
     pub space: usize,
 }
 
-/// A study for a bare network: its first two coordinates over a full turn
-/// around its own configuration (for n = 1, the angle against the torque),
-/// the others and the torques as sliders; built as the typed study file,
-/// its text toml's serialization of it.
+/// A study for a bare network: its first two coordinates around its own
+/// configuration (a full turn for a planar angle; for n = 1, the angle
+/// against the torque), the others and the torques as sliders; for a 3-D
+/// network with free bars, their twist about the vertical against a
+/// vertical load on each, every coordinate a slider. Built as the typed
+/// study file, its text toml's serialization of it.
 pub fn network_study(spec: &str) -> Result<String, StudyError> {
     let net =
         crate::model::file::resolve_any(spec, None).map_err(|source| StudyError::Network {
@@ -173,11 +175,7 @@ pub fn network_study(spec: &str) -> Result<String, StudyError> {
         }
     };
     let torque = |k: usize, h: f64, steps: i64| {
-        let unit = if net.force_kind(k) == crate::model::units::Kind::Force {
-            "N"
-        } else {
-            "Nm"
-        };
+        let unit = net.force_kind(k).si();
         axis(
             format!("tau{k}"),
             one(format!("tau.{k}")),
