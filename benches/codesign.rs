@@ -72,14 +72,7 @@ fn main() {
     );
     for b in &backends {
         let dir = tempfile::tempdir().unwrap();
-        let opts = RunOptions {
-            out: dir.path().to_path_buf(),
-            shard: None,
-            resume: false,
-            quiet: true,
-            max_points: u64::MAX,
-            threads: Some(threads),
-        };
+        let opts = opts_in(dir.path());
         let t = Instant::now();
         let s = run_study(&study, b.as_ref(), &opts).unwrap();
         let spec = study.rank.as_ref().unwrap();

@@ -129,6 +129,24 @@ def wait_more_maps(page, than):
     page.wait_for_function(f"+document.body.dataset.mapsDrawn > {than}", timeout=20000)
 
 
+def open_page(browser, url, height=1100):
+    """A page at `url`, with the list its uncaught errors go to."""
+    page = browser.new_page(viewport={"width": 1500, "height": height})
+    errors = []
+    page.on("pageerror", lambda e: errors.append(str(e)))
+    page.goto(url)
+    return page, errors
+
+
+def drag(page, x, y, dx, dy, steps):
+    """Presses the mouse at (x, y) and moves it `steps` times by (dx, dy)."""
+    page.mouse.move(x, y)
+    page.mouse.down()
+    for k in range(1, steps + 1):
+        page.mouse.move(x + dx * k, y + dy * k)
+    page.mouse.up()
+
+
 CANVAS_STATS = """(id) => {
   const c = document.getElementById(id), g = c.getContext('2d');
   const d = g.getImageData(0, 0, c.width, c.height).data;
@@ -144,10 +162,7 @@ CANVAS_STATS = """(id) => {
 def test_explorer_in_chromium(browser, server):
     url, tmp = server
     out = shots()
-    page = browser.new_page(viewport={"width": 1500, "height": 1000})
-    errors = []
-    page.on("pageerror", lambda e: errors.append(str(e)))
-    page.goto(url)
+    page, errors = open_page(browser, url, height=1000)
     wait_more_maps(page, 0)
     first = page.evaluate(CANVAS_STATS, "map-a")
     assert first["colours"] > 50, f"the map looks blank: {first}"
@@ -236,10 +251,7 @@ def test_network_parameters_and_drag_in_chromium(browser, explore, tmp_path):
     are sliders; moving one and dragging a node redraw the map; the hovered
     point is `taut eval` of the edited network."""
     out = shots()
-    page = browser.new_page(viewport={"width": 1500, "height": 1100})
-    errors = []
-    page.on("pageerror", lambda e: errors.append(str(e)))
-    page.goto(explore("single-link-tensegrity"))
+    page, errors = open_page(browser, explore("single-link-tensegrity"))
     wait_more_maps(page, 0)
     assert page.locator("#params input[type=range]").count() >= 3
     first = page.evaluate(CANVAS_STATS, "map-a")
@@ -276,11 +288,7 @@ def test_network_parameters_and_drag_in_chromium(browser, explore, tmp_path):
     scale = c["width"] / 440
     x, y = c["x"] + left["xy"][0] * scale, c["y"] + left["xy"][1] * scale
     n = maps_drawn(page)
-    page.mouse.move(x, y)
-    page.mouse.down()
-    for k in range(1, 9):
-        page.mouse.move(x - 5 * k, y)
-    page.mouse.up()
+    drag(page, x, y, -5, 0, 8)
     wait_more_maps(page, n)
     page.wait_for_timeout(400)
     dragged = page.evaluate(CANVAS_STATS, "map-a")
@@ -306,10 +314,7 @@ def test_plant2_in_chromium(browser, explore):
     """`taut explore plant2`: a map over twist × load and the tower drawn in
     3-D; a drag on the drawing orbits it."""
     out = shots()
-    page = browser.new_page(viewport={"width": 1500, "height": 1100})
-    errors = []
-    page.on("pageerror", lambda e: errors.append(str(e)))
-    page.goto(explore("plant2"))
+    page, errors = open_page(browser, explore("plant2"))
     wait_more_maps(page, 0)
     assert page.evaluate(CANVAS_STATS, "map-a")["colours"] > 50, "the map looks blank"
     page.wait_for_function("+(document.getElementById('scene').dataset.drawn || 0) > 0", timeout=20000)
@@ -319,11 +324,7 @@ def test_plant2_in_chromium(browser, explore):
     page.locator("#scene").scroll_into_view_if_needed()
     c = page.locator("#scene").bounding_box()
     n = scene_drawn(page)
-    page.mouse.move(c["x"] + 30, c["y"] + 30)   # background, away from the tower
-    page.mouse.down()
-    for k in range(1, 11):
-        page.mouse.move(c["x"] + 30 + 8 * k, c["y"] + 30 + 2 * k)
-    page.mouse.up()
+    drag(page, c["x"] + 30, c["y"] + 30, 8, 2, 10)   # on the background, away from the tower
     assert scene_drawn(page) > n
     after = page.evaluate(CANVAS_STATS, "scene")
     assert after["hash"] != before["hash"], "orbiting did not change the drawing"

@@ -97,6 +97,20 @@ pub(crate) fn decode_map(b: &[u8]) -> (serde_json::Value, Vec<f64>) {
     (head, vals)
 }
 
+/// `taut run STUDY --out OUT --backend cpu` and its field `metric`: the
+/// shape and the values.
+pub(crate) fn run_field(study: &Path, out: &Path, metric: &str) -> (Vec<usize>, Vec<f64>) {
+    taut()
+        .arg("run")
+        .arg(study)
+        .arg("--out")
+        .arg(out)
+        .args(["--backend", "cpu", "-q"])
+        .assert()
+        .success();
+    taut::output::npy::read(&std::fs::read(out.join(format!("{metric}.npy"))).unwrap()).unwrap()
+}
+
 pub(crate) fn same_bits(a: f64, b: f64) -> bool {
     (a.is_nan() && b.is_nan()) || a.to_bits() == b.to_bits()
 }
@@ -113,16 +127,7 @@ fn a_map_is_the_slice_of_taut_run_to_the_bit() {
     let tmp = tempfile::tempdir().unwrap();
     let (st, path) = explorer(tmp.path());
     let out = tmp.path().join("run");
-    taut()
-        .arg("run")
-        .arg(&path)
-        .arg("--out")
-        .arg(&out)
-        .args(["--backend", "cpu", "-q"])
-        .assert()
-        .success();
-    let (shape, field) =
-        taut::output::npy::read(&std::fs::read(out.join("s_inf.npy")).unwrap()).unwrap();
+    let (shape, field) = run_field(&path, &out, "s_inf");
     assert_eq!(shape, [2, 61, 41, 3]);
     let rt = rt();
     for (net, fy) in [(0usize, 1usize), (1, 0), (1, 2)] {
@@ -198,16 +203,7 @@ fn an_exported_view_runs_into_the_same_map() {
     assert_eq!(status, StatusCode::OK);
     let exported = write_file(tmp.path(), "view.toml", std::str::from_utf8(&toml).unwrap());
     let out = tmp.path().join("view");
-    taut()
-        .arg("run")
-        .arg(&exported)
-        .arg("--out")
-        .arg(&out)
-        .args(["--backend", "cpu", "-q"])
-        .assert()
-        .success();
-    let (shape, field) =
-        taut::output::npy::read(&std::fs::read(out.join("s_ls.npy")).unwrap()).unwrap();
+    let (shape, field) = run_field(&exported, &out, "s_ls");
     assert_eq!(shape, [50, 33, 1]);
     for iy in 0..33 {
         for ix in 0..50 {
@@ -1156,16 +1152,7 @@ fn a_caspr_study_explores_like_any_other() {
         std::fs::copy(src.join(f), models.join("point_xz").join(f)).unwrap();
     }
     let out = tmp.path().join("run");
-    taut()
-        .arg("run")
-        .arg(&study)
-        .arg("--out")
-        .arg(&out)
-        .args(["--backend", "cpu", "-q"])
-        .assert()
-        .success();
-    let (shape, field) =
-        taut::output::npy::read(&std::fs::read(out.join("s_inf.npy")).unwrap()).unwrap();
+    let (shape, field) = run_field(&study, &out, "s_inf");
     assert_eq!(shape, [21, 21]);
     let backend = Box::new(taut::engine::cpu::CpuBackend { threads: 2 });
     let ex = Explorer::new(text, Some(&study), backend, 2, Limits::default()).unwrap();

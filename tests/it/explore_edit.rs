@@ -4,7 +4,7 @@
 //! 3-D network explored without a study.
 
 use super::common::{taut, write_file};
-use super::explore::{call, decode_map, explorer, rt, same_bits, TOKEN};
+use super::explore::{call, decode_map, explorer, rt, run_field, same_bits, TOKEN};
 use axum::http::StatusCode;
 use serde_json::{json, Value};
 use std::sync::Arc;
@@ -113,16 +113,7 @@ fn an_edited_network_maps_as_taut_run_of_its_export() {
     );
     let study = write_file(tmp.path(), "view.toml", toml);
     let out = tmp.path().join("run");
-    taut()
-        .arg("run")
-        .arg(&study)
-        .arg("--out")
-        .arg(&out)
-        .args(["--backend", "cpu", "-q"])
-        .assert()
-        .success();
-    let (shape, field) =
-        taut::output::npy::read(&std::fs::read(out.join("s_inf.npy")).unwrap()).unwrap();
+    let (shape, field) = run_field(&study, &out, "s_inf");
     assert_eq!(shape, [nx, ny]);
     for iy in 0..ny {
         for ix in 0..nx {

@@ -16,17 +16,22 @@ fn root() -> PathBuf {
     PathBuf::from(env!("CARGO_MANIFEST_DIR"))
 }
 
-/// Every row of the exhaustive ranking (a CPU run and `ranking.csv`).
-fn exhaustive(study: &Study) -> Vec<Row> {
-    let dir = tempfile::tempdir().unwrap();
-    let opts = RunOptions {
-        out: dir.path().to_path_buf(),
+/// A quiet, whole run into `out` on `threads` threads.
+fn run_options(out: &Path, threads: usize) -> RunOptions {
+    RunOptions {
+        out: out.to_path_buf(),
         shard: None,
         resume: false,
         quiet: true,
         max_points: u64::MAX,
-        threads: Some(2),
-    };
+        threads: Some(threads),
+    }
+}
+
+/// Every row of the exhaustive ranking (a CPU run and `ranking.csv`).
+fn exhaustive(study: &Study) -> Vec<Row> {
+    let dir = tempfile::tempdir().unwrap();
+    let opts = run_options(dir.path(), 2);
     assert!(
         run_study(study, &CpuBackend { threads: 2 }, &opts)
             .unwrap()
@@ -474,14 +479,7 @@ fn a_streamed_layout_space_is_taken_by_the_search_only() {
     // layouts are made from their index: the last is the last combination
     assert_eq!(space.subset(space.count - 1), (16..24).collect::<Vec<_>>());
     let dir = tempfile::tempdir().unwrap();
-    let opts = RunOptions {
-        out: dir.path().to_path_buf(),
-        shard: None,
-        resume: false,
-        quiet: true,
-        max_points: u64::MAX,
-        threads: Some(1),
-    };
+    let opts = run_options(dir.path(), 1);
     let e = run_study(&study, &CpuBackend { threads: 1 }, &opts)
         .unwrap_err()
         .to_string();
