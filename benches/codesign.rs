@@ -59,7 +59,7 @@ fn main() {
     let t = Instant::now();
     let cpu = CpuBackend { threads };
     let (_, _, found) =
-        taut::rank::search::run_bounded(&study, &cpu, &opts_in(bounded_dir.path())).unwrap();
+        taut::rank::search::run_bounded(&study, &cpu, &opts_in(bounded_dir.path()), None).unwrap();
     let bounded_s = t.elapsed().as_secs_f64();
     let st = &found.stats;
     println!(

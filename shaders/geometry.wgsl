@@ -2,7 +2,7 @@
 // the non-torque axes) builds G of a planar network in f32, tests its rank,
 // enumerates the facets of MATH.md §4 and writes the geometry's record of the
 // table that pass 2 (points.wgsl) reads for every torque of it. The record's
-// layout is src/engine/gpu/table.rs (`TableLayout`, the `T_*` offsets).
+// layout is crates/gpu/src/table.rs (`TableLayout`, the `T_*` offsets).
 //
 // Mirrors, step for step, the f64 reference in Rust:
 //   decode (start digits + geometry offset) ↔ engine::Odometer
@@ -14,7 +14,7 @@
 //   main              ↔ engine::gpu::table::cpu_records (the host's pass 1)
 //
 // The network is data: `cfg` (u32) holds its structure, `data` (f32) its
-// numbers ("slots") and the axis values; see src/engine/gpu/encode.rs. A
+// numbers ("slots") and the axis values; see crates/gpu/src/encode.rs. A
 // geometry whose G is rank deficient (or numerically close to it), has a
 // (nearly) zero-length tendon or an invalid parameter gets FLAG_HOST: the
 // host evaluates its points in f64.

@@ -3,14 +3,14 @@
 // engine::gpu::table::cpu_records on the host) and evaluates the point's
 // torque: every quantity is affine in the torque axes' values v_a, so a
 // facet costs one multiply-add per torque axis and a max (MATH.md §4.4).
-// The record layout is src/engine/gpu/table.rs.
+// The record layout is crates/gpu/src/table.rs.
 //
 // Mirrors the f64 reference in Rust:
 //   decode (r0 + local → geometry, torque digits) ↔ engine::Odometer
 //   the facet loop   ↔ saturation::Prepared::s_inf_line, worst_case, alpha
 //   the ls loop      ↔ saturation::Prepared::s_ls_line
 //   write_metric     ↔ encode::metric_code / `slot_of`
-//   metric_NAME      ↔ the metric's eval_line in src/metric/NAME.rs
+//   metric_NAME      ↔ the metric's eval_line in crates/core/src/metric/NAME.rs
 //
 // A geometry flagged FLAG_HOST hands its points to the host (STATUS_CPU).
 

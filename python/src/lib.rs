@@ -18,8 +18,8 @@ use std::error::Error as StdError;
 use std::path::PathBuf;
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::Duration;
-use taut::model::AnyNetwork;
-use taut::saturation::{self, Infeasible, Prepared};
+use taut_core::model::AnyNetwork;
+use taut_core::saturation::{self, Infeasible, Prepared};
 
 create_exception!(
     taut,
@@ -46,18 +46,18 @@ fn message(e: &(dyn StdError + 'static)) -> String {
 /// Whether `e` is bad input: a study, network, model, number or limit
 /// error, or a shard outside its range.
 fn is_value_error(e: &(dyn StdError + 'static)) -> bool {
-    e.is::<taut::study::StudyError>()
-        || e.is::<taut::model::ModelError>()
-        || e.is::<taut::model::file::NetworkError>()
-        || e.is::<taut::numeric::NumberError>()
-        || e.is::<taut::run::LimitError>()
+    e.is::<taut_core::study::StudyError>()
+        || e.is::<taut_core::model::ModelError>()
+        || e.is::<taut_core::model::file::NetworkError>()
+        || e.is::<taut_core::numeric::NumberError>()
+        || e.is::<taut_core::run::LimitError>()
         || matches!(
-            e.downcast_ref::<taut::plot::PlotError>(),
-            Some(taut::plot::PlotError::Request(_))
+            e.downcast_ref::<taut_plot::PlotError>(),
+            Some(taut_plot::PlotError::Request(_))
         )
         || matches!(
-            e.downcast_ref::<taut::run::RunError>(),
-            Some(taut::run::RunError::BadShard { .. } | taut::run::RunError::Limits(_))
+            e.downcast_ref::<taut_core::run::RunError>(),
+            Some(taut_core::run::RunError::BadShard { .. } | taut_core::run::RunError::Limits(_))
         )
 }
 
@@ -89,20 +89,6 @@ fn py_err(e: &(dyn StdError + 'static)) -> PyErr {
 
 fn to_py<E: StdError + 'static>(e: E) -> PyErr {
     py_err(&e)
-}
-
-/// [`py_err`] of an `anyhow` chain (the first typed error in it decides).
-fn anyhow_py(e: anyhow::Error) -> PyErr {
-    let msg = format!("{e:#}");
-    let err = e
-        .chain()
-        .map(py_err)
-        .find(|p| !Python::with_gil(|py| p.is_instance_of::<TautError>(py)))
-        .unwrap_or_else(|| TautError::new_err(String::new()));
-    Python::with_gil(|py| {
-        let ty = err.get_type(py);
-        PyErr::from_type(ty, msg)
-    })
 }
 
 /// Reason codes of `saturation` (documented in `taut/__init__.py`).
@@ -199,7 +185,7 @@ impl Scratch {
 /// `(cτ, c f_y)`), the tensions scale back by `2^e_f`; and since the scaling
 /// is exact, a problem scaled by a power of two gives the same bits. The
 /// normalised point then passes the command line's number guard
-/// (`taut::numeric`): every yield ≥ `MIN_POSITIVE` (1e-12 of the largest)
+/// (`taut_core::numeric`): every yield ≥ `MIN_POSITIVE` (1e-12 of the largest)
 /// and `|τ| ≤ MAX_MAGNITUDE` (1e12 · max|G| · max f_y, to within a factor
 /// of 4), else [`BEYOND_RANGE`]; so are values that overflow on the way
 /// back. Never a value out of range flagged ok.
@@ -248,8 +234,10 @@ fn point(
         *f = scalbn(*v, -e_f);
     }
     let (tau, fy) = (&tau_n[..], &fy_n[..]);
-    if !tau.iter().all(|t| t.abs() <= taut::numeric::MAX_MAGNITUDE)
-        || fy.iter().any(|f| *f < taut::numeric::MIN_POSITIVE)
+    if !tau
+        .iter()
+        .all(|t| t.abs() <= taut_core::numeric::MAX_MAGNITUDE)
+        || fy.iter().any(|f| *f < taut_core::numeric::MIN_POSITIVE)
     {
         return BEYOND_RANGE;
     }
@@ -491,7 +479,7 @@ impl Network {
         let q = match q {
             None => self.net.default_q(),
             Some(q) => vector_of(q, want, |got| {
-                to_py(taut::model::ModelError::ConfigurationLength {
+                to_py(taut_core::model::ModelError::ConfigurationLength {
                     network: self.net.name().to_string(),
                     got,
                     want,
@@ -501,7 +489,7 @@ impl Network {
         match &self.net {
             AnyNetwork::Spatial(s) => s.check_q(&q).map_err(to_py)?,
             AnyNetwork::Planar(_) | AnyNetwork::Bodies(_) => {
-                taut::numeric::signed_all("configuration", &q).map_err(to_py)?
+                taut_core::numeric::signed_all("configuration", &q).map_err(to_py)?
             }
         }
         Ok(q)
@@ -515,7 +503,7 @@ impl Network {
                 self.net.n()
             ))
         })?;
-        taut::numeric::signed_all("tau", &tau).map_err(to_py)?;
+        taut_core::numeric::signed_all("tau", &tau).map_err(to_py)?;
         Ok(tau)
     }
 }
@@ -589,7 +577,7 @@ impl Network {
     }
     /// A copy with every tendon's yield force set to `fy`.
     fn with_yield(&self, fy: f64) -> PyResult<Network> {
-        taut::numeric::positive("fy", fy).map_err(to_py)?;
+        taut_core::numeric::positive("fy", fy).map_err(to_py)?;
         let mut net = self.net.clone();
         net.set_uniform_yield(fy);
         Ok(Network { net })
@@ -626,7 +614,7 @@ impl Network {
         let tau = self.torque(&tau)?;
         let mut net = self.net.clone();
         if let Some(fy) = fy {
-            taut::numeric::positive("fy", fy).map_err(to_py)?;
+            taut_core::numeric::positive("fy", fy).map_err(to_py)?;
             net.set_uniform_yield(fy);
         }
         let v = saturation::report::eval_json(&net, &q, &tau);
@@ -652,16 +640,16 @@ impl Network {
         };
         let q = self.config(q.as_ref())?;
         let tau = tau.map(|t| self.torque(&t)).transpose()?;
-        taut::plot::check_size(width, height).map_err(to_py)?;
+        taut_plot::check_size(width, height).map_err(to_py)?;
         let d = py
             .allow_threads(|| match &self.net {
                 AnyNetwork::Planar(n) => {
-                    taut::plot::draw::draw_network(n, &q, tau.as_deref(), &path, (width, height))
+                    taut_plot::draw::draw_network(n, &q, tau.as_deref(), &path, (width, height))
                 }
                 AnyNetwork::Spatial(n) => {
-                    taut::plot::draw3d::draw_spatial(n, &q, tau.as_deref(), &path, (width, height))
+                    taut_plot::draw3d::draw_spatial(n, &q, tau.as_deref(), &path, (width, height))
                 }
-                AnyNetwork::Bodies(b) => Err(taut::plot::PlotError::Request(format!(
+                AnyNetwork::Bodies(b) => Err(taut_plot::PlotError::Request(format!(
                     "`{}` is a multibody network (a CASPR model); draw takes planar and 3-D bar networks",
                     b.name
                 ))),
@@ -671,7 +659,7 @@ impl Network {
     }
     /// The network as TOML text (`taut` reads it back).
     fn to_toml(&self) -> PyResult<String> {
-        taut::model::file::any_to_toml(&self.net).map_err(to_py)
+        taut_core::model::file::any_to_toml(&self.net).map_err(to_py)
     }
     fn __repr__(&self) -> String {
         format!(
@@ -690,19 +678,19 @@ impl Network {
 #[pyfunction]
 #[pyo3(signature = (spec, cable_set=None))]
 fn network(spec: &str, cable_set: Option<&str>) -> PyResult<Network> {
-    let (net, _) = taut::model::file::resolve_network(spec, None, cable_set).map_err(to_py)?;
+    let (net, _) = taut_core::model::file::resolve_network(spec, None, cable_set).map_err(to_py)?;
     Ok(Network { net })
 }
 
 /// The built-in network names.
 #[pyfunction]
 fn builtins() -> Vec<String> {
-    let mut names: Vec<String> = taut::model::builtin::names()
+    let mut names: Vec<String> = taut_core::model::builtin::names()
         .into_iter()
         .map(String::from)
         .collect();
     names.extend(
-        taut::model::spatial::SPATIAL_PLANTS
+        taut_core::model::spatial::SPATIAL_PLANTS
             .iter()
             .map(|(n, _)| n.to_string()),
     );
@@ -725,7 +713,7 @@ fn run(
     threads: Option<usize>,
     max_points: Option<u64>,
 ) -> PyResult<bool> {
-    use taut::engine::select::{select_backend, BackendChoice};
+    use taut_gpu::select::BackendChoice;
     let choice = match backend {
         "auto" => BackendChoice::Auto,
         "cpu" => BackendChoice::Cpu,
@@ -738,58 +726,65 @@ fn run(
     };
     if let Some((k, n)) = shard {
         if !(1..=n).contains(&k) {
-            return Err(to_py(taut::run::RunError::BadShard { k, n }));
+            return Err(to_py(taut_core::run::RunError::BadShard { k, n }));
         }
     }
     if threads == Some(0) {
         return Err(PyValueError::new_err("threads must be ≥ 1"));
     }
-    let quiet = !progress;
+    let opts = taut_job::JobOptions {
+        backend: choice,
+        search: None,
+        run: taut_core::run::RunOptions {
+            out,
+            shard,
+            resume,
+            quiet: !progress,
+            max_points: max_points.unwrap_or(taut_core::study::DEFAULT_MAX_POINTS),
+            threads,
+        },
+        verify: None,
+    };
     // Ctrl-C sets `cancel`: the run stops before its next chunk and leaves
-    // a directory that `resume=True` completes (`run_study_cancellable`).
+    // a directory that `resume=True` completes (`run_study_cancellable`);
+    // after a complete run the figures wait for `resume=True`.
     let cancel = AtomicBool::new(false);
     let stop = &cancel;
     interruptible(py, &cancel, move || -> PyResult<bool> {
-        let label = study.display().to_string();
-        let study = taut::study::Study::load(&study).map_err(to_py)?;
-        taut::plot::check_study(&study)
-            .map_err(|e| PyValueError::new_err(format!("study {label}: {}", message(&e))))?;
-        let max_points = max_points.unwrap_or(taut::study::DEFAULT_MAX_POINTS);
-        taut::run::check_limits(&study, max_points).map_err(to_py)?;
-        let threads = threads.unwrap_or_else(rayon::current_num_threads).max(1);
-        let be = select_backend(choice, &study, threads, quiet)
-            .map_err(|e| TautError::new_err(format!("backend gpu: {}", message(&e))))?;
-        let opts = taut::run::RunOptions {
-            out: out.clone(),
-            shard,
-            resume,
-            quiet,
-            max_points,
-            threads: Some(threads),
-        };
-        let s = taut::run::run_study_cancellable(&study, be.as_ref(), &opts, Some(stop))
-            .map_err(to_py)?;
-        let Some(m) = &s.manifest else {
-            return Ok(false);
-        };
-        if stop.load(Ordering::Relaxed) {
-            // the caller has its KeyboardInterrupt; the figures can wait
-            // for `resume=True`
-            return Ok(true);
+        // the same pipeline as `taut run` (`taut_job`)
+        let job = taut_job::run_job(&study, &opts, Some(stop)).map_err(job_py)?;
+        Ok(job.manifest().is_some())
+    })
+}
+
+/// The Python exception for a failed job: as [`py_err`] of the step's own
+/// error, with the messages `taut.run` has always given for a backend and
+/// for the figures of a complete result.
+fn job_py(e: taut_job::JobError) -> PyErr {
+    use taut_job::JobError;
+    match e {
+        JobError::Study(e) => to_py(e),
+        JobError::PlotRequest { path, source } => {
+            PyValueError::new_err(format!("study {path}: {}", message(&source)))
         }
-        taut::cli::draw_outputs(&study, &out, m, quiet).map_err(|e| {
-            let e = anyhow_py(e);
+        JobError::Limits(e) => to_py(e),
+        JobError::Backend(e) => TautError::new_err(format!("backend gpu: {}", message(&e))),
+        JobError::Run(e) => to_py(e),
+        JobError::Search(e) => to_py(e),
+        JobError::Outputs { dir, source } => {
+            let e = to_py(source);
             Python::with_gil(|py| {
                 let msg = format!(
                     "{}; the numeric result in {} is complete and valid, only the figures or rankings failed",
                     e.value(py),
-                    out.display()
+                    dir.display()
                 );
                 PyErr::from_type(e.get_type(py), msg)
             })
-        })?;
-        Ok(true)
-    })
+        }
+        JobError::Verify(e) => to_py(e),
+        JobError::Manifest(e) => to_py(e),
+    }
 }
 
 /// `taut merge DIRS... --out OUT`.
@@ -800,7 +795,11 @@ fn merge(py: Python<'_>, dirs: Vec<PathBuf>, out: PathBuf) -> PyResult<()> {
             "out must differ from the shard directories",
         ));
     }
-    py.allow_threads(|| taut::run::merge(&dirs, &out).map(|_| ()).map_err(to_py))
+    py.allow_threads(|| {
+        taut_core::run::merge(&dirs, &out)
+            .map(|_| ())
+            .map_err(to_py)
+    })
 }
 
 /// The library's version.
@@ -811,7 +810,7 @@ fn version() -> &'static str {
 
 #[pymodule]
 fn _native(m: &Bound<'_, PyModule>) -> PyResult<()> {
-    taut::engine::gpu::quiet_display_probing();
+    taut_gpu::quiet_display_probing();
     m.add("TautError", m.py().get_type::<TautError>())?;
     m.add("MAX_N", MAX_N)?;
     m.add("MAX_M", MAX_M)?;

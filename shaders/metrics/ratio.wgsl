@@ -1,4 +1,4 @@
-// Metric `ratio` (Rust twin: src/metric/ratio.rs); BIG stands for +∞.
+// Metric `ratio` (Rust twin: crates/core/src/metric/ratio.rs); BIG stands for +∞.
 fn metric_ratio(pt: PointValues) -> f32 {
     if (pt.s_inf == 0.0) {
         if (pt.s_ls == 0.0) { return 1.0; }

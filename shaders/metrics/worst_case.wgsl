@@ -1,4 +1,4 @@
-// Metric `worst_case` (Rust twin: src/metric/worst_case.rs; the box terms of the facet loop).
+// Metric `worst_case` (Rust twin: crates/core/src/metric/worst_case.rs; the box terms of the facet loop).
 fn metric_worst_case(pt: PointValues) -> f32 {
     return pt.worst;
 }

@@ -167,3 +167,27 @@ pub fn default_out(prefix: &str, study: &std::path::Path) -> std::path::PathBuf 
         .unwrap_or_default();
     std::path::PathBuf::from(format!("{prefix}-{stem}"))
 }
+
+/// `--backend`: the command line's name for each
+/// [`BackendChoice`](crate::engine::select::BackendChoice) (the library
+/// crates have no clap).
+#[derive(clap::ValueEnum, Clone, Copy, Debug, PartialEq, Eq)]
+pub enum BackendArg {
+    /// A hardware GPU when wgpu finds one (and the study fits the kernel), else the CPU.
+    Auto,
+    /// wgpu compute shaders in f32, software renderers (lavapipe) included; an error when no adapter exists.
+    Gpu,
+    /// f64 on all cores (rayon): the reference.
+    Cpu,
+}
+
+impl From<BackendArg> for crate::engine::select::BackendChoice {
+    fn from(a: BackendArg) -> Self {
+        use crate::engine::select::BackendChoice;
+        match a {
+            BackendArg::Auto => BackendChoice::Auto,
+            BackendArg::Gpu => BackendChoice::Gpu,
+            BackendArg::Cpu => BackendChoice::Cpu,
+        }
+    }
+}

@@ -40,7 +40,7 @@ pub struct CompareArgs {
     #[arg(long)]
     pub out: PathBuf,
     #[arg(long, value_enum, default_value = "cpu")]
-    pub backend: super::run::BackendChoice,
+    pub backend: super::args::BackendArg,
 }
 
 /// `BIND=LO..HI:STEPS` as a study axis; bare ends are in the SI unit of
@@ -207,7 +207,7 @@ impl CompareArgs {
     /// beside the result, as `taut run` keeps its study file).
     fn run_study(&self, study: &Study, text: &str) -> Result<crate::plot::ResultSet> {
         let threads = rayon::current_num_threads();
-        let backend = super::run::select_backend(self.backend, study, threads, false)
+        let backend = super::run::select_backend(self.backend.into(), study, threads, false)
             .map_err(|e| anyhow::anyhow!("--backend gpu: {e}"))?;
         let opts = RunOptions {
             out: self.out.clone(),

@@ -1,6 +1,6 @@
 //! `taut explore`: the explorer's web server (library side: `crate::explore`).
 
-use crate::engine::select::{select_backend, BackendChoice};
+use crate::engine::select::select_backend;
 use crate::explore::server::{new_token, serve, AppState};
 use crate::explore::{network_study, Explorer, Limits};
 use anyhow::{Context, Result};
@@ -19,7 +19,7 @@ pub struct ExploreArgs {
     #[arg(long, default_value_t = 0)]
     pub port: u16,
     #[arg(long, value_enum, default_value = "cpu")]
-    pub backend: BackendChoice,
+    pub backend: super::args::BackendArg,
     /// Worker threads (default: all cores).
     #[arg(long)]
     pub threads: Option<usize>,
@@ -43,7 +43,7 @@ pub fn run(a: ExploreArgs) -> Result<ExitCode> {
     };
     let threads = a.threads.unwrap_or_else(rayon::current_num_threads).max(1);
     let study = crate::study::Study::parse(&text, source)?;
-    let backend = select_backend(a.backend, &study, threads, false)
+    let backend = select_backend(a.backend.into(), &study, threads, false)
         .map_err(|e| anyhow::anyhow!("--backend gpu: {e}"))?;
     let limits = Limits {
         max_points: a.max_points,

@@ -18,7 +18,7 @@ mod slurm;
 mod verify;
 
 pub use args::{parse_q, parse_q_spatial, parse_tau, parse_tau_spatial};
-pub use run::{draw_outputs, EXIT_OUTPUTS_FAILED};
+pub use run::EXIT_OUTPUTS_FAILED;
 
 use anyhow::{Context, Result};
 use clap::{Parser, Subcommand};

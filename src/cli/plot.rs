@@ -118,24 +118,7 @@ impl PlotArgs {
         let req = self.request()?;
         let rs = ResultSet::open(&self.dir)?;
         let r = crate::plot::render(&rs, &req)?;
-        println!("{}", describe(&r));
+        println!("{}", r.describe());
         Ok(ExitCode::SUCCESS)
     }
-}
-
-/// One line saying what a render wrote.
-pub fn describe(r: &crate::plot::Rendered) -> String {
-    format!(
-        "wrote {} ({}×{} px, {} panel{}{})",
-        r.file.display(),
-        r.width,
-        r.height,
-        r.panels,
-        if r.panels == 1 { "" } else { "s" },
-        if r.infeasible > 0 {
-            format!(", {} infeasible points hatched", r.infeasible)
-        } else {
-            String::new()
-        }
-    )
 }

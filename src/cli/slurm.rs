@@ -2,7 +2,6 @@
 //! recovered (the library side is `crate::cluster`).
 
 use crate::cluster::{self, Resumed, Slurm, SlurmOptions};
-use crate::engine::select::BackendChoice;
 use crate::study::{Study, DEFAULT_MAX_POINTS};
 use anyhow::{Context, Result};
 use clap::ValueEnum;
@@ -39,7 +38,7 @@ pub struct SlurmArgs {
     pub sbatch_args: Vec<String>,
     /// `taut run --backend` of the tasks.
     #[arg(long, value_enum, default_value = "auto")]
-    pub backend: BackendChoice,
+    pub backend: super::args::BackendArg,
     /// Write the scripts and the sbatch lines (`DIR/slurm/submit.sh`) only.
     #[arg(long)]
     pub dry_run: bool,

@@ -192,7 +192,7 @@ fn the_guides_metric_table_is_the_registry() {
     let path = Path::new("docs/guide/studies.md");
     let text = std::fs::read_to_string(path).unwrap();
     let (begin, end) = (
-        "<!-- metrics: generated from src/metric/ by tests/it/docs.rs -->\n",
+        "<!-- metrics: generated from crates/core/src/metric/ by tests/it/docs.rs -->\n",
         "<!-- end metrics -->",
     );
     let (Some(a), Some(b)) = (text.find(begin), text.find(end)) else {

@@ -42,7 +42,7 @@ fn fields(study: &Study, b: &dyn Backend) -> Vec<Vec<f64>> {
 /// Points of `study` that the kernel's documented rules send to the f64
 /// host path, decided here independently in f64 (`geometry.wgsl` flags
 /// the geometry, `points.wgsl`'s `to_cpu` hands its points over;
-/// `src/engine/gpu/mod.rs`):
+/// `crates/gpu/src/lib.rs`):
 /// - the model at the point is invalid (a parameter drove a bar length or a
 ///   yield to ≤ 0, …): `point_model` fails; the kernel's `usable` test;
 /// - a straight tendon is shorter than `LEN_RTOL` × the network size

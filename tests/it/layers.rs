@@ -1,10 +1,17 @@
-//! The library's layering (docs/ARCHITECTURE.md), checked on the sources.
+//! The workspace's layering (docs/ARCHITECTURE.md), checked on the
+//! manifests and the sources.
 //!
-//! Every path a file of `src/` names outside its tests and comments —
-//! `crate::a::b`, `super::x`, `self::y`, and each leaf of a grouped import
-//! such as `use super::{a, b::{c, d}}` — is resolved to the module it
-//! reaches. Then:
-//! - a top-level module uses only modules of its own or a lower layer;
+//! Between crates: each crate under `crates/` (and the root package) has a
+//! layer in [`CRATES`], and its `[dependencies]` name only taut crates of
+//! lower layers (Cargo forbids cycles; this keeps the declared order, and
+//! keeps crates of one layer independent of each other).
+//!
+//! Inside each crate, every path a file names outside its tests and
+//! comments — `crate::a::b`, `super::x`, `self::y`, and each leaf of a
+//! grouped import such as `use super::{a, b::{c, d}}` — is resolved to the
+//! module it reaches. Then:
+//! - in a crate with [`MODULE_LAYERS`], a top-level module uses only modules
+//!   of its own or a lower layer;
 //! - in every folder (the crate root included) the modules beside each
 //!   other form no import cycle: `figure.rs` may use `legend.rs`, or the
 //!   other way round, not both (a folder's own `mod.rs` is their parent and
@@ -16,29 +23,57 @@ use super::common::files_under;
 use std::collections::{BTreeMap, BTreeSet};
 use std::path::{Path, PathBuf};
 
-/// Layers, lowest first. A module may use modules of its own layer or a
-/// lower one (and no cycle may form).
-const LAYERS: &[&[&str]] = &[
-    &["util", "numeric", "simd"],
-    &["model"],
-    &["saturation", "lp"],
-    &["metric"],
-    &["study"],
-    &["engine"],
-    &["output"],
-    &["run"],
-    &["verify", "rank", "plot", "cluster"],
-    &["explore"],
-    &["trajectory"],
-    &["control"],
-    &["cli"],
+/// The workspace's crates by layer, lowest first, as (package name,
+/// directory). A crate may depend only on crates of lower layers.
+const CRATES: &[&[(&str, &str)]] = &[
+    &[("taut-multibody", "crates/multibody")],
+    &[("taut-core", "crates/core")],
+    &[
+        ("taut-gpu", "crates/gpu"),
+        ("taut-plot", "crates/plot"),
+        ("taut-cluster", "crates/cluster"),
+    ],
+    &[
+        ("taut-rank", "crates/rank"),
+        ("taut-explore", "crates/explore"),
+        ("taut-motion", "crates/motion"),
+    ],
+    &[("taut-job", "crates/job")],
+    &[("taut", ".")],
 ];
 
-fn layer_of(m: &str) -> Option<usize> {
-    LAYERS.iter().position(|l| l.contains(&m))
+/// The top-level modules of a crate that holds several layers, lowest
+/// first. A module may use modules of its own layer or a lower one (and no
+/// cycle may form).
+const MODULE_LAYERS: &[(&str, &[&[&str]])] = &[
+    (
+        "crates/core",
+        &[
+            &["util", "numeric", "simd"],
+            &["model"],
+            &["saturation", "lp"],
+            &["metric"],
+            &["study"],
+            &["engine"],
+            &["output"],
+            &["run"],
+            &["verify"],
+        ],
+    ),
+    ("crates/motion", &[&["trajectory"], &["control"]]),
+];
+
+fn crate_layer(name: &str) -> Option<usize> {
+    CRATES
+        .iter()
+        .position(|l| l.iter().any(|(n, _)| *n == name))
 }
 
-/// The module path of a file under `src/`: `verify/compare.rs` →
+fn layer_of(layers: &[&[&str]], m: &str) -> Option<usize> {
+    layers.iter().position(|l| l.contains(&m))
+}
+
+/// The module path of a file under a crate's `src/`: `verify/compare.rs` →
 /// `[verify, compare]`, `verify/mod.rs` → `[verify]`, `lib.rs` → `[]`.
 fn module_of(rel: &Path) -> Vec<String> {
     let mut parts: Vec<String> = rel
@@ -232,17 +267,19 @@ struct Edge {
     file: PathBuf,
 }
 
-fn edges() -> (Vec<Edge>, BTreeSet<Vec<String>>) {
+/// The import edges between the modules of the crate whose sources are
+/// in `src`, and its modules.
+fn edges(src: &Path) -> (Vec<Edge>, BTreeSet<Vec<String>>) {
     let mut files = Vec::new();
-    files_under(Path::new("src"), Some("rs"), &mut files);
+    files_under(src, Some("rs"), &mut files);
     files.sort();
     let modules: BTreeSet<Vec<String>> = files
         .iter()
-        .map(|f| module_of(f.strip_prefix("src").unwrap()))
+        .map(|f| module_of(f.strip_prefix(src).unwrap()))
         .collect();
     let mut out = Vec::new();
     for f in &files {
-        let rel = f.strip_prefix("src").unwrap();
+        let rel = f.strip_prefix(src).unwrap();
         let here = module_of(rel);
         if here.is_empty() {
             continue; // lib.rs, main.rs: the crate root declares and re-exports
@@ -264,7 +301,7 @@ fn edges() -> (Vec<Edge>, BTreeSet<Vec<String>>) {
 /// The cycles among the children of each folder: for folder `d`, an edge
 /// child A → child B for every path from a file inside A to something
 /// inside B. Returns one line per cycle found.
-fn sibling_cycles(edges: &[Edge], modules: &BTreeSet<Vec<String>>) -> Vec<String> {
+fn sibling_cycles(src: &str, edges: &[Edge], modules: &BTreeSet<Vec<String>>) -> Vec<String> {
     let mut found = Vec::new();
     let folders: BTreeSet<Vec<String>> = std::iter::once(Vec::new())
         .chain(
@@ -302,6 +339,7 @@ fn sibling_cycles(edges: &[Edge], modules: &BTreeSet<Vec<String>>) -> Vec<String
             stack: &mut Vec<String>,
             found: &mut Vec<String>,
             d: &[String],
+            src: &str,
         ) {
             state.insert(m.to_string(), 1);
             stack.push(m.to_string());
@@ -312,9 +350,9 @@ fn sibling_cycles(edges: &[Edge], modules: &BTreeSet<Vec<String>>) -> Vec<String
                         let mut cycle = stack[at..].to_vec();
                         cycle.push(n.clone());
                         let folder = if d.is_empty() {
-                            "src".to_string()
+                            src.to_string()
                         } else {
-                            format!("src/{}", d.join("/"))
+                            format!("{src}/{}", d.join("/"))
                         };
                         found.push(format!(
                             "{folder}: {} (the last step in {})",
@@ -323,7 +361,7 @@ fn sibling_cycles(edges: &[Edge], modules: &BTreeSet<Vec<String>>) -> Vec<String
                         ));
                     }
                     Some(_) => {}
-                    None => visit(n, g, state, stack, found, d),
+                    None => visit(n, g, state, stack, found, d, src),
                 }
             }
             stack.pop();
@@ -332,43 +370,114 @@ fn sibling_cycles(edges: &[Edge], modules: &BTreeSet<Vec<String>>) -> Vec<String
         let mut state = BTreeMap::new();
         for m in g.keys() {
             if !state.contains_key(m.as_str()) {
-                visit(m, &g, &mut state, &mut Vec::new(), &mut found, d);
+                visit(m, &g, &mut state, &mut Vec::new(), &mut found, d, src);
             }
         }
     }
     found
 }
 
+/// Every crate of the workspace: its manifest's directory and its sources.
+fn crate_dirs() -> Vec<(&'static str, &'static str)> {
+    CRATES.iter().flat_map(|l| l.iter().copied()).collect()
+}
+
+#[test]
+fn crates_depend_only_on_lower_layers() {
+    let root: toml::Value =
+        toml::from_str(&std::fs::read_to_string("Cargo.toml").unwrap()).unwrap();
+    let members: BTreeSet<String> = root["workspace"]["members"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|m| m.as_str().unwrap().to_string())
+        .collect();
+    let mut on_disk = BTreeSet::from([".".to_string()]);
+    for e in std::fs::read_dir("crates").unwrap() {
+        on_disk.insert(format!(
+            "crates/{}",
+            e.unwrap().file_name().to_string_lossy()
+        ));
+    }
+    let listed: BTreeSet<String> = crate_dirs().iter().map(|(_, d)| d.to_string()).collect();
+    assert_eq!(
+        listed, on_disk,
+        "every crate under crates/ has a layer in CRATES (and docs/ARCHITECTURE.md)"
+    );
+    assert_eq!(members, on_disk, "every crate is a workspace member");
+    let mut against = Vec::new();
+    for (name, dir) in crate_dirs() {
+        let manifest: toml::Value =
+            toml::from_str(&std::fs::read_to_string(Path::new(dir).join("Cargo.toml")).unwrap())
+                .unwrap();
+        assert_eq!(
+            manifest["package"]["name"].as_str(),
+            Some(name),
+            "{dir}/Cargo.toml"
+        );
+        let mine = crate_layer(name).unwrap();
+        let deps = manifest
+            .get("dependencies")
+            .and_then(|d| d.as_table())
+            .cloned()
+            .unwrap_or_default();
+        for dep in deps.keys().filter(|d| d.starts_with("taut")) {
+            match crate_layer(dep) {
+                Some(theirs) if theirs < mine => {}
+                Some(theirs) => against.push(format!(
+                    "{dir}/Cargo.toml: {name} (layer {mine}) depends on {dep} (layer {theirs})"
+                )),
+                None => against.push(format!("{dir}/Cargo.toml: {dep} has no layer in CRATES")),
+            }
+        }
+    }
+    assert!(
+        against.is_empty(),
+        "dependencies against the layering:\n{}",
+        against.join("\n")
+    );
+}
+
 #[test]
 fn modules_import_only_their_own_or_lower_layers_and_form_no_cycle() {
-    let (edges, modules) = edges();
-    for m in modules.iter().filter(|m| m.len() == 1) {
-        assert!(
-            layer_of(&m[0]).is_some(),
-            "src/{}: a top-level module without a layer; add it to LAYERS (and docs/ARCHITECTURE.md)",
-            m[0]
-        );
+    let mut upward = BTreeSet::new();
+    let mut cycles = Vec::new();
+    for (_, dir) in crate_dirs() {
+        let src = Path::new(dir).join("src");
+        let src_name = src.strip_prefix(".").unwrap_or(&src).display().to_string();
+        let (edges, modules) = edges(&src);
+        if let Some((_, layers)) = MODULE_LAYERS.iter().find(|(d, _)| *d == dir) {
+            for m in modules.iter().filter(|m| m.len() == 1) {
+                assert!(
+                    layer_of(layers, &m[0]).is_some(),
+                    "{src_name}/{}: a top-level module without a layer; add it to MODULE_LAYERS (and docs/ARCHITECTURE.md)",
+                    m[0]
+                );
+            }
+            upward.extend(
+                edges
+                    .iter()
+                    .filter(|e| !e.to.is_empty() && e.from[0] != e.to[0])
+                    .filter_map(|e| {
+                        let (mine, theirs) =
+                            (layer_of(layers, &e.from[0])?, layer_of(layers, &e.to[0])?);
+                        (theirs > mine).then(|| {
+                            format!(
+                                "{} uses crate::{} (layer {theirs} above {mine})",
+                                e.file.display(),
+                                e.to.join("::")
+                            )
+                        })
+                    }),
+            );
+        }
+        cycles.extend(sibling_cycles(&src_name, &edges, &modules));
     }
-    let upward: BTreeSet<String> = edges
-        .iter()
-        .filter(|e| !e.to.is_empty() && e.from[0] != e.to[0])
-        .filter_map(|e| {
-            let (mine, theirs) = (layer_of(&e.from[0])?, layer_of(&e.to[0])?);
-            (theirs > mine).then(|| {
-                format!(
-                    "{} uses crate::{} (layer {theirs} above {mine})",
-                    e.file.display(),
-                    e.to.join("::")
-                )
-            })
-        })
-        .collect();
     assert!(
         upward.is_empty(),
         "imports against the layering:\n{}",
         upward.into_iter().collect::<Vec<_>>().join("\n")
     );
-    let cycles = sibling_cycles(&edges, &modules);
     assert!(cycles.is_empty(), "import cycles:\n{}", cycles.join("\n"));
 }
 
@@ -420,6 +529,7 @@ fn the_import_reader_expands_groups_and_super() {
         file: PathBuf::from(format!("src/{}.rs", from.replace("::", "/"))),
     };
     let cycles = sibling_cycles(
+        "crates/core/src",
         &[
             e("verify::compare", "verify::load"),
             e("verify::load", "verify::compare"),
@@ -427,8 +537,12 @@ fn the_import_reader_expands_groups_and_super() {
         &modules,
     );
     assert_eq!(cycles.len(), 1, "{cycles:?}");
-    assert!(cycles[0].starts_with("src/verify: "), "{cycles:?}");
+    assert!(
+        cycles[0].starts_with("crates/core/src/verify: "),
+        "{cycles:?}"
+    );
     assert!(sibling_cycles(
+        "crates/core/src",
         &[
             e("verify::compare", "verify::load"),
             e("verify::load", "verify")

@@ -82,11 +82,21 @@ fn the_python_module_links_no_server() {
         "the root's tree lists no axum:\n{root}"
     );
     match dependency_tree("python/Cargo.toml") {
-        Ok(tree) => assert!(
-            server(&tree).is_empty(),
-            "python/ links {:?}",
-            server(&tree)
-        ),
+        Ok(tree) => {
+            assert!(
+                server(&tree).is_empty(),
+                "python/ links {:?}",
+                server(&tree)
+            );
+            // nor the crates it does not call: the explorer, the command line
+            for c in ["taut-explore", "taut", "clap"] {
+                assert!(
+                    !tree.lines().any(|l| l.split_whitespace().next() == Some(c)),
+                    "python/ depends on {c}:\n{tree}"
+                );
+            }
+            assert!(tree.lines().any(|l| l.starts_with("taut-job ")), "{tree}");
+        }
         // offline, its own dependencies (pyo3, numpy) may not be fetched yet
         Err(e) if std::env::var("TAUT_REQUIRE_PYTHON").as_deref() != Ok("1") => {
             eprintln!(

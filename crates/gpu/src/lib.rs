@@ -1,0 +1,825 @@
+//! The GPU backend, in f32 through wgpu 30, two passes per dispatch
+//! (MATH.md §4.4):
+//! 1. **geometry**: once per geometry (grid point of the non-torque axes)
+//!    `G`, its rank test, the facets and the least-squares map, as one record
+//!    of the geometry table ([`table`]): on the device by
+//!    `shaders/geometry.wgsl` for the planar networks it models, else on the
+//!    host in f64 ([`table::cpu_records`]) and uploaded;
+//! 2. **points**: `shaders/points.wgsl`, per point, the torque-dependent part
+//!    only: a multiply-add and a max per facet row and tendon row.
+//!
+//! `shaders/reduce.wgsl` then reduces runs of points that share a reduction
+//! cell, so a study with reductions reads back aggregates, not points.
+//!
+//! Points the kernel does not trust in f32 (their geometry's `G` rank
+//! deficient or close to it, a tendon near zero length, a model a parameter
+//! made invalid) are listed by pass 2 and evaluated here by the f64 CPU path
+//! ([`taut_core::engine::line::eval_values`]), so infeasible points and rank decisions are
+//! always the reference's.
+//!
+//! Chunks are split into dispatches that respect the adapter's limits
+//! (storage binding size for the values and the table, workgroups per
+//! dimension: 2-D dispatch).
+
+pub mod encode;
+pub mod select;
+pub mod table;
+
+use encode::{encode, Encoded, RunAgg, RunHeader};
+use std::sync::Mutex;
+use std::time::Instant;
+use taut_core::engine::line::{eval_values, reduce_values};
+use taut_core::engine::{
+    kept_axes, Agg, Backend, BackendError, Chunk, FieldData, FieldSink, Odometer,
+};
+use taut_core::study::Study;
+use wgpu::util::DeviceExt;
+
+pub use taut_core::engine::F32_VALUE_RTOL;
+
+pub const GEOMETRY_WGSL: &str = include_str!("../../../shaders/geometry.wgsl");
+pub const POINTS_WGSL: &str = include_str!("../../../shaders/points.wgsl");
+pub const REDUCE_WGSL: &str = include_str!("../../../shaders/reduce.wgsl");
+/// Every shader, by file name (the layout and constant tests walk them).
+pub const SHADERS: [(&str, &str); 3] = [
+    ("geometry.wgsl", GEOMETRY_WGSL),
+    ("points.wgsl", POINTS_WGSL),
+    ("reduce.wgsl", REDUCE_WGSL),
+];
+/// The variable that caps the storage binding size the GPU engine uses
+/// (bytes), below the adapter's own limit.
+pub const MAX_BINDING_VAR: &str = "TAUT_GPU_MAX_BINDING";
+/// Workgroup size (`WG` of the kernels).
+const WG: u64 = encode::WG as u64;
+/// Runs shorter than this are reduced on the host from read-back values.
+pub const MIN_GPU_RUN: u64 = 64;
+
+use encode::BIG;
+
+struct Pipelines {
+    geo: wgpu::ComputePipeline,
+    geo_layout: wgpu::BindGroupLayout,
+    pts: wgpu::ComputePipeline,
+    pts_layout: wgpu::BindGroupLayout,
+    red: wgpu::ComputePipeline,
+    red_layout: wgpu::BindGroupLayout,
+}
+
+/// Per-study buffers (kept while chunks of the same study come in).
+struct StudyBuffers {
+    hash: String,
+    enc: Encoded,
+    cfg: wgpu::Buffer,
+    data: wgpu::Buffer,
+}
+
+/// Time spent, for the benchmark: kernels vs uploads and readbacks.
+#[derive(Clone, Copy, Debug, Default)]
+pub struct Timings {
+    /// Both passes and the reductions, on the device.
+    pub dispatch_seconds: f64,
+    /// Of which the two passes, and the reductions: measured apart only
+    /// with [`GpuBackend::split_timings`] (one more wait per dispatch).
+    pub pass_seconds: f64,
+    pub reduce_seconds: f64,
+    pub transfer_seconds: f64,
+    /// Host path (points handed back) and assembling the results.
+    pub host_seconds: f64,
+    /// Pass 1 on the host, for studies the device cannot model.
+    pub table_seconds: f64,
+    pub points: u64,
+    pub cpu_points: u64,
+    /// Geometries whose table the host computed.
+    pub host_tables: u64,
+}
+
+/// Why no GPU backend was opened.
+#[derive(Debug, thiserror::Error)]
+pub enum OpenError {
+    #[error("no GPU adapter")]
+    NoAdapter,
+    /// The only adapter is a software renderer and software was not allowed.
+    #[error("the only GPU adapter is {0}, a software renderer on the CPU cores")]
+    SoftwareOnly(String),
+    #[error("{0}")]
+    Device(String),
+}
+
+/// Keeps the Vulkan loader's display probing quiet: Mesa's device-select
+/// layer connects to Wayland and X to learn the display's GPU, and prints
+/// `XDG_RUNTIME_DIR is invalid` where there is none. A compute-only tool
+/// has no display; `NODEVICE_SELECT=1` turns the layer off (unless the user
+/// set it). Call it before any thread starts (it sets an environment
+/// variable): `taut`'s `main` does.
+pub fn quiet_display_probing() {
+    if std::env::var_os("NODEVICE_SELECT").is_none() {
+        // SAFETY-equivalent: called at the start of `main`, single-threaded.
+        std::env::set_var("NODEVICE_SELECT", "1");
+    }
+}
+
+pub struct GpuBackend {
+    device: wgpu::Device,
+    queue: wgpu::Queue,
+    info: wgpu::AdapterInfo,
+    limits: wgpu::Limits,
+    pipes: Pipelines,
+    state: Mutex<Option<StudyBuffers>>,
+    timings: Mutex<Timings>,
+    split: std::sync::atomic::AtomicBool,
+}
+
+/// Storage/uniform binding-layout entry for binding `i`.
+fn entry(i: u32, ty: wgpu::BufferBindingType) -> wgpu::BindGroupLayoutEntry {
+    wgpu::BindGroupLayoutEntry {
+        binding: i,
+        visibility: wgpu::ShaderStages::COMPUTE,
+        ty: wgpu::BindingType::Buffer {
+            ty,
+            has_dynamic_offset: false,
+            min_binding_size: None,
+        },
+        count: None,
+    }
+}
+
+/// One table per kernel: its source and binding kinds, turned into a pipeline
+/// and layout by one function.
+fn pipeline(
+    device: &wgpu::Device,
+    label: &str,
+    source: &str,
+    kinds: &[wgpu::BufferBindingType],
+) -> (wgpu::ComputePipeline, wgpu::BindGroupLayout) {
+    let module = device.create_shader_module(wgpu::ShaderModuleDescriptor {
+        label: Some(label),
+        source: wgpu::ShaderSource::Wgsl(encode::wgsl_source(source).into()),
+    });
+    let entries: Vec<_> = kinds
+        .iter()
+        .enumerate()
+        .map(|(i, k)| entry(i as u32, *k))
+        .collect();
+    let bgl = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
+        label: Some(label),
+        entries: &entries,
+    });
+    let layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
+        label: Some(label),
+        bind_group_layouts: &[Some(&bgl)],
+        immediate_size: 0,
+    });
+    let p = device.create_compute_pipeline(&wgpu::ComputePipelineDescriptor {
+        label: Some(label),
+        layout: Some(&layout),
+        module: &module,
+        entry_point: Some("main"),
+        compilation_options: Default::default(),
+        cache: None,
+    });
+    (p, bgl)
+}
+
+/// The binding kinds of a kernel, in binding order: the uniform header
+/// (binding 0), then `read` read-only storage buffers, then `write` writable
+/// ones — the shape of all three shaders (`geometry.wgsl`: 2, 1;
+/// `points.wgsl`: 2, 3; `reduce.wgsl`: 2, 1).
+fn bindings(read: usize, write: usize) -> Vec<wgpu::BufferBindingType> {
+    use wgpu::BufferBindingType as B;
+    std::iter::once(B::Uniform)
+        .chain(std::iter::repeat_n(B::Storage { read_only: true }, read))
+        .chain(std::iter::repeat_n(B::Storage { read_only: false }, write))
+        .collect()
+}
+
+impl GpuBackend {
+    /// Opens the best adapter wgpu finds: a hardware one (discrete, then
+    /// integrated, then any other that is not a CPU renderer), else, only
+    /// with `allow_software`, a software renderer (lavapipe/llvmpipe,
+    /// SwiftShader, WARP: wgpu's [`wgpu::DeviceType::Cpu`]), which runs on the
+    /// same cores as the CPU engine and is several times slower than it.
+    pub fn open_with(allow_software: bool) -> Result<GpuBackend, OpenError> {
+        let instance =
+            wgpu::Instance::new(wgpu::InstanceDescriptor::new_without_display_handle_from_env());
+        let mut adapters = pollster::block_on(instance.enumerate_adapters(wgpu::Backends::all()));
+        let rank = |t: wgpu::DeviceType| match t {
+            wgpu::DeviceType::DiscreteGpu => 0,
+            wgpu::DeviceType::IntegratedGpu => 1,
+            wgpu::DeviceType::VirtualGpu | wgpu::DeviceType::Other => 2,
+            wgpu::DeviceType::Cpu => 3,
+        };
+        adapters.sort_by_key(|a| rank(a.get_info().device_type));
+        let adapter = match adapters.into_iter().next() {
+            None => return Err(OpenError::NoAdapter),
+            Some(a) if a.get_info().device_type == wgpu::DeviceType::Cpu && !allow_software => {
+                return Err(OpenError::SoftwareOnly(a.get_info().name))
+            }
+            Some(a) => a,
+        };
+        let info = adapter.get_info();
+        let limits = adapter.limits();
+        let mut used = limits.clone();
+        if let Some(v) = std::env::var_os(MAX_BINDING_VAR) {
+            // a value that is not a byte count is an error, not a silent no-cap
+            let cap = v
+                .to_str()
+                .and_then(|v| v.trim().parse::<u64>().ok())
+                .filter(|c| *c > 0)
+                .ok_or_else(|| {
+                    OpenError::Device(format!(
+                        "{MAX_BINDING_VAR}={v:?} is not a positive number of bytes"
+                    ))
+                })?;
+            used.max_storage_buffer_binding_size = used.max_storage_buffer_binding_size.min(cap);
+        }
+        let (device, queue) = pollster::block_on(adapter.request_device(&wgpu::DeviceDescriptor {
+            label: Some("taut"),
+            required_limits: limits.clone(),
+            ..Default::default()
+        }))
+        .map_err(|e| OpenError::Device(format!("cannot open a device on {}: {e}", info.name)))?;
+        let scope = device.push_error_scope(wgpu::ErrorFilter::Validation);
+        let (geo, geo_layout) = pipeline(&device, "geometry", GEOMETRY_WGSL, &bindings(2, 1));
+        let (pts, pts_layout) = pipeline(&device, "points", POINTS_WGSL, &bindings(2, 3));
+        let (red, red_layout) = pipeline(&device, "reduce", REDUCE_WGSL, &bindings(2, 1));
+        if let Some(e) = pollster::block_on(scope.pop()) {
+            return Err(OpenError::Device(format!(
+                "the kernels do not compile on {}: {e}",
+                info.name
+            )));
+        }
+        Ok(GpuBackend {
+            device,
+            queue,
+            info,
+            limits: used,
+            pipes: Pipelines {
+                geo,
+                geo_layout,
+                pts,
+                pts_layout,
+                red,
+                red_layout,
+            },
+            state: Mutex::new(None),
+            timings: Mutex::new(Timings::default()),
+            split: std::sync::atomic::AtomicBool::new(false),
+        })
+    }
+
+    /// [`GpuBackend::open_with`], software renderers included (what
+    /// `--backend gpu` and the GPU tests use).
+    pub fn open() -> Result<GpuBackend, String> {
+        Self::open_with(true).map_err(|e| e.to_string())
+    }
+
+    /// Name, backend and driver of the adapter, for the user and the manifest.
+    pub fn adapter(&self) -> String {
+        format!(
+            "{} ({:?}, {:?}, driver {} {})",
+            self.info.name,
+            self.info.backend,
+            self.info.device_type,
+            self.info.driver,
+            self.info.driver_info
+        )
+    }
+
+    /// Whether the kernels can evaluate `study` at all (else: why not); see
+    /// [`GpuBackend::fits`] for this adapter's limits.
+    pub fn supports(study: &Study) -> Result<(), String> {
+        encode(study).map(|_| ())
+    }
+
+    /// Whether `study`'s geometry table fits this adapter's storage binding
+    /// (a few geometries per dispatch); else which limit it exceeds.
+    pub fn fits(&self, study: &Study) -> Result<(), String> {
+        let lay = table::TableLayout::of(study)?;
+        let binding = self.binding_limit();
+        if 3 * lay.bytes() > binding {
+            return Err(format!(
+                "a geometry's table takes {} bytes ({} facet rows of {} words); three of them exceed the adapter's max_storage_buffer_binding_size of {binding} bytes{}",
+                lay.bytes(),
+                (lay.stride - lay.facet_at) / lay.facet_row.max(1),
+                lay.facet_row,
+                if std::env::var_os(MAX_BINDING_VAR).is_some() {
+                    format!(" (capped by {MAX_BINDING_VAR})")
+                } else {
+                    String::new()
+                }
+            ));
+        }
+        Ok(())
+    }
+
+    /// Largest storage binding the engine uses (bytes).
+    fn binding_limit(&self) -> u64 {
+        self.limits
+            .max_storage_buffer_binding_size
+            .min(self.limits.max_buffer_size)
+    }
+
+    pub fn timings(&self) -> Timings {
+        *self.timings.lock().expect("timings")
+    }
+
+    /// Submits the passes and the reductions apart and times them apart
+    /// (for the benchmark; costs one more wait per dispatch).
+    pub fn split_timings(&self, on: bool) {
+        self.split.store(on, std::sync::atomic::Ordering::Relaxed);
+    }
+
+    pub fn reset_timings(&self) {
+        *self.timings.lock().expect("timings") = Timings::default();
+    }
+
+    /// Most points one dispatch may cover, from the adapter's limits: the
+    /// values, and the table of the geometries they touch (at most
+    /// `len / T + 2`), must each fit one storage binding.
+    fn max_dispatch_points(&self, enc: &Encoded, nmetrics: u64) -> u64 {
+        let binding = self.binding_limit();
+        let by_values = binding / (4 * nmetrics.max(1));
+        let geometries = (binding / enc.layout.bytes()).saturating_sub(2).max(1);
+        let by_table = geometries.saturating_mul(enc.t_count);
+        let by_groups = self.limits.max_compute_workgroups_per_dimension as u64 * WG * 1024;
+        by_values.min(by_table).min(by_groups).clamp(1, 1 << 22)
+    }
+
+    fn storage(&self, label: &str, size: u64, usage: wgpu::BufferUsages) -> wgpu::Buffer {
+        self.device.create_buffer(&wgpu::BufferDescriptor {
+            label: Some(label),
+            size: size.max(16),
+            usage,
+            mapped_at_creation: false,
+        })
+    }
+
+    /// Copies `src[..size]` to the host.
+    fn read_back(
+        &self,
+        encoder: &mut wgpu::CommandEncoder,
+        src: &wgpu::Buffer,
+        size: u64,
+    ) -> wgpu::Buffer {
+        let staging = self.storage(
+            "staging",
+            size,
+            wgpu::BufferUsages::MAP_READ | wgpu::BufferUsages::COPY_DST,
+        );
+        encoder.copy_buffer_to_buffer(src, 0, &staging, 0, size.div_ceil(4) * 4);
+        staging
+    }
+
+    /// Waits until the device has done everything submitted.
+    fn wait(&self) -> Result<(), BackendError> {
+        self.device
+            .poll(wgpu::PollType::Wait {
+                submission_index: None,
+                timeout: None,
+            })
+            .map(|_| ())
+            .map_err(|e| BackendError::Device(format!("device lost or timed out: {e}")))
+    }
+
+    fn map(&self, b: &wgpu::Buffer, size: u64) -> Result<Vec<u8>, BackendError> {
+        let slice = b.slice(..size.max(16));
+        let (tx, rx) = std::sync::mpsc::channel();
+        slice.map_async(wgpu::MapMode::Read, move |r| {
+            let _ = tx.send(r);
+        });
+        self.wait()?;
+        rx.recv()
+            .map_err(|_| BackendError::Device("readback callback lost".into()))?
+            .map_err(|e| BackendError::Device(format!("readback failed: {e}")))?;
+        let v = slice
+            .get_mapped_range()
+            .map_err(|e| BackendError::Device(format!("readback failed: {e:?}")))?[..size as usize]
+            .to_vec();
+        b.unmap();
+        Ok(v)
+    }
+
+    /// Evaluates internal points `start..end` in one submission.
+    ///
+    /// One function on purpose (about 230 lines): it records a single
+    /// command encoder — the headers, the table, bind groups, both passes,
+    /// the reduction passes and the read-backs — whose buffers must all
+    /// live until the submission completes; split, each step would have to
+    /// hand every buffer back to the next.
+    /// WGSL twin: `main` of `shaders/geometry.wgsl`, `points.wgsl` and `reduce.wgsl`.
+    fn eval_range(
+        &self,
+        study: &Study,
+        sb: &StudyBuffers,
+        start: u64,
+        end: u64,
+    ) -> Result<SubResult, BackendError> {
+        let len = end - start;
+        let enc = &sb.enc;
+        let nmetrics = enc.pts.nmetrics as u64;
+        let order = study.internal_order();
+        let max_groups = self.limits.max_compute_workgroups_per_dimension as u64;
+        // 2-D dispatch of `items` invocations: (groups along x, along y)
+        let grid = |items: u64| {
+            let groups = items.div_ceil(WG);
+            let gx = groups.min(max_groups).max(1);
+            (gx, groups.div_ceil(gx))
+        };
+        // the geometries this range touches, and its first point's offset in the first
+        let t = enc.t_count;
+        let (g_first, g_last) = (start / t, (end - 1) / t);
+        let geometries = g_last - g_first + 1;
+        let table_bytes = geometries * enc.layout.bytes();
+        use wgpu::BufferUsages as U;
+        let t_up = Instant::now();
+        let mut host_table = 0.0;
+        let (table, geo_pass) = match &enc.device_pass1 {
+            Ok(()) => {
+                let od = Odometer::new(&study.axes, &order, g_first * t);
+                let mut h = enc.geo;
+                h.count = geometries as u32;
+                let (gx, gy) = grid(geometries);
+                h.groups_x = gx as u32;
+                for (k, &d) in od.idx.iter().enumerate() {
+                    h.start_digits[k / 4][k % 4] = d as u32;
+                }
+                let table = self.storage("table", table_bytes, U::STORAGE);
+                let header = self
+                    .device
+                    .create_buffer_init(&wgpu::util::BufferInitDescriptor {
+                        label: Some("geometry header"),
+                        contents: bytemuck::bytes_of(&h),
+                        usage: U::UNIFORM,
+                    });
+                (table, Some((header, gx, gy)))
+            }
+            Err(_) => {
+                let t_host = Instant::now();
+                let records = table::cpu_records(study, &enc.layout, g_first, geometries);
+                host_table = t_host.elapsed().as_secs_f64();
+                let table = self
+                    .device
+                    .create_buffer_init(&wgpu::util::BufferInitDescriptor {
+                        label: Some("table"),
+                        contents: bytemuck::cast_slice(&records),
+                        usage: U::STORAGE,
+                    });
+                (table, None)
+            }
+        };
+        let mut hdr = enc.pts;
+        // rows of geometries when each has at least a workgroup of points
+        // (and they fit one dispatch dimension), else straight through
+        let (gx, gy) = if t >= WG && geometries <= max_groups {
+            hdr.by_geometry = 1;
+            (t.div_ceil(WG), geometries)
+        } else {
+            grid(len)
+        };
+        hdr.chunk_len = len as u32;
+        hdr.groups_x = gx as u32;
+        hdr.r0 = (start - g_first * t) as u32;
+        let header = self
+            .device
+            .create_buffer_init(&wgpu::util::BufferInitDescriptor {
+                label: Some("points header"),
+                contents: bytemuck::bytes_of(&hdr),
+                usage: U::UNIFORM,
+            });
+        let out = self.storage("values", 4 * nmetrics * len, U::STORAGE | U::COPY_SRC);
+        let status = self.storage("status", 4 * len, U::STORAGE | U::COPY_SRC);
+        let list = self
+            .device
+            .create_buffer_init(&wgpu::util::BufferInitDescriptor {
+                label: Some("cpu list"),
+                contents: bytemuck::cast_slice(&vec![0u32; len as usize + 1]),
+                usage: U::STORAGE | U::COPY_SRC,
+            });
+        let mut upload = t_up.elapsed().as_secs_f64() - host_table;
+
+        let scope = self.device.push_error_scope(wgpu::ErrorFilter::Validation);
+        let oom = self.device.push_error_scope(wgpu::ErrorFilter::OutOfMemory);
+        let bind = |layout: &wgpu::BindGroupLayout, bufs: &[&wgpu::Buffer]| {
+            let entries: Vec<_> = bufs
+                .iter()
+                .enumerate()
+                .map(|(i, b)| wgpu::BindGroupEntry {
+                    binding: i as u32,
+                    resource: b.as_entire_binding(),
+                })
+                .collect();
+            self.device.create_bind_group(&wgpu::BindGroupDescriptor {
+                label: None,
+                layout,
+                entries: &entries,
+            })
+        };
+        let geo_bg = geo_pass.as_ref().map(|(h, gx, gy)| {
+            (
+                bind(&self.pipes.geo_layout, &[h, &sb.cfg, &sb.data, &table]),
+                *gx,
+                *gy,
+            )
+        });
+        let pts_bg = bind(
+            &self.pipes.pts_layout,
+            &[&header, &table, &sb.data, &out, &status, &list],
+        );
+        let evaluated = study.evaluated();
+        // GPU reductions: runs of the trailing internal axes that the reduction covers.
+        let mut gpu_runs: Vec<Option<GpuRun>> = Vec::new();
+        for r in &study.reductions {
+            let run_len = run_len(study, &order, r);
+            if run_len < MIN_GPU_RUN {
+                gpu_runs.push(None);
+                continue;
+            }
+            let first_len = run_len - start % run_len;
+            let nruns = if len <= first_len {
+                1
+            } else {
+                1 + (len - first_len).div_ceil(run_len)
+            };
+            let rgx = nruns
+                .min(self.limits.max_compute_workgroups_per_dimension as u64)
+                .max(1);
+            let mi = evaluated
+                .iter()
+                .position(|m| *m == r.metric)
+                .expect("evaluated");
+            let rh = RunHeader {
+                chunk_len: len as u32,
+                run_len: run_len.min(u32::MAX as u64) as u32,
+                first_len: first_len.min(len) as u32,
+                nruns: nruns as u32,
+                slot: enc.slot_of[mi],
+                rule: encode::rule_code(r.metric.feasible_rule()),
+                groups_x: rgx as u32,
+                _pad: 0,
+            };
+            let rhb = self
+                .device
+                .create_buffer_init(&wgpu::util::BufferInitDescriptor {
+                    label: Some("run header"),
+                    contents: bytemuck::bytes_of(&rh),
+                    usage: U::UNIFORM,
+                });
+            let aggs = self.storage("runs", 32 * nruns, U::STORAGE | U::COPY_SRC);
+            let bg = bind(&self.pipes.red_layout, &[&rhb, &out, &status, &aggs]);
+            gpu_runs.push(Some((nruns, rgx, first_len.min(len), aggs, bg)));
+        }
+
+        let t_disp = Instant::now();
+        let mut encoder = self.device.create_command_encoder(&Default::default());
+        {
+            let mut pass = encoder.begin_compute_pass(&Default::default());
+            if let Some((bg, gx, gy)) = &geo_bg {
+                pass.set_pipeline(&self.pipes.geo);
+                pass.set_bind_group(0, bg, &[]);
+                pass.dispatch_workgroups(*gx as u32, *gy as u32, 1);
+            }
+            pass.set_pipeline(&self.pipes.pts);
+            pass.set_bind_group(0, &pts_bg, &[]);
+            pass.dispatch_workgroups(gx as u32, gy as u32, 1);
+        }
+        let mut pass_seconds = 0.0;
+        if self.split.load(std::sync::atomic::Ordering::Relaxed) {
+            self.queue.submit([encoder.finish()]);
+            self.wait()?;
+            pass_seconds = t_disp.elapsed().as_secs_f64();
+            encoder = self.device.create_command_encoder(&Default::default());
+        }
+        {
+            let mut pass = encoder.begin_compute_pass(&Default::default());
+            for (nruns, rgx, _, _, bg) in gpu_runs.iter().flatten() {
+                pass.set_pipeline(&self.pipes.red);
+                pass.set_bind_group(0, bg, &[]);
+                pass.dispatch_workgroups(*rgx as u32, nruns.div_ceil(*rgx) as u32, 1);
+            }
+        }
+        self.queue.submit([encoder.finish()]);
+        self.wait()?;
+        let dispatch = t_disp.elapsed().as_secs_f64();
+        if let Some(e) = pollster::block_on(oom.pop()) {
+            return Err(BackendError::Device(format!("out of GPU memory: {e}")));
+        }
+        if let Some(e) = pollster::block_on(scope.pop()) {
+            return Err(BackendError::Device(format!("GPU validation error: {e}")));
+        }
+
+        // Read back: the list of host points, the values that fields or host
+        // reductions need, and the run aggregates.
+        let t_read = Instant::now();
+        let need_values = !study.fields.is_empty() || gpu_runs.iter().any(Option::is_none);
+        let mut encoder = self.device.create_command_encoder(&Default::default());
+        let list_st = self.read_back(&mut encoder, &list, 4 * (len + 1));
+        let out_st = need_values.then(|| self.read_back(&mut encoder, &out, 4 * nmetrics * len));
+        let run_st: Vec<Option<wgpu::Buffer>> = gpu_runs
+            .iter()
+            .map(|g| {
+                g.as_ref()
+                    .map(|(nruns, _, _, aggs, _)| self.read_back(&mut encoder, aggs, 32 * nruns))
+            })
+            .collect();
+        self.queue.submit([encoder.finish()]);
+        let list_bytes = self.map(&list_st, 4 * (len + 1))?;
+        let list_u: &[u32] = bytemuck::cast_slice(&list_bytes);
+        let count = list_u[0] as usize;
+        let mut cpu_points: Vec<u32> = list_u[1..1 + count].to_vec();
+        cpu_points.sort_unstable();
+        let values_f32: Option<Vec<f32>> = match &out_st {
+            Some(b) => Some(bytemuck::cast_slice(&self.map(b, 4 * nmetrics * len)?).to_vec()),
+            None => None,
+        };
+        let mut runs: Vec<Option<Vec<RunAgg>>> = Vec::new();
+        for (g, st) in gpu_runs.iter().zip(&run_st) {
+            runs.push(match (g, st) {
+                (Some((nruns, ..)), Some(b)) => {
+                    Some(bytemuck::cast_slice(&self.map(b, 32 * nruns)?).to_vec())
+                }
+                _ => None,
+            });
+        }
+        upload += t_read.elapsed().as_secs_f64();
+        Ok(SubResult {
+            start,
+            len,
+            cpu_points,
+            values_f32,
+            runs,
+            first_lens: gpu_runs.iter().map(|g| g.as_ref().map(|g| g.2)).collect(),
+            dispatch,
+            pass_seconds,
+            transfer: upload,
+            host_table,
+            host_tables: if geo_pass.is_none() { geometries } else { 0 },
+        })
+    }
+}
+
+/// Points of the longest run of trailing internal axes that reduction `r`
+/// covers: consecutive points that fall in one reduction cell.
+fn run_len(study: &Study, order: &[usize], r: &taut_core::study::Reduction) -> u64 {
+    order
+        .iter()
+        .rev()
+        .take_while(|a| r.over.contains(a))
+        .map(|&a| study.axes[a].len() as u64)
+        .product()
+}
+
+/// One reduction's run dispatch: runs, workgroups along x, length of run 0, aggregate buffer, bindings.
+type GpuRun = (u64, u64, u64, wgpu::Buffer, wgpu::BindGroup);
+
+struct SubResult {
+    start: u64,
+    len: u64,
+    cpu_points: Vec<u32>,
+    values_f32: Option<Vec<f32>>,
+    runs: Vec<Option<Vec<RunAgg>>>,
+    first_lens: Vec<Option<u64>>,
+    dispatch: f64,
+    pass_seconds: f64,
+    transfer: f64,
+    host_table: f64,
+    host_tables: u64,
+}
+
+impl Backend for GpuBackend {
+    fn describe(&self) -> String {
+        format!("gpu: {} (f32)", self.adapter())
+    }
+
+    fn name(&self) -> &'static str {
+        "gpu"
+    }
+
+    fn eval_chunk_into(
+        &self,
+        study: &Study,
+        chunk: Chunk,
+        sink: &mut dyn FieldSink,
+    ) -> Result<Vec<Vec<Agg>>, BackendError> {
+        let mut state = self
+            .state
+            .lock()
+            .map_err(|_| BackendError::Device("GPU state poisoned".into()))?;
+        if state.as_ref().is_none_or(|s| s.hash != study.hash) {
+            let enc = encode(study).map_err(BackendError::Device)?;
+            self.fits(study).map_err(BackendError::Device)?;
+            let mk = |label: &str, bytes: &[u8]| {
+                self.device
+                    .create_buffer_init(&wgpu::util::BufferInitDescriptor {
+                        label: Some(label),
+                        contents: if bytes.is_empty() { &[0u8; 16] } else { bytes },
+                        usage: wgpu::BufferUsages::STORAGE,
+                    })
+            };
+            let cfg = mk("cfg", bytemuck::cast_slice(&enc.cfg));
+            let data = mk("data", bytemuck::cast_slice(&enc.data));
+            *state = Some(StudyBuffers {
+                hash: study.hash.clone(),
+                enc,
+                cfg,
+                data,
+            });
+        }
+        let sb = state.as_ref().expect("set above");
+        let evaluated = study.evaluated();
+        let nmetrics = evaluated.len() as u64;
+        let step = self.max_dispatch_points(&sb.enc, nmetrics);
+        let mut fields: Vec<FieldData> = study
+            .fields
+            .iter()
+            .map(|_| FieldData::new(study.dtype, (chunk.end - chunk.start) as usize))
+            .collect();
+        let mut reductions: Vec<Vec<Agg>> = vec![Vec::new(); study.reductions.len()];
+        let order = study.internal_order();
+        let mut s = chunk.start;
+        while s < chunk.end {
+            let e = (s + step).min(chunk.end);
+            let sub = self.eval_range(study, sb, s, e)?;
+            let t_host = Instant::now();
+            // f64 values of the points the kernel handed over
+            let cpu_vals: Vec<Vec<Vec<f64>>> = sub
+                .cpu_points
+                .iter()
+                .map(|&l| eval_values(study, sub.start + l as u64, sub.start + l as u64 + 1))
+                .collect();
+            let slot = |m: &taut_core::study::Metric| {
+                evaluated.iter().position(|e| e == m).expect("evaluated")
+            };
+            let metric_values = |mi: usize| -> Vec<f64> {
+                let vf = sub.values_f32.as_ref().expect("values read back");
+                let gslot = sb.enc.slot_of[mi] as usize;
+                let mut v: Vec<f64> = vf[gslot * sub.len as usize..(gslot + 1) * sub.len as usize]
+                    .iter()
+                    .map(|&x| if x >= BIG { f64::INFINITY } else { x as f64 })
+                    .collect();
+                for (p, cv) in sub.cpu_points.iter().zip(&cpu_vals) {
+                    v[*p as usize] = cv[mi][0];
+                }
+                v
+            };
+            for (fi, f) in study.fields.iter().enumerate() {
+                fields[fi].extend(&metric_values(slot(f)));
+            }
+            for (ri, r) in study.reductions.iter().enumerate() {
+                let kept = kept_axes(study, &r.over);
+                match (&sub.runs[ri], sub.first_lens[ri]) {
+                    (Some(runs), Some(first_len)) => {
+                        let run_len = run_len(study, &order, r);
+                        for (k, ra) in runs.iter().enumerate() {
+                            let lo = if k == 0 {
+                                0
+                            } else {
+                                first_len + (k as u64 - 1) * run_len
+                            };
+                            let od = Odometer::new(&study.axes, &order, sub.start + lo);
+                            let mut a = Agg::new(od.flat_in(&study.axes, &kept));
+                            a.points = ra.points as u64;
+                            a.numeric = ra.numeric as u64;
+                            a.feasible = ra.feasible as u64;
+                            if ra.numeric > 0 {
+                                a.sum = ra.sum as f64;
+                                a.min = ra.min_v as f64;
+                                a.max = if ra.max_v >= BIG {
+                                    f64::INFINITY
+                                } else {
+                                    ra.max_v as f64
+                                };
+                            }
+                            reductions[ri].push(a);
+                        }
+                        let mi = slot(&r.metric);
+                        for (p, cv) in sub.cpu_points.iter().zip(&cpu_vals) {
+                            let od = Odometer::new(&study.axes, &order, sub.start + *p as u64);
+                            let mut a = Agg::new(od.flat_in(&study.axes, &kept));
+                            a.push(r.metric, cv[mi][0]);
+                            reductions[ri].push(a);
+                        }
+                    }
+                    _ => {
+                        let v = metric_values(slot(&r.metric));
+                        reductions[ri].extend(reduce_values(study, r, sub.start, &v));
+                    }
+                }
+            }
+            let mut t = self.timings.lock().expect("timings");
+            t.dispatch_seconds += sub.dispatch;
+            t.pass_seconds += sub.pass_seconds;
+            t.reduce_seconds += sub.dispatch - sub.pass_seconds;
+            t.transfer_seconds += sub.transfer;
+            t.host_seconds += t_host.elapsed().as_secs_f64();
+            t.table_seconds += sub.host_table;
+            t.host_tables += sub.host_tables;
+            t.points += sub.len;
+            t.cpu_points += sub.cpu_points.len() as u64;
+            s = e;
+        }
+        for (fi, f) in fields.iter().enumerate() {
+            sink.put(fi, f)?;
+        }
+        Ok(reductions)
+    }
+}
