@@ -205,10 +205,16 @@ fn eval_point(p: u32, gl: u32, rt0: u32) {
 // invocation (lavapipe turns such loads into one scalar load; GPUs
 // broadcast them), and no division is needed. Else the points are numbered
 // straight through. Rust twin: GpuBackend::eval_range (the dispatch).
-// (Several points per invocation, WG apart, amortise lavapipe's cost per
-// workgroup, but there a point's results came out wrong once an
-// invocation's loops ran ~3·10⁴ iterations in all — Plant 2's 10 626 facet
-// rows, three points — so each invocation takes one point.)
+// (Several points per invocation, WG apart, amortised lavapipe's cost per
+// invocation, but there a point's results came out wrong from the third
+// point of Plant 2 on: lavapipe gives an invocation 65 535 loop iterations
+// shared by all its loops and silently ends them after, and three Plant 2
+// points are ~6·10⁴ iterations (tests/it/gpu_loops.rs reproduces it with
+// two counting loops). Hardware adapters have no such limit, and `auto`
+// never runs on lavapipe, so several points per invocation would pay only
+// on the CI's test driver: each invocation takes one point, and the engine
+// refuses on a software adapter a study whose one point exceeds the budget
+// (TableLayout::point_loop_iterations, GpuBackend::fits).)
 @compute @workgroup_size(WG)
 fn main(@builtin(workgroup_id) wid: vec3<u32>, @builtin(local_invocation_index) lid: u32) {
     if (hdr.by_geometry == 1u) {

@@ -16,6 +16,7 @@ mod foundation;
 mod fuzz;
 mod gpu;
 mod gpu_layout;
+mod gpu_loops;
 mod guards;
 mod layers;
 mod mintime;

@@ -15,9 +15,6 @@
 //! - [`run`]: a study into a result directory — runs, shards, resume, merge, the directory lock;
 //! - [`verify`]: a result re-checked against independent f64 references and the LP.
 
-// `!(a < b)` is how the input checks reject NaN along with out-of-order values.
-#![allow(clippy::neg_cmp_op_on_partial_ord)]
-
 pub mod engine;
 pub mod lp;
 pub mod metric;

@@ -37,6 +37,13 @@ use wgpu::util::DeviceExt;
 
 pub use taut_core::engine::F32_VALUE_RTOL;
 
+/// Loop iterations one shader invocation gets on a software adapter:
+/// lavapipe (Mesa's gallivm) shares `LP_MAX_TGSI_LOOP_ITERATIONS` = 65 535
+/// among all loops of a shader function and silently ends any loop that
+/// finds it spent (`tests/it/gpu_loops.rs` reproduces it with two counting
+/// loops). Hardware adapters have no such limit.
+pub const SOFTWARE_LOOP_BUDGET: u64 = 65_535;
+
 pub const GEOMETRY_WGSL: &str = include_str!("../../../shaders/geometry.wgsl");
 pub const POINTS_WGSL: &str = include_str!("../../../shaders/points.wgsl");
 pub const REDUCE_WGSL: &str = include_str!("../../../shaders/reduce.wgsl");
@@ -273,6 +280,18 @@ impl GpuBackend {
         Self::open_with(true).map_err(|e| e.to_string())
     }
 
+    /// The device and queue (for tests that run their own shaders on the
+    /// adapter the engine opened).
+    pub fn device_and_queue(&self) -> (&wgpu::Device, &wgpu::Queue) {
+        (&self.device, &self.queue)
+    }
+
+    /// Whether the adapter is a software renderer (lavapipe), which cuts
+    /// an invocation's loops short past [`SOFTWARE_LOOP_BUDGET`].
+    pub fn is_software(&self) -> bool {
+        self.info.device_type == wgpu::DeviceType::Cpu
+    }
+
     /// Name, backend and driver of the adapter, for the user and the manifest.
     pub fn adapter(&self) -> String {
         format!(
@@ -292,7 +311,9 @@ impl GpuBackend {
     }
 
     /// Whether `study`'s geometry table fits this adapter's storage binding
-    /// (a few geometries per dispatch); else which limit it exceeds.
+    /// (a few geometries per dispatch) and, on a software adapter, one
+    /// point's loops fit its loop budget ([`SOFTWARE_LOOP_BUDGET`]); else
+    /// which limit it exceeds.
     pub fn fits(&self, study: &Study) -> Result<(), String> {
         let lay = table::TableLayout::of(study)?;
         let binding = self.binding_limit();
@@ -300,13 +321,21 @@ impl GpuBackend {
             return Err(format!(
                 "a geometry's table takes {} bytes ({} facet rows of {} words); three of them exceed the adapter's max_storage_buffer_binding_size of {binding} bytes{}",
                 lay.bytes(),
-                (lay.stride - lay.facet_at) / lay.facet_row.max(1),
+                lay.facet_rows(),
                 lay.facet_row,
                 if std::env::var_os(MAX_BINDING_VAR).is_some() {
                     format!(" (capped by {MAX_BINDING_VAR})")
                 } else {
                     String::new()
                 }
+            ));
+        }
+        let loops = lay.point_loop_iterations();
+        if self.is_software() && loops > SOFTWARE_LOOP_BUDGET {
+            return Err(format!(
+                "a point's loops run up to {loops} iterations ({} facet rows × {} words), more than the {SOFTWARE_LOOP_BUDGET} a software adapter lets one invocation run before it silently ends its loops",
+                lay.facet_rows(),
+                1 + lay.nt
             ));
         }
         Ok(())

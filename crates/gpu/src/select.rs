@@ -45,7 +45,7 @@ pub fn select_backend(
         Ok(g) => {
             if let Err(why) = g.fits(study) {
                 if !quiet {
-                    eprintln!("notice: the GPU cannot hold this study's tables ({why}); running on the CPU");
+                    eprintln!("notice: the GPU cannot take this study ({why}); running on the CPU");
                 }
                 return Ok(cpu());
             }

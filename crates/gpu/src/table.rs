@@ -125,6 +125,21 @@ impl TableLayout {
     pub fn bytes(&self) -> u64 {
         4 * self.stride as u64
     }
+
+    /// Facet rows a record has room for.
+    pub fn facet_rows(&self) -> u64 {
+        ((self.stride - self.facet_at) / self.facet_row.max(1)) as u64
+    }
+
+    /// The most loop iterations `points.wgsl`'s `eval_point` runs for one
+    /// point of this layout: the torque digits (`nt`), then per facet row,
+    /// least-squares row and coordinate one pass of the outer loop and `nt`
+    /// of the inner one. What a software adapter's loop budget
+    /// ([`crate::SOFTWARE_LOOP_BUDGET`]) is checked against.
+    pub fn point_loop_iterations(&self) -> u64 {
+        let per_row = 1 + self.nt as u64;
+        self.nt as u64 + (self.facet_rows() + self.m_max as u64 + self.n as u64) * per_row
+    }
 }
 
 /// How much more the host may spend per point building dual-facet tables

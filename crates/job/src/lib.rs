@@ -104,6 +104,9 @@ pub enum OutputError {
 /// Runs the study at `path` as `opts` asks; `cancel`, once set, stops the
 /// run before its next chunk (`RunError::Interrupted`, resumable) or, after
 /// a complete run, before its figures (`cancelled`).
+// One error per job: its size costs nothing (the step errors are kept
+// whole so that callers can match them).
+#[allow(clippy::result_large_err)]
 pub fn run_job(
     path: &Path,
     opts: &JobOptions,

@@ -3,8 +3,5 @@
 //! simulation with an uncertain plant (paper §6, MATH.md §9,
 //! `taut simulate`). Their figures use `taut_plot`'s legend and font.
 
-// `!(a < b)` is how the input checks reject NaN along with out-of-order values.
-#![allow(clippy::neg_cmp_op_on_partial_ord)]
-
 pub mod control;
 pub mod trajectory;
