@@ -100,19 +100,19 @@ fn node_kinematics(s: u32, node: u32, which: u32) -> vec2<f32> {
     for (var k = 0u; k < MAX_N; k++) {
         jac[k] = vec2<f32>(0.0, 0.0);
     }
-    let nchains = cfg[s];
-    let e = s + 4u + nchains * 4u + node * 6u;
-    let kind = cfg[e];
+    let nchains = cfg[s + HEAD_CHAINS];
+    let e = s + HEAD_WORDS + nchains * CHAIN_WORDS + node * NODE_WORDS;
+    let kind = cfg[e + NODE_KIND];
     var p: vec2<f32>;
-    if (kind == 0u) {
-        p = vec2<f32>(slot_at(cfg[e + 4u]), slot_at(cfg[e + 5u]));
+    if (kind == NODE_ON_BASE) {
+        p = vec2<f32>(slot_at(cfg[e + NODE_SLOT_X]), slot_at(cfg[e + NODE_SLOT_Y]));
     } else {
-        let chain = cfg[e + 1u];
-        let bar = cfg[e + 2u];
-        let frac = cfg[e + 3u];
-        let c = s + 4u + chain * 4u;
-        let off = cfg[c];
-        let base_slot = cfg[c + 2u];
+        let chain = cfg[e + NODE_CHAIN];
+        let bar = cfg[e + NODE_BAR];
+        let frac = cfg[e + NODE_FRACTION];
+        let c = s + HEAD_WORDS + chain * CHAIN_WORDS;
+        let off = cfg[c + CHAIN_FIRST];
+        let base_slot = cfg[c + CHAIN_BASE_SLOT];
         p = vec2<f32>(slot_at(base_slot), slot_at(base_slot + 1u));
         for (var k = 0u; k < bar; k++) {
             let len = slot_at(base_slot + 2u + k);
@@ -120,11 +120,11 @@ fn node_kinematics(s: u32, node: u32, which: u32) -> vec2<f32> {
             p += len * vec2<f32>(sc.y, sc.x);
             jac[off + k] = len * vec2<f32>(-sc.x, sc.y);
         }
-        var x = slot_at(cfg[e + 4u]);
+        var x = slot_at(cfg[e + NODE_SLOT_X]);
         if (frac == 1u) {
             x = x * slot_at(base_slot + 2u + bar);
         }
-        let y = slot_at(cfg[e + 5u]);
+        let y = slot_at(cfg[e + NODE_SLOT_Y]);
         let sn = sin_q[off + bar];
         let cs = cos_q[off + bar];
         p += vec2<f32>(x * cs - y * sn, x * sn + y * cs);
@@ -140,18 +140,18 @@ fn node_kinematics(s: u32, node: u32, which: u32) -> vec2<f32> {
 // length: the host then decides in f64 whether it is degenerate.
 // Rust twin: model::Network::coupling_into / tendon_column.
 fn coupling(s: u32, n: u32, m: u32, size: f32) -> bool {
-    let nchains = cfg[s];
-    let nnodes = cfg[s + 1u];
-    let t0 = s + 4u + nchains * 4u + nnodes * 6u;
+    let nchains = cfg[s + HEAD_CHAINS];
+    let nnodes = cfg[s + HEAD_NODES];
+    let t0 = s + HEAD_WORDS + nchains * CHAIN_WORDS + nnodes * NODE_WORDS;
     for (var j = 0u; j < m; j++) {
-        let e = t0 + j * 5u;
-        fy[j] = slot_at(cfg[e + 3u]);
+        let e = t0 + j * TENDON_WORDS;
+        fy[j] = slot_at(cfg[e + TENDON_SLOT_YIELD]);
         for (var k = 0u; k < MAX_N; k++) {
             g[j * 4u + k] = 0.0;
         }
-        if (cfg[e] == 0u) {
-            let pa = node_kinematics(s, cfg[e + 1u], 0u);
-            let pb = node_kinematics(s, cfg[e + 2u], 1u);
+        if (cfg[e + TENDON_KIND] == TENDON_STRAIGHT) {
+            let pa = node_kinematics(s, cfg[e + TENDON_FROM], 0u);
+            let pb = node_kinematics(s, cfg[e + TENDON_TO], 1u);
             let d = pa - pb;
             let len = length(d);
             if (!(len > LEN_RTOL * size)) {
@@ -162,11 +162,11 @@ fn coupling(s: u32, n: u32, m: u32, size: f32) -> bool {
                 g[j * 4u + k] = dot(jac_b[k] - jac_a[k], u);
             }
         } else {
-            let chain = cfg[e + 1u];
-            let c = s + 4u + chain * 4u;
-            let off = cfg[c];
-            let nb = cfg[c + 1u];
-            let r0 = cfg[e + 4u];
+            let chain = cfg[e + TENDON_FROM];
+            let c = s + HEAD_WORDS + chain * CHAIN_WORDS;
+            let off = cfg[c + CHAIN_FIRST];
+            let nb = cfg[c + CHAIN_BARS];
+            let r0 = cfg[e + TENDON_SLOT_RADIUS];
             for (var k = 0u; k < nb; k++) {
                 var next = 0.0;
                 if (k + 1u < nb) {
@@ -414,13 +414,13 @@ fn main(@builtin(workgroup_id) wid: vec3<u32>, @builtin(local_invocation_index) 
     if (hdr.net_axis != 0xffffffffu) {
         net = digits[hdr.net_axis];
     }
-    let s = cfg[net * 4u];
-    let slot_off = cfg[net * 4u + 1u];
-    let nslots = cfg[net * 4u + 2u];
-    let terms = cfg[net * 4u + 3u];
+    let s = cfg[net * NET_WORDS + NET_STRUCT];
+    let slot_off = cfg[net * NET_WORDS + NET_SLOTS];
+    let nslots = cfg[net * NET_WORDS + NET_NSLOTS];
+    let terms = cfg[net * NET_WORDS + NET_TERMS];
     let n = hdr.n;
-    let m = cfg[s + 2u];
-    let size = bitcast<f32>(cfg[s + 3u]);
+    let m = cfg[s + HEAD_M];
+    let size = bitcast<f32>(cfg[s + HEAD_SIZE]);
     for (var i = 0u; i < nslots; i++) {
         slots[i] = data[slot_off + i];
     }
@@ -447,19 +447,19 @@ fn main(@builtin(workgroup_id) wid: vec3<u32>, @builtin(local_invocation_index) 
                 val = data[hdr.value_off[pos / 4u][pos % 4u] + digits[pos]];
             }
             for (var c = 0u; c < cnt_a; c++) {
-                let kind = cfg[t];
-                let index = cfg[t + 1u];
-                let f = bitcast<f32>(cfg[t + 2u]);
-                t += 3u;
+                let kind = cfg[t + TERM_KIND];
+                let index = cfg[t + TERM_INDEX];
+                let f = bitcast<f32>(cfg[t + TERM_FACTOR]);
+                t += TERM_WORDS;
                 if (sweep == 0u) {
-                    if (kind == 0u) { q[index] = 0.0; }
-                    else if (kind == 1u) { tau[index] = 0.0; }
+                    if (kind == TERM_Q) { q[index] = 0.0; }
+                    else if (kind == TERM_TAU) { tau[index] = 0.0; }
                     else { slots[min(index, MAX_SLOTS - 1u)] = 0.0; }
                 } else if (pos >= hdr.ngeo) {
-                    if (kind == 1u) { dirs[pos - hdr.ngeo][index] += f; }
+                    if (kind == TERM_TAU) { dirs[pos - hdr.ngeo][index] += f; }
                 } else {
-                    if (kind == 0u) { q[index] += f * val; }
-                    else if (kind == 1u) { tau[index] += f * val; }
+                    if (kind == TERM_Q) { q[index] += f * val; }
+                    else if (kind == TERM_TAU) { tau[index] += f * val; }
                     else { slots[min(index, MAX_SLOTS - 1u)] += f * val; }
                 }
             }
@@ -475,10 +475,10 @@ fn main(@builtin(workgroup_id) wid: vec3<u32>, @builtin(local_invocation_index) 
         usable = usable && fy[j] > 0.0;
     }
     // a bar length a study drove to ≤ 0 is an invalid model: the host marks it
-    for (var c = 0u; c < cfg[s]; c++) {
-        let e = s + 4u + c * 4u;
-        for (var k = 0u; k < cfg[e + 1u]; k++) {
-            usable = usable && slot_at(cfg[e + 2u] + 2u + k) > 0.0;
+    for (var c = 0u; c < cfg[s + HEAD_CHAINS]; c++) {
+        let e = s + HEAD_WORDS + c * CHAIN_WORDS;
+        for (var k = 0u; k < cfg[e + CHAIN_BARS]; k++) {
+            usable = usable && slot_at(cfg[e + CHAIN_BASE_SLOT] + 2u + k) > 0.0;
         }
     }
     if (!usable || !lq(n, m, size)) {

@@ -24,8 +24,33 @@ fn parse(src: &str) -> naga::Module {
     m
 }
 
-/// (member name, offset) of the WGSL struct `name`, and its size.
-fn layout(m: &naga::Module, name: &str) -> (Vec<(String, u32)>, u32) {
+/// A WGSL type written as Rust writes the type of the same bytes: `u32`,
+/// `vec4<f32>` → `[f32; 4]`, `array<vec4<u32>, 2>` → `[[u32; 4]; 2]`, a
+/// struct by its name.
+fn rust_text(m: &naga::Module, ty: naga::Handle<naga::Type>) -> String {
+    use naga::TypeInner as T;
+    let scalar = |s: &naga::Scalar| match (s.kind, s.width) {
+        (naga::ScalarKind::Uint, 4) => "u32",
+        (naga::ScalarKind::Sint, 4) => "i32",
+        (naga::ScalarKind::Float, 4) => "f32",
+        other => panic!("a member of scalar type {other:?}"),
+    };
+    match &m.types[ty].inner {
+        T::Scalar(s) => scalar(s).to_string(),
+        T::Vector { size, scalar: s } => format!("[{}; {}]", scalar(s), *size as u8),
+        T::Array {
+            base,
+            size: naga::ArraySize::Constant(n),
+            ..
+        } => format!("[{}; {n}]", rust_text(m, *base)),
+        T::Struct { .. } => m.types[ty].name.clone().unwrap_or_default(),
+        other => panic!("a member of type {other:?}"),
+    }
+}
+
+/// (member name, offset, type as [`rust_text`] writes it) of the WGSL
+/// struct `name`, and its size.
+fn layout(m: &naga::Module, name: &str) -> (Vec<(String, u32, String)>, u32) {
     let mut lay = naga::proc::Layouter::default();
     lay.update(m.to_ctx()).unwrap();
     for (h, ty) in m.types.iter() {
@@ -35,7 +60,13 @@ fn layout(m: &naga::Module, name: &str) -> (Vec<(String, u32)>, u32) {
                 return (
                     members
                         .iter()
-                        .map(|mm| (mm.name.clone().unwrap_or_default(), mm.offset))
+                        .map(|mm| {
+                            (
+                                mm.name.clone().unwrap_or_default(),
+                                mm.offset,
+                                rust_text(m, mm.ty),
+                            )
+                        })
                         .collect(),
                     *span,
                 );
@@ -45,11 +76,30 @@ fn layout(m: &naga::Module, name: &str) -> (Vec<(String, u32)>, u32) {
     panic!("no struct {name}")
 }
 
+/// The type of a field, from an accessor, as Rust names it (a struct by
+/// its last path segment, `TableLayout` as the shaders name it: `Layout`).
+fn rust_type<S, F>(_: fn(&S) -> &F) -> String {
+    let full = std::any::type_name::<F>();
+    let short = full.rsplit("::").next().unwrap_or(full);
+    let short = if full.contains("::") && !full.starts_with('[') {
+        short
+    } else {
+        full
+    };
+    short.replace("TableLayout", "Layout")
+}
+
+/// Size, member names, offsets and member types of the WGSL struct
+/// `$wgsl` equal those of the Rust struct `$rust` field by field.
 macro_rules! check {
-    ($m:expr, $wgsl:literal, $rust:ty, [$($field:ident),*]) => {{
+    ($m:expr, $wgsl:expr, $rust:ty, [$($field:ident),*]) => {{
         let (members, size) = layout($m, $wgsl);
         assert_eq!(size as usize, std::mem::size_of::<$rust>(), "size of {}", $wgsl);
-        let rust: Vec<(String, u32)> = vec![$((stringify!($field).to_string(), std::mem::offset_of!($rust, $field) as u32)),*];
+        let rust: Vec<(String, u32, String)> = vec![$((
+            stringify!($field).to_string(),
+            std::mem::offset_of!($rust, $field) as u32,
+            rust_type(|s: &$rust| &s.$field),
+        )),*];
         assert_eq!(members, rust, "members of {}", $wgsl);
     }};
 }
@@ -238,4 +288,32 @@ fn every_wgsl_function_names_its_rust_twin() {
             );
         }
     }
+}
+
+/// The bind-group layouts are read off the shaders (naga's reflection of
+/// each `var<uniform>` / `var<storage, …>`): the three kernels' bindings in
+/// order, and a shader whose bindings leave a gap or use another group is
+/// refused with its reason.
+#[test]
+fn bind_group_layouts_come_from_the_shaders() {
+    use taut::engine::gpu::{bindings, encode::wgsl_source};
+    use wgpu::BufferBindingType as B;
+    let (u, r, w) = (
+        B::Uniform,
+        B::Storage { read_only: true },
+        B::Storage { read_only: false },
+    );
+    assert_eq!(bindings(&wgsl_source(GEOMETRY_WGSL)).unwrap(), [u, r, r, w]);
+    assert_eq!(
+        bindings(&wgsl_source(POINTS_WGSL)).unwrap(),
+        [u, r, r, w, w, w]
+    );
+    assert_eq!(bindings(&wgsl_source(REDUCE_WGSL)).unwrap(), [u, r, r, w]);
+    let gap = "@group(0) @binding(0) var<storage, read> a: array<u32>;\n\
+               @group(0) @binding(2) var<storage, read_write> b: array<u32>;\n\
+               @compute @workgroup_size(1) fn main() { b[0] = a[0]; }";
+    assert!(bindings(gap).unwrap_err().contains("[0, 2]"));
+    let group = "@group(1) @binding(0) var<storage, read> a: array<u32>;\n\
+                 @compute @workgroup_size(1) fn main() { let x = a[0]; }";
+    assert!(bindings(group).unwrap_err().contains("group 1"));
 }

@@ -5,13 +5,15 @@
 //! networks pass 1 cannot model on the device still runs pass 2 there, from
 //! a table the host computes ([`super::table`]).
 //!
-//! `cfg` layout:
-//! - per network `i`: `[struct_offset, slot_offset_in_data, slot_count, terms_offset]` at `4i`;
+//! `cfg` layout, record by record (each record's words and fields are the
+//! `NET_*`, `HEAD_*`, `CHAIN_*`, `NODE_*`, `TENDON_*` and `TERM_*`
+//! constants below, which the prelude gives `geometry.wgsl` by the same names):
+//! - per network `i`: `[struct_offset, slot_offset_in_data, slot_count, terms_offset]` at `NET_WORDS·i`;
 //! - network structure: `[n_chains, n_nodes, m, size (f32 bits)]`, then per chain
 //!   `[first_coordinate, n_bars, base_slot, 0]` (slots: base x, base y, bar lengths),
-//!   per node `[kind (0 base, 1 bar), chain, bar, along_is_fraction, slot_x, slot_y]`,
-//!   per tendon `[kind (0 straight, 1 pulley), from | chain, to, slot_yield, slot_first_radius]`;
-//! - terms: per user axis `count`, then `count × [kind (0 q, 1 τ, 2 slot), index, factor (f32 bits)]`.
+//!   per node `[kind (NODE_ON_BASE, NODE_ON_BAR), chain, bar, along_is_fraction, slot_x, slot_y]`,
+//!   per tendon `[kind (TENDON_STRAIGHT, TENDON_PULLEY), from | chain, to, slot_yield, slot_first_radius]`;
+//! - terms: per user axis `count`, then `count × [kind (TERM_Q, TERM_TAU, TERM_SLOT), index, factor (f32 bits)]`.
 //!
 //! `data`: axis values (internal units) axis after axis in internal order, then
 //! each network's slots.
@@ -74,6 +76,52 @@ pub const FACET_RTOL: f32 = 1e-5;
 /// f32 unit vector of a tendon that short has no correct digit.
 pub const LEN_RTOL: f32 = 1e-4;
 
+/// The records of the network stream `cfg` (module docs): words per record
+/// and the word of each field. Rust twins of the prelude's constants of the
+/// same names, which `geometry.wgsl` reads the stream by.
+pub const NET_WORDS: u32 = 4;
+pub const NET_STRUCT: u32 = 0;
+pub const NET_SLOTS: u32 = 1;
+pub const NET_NSLOTS: u32 = 2;
+pub const NET_TERMS: u32 = 3;
+pub const HEAD_WORDS: u32 = 4;
+pub const HEAD_CHAINS: u32 = 0;
+pub const HEAD_NODES: u32 = 1;
+pub const HEAD_M: u32 = 2;
+pub const HEAD_SIZE: u32 = 3;
+pub const CHAIN_WORDS: u32 = 4;
+pub const CHAIN_FIRST: u32 = 0;
+pub const CHAIN_BARS: u32 = 1;
+pub const CHAIN_BASE_SLOT: u32 = 2;
+pub const NODE_WORDS: u32 = 6;
+pub const NODE_KIND: u32 = 0;
+pub const NODE_CHAIN: u32 = 1;
+pub const NODE_BAR: u32 = 2;
+pub const NODE_FRACTION: u32 = 3;
+pub const NODE_SLOT_X: u32 = 4;
+pub const NODE_SLOT_Y: u32 = 5;
+/// Kinds of a node record.
+pub const NODE_ON_BASE: u32 = 0;
+pub const NODE_ON_BAR: u32 = 1;
+pub const TENDON_WORDS: u32 = 5;
+pub const TENDON_KIND: u32 = 0;
+/// A straight tendon's first node; a pulley tendon's chain.
+pub const TENDON_FROM: u32 = 1;
+pub const TENDON_TO: u32 = 2;
+pub const TENDON_SLOT_YIELD: u32 = 3;
+pub const TENDON_SLOT_RADIUS: u32 = 4;
+/// Kinds of a tendon record.
+pub const TENDON_STRAIGHT: u32 = 0;
+pub const TENDON_PULLEY: u32 = 1;
+pub const TERM_WORDS: u32 = 3;
+pub const TERM_KIND: u32 = 0;
+pub const TERM_INDEX: u32 = 1;
+pub const TERM_FACTOR: u32 = 2;
+/// Kinds of a term: what it adds to.
+pub const TERM_Q: u32 = 0;
+pub const TERM_TAU: u32 = 1;
+pub const TERM_SLOT: u32 = 2;
+
 /// A WGSL constant's value, as the test compares them.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub enum WgslValue {
@@ -107,6 +155,44 @@ pub const WGSL_CONSTANTS: &[(&str, WgslValue)] = {
         ("RANK_RTOL", F32(RANK_RTOL)),
         ("FACET_RTOL", F32(FACET_RTOL)),
         ("LEN_RTOL", F32(LEN_RTOL)),
+        ("NET_WORDS", U32(NET_WORDS)),
+        ("NET_STRUCT", U32(NET_STRUCT)),
+        ("NET_SLOTS", U32(NET_SLOTS)),
+        ("NET_NSLOTS", U32(NET_NSLOTS)),
+        ("NET_TERMS", U32(NET_TERMS)),
+        ("HEAD_WORDS", U32(HEAD_WORDS)),
+        ("HEAD_CHAINS", U32(HEAD_CHAINS)),
+        ("HEAD_NODES", U32(HEAD_NODES)),
+        ("HEAD_M", U32(HEAD_M)),
+        ("HEAD_SIZE", U32(HEAD_SIZE)),
+        ("CHAIN_WORDS", U32(CHAIN_WORDS)),
+        ("CHAIN_FIRST", U32(CHAIN_FIRST)),
+        ("CHAIN_BARS", U32(CHAIN_BARS)),
+        ("CHAIN_BASE_SLOT", U32(CHAIN_BASE_SLOT)),
+        ("NODE_WORDS", U32(NODE_WORDS)),
+        ("NODE_KIND", U32(NODE_KIND)),
+        ("NODE_CHAIN", U32(NODE_CHAIN)),
+        ("NODE_BAR", U32(NODE_BAR)),
+        ("NODE_FRACTION", U32(NODE_FRACTION)),
+        ("NODE_SLOT_X", U32(NODE_SLOT_X)),
+        ("NODE_SLOT_Y", U32(NODE_SLOT_Y)),
+        ("NODE_ON_BASE", U32(NODE_ON_BASE)),
+        ("NODE_ON_BAR", U32(NODE_ON_BAR)),
+        ("TENDON_WORDS", U32(TENDON_WORDS)),
+        ("TENDON_KIND", U32(TENDON_KIND)),
+        ("TENDON_FROM", U32(TENDON_FROM)),
+        ("TENDON_TO", U32(TENDON_TO)),
+        ("TENDON_SLOT_YIELD", U32(TENDON_SLOT_YIELD)),
+        ("TENDON_SLOT_RADIUS", U32(TENDON_SLOT_RADIUS)),
+        ("TENDON_STRAIGHT", U32(TENDON_STRAIGHT)),
+        ("TENDON_PULLEY", U32(TENDON_PULLEY)),
+        ("TERM_WORDS", U32(TERM_WORDS)),
+        ("TERM_KIND", U32(TERM_KIND)),
+        ("TERM_INDEX", U32(TERM_INDEX)),
+        ("TERM_FACTOR", U32(TERM_FACTOR)),
+        ("TERM_Q", U32(TERM_Q)),
+        ("TERM_TAU", U32(TERM_TAU)),
+        ("TERM_SLOT", U32(TERM_SLOT)),
     ]
 };
 
@@ -407,41 +493,52 @@ fn encode_network(
     }
     let struct_off = cfg.len() as u32;
     let offs = net.chain_offsets();
-    cfg.extend([
-        net.chains.len() as u32,
-        net.nodes.len() as u32,
-        net.m() as u32,
-        (net.size() as f32).to_bits(),
-    ]);
+    let mut head = [0; HEAD_WORDS as usize];
+    head[HEAD_CHAINS as usize] = net.chains.len() as u32;
+    head[HEAD_NODES as usize] = net.nodes.len() as u32;
+    head[HEAD_M as usize] = net.m() as u32;
+    head[HEAD_SIZE as usize] = (net.size() as f32).to_bits();
+    cfg.extend(head);
     for (c, ch) in net.chains.iter().enumerate() {
-        cfg.extend([
-            offs[c] as u32,
-            ch.bars.len() as u32,
-            s.chain_base[c] as u32,
-            0,
-        ]);
+        let mut r = [0; CHAIN_WORDS as usize];
+        r[CHAIN_FIRST as usize] = offs[c] as u32;
+        r[CHAIN_BARS as usize] = ch.bars.len() as u32;
+        r[CHAIN_BASE_SLOT as usize] = s.chain_base[c] as u32;
+        cfg.extend(r);
     }
     for (i, nd) in net.nodes.iter().enumerate() {
-        let e = match nd.at {
-            NodeAt::Base { .. } => [0, 0, 0, 0],
-            NodeAt::Bar {
-                chain, bar, along, ..
-            } => [
-                1,
-                chain as u32,
-                bar as u32,
-                u32::from(matches!(along, Along::Fraction(_))),
-            ],
-        };
-        cfg.extend(e);
-        cfg.extend([s.node[i] as u32, s.node[i] as u32 + 1]);
+        let mut r = [0; NODE_WORDS as usize];
+        if let NodeAt::Bar {
+            chain, bar, along, ..
+        } = nd.at
+        {
+            r[NODE_KIND as usize] = NODE_ON_BAR;
+            r[NODE_CHAIN as usize] = chain as u32;
+            r[NODE_BAR as usize] = bar as u32;
+            r[NODE_FRACTION as usize] = u32::from(matches!(along, Along::Fraction(_)));
+        } else {
+            r[NODE_KIND as usize] = NODE_ON_BASE;
+        }
+        r[NODE_SLOT_X as usize] = s.node[i] as u32;
+        r[NODE_SLOT_Y as usize] = s.node[i] as u32 + 1;
+        cfg.extend(r);
     }
     for (j, t) in net.tendons.iter().enumerate() {
+        let mut r = [0; TENDON_WORDS as usize];
         match &t.kind {
-            TendonKind::Straight { from, to } => cfg.extend([0, *from as u32, *to as u32]),
-            TendonKind::Pulley { chain, .. } => cfg.extend([1, *chain as u32, 0]),
+            TendonKind::Straight { from, to } => {
+                r[TENDON_KIND as usize] = TENDON_STRAIGHT;
+                r[TENDON_FROM as usize] = *from as u32;
+                r[TENDON_TO as usize] = *to as u32;
+            }
+            TendonKind::Pulley { chain, .. } => {
+                r[TENDON_KIND as usize] = TENDON_PULLEY;
+                r[TENDON_FROM as usize] = *chain as u32;
+            }
         }
-        cfg.extend([s.tendon_yield[j] as u32, s.tendon_radius[j] as u32]);
+        r[TENDON_SLOT_YIELD as usize] = s.tendon_yield[j] as u32;
+        r[TENDON_SLOT_RADIUS as usize] = s.tendon_radius[j] as u32;
+        cfg.extend(r);
     }
     // terms
     let terms_off = cfg.len() as u32;
@@ -452,8 +549,8 @@ fn encode_network(
         let mut count = 0;
         for t in terms {
             let entries: Vec<(u32, u32, f32)> = match t.target {
-                Target::Q(k) => vec![(0, k as u32, t.factor as f32)],
-                Target::Tau(k) => vec![(1, k as u32, t.factor as f32)],
+                Target::Q(k) => vec![(TERM_Q, k as u32, t.factor as f32)],
+                Target::Tau(k) => vec![(TERM_TAU, k as u32, t.factor as f32)],
                 Target::TurnZ(_) => unreachable!("3-D networks are refused above"),
                 Target::Param(p) => {
                     let slots = param_slots(net, &s, p).ok_or_else(|| {
@@ -469,21 +566,26 @@ fn encode_network(
                     }
                     slots
                         .into_iter()
-                        .map(|(k, sign)| (2, k as u32, sign * t.factor as f32))
+                        .map(|(k, sign)| (TERM_SLOT, k as u32, sign * t.factor as f32))
                         .collect()
                 }
             };
             for (kind, index, f) in entries {
-                cfg.extend([kind, index, f.to_bits()]);
+                let mut r = [0; TERM_WORDS as usize];
+                r[TERM_KIND as usize] = kind;
+                r[TERM_INDEX as usize] = index;
+                r[TERM_FACTOR as usize] = f.to_bits();
+                cfg.extend(r);
                 count += 1;
             }
         }
         cfg[count_at] = count;
     }
-    cfg[4 * ni] = struct_off;
-    cfg[4 * ni + 1] = data.len() as u32;
-    cfg[4 * ni + 2] = s.values.len() as u32;
-    cfg[4 * ni + 3] = terms_off;
+    let dir = NET_WORDS as usize * ni;
+    cfg[dir + NET_STRUCT as usize] = struct_off;
+    cfg[dir + NET_SLOTS as usize] = data.len() as u32;
+    cfg[dir + NET_NSLOTS as usize] = s.values.len() as u32;
+    cfg[dir + NET_TERMS as usize] = terms_off;
     data.extend(s.values);
     Ok(())
 }
@@ -529,7 +631,7 @@ pub fn encode(study: &Study) -> Result<Encoded, String> {
         }
         data.extend(values.iter().map(|v| *v as f32));
     }
-    let mut cfg: Vec<u32> = vec![0; 4 * study.networks.len()];
+    let mut cfg: Vec<u32> = vec![0; NET_WORDS as usize * study.networks.len()];
     let axis_words = data.len();
     let device_pass1 = encode_networks(study, &mut cfg, &mut data);
     if device_pass1.is_err() {

@@ -150,17 +150,18 @@ fn entry(i: u32, ty: wgpu::BufferBindingType) -> wgpu::BindGroupLayoutEntry {
     }
 }
 
-/// One table per kernel: its source and binding kinds, turned into a pipeline
-/// and layout by one function.
+/// One kernel's source turned into a pipeline and its bind-group layout,
+/// the layout read off the shader itself ([`bindings`]).
 fn pipeline(
     device: &wgpu::Device,
     label: &str,
     source: &str,
-    kinds: &[wgpu::BufferBindingType],
-) -> (wgpu::ComputePipeline, wgpu::BindGroupLayout) {
+) -> Result<(wgpu::ComputePipeline, wgpu::BindGroupLayout), String> {
+    let full = encode::wgsl_source(source);
+    let kinds = bindings(&full).map_err(|e| format!("{label}.wgsl: {e}"))?;
     let module = device.create_shader_module(wgpu::ShaderModuleDescriptor {
         label: Some(label),
-        source: wgpu::ShaderSource::Wgsl(encode::wgsl_source(source).into()),
+        source: wgpu::ShaderSource::Wgsl(full.into()),
     });
     let entries: Vec<_> = kinds
         .iter()
@@ -184,19 +185,44 @@ fn pipeline(
         compilation_options: Default::default(),
         cache: None,
     });
-    (p, bgl)
+    Ok((p, bgl))
 }
 
-/// The binding kinds of a kernel, in binding order: the uniform header
-/// (binding 0), then `read` read-only storage buffers, then `write` writable
-/// ones — the shape of all three shaders (`geometry.wgsl`: 2, 1;
-/// `points.wgsl`: 2, 3; `reduce.wgsl`: 2, 1).
-fn bindings(read: usize, write: usize) -> Vec<wgpu::BufferBindingType> {
+/// The buffer bindings of a kernel (its whole source, prelude included),
+/// in binding order, from naga's reflection of it: `var<uniform>` →
+/// uniform, `var<storage, read>` → read-only storage, `read_write` →
+/// writable storage. Every binding is in group 0 and they are numbered
+/// 0, 1, … without gaps (the order the dispatch binds its buffers in).
+pub fn bindings(source: &str) -> Result<Vec<wgpu::BufferBindingType>, String> {
+    use naga::AddressSpace as S;
     use wgpu::BufferBindingType as B;
-    std::iter::once(B::Uniform)
-        .chain(std::iter::repeat_n(B::Storage { read_only: true }, read))
-        .chain(std::iter::repeat_n(B::Storage { read_only: false }, write))
-        .collect()
+    let module = naga::front::wgsl::parse_str(source).map_err(|e| e.emit_to_string(source))?;
+    let mut found: Vec<(u32, B)> = Vec::new();
+    for (_, g) in module.global_variables.iter() {
+        let Some(rb) = &g.binding else { continue };
+        let name = g.name.as_deref().unwrap_or("?");
+        if rb.group != 0 {
+            return Err(format!("`{name}` is in group {}, not 0", rb.group));
+        }
+        let kind = match g.space {
+            S::Uniform => B::Uniform,
+            S::Storage { access } => B::Storage {
+                read_only: !access.contains(naga::StorageAccess::STORE),
+            },
+            other => return Err(format!("`{name}`: a binding in {other:?}, not a buffer")),
+        };
+        found.push((rb.binding, kind));
+    }
+    found.sort_by_key(|(b, _)| *b);
+    for (i, (b, _)) in found.iter().enumerate() {
+        if *b != i as u32 {
+            return Err(format!(
+                "bindings {:?} are not 0, 1, … in order",
+                found.iter().map(|f| f.0).collect::<Vec<_>>()
+            ));
+        }
+    }
+    Ok(found.into_iter().map(|(_, k)| k).collect())
 }
 
 impl GpuBackend {
@@ -246,9 +272,14 @@ impl GpuBackend {
         }))
         .map_err(|e| OpenError::Device(format!("cannot open a device on {}: {e}", info.name)))?;
         let scope = device.push_error_scope(wgpu::ErrorFilter::Validation);
-        let (geo, geo_layout) = pipeline(&device, "geometry", GEOMETRY_WGSL, &bindings(2, 1));
-        let (pts, pts_layout) = pipeline(&device, "points", POINTS_WGSL, &bindings(2, 3));
-        let (red, red_layout) = pipeline(&device, "reduce", REDUCE_WGSL, &bindings(2, 1));
+        let kernel = |label: &str, source: &str| {
+            pipeline(&device, label, source).map_err(|e| {
+                OpenError::Device(format!("the kernels do not compile on {}: {e}", info.name))
+            })
+        };
+        let (geo, geo_layout) = kernel("geometry", GEOMETRY_WGSL)?;
+        let (pts, pts_layout) = kernel("points", POINTS_WGSL)?;
+        let (red, red_layout) = kernel("reduce", REDUCE_WGSL)?;
         if let Some(e) = pollster::block_on(scope.pop()) {
             return Err(OpenError::Device(format!(
                 "the kernels do not compile on {}: {e}",
