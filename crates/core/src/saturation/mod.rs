@@ -30,12 +30,12 @@ pub mod report;
 pub mod small;
 
 use crate::model::Degenerate;
+pub use boxes::{ALPHA_ZERO_TOL, MAX_BOX_DIMS};
 pub use chebyshev::NullspaceForm;
 pub use decomp::Decomposition;
-pub use boxes::{ALPHA_ZERO_TOL, MAX_BOX_DIMS};
 pub use gauge::Facets;
-pub use prepared::{Prepared, FUSED_TERMS};
 use nalgebra::{DMatrix, DVector};
+pub use prepared::{Prepared, FUSED_TERMS};
 
 /// Why a point has no saturation value.
 #[derive(Clone, Debug, PartialEq, thiserror::Error)]
