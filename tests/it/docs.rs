@@ -210,3 +210,107 @@ fn the_guides_metric_table_is_the_registry() {
         path.display()
     );
 }
+
+/// The study file's tables as their Rust structs (`crates/core/src/study/`),
+/// in the order the reference lists them.
+const STUDY_TABLES: &[(&str, &str, &str)] = &[
+    ("top level", "file.rs", "StudyFile"),
+    ("`[torque_box]`", "file.rs", "TorqueBoxFile"),
+    ("`[[axes]]`", "file.rs", "AxisFile"),
+    ("`[[axes]]` `bind = [{ … }]` terms", "file.rs", "BindTermFile"),
+    ("`[[reduce]]`", "file.rs", "ReduceFile"),
+    ("`[[plot]]`", "file.rs", "PlotFile"),
+    ("`[[plot.panels]]`", "file.rs", "PanelFile"),
+    ("`[layouts]`", "layouts.rs", "LayoutsFile"),
+    ("`[[layouts.candidates]]`", "layouts.rs", "CandidateFile"),
+    ("`[rank]`", "file.rs", "RankFile"),
+    ("`[rank.crossover]`", "file.rs", "CrossoverFile"),
+];
+
+/// The fields of `pub struct NAME` in `src`: (TOML key — the serde
+/// `rename` if any —, its doc comment joined into one line).
+fn struct_fields(src: &str, name: &str) -> Vec<(String, String)> {
+    let start = src
+        .find(&format!("pub struct {name} {{"))
+        .unwrap_or_else(|| panic!("no struct {name}"));
+    let body = &src[start..];
+    let body = &body[body.find('{').unwrap() + 1..body.find("\n}").unwrap()];
+    let mut out = Vec::new();
+    let (mut doc, mut rename) = (Vec::<String>::new(), None::<String>);
+    for line in body.lines().map(str::trim) {
+        if let Some(d) = line.strip_prefix("///") {
+            doc.push(d.trim().to_string());
+        } else if let Some(r) = line.split("rename = \"").nth(1) {
+            rename = Some(r.split('"').next().unwrap().to_string());
+        } else if let Some(f) = line.strip_prefix("pub ") {
+            let field = f.split(':').next().unwrap().trim().to_string();
+            out.push((
+                rename.take().unwrap_or(field),
+                std::mem::take(&mut doc).join(" "),
+            ));
+        }
+    }
+    out
+}
+
+/// The study-file reference of docs/guide/studies.md, generated from the
+/// doc comments of the typed study file.
+fn study_keys() -> String {
+    let mut t = String::new();
+    for (table, file, name) in STUDY_TABLES {
+        let src = std::fs::read_to_string(Path::new("crates/core/src/study").join(file)).unwrap();
+        t.push_str(&format!("\n**{table}** (`{name}`)\n\n| key | meaning |\n|---|---|\n"));
+        for (key, doc) in struct_fields(&src, name) {
+            assert!(
+                !doc.is_empty(),
+                "crates/core/src/study/{file}: `{name}::{key}` has no doc comment (the study reference is made of them)"
+            );
+            // intra-doc links read as code in the guide
+            let doc = doc.replace("[`", "`").replace("`]", "`").replace('|', "\\|");
+            t.push_str(&format!("| `{key}` | {doc} |\n"));
+        }
+    }
+    t
+}
+
+/// Every key a study file may have is in the guide, with the doc comment
+/// of its field in the typed study file (`deny_unknown_fields` makes those
+/// structs the whole schema); `TAUT_BLESS=1` rewrites it between its markers.
+#[test]
+fn the_guides_study_file_reference_is_the_typed_study() {
+    let path = Path::new("docs/guide/studies.md");
+    let text = std::fs::read_to_string(path).unwrap();
+    let (begin, end) = (
+        "<!-- study keys: generated from crates/core/src/study/ by tests/it/docs.rs -->\n",
+        "<!-- end study keys -->",
+    );
+    let (Some(a), Some(b)) = (text.find(begin), text.find(end)) else {
+        panic!("{} has no study-key markers", path.display());
+    };
+    let want = format!("{}{begin}{}\n{}", &text[..a], study_keys(), &text[b..]);
+    if std::env::var("TAUT_BLESS").as_deref() == Ok("1") {
+        std::fs::write(path, &want).unwrap();
+        eprintln!("notice: wrote {}", path.display());
+        return;
+    }
+    assert!(
+        text == want,
+        "the study-file reference of {} is not the typed study's; rerun with TAUT_BLESS=1 to rewrite it",
+        path.display()
+    );
+    // and the reader sees what serde sees: every field of a table, a rename
+    let keys: Vec<String> = struct_fields(
+        &std::fs::read_to_string("crates/core/src/study/file.rs").unwrap(),
+        "StudyFile",
+    )
+    .into_iter()
+    .map(|(k, _)| k)
+    .collect();
+    assert!(keys.contains(&"yield".to_string()) && !keys.contains(&"yield_force".to_string()));
+    let file: taut::study::file::StudyFile =
+        toml::from_str("metrics = [\"s_inf\"]\nnetwork = \"single-link-tensegrity\"").unwrap();
+    let serialized = toml::to_string(&file).unwrap();
+    for k in serialized.lines().filter_map(|l| l.split(" =").next()) {
+        assert!(keys.iter().any(|x| x == k.trim()), "`{k}` missing from the reference");
+    }
+}

@@ -37,11 +37,16 @@ pub const MAX_LAYOUTS: u64 = 200_000;
 #[derive(Debug, Deserialize, Serialize, Clone)]
 #[serde(deny_unknown_fields)]
 pub struct LayoutsFile {
+    /// The base network (built-in name or network TOML) the candidates are added to.
     pub base: String,
+    /// Candidate tendons (`[[layouts.candidates]]`).
     #[serde(default)]
     pub candidates: Vec<CandidateFile>,
+    /// Every layout of exactly `size` candidates.
     pub size: Option<usize>,
+    /// Every layout of `sizes[0]` to `sizes[1]` candidates.
     pub sizes: Option<[usize; 2]>,
+    /// Explicit layouts, each a list of candidate names.
     pub sets: Option<Vec<Vec<String>>>,
     /// Keep the base network's own tendons in every layout (default false).
     #[serde(default)]
@@ -51,11 +56,17 @@ pub struct LayoutsFile {
 #[derive(Debug, Deserialize, Serialize, Clone)]
 #[serde(deny_unknown_fields)]
 pub struct CandidateFile {
+    /// The candidate's name (default `FROM-TO`, or `CHAIN:R1/R2/…` for a pulley).
     pub name: Option<String>,
+    /// A straight candidate's first node.
     pub from: Option<String>,
+    /// A straight candidate's second node.
     pub to: Option<String>,
+    /// A pulley candidate's chain (with `radii`).
     pub chain: Option<String>,
+    /// A pulley candidate's signed radius at each joint of its chain (m).
     pub radii: Option<Vec<f64>>,
+    /// Its yield force (N; default the base network's).
     #[serde(rename = "yield")]
     pub yield_force: Option<f64>,
     /// Interference layer of a planar candidate (default 0,
