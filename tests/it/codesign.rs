@@ -125,6 +125,17 @@ fn duplicate_and_unknown_rejected() {
     let e = layout_study("size = 3", &dup, 3).unwrap_err();
     assert!(e.contains("duplicate candidate `e-br`"), "{e}");
     assert!(e.contains("`br-e`"), "{e}");
+    // the same route on another interference layer is another candidate,
+    // on the same layer (named apart) still the same tendon
+    let layered = CANDIDATES.replace(
+        r#"{ from = "brr", to = "w2r" },"#,
+        r#"{ from = "brr", to = "w2r" }, { name = "br-e-up", from = "e", to = "br", layer = 1 },"#,
+    );
+    let s = layout_study("size = 1", &layered, 3).unwrap();
+    assert!(s.networks.iter().any(|n| n.name() == "br-e-up"));
+    let same_layer = layered.replace("layer = 1", "layer = 0");
+    let e = layout_study("size = 1", &same_layer, 3).unwrap_err();
+    assert!(e.contains("duplicate candidate `br-e-up`") && e.contains("the same tendon"), "{e}");
     let unknown = CANDIDATES.replace(r#"to = "tip2" }"#, r#"to = "tipp2" }"#);
     let e = layout_study("size = 3", &unknown, 3).unwrap_err();
     assert!(e.contains("unknown node `tipp2`"), "{e}");

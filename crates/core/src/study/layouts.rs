@@ -253,8 +253,13 @@ pub fn candidates(
     Ok(out)
 }
 
-/// Same straight node pair (either direction) or same pulley routing.
+/// Same straight node pair (either direction) or same pulley routing, on
+/// the same interference layer (the same route on another layer is another
+/// design: it changes which tendons may cross).
 fn same_tendon(a: &Tendon, b: &Tendon) -> bool {
+    if a.layer != b.layer {
+        return false;
+    }
     match (&a.kind, &b.kind) {
         (TendonKind::Straight { from: f1, to: t1 }, TendonKind::Straight { from: f2, to: t2 }) => {
             (f1 == f2 && t1 == t2) || (f1 == t2 && t1 == f2)
