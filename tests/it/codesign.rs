@@ -135,7 +135,10 @@ fn duplicate_and_unknown_rejected() {
     assert!(s.networks.iter().any(|n| n.name() == "br-e-up"));
     let same_layer = layered.replace("layer = 1", "layer = 0");
     let e = layout_study("size = 1", &same_layer, 3).unwrap_err();
-    assert!(e.contains("duplicate candidate `br-e-up`") && e.contains("the same tendon"), "{e}");
+    assert!(
+        e.contains("duplicate candidate `br-e-up`") && e.contains("the same tendon"),
+        "{e}"
+    );
     let unknown = CANDIDATES.replace(r#"to = "tip2" }"#, r#"to = "tipp2" }"#);
     let e = layout_study("size = 3", &unknown, 3).unwrap_err();
     assert!(e.contains("unknown node `tipp2`"), "{e}");

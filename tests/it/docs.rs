@@ -217,7 +217,11 @@ const STUDY_TABLES: &[(&str, &str, &str)] = &[
     ("top level", "file.rs", "StudyFile"),
     ("`[torque_box]`", "file.rs", "TorqueBoxFile"),
     ("`[[axes]]`", "file.rs", "AxisFile"),
-    ("`[[axes]]` `bind = [{ … }]` terms", "file.rs", "BindTermFile"),
+    (
+        "`[[axes]]` `bind = [{ … }]` terms",
+        "file.rs",
+        "BindTermFile",
+    ),
     ("`[[reduce]]`", "file.rs", "ReduceFile"),
     ("`[[plot]]`", "file.rs", "PlotFile"),
     ("`[[plot.panels]]`", "file.rs", "PanelFile"),
@@ -259,14 +263,19 @@ fn study_keys() -> String {
     let mut t = String::new();
     for (table, file, name) in STUDY_TABLES {
         let src = std::fs::read_to_string(Path::new("crates/core/src/study").join(file)).unwrap();
-        t.push_str(&format!("\n**{table}** (`{name}`)\n\n| key | meaning |\n|---|---|\n"));
+        t.push_str(&format!(
+            "\n**{table}** (`{name}`)\n\n| key | meaning |\n|---|---|\n"
+        ));
         for (key, doc) in struct_fields(&src, name) {
             assert!(
                 !doc.is_empty(),
                 "crates/core/src/study/{file}: `{name}::{key}` has no doc comment (the study reference is made of them)"
             );
             // intra-doc links read as code in the guide
-            let doc = doc.replace("[`", "`").replace("`]", "`").replace('|', "\\|");
+            let doc = doc
+                .replace("[`", "`")
+                .replace("`]", "`")
+                .replace('|', "\\|");
             t.push_str(&format!("| `{key}` | {doc} |\n"));
         }
     }
@@ -311,6 +320,9 @@ fn the_guides_study_file_reference_is_the_typed_study() {
         toml::from_str("metrics = [\"s_inf\"]\nnetwork = \"single-link-tensegrity\"").unwrap();
     let serialized = toml::to_string(&file).unwrap();
     for k in serialized.lines().filter_map(|l| l.split(" =").next()) {
-        assert!(keys.iter().any(|x| x == k.trim()), "`{k}` missing from the reference");
+        assert!(
+            keys.iter().any(|x| x == k.trim()),
+            "`{k}` missing from the reference"
+        );
     }
 }

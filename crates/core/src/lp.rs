@@ -8,6 +8,7 @@
 
 use crate::saturation::{Decomposition, Infeasible};
 use clarabel::algebra::CscMatrix;
+pub use clarabel::solver::SupportedConeT;
 use clarabel::solver::{
     DefaultSettings, DefaultSettingsBuilder, DefaultSolver, IPSolver, NonnegativeConeT,
     SolverStatus,
@@ -37,6 +38,96 @@ pub fn settings() -> DefaultSettings<f64> {
         .max_iter(200)
         .build()
         .expect("valid settings")
+}
+
+/// A linear conic program for Clarabel, built row by row: minimise `qᵀx`
+/// subject to `A x + s = b`, `s` in a product of cones taken in row order.
+/// The one problem builder of taut: the verification LP ([`s_inf`]),
+/// `taut verify`'s α LP (`metric::reference`) and the minimum-time
+/// programs of `taut_motion::trajectory::smooth`.
+#[derive(Clone, Debug)]
+pub struct Program {
+    nv: usize,
+    rows: Vec<usize>,
+    cols: Vec<usize>,
+    vals: Vec<f64>,
+    b: Vec<f64>,
+}
+
+/// What Clarabel returned.
+pub struct ProgramSolution {
+    pub status: SolverStatus,
+    pub x: Vec<f64>,
+}
+
+impl Program {
+    /// A program in `nv` variables, without rows yet.
+    pub fn new(nv: usize) -> Self {
+        Program {
+            nv,
+            rows: Vec::new(),
+            cols: Vec::new(),
+            vals: Vec::new(),
+            b: Vec::new(),
+        }
+    }
+
+    /// Rows so far.
+    pub fn len(&self) -> usize {
+        self.b.len()
+    }
+
+    pub fn is_empty(&self) -> bool {
+        self.b.is_empty()
+    }
+
+    /// Appends the row `Σ v·x_j + s = b` of the `(j, v)` entries; exact
+    /// zeros are not stored (as a dense row converted to CSC drops them).
+    pub fn row(&mut self, entries: impl IntoIterator<Item = (usize, f64)>, b: f64) {
+        let r = self.b.len();
+        for (j, v) in entries {
+            debug_assert!(j < self.nv);
+            if v != 0.0 {
+                self.rows.push(r);
+                self.cols.push(j);
+                self.vals.push(v);
+            }
+        }
+        self.b.push(b);
+    }
+
+    /// Appends a row from its dense coefficients.
+    pub fn dense_row(&mut self, a: &[f64], b: f64) {
+        self.row(a.iter().copied().enumerate(), b);
+    }
+
+    /// Multiplies column `j` of `A` by `s[j]` (a change of variables
+    /// `x = s ∘ x̃`, for the caller to map the solution back).
+    pub fn scale_columns(&mut self, s: &[f64]) {
+        for (v, c) in self.vals.iter_mut().zip(&self.cols) {
+            *v *= s[*c];
+        }
+    }
+
+    /// Solves with objective `q` over `cones` (their sizes sum to
+    /// [`Program::len`]), `P = 0`.
+    pub fn solve(
+        self,
+        q: &[f64],
+        cones: &[SupportedConeT<f64>],
+        settings: DefaultSettings<f64>,
+    ) -> Result<ProgramSolution, String> {
+        let a =
+            CscMatrix::new_from_triplets(self.b.len(), self.nv, self.rows, self.cols, self.vals);
+        let p = CscMatrix::<f64>::zeros((self.nv, self.nv));
+        let mut solver = DefaultSolver::new(&p, q, &a, &self.b, cones, settings)
+            .map_err(|e| format!("{e:?}"))?;
+        solver.solve();
+        Ok(ProgramSolution {
+            status: solver.solution.status,
+            x: solver.solution.x,
+        })
+    }
 }
 
 /// [`s_inf`] for force ranges `[f_min, f_max]`: the LP at `τ − G f_min`
@@ -77,31 +168,22 @@ pub fn s_inf(g: &DMatrix<f64>, fy: &[f64], tau: &[f64]) -> LpOutcome {
 
     // Variables (λ₁..λ_k, z). Rows:  (Aλ)_i − z + s = −w_i ;  −(Aλ)_i − z + s = w_i.
     let nv = k + 1;
-    let mut dense = vec![vec![0.0; nv]; 2 * m];
-    let mut rhs = vec![0.0; 2 * m];
+    let mut prog = Program::new(nv);
     for i in 0..m {
-        for j in 0..k {
-            dense[i][j] = a[(i, j)];
-            dense[m + i][j] = -a[(i, j)];
-        }
-        dense[i][k] = -1.0;
-        dense[m + i][k] = -1.0;
-        rhs[i] = -w[i];
-        rhs[m + i] = w[i];
+        prog.row((0..k).map(|j| (j, a[(i, j)])).chain([(k, -1.0)]), -w[i]);
     }
-    let amat = CscMatrix::from(&dense);
-    let p = CscMatrix::<f64>::zeros((nv, nv));
+    for i in 0..m {
+        prog.row((0..k).map(|j| (j, -a[(i, j)])).chain([(k, -1.0)]), w[i]);
+    }
     let mut q = vec![0.0; nv];
     q[k] = 1.0;
-    let cones = [NonnegativeConeT(2 * m)];
-    let mut solver = match DefaultSolver::new(&p, &q, &amat, &rhs, &cones, settings()) {
+    let solution = match prog.solve(&q, &[NonnegativeConeT(2 * m)], settings()) {
         Ok(s) => s,
-        Err(e) => return LpOutcome::Failed(format!("{e:?}")),
+        Err(e) => return LpOutcome::Failed(e),
     };
-    solver.solve();
-    match solver.solution.status {
+    match solution.status {
         SolverStatus::Solved | SolverStatus::AlmostSolved => {
-            let x = &solver.solution.x;
+            let x = &solution.x;
             let lam = DVector::from_column_slice(&x[..k]);
             let t = &t0 + &dec.null * lam;
             let s = crate::saturation::saturation_of(t.as_slice(), fy);

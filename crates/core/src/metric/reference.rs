@@ -12,8 +12,7 @@
 use super::BoxRef;
 use crate::lp::{self, LpOutcome};
 use crate::saturation::Decomposition;
-use clarabel::algebra::CscMatrix;
-use clarabel::solver::{DefaultSolver, IPSolver, NonnegativeConeT, SolverStatus};
+use clarabel::solver::{NonnegativeConeT, SolverStatus};
 use nalgebra::{DMatrix, DVector};
 use std::cell::OnceCell;
 
@@ -313,29 +312,25 @@ pub fn alpha_lp_from(
     let nv = k + 1;
     // Rows of A x + s = b, s ≥ 0, x = (λ, α):
     //   −(G⊥λ + αp)_i ≤ 0,   (G⊥λ + αp)_i ≤ f_y,i,   −α ≤ 0.
-    let mut dense = vec![vec![0.0; nv]; 2 * m + 1];
-    let mut rhs = vec![0.0; 2 * m + 1];
+    let mut prog = lp::Program::new(nv);
     for i in 0..m {
-        for j in 0..k {
-            dense[i][j] = -null[(i, j)];
-            dense[m + i][j] = null[(i, j)];
-        }
-        dense[i][k] = -p[i];
-        dense[m + i][k] = p[i];
-        rhs[i] = p0[i];
-        rhs[m + i] = fy[i] - p0[i];
+        prog.row(
+            (0..k).map(|j| (j, -null[(i, j)])).chain([(k, -p[i])]),
+            p0[i],
+        );
     }
-    dense[2 * m][k] = -1.0;
-    let a = CscMatrix::from(&dense);
-    let pm = CscMatrix::<f64>::zeros((nv, nv));
+    for i in 0..m {
+        prog.row(
+            (0..k).map(|j| (j, null[(i, j)])).chain([(k, p[i])]),
+            fy[i] - p0[i],
+        );
+    }
+    prog.row([(k, -1.0)], 0.0);
     let mut q = vec![0.0; nv];
     q[k] = -1.0;
-    let cones = [NonnegativeConeT(2 * m + 1)];
-    let mut solver = DefaultSolver::new(&pm, &q, &a, &rhs, &cones, lp::settings())
-        .map_err(|e| format!("{e:?}"))?;
-    solver.solve();
-    match solver.solution.status {
-        SolverStatus::Solved | SolverStatus::AlmostSolved => Ok(solver.solution.x[k].max(0.0)),
+    let solution = prog.solve(&q, &[NonnegativeConeT(2 * m + 1)], lp::settings())?;
+    match solution.status {
+        SolverStatus::Solved | SolverStatus::AlmostSolved => Ok(solution.x[k].max(0.0)),
         SolverStatus::DualInfeasible | SolverStatus::AlmostDualInfeasible => Ok(f64::INFINITY),
         other => Err(format!("alpha LP: {other:?}")),
     }

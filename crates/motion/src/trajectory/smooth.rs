@@ -65,11 +65,9 @@
 //! Every bound is checked afterwards with the exact `√x` at every sample.
 
 use super::{grid, solve as solve_bang, Config, Method, MinTimeError, Problem, TensionBounds};
-use clarabel::algebra::CscMatrix;
-use clarabel::solver::{
-    DefaultSettingsBuilder, DefaultSolver, IPSolver, SolverStatus, SupportedConeT,
-};
+use clarabel::solver::{DefaultSettingsBuilder, SolverStatus, SupportedConeT};
 use nalgebra::{DMatrix, DVector};
+use taut_core::lp;
 use taut_core::saturation::{decomp::RANGE_RTOL, Decomposition};
 
 /// Samples per grid interval (the dense sampling is 10× the grid).
@@ -964,24 +962,10 @@ fn solve_restricted(
     let m = lay.m;
     let n = lay.n;
     let nv = lay.count();
-    let (mut ri, mut ci, mut vals, mut rhs) = (Vec::new(), Vec::new(), Vec::new(), Vec::new());
-    let mut row = 0usize;
-    let mut push = |lin: &Lin,
-                    b: f64,
-                    ri: &mut Vec<usize>,
-                    ci: &mut Vec<usize>,
-                    vals: &mut Vec<f64>,
-                    rhs: &mut Vec<f64>| {
-        // lin.terms·z + s = b − lin.c
-        for &(k, v) in &lin.terms {
-            if v != 0.0 {
-                ri.push(row);
-                ci.push(k);
-                vals.push(v);
-            }
-        }
-        rhs.push(b - lin.c);
-        row += 1;
+    let mut prog = lp::Program::new(nv);
+    // lin.terms·z + s = b − lin.c
+    let push = |prog: &mut lp::Program, lin: &Lin, b: f64| {
+        prog.row(lin.terms.iter().copied(), b - lin.c);
     };
     // Equalities.
     let mut eq = Vec::new();
@@ -1013,7 +997,7 @@ fn solve_restricted(
     }
     let n_eq = eq.len();
     for (l, b) in &eq {
-        push(l, *b, &mut ri, &mut ci, &mut vals, &mut rhs);
+        push(&mut prog, l, *b);
     }
     // Inequalities.
     let b = &problem.bounds;
@@ -1123,7 +1107,7 @@ fn solve_restricted(
             l.c /= big;
             *bnd /= big;
         }
-        push(l, *bnd, &mut ri, &mut ci, &mut vals, &mut rhs);
+        push(&mut prog, l, *bnd);
     }
     // Cones: w_k² ≤ x_k at each distinct sample, time per sub-interval.
     let k1 = SAMPLES + 1;
@@ -1142,9 +1126,9 @@ fn solve_restricted(
         // s = (x + 1, 2w, x − 1) ∈ SOC
         let mut a = Lin::default();
         a.add(&x, -1.0);
-        push(&a, 1.0, &mut ri, &mut ci, &mut vals, &mut rhs);
-        push(&var(w, -2.0), 0.0, &mut ri, &mut ci, &mut vals, &mut rhs);
-        push(&a, -1.0, &mut ri, &mut ci, &mut vals, &mut rhs);
+        push(&mut prog, &a, 1.0);
+        push(&mut prog, &var(w, -2.0), 0.0);
+        push(&mut prog, &a, -1.0);
         socs += 1;
     }
     let t_ref: f64;
@@ -1173,18 +1157,11 @@ fn solve_restricted(
             // s = (e + q, 2r, e − q)
             let mut p1 = var(e, -1.0);
             p1.add(&q, -1.0);
-            push(&p1, 0.0, &mut ri, &mut ci, &mut vals, &mut rhs);
-            push(
-                &Lin::default(),
-                2.0 * r2.sqrt(),
-                &mut ri,
-                &mut ci,
-                &mut vals,
-                &mut rhs,
-            );
+            push(&mut prog, &p1, 0.0);
+            push(&mut prog, &Lin::default(), 2.0 * r2.sqrt());
             let mut p3 = var(e, -1.0);
             p3.add(&q, 1.0);
-            push(&p3, 0.0, &mut ri, &mut ci, &mut vals, &mut rhs);
+            push(&mut prog, &p3, 0.0);
             socs += 1;
         }
     }
@@ -1219,10 +1196,7 @@ fn solve_restricted(
     for (k, dt) in dt_ref.iter().enumerate() {
         col[lay.e(k)] = *dt;
     }
-    let vals: Vec<f64> = vals.iter().zip(&ci).map(|(v, c)| v * col[*c]).collect();
-    let nrows = rhs.len();
-    let amat = CscMatrix::new_from_triplets(nrows, nv, ri, ci, vals);
-    let pmat = CscMatrix::<f64>::zeros((nv, nv));
+    prog.scale_columns(&col);
     let mut qv = vec![0.0; nv];
     for k in 0..lay.samples - 1 {
         qv[lay.e(k)] = col[lay.e(k)] / t_ref;
@@ -1240,19 +1214,10 @@ fn solve_restricted(
         .max_iter(300)
         .build()
         .ok()?;
-    let mut solver = DefaultSolver::new(&pmat, &qv, &amat, &rhs, &cones, settings).ok()?;
-    solver.solve();
-    match solver.solution.status {
+    let solution = prog.solve(&qv, &cones, settings).ok()?;
+    match solution.status {
         SolverStatus::Solved | SolverStatus::AlmostSolved | SolverStatus::InsufficientProgress => {
-            Some(
-                solver
-                    .solution
-                    .x
-                    .iter()
-                    .zip(&col)
-                    .map(|(z, c)| z * c)
-                    .collect(),
-            )
+            Some(solution.x.iter().zip(&col).map(|(z, c)| z * c).collect())
         }
         _ => None,
     }
