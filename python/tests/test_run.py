@@ -9,6 +9,7 @@ import numpy as np
 import pytest
 
 import taut
+from conftest import REPO
 
 # A reduced studies/paper-fig3.toml: 2 networks × 25 θ × 17 τ, small chunks
 # so that shards own several.
@@ -134,3 +135,24 @@ def test_run_errors(study, tmp_path):
         taut.merge([tmp_path / "o5"], tmp_path / "o5")
     with pytest.raises(FileNotFoundError, match="no manifest.json"):
         taut.load(tmp_path / "nothing")
+
+
+def data_rows(path):
+    """The header and rows of a ranking.csv without its comment lines."""
+    return [l for l in Path(path).read_text().splitlines() if not l.startswith("#")]
+
+
+def test_a_bounded_ranking_runs_the_same_pipeline_as_taut_run(tmp_path):
+    # `taut.run` is `taut run` (one library job): a `[layouts]` study is
+    # ranked by the bounded search, and publishes the exhaustive ranking's
+    # top rows (tests/oracle holds the exhaustive one).
+    out = tmp_path / "ranked"
+    taut.run(REPO / "studies" / "codesign-two-link-layouts.toml", out, backend="cpu", progress=False)
+    m = json.loads((out / "manifest.json").read_text())
+    search = m["ranking"]["search"]
+    assert search["layouts"] == 5005
+    assert search["evaluations"] < search["exhaustive_evaluations"]
+    want = data_rows(REPO / "tests" / "oracle" / "codesign-two-link-layouts" / "ranking.csv")
+    got = data_rows(out / "ranking.csv")
+    assert len(got) == 11
+    assert got == want[:11]
