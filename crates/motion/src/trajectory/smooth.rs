@@ -638,7 +638,17 @@ fn solve_from(
             .map(|v| (v * scale).max(1e-12 * top * scale))
             .collect();
         iterations += 1;
-        let z = match solve_restricted(&lay, &kinds, &d, &samples, &bar, rate, cfg, problem) {
+        let restricted = Restricted {
+            lay: &lay,
+            kinds: &kinds,
+            d: &d,
+            samples: &samples,
+            xbar: &bar,
+            rate,
+            cfg,
+            problem,
+        };
+        let z = match restricted.solve() {
             Some(z) => z,
             None if current.is_none() && scale > 1e-8 => {
                 scale *= 0.1;
@@ -946,280 +956,350 @@ pub fn rest_time(alpha: f64, beta: f64, h: f64) -> Option<f64> {
     })
 }
 
-/// The convex problem restricted at `x̄` (per sample); `None` when
-/// infeasible or the solver fails.
-#[allow(clippy::too_many_arguments, clippy::needless_range_loop)]
-fn solve_restricted(
-    lay: &Layout,
-    kinds: &[Kind],
-    d: &[f64],
-    samples: &[Sample],
-    xbar: &[f64],
-    rate: &[f64],
-    cfg: &SmoothConfig,
-    problem: &Problem,
-) -> Option<Vec<f64>> {
-    let m = lay.m;
-    let n = lay.n;
-    let nv = lay.count();
-    let mut prog = lp::Program::new(nv);
-    // lin.terms·z + s = b − lin.c
-    let push = |prog: &mut lp::Program, lin: &Lin, b: f64| {
-        prog.row(lin.terms.iter().copied(), b - lin.c);
-    };
-    // Equalities.
-    let mut eq = Vec::new();
-    let var = |k: usize, v: f64| Lin {
+/// The convex problem restricted at `x̄` (per sample): what
+/// [`Restricted::solve`] builds its program from.
+#[derive(Clone, Copy)]
+struct Restricted<'a> {
+    lay: &'a Layout,
+    kinds: &'a [Kind],
+    d: &'a [f64],
+    samples: &'a [Sample],
+    xbar: &'a [f64],
+    rate: &'a [f64],
+    cfg: &'a SmoothConfig,
+    problem: &'a Problem,
+}
+
+/// The linear form `v·z_k`.
+fn var(k: usize, v: f64) -> Lin {
+    Lin {
         terms: vec![(k, v)],
         c: 0.0,
-    };
-    let x0 = cfg.start_speed * cfg.start_speed;
-    let x1 = cfg.end_speed * cfg.end_speed;
-    eq.push((var(lay.x(0), 1.0), x0));
-    eq.push((var(lay.x(n), 1.0), x1));
-    for (i, kind) in kinds.iter().enumerate() {
-        match kind {
-            Kind::Regular => eq.push((
-                Lin {
-                    terms: vec![
-                        (lay.x(i + 1), 1.0),
-                        (lay.x(i), -1.0),
-                        (lay.u(i), -d[i]),
-                        (lay.u(i + 1), -d[i]),
-                    ],
-                    c: 0.0,
-                },
-                0.0,
-            )),
-            Kind::RestStart => eq.push((var(lay.u(i), 1.0), 0.0)),
-            Kind::RestEnd => eq.push((var(lay.u(i + 1), 1.0), 0.0)),
-        }
     }
-    let n_eq = eq.len();
-    for (l, b) in &eq {
-        push(&mut prog, l, *b);
-    }
-    // Inequalities.
-    let b = &problem.bounds;
-    let scale_t: Vec<f64> = b.max.iter().map(|v| MARGIN * v.abs().max(1.0)).collect();
-    let mut ineq: Vec<(Lin, f64)> = Vec::new();
-    for (k, sm) in samples.iter().enumerate() {
-        let i = sm.interval;
-        let (x, u, up) = profile(lay, kinds, d, i, sm.tau);
-        let th = sm.tau / d[i];
-        let law = &sm.law;
-        // the ν terms of row r of coef·μ + dcoef·μ' (μ = t_mid + Bν, whose
-        // t_mid part is the law's n_mid, added as a constant by the caller)
-        let mu_terms = |r: usize, coef: &[f64], dcoef: Option<&[f64]>| -> Vec<(usize, f64)> {
-            let mut t = Vec::new();
-            for (g, w0, w1) in [(i, 1.0 - th, -1.0 / d[i]), (i + 1, th, 1.0 / d[i])] {
-                let cb = lay.through_basis(coef, r, g);
-                let db = dcoef.map(|dc| lay.through_basis(dc, r, g));
-                for l in 0..lay.dim(g) {
-                    let v = cb[l] * w0 + db.as_ref().map_or(0.0, |db| db[l] * w1);
-                    t.push((lay.mu(g, l), v));
-                }
-            }
-            t
-        };
-        for r in 0..m {
-            // tension
-            let mut t = Lin::default();
-            t.add(&u, law.a_u[r]);
-            t.add(&x, law.a_x[r]);
-            t.c += law.a_0[r];
-            t.c += law.n_mid[r];
-            if lay.free {
-                t.terms.extend(mu_terms(r, &law.null, None));
-            }
-            ineq.push((t.clone(), b.max[r] - scale_t[r]));
-            let mut neg = Lin::default();
-            neg.add(&t, -1.0);
-            ineq.push((neg, -b.min[r] - scale_t[r]));
-        }
-        for p in &law.perp {
-            let mut t = Lin::default();
-            t.add(&u, p[0]);
-            t.add(&x, p[1]);
-            t.c += p[2];
-            ineq.push((t.clone(), law.perp_tol));
-            let mut neg = Lin::default();
-            neg.add(&t, -1.0);
-            ineq.push((neg, law.perp_tol));
-        }
-        match up {
-            Some(up) => {
-                let xb = xbar[k];
-                for r in 0..m {
-                    // D_r = a_u' u + a_x' x + a_0' + (Nμ)' + a_u u' + 2 a_x u
-                    let sl = &sm.slope;
-                    let mut dr = Lin::default();
-                    dr.add(&u, sl.a_u[r] + 2.0 * law.a_x[r]);
-                    dr.add(&x, sl.a_x[r]);
-                    dr.add(&up, law.a_u[r]);
-                    dr.c += sl.a_0[r];
-                    dr.c += sl.n_mid[r];
-                    if lay.free {
-                        dr.terms.extend(mu_terms(r, &sl.null, Some(&law.null)));
-                    }
-                    // ±D_r + R x/(2 x̄^{3/2}) ≤ 3R/(2√x̄), times 2x̄^{3/2}/R
-                    let rr = rate[r] * (1.0 - MARGIN);
-                    let f = 2.0 * xb * xb.sqrt() / rr;
-                    for sg in [1.0, -1.0] {
-                        let mut l = Lin::default();
-                        l.add(&dr, sg * f);
-                        l.add(&x, 1.0);
-                        ineq.push((l, 3.0 * xb));
-                    }
-                }
-            }
-            None => {
-                // a rest end (σ = 0): 0 ≤ α ≤ (9R/(2|Γ|))^{2/3}
-                let (kk, sg) = if kinds[i] == Kind::RestStart {
-                    (i + 1, 1.0)
-                } else {
-                    (i, -1.0)
-                };
-                let (al, _) = rest_coefficients(d[i], sg);
-                let alpha = Lin {
-                    terms: vec![(lay.x(kk), al[0]), (lay.u(kk), al[1])],
-                    c: 0.0,
-                };
-                let mut neg = Lin::default();
-                neg.add(&alpha, -1.0);
-                ineq.push((neg, 0.0));
-                for r in 0..m {
-                    let g = law.a_u[r].abs();
-                    if g > 0.0 {
-                        let cap = (9.0 * rate[r] * (1.0 - MARGIN) / (2.0 * g)).powf(2.0 / 3.0);
-                        ineq.push((alpha.clone(), cap));
-                    }
-                }
-            }
-        }
-    }
-    let n_ineq = ineq.len();
-    for (l, bnd) in &mut ineq {
-        // rows scaled to a largest coefficient of 1
-        let big = l.terms.iter().map(|t| t.1.abs()).fold(0.0, f64::max);
-        if big > 0.0 {
-            l.terms.iter_mut().for_each(|t| t.1 /= big);
-            l.c /= big;
-            *bnd /= big;
-        }
-        push(&mut prog, l, *bnd);
-    }
-    // Cones: w_k² ≤ x_k at each distinct sample, time per sub-interval.
+}
+
+/// Dense index of sample `k` (interval `k / (SAMPLES + 1)`, position
+/// `k % (SAMPLES + 1)`): the last sample of an interval is the next one's first.
+fn distinct(k: usize) -> usize {
     let k1 = SAMPLES + 1;
-    let distinct = |k: usize| -> usize {
-        // dense index of sample (interval i, j)
-        let (i, j) = (k / k1, k % k1);
-        i * SAMPLES + j
-    };
-    let mut socs = 0;
-    for (k, sm) in samples.iter().enumerate() {
-        if k % k1 == SAMPLES && sm.interval + 1 < n {
-            continue; // the next interval's first sample is the same point
-        }
-        let (x, _, _) = profile(lay, kinds, d, sm.interval, sm.tau);
-        let w = lay.w(distinct(k));
-        // s = (x + 1, 2w, x − 1) ∈ SOC
-        let mut a = Lin::default();
-        a.add(&x, -1.0);
-        push(&mut prog, &a, 1.0);
-        push(&mut prog, &var(w, -2.0), 0.0);
-        push(&mut prog, &a, -1.0);
-        socs += 1;
-    }
-    let t_ref: f64;
-    {
-        // objective scale: the time of x̄
-        let tx = time_of(kinds, d, xbar, None);
-        t_ref = tx.last().copied().unwrap_or(1.0).max(1e-9);
-    }
-    for (i, kind) in kinds.iter().enumerate() {
-        let h = d[i] / SAMPLES as f64;
-        for j in 0..SAMPLES {
-            let (ka, kb) = (i * SAMPLES + j, i * SAMPLES + j + 1);
-            let e = lay.e(ka);
-            // e·q ≥ r², q = w_a + w_b (or the one nonzero w next to a rest end)
-            let (q, r2) = match kind {
-                Kind::RestStart if j == 0 => (var(lay.w(kb), 1.0), 3.0 * h),
-                Kind::RestEnd if j == SAMPLES - 1 => (var(lay.w(ka), 1.0), 3.0 * h),
-                _ => (
-                    Lin {
-                        terms: vec![(lay.w(ka), 1.0), (lay.w(kb), 1.0)],
-                        c: 0.0,
-                    },
-                    2.0 * h,
-                ),
-            };
-            // s = (e + q, 2r, e − q)
-            let mut p1 = var(e, -1.0);
-            p1.add(&q, -1.0);
-            push(&mut prog, &p1, 0.0);
-            push(&mut prog, &Lin::default(), 2.0 * r2.sqrt());
-            let mut p3 = var(e, -1.0);
-            p3.add(&q, 1.0);
-            push(&mut prog, &p3, 0.0);
-            socs += 1;
-        }
-    }
-    // Columns scaled to the variables' sizes at x̄ (z = scale ∘ z̃): the
-    // graded intervals near a rest end have x ~ 10⁻⁶, next to x ~ 1 elsewhere.
-    let top = xbar.iter().copied().fold(0.0, f64::max).max(1e-300);
-    let floor = 1e-9 * top;
-    let dt_ref = {
-        let t = time_of(
+    let (i, j) = (k / k1, k % k1);
+    i * SAMPLES + j
+}
+
+impl Restricted<'_> {
+    /// The program: its equalities, its inequalities (the tension bounds
+    /// and rate limits at each sample), its cones, columns scaled to `x̄`;
+    /// `None` when infeasible or the solver fails.
+    fn solve(&self) -> Option<Vec<f64>> {
+        let Restricted {
+            lay,
             kinds,
             d,
-            &xbar.iter().map(|v| v.max(floor)).collect::<Vec<_>>(),
-            None,
-        );
-        t.windows(2).map(|w| w[1] - w[0]).collect::<Vec<_>>()
-    };
-    let mut col = vec![1.0; nv];
-    for i in 0..=n {
-        let k = if i < n {
-            i * (SAMPLES + 1)
-        } else {
-            n * (SAMPLES + 1) - 1
+            samples,
+            xbar,
+            ..
+        } = *self;
+        let n = lay.n;
+        let nv = lay.count();
+        let mut prog = lp::Program::new(nv);
+        // lin.terms·z + s = b − lin.c
+        let push = |prog: &mut lp::Program, lin: &Lin, b: f64| {
+            prog.row(lin.terms.iter().copied(), b - lin.c);
         };
-        col[lay.x(i)] = xbar[k].max(floor);
-    }
-    for (k, sm) in samples.iter().enumerate() {
-        if k % k1 == SAMPLES && sm.interval + 1 < n {
-            continue;
+        let eq = self.equalities();
+        let n_eq = eq.len();
+        for (l, b) in &eq {
+            push(&mut prog, l, *b);
         }
-        col[lay.w(distinct(k))] = xbar[k].max(floor).sqrt();
-    }
-    for (k, dt) in dt_ref.iter().enumerate() {
-        col[lay.e(k)] = *dt;
-    }
-    prog.scale_columns(&col);
-    let mut qv = vec![0.0; nv];
-    for k in 0..lay.samples - 1 {
-        qv[lay.e(k)] = col[lay.e(k)] / t_ref;
-    }
-    let mut cones = vec![
-        SupportedConeT::ZeroConeT(n_eq),
-        SupportedConeT::NonnegativeConeT(n_ineq),
-    ];
-    cones.extend((0..socs).map(|_| SupportedConeT::SecondOrderConeT(3)));
-    let settings = DefaultSettingsBuilder::default()
-        .verbose(false)
-        .tol_gap_abs(1e-9)
-        .tol_gap_rel(1e-9)
-        .tol_feas(1e-9)
-        .max_iter(300)
-        .build()
-        .ok()?;
-    let solution = prog.solve(&qv, &cones, settings).ok()?;
-    match solution.status {
-        SolverStatus::Solved | SolverStatus::AlmostSolved | SolverStatus::InsufficientProgress => {
-            Some(solution.x.iter().zip(&col).map(|(z, c)| z * c).collect())
+        let ineq = self.inequalities();
+        let n_ineq = ineq.len();
+        for (l, b) in &ineq {
+            push(&mut prog, l, *b);
         }
-        _ => None,
+        let socs = self.cones(&mut prog, push);
+        let k1 = SAMPLES + 1;
+        let t_ref: f64;
+        {
+            // objective scale: the time of x̄
+            let tx = time_of(kinds, d, xbar, None);
+            t_ref = tx.last().copied().unwrap_or(1.0).max(1e-9);
+        }
+        // Columns scaled to the variables' sizes at x̄ (z = scale ∘ z̃): the
+        // graded intervals near a rest end have x ~ 10⁻⁶, next to x ~ 1 elsewhere.
+        let top = xbar.iter().copied().fold(0.0, f64::max).max(1e-300);
+        let floor = 1e-9 * top;
+        let dt_ref = {
+            let t = time_of(
+                kinds,
+                d,
+                &xbar.iter().map(|v| v.max(floor)).collect::<Vec<_>>(),
+                None,
+            );
+            t.windows(2).map(|w| w[1] - w[0]).collect::<Vec<_>>()
+        };
+        let mut col = vec![1.0; nv];
+        for i in 0..=n {
+            let k = if i < n {
+                i * (SAMPLES + 1)
+            } else {
+                n * (SAMPLES + 1) - 1
+            };
+            col[lay.x(i)] = xbar[k].max(floor);
+        }
+        for (k, sm) in samples.iter().enumerate() {
+            if k % k1 == SAMPLES && sm.interval + 1 < n {
+                continue;
+            }
+            col[lay.w(distinct(k))] = xbar[k].max(floor).sqrt();
+        }
+        for (k, dt) in dt_ref.iter().enumerate() {
+            col[lay.e(k)] = *dt;
+        }
+        prog.scale_columns(&col);
+        let mut qv = vec![0.0; nv];
+        for k in 0..lay.samples - 1 {
+            qv[lay.e(k)] = col[lay.e(k)] / t_ref;
+        }
+        let mut cones = vec![
+            SupportedConeT::ZeroConeT(n_eq),
+            SupportedConeT::NonnegativeConeT(n_ineq),
+        ];
+        cones.extend((0..socs).map(|_| SupportedConeT::SecondOrderConeT(3)));
+        let settings = DefaultSettingsBuilder::default()
+            .verbose(false)
+            .tol_gap_abs(1e-9)
+            .tol_gap_rel(1e-9)
+            .tol_feas(1e-9)
+            .max_iter(300)
+            .build()
+            .ok()?;
+        let solution = prog.solve(&qv, &cones, settings).ok()?;
+        match solution.status {
+            SolverStatus::Solved
+            | SolverStatus::AlmostSolved
+            | SolverStatus::InsufficientProgress => {
+                Some(solution.x.iter().zip(&col).map(|(z, c)| z * c).collect())
+            }
+            _ => None,
+        }
+    }
+
+    /// The rest and boundary conditions and the discretised dynamics
+    /// `x_{i+1} − x_i = d_i (u_i + u_{i+1})` of each interval.
+    fn equalities(&self) -> Vec<(Lin, f64)> {
+        let Restricted {
+            lay, kinds, d, cfg, ..
+        } = *self;
+        let n = lay.n;
+        let mut eq = Vec::new();
+        let x0 = cfg.start_speed * cfg.start_speed;
+        let x1 = cfg.end_speed * cfg.end_speed;
+        eq.push((var(lay.x(0), 1.0), x0));
+        eq.push((var(lay.x(n), 1.0), x1));
+        for (i, kind) in kinds.iter().enumerate() {
+            match kind {
+                Kind::Regular => eq.push((
+                    Lin {
+                        terms: vec![
+                            (lay.x(i + 1), 1.0),
+                            (lay.x(i), -1.0),
+                            (lay.u(i), -d[i]),
+                            (lay.u(i + 1), -d[i]),
+                        ],
+                        c: 0.0,
+                    },
+                    0.0,
+                )),
+                Kind::RestStart => eq.push((var(lay.u(i), 1.0), 0.0)),
+                Kind::RestEnd => eq.push((var(lay.u(i + 1), 1.0), 0.0)),
+            }
+        }
+        eq
+    }
+
+    /// The tension bounds and rate limits at each sample, each row scaled
+    /// to a largest coefficient of 1.
+    // `r` is a tendon: it indexes the bounds, their margins and the rates alike.
+    #[allow(clippy::needless_range_loop)]
+    fn inequalities(&self) -> Vec<(Lin, f64)> {
+        let Restricted {
+            lay,
+            kinds,
+            d,
+            samples,
+            xbar,
+            rate,
+            problem,
+            ..
+        } = *self;
+        let m = lay.m;
+        let b = &problem.bounds;
+        let scale_t: Vec<f64> = b.max.iter().map(|v| MARGIN * v.abs().max(1.0)).collect();
+        let mut ineq: Vec<(Lin, f64)> = Vec::new();
+        for (k, sm) in samples.iter().enumerate() {
+            let i = sm.interval;
+            let (x, u, up) = profile(lay, kinds, d, i, sm.tau);
+            let th = sm.tau / d[i];
+            let law = &sm.law;
+            // the ν terms of row r of coef·μ + dcoef·μ' (μ = t_mid + Bν, whose
+            // t_mid part is the law's n_mid, added as a constant by the caller)
+            let mu_terms = |r: usize, coef: &[f64], dcoef: Option<&[f64]>| -> Vec<(usize, f64)> {
+                let mut t = Vec::new();
+                for (g, w0, w1) in [(i, 1.0 - th, -1.0 / d[i]), (i + 1, th, 1.0 / d[i])] {
+                    let cb = lay.through_basis(coef, r, g);
+                    let db = dcoef.map(|dc| lay.through_basis(dc, r, g));
+                    for l in 0..lay.dim(g) {
+                        let v = cb[l] * w0 + db.as_ref().map_or(0.0, |db| db[l] * w1);
+                        t.push((lay.mu(g, l), v));
+                    }
+                }
+                t
+            };
+            for r in 0..m {
+                // tension
+                let mut t = Lin::default();
+                t.add(&u, law.a_u[r]);
+                t.add(&x, law.a_x[r]);
+                t.c += law.a_0[r];
+                t.c += law.n_mid[r];
+                if lay.free {
+                    t.terms.extend(mu_terms(r, &law.null, None));
+                }
+                ineq.push((t.clone(), b.max[r] - scale_t[r]));
+                let mut neg = Lin::default();
+                neg.add(&t, -1.0);
+                ineq.push((neg, -b.min[r] - scale_t[r]));
+            }
+            for p in &law.perp {
+                let mut t = Lin::default();
+                t.add(&u, p[0]);
+                t.add(&x, p[1]);
+                t.c += p[2];
+                ineq.push((t.clone(), law.perp_tol));
+                let mut neg = Lin::default();
+                neg.add(&t, -1.0);
+                ineq.push((neg, law.perp_tol));
+            }
+            match up {
+                Some(up) => {
+                    let xb = xbar[k];
+                    for r in 0..m {
+                        // D_r = a_u' u + a_x' x + a_0' + (Nμ)' + a_u u' + 2 a_x u
+                        let sl = &sm.slope;
+                        let mut dr = Lin::default();
+                        dr.add(&u, sl.a_u[r] + 2.0 * law.a_x[r]);
+                        dr.add(&x, sl.a_x[r]);
+                        dr.add(&up, law.a_u[r]);
+                        dr.c += sl.a_0[r];
+                        dr.c += sl.n_mid[r];
+                        if lay.free {
+                            dr.terms.extend(mu_terms(r, &sl.null, Some(&law.null)));
+                        }
+                        // ±D_r + R x/(2 x̄^{3/2}) ≤ 3R/(2√x̄), times 2x̄^{3/2}/R
+                        let rr = rate[r] * (1.0 - MARGIN);
+                        let f = 2.0 * xb * xb.sqrt() / rr;
+                        for sg in [1.0, -1.0] {
+                            let mut l = Lin::default();
+                            l.add(&dr, sg * f);
+                            l.add(&x, 1.0);
+                            ineq.push((l, 3.0 * xb));
+                        }
+                    }
+                }
+                None => {
+                    // a rest end (σ = 0): 0 ≤ α ≤ (9R/(2|Γ|))^{2/3}
+                    let (kk, sg) = if kinds[i] == Kind::RestStart {
+                        (i + 1, 1.0)
+                    } else {
+                        (i, -1.0)
+                    };
+                    let (al, _) = rest_coefficients(d[i], sg);
+                    let alpha = Lin {
+                        terms: vec![(lay.x(kk), al[0]), (lay.u(kk), al[1])],
+                        c: 0.0,
+                    };
+                    let mut neg = Lin::default();
+                    neg.add(&alpha, -1.0);
+                    ineq.push((neg, 0.0));
+                    for r in 0..m {
+                        let g = law.a_u[r].abs();
+                        if g > 0.0 {
+                            let cap = (9.0 * rate[r] * (1.0 - MARGIN) / (2.0 * g)).powf(2.0 / 3.0);
+                            ineq.push((alpha.clone(), cap));
+                        }
+                    }
+                }
+            }
+        }
+        for (l, bnd) in &mut ineq {
+            // rows scaled to a largest coefficient of 1
+            let big = l.terms.iter().map(|t| t.1.abs()).fold(0.0, f64::max);
+            if big > 0.0 {
+                l.terms.iter_mut().for_each(|t| t.1 /= big);
+                l.c /= big;
+                *bnd /= big;
+            }
+        }
+        ineq
+    }
+
+    /// The second-order cones: `w_k² ≤ x_k` at each distinct sample, and the
+    /// time per sub-interval; returns how many.
+    fn cones(&self, prog: &mut lp::Program, push: impl Fn(&mut lp::Program, &Lin, f64)) -> usize {
+        let Restricted {
+            lay,
+            kinds,
+            d,
+            samples,
+            ..
+        } = *self;
+        let n = lay.n;
+        // Cones: w_k² ≤ x_k at each distinct sample, time per sub-interval.
+        let k1 = SAMPLES + 1;
+        let mut socs = 0;
+        for (k, sm) in samples.iter().enumerate() {
+            if k % k1 == SAMPLES && sm.interval + 1 < n {
+                continue; // the next interval's first sample is the same point
+            }
+            let (x, _, _) = profile(lay, kinds, d, sm.interval, sm.tau);
+            let w = lay.w(distinct(k));
+            // s = (x + 1, 2w, x − 1) ∈ SOC
+            let mut a = Lin::default();
+            a.add(&x, -1.0);
+            push(prog, &a, 1.0);
+            push(prog, &var(w, -2.0), 0.0);
+            push(prog, &a, -1.0);
+            socs += 1;
+        }
+        for (i, kind) in kinds.iter().enumerate() {
+            let h = d[i] / SAMPLES as f64;
+            for j in 0..SAMPLES {
+                let (ka, kb) = (i * SAMPLES + j, i * SAMPLES + j + 1);
+                let e = lay.e(ka);
+                // e·q ≥ r², q = w_a + w_b (or the one nonzero w next to a rest end)
+                let (q, r2) = match kind {
+                    Kind::RestStart if j == 0 => (var(lay.w(kb), 1.0), 3.0 * h),
+                    Kind::RestEnd if j == SAMPLES - 1 => (var(lay.w(ka), 1.0), 3.0 * h),
+                    _ => (
+                        Lin {
+                            terms: vec![(lay.w(ka), 1.0), (lay.w(kb), 1.0)],
+                            c: 0.0,
+                        },
+                        2.0 * h,
+                    ),
+                };
+                // s = (e + q, 2r, e − q)
+                let mut p1 = var(e, -1.0);
+                p1.add(&q, -1.0);
+                push(prog, &p1, 0.0);
+                push(prog, &Lin::default(), 2.0 * r2.sqrt());
+                let mut p3 = var(e, -1.0);
+                p3.add(&q, 1.0);
+                push(prog, &p3, 0.0);
+                socs += 1;
+            }
+        }
+        socs
     }
 }
 
