@@ -185,20 +185,14 @@ fn metric_table() -> String {
     t
 }
 
-/// The metric list in the guide is the registry's (names, summaries,
-/// labels, rules): `TAUT_BLESS=1` rewrites it between its markers.
-#[test]
-fn the_guides_metric_table_is_the_registry() {
-    let path = Path::new("docs/guide/studies.md");
+/// The part of `path` between the lines `begin` and `end` is `content`:
+/// `TAUT_BLESS=1` rewrites it, else a difference fails naming `what`.
+fn generated_section(path: &Path, begin: &str, end: &str, content: &str, what: &str) {
     let text = std::fs::read_to_string(path).unwrap();
-    let (begin, end) = (
-        "<!-- metrics: generated from crates/core/src/metric/ by tests/it/docs.rs -->\n",
-        "<!-- end metrics -->",
-    );
     let (Some(a), Some(b)) = (text.find(begin), text.find(end)) else {
-        panic!("{} has no metric table markers", path.display());
+        panic!("{} has no markers for {what}", path.display());
     };
-    let want = format!("{}{begin}{}{}", &text[..a], metric_table(), &text[b..]);
+    let want = format!("{}{begin}{content}{}", &text[..a], &text[b..]);
     if std::env::var("TAUT_BLESS").as_deref() == Ok("1") {
         std::fs::write(path, &want).unwrap();
         eprintln!("notice: wrote {}", path.display());
@@ -206,8 +200,21 @@ fn the_guides_metric_table_is_the_registry() {
     }
     assert!(
         text == want,
-        "the metric table of {} is not the registry's; rerun with TAUT_BLESS=1 to rewrite it",
+        "{what} in {} has drifted; rerun with TAUT_BLESS=1 to rewrite it",
         path.display()
+    );
+}
+
+/// The metric list in the guide is the registry's (names, summaries,
+/// labels, rules): `TAUT_BLESS=1` rewrites it between its markers.
+#[test]
+fn the_guides_metric_table_is_the_registry() {
+    generated_section(
+        Path::new("docs/guide/studies.md"),
+        "<!-- metrics: generated from crates/core/src/metric/ by tests/it/docs.rs -->\n",
+        "<!-- end metrics -->",
+        &metric_table(),
+        "the metric table (the registry's)",
     );
 }
 
@@ -287,25 +294,12 @@ fn study_keys() -> String {
 /// structs the whole schema); `TAUT_BLESS=1` rewrites it between its markers.
 #[test]
 fn the_guides_study_file_reference_is_the_typed_study() {
-    let path = Path::new("docs/guide/studies.md");
-    let text = std::fs::read_to_string(path).unwrap();
-    let (begin, end) = (
+    generated_section(
+        Path::new("docs/guide/studies.md"),
         "<!-- study keys: generated from crates/core/src/study/ by tests/it/docs.rs -->\n",
         "<!-- end study keys -->",
-    );
-    let (Some(a), Some(b)) = (text.find(begin), text.find(end)) else {
-        panic!("{} has no study-key markers", path.display());
-    };
-    let want = format!("{}{begin}{}\n{}", &text[..a], study_keys(), &text[b..]);
-    if std::env::var("TAUT_BLESS").as_deref() == Ok("1") {
-        std::fs::write(path, &want).unwrap();
-        eprintln!("notice: wrote {}", path.display());
-        return;
-    }
-    assert!(
-        text == want,
-        "the study-file reference of {} is not the typed study's; rerun with TAUT_BLESS=1 to rewrite it",
-        path.display()
+        &format!("{}\n", study_keys()),
+        "the study-file reference (the typed study's)",
     );
     // and the reader sees what serde sees: every field of a table, a rename
     let keys: Vec<String> = struct_fields(
