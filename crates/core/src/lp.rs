@@ -72,15 +72,6 @@ impl Program {
         }
     }
 
-    /// Rows so far.
-    pub fn len(&self) -> usize {
-        self.b.len()
-    }
-
-    pub fn is_empty(&self) -> bool {
-        self.b.is_empty()
-    }
-
     /// Appends the row `Σ v·x_j + s = b` of the `(j, v)` entries; exact
     /// zeros are not stored (as a dense row converted to CSC drops them).
     pub fn row(&mut self, entries: impl IntoIterator<Item = (usize, f64)>, b: f64) {
@@ -96,11 +87,6 @@ impl Program {
         self.b.push(b);
     }
 
-    /// Appends a row from its dense coefficients.
-    pub fn dense_row(&mut self, a: &[f64], b: f64) {
-        self.row(a.iter().copied().enumerate(), b);
-    }
-
     /// Multiplies column `j` of `A` by `s[j]` (a change of variables
     /// `x = s ∘ x̃`, for the caller to map the solution back).
     pub fn scale_columns(&mut self, s: &[f64]) {
@@ -109,8 +95,8 @@ impl Program {
         }
     }
 
-    /// Solves with objective `q` over `cones` (their sizes sum to
-    /// [`Program::len`]), `P = 0`.
+    /// Solves with objective `q` over `cones` (their sizes sum to the
+    /// rows), `P = 0`.
     pub fn solve(
         self,
         q: &[f64],

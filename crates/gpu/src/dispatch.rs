@@ -29,7 +29,8 @@ impl GpuBackend {
         let (g_first, g_last) = (start / t, (end - 1) / t);
         let geometries = g_last - g_first + 1;
         let t_up = Instant::now();
-        let table = self.table_pass(study, sb, g_first, geometries);
+        let order = study.internal_order();
+        let table = self.table_pass(study, &order, sb, g_first, geometries);
         let mut hdr = enc.pts;
         // rows of geometries when each has at least a workgroup of points
         // (and they fit one dispatch dimension), else straight through
@@ -60,7 +61,7 @@ impl GpuBackend {
             &self.pipes.pts_layout,
             &[&header, &table.table, &sb.data, &out, &status, &list],
         );
-        let runs = self.run_passes(study, enc, start, len, &out, &status);
+        let runs = self.run_passes(study, &order, enc, start..end, &out, &status);
 
         let t_disp = Instant::now();
         let mut encoder = self.device.create_command_encoder(&Default::default());
@@ -166,6 +167,7 @@ impl GpuBackend {
     fn table_pass(
         &self,
         study: &Study,
+        order: &[usize],
         sb: &StudyBuffers,
         g_first: u64,
         geometries: u64,
@@ -173,8 +175,7 @@ impl GpuBackend {
         let enc = &sb.enc;
         match &enc.device_pass1 {
             Ok(()) => {
-                let order = study.internal_order();
-                let od = Odometer::new(&study.axes, &order, g_first * enc.t_count);
+                let od = Odometer::new(&study.axes, order, g_first * enc.t_count);
                 let mut h = enc.geo;
                 h.count = geometries as u32;
                 let groups = self.grid(geometries);
@@ -222,26 +223,26 @@ impl GpuBackend {
         }
     }
 
-    /// The reduction passes over the points `start..start + len`: per
+    /// The reduction passes over the internal `points`: per
     /// reduction, runs of the trailing internal axes it covers, aggregated
     /// on the device (`None`: its runs are shorter than [`MIN_GPU_RUN`] and
     /// the host reduces the values).
     fn run_passes(
         &self,
         study: &Study,
+        order: &[usize],
         enc: &Encoded,
-        start: u64,
-        len: u64,
+        points: std::ops::Range<u64>,
         out: &wgpu::Buffer,
         status: &wgpu::Buffer,
     ) -> Vec<Option<GpuRun>> {
-        let order = study.internal_order();
+        let (start, len) = (points.start, points.end - points.start);
         let evaluated = study.evaluated();
         study
             .reductions
             .iter()
             .map(|r| {
-                let run_len = run_len(study, &order, r);
+                let run_len = run_len(study, order, r);
                 if run_len < MIN_GPU_RUN {
                     return None;
                 }

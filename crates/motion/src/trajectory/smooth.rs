@@ -970,6 +970,11 @@ struct Restricted<'a> {
     problem: &'a Problem,
 }
 
+/// Appends the row `lin.terms·z + s = b − lin.c`.
+fn push(prog: &mut lp::Program, lin: &Lin, b: f64) {
+    prog.row(lin.terms.iter().copied(), b - lin.c);
+}
+
 /// The linear form `v·z_k`.
 fn var(k: usize, v: f64) -> Lin {
     Lin {
@@ -1002,10 +1007,6 @@ impl Restricted<'_> {
         let n = lay.n;
         let nv = lay.count();
         let mut prog = lp::Program::new(nv);
-        // lin.terms·z + s = b − lin.c
-        let push = |prog: &mut lp::Program, lin: &Lin, b: f64| {
-            prog.row(lin.terms.iter().copied(), b - lin.c);
-        };
         let eq = self.equalities();
         let n_eq = eq.len();
         for (l, b) in &eq {
@@ -1016,7 +1017,7 @@ impl Restricted<'_> {
         for (l, b) in &ineq {
             push(&mut prog, l, *b);
         }
-        let socs = self.cones(&mut prog, push);
+        let socs = self.cones(&mut prog);
         let k1 = SAMPLES + 1;
         let t_ref: f64;
         {
@@ -1245,7 +1246,7 @@ impl Restricted<'_> {
 
     /// The second-order cones: `w_k² ≤ x_k` at each distinct sample, and the
     /// time per sub-interval; returns how many.
-    fn cones(&self, prog: &mut lp::Program, push: impl Fn(&mut lp::Program, &Lin, f64)) -> usize {
+    fn cones(&self, prog: &mut lp::Program) -> usize {
         let Restricted {
             lay,
             kinds,
