@@ -70,13 +70,21 @@ fn published(r: &Row) -> Vec<u64> {
     ]
 }
 
-/// Bounded = the exhaustive top K; returns (evaluations, exhaustive ones,
-/// the status of the last published row).
-fn check(study: &Study, what: &str) -> (u64, u64, Option<taut::rank::Status>) {
+/// Bounded = the exhaustive top K, with the coarse pass through the layout
+/// kernel and without it; returns the search's counts and the status of the
+/// last published row.
+fn check(study: &Study, what: &str) -> (taut::output::SearchStats, Option<taut::rank::Status>) {
     let spec = study.rank.as_ref().unwrap();
     assert_eq!(spec.search, Search::Bounded, "{what}");
     let all = exhaustive(study);
     let found = search(study, spec, true).unwrap();
+    let own = taut::rank::search::search_per_layout(study, spec, true).unwrap();
+    assert_eq!(own.stats.coarse_kernel, 0, "{what}");
+    assert_eq!(
+        found.rows.iter().map(published).collect::<Vec<_>>(),
+        own.rows.iter().map(published).collect::<Vec<_>>(),
+        "{what}: the layout kernel's search and the per-layout one"
+    );
     let k = taut::rank::recheck::recheck_k(spec).min(all.len());
     assert_eq!(found.rows.len(), k, "{what}");
     for (i, (b, e)) in found.rows.iter().zip(&all).enumerate() {
@@ -89,18 +97,24 @@ fn check(study: &Study, what: &str) -> (u64, u64, Option<taut::rank::Status>) {
         // the row names its layout through the result study's order
         assert_eq!(found.layouts[b.network], b.cell as u64, "{what}");
     }
-    (
-        found.stats.evaluations,
-        found.stats.exhaustive_evaluations,
-        found.rows.last().map(|r| r.status),
-    )
+    (found.stats.clone(), found.rows.last().map(|r| r.status))
 }
 
 #[test]
 fn bounded_equals_exhaustive_on_the_shipped_layout_studies() {
     for name in super::oracle::LAYOUTS {
         let study = Study::load(&root().join(format!("studies/{name}.toml"))).unwrap();
-        let (done, all, _) = check(&study, name);
+        let (st, _) = check(&study, name);
+        let (done, all) = (st.evaluations, st.exhaustive_evaluations);
+        // up to four coordinates (the planar arms; not Plant 2) the layout
+        // kernel answers nearly all of the coarse pass
+        let coarse = st.layouts * st.coarse_points;
+        let served = study.n <= taut::saturation::layout::MAX_N;
+        assert!(
+            (st.coarse_kernel * 10 > coarse * 9) == served,
+            "{name}: the kernel answered {} of {coarse} coarse evaluations",
+            st.coarse_kernel
+        );
         // 5005 layouts: the search evaluates a fraction (46 layouts × 45
         // points: the coarse pass costs about what it saves)
         if *name == "codesign-two-link-layouts" {
@@ -309,7 +323,7 @@ fn bounded_equals_exhaustive_on_random_layout_spaces() {
     let mut last = Vec::new();
     for seed in 0..20 {
         let (text, study) = random_study(seed);
-        last.push(check(&study, &format!("random study {seed}:\n{text}")).2);
+        last.push(check(&study, &format!("random study {seed}:\n{text}")).1);
     }
     // The spaces reach both kinds of boundary: an `ok` K-th row (objectives
     // compared) and a slack or rank-deficient one (statuses decide).

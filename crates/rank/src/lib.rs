@@ -672,8 +672,16 @@ fn publish(
     };
     match &ranking.search {
         Some(st) => eprintln!(
-            "ranking: bounded search (coarse pass on the {}), the exact top {} of {} layouts: {} evaluated at every point, {:.4e} of {:.4e} layout × point evaluations ({:.2} %) in {:.2} s",
+            "ranking: bounded search (coarse pass on the {}{}), the exact top {} of {} layouts: {} evaluated at every point, {:.4e} of {:.4e} layout × point evaluations ({:.2} %) in {:.2} s",
             st.coarse_backend,
+            if st.coarse_kernel > 0 {
+                format!(
+                    ", {:.1} % of it by the layout kernel",
+                    100.0 * st.coarse_kernel as f64 / (st.layouts * st.coarse_points).max(1) as f64
+                )
+            } else {
+                String::new()
+            },
             ranking.rows.len(),
             st.layouts,
             st.refined,

@@ -36,6 +36,7 @@ use std::cmp::Ordering;
 use std::time::Instant;
 use taut_core::engine::cpu::CpuBackend;
 use taut_core::engine::{chunks, Agg, Backend, BackendError, Chunk};
+use taut_core::saturation::layout::{LayoutColumns, LayoutKernel};
 use taut_core::study::rank::{Interference, Objective, RankSpec, RANK_REDUCTIONS};
 use taut_core::study::{Metric, Op, Reduction, Study};
 
@@ -184,28 +185,52 @@ fn bound_reductions(objective: Objective, workspace: &[usize]) -> Vec<Reduction>
     r
 }
 
+/// How far a coarse pass's values may lie from the exact ones, relative
+/// (`· max(1, |x|)`): its bounds are moved towards better by it.
+#[derive(Clone, Copy, Debug)]
+struct Widen {
+    /// For the objective.
+    value: f64,
+    /// For the slack test (α\*_min at 0).
+    slack: f64,
+}
+
+impl Widen {
+    /// The CPU engine on every layout's own `G`: the exact values.
+    const EXACT: Widen = Widen {
+        value: 0.0,
+        slack: 0.0,
+    };
+    /// The f32 GPU kernel: each value within `F32_VALUE_RTOL`·max(1, |x|)
+    /// of the f64 one (what `tests/it/gpu.rs` asserts), taken twice (the
+    /// tolerance is taken at the f32 value, not the f64 one).
+    const F32: Widen = Widen {
+        value: 2.0 * super::recheck::F32_VALUE_RTOL,
+        slack: 2.0 * super::recheck::F32_VALUE_RTOL,
+    };
+    /// The layout kernel (`taut_core::saturation::layout`): values within
+    /// `KERNEL_RTOL`; an α\* of 0 is never its own (it hands near-slack
+    /// layouts back to the per-layout path), so the slack test is exact.
+    const KERNEL: Widen = Widen {
+        value: taut_core::saturation::layout::KERNEL_RTOL,
+        slack: 0.0,
+    };
+}
+
 /// The optimistic key from the subset's aggregates (`[worst_case, alpha,
 /// s_inf?]`, see [`bound_reductions`]).
 ///
-/// `f32`: the aggregates came from the f32 GPU kernel, each value within
-/// `F32_VALUE_RTOL`·max(1, |x|) of the f64 one (what `tests/it/gpu.rs`
-/// asserts), so every value is moved by twice that (the tolerance is taken
-/// at the f32 value, not the f64 one) towards better: `slack`
-/// only where α*_min is below 0 by more than it, the objective made better
-/// by it. Rank deficiency is decided on the host in f64 on both backends.
-fn optimistic(layout: u64, a: &[Agg], objective: Objective, f32: bool) -> Bound {
+/// `widen`: how far the coarse pass's values may be from the exact ones
+/// ([`Widen`]); every value is moved by it towards better: `slack` only
+/// where α*_min is below 0 by more than it, the objective made better by
+/// it. Rank deficiency is decided on the host in f64 on every path.
+fn optimistic(layout: u64, a: &[Agg], objective: Objective, widen: Widen) -> Bound {
     let (w, al) = (&a[0], &a[1]);
-    let tol = |x: f64| {
-        if f32 {
-            2.0 * super::recheck::F32_VALUE_RTOL * x.abs().max(1.0)
-        } else {
-            0.0
-        }
-    };
+    let tol = |x: f64, rtol: f64| rtol * x.abs().max(1.0);
     // Each rule holds on the whole workspace if it holds on a subset.
     let status = if w.numeric < w.points {
         Status::RankDeficient
-    } else if al.numeric > 0 && !(al.min + tol(al.min) > 0.0) {
+    } else if al.numeric > 0 && !(al.min + tol(al.min, widen.slack) > 0.0) {
         Status::Slack
     } else {
         Status::Ok
@@ -222,8 +247,8 @@ fn optimistic(layout: u64, a: &[Agg], objective: Objective, f32: bool) -> Bound 
         _ => unreachable!("RankSpec allows bounded searches for extremes only"),
     };
     let objective = match value {
-        Some(v) if objective.maximise() => v + tol(v),
-        Some(v) => v - tol(v),
+        Some(v) if objective.maximise() => v + tol(v, widen.value),
+        Some(v) => v - tol(v, widen.value),
         None => best,
     };
     Bound {
@@ -339,6 +364,24 @@ struct Checks<'a> {
     /// failure there sets it to `None` and says why in `fell_back`.
     coarse_on: std::sync::Mutex<Option<&'a dyn Backend>>,
     fell_back: std::sync::Mutex<Option<String>>,
+    /// The layout kernel of the coarse pass on the CPU (`None` where the
+    /// space or the bound metrics do not take it, see [`layout_kernel`]).
+    kernel: Option<std::sync::Arc<LayoutKernel>>,
+}
+
+/// The layout kernel for the coarse study `coarse`, where its evaluated
+/// metrics read only the facets (no least-squares data, which the kernel's
+/// layouts do not carry) and the space's full network takes one.
+fn layout_kernel(coarse: &Study) -> Option<std::sync::Arc<LayoutKernel>> {
+    let facets_only = coarse.evaluated().iter().all(|m| {
+        let n = m.needs();
+        !(n.s_ls || n.ls_rows || n.tau_norm)
+    });
+    let space = coarse.layouts.as_ref()?;
+    facets_only
+        .then(|| LayoutKernel::new(space.full_network()))
+        .flatten()
+        .map(std::sync::Arc::new)
 }
 
 /// Optimistic bounds of `layouts` from the coarse study `coarse`; with
@@ -357,8 +400,28 @@ fn bounds(coarse: &Study, layouts: &[u64], checks: &Checks) -> Result<Vec<Bound>
         Some(_) => layouts.len().max(1) as u64,
     };
     w.chunk_points = per * per_chunk;
-    let (aggs, f32) = match fold_chunks(&w, &chunks(&w), layouts.len(), on) {
-        Ok(a) => (a, on.is_some()),
+    // On the CPU, through the layout kernel where the space has one.
+    let kernel = match (on, &checks.kernel) {
+        (None, Some(k)) => {
+            let space = coarse.layouts.as_ref().expect("a [layouts] study");
+            w.layout_columns = Some(LayoutColumns {
+                kernel: k.clone(),
+                columns: layouts
+                    .iter()
+                    .map(|&l| space.columns_of(&space.subset(l)))
+                    .collect(),
+            });
+            true
+        }
+        _ => false,
+    };
+    let widen = match (on, kernel) {
+        (Some(_), _) => Widen::F32,
+        (None, true) => Widen::KERNEL,
+        (None, false) => Widen::EXACT,
+    };
+    let aggs = match fold_chunks(&w, &chunks(&w), layouts.len(), on) {
+        Ok(a) => a,
         // The GPU cannot take it (e.g. host tables too costly): the CPU
         // engine does this and every later block, as a run falls back.
         Err(BackendError::Device(why)) if on.is_some() => {
@@ -375,7 +438,7 @@ fn bounds(coarse: &Study, layouts: &[u64], checks: &Checks) -> Result<Vec<Bound>
         .zip(&aggs)
         .zip(&w.networks)
         .map(|((&l, a), net)| {
-            let mut b = optimistic(l, a, objective, f32);
+            let mut b = optimistic(l, a, objective, widen);
             if mode != Interference::Ignore && super::interference::any(net, &checks.coarse, c) {
                 if mode == Interference::Exclude {
                     return None;
@@ -539,6 +602,16 @@ pub fn search(study: &Study, spec: &RankSpec, quiet: bool) -> Result<Found, Sear
     search_on(study, spec, None, quiet)
 }
 
+/// [`search`] with the coarse pass preparing every layout's own `G` (no
+/// layout kernel): the reference the kernel is tested and timed against.
+pub fn search_per_layout(
+    study: &Study,
+    spec: &RankSpec,
+    quiet: bool,
+) -> Result<Found, SearchError> {
+    search_with(study, spec, None, false, quiet)
+}
+
 /// [`search`] with its coarse pass on `coarse_on` (the f32 GPU kernel: its
 /// bounds are widened by the kernel's tolerance, see [`optimistic`]); the
 /// exact values are the CPU engine's either way.
@@ -546,6 +619,17 @@ pub fn search_on(
     study: &Study,
     spec: &RankSpec,
     coarse_on: Option<&dyn Backend>,
+    quiet: bool,
+) -> Result<Found, SearchError> {
+    search_with(study, spec, coarse_on, true, quiet)
+}
+
+/// The search; `kernel`: a CPU coarse pass may take the layout kernel.
+fn search_with(
+    study: &Study,
+    spec: &RankSpec,
+    coarse_on: Option<&dyn Backend>,
+    kernel: bool,
     quiet: bool,
 ) -> Result<Found, SearchError> {
     let start = Instant::now();
@@ -570,6 +654,7 @@ pub fn search_on(
         },
         coarse_on: std::sync::Mutex::new(coarse_on),
         fell_back: std::sync::Mutex::new(None),
+        kernel: if kernel { layout_kernel(&coarse) } else { None },
     };
     let coarse_per: u64 = coarse.axes[1..].iter().map(|a| a.len() as u64).product();
     let mut best = Best {
@@ -623,6 +708,7 @@ pub fn search_on(
             evaluations: space.count * coarse_per + refined * per,
             exhaustive_evaluations: space.count * per,
             seconds: start.elapsed().as_secs_f64(),
+            coarse_kernel: checks.kernel.as_ref().map_or(0, |k| k.answered()),
             coarse_backend: match (coarse_on, fell_back.as_ref()) {
                 (_, Some(why)) => format!("cpu (the GPU refused: {why})"),
                 (Some(b), None) => b.name().into(),

@@ -176,9 +176,17 @@ pub fn prepare_point(
         if let Some(g) = &study.gravity {
             gravity = net.gravity_torque(q, g);
         }
+        let own = matches!(net, std::borrow::Cow::Borrowed(_));
+        // A layout of a space with the layout kernel: its facets from the
+        // configuration's candidate table where the kernel answers.
+        if let (Some(lc), true) = (&study.layout_columns, own) {
+            if let Some(p) = lc.kernel.prepare(&lc.columns[ni], q) {
+                return Ok(p);
+            }
+        }
         // Several networks, this one the study's own: they may share bars
         // and nodes (a `[layouts]` study), and then columns of G.
-        let shared = study.networks.len() > 1 && matches!(net, std::borrow::Cow::Borrowed(_));
+        let shared = study.networks.len() > 1 && own;
         prepare_network(&net, q, shared)
     });
     (ni, prepared, gravity)

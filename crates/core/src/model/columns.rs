@@ -41,7 +41,7 @@ impl Hash for QKey {
 
 /// A multiply–rotate hash of whole words (the keys are a few f64's bits).
 #[derive(Default)]
-struct WordHasher(u64);
+pub(crate) struct WordHasher(u64);
 
 impl Hasher for WordHasher {
     fn write(&mut self, bytes: &[u8]) {

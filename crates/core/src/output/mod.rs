@@ -312,4 +312,9 @@ pub struct SearchStats {
     /// CPU engine's.
     #[serde(default)]
     pub coarse_backend: String,
+    /// Coarse layout × point evaluations the layout kernel answered (the
+    /// rest of the coarse pass prepared each layout's own `G`;
+    /// `taut_core::saturation::layout`); 0 on the GPU.
+    #[serde(default)]
+    pub coarse_kernel: u64,
 }

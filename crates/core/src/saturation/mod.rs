@@ -25,6 +25,7 @@ pub mod cache;
 pub mod chebyshev;
 pub mod decomp;
 pub mod gauge;
+pub mod layout;
 mod prepared;
 pub mod report;
 pub mod small;

@@ -388,6 +388,26 @@ impl LayoutSpace {
         layout_network(&self.base, self.with_base_tendons, &self.candidates, s)
     }
 
+    /// The network with every candidate (after the base's own tendons with
+    /// `with_base_tendons`): each layout's tendons are some of its, in its
+    /// order ([`LayoutSpace::columns_of`]), so its `G` holds every layout's
+    /// columns (the layout kernel, `crate::saturation::layout`).
+    pub fn full_network(&self) -> AnyNetwork {
+        let all: Vec<usize> = (0..self.candidates.len()).collect();
+        self.network_of(&all)
+    }
+
+    /// The columns of [`LayoutSpace::full_network`]'s `G` that layout subset
+    /// `s` has, in its network's tendon order (ascending).
+    pub fn columns_of(&self, s: &[usize]) -> Vec<usize> {
+        let b = if self.with_base_tendons {
+            base_tendons(&self.base).len()
+        } else {
+            0
+        };
+        (0..b).chain(s.iter().map(|&c| b + c)).collect()
+    }
+
     /// The tendons every layout has, in the first layout's order (none for
     /// fewer than two layouts): what `rank::shared_tendons` gives for the
     /// listed networks.

@@ -232,6 +232,12 @@ pub struct Study {
     /// evaluations (the explorer's views; `None` for `taut run`). The same
     /// numbers either way.
     pub prepared_cache: Option<crate::saturation::cache::CacheView>,
+    /// The layout kernel and each network's columns among its candidates
+    /// (`crate::saturation::layout`): the CPU engine then prepares a network
+    /// from the kernel's per-configuration table where it answers. Only
+    /// the bounded search's coarse pass sets it (values within
+    /// `layout::KERNEL_RTOL`, not the same bits; `None` everywhere else).
+    pub layout_columns: Option<crate::saturation::layout::LayoutColumns>,
 }
 
 /// A study file that cannot be used, with a message saying why.
@@ -554,6 +560,7 @@ impl Study {
             layouts: layouts.map(std::sync::Arc::new),
             text: None,
             prepared_cache: None,
+            layout_columns: None,
         })
     }
 
@@ -604,6 +611,7 @@ impl Study {
             layouts: self.layouts.clone(),
             text: self.text.clone(),
             prepared_cache: None,
+            layout_columns: None,
         }
     }
 
