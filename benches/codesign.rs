@@ -12,6 +12,13 @@
 //! `ranking.csv`) against the exhaustive CPU ranking as the baseline: the
 //! ratio of the two wall times, the layout × point evaluations of each, and
 //! whether the bounded top K equals the exhaustive top K to the bit.
+//!
+//! Last, the coarse pass of the bounded search on
+//! `studies/codesign-arm-large.toml` (735 471 layouts × 5² points, CPU)
+//! through the layout kernel (`saturation::layout`) against the same search
+//! preparing every layout's own `G` (`search_per_layout`), in the same
+//! process: the ratio of the two search times and whether their top K agree
+//! to the bit.
 
 use std::time::Instant;
 use taut::engine::cpu::CpuBackend;
@@ -110,6 +117,7 @@ fn main() {
             );
         }
     }
+    large_coarse_pass();
     let names = |rows: &[taut::rank::Row]| {
         rows.iter()
             .take(5)
@@ -127,4 +135,28 @@ fn main() {
             if tops[0] == *g { "yes" } else { "NO" }
         );
     }
+}
+
+/// The bounded search of `codesign-arm-large` with and without the layout
+/// kernel (module docs).
+fn large_coarse_pass() {
+    let path = std::path::Path::new("studies/codesign-arm-large.toml");
+    let study = Study::load(path).unwrap();
+    let spec = study.rank.as_ref().unwrap();
+    let t = Instant::now();
+    let kernel = taut::rank::search::search(&study, spec, true).unwrap();
+    let kernel_s = t.elapsed().as_secs_f64();
+    let t = Instant::now();
+    let own = taut::rank::search::search_per_layout(&study, spec, true).unwrap();
+    let own_s = t.elapsed().as_secs_f64();
+    let st = &kernel.stats;
+    println!(
+        "{:40} search {kernel_s:8.2} s with the layout kernel ({:.1} % of {:.3e} coarse evaluations), {own_s:8.2} s preparing each layout: {:.2}×; same top {}: {}",
+        "codesign-arm-large (cpu)",
+        100.0 * st.coarse_kernel as f64 / (st.layouts * st.coarse_points) as f64,
+        (st.layouts * st.coarse_points) as f64,
+        own_s / kernel_s,
+        kernel.rows.len(),
+        if kernel.rows == own.rows { "yes" } else { "NO" }
+    );
 }

@@ -69,6 +69,8 @@ pub const SLACK_BAND: f64 = 1e-6;
 pub const ZERO_ABOVE: f64 = super::ALPHA_ZERO_TOL - 1e-13;
 /// Most coordinates (the normals' closed forms).
 pub const MAX_N: usize = small::MAX_N;
+/// Facet normals summed side by side.
+const GROUP: usize = 8;
 /// Most bytes of tables one thread keeps before it starts over.
 const MAX_TABLE_BYTES: usize = 64 << 20;
 
@@ -138,6 +140,29 @@ fn det2x2(a: &[f64], b: &[f64], r: [usize; 2]) -> f64 {
 fn det3x3(a: &[f64], b: &[f64], c: &[f64], r: [usize; 3]) -> f64 {
     a[r[0]] * det2x2(b, c, [r[1], r[2]]) - b[r[0]] * det2x2(a, c, [r[1], r[2]])
         + c[r[0]] * det2x2(a, b, [r[1], r[2]])
+}
+
+/// `out[..w] = Σ_{c∈cols} rows[c·w..(c+1)·w]`, in `cols` order.
+fn sum_rows(rows: &[f64], w: usize, cols: &[usize], out: &mut [f64]) {
+    /// A width known to the compiler keeps the sums in registers.
+    fn fixed<const W: usize>(rows: &[f64], cols: &[usize], out: &mut [f64]) {
+        let mut acc = [0.0; W];
+        for &c in cols {
+            let r: &[f64; W] = rows[c * W..(c + 1) * W].try_into().expect("W entries");
+            for i in 0..W {
+                acc[i] += r[i];
+            }
+        }
+        out[..W].copy_from_slice(&acc);
+    }
+    match w {
+        1 => fixed::<1>(rows, cols, out),
+        2 => fixed::<2>(rows, cols, out),
+        3 => fixed::<3>(rows, cols, out),
+        4 => fixed::<4>(rows, cols, out),
+        9 => fixed::<9>(rows, cols, out),
+        _ => fixed::<16>(rows, cols, out),
+    }
 }
 
 /// The first three of the rows `0..4` other than `i`, ascending.
@@ -296,19 +321,11 @@ impl LayoutTable {
         }
         debug_assert!(cols.windows(2).all(|w| w[0] < w[1]), "ascending columns");
         let mut gram = [0.0; MAX_N * MAX_N];
-        for &c in cols {
-            for (g, o) in gram.iter_mut().zip(&self.outer[c * n * n..(c + 1) * n * n]) {
-                *g += o;
-            }
-        }
+        sum_rows(&self.outer, n * n, cols, &mut gram);
         let trace: f64 = (0..n).map(|i| gram[i * n + i]).sum();
         // G_L t_d = Σ ĝ_j: each offset is `y_Fᵀ` of it over `h_F`
         let mut gtd = [0.0; MAX_N];
-        for &c in cols {
-            for (g, x) in gtd.iter_mut().zip(&self.ghat[c * n..(c + 1) * n]) {
-                *g += x;
-            }
-        }
+        sum_rows(&self.ghat, n, cols, &mut gtd);
         if !(det_sym(n, &gram[..n * n]) > RANK_MARGIN * trace.powi(n as i32)) {
             return None;
         }
@@ -317,34 +334,24 @@ impl LayoutTable {
             normals: Vec::with_capacity(self.bin.c(m, n - 1) * n),
             offsets: Vec::with_capacity(self.bin.c(m, n - 1)),
         };
-        let mut handed_back = false;
+        // The layout's normals, eight at a time with their sums `h_F` side
+        // by side (so the sums do not wait on each other).
+        let (mut group, mut len, mut back) = ([0usize; GROUP], 0, false);
         for_each_subset(cols, n - 1, |f| {
             let i = self.bin.rank(f);
             let c = self.cond[i];
-            if handed_back || c <= FACET_RTOL {
+            if back || c <= FACET_RTOL {
                 return; // degenerate in both paths
             }
-            if c < COND_MIN {
-                handed_back = true;
-                return;
+            back = c < COND_MIN;
+            group[len] = i;
+            len += 1;
+            if len == GROUP {
+                back |= !self.push_facets(cols, &gtd, &group, &mut facets);
+                len = 0;
             }
-            let p = &self.proj[i * k..(i + 1) * k];
-            let h: f64 = cols.iter().map(|&j| p[j].abs()).sum();
-            if !(h > 0.0) {
-                return;
-            }
-            let y = &self.normals[i * n..(i + 1) * n];
-            let o = y.iter().zip(&gtd).map(|(a, b)| a * b).sum::<f64>() / h;
-            if (1.0 - SLACK_BAND..1.0 - ZERO_ABOVE).contains(&o.abs()) {
-                handed_back = true;
-                return;
-            }
-            facets
-                .normals
-                .extend(self.normals[i * n..(i + 1) * n].iter().map(|v| v / h));
-            facets.offsets.push(o);
         });
-        if handed_back {
+        if back || !self.push_facets(cols, &gtd, &group[..len], &mut facets) {
             return None;
         }
         let fy = cols.iter().map(|&c| self.fy[c]);
@@ -363,6 +370,38 @@ impl LayoutTable {
             range_abs_tol: RANGE_RTOL * trace.sqrt() * mean_fy,
             min_yield: fy.fold(f64::INFINITY, f64::min),
         })
+    }
+
+    /// Adds the facets of the normals `faces` (table indices) to `facets`:
+    /// `c̃ = y/h`, `o = yᵀ(G_L t_d)/h` with `h = Σ_{j∈cols} |yᵀĝ_j|`;
+    /// `false` where an offset falls in the band the kernel hands back.
+    fn push_facets(
+        &self,
+        cols: &[usize],
+        gtd: &[f64],
+        faces: &[usize],
+        facets: &mut Facets,
+    ) -> bool {
+        let (n, k) = (self.n, self.k);
+        let mut h = [0.0; GROUP];
+        for &j in cols {
+            for (h, &i) in h.iter_mut().zip(faces) {
+                *h += self.proj[i * k + j].abs();
+            }
+        }
+        for (&i, &h) in faces.iter().zip(&h) {
+            if !(h > 0.0) {
+                continue;
+            }
+            let y = &self.normals[i * n..(i + 1) * n];
+            let o = y.iter().zip(gtd).map(|(a, b)| a * b).sum::<f64>() / h;
+            if (1.0 - SLACK_BAND..1.0 - ZERO_ABOVE).contains(&o.abs()) {
+                return false;
+            }
+            facets.normals.extend(y.iter().map(|v| v / h));
+            facets.offsets.push(o);
+        }
+        true
     }
 }
 
