@@ -19,6 +19,7 @@ use plotters::coord::Shift;
 use plotters::prelude::*;
 use plotters::style::text_anchor::{HPos, Pos, VPos};
 use std::path::Path;
+use taut_core::model::interference::Part;
 use taut_core::model::spatial::{Mount, SpatialNetwork, SpatialNodeAt};
 use taut_core::saturation::{self, Evaluation, Infeasible};
 
@@ -238,11 +239,11 @@ pub fn draw_spatial(
     let evaluation = evaluate(net, q, tau);
     let res = if svg {
         let root = SVGBackend::new(file, size).into_drawing_area();
-        draw(&root, &root, net, q, evaluation.as_ref(), None)
+        draw(&root, &root, net, q, evaluation.as_ref(), Look::default())
             .and_then(|_| root.present().map_err(s))
     } else {
         let root = BitMapBackend::new(file, size).into_drawing_area();
-        draw(&root, &root, net, q, evaluation.as_ref(), None)
+        draw(&root, &root, net, q, evaluation.as_ref(), Look::default())
             .and_then(|_| root.present().map_err(s))
     };
     res.map_err(err(file))?;
@@ -273,11 +274,35 @@ pub fn draw_spatial_on<DB: DrawingBackend>(
     tau: Option<&[f64]>,
     emphasis: Option<&[bool]>,
 ) -> Result<(), PlotError> {
+    draw_spatial_on_marked(root, area, net, q, tau, emphasis, &[])
+}
+
+/// [`draw_spatial_on`] with the parts `marked` (the bars `Part::Bar {
+/// chain: 0, bar }` and tendons of
+/// [`taut_core::model::interference::interferences`]' hits) drawn in
+/// [`super::draw::MARK`] red, thicker, as the planar drawing marks them.
+pub fn draw_spatial_on_marked<DB: DrawingBackend>(
+    root: &DrawingArea<DB, Shift>,
+    area: &DrawingArea<DB, Shift>,
+    net: &SpatialNetwork,
+    q: &[f64],
+    tau: Option<&[f64]>,
+    emphasis: Option<&[bool]>,
+    marked: &[Part],
+) -> Result<(), PlotError> {
     ensure_fonts();
     net.check_q(q)
         .map_err(|e| PlotError::Request(e.to_string()))?;
     let evaluation = evaluate(net, q, tau);
-    draw(root, area, net, q, evaluation.as_ref(), emphasis).map_err(err(Path::new(&net.name)))
+    let look = Look { emphasis, marked };
+    draw(root, area, net, q, evaluation.as_ref(), look).map_err(err(Path::new(&net.name)))
+}
+
+/// How parts are coloured besides their tensions.
+#[derive(Clone, Copy, Default)]
+struct Look<'a> {
+    emphasis: Option<&'a [bool]>,
+    marked: &'a [Part],
 }
 
 fn draw<DB: DrawingBackend>(
@@ -286,8 +311,9 @@ fn draw<DB: DrawingBackend>(
     net: &SpatialNetwork,
     q: &[f64],
     outcome: Option<&Result<Evaluation, Infeasible>>,
-    emphasis: Option<&[bool]>,
+    look: Look,
 ) -> Result<(), String> {
+    let Look { emphasis, marked } = look;
     ensure_fonts();
     area.fill(&WHITE).map_err(s)?;
     let ev = outcome.and_then(|o| o.as_ref().ok());
@@ -310,6 +336,9 @@ fn draw<DB: DrawingBackend>(
     let (tx, ty) = top.get_pixel_range();
     let head = Rect::new(tx.start, ty.start, tx.end, ty.end);
     let mut sub = subtitle;
+    if !marked.is_empty() {
+        sub.push_str("; interfering parts in red");
+    }
     if !labels.dropped.is_empty() {
         sub.push_str(&format!("; not labelled: {}", labels.dropped.join(", ")));
     }
@@ -336,20 +365,29 @@ fn draw<DB: DrawingBackend>(
     let cmap = ColorMap::Viridis;
     // Tendons first, bars over them.
     for (j, t) in net.tendons.iter().enumerate() {
-        let color = tendon_color(j, ev, emphasis, fmax, cmap);
+        let (color, width) = if marked.contains(&Part::Tendon(j)) {
+            (super::draw::MARK, 6)
+        } else {
+            (tendon_color(j, ev, emphasis, fmax, cmap), 3)
+        };
         chart
             .draw_series(std::iter::once(PathElement::new(
                 vec![nodes[t.from], nodes[t.to]],
-                color.stroke_width(3),
+                color.stroke_width(width),
             )))
             .map_err(s)?;
     }
     let bar_w = (0.012 * ext / per_px).clamp(3.0, 7.0) as u32;
     for (b, e) in ends.iter().enumerate() {
+        let color = if marked.contains(&Part::Bar { chain: 0, bar: b }) {
+            super::draw::MARK
+        } else {
+            RGBColor(0x3a, 0x3a, 0x3a)
+        };
         chart
             .draw_series(std::iter::once(PathElement::new(
                 e.to_vec(),
-                RGBColor(0x3a, 0x3a, 0x3a).stroke_width(bar_w),
+                color.stroke_width(bar_w),
             )))
             .map_err(s)?;
         if let Mount::Pinned { .. } = net.bars[b].mount {
@@ -390,4 +428,57 @@ fn draw<DB: DrawingBackend>(
         tension_bar(root, &cbar, yr, fmax, cmap)?;
     }
     Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use taut_core::model::interference::{interferences, Clearance};
+    use taut_core::model::AnyNetwork;
+
+    fn svg(net: &SpatialNetwork, q: &[f64], marked: &[Part]) -> String {
+        let mut out = String::new();
+        {
+            let root = SVGBackend::with_string(&mut out, (640, 480)).into_drawing_area();
+            draw_spatial_on_marked(&root, &root, net, q, None, None, marked).unwrap();
+            root.present().unwrap();
+        }
+        out
+    }
+
+    /// The interfering parts of a 3-D network (Plant 2 with thick bars)
+    /// are drawn in `MARK` red, and named in the subtitle; nothing marked is
+    /// the plain drawing, byte for byte.
+    #[test]
+    fn interference_marks_are_drawn_red_in_3d() {
+        let net = taut_core::model::spatial::plant2(100.0);
+        let q = vec![0.0; net.n()];
+        let hits = interferences(
+            &AnyNetwork::Spatial(net.clone()),
+            &q,
+            &Clearance {
+                bar_radius: 0.05,
+                tendon_radius: 0.01,
+            },
+        );
+        let marked: Vec<Part> = hits.iter().flat_map(|h| [h.a, h.b]).collect();
+        assert!(
+            marked.iter().any(|p| matches!(p, Part::Bar { .. }))
+                && marked.iter().any(|p| matches!(p, Part::Tendon(_))),
+            "{hits:?}"
+        );
+        let mut plain = String::new();
+        {
+            let root = SVGBackend::with_string(&mut plain, (640, 480)).into_drawing_area();
+            draw_spatial_on(&root, &root, &net, &q, None, None).unwrap();
+            root.present().unwrap();
+        }
+        assert_eq!(svg(&net, &q, &[]), plain);
+        let m = super::super::draw::MARK;
+        let red = format!("#{:02X}{:02X}{:02X}", m.0, m.1, m.2);
+        assert!(!plain.contains(&red));
+        let drawn = svg(&net, &q, &marked);
+        assert!(drawn.contains(&red), "no {red} in the marked drawing");
+        assert!(drawn.contains("interfering parts in red"));
+    }
 }

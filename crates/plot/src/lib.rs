@@ -99,12 +99,26 @@ pub fn draw_any_on<DB: plotters::prelude::DrawingBackend>(
     tau: Option<&[f64]>,
     emphasis: Option<&[bool]>,
 ) -> Result<(), PlotError> {
+    draw_any_on_marked(root, area, net, q, tau, emphasis, &[])
+}
+
+/// [`draw_any_on`] with the parts `marked` (interfering bars and tendons)
+/// drawn in [`draw::MARK`] red, thicker.
+pub fn draw_any_on_marked<DB: plotters::prelude::DrawingBackend>(
+    root: &plotters::prelude::DrawingArea<DB, plotters::coord::Shift>,
+    area: &plotters::prelude::DrawingArea<DB, plotters::coord::Shift>,
+    net: &taut_core::model::AnyNetwork,
+    q: &[f64],
+    tau: Option<&[f64]>,
+    emphasis: Option<&[bool]>,
+    marked: &[taut_core::model::interference::Part],
+) -> Result<(), PlotError> {
     match net {
         taut_core::model::AnyNetwork::Planar(n) => {
-            draw::draw_network_on(root, area, n, q, tau, emphasis)
+            draw::draw_network_on_marked(root, area, n, q, tau, emphasis, marked)
         }
         taut_core::model::AnyNetwork::Spatial(n) => {
-            draw3d::draw_spatial_on(root, area, n, q, tau, emphasis)
+            draw3d::draw_spatial_on_marked(root, area, n, q, tau, emphasis, marked)
         }
         taut_core::model::AnyNetwork::Bodies(b) => Err(PlotError::Request(format!(
             "`{}` is a multibody network; networks drawn in figures are planar or 3-D bars",

@@ -297,20 +297,7 @@ impl TopK<'_> {
             let (left, right) = area.split_horizontally(480);
             if let Some((net, q)) = &self.models[i] {
                 let em = self.emphasis[i].as_deref();
-                match net {
-                    taut_core::model::AnyNetwork::Planar(n) if !self.marks[i].is_empty() => {
-                        taut_plot::draw::draw_network_on_marked(
-                            &root,
-                            &left,
-                            n,
-                            q,
-                            None,
-                            em,
-                            &self.marks[i],
-                        )?
-                    }
-                    _ => taut_plot::draw_any_on(&root, &left, net, q, None, em)?,
-                }
+                taut_plot::draw_any_on_marked(&root, &left, net, q, None, em, &self.marks[i])?;
             }
             let mut req = PlotRequest::heatmap(&[self.field], self.file);
             req.x = Some(self.x.into());
