@@ -108,7 +108,7 @@ fn bounded_equals_exhaustive_on_the_shipped_layout_studies() {
         let (done, all) = (st.evaluations, st.exhaustive_evaluations);
         // up to four coordinates (the planar arms; not Plant 2) the layout
         // kernel answers nearly all of the coarse pass
-        let coarse = st.layouts * st.coarse_points;
+        let coarse = (st.layouts - st.mirrored) * st.coarse_points;
         let served = study.n <= taut::saturation::layout::MAX_N;
         assert!(
             (st.coarse_kernel * 10 > coarse * 9) == served,
@@ -536,4 +536,94 @@ fn the_coarse_pass_on_the_gpu_gives_the_same_top_rows() {
         // the rows are the CPU engine's exact ones
         assert_eq!(p(&on_gpu.rows), p(&cpu.rows), "{name}");
     }
+}
+
+/// `codesign-arm-large` (its `symmetry = "mirror-x"`), `size` candidates per
+/// layout, `steps` per angle, the objective and interference mode given.
+fn mirrored_arm(size: usize, steps: usize, objective: &str, interference: &str) -> Study {
+    let path = root().join("studies/codesign-arm-large.toml");
+    let text = std::fs::read_to_string(&path)
+        .unwrap()
+        .replace("size = 8", &format!("size = {size}"))
+        .replace("steps = 32", &format!("steps = {steps}"))
+        .replace(
+            "objective = \"alpha\"",
+            &format!("objective = \"{objective}\""),
+        )
+        .replace(
+            "interference = \"mark\"",
+            &format!("interference = \"{interference}\""),
+        );
+    Study::parse(&text, Some(&path)).unwrap()
+}
+
+/// With `[layouts] symmetry = "mirror-x"` the search bounds each mirror
+/// pair from one of its layouts, and still publishes the exhaustive top K
+/// (which ignores the symmetry): every objective, interference marked and
+/// excluded, layouts of 4 of the arm's 24 mirror-paired candidates (fewer
+/// are all slack: one tie; more are streamed, past the exhaustive run's
+/// list). A mirror bound made pessimistic (half the image's α*) fails here.
+#[test]
+fn a_mirror_symmetric_space_is_bounded_by_halves_and_ranks_as_exhaustive() {
+    for (size, steps, objective, interference) in [
+        (4, 6, "alpha", "mark"),
+        (4, 6, "worst_case", "exclude"),
+        (4, 5, "max_s_inf", "ignore"),
+        (4, 7, "alpha", "ignore"),
+    ] {
+        let study = mirrored_arm(size, steps, objective, interference);
+        let what = format!("size {size}, {objective}, interference {interference}");
+        let (st, _) = check(&study, &what);
+        // about half the layouts are bounded from their mirror image
+        assert!(
+            st.mirrored * 5 > st.layouts * 2 && st.mirrored * 2 <= st.layouts,
+            "{what}: {} of {} mirrored",
+            st.mirrored,
+            st.layouts
+        );
+    }
+}
+
+/// The mirror map pairs the arm's candidates left with right, is an
+/// involution on the layouts, and a workspace or candidate list that is not
+/// its own mirror image is refused, saying what has no image.
+#[test]
+fn the_mirror_map_pairs_left_with_right_and_asymmetry_is_refused() {
+    let study = mirrored_arm(3, 5, "alpha", "mark");
+    let space = study.layouts.as_ref().unwrap();
+    let m = space.mirror.as_ref().unwrap();
+    let name = |c: usize| space.candidates[c].name.as_str();
+    for (a, b) in [
+        ("bll-m1l", "brr-m1r"),
+        ("bl-e", "br-e"),
+        ("bll-tip2", "brr-tip2"),
+    ] {
+        let c = space.candidates.iter().position(|t| t.name == a).unwrap();
+        assert_eq!(name(m.candidate[c]), b);
+        assert_eq!(name(m.candidate[m.candidate[c]]), a);
+    }
+    for l in (0..space.count).step_by(37) {
+        let image = space.mirror_of(l);
+        assert_eq!(space.mirror_of(image), l);
+        assert_eq!(space.index_of(&space.subset(l)), Some(l));
+    }
+    // a workspace of 60°–110° is not its own image under θ ↦ π − θ
+    let path = root().join("studies/codesign-arm-large.toml");
+    let text = std::fs::read_to_string(&path)
+        .unwrap()
+        .replace("size = 8", "size = 2")
+        .replace("steps = 32", "steps = 5")
+        .replacen("range = [60.0, 120.0]", "range = [60.0, 110.0]", 1);
+    let lopsided = Study::parse(&text, Some(&path)).unwrap();
+    let err = search(&lopsided, lopsided.rank.as_ref().unwrap(), true)
+        .unwrap_err()
+        .to_string();
+    assert!(err.contains("not its own mirror image"), "{err}");
+    // a candidate without its mirror image
+    let text = std::fs::read_to_string(&path)
+        .unwrap()
+        .replace("size = 8", "size = 2")
+        .replace("  { from = \"brr\", to = \"tip2\" },\n", "");
+    let err = Study::parse(&text, Some(&path)).unwrap_err().to_string();
+    assert!(err.contains("`bll-tip2` has no mirror image"), "{err}");
 }

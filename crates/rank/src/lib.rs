@@ -674,14 +674,20 @@ fn publish(
         Some(st) => eprintln!(
             "ranking: bounded search (coarse pass on the {}{}), the exact top {} of {} layouts: {} evaluated at every point, {:.4e} of {:.4e} layout × point evaluations ({:.2} %) in {:.2} s",
             st.coarse_backend,
-            if st.coarse_kernel > 0 {
-                format!(
+            [
+                (st.coarse_kernel > 0).then(|| format!(
                     ", {:.1} % of it by the layout kernel",
-                    100.0 * st.coarse_kernel as f64 / (st.layouts * st.coarse_points).max(1) as f64
-                )
-            } else {
-                String::new()
-            },
+                    100.0 * st.coarse_kernel as f64
+                        / ((st.layouts - st.mirrored) * st.coarse_points).max(1) as f64
+                )),
+                (st.mirrored > 0).then(|| format!(
+                    ", {} layouts bounded from their mirror image",
+                    st.mirrored
+                )),
+            ]
+            .into_iter()
+            .flatten()
+            .collect::<String>(),
             ranking.rows.len(),
             st.layouts,
             st.refined,
@@ -739,12 +745,20 @@ pub fn finish_bounded(
     let spec = window.rank.as_ref().expect("the result study keeps [rank]");
     let st = &found.stats;
     let note = format!(
-        "# bounded search: the exact top {} of {} layouts of the exhaustive ranking (ranks, ties and values as it gives them); {} layouts evaluated at every one of {} workspace points, the others at {}\n",
+        "# bounded search: the exact top {} of {} layouts of the exhaustive ranking (ranks, ties and values as it gives them); {} layouts evaluated at every one of {} workspace points, the others at {}{}\n",
         found.rows.len(),
         st.layouts,
         st.refined,
         st.workspace_points,
-        st.coarse_points
+        st.coarse_points,
+        if st.mirrored > 0 {
+            format!(
+                " or ({}) bounded from their mirror image ([layouts] symmetry)",
+                st.mirrored
+            )
+        } else {
+            String::new()
+        }
     );
     let file = dir.join("ranking.csv");
     let text = ranking_csv_with(window, spec, &found.rows, shared, &note);

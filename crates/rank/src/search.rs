@@ -35,9 +35,12 @@ use rayon::prelude::*;
 use std::cmp::Ordering;
 use std::time::Instant;
 use taut_core::engine::cpu::CpuBackend;
+use taut_core::engine::point::{point_model, point_torque};
+use taut_core::engine::Odometer;
 use taut_core::engine::{chunks, Agg, Backend, BackendError, Chunk};
 use taut_core::saturation::layout::{LayoutColumns, LayoutKernel};
 use taut_core::study::rank::{Interference, Objective, RankSpec, RANK_REDUCTIONS};
+use taut_core::study::symmetry::{Mirror, GEOMETRY_RTOL, MIRROR_RTOL};
 use taut_core::study::{Metric, Op, Reduction, Study};
 
 /// The study of the top layouts: `study`'s text with `[layouts]` listing
@@ -56,6 +59,7 @@ pub fn window_text(study: &Study, found: &Found) -> Result<String, SearchError> 
     let lay = file.layouts.as_mut().expect("a [layouts] study");
     lay.size = None;
     lay.sizes = None;
+    lay.symmetry = None; // the listed top layouts are not searched
     lay.sets = Some(
         found
             .layouts
@@ -142,6 +146,9 @@ pub enum SearchError {
     Sharded,
     #[error("the study has no text to derive the study of its top layouts from")]
     NoText,
+    /// `[layouts] symmetry` declared on a study that is not symmetric.
+    #[error("`[layouts] symmetry = \"mirror-x\"`: {0}")]
+    Symmetry(String),
     /// A layout the stream made is not a valid network.
     #[error("layout `{name}`: {error}")]
     Layout {
@@ -433,22 +440,52 @@ fn bounds(coarse: &Study, layouts: &[u64], checks: &Checks) -> Result<Vec<Bound>
     };
     let mode = checks.spec.interference;
     let c = &checks.spec.clearance;
-    let out: Vec<Option<Bound>> = layouts
+    // with interference checked: a layout that interferes at a coarse
+    // configuration is excluded, or ranked as interfering
+    let checked = |mut b: Bound, net: &taut_core::model::AnyNetwork| {
+        if mode != Interference::Ignore && super::interference::any(net, &checks.coarse, c) {
+            if mode == Interference::Exclude {
+                return None;
+            }
+            b.status = super::with_interference(b.status, 1.0);
+        }
+        Some(b)
+    };
+    let space = coarse.layouts.as_ref().expect("a [layouts] study");
+    let out: Vec<Vec<Bound>> = layouts
         .par_iter()
         .zip(&aggs)
         .zip(&w.networks)
         .map(|((&l, a), net)| {
-            let mut b = optimistic(l, a, objective, widen);
-            if mode != Interference::Ignore && super::interference::any(net, &checks.coarse, c) {
-                if mode == Interference::Exclude {
-                    return None;
-                }
-                b.status = super::with_interference(b.status, 1.0);
+            let b = optimistic(l, a, objective, widen);
+            let mut v: Vec<Bound> = checked(b, net).into_iter().collect();
+            // its mirror image, bounded from it (`[layouts] symmetry`)
+            let m = space.mirror_of(l);
+            if m != l {
+                v.extend(checked(mirror_bound(&b, m, objective), &space.network(m)));
             }
-            Some(b)
+            v
         })
         .collect();
     Ok(out.into_iter().flatten().collect())
+}
+
+/// The bound of layout `m`, the mirror image of `b`'s layout: the same
+/// workspace extremes up to rounding (`taut_core::study::symmetry`), so
+/// `b`'s objective moved towards better by [`MIRROR_RTOL`]; the status `ok`
+/// (a status the image has only from a threshold its rounding might not
+/// cross; the mirror's own interference is checked by the caller).
+fn mirror_bound(b: &Bound, m: u64, objective: Objective) -> Bound {
+    let tol = MIRROR_RTOL * b.objective.abs().max(1.0);
+    Bound {
+        layout: m,
+        status: Status::Ok,
+        objective: if objective.maximise() {
+            b.objective + tol
+        } else {
+            b.objective - tol
+        },
+    }
 }
 
 /// The exact rows of `layouts`: each evaluated on the pieces of the chunks
@@ -637,6 +674,9 @@ fn search_with(
         .layouts
         .as_ref()
         .expect("bounded searches rank [layouts]");
+    if let Some(why) = space.mirror.as_ref().and_then(|m| mirror_refusal(study, m)) {
+        return Err(SearchError::Symmetry(why));
+    }
     let k = super::recheck::recheck_k(spec);
     let per: u64 = study.axes[1..].iter().map(|a| a.len() as u64).product();
     let coarse = coarse_study(study, spec);
@@ -668,10 +708,15 @@ fn search_with(
         quiet,
     };
     let batch = (2 * rayon::current_num_threads()).max(4);
-    let (mut refined, mut done) = (0u64, 0u64);
+    let (mut refined, mut done, mut coarse_layouts) = (0u64, 0u64, 0u64);
     while done < space.count {
         let n = (space.count - done).min(BLOCK as u64);
-        let block: Vec<u64> = (done..done + n).collect();
+        // with a symmetry, the first of each mirror pair (its image is
+        // bounded from it, whichever block it is in)
+        let block: Vec<u64> = (done..done + n)
+            .filter(|&l| space.mirror_of(l) >= l)
+            .collect();
+        coarse_layouts += block.len() as u64;
         let mut bs = bounds(&coarse, &block, &checks)?;
         bs.sort_by(|a, b| cmp_bounds(a, b, spec.objective));
         let mut i = 0;
@@ -705,7 +750,8 @@ fn search_with(
             workspace_points: per,
             coarse_points: coarse_per,
             refined,
-            evaluations: space.count * coarse_per + refined * per,
+            evaluations: coarse_layouts * coarse_per + refined * per,
+            mirrored: space.count - coarse_layouts,
             exhaustive_evaluations: space.count * per,
             seconds: start.elapsed().as_secs_f64(),
             coarse_kernel: checks.kernel.as_ref().map_or(0, |k| k.answered()),
@@ -716,4 +762,63 @@ fn search_with(
             },
         },
     })
+}
+
+/// Why a study's workspace is not its own mirror image, if it is not
+/// (`taut_core::study::symmetry`): the torque box must be its own image and
+/// every workspace grid point (its `q` and `τ`, gravity included) must have
+/// its image among the grid points.
+fn mirror_refusal(study: &Study, m: &Mirror) -> Option<String> {
+    let near = |a: &[f64], b: &[f64], tol: f64| a.iter().zip(b).all(|(x, y)| (x - y).abs() <= tol);
+    if let Some(b) = &study.torque_box {
+        let scale = b
+            .center
+            .iter()
+            .chain(&b.half)
+            .fold(1.0f64, |a, x| a.max(x.abs()));
+        let half: Vec<f64> = m.tau(&b.half).iter().map(|x| -x).collect();
+        if !(near(&m.tau(&b.center), &b.center, GEOMETRY_RTOL * scale)
+            && near(&half, &b.half, GEOMETRY_RTOL * scale))
+        {
+            return Some(format!(
+                "the torque box (centre {:?}, half-widths {:?}) is not its own mirror image (τ'_P(k) = −τ_k)",
+                b.center, b.half
+            ));
+        }
+    }
+    let per: u64 = study.axes[1..].iter().map(|a| a.len() as u64).product();
+    let user: Vec<usize> = (0..study.axes.len()).collect();
+    let mut points = Vec::with_capacity(per as usize);
+    for flat in 0..per {
+        let od = Odometer::new(&study.axes, &user, flat);
+        let (ni, model) = point_model(study, &od);
+        let Ok((net, q)) = model else {
+            return Some(format!("grid point {flat} has no model to mirror"));
+        };
+        let tau = point_torque(study, ni, &od, &net, &q);
+        points.push([q, tau].concat());
+    }
+    let scale = points.iter().flatten().fold(1.0f64, |a, x| a.max(x.abs()));
+    let tol = GEOMETRY_RTOL * scale;
+    let mut order: Vec<usize> = (0..points.len()).collect();
+    order.sort_by(|&a, &b| points[a][0].total_cmp(&points[b][0]));
+    let n = study.n;
+    for p in &points {
+        let image = [m.q(&p[..n]), m.tau(&p[n..])].concat();
+        let from = order.partition_point(|&i| points[i][0] < image[0] - tol);
+        let found = order[from..]
+            .iter()
+            .take_while(|&&i| points[i][0] <= image[0] + tol)
+            .any(|&i| near(&points[i], &image, tol));
+        if !found {
+            return Some(format!(
+                "the workspace is not its own mirror image (q'_P(k) = π − q_k, τ'_P(k) = −τ_k): the point q = {:?}, τ = {:?} has no image among the grid points (q' = {:?}, τ' = {:?})",
+                &p[..n],
+                &p[n..],
+                &image[..n],
+                &image[n..]
+            ));
+        }
+    }
+    None
 }

@@ -317,4 +317,8 @@ pub struct SearchStats {
     /// `taut_core::saturation::layout`); 0 on the GPU.
     #[serde(default)]
     pub coarse_kernel: u64,
+    /// Layouts bounded from their mirror image instead of on the coarse
+    /// grid (`[layouts] symmetry`; `crate::study::symmetry`).
+    #[serde(default)]
+    pub mirrored: u64,
 }

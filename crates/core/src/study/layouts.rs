@@ -51,6 +51,12 @@ pub struct LayoutsFile {
     /// Keep the base network's own tendons in every layout (default false).
     #[serde(default)]
     pub with_base_tendons: bool,
+    /// A symmetry of the base, `"mirror-x"` (`x ↦ −x`): the bounded search
+    /// bounds each mirror pair of layouts from one of them
+    /// (`crate::study::symmetry`; needs `size`/`sizes`, straight candidates
+    /// and a workspace that is its own mirror image).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub symmetry: Option<String>,
 }
 
 #[derive(Debug, Deserialize, Serialize, Clone)]
@@ -300,6 +306,8 @@ pub struct LayoutSpace {
     pub with_base_tendons: bool,
     /// Number of layouts.
     pub count: u64,
+    /// The declared symmetry's map (`[layouts] symmetry`).
+    pub mirror: Option<crate::study::symmetry::Mirror>,
 }
 
 /// Above this many layouts a bounded search streams them: the study lists
@@ -327,12 +335,29 @@ impl LayoutSpace {
                 .fold(0u64, |t, &m| t.saturating_add(binomial(k, m as u64))),
             Subsets::Listed(sets) => sets.len() as u64,
         };
+        let mirror = match file.symmetry.as_deref() {
+            None => None,
+            Some("mirror-x") if matches!(subsets, Subsets::Listed(_)) => {
+                return Err("`symmetry` needs `size` or `sizes` (`sets` are few: list them)".into())
+            }
+            Some("mirror-x") => Some(crate::study::symmetry::mirror_x(
+                &base,
+                &cands,
+                file.with_base_tendons,
+            )?),
+            Some(other) => {
+                return Err(format!(
+                    "unknown `symmetry = \"{other}\"` (known: \"mirror-x\")"
+                ))
+            }
+        };
         Ok(LayoutSpace {
             base,
             candidates: cands,
             subsets,
             with_base_tendons: file.with_base_tendons,
             count,
+            mirror,
         })
     }
 
@@ -352,6 +377,34 @@ impl LayoutSpace {
                 }
                 panic!("layout {i} of {}", self.count)
             }
+        }
+    }
+
+    /// The index of the layout of candidate subset `s` (ascending), where
+    /// the space has it (sizes only: listed sets are not searched by index).
+    pub fn index_of(&self, s: &[usize]) -> Option<u64> {
+        let Subsets::Sizes(sizes) = &self.subsets else {
+            return None;
+        };
+        let k = self.candidates.len();
+        let mut offset = 0u64;
+        for &m in sizes {
+            if m == s.len() {
+                return Some(offset + rank_lex(k, s));
+            }
+            offset += binomial(k as u64, m as u64);
+        }
+        None
+    }
+
+    /// The index of layout `i`'s mirror image under the declared symmetry
+    /// (`i` itself without one, or where the layout is its own image).
+    pub fn mirror_of(&self, i: u64) -> u64 {
+        match &self.mirror {
+            None => i,
+            Some(m) => self
+                .index_of(&m.subset(&self.subset(i)))
+                .expect("a mirror image has the same size"),
         }
     }
 
@@ -461,6 +514,22 @@ pub fn unrank(k: usize, m: usize, mut r: u64) -> Vec<usize> {
         c += 1;
     }
     out
+}
+
+/// The lexicographic rank of the ascending subset `s` among the
+/// `|s|`-subsets of `0..k` (the inverse of [`unrank`]).
+pub fn rank_lex(k: usize, s: &[usize]) -> u64 {
+    let m = s.len();
+    let mut r = 0u64;
+    let mut c = 0;
+    for (j, &x) in s.iter().enumerate() {
+        // the subsets that agree before position j and have a smaller j-th element
+        for v in c..x {
+            r += binomial((k - v - 1) as u64, (m - j - 1) as u64);
+        }
+        c = x + 1;
+    }
+    r
 }
 
 /// The `m`-subset after `c` in lexicographic order (`None` after the last).
@@ -634,12 +703,13 @@ mod tests {
     use super::*;
 
     #[test]
-    fn unrank_and_next_walk_the_combinations_in_order() {
+    fn unrank_rank_and_next_walk_the_combinations_in_order() {
         for k in 1..9 {
             for m in 1..=k {
                 let all = combinations(k, m);
                 for (r, c) in all.iter().enumerate() {
                     assert_eq!(&unrank(k, m, r as u64), c, "{k} {m} {r}");
+                    assert_eq!(rank_lex(k, c), r as u64, "{k} {m} {c:?}");
                     assert_eq!(next_combination(k, c).as_ref(), all.get(r + 1));
                 }
             }

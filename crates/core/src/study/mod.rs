@@ -14,6 +14,7 @@ pub mod plot;
 mod point;
 pub mod prelude;
 pub mod rank;
+pub mod symmetry;
 
 pub use axes::{resolve_target, BindingError};
 
