@@ -14,7 +14,8 @@
 //! whether the bounded top K equals the exhaustive top K to the bit.
 //!
 //! Last, the coarse pass of the bounded search on
-//! `studies/codesign-arm-large.toml` (735 471 layouts × 5² points, CPU)
+//! `studies/codesign-arm-large.toml` (735 471 layouts, half of them bounded
+//! from their mirror image, the rest at 5² points, CPU)
 //! through the layout kernel (`saturation::layout`) against the same search
 //! preparing every layout's own `G` (`search_per_layout`), in the same
 //! process: the ratio of the two search times and whether their top K agree
