@@ -481,6 +481,31 @@ impl LayoutKernel {
     }
 }
 
+impl Drop for LayoutKernel {
+    /// Frees the tables this kernel's evaluations left in this thread and
+    /// in rayon's pool (a long-lived process, the explorer or Python, would
+    /// keep them until the next kernel filled the threads' caches).
+    fn drop(&mut self) {
+        let id = self.id;
+        let forget = || {
+            TABLES.with_borrow_mut(|t| {
+                t.map.retain(|k, table| {
+                    let keep = k.0[0] != id;
+                    if !keep {
+                        t.bytes -= table.as_ref().map_or(0, LayoutTable::bytes);
+                    }
+                    keep
+                });
+                t.answered.retain(|(i, _)| *i != id);
+            })
+        };
+        rayon::broadcast(|_| forget());
+        if rayon::current_thread_index().is_none() {
+            forget();
+        }
+    }
+}
+
 /// A kernel's id and a configuration's bits.
 #[derive(Clone, Copy, PartialEq, Eq)]
 struct TableKey([u64; MAX_N + 1]);
@@ -631,6 +656,30 @@ mod tests {
             LayoutTable::new(&[0.0; 10], 5, &[1.0; 2]).is_none(),
             "n = 5"
         );
+    }
+
+    /// A kernel builds its table per configuration once per thread, counts
+    /// what it answered, and takes its tables with it when dropped.
+    #[test]
+    fn a_kernel_caches_per_configuration_and_frees_its_tables() {
+        let net = AnyNetwork::Planar(crate::model::builtin::plant1(0.5, 1.0, 100.0));
+        let m = net.m();
+        let kernel = LayoutKernel::new(net).expect("4 coordinates");
+        let id = kernel.id;
+        let held = || TABLES.with_borrow(|t| t.map.keys().filter(|k| k.0[0] == id).count());
+        let q = [0.3, -0.4, 2.2, 1.9];
+        let all: Vec<usize> = (0..m).collect();
+        let answers = (0..3)
+            .filter(|_| kernel.prepare(&all, &q).is_some())
+            .count() as u64;
+        assert_eq!(
+            answers, 3,
+            "Plant 1's own tendons at a generic configuration"
+        );
+        assert_eq!(held(), 1, "one table for one configuration");
+        assert_eq!(kernel.answered(), answers);
+        drop(kernel);
+        assert_eq!(held(), 0);
     }
 
     #[test]
