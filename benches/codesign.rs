@@ -154,8 +154,8 @@ fn large_coarse_pass() {
     println!(
         "{:40} search {kernel_s:8.2} s with the layout kernel ({:.1} % of {:.3e} coarse evaluations), {own_s:8.2} s preparing each layout: {:.2}×; same top {}: {}",
         "codesign-arm-large (cpu)",
-        100.0 * st.coarse_kernel as f64 / ((st.layouts - st.mirrored) * st.coarse_points) as f64,
-        ((st.layouts - st.mirrored) * st.coarse_points) as f64,
+        100.0 * st.coarse_kernel as f64 / st.coarse_evaluations() as f64,
+        st.coarse_evaluations() as f64,
         own_s / kernel_s,
         kernel.rows.len(),
         if kernel.rows == own.rows { "yes" } else { "NO" }

@@ -108,7 +108,7 @@ fn bounded_equals_exhaustive_on_the_shipped_layout_studies() {
         let (done, all) = (st.evaluations, st.exhaustive_evaluations);
         // up to four coordinates (the planar arms; not Plant 2) the layout
         // kernel answers nearly all of the coarse pass
-        let coarse = (st.layouts - st.mirrored) * st.coarse_points;
+        let coarse = st.coarse_evaluations();
         let served = study.n <= taut::saturation::layout::MAX_N;
         assert!(
             (st.coarse_kernel * 10 > coarse * 9) == served,

@@ -678,7 +678,7 @@ fn publish(
                 (st.coarse_kernel > 0).then(|| format!(
                     ", {:.1} % of it by the layout kernel",
                     100.0 * st.coarse_kernel as f64
-                        / ((st.layouts - st.mirrored) * st.coarse_points).max(1) as f64
+                        / st.coarse_evaluations().max(1) as f64
                 )),
                 (st.mirrored > 0).then(|| format!(
                     ", {} layouts bounded from their mirror image",

@@ -391,10 +391,17 @@ fn layout_kernel(coarse: &Study) -> Option<std::sync::Arc<LayoutKernel>> {
         .map(std::sync::Arc::new)
 }
 
-/// Optimistic bounds of `layouts` from the coarse study `coarse`; with
-/// `[rank] interference = "exclude"`, layouts that interfere at a coarse
-/// configuration are left out (they interfere in the workspace).
-fn bounds(coarse: &Study, layouts: &[u64], checks: &Checks) -> Result<Vec<Bound>, SearchError> {
+/// Optimistic bounds of `layouts` from the coarse study `coarse`, and of
+/// each one's mirror image `mirrors[i]` where it is another layout
+/// (`[layouts] symmetry`); with `[rank] interference = "exclude"`, layouts
+/// that interfere at a coarse configuration are left out (they interfere
+/// in the workspace).
+fn bounds(
+    coarse: &Study,
+    layouts: &[u64],
+    mirrors: &[u64],
+    checks: &Checks,
+) -> Result<Vec<Bound>, SearchError> {
     let objective = checks.spec.objective;
     let mut w = window(coarse, layouts)?;
     let per: u64 = w.axes[1..].iter().map(|a| a.len() as u64).product();
@@ -434,7 +441,7 @@ fn bounds(coarse: &Study, layouts: &[u64], checks: &Checks) -> Result<Vec<Bound>
         Err(BackendError::Device(why)) if on.is_some() => {
             *checks.coarse_on.lock().expect("not poisoned") = None;
             *checks.fell_back.lock().expect("not poisoned") = Some(why);
-            return bounds(coarse, layouts, checks);
+            return bounds(coarse, layouts, mirrors, checks);
         }
         Err(e) => return Err(e.into()),
     };
@@ -454,13 +461,13 @@ fn bounds(coarse: &Study, layouts: &[u64], checks: &Checks) -> Result<Vec<Bound>
     let space = coarse.layouts.as_ref().expect("a [layouts] study");
     let out: Vec<Vec<Bound>> = layouts
         .par_iter()
+        .zip(mirrors)
         .zip(&aggs)
         .zip(&w.networks)
-        .map(|((&l, a), net)| {
+        .map(|(((&l, &m), a), net)| {
             let b = optimistic(l, a, objective, widen);
             let mut v: Vec<Bound> = checked(b, net).into_iter().collect();
             // its mirror image, bounded from it (`[layouts] symmetry`)
-            let m = space.mirror_of(l);
             if m != l {
                 v.extend(checked(mirror_bound(&b, m, objective), &space.network(m)));
             }
@@ -713,11 +720,12 @@ fn search_with(
         let n = (space.count - done).min(BLOCK as u64);
         // with a symmetry, the first of each mirror pair (its image is
         // bounded from it, whichever block it is in)
-        let block: Vec<u64> = (done..done + n)
-            .filter(|&l| space.mirror_of(l) >= l)
-            .collect();
+        let (block, mirrors): (Vec<u64>, Vec<u64>) = (done..done + n)
+            .map(|l| (l, space.mirror_of(l)))
+            .filter(|&(l, m)| m >= l)
+            .unzip();
         coarse_layouts += block.len() as u64;
-        let mut bs = bounds(&coarse, &block, &checks)?;
+        let mut bs = bounds(&coarse, &block, &mirrors, &checks)?;
         bs.sort_by(|a, b| cmp_bounds(a, b, spec.objective));
         let mut i = 0;
         while i < bs.len() && best.can_enter(&bs[i]) {

@@ -322,3 +322,11 @@ pub struct SearchStats {
     #[serde(default)]
     pub mirrored: u64,
 }
+
+impl SearchStats {
+    /// Layout × point evaluations of the coarse pass (the layouts not
+    /// bounded from their mirror image, at every coarse point).
+    pub fn coarse_evaluations(&self) -> u64 {
+        (self.layouts - self.mirrored) * self.coarse_points
+    }
+}

@@ -453,8 +453,9 @@ impl LayoutSpace {
     /// The columns of [`LayoutSpace::full_network`]'s `G` that layout subset
     /// `s` has, in its network's tendon order (ascending).
     pub fn columns_of(&self, s: &[usize]) -> Vec<usize> {
+        // the base's own tendons first (`layout_network`), then the chosen
         let b = if self.with_base_tendons {
-            base_tendons(&self.base).len()
+            self.base.m()
         } else {
             0
         };
